@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(platalign VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PLATALIGN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+include(CTest)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial)
+find_package(nlohmann_json 3.2 REQUIRED)
+find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS unit_test_framework)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# The version string reported in every output (git describe when available).
+find_package(Git QUIET)
+set(PLATALIGN_GIT_DESCRIBE "v${PROJECT_VERSION}")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
+                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                  OUTPUT_VARIABLE _describe OUTPUT_STRIP_TRAILING_WHITESPACE
+                  ERROR_QUIET RESULT_VARIABLE _describe_rc)
+  if(_describe_rc EQUAL 0 AND _describe)
+    set(PLATALIGN_GIT_DESCRIBE "${_describe}")
+  endif()
+endif()
+
+add_library(platalign_warnings INTERFACE)
+target_compile_options(platalign_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(PLATALIGN_SANITIZE)
+  target_compile_options(platalign_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(platalign_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_subdirectory(src)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,42 @@
+#include "alignment.hpp"
+
+#include <limits>
+
+namespace platalign {
+
+RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index) {
+  RunResult r;
+  r.seed = seed;
+  r.run_index = run_index;
+  r.draws = draw_run(c, seed, run_index);
+  try {
+    r.truth = simulate_truth(c, r.draws);
+  } catch (const CvodeError& e) {
+    r.failure = std::string("truth integration: ") + e.what();
+    return r;
+  }
+  try {
+    r.coarse = coarse_align(c, r.truth);
+  } catch (const AlignmentError& e) {
+    r.failure = e.what();
+    return r;
+  }
+  const double T = c.timing.torque_period_s;
+  r.coarse_abg = attitude_error_n(r.coarse.C_p_n_end, r.truth.C_p_n[c.coarse_periods()]);
+  for (std::size_t i = 0; i < r.coarse.history_t_s.size(); ++i) {
+    const int k = static_cast<int>(std::lround(r.coarse.history_t_s[i] / T));
+    const Mat3& est = r.coarse.history_C_p_n[i];
+    r.coarse_history_abg.push_back(est.allFinite()
+                                       ? attitude_error_n(est, r.truth.C_p_n[k])
+                                       : Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
+  }
+  r.fine = fine_align(c, r.truth, r.coarse.C_c_i_end, r.draws);
+  if (r.fine.diverged) {
+    r.failure = "fine filter diverged: " + r.fine.reason;
+    return r;
+  }
+  r.ok = true;
+  return r;
+}
+
+}  // namespace platalign

@@ -1,0 +1,579 @@
+#include "case.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "units.hpp"
+
+namespace platalign {
+
+using nlohmann::json;
+
+namespace {
+
+// ---------------------------------------------------------------------------------
+// Defaults in file form. Units in key names; converted to SI in parse_case() only.
+// Values are the paper's (§4.1, Table 1) where it states them; every other value is
+// an assumption and is listed in the ledger of cases/paper_baseline.json.
+// `null` marks a required field (name, site latitude and longitude).
+// ---------------------------------------------------------------------------------
+const char* const kDefaultsText = R"JSON(
+{
+  "schema": "platalign-case/1",
+  "name": null,
+  "description": "",
+  "site": {"latitude_deg": null, "longitude_deg": null, "height_m": 0.0},
+  "gravity": {"model": "wgs84_somigliana", "constant_mps2": 9.80665},
+  "timing": {"torque_period_s": 0.1, "filter_period_s": 1.0,
+             "coarse_duration_s": 10.0, "total_duration_s": 480.0},
+  "initial_attitude": {"roll_deg": 0.0, "pitch_deg": 0.0, "azimuth_deg": 0.0,
+                       "level_half_range_deg": 5.0, "azimuth_half_range_deg": 90.0},
+  "accelerometer": {
+    "bias_ug": {"enabled": true, "mean": [0, 0, 0], "sigma": [16.666666666666668, 16.666666666666668, 16.666666666666668]},
+    "scale_factor_ppm": {"enabled": false, "mean": [0, 0, 0], "sigma": [0, 0, 0]},
+    "asymmetry_ppm": {"enabled": false, "mean": [0, 0, 0], "sigma": [0, 0, 0]},
+    "misalignment_arcsec": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0]},
+    "noise": {"enabled": true, "sigma_ug": 0.1},
+    "sample": "instantaneous"
+  },
+  "gyro": {
+    "drift_bias_deg_per_h": {"enabled": true, "mean": [0, 0, 0], "sigma": [0.0033333333333333335, 0.0033333333333333335, 0.0033333333333333335]},
+    "g_sensitive_deg_per_h_per_g": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0, 0, 0, 0]},
+    "cross_terms_deg_per_h_per_g2": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0, 0, 0, 0]},
+    "noise": {"enabled": true, "sigma_deg_per_h": 0.001},
+    "torquer_misalignment_arcsec": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0]},
+    "torquer_scale_factor_ppm": {"enabled": false, "mean": [0, 0, 0], "sigma": [0, 0, 0]}
+  },
+  "schedule": {
+    "coarse": {"preset": "static"},
+    "fine": {"preset": "single_axis", "axis": [0, 1, 0], "rate_deg_per_s": 6.0}
+  },
+  "coarse": {"solver": "optimal", "epoch_a_s": null, "epoch_b_s": null, "stride": 1,
+             "min_separation_arcsec": 2.0, "history_step_s": 0.5},
+  "fine": {
+    "P0": {"level_sigma_arcsec": 10.0, "azimuth_sigma_arcsec": 100.0,
+           "drift_sigma_deg_per_h": [0.0033333333333333335, 0.0033333333333333335, 0.0033333333333333335],
+           "acc_bias_sigma_ug": [16.666666666666668, 16.666666666666668, 16.666666666666668]},
+    "Q": {"gyro_noise_sigma_deg_per_h": 0.001, "drift_rw_psd_deg2_per_h2_per_s": 0.0,
+          "acc_bias_rw_psd_ug2_per_s": 0.0},
+    "R": {"sigma_ug": 0.1},
+    "feedback_drift": false,
+    "feedback_sign": 1
+  },
+  "truth": {"integrator": "factored", "rtol": 1e-12, "atol_rad": 1e-14, "max_steps": 100000},
+  "monte_carlo": {"seed": 1, "runs": 1000},
+  "claims": [
+    {"id": "coarse_level", "phase": "coarse", "quantity": "level", "bound_arcsec": 10.0,
+     "by_time_s": 10.0, "source": "§4.2: after the coarse alignment the level error is less than 10\""},
+    {"id": "coarse_azimuth", "phase": "coarse", "quantity": "azimuth", "bound_arcsec": 200.0,
+     "by_time_s": 10.0, "source": "§4.2: after the coarse alignment the azimuth error is less than 200\""},
+    {"id": "fine_level", "phase": "fine", "quantity": "level", "bound_arcsec": 5.0,
+     "by_time_s": 480.0, "source": "§4.2: after the accurate alignment the level error is less than 5\""},
+    {"id": "fine_azimuth", "phase": "fine", "quantity": "azimuth", "bound_arcsec": 20.0,
+     "by_time_s": 480.0, "source": "Abstract, §4.2, §5: azimuth error less than 20\" in eight minutes"}
+  ],
+  "assumptions": []
+}
+)JSON";
+
+/// Keys whose value is replaced wholesale (polymorphic or list-valued).
+const std::set<std::string> kReplaceWhole = {"/schedule/coarse", "/schedule/fine", "/claims",
+                                             "/assumptions", "/coarse/epoch_a_s",
+                                             "/coarse/epoch_b_s"};
+
+[[noreturn]] void fail(const std::string& origin, const std::string& path,
+                       const std::string& what) {
+  throw CaseError(origin + ": " + (path.empty() ? std::string("/") : path) + ": " + what);
+}
+
+const char* type_name(const json& j) { return j.type_name(); }
+
+/// Merge `user` onto `base` (both objects) with type checks; unknown keys rejected.
+void merge_into(json& base, const json& user, const std::string& path,
+                const std::string& origin) {
+  if (!user.is_object()) fail(origin, path, std::string("expected an object, got ") + type_name(user));
+  for (auto it = user.begin(); it != user.end(); ++it) {
+    const std::string key_path = path + "/" + it.key();
+    if (!base.contains(it.key())) fail(origin, key_path, "unknown key");
+    json& slot = base[it.key()];
+    const json& value = it.value();
+    if (kReplaceWhole.count(key_path)) {
+      slot = value;
+      continue;
+    }
+    if (slot.is_object()) {
+      merge_into(slot, value, key_path, origin);
+    } else if (slot.is_null()) {
+      slot = value;  // required field, type-checked in parse
+    } else if (slot.is_array()) {
+      // A vector: an array of the same length, or one number broadcast to all.
+      if (value.is_number()) {
+        for (auto& e : slot) e = value;
+      } else if (value.is_array() && value.size() == slot.size()) {
+        for (std::size_t i = 0; i < value.size(); ++i)
+          if (!value[i].is_number())
+            fail(origin, key_path + "/" + std::to_string(i), "expected a number");
+        slot = value;
+      } else {
+        fail(origin, key_path,
+             "expected a number or an array of " + std::to_string(slot.size()) + " numbers");
+      }
+    } else if (slot.is_number()) {
+      if (!value.is_number())
+        fail(origin, key_path, std::string("expected a number, got ") + type_name(value));
+      if (slot.is_number_integer() && !value.is_number_integer())
+        fail(origin, key_path, "expected an integer");
+      slot = value;
+    } else if (slot.is_boolean()) {
+      if (!value.is_boolean())
+        fail(origin, key_path, std::string("expected true or false, got ") + type_name(value));
+      slot = value;
+    } else if (slot.is_string()) {
+      if (!value.is_string())
+        fail(origin, key_path, std::string("expected a string, got ") + type_name(value));
+      slot = value;
+    }
+  }
+}
+
+/// Typed accessors on the merged document; each names its path on failure.
+class Reader {
+ public:
+  Reader(const json& root, std::string origin) : root_(root), origin_(std::move(origin)) {}
+
+  const json& at(const std::string& path) const {
+    const json::json_pointer ptr(path);
+    if (!root_.contains(ptr)) fail(origin_, path, "missing required field");
+    return root_.at(ptr);
+  }
+  double number(const std::string& path) const {
+    const json& j = at(path);
+    if (j.is_null()) fail(origin_, path, "missing required field");
+    if (!j.is_number()) fail(origin_, path, std::string("expected a number, got ") + j.type_name());
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) fail(origin_, path, "must be finite");
+    return v;
+  }
+  double positive(const std::string& path) const {
+    const double v = number(path);
+    if (!(v > 0.0)) fail(origin_, path, "must be > 0, got " + fmt(v));
+    return v;
+  }
+  double non_negative(const std::string& path) const {
+    const double v = number(path);
+    if (v < 0.0) fail(origin_, path, "must be >= 0, got " + fmt(v));
+    return v;
+  }
+  double in_range(const std::string& path, double lo, double hi) const {
+    const double v = number(path);
+    if (v < lo || v > hi) fail(origin_, path, "must be in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
+    return v;
+  }
+  long integer(const std::string& path) const {
+    const json& j = at(path);
+    if (!j.is_number_integer()) fail(origin_, path, "expected an integer");
+    return j.get<long>();
+  }
+  bool boolean(const std::string& path) const {
+    const json& j = at(path);
+    if (!j.is_boolean()) fail(origin_, path, "expected true or false");
+    return j.get<bool>();
+  }
+  std::string string(const std::string& path) const {
+    const json& j = at(path);
+    if (j.is_null()) fail(origin_, path, "missing required field");
+    if (!j.is_string()) fail(origin_, path, std::string("expected a string, got ") + j.type_name());
+    return j.get<std::string>();
+  }
+  std::string choice(const std::string& path, const std::vector<std::string>& options) const {
+    const std::string v = string(path);
+    for (const auto& o : options)
+      if (v == o) return v;
+    std::string list;
+    for (const auto& o : options) list += (list.empty() ? "" : ", ") + o;
+    fail(origin_, path, "unknown value \"" + v + "\" (expected one of: " + list + ")");
+  }
+  template <int N>
+  Eigen::Matrix<double, N, 1> vec(const std::string& path, double scale, bool non_neg) const {
+    const json& j = at(path);
+    Eigen::Matrix<double, N, 1> v;
+    if (!j.is_array() || j.size() != N) fail(origin_, path, "expected " + std::to_string(N) + " numbers");
+    for (int i = 0; i < N; ++i) {
+      const std::string p = path + "/" + std::to_string(i);
+      v(i) = (non_neg ? non_negative(p) : number(p)) * scale;
+    }
+    return v;
+  }
+  template <int N>
+  RandomTerm<N> term(const std::string& path, double scale) const {
+    RandomTerm<N> t;
+    t.enabled = boolean(path + "/enabled");
+    t.mean = vec<N>(path + "/mean", scale, false);
+    t.sigma = vec<N>(path + "/sigma", scale, true);
+    return t;
+  }
+  [[noreturn]] void error(const std::string& path, const std::string& what) const {
+    fail(origin_, path, what);
+  }
+  const std::string& origin() const { return origin_; }
+
+  static std::string fmt(double v) {
+    std::ostringstream s;
+    s.precision(10);
+    s << v;
+    return s.str();
+  }
+
+ private:
+  const json& root_;
+  std::string origin_;
+};
+
+/// Is x an integer multiple of unit (to 1e-9 relative)?
+bool is_multiple(double x, double unit) {
+  const double r = x / unit;
+  return std::abs(r - std::round(r)) < 1e-9 * std::max(1.0, r) && std::round(r) >= 1.0;
+}
+
+Vec3 parse_axis(const Reader& r, const json& j, const std::string& path) {
+  if (j.is_string()) {
+    const std::string s = j.get<std::string>();
+    if (s == "x") return Vec3::UnitX();
+    if (s == "y") return Vec3::UnitY();
+    if (s == "z") return Vec3::UnitZ();
+    r.error(path, "unknown axis \"" + s + "\" (expected x, y, z or a 3-vector)");
+  }
+  if (!j.is_array() || j.size() != 3) r.error(path, "expected \"x\", \"y\", \"z\" or 3 numbers");
+  Vec3 a;
+  for (int i = 0; i < 3; ++i) {
+    if (!j[i].is_number()) r.error(path + "/" + std::to_string(i), "expected a number");
+    a(i) = j[i].get<double>();
+  }
+  if (!(a.norm() > 0.0)) r.error(path, "axis must be non-zero");
+  return a.normalized();
+}
+
+void check_keys(const Reader& r, const json& obj, const std::string& path,
+                const std::set<std::string>& allowed) {
+  if (!obj.is_object()) r.error(path, "expected an object");
+  for (auto it = obj.begin(); it != obj.end(); ++it)
+    if (!allowed.count(it.key())) r.error(path + "/" + it.key(), "unknown key");
+}
+
+double get_positive(const Reader& r, const json& obj, const std::string& path, const char* key) {
+  if (!obj.contains(key)) r.error(path + "/" + key, "missing required field");
+  const json& j = obj.at(key);
+  if (!j.is_number()) r.error(path + "/" + key, "expected a number");
+  const double v = j.get<double>();
+  if (!(v > 0.0) || !std::isfinite(v)) r.error(path + "/" + key, "must be > 0, got " + Reader::fmt(v));
+  return v;
+}
+
+Schedule parse_schedule(const Reader& r, const std::string& path, double torque_period_s) {
+  const json& j = r.at(path);
+  if (!j.is_object()) r.error(path, "expected an object");
+  if (!j.contains("preset")) r.error(path + "/preset", "missing required field");
+  Schedule s;
+  s.preset = r.choice(path + "/preset", {"static", "single_axis", "multi_axis", "segments"});
+  auto check_duration = [&](double d, const std::string& p) {
+    if (!is_multiple(d, torque_period_s))
+      r.error(p, "must be a positive multiple of the torque period (" + Reader::fmt(torque_period_s) + " s)");
+  };
+  if (s.preset == "static") {
+    check_keys(r, j, path, {"preset"});
+    s.segments.push_back({torque_period_s, Vec3::Zero()});
+  } else if (s.preset == "single_axis") {
+    check_keys(r, j, path, {"preset", "axis", "rate_deg_per_s"});
+    if (!j.contains("axis")) r.error(path + "/axis", "missing required field");
+    const Vec3 axis = parse_axis(r, j.at("axis"), path + "/axis");
+    const double rate = get_positive(r, j, path, "rate_deg_per_s") * units::deg_per_s;
+    s.segments.push_back({torque_period_s, rate * axis});
+  } else if (s.preset == "multi_axis") {
+    check_keys(r, j, path, {"preset", "axes", "rate_deg_per_s", "segment_s"});
+    if (!j.contains("axes") || !j.at("axes").is_array() || j.at("axes").empty())
+      r.error(path + "/axes", "expected a non-empty list of axes");
+    const double rate = get_positive(r, j, path, "rate_deg_per_s") * units::deg_per_s;
+    const double seg = get_positive(r, j, path, "segment_s");
+    check_duration(seg, path + "/segment_s");
+    for (std::size_t i = 0; i < j.at("axes").size(); ++i)
+      s.segments.push_back(
+          {seg, rate * parse_axis(r, j.at("axes")[i], path + "/axes/" + std::to_string(i))});
+  } else {
+    check_keys(r, j, path, {"preset", "segments", "repeat"});
+    if (j.contains("repeat")) {
+      if (!j.at("repeat").is_boolean()) r.error(path + "/repeat", "expected true or false");
+      s.repeat = j.at("repeat").get<bool>();
+    }
+    if (!j.contains("segments") || !j.at("segments").is_array() || j.at("segments").empty())
+      r.error(path + "/segments", "expected a non-empty list of segments");
+    for (std::size_t i = 0; i < j.at("segments").size(); ++i) {
+      const std::string sp = path + "/segments/" + std::to_string(i);
+      const json& sj = j.at("segments")[i];
+      check_keys(r, sj, sp, {"duration_s", "rate_deg_per_s", "axis"});
+      Segment seg;
+      seg.duration_s = get_positive(r, sj, sp, "duration_s");
+      check_duration(seg.duration_s, sp + "/duration_s");
+      if (!sj.contains("rate_deg_per_s")) r.error(sp + "/rate_deg_per_s", "missing required field");
+      const json& rj = sj.at("rate_deg_per_s");
+      if (sj.contains("axis")) {
+        if (!rj.is_number()) r.error(sp + "/rate_deg_per_s", "expected a number when an axis is given");
+        seg.w_cmd_p = rj.get<double>() * units::deg_per_s * parse_axis(r, sj.at("axis"), sp + "/axis");
+      } else {
+        if (!rj.is_array() || rj.size() != 3) r.error(sp + "/rate_deg_per_s", "expected 3 numbers (or a number with an axis)");
+        for (int k = 0; k < 3; ++k) {
+          if (!rj[k].is_number()) r.error(sp + "/rate_deg_per_s/" + std::to_string(k), "expected a number");
+          seg.w_cmd_p(k) = rj[k].get<double>() * units::deg_per_s;
+        }
+      }
+      s.segments.push_back(seg);
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+Vec3 Schedule::command_at(double tau_s) const {
+  double cycle = 0.0;
+  for (const auto& s : segments) cycle += s.duration_s;
+  if (segments.empty() || cycle <= 0.0) return Vec3::Zero();
+  if (tau_s >= cycle) {
+    if (!repeat) return Vec3::Zero();  // a finished non-repeating schedule holds still
+    tau_s = std::fmod(tau_s, cycle);
+  }
+  double start = 0.0;
+  for (const auto& s : segments) {
+    if (tau_s < start + s.duration_s) return s.w_cmd_p;
+    start += s.duration_s;
+  }
+  return segments.back().w_cmd_p;
+}
+
+int Case::torque_periods() const {
+  return static_cast<int>(std::lround(timing.total_duration_s / timing.torque_period_s));
+}
+int Case::coarse_periods() const {
+  return static_cast<int>(std::lround(timing.coarse_duration_s / timing.torque_period_s));
+}
+int Case::periods_per_filter() const {
+  return static_cast<int>(std::lround(timing.filter_period_s / timing.torque_period_s));
+}
+int Case::filter_epochs() const {
+  return static_cast<int>(
+      std::lround((timing.total_duration_s - timing.coarse_duration_s) / timing.filter_period_s));
+}
+Vec3 Case::command_for_period(int k) const {
+  // Evaluate the schedule at the middle of the period so that segment boundaries,
+  // which are multiples of the period, never fall on a rounding edge.
+  const double t_mid = (k - 0.5) * timing.torque_period_s;
+  if (k <= coarse_periods()) return coarse_schedule.command_at(t_mid);
+  return fine_schedule.command_at(t_mid - timing.coarse_duration_s);
+}
+
+const json& case_defaults() {
+  static const json defaults = json::parse(kDefaultsText);
+  return defaults;
+}
+
+const char* to_string(CoarseSolver s) {
+  switch (s) {
+    case CoarseSolver::kPaper: return "paper";
+    case CoarseSolver::kTriad: return "triad";
+    case CoarseSolver::kOptimal: return "optimal";
+  }
+  return "?";
+}
+const char* to_string(SampleKind s) {
+  return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
+}
+
+Case parse_case(const json& doc, const std::string& origin) {
+  json merged = case_defaults();
+  merge_into(merged, doc, "", origin);
+  const Reader r(merged, origin);
+  namespace u = units;
+  Case c;
+  c.echo = merged;
+
+  if (r.string("/schema") != "platalign-case/1")
+    r.error("/schema", "unsupported schema \"" + r.string("/schema") + "\" (expected platalign-case/1)");
+  c.name = r.string("/name");
+  if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
+    r.error("/name", "must be a non-empty name without spaces or slashes");
+  c.description = r.string("/description");
+
+  // Site. The inertial coarse alignment needs the gravity direction to move in i:
+  // at a pole it stays on the earth axis (NOTES.md, Eq 14 degenerates).
+  const double lat_deg = r.in_range("/site/latitude_deg", -90.0, 90.0);
+  if (std::abs(lat_deg) >= 89.9)
+    r.error("/site/latitude_deg",
+            "|latitude| must be < 89.9 deg: at a pole the gravity direction does not move in "
+            "the inertial frame and the coarse alignment (Eq 14-15) is singular");
+  c.site.latitude_rad = lat_deg * u::deg;
+  c.site.longitude_rad = r.in_range("/site/longitude_deg", -180.0, 360.0) * u::deg;
+  c.site.height_m = r.in_range("/site/height_m", -1000.0, 50000.0);
+  const std::string gm = r.choice("/gravity/model", {"wgs84_somigliana", "constant"});
+  c.gravity.kind = gm == "constant" ? GravityModel::Kind::kConstant : GravityModel::Kind::kWgs84Somigliana;
+  c.gravity.constant_mps2 = r.positive("/gravity/constant_mps2");
+
+  // Timing.
+  auto& t = c.timing;
+  t.torque_period_s = r.positive("/timing/torque_period_s");
+  t.filter_period_s = r.positive("/timing/filter_period_s");
+  t.coarse_duration_s = r.positive("/timing/coarse_duration_s");
+  t.total_duration_s = r.positive("/timing/total_duration_s");
+  if (!is_multiple(t.filter_period_s, t.torque_period_s))
+    r.error("/timing/filter_period_s", "must be a multiple of the torque period");
+  if (!is_multiple(t.coarse_duration_s, t.torque_period_s))
+    r.error("/timing/coarse_duration_s", "must be a multiple of the torque period");
+  if (!(t.total_duration_s > t.coarse_duration_s))
+    r.error("/timing/total_duration_s", "must be longer than the coarse window");
+  if (!is_multiple(t.total_duration_s - t.coarse_duration_s, t.filter_period_s))
+    r.error("/timing/total_duration_s", "the fine phase (total - coarse) must be a multiple of the filter period");
+  if (t.total_duration_s / t.torque_period_s > 1e7)
+    r.error("/timing/total_duration_s", "more than 1e7 torque periods");
+
+  // Initial attitude.
+  auto& ia = c.initial_attitude;
+  ia.roll_center_rad = r.in_range("/initial_attitude/roll_deg", -180.0, 180.0) * u::deg;
+  ia.pitch_center_rad = r.in_range("/initial_attitude/pitch_deg", -90.0, 90.0) * u::deg;
+  ia.azimuth_center_rad = r.in_range("/initial_attitude/azimuth_deg", -180.0, 360.0) * u::deg;
+  ia.level_half_range_rad = r.in_range("/initial_attitude/level_half_range_deg", 0.0, 90.0) * u::deg;
+  ia.azimuth_half_range_rad = r.in_range("/initial_attitude/azimuth_half_range_deg", 0.0, 180.0) * u::deg;
+
+  // Accelerometer (Eq 8-9).
+  auto& a = c.accelerometer;
+  a.bias = r.term<3>("/accelerometer/bias_ug", u::micro_g);
+  a.scale_factor = r.term<3>("/accelerometer/scale_factor_ppm", u::ppm);
+  a.asymmetry = r.term<3>("/accelerometer/asymmetry_ppm", u::ppm);
+  a.misalignment = r.term<6>("/accelerometer/misalignment_arcsec", u::arcsec);
+  a.noise_enabled = r.boolean("/accelerometer/noise/enabled");
+  a.noise_sigma_mps2 = r.non_negative("/accelerometer/noise/sigma_ug") * u::micro_g;
+  a.sample = r.choice("/accelerometer/sample", {"instantaneous", "period_mean"}) == "instantaneous"
+                 ? SampleKind::kInstantaneous : SampleKind::kPeriodMean;
+
+  // Gyro (Eq 17) and torquer (Eq 16).
+  auto& g = c.gyro;
+  g.drift_bias = r.term<3>("/gyro/drift_bias_deg_per_h", u::deg_per_h);
+  g.g_sensitive = r.term<9>("/gyro/g_sensitive_deg_per_h_per_g", u::deg_per_h_per_g);
+  g.cross_terms = r.term<9>("/gyro/cross_terms_deg_per_h_per_g2", u::deg_per_h_per_g2);
+  g.noise_enabled = r.boolean("/gyro/noise/enabled");
+  g.noise_sigma_rad_per_s = r.non_negative("/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
+  g.torquer_misalignment = r.term<6>("/gyro/torquer_misalignment_arcsec", u::arcsec);
+  g.torquer_scale_factor = r.term<3>("/gyro/torquer_scale_factor_ppm", u::ppm);
+
+  // Schedules.
+  c.coarse_schedule = parse_schedule(r, "/schedule/coarse", t.torque_period_s);
+  c.fine_schedule = parse_schedule(r, "/schedule/fine", t.torque_period_s);
+
+  // Coarse.
+  auto& cs = c.coarse;
+  const std::string solver = r.choice("/coarse/solver", {"paper", "triad", "optimal"});
+  cs.solver = solver == "paper" ? CoarseSolver::kPaper
+              : solver == "triad" ? CoarseSolver::kTriad : CoarseSolver::kOptimal;
+  for (const char* key : {"/coarse/epoch_a_s", "/coarse/epoch_b_s"}) {
+    const json& e = r.at(key);
+    double v = -1.0;
+    if (!e.is_null()) {
+      v = r.in_range(key, t.torque_period_s, t.coarse_duration_s);
+      if (!is_multiple(v, t.torque_period_s)) r.error(key, "must be a multiple of the torque period");
+    }
+    (std::string(key) == "/coarse/epoch_a_s" ? cs.epoch_a_s : cs.epoch_b_s) = v;
+  }
+  if (cs.epoch_a_s > 0 && cs.epoch_b_s > 0 && !(cs.epoch_b_s > cs.epoch_a_s))
+    r.error("/coarse/epoch_b_s", "must be later than /coarse/epoch_a_s");
+  cs.stride = static_cast<int>(r.integer("/coarse/stride"));
+  if (cs.stride < 1) r.error("/coarse/stride", "must be >= 1");
+  cs.min_separation_rad = r.positive("/coarse/min_separation_arcsec") * u::arcsec;
+  cs.history_step_s = r.positive("/coarse/history_step_s");
+  if (!is_multiple(cs.history_step_s, t.torque_period_s))
+    r.error("/coarse/history_step_s", "must be a multiple of the torque period");
+  // The gravity direction turns by about Omega_ie * window * cos(L) over the window.
+  const double separation = kOmegaIe * t.coarse_duration_s * std::cos(c.site.latitude_rad);
+  if (separation < cs.min_separation_rad)
+    r.error("/timing/coarse_duration_s",
+            "coarse window too short: gravity turns only " + Reader::fmt(separation / u::arcsec) +
+                " arcsec in i over it, below /coarse/min_separation_arcsec");
+
+  // Fine.
+  auto& f = c.fine;
+  f.P0_level_sigma_rad = r.positive("/fine/P0/level_sigma_arcsec") * u::arcsec;
+  f.P0_azimuth_sigma_rad = r.positive("/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
+  f.P0_drift_sigma_rad_per_s = r.vec<3>("/fine/P0/drift_sigma_deg_per_h", u::deg_per_h, true);
+  f.P0_acc_bias_sigma_mps2 = r.vec<3>("/fine/P0/acc_bias_sigma_ug", u::micro_g, true);
+  f.Q_gyro_noise_sigma_rad_per_s = r.non_negative("/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
+  f.Q_drift_rw_psd = r.non_negative("/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
+  f.Q_acc_bias_rw_psd = r.non_negative("/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
+  f.R_sigma_mps2 = r.positive("/fine/R/sigma_ug") * u::micro_g;
+  f.feedback_drift = r.boolean("/fine/feedback_drift");
+  f.feedback_sign = static_cast<int>(r.integer("/fine/feedback_sign"));
+  if (f.feedback_sign != 1 && f.feedback_sign != -1) r.error("/fine/feedback_sign", "must be 1 or -1");
+
+  // Truth integrator.
+  auto& tr = c.truth;
+  tr.integrator = r.choice("/truth/integrator", {"factored", "direct"}) == "factored"
+                      ? TruthIntegrator::kFactored : TruthIntegrator::kDirect;
+  tr.rtol = r.in_range("/truth/rtol", 1e-15, 1e-3);
+  tr.atol_rad = r.in_range("/truth/atol_rad", 1e-20, 1e-3);
+  tr.max_steps = r.integer("/truth/max_steps");
+  if (tr.max_steps < 1) r.error("/truth/max_steps", "must be >= 1");
+
+  // Monte Carlo.
+  const json& seed = r.at("/monte_carlo/seed");
+  if (!seed.is_number_integer() || seed.get<long long>() < 0)
+    r.error("/monte_carlo/seed", "expected a non-negative integer");
+  c.monte_carlo.seed = seed.get<std::uint64_t>();
+  const long runs = r.integer("/monte_carlo/runs");
+  if (runs < 1 || runs > 10000000) r.error("/monte_carlo/runs", "must be in [1, 1e7]");
+  c.monte_carlo.runs = static_cast<int>(runs);
+
+  // Claims.
+  const json& claims = r.at("/claims");
+  if (!claims.is_array()) r.error("/claims", "expected a list");
+  for (std::size_t i = 0; i < claims.size(); ++i) {
+    const std::string p = "/claims/" + std::to_string(i);
+    check_keys(r, claims[i], p, {"id", "phase", "quantity", "bound_arcsec", "by_time_s", "source"});
+    Claim cl;
+    cl.id = r.string(p + "/id");
+    cl.phase = r.choice(p + "/phase", {"coarse", "fine"});
+    cl.quantity = r.choice(p + "/quantity", {"level", "azimuth"});
+    cl.bound_rad = r.positive(p + "/bound_arcsec") * u::arcsec;
+    cl.by_time_s = r.positive(p + "/by_time_s");
+    if (claims[i].contains("source")) cl.source = r.string(p + "/source");
+    if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
+      r.error(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
+    if (cl.by_time_s > t.total_duration_s + 1e-9)
+      r.error(p + "/by_time_s", "beyond the end of the run");
+    c.claims.push_back(cl);
+  }
+
+  // Ledger.
+  const json& ledger = r.at("/assumptions");
+  if (!ledger.is_array()) r.error("/assumptions", "expected a list");
+  for (std::size_t i = 0; i < ledger.size(); ++i) {
+    const std::string p = "/assumptions/" + std::to_string(i);
+    check_keys(r, ledger[i], p, {"parameter", "value", "reason"});
+    for (const char* k : {"/parameter", "/reason"}) (void)r.string(p + k);
+    if (!ledger[i].contains("value")) r.error(p + "/value", "missing required field");
+  }
+  c.assumptions = ledger;
+  c.commands.resize(c.torque_periods());
+  for (int k = 1; k <= c.torque_periods(); ++k) c.commands[k - 1] = c.command_for_period(k);
+  return c;
+}
+
+Case load_case(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CaseError(path + ": cannot open the case file");
+  json doc;
+  try {
+    doc = json::parse(in, nullptr, true, /*ignore_comments=*/false);
+  } catch (const json::parse_error& e) {
+    throw CaseError(path + ": malformed JSON: " + e.what());
+  }
+  return parse_case(doc, path);
+}
+
+}  // namespace platalign

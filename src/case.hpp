@@ -1,0 +1,181 @@
+#pragma once
+/// \file case.hpp
+/// The typed case: every parameter of a run or a Monte Carlo, SI inside.
+/// Loaded by load_case() (case.cpp) from cases/*.json, whose keys carry their units
+/// (e.g. `drift_bias_deg_per_h`). The loader merges the file onto the defaults below,
+/// rejects unknown keys, wrong types and out-of-range values with the key path, and
+/// keeps the merged document as the echo written into every report.
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "earth.hpp"
+
+namespace platalign {
+
+/// Bad input: the message names the file and key path. CLI exit status 2.
+class CaseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A per-run random error term: value = mean + sigma * N(0,1) per component, drawn once
+/// per run; `enabled = false` switches the term off (value 0).
+template <int N>
+struct RandomTerm {
+  bool enabled = false;
+  Eigen::Matrix<double, N, 1> mean = Eigen::Matrix<double, N, 1>::Zero();   ///< SI
+  Eigen::Matrix<double, N, 1> sigma = Eigen::Matrix<double, N, 1>::Zero();  ///< SI
+};
+
+/// How an accelerometer sample is formed over one torque period.
+enum class SampleKind { kInstantaneous, kPeriodMean };
+
+/// Eq 8-9 accelerometer model. Misalignment: C_p_sa = I + E, E off-diagonal with
+/// (xy, xz, yx, yz, zx, zy) = the 6 components (rad).
+struct AccelerometerSpec {
+  RandomTerm<3> bias;          ///< K_a0, m/s^2
+  RandomTerm<3> scale_factor;  ///< diag K_a1, dimensionless
+  RandomTerm<3> asymmetry;     ///< diag K_a1*, dimensionless
+  RandomTerm<6> misalignment;  ///< C_p_sa off-diagonals, rad
+  bool noise_enabled = true;
+  double noise_sigma_mps2 = 0.0;  ///< m/s^2, 1 sigma per sample
+  SampleKind sample = SampleKind::kInstantaneous;
+};
+
+/// Eq 17 gyro drift, Eq 16 torquer errors.
+struct GyroSpec {
+  RandomTerm<3> drift_bias;    ///< k_g0, rad/s
+  RandomTerm<9> g_sensitive;   ///< k_g1 (row-major 3x3: gyro axis x specific-force axis), (rad/s)/(m/s^2)
+  RandomTerm<9> cross_terms;   ///< k_g3 (row-major 3x3: gyro axis x [fx fy, fx fz, fy fz]), (rad/s)/(m/s^2)^2
+  bool noise_enabled = true;
+  double noise_sigma_rad_per_s = 0.0;  ///< rad/s, 1 sigma, held over each torque period
+  RandomTerm<6> torquer_misalignment;  ///< C_sg_p = I + E (same layout as accelerometer), rad
+  RandomTerm<3> torquer_scale_factor;  ///< diag Delta K_G, dimensionless
+};
+
+/// One segment of a torque schedule: an inertial rate command held for a duration.
+struct Segment {
+  double duration_s = 0.0;   ///< s, a multiple of the torque period
+  Vec3 w_cmd_p = Vec3::Zero();  ///< rad/s, platform axes
+};
+
+/// A torque schedule for one phase; segments play in order and repeat if `repeat`.
+struct Schedule {
+  std::string preset;  ///< "static", "single_axis", "multi_axis" or "segments"
+  std::vector<Segment> segments;
+  bool repeat = true;
+  /// Command at time tau since the start of the phase (rad/s).
+  Vec3 command_at(double tau_s) const;
+};
+
+enum class CoarseSolver { kPaper, kTriad, kOptimal };
+
+struct CoarseSpec {
+  CoarseSolver solver = CoarseSolver::kOptimal;
+  double epoch_a_s = -1.0;  ///< s; < 0: first sample of the window (paper/triad)
+  double epoch_b_s = -1.0;  ///< s; < 0: last sample of the window (paper/triad)
+  int stride = 1;           ///< optimal: use every stride-th sample
+  double min_separation_rad = 0.0;  ///< rad, least angle between the gravity directions
+  double history_step_s = 0.5;      ///< s, spacing of the coarse error history
+};
+
+struct FineSpec {
+  double P0_level_sigma_rad = 0.0;    ///< rad, about N and E
+  double P0_azimuth_sigma_rad = 0.0;  ///< rad, about U
+  Vec3 P0_drift_sigma_rad_per_s = Vec3::Zero();  ///< rad/s
+  Vec3 P0_acc_bias_sigma_mps2 = Vec3::Zero();    ///< m/s^2
+  double Q_gyro_noise_sigma_rad_per_s = 0.0;     ///< rad/s held per torque period
+  double Q_drift_rw_psd = 0.0;       ///< (rad/s)^2/s
+  double Q_acc_bias_rw_psd = 0.0;    ///< (m/s^2)^2/s
+  double R_sigma_mps2 = 0.0;         ///< m/s^2 per axis
+  bool feedback_drift = false;
+  /// +1: Eq 21 in the consistent form; -1 flips it (diagnostic for the convention test).
+  int feedback_sign = 1;
+};
+
+struct TimingSpec {
+  double torque_period_s = 0.1;   ///< s
+  double filter_period_s = 1.0;   ///< s
+  double coarse_duration_s = 10.0;  ///< s
+  double total_duration_s = 480.0;  ///< s
+};
+
+/// Initial attitude dispersion: C_p_n(0) = R_U(azimuth) R_E(pitch) R_N(roll),
+/// each angle uniform in [center - half_range, center + half_range].
+struct InitialAttitudeSpec {
+  double roll_center_rad = 0.0, pitch_center_rad = 0.0, azimuth_center_rad = 0.0;
+  double level_half_range_rad = 0.0;
+  double azimuth_half_range_rad = 0.0;
+};
+
+enum class TruthIntegrator { kFactored, kDirect };
+
+struct TruthSpec {
+  TruthIntegrator integrator = TruthIntegrator::kFactored;
+  double rtol = 1e-12;
+  double atol_rad = 1e-14;  ///< rad
+  long max_steps = 100000;
+};
+
+/// A claim of the paper as data: the 3-sigma of `quantity` in `phase` must be below
+/// `bound_rad` by `by_time_s` (time since the start of alignment).
+struct Claim {
+  std::string id;
+  std::string phase;     ///< "coarse" or "fine"
+  std::string quantity;  ///< "level" (max of alpha, gamma) or "azimuth" (beta)
+  double bound_rad = 0.0;  ///< rad
+  double by_time_s = 0.0;  ///< s
+  std::string source;      ///< where the paper says it
+};
+
+struct MonteCarloSpec {
+  std::uint64_t seed = 1;
+  int runs = 1000;
+};
+
+struct Case {
+  std::string name;
+  std::string description;
+  Site site;
+  GravityModel gravity;
+  TimingSpec timing;
+  InitialAttitudeSpec initial_attitude;
+  AccelerometerSpec accelerometer;
+  GyroSpec gyro;
+  Schedule coarse_schedule;
+  Schedule fine_schedule;
+  CoarseSpec coarse;
+  FineSpec fine;
+  TruthSpec truth;
+  MonteCarloSpec monte_carlo;
+  std::vector<Claim> claims;
+  nlohmann::json assumptions = nlohmann::json::array();  ///< the ledger, echoed verbatim
+  nlohmann::json echo;  ///< merged document (file + defaults), in the file's units
+
+  int torque_periods() const;       ///< total number of torque periods
+  int coarse_periods() const;       ///< torque periods in the coarse window
+  int periods_per_filter() const;   ///< torque periods per filter period
+  int filter_epochs() const;        ///< filter epochs in the fine phase
+  /// Command over torque period k (1-based: covers ((k-1)T, kT]), from the schedules.
+  Vec3 command_for_period(int k) const;
+  /// command_for_period(k) for k = 1..K at [k-1], filled by parse_case().
+  std::vector<Vec3> commands;
+};
+
+/// The built-in defaults in file form (units in key names).
+const nlohmann::json& case_defaults();
+
+/// Parse a case document. `origin` names the file in messages. Throws CaseError.
+Case parse_case(const nlohmann::json& doc, const std::string& origin);
+
+/// Read and parse a case file. Throws CaseError (unreadable, malformed, invalid).
+Case load_case(const std::string& path);
+
+const char* to_string(CoarseSolver s);
+const char* to_string(SampleKind s);
+
+}  // namespace platalign

@@ -1,0 +1,276 @@
+#include "commands.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "alignment.hpp"
+#include "montecarlo.hpp"
+#include "report.hpp"
+#include "trace.hpp"
+#include "units.hpp"
+#include "version.hpp"
+
+namespace platalign::cli {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+namespace u = units;
+
+namespace {
+
+Case load_with_overrides(const std::string& file, long long seed, int runs) {
+  Case c = load_case(file);
+  if (seed >= 0) c.monte_carlo.seed = static_cast<std::uint64_t>(seed);
+  if (runs != -1) {
+    if (runs < 1) throw CaseError("--runs: must be >= 1, got " + std::to_string(runs));
+    c.monte_carlo.runs = runs;
+  }
+  return c;
+}
+
+std::string fmt(double v, int prec = 4) {
+  if (!std::isfinite(v)) return "nan";
+  std::ostringstream s;
+  s << std::setprecision(prec) << v;
+  return s.str();
+}
+
+json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CaseError(path + ": cannot open");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw CaseError(path + ": malformed JSON: " + e.what());
+  }
+}
+
+}  // namespace
+
+int cmd_run(const RunArgs& a) {
+  const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
+  McOptions opt;
+  opt.runs = c.monte_carlo.runs;
+  opt.seed = c.monte_carlo.seed;
+  opt.threads = a.threads;
+  opt.progress = !a.quiet && ::isatty(STDERR_FILENO);
+  if (!a.quiet)
+    std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu\n", kVersion, c.name.c_str(),
+                 opt.runs, static_cast<unsigned long long>(opt.seed));
+  const McData d = run_monte_carlo(c, opt);
+  ReportContext ctx;
+  ctx.case_file = a.case_file;
+  ctx.peak_rss_mb = peak_rss_mb();
+  const json report = build_report(c, d, opt, ctx);
+  const std::string dir = a.out_dir.empty() ? "reports/" + c.name : a.out_dir;
+  write_file_atomic(dir + "/report.json", report.dump(1) + "\n");
+  if (!a.quiet) {
+    std::printf("%s: %d runs (%d failed) in %.2f s (%.0f runs/s, %d threads), peak RSS %.1f MB\n",
+                c.name.c_str(), d.runs, d.failed(), d.wall_s, d.runs / d.wall_s, d.threads,
+                ctx.peak_rss_mb);
+    for (const auto& v : report["verdicts"])
+      std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n",
+                  v["id"].get<std::string>().c_str(),
+                  fmt(v["three_sigma_arcsec"].is_null() ? NAN : v["three_sigma_arcsec"].get<double>()).c_str(),
+                  fmt(v["three_sigma_ci95_arcsec"][0].is_null() ? NAN : v["three_sigma_ci95_arcsec"][0].get<double>()).c_str(),
+                  fmt(v["three_sigma_ci95_arcsec"][1].is_null() ? NAN : v["three_sigma_ci95_arcsec"][1].get<double>()).c_str(),
+                  fmt(v["bound_arcsec"].get<double>()).c_str(), v["verdict"].get<std::string>().c_str());
+    std::printf("wrote %s/report.json\n", dir.c_str());
+  }
+  return kExitOk;
+}
+
+int cmd_run_one(const RunOneArgs& a) {
+  const Case c = load_with_overrides(a.case_file, a.seed, -1);
+  if (a.run_index < 0) throw CaseError("--run: must be >= 0");
+  const RunResult r = run_alignment(c, c.monte_carlo.seed, static_cast<std::uint64_t>(a.run_index));
+  const std::string dir = a.out_dir.empty() ? "out/" + c.name + "-run" + std::to_string(a.run_index) : a.out_dir;
+  json j;
+  j["schema"] = "platalign-run/1";
+  j["tool"] = {{"name", "platalign"}, {"version", kVersion}};
+  j["case"] = c.echo;
+  j["seed"] = c.monte_carlo.seed;
+  j["run_index"] = a.run_index;
+  j["ok"] = r.ok;
+  j["failure"] = r.failure;
+  j["cvode"] = {{"steps", r.truth.cvode.steps}, {"rhs_evals", r.truth.cvode.rhs_evals},
+                {"error_test_failures", r.truth.cvode.error_test_failures},
+                {"solves", r.truth.cvode.solves}};
+  auto abg = [](const Vec3& v) {
+    return json{{"alpha_arcsec", v(0) / u::arcsec}, {"beta_arcsec", v(1) / u::arcsec},
+                {"gamma_arcsec", v(2) / u::arcsec}};
+  };
+  j["truth_draws"] = {{"drift_bias_deg_per_h", {r.draws.errors.k_g0(0) / u::deg_per_h, r.draws.errors.k_g0(1) / u::deg_per_h, r.draws.errors.k_g0(2) / u::deg_per_h}},
+                      {"acc_bias_ug", {r.draws.errors.K_a0(0) / u::micro_g, r.draws.errors.K_a0(1) / u::micro_g, r.draws.errors.K_a0(2) / u::micro_g}}};
+  if (r.coarse.history_t_s.size() || r.ok) j["coarse"] = {{"t_s", c.timing.coarse_duration_s}, {"error", abg(r.coarse_abg)},
+                                                          {"separation_arcsec", r.coarse.separation_rad / u::arcsec}};
+  std::ostringstream csv;
+  csv << std::setprecision(10);
+  csv << "phase,t_s,alpha_arcsec,beta_arcsec,gamma_arcsec,"
+         "phi_hat_x_arcsec,phi_hat_y_arcsec,phi_hat_z_arcsec,"
+         "drift_hat_x_deg_per_h,drift_hat_y_deg_per_h,drift_hat_z_deg_per_h,"
+         "bias_hat_x_ug,bias_hat_y_ug,bias_hat_z_ug,"
+         "sigma_alpha_arcsec,sigma_beta_arcsec,sigma_gamma_arcsec,"
+         "sigma_drift_x_deg_per_h,sigma_drift_y_deg_per_h,sigma_drift_z_deg_per_h,"
+         "sigma_bias_x_ug,sigma_bias_y_ug,sigma_bias_z_ug,"
+         "drift_error_x_deg_per_h,drift_error_y_deg_per_h,drift_error_z_deg_per_h,"
+         "bias_error_x_ug,bias_error_y_ug,bias_error_z_ug,nees\n";
+  for (std::size_t i = 0; i < r.coarse_history_abg.size(); ++i) {
+    const Vec3& e = r.coarse_history_abg[i];
+    csv << "coarse," << r.coarse.history_t_s[i];
+    for (int k = 0; k < 3; ++k) csv << "," << e(k) / u::arcsec;
+    for (int k = 0; k < 25; ++k) csv << ",nan";
+    csv << "\n";
+  }
+  for (const auto& ep : r.fine.epochs) {
+    csv << "fine," << ep.t_s;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.abg(k) / u::arcsec;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.x(kPhi + k) / u::arcsec;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.x(kDrift + k) / u::deg_per_h;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.x(kAccBias + k) / u::micro_g;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.abg_sigma(k) / u::arcsec;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.sigma(kDrift + k) / u::deg_per_h;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.sigma(kAccBias + k) / u::micro_g;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.drift_error(k) / u::deg_per_h;
+    for (int k = 0; k < 3; ++k) csv << "," << ep.bias_error(k) / u::micro_g;
+    csv << "," << ep.nees << "\n";
+  }
+  if (!r.fine.epochs.empty()) {
+    const auto& last = r.fine.epochs.back();
+    j["fine"] = {{"t_s", last.t_s}, {"error", abg(last.abg)}, {"filter_sigma", abg(last.abg_sigma)},
+                 {"nees", last.nees},
+                 {"drift_error_deg_per_h", {last.drift_error(0) / u::deg_per_h, last.drift_error(1) / u::deg_per_h, last.drift_error(2) / u::deg_per_h}},
+                 {"bias_error_ug", {last.bias_error(0) / u::micro_g, last.bias_error(1) / u::micro_g, last.bias_error(2) / u::micro_g}}};
+  }
+  write_file_atomic(dir + "/history.csv", csv.str());
+  write_file_atomic(dir + "/run.json", j.dump(1) + "\n");
+  std::printf("%s run %lld: %s\n", c.name.c_str(), a.run_index, r.ok ? "ok" : r.failure.c_str());
+  if (j.contains("coarse"))
+    std::printf("  coarse at %g s: alpha %s\" beta %s\" gamma %s\"\n", c.timing.coarse_duration_s,
+                fmt(r.coarse_abg(0) / u::arcsec).c_str(), fmt(r.coarse_abg(1) / u::arcsec).c_str(),
+                fmt(r.coarse_abg(2) / u::arcsec).c_str());
+  if (!r.fine.epochs.empty()) {
+    const auto& last = r.fine.epochs.back();
+    std::printf("  fine at %g s:   alpha %s\" beta %s\" gamma %s\"\n", last.t_s,
+                fmt(last.abg(0) / u::arcsec).c_str(), fmt(last.abg(1) / u::arcsec).c_str(),
+                fmt(last.abg(2) / u::arcsec).c_str());
+  }
+  std::printf("wrote %s/run.json and %s/history.csv\n", dir.c_str(), dir.c_str());
+  return r.ok ? kExitOk : kExitInternal;
+}
+
+int cmd_check(const std::string& report_file) {
+  const json rep = read_json(report_file);
+  if (!rep.contains("schema") || rep["schema"] != kReportSchema)
+    throw CaseError(report_file + ": /schema: not a " + std::string(kReportSchema) + " report");
+  if (!rep.contains("verdicts") || !rep["verdicts"].is_array())
+    throw CaseError(report_file + ": /verdicts: missing");
+  int failed = 0;
+  std::printf("%s (%s, %d runs, seed %s)\n", report_file.c_str(),
+              rep["case"]["name"].get<std::string>().c_str(), rep["runs"]["requested"].get<int>(),
+              rep["seed"].dump().c_str());
+  for (const auto& v : rep["verdicts"]) {
+    const std::string verdict = v["verdict"];
+    if (verdict == "fail") ++failed;
+    const auto val = [](const json& x) { return x.is_null() ? NAN : x.get<double>(); };
+    std::printf("  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" time-to-bound %s\n",
+                verdict.c_str(), v["id"].get<std::string>().c_str(),
+                v["phase"].get<std::string>().c_str(), v["quantity"].get<std::string>().c_str(),
+                fmt(val(v["three_sigma_arcsec"])).c_str(), fmt(val(v["three_sigma_ci95_arcsec"][0])).c_str(),
+                fmt(val(v["three_sigma_ci95_arcsec"][1])).c_str(), fmt(v["bound_arcsec"].get<double>()).c_str(),
+                v["by_time_s"].get<double>(), fmt(val(v["margin_arcsec"])).c_str(),
+                v["time_to_bound_s"].is_null() ? "never" : (fmt(v["time_to_bound_s"].get<double>()) + " s").c_str());
+  }
+  std::printf("%d claim(s) failed\n", failed);
+  return failed ? kExitVerdictFailed : kExitOk;
+}
+
+int cmd_bench_truth(const std::string& case_file) {
+  Case c = load_case(case_file);
+  const RunDraws d = draw_run(c, c.monte_carlo.seed, 0);
+  std::printf("truth benchmark: %s, one %.0f-s run, %d torque periods\n", c.name.c_str(),
+              c.timing.total_duration_s, c.torque_periods());
+  Trajectory ref;
+  for (auto integ : {TruthIntegrator::kFactored, TruthIntegrator::kDirect}) {
+    c.truth.integrator = integ;
+    const int reps = integ == TruthIntegrator::kFactored ? 20 : 1;
+    Trajectory tr;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < reps; ++i) tr = simulate_truth(c, d);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+    double diff = 0.0;
+    if (integ == TruthIntegrator::kFactored) {
+      ref = tr;
+    } else {
+      for (std::size_t k = 0; k < tr.C_p_n.size(); ++k)
+        diff = std::max(diff, attitude_error_n(tr.C_p_n[k], ref.C_p_n[k]).norm());
+    }
+    std::printf("  %-8s wall %9.3f ms  steps %8ld  rhs %8ld  err-test-fails %5ld  solves %6ld%s\n",
+                integ == TruthIntegrator::kFactored ? "factored" : "direct", wall * 1e3,
+                tr.cvode.steps, tr.cvode.rhs_evals, tr.cvode.error_test_failures, tr.cvode.solves,
+                integ == TruthIntegrator::kDirect ? ("  max |factored - direct| " + fmt(diff, 3) + " rad").c_str() : "");
+  }
+  return kExitOk;
+}
+
+int cmd_bench(const BenchArgs& a) {
+  const Case c = load_case(a.case_file);
+  if (a.runs < 1) throw CaseError("--runs: must be >= 1");
+  std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), a.runs);
+  json out = {{"case", c.name}, {"runs", a.runs}, {"tool_version", kVersion}};
+  json rows = json::array();
+  std::vector<double> ref_beta;
+  bool identical = true;
+  double wall1 = 0.0;
+  for (int threads : {1, 2}) {
+    McOptions opt;
+    opt.runs = a.runs;
+    opt.seed = c.monte_carlo.seed;
+    opt.threads = threads;
+    const McData d = run_monte_carlo(c, opt);
+    std::vector<double> beta;
+    for (const auto& v : d.fine_abg) beta.push_back(v(1));
+    if (ref_beta.empty()) ref_beta = beta; else identical = identical && beta == ref_beta;
+    if (threads == 1) wall1 = d.wall_s;
+    std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n", threads,
+                d.wall_s, d.runs / d.wall_s, wall1 / d.wall_s, d.cvode.steps);
+    rows.push_back({{"threads", threads}, {"wall_s", d.wall_s}, {"runs_per_s", d.runs / d.wall_s},
+                    {"speedup", wall1 / d.wall_s}});
+  }
+  const double rss = peak_rss_mb();
+  std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", rss, identical ? "yes" : "NO");
+  std::printf("  targets: <= 2 s wall for 1000 runs on 2 cores, <= 100 MB peak RSS\n");
+  out["rows"] = rows;
+  out["peak_rss_mb"] = rss;
+  out["identical_across_threads"] = identical;
+  out["hardware_threads"] = std::thread::hardware_concurrency();
+  if (!a.out_file.empty()) write_file_atomic(a.out_file, out.dump(1) + "\n");
+  return identical ? kExitOk : kExitInternal;
+}
+
+int cmd_export_trace(const ExportArgs& a) {
+  const Case c = load_with_overrides(a.case_file, a.seed, -1);
+  if (a.run_index < 0) throw CaseError("--run: must be >= 0");
+  const RunResult r = run_alignment(c, c.monte_carlo.seed, static_cast<std::uint64_t>(a.run_index));
+  if (!r.ok) {
+    std::fprintf(stderr, "platalign: run failed: %s\n", r.failure.c_str());
+    return kExitInternal;
+  }
+  // nlohmann::json writes doubles round-trip exact (shortest representation that
+  // reads back to the same double).
+  write_file_atomic(a.out_file, build_trace(c, r).dump() + "\n");
+  std::printf("wrote %s (%d samples, %zu filter epochs)\n", a.out_file.c_str(), r.truth.periods(),
+              r.fine.epochs.size());
+  return kExitOk;
+}
+
+}  // namespace platalign::cli

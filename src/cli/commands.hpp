@@ -1,0 +1,53 @@
+#pragma once
+/// \file commands.hpp
+/// The subcommands of the `platalign` executable. Exit codes (README "Exit codes"):
+/// 0 ok, 1 a verdict failed (`check`), 2 bad input, 3 internal error.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace platalign::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitVerdictFailed = 1;
+inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitInternal = 3;
+
+struct RunArgs {
+  std::string case_file;
+  int runs = -1;          ///< -1: the case's monte_carlo.runs
+  int threads = 0;        ///< 0: all cores
+  long long seed = -1;    ///< -1: the case's monte_carlo.seed
+  std::string out_dir;    ///< default reports/<case name>
+  bool quiet = false;
+  bool html = true;       ///< also write index.html / report.md
+};
+int cmd_run(const RunArgs& a);
+
+struct RunOneArgs {
+  std::string case_file;
+  long long seed = -1;
+  long long run_index = 0;
+  std::string out_dir;
+};
+int cmd_run_one(const RunOneArgs& a);
+
+int cmd_check(const std::string& report_file);
+
+struct BenchArgs {
+  std::string case_file;
+  int runs = 1000;
+  std::string out_file;  ///< optional JSON with the measured figures
+};
+int cmd_bench_truth(const std::string& case_file);
+int cmd_bench(const BenchArgs& a);
+
+struct ExportArgs {
+  std::string case_file;
+  long long seed = -1;
+  long long run_index = 0;
+  std::string out_file;
+};
+int cmd_export_trace(const ExportArgs& a);
+
+}  // namespace platalign::cli

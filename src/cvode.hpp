@@ -1,0 +1,76 @@
+#pragma once
+/// \file cvode.hpp
+/// RAII wrapper of SUNDIALS CVODE (6.4) for small non-stiff systems: Adams-Moulton with
+/// fixed-point iteration. Every return code is checked and turned into CvodeError
+/// carrying CVODE's flag name and its own message.
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <sundials/sundials_context.hpp>
+
+namespace platalign {
+
+class CvodeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Integrator statistics, summed over every solve a truth run makes.
+struct CvodeStats {
+  long steps = 0;
+  long rhs_evals = 0;
+  long error_test_failures = 0;
+  long nonlinear_conv_failures = 0;
+  long solves = 0;  ///< number of (re)initialisations
+  CvodeStats& operator+=(const CvodeStats& o);
+};
+
+/// Right-hand side y' = f(t, y) on plain arrays of the system size.
+class OdeSystem {
+ public:
+  virtual ~OdeSystem() = default;
+  virtual void rhs(double t, const double* y, double* ydot) = 0;
+};
+
+class Cvode {
+ public:
+  Cvode(OdeSystem& system, int n, double rtol, double atol, long max_steps);
+  ~Cvode();
+  Cvode(const Cvode&) = delete;
+  Cvode& operator=(const Cvode&) = delete;
+
+  /// Start (or restart after a discontinuity) at t0 with state y0.
+  void reset(double t0, const double* y0);
+  /// Set a time the integrator must not step past.
+  void set_stop_time(double t_stop);
+  /// One internal step towards t_stop (CV_ONE_STEP); returns the new internal time.
+  double step(double t_toward);
+  /// Integrate (interpolating) to t_out and write y(t_out); returns t reached.
+  double advance(double t_out, double* y_out);
+  /// Dense output y(t) for t in the last step (CVodeGetDky, order of the method).
+  void dense(double t, double* y_out);
+  /// Statistics of the current solve (since the last reset).
+  CvodeStats stats() const;
+
+ private:
+  void check(int flag, const char* call) const;
+  static int rhs_trampoline(double t, void* y, void* ydot, void* user);
+  static void error_handler(int code, const char* module, const char* function, char* msg,
+                            void* user);
+
+  OdeSystem& system_;
+  int n_;
+  sundials::Context context_;
+  void* y_ = nullptr;      // N_Vector
+  void* tmp_ = nullptr;    // N_Vector for dense output
+  void* nls_ = nullptr;    // SUNNonlinearSolver
+  void* mem_ = nullptr;    // CVODE memory
+  mutable std::string last_message_;
+  long solves_ = 0;
+  CvodeStats accumulated_;  // statistics of the solves before the last reset
+  CvodeStats current() const;
+};
+
+}  // namespace platalign

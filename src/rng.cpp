@@ -1,0 +1,73 @@
+#include "rng.hpp"
+
+#include <cmath>
+
+namespace platalign {
+
+std::uint64_t splitmix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+namespace {
+std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+}  // namespace
+
+Rng::Rng(std::uint64_t seed) {
+  std::uint64_t sm = seed;
+  for (auto& w : s_) w = splitmix64(sm);
+}
+
+Rng::Rng(std::uint64_t seed, std::uint64_t run_index, NoiseSource source) {
+  // Mix the triple through SplitMix64 so neighbouring indices give unrelated states.
+  std::uint64_t sm = seed;
+  std::uint64_t h = splitmix64(sm);
+  sm = h ^ (run_index * 0xD1B54A32D192ED03ULL);
+  h = splitmix64(sm);
+  sm = h ^ (static_cast<std::uint64_t>(source) * 0x8CB92BA72F3D8DD7ULL);
+  h = splitmix64(sm);
+  sm = h;
+  for (auto& w : s_) w = splitmix64(sm);
+}
+
+std::uint64_t Rng::next_u64() {
+  // xoshiro256** 1.0
+  const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
+  const std::uint64_t t = s_[1] << 17;
+  s_[2] ^= s_[0];
+  s_[3] ^= s_[1];
+  s_[1] ^= s_[2];
+  s_[0] ^= s_[3];
+  s_[2] ^= t;
+  s_[3] = rotl(s_[3], 45);
+  return result;
+}
+
+double Rng::uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
+
+double Rng::normal() {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  double u, v, s;
+  do {
+    u = 2.0 * uniform() - 1.0;
+    v = 2.0 * uniform() - 1.0;
+    s = u * u + v * v;
+  } while (s >= 1.0 || s == 0.0);
+  const double m = std::sqrt(-2.0 * std::log(s) / s);
+  spare_ = v * m;
+  has_spare_ = true;
+  return u * m;
+}
+
+Eigen::Vector3d Rng::normal3(const Eigen::Vector3d& mean, const Eigen::Vector3d& sigma) {
+  Eigen::Vector3d x;
+  for (int i = 0; i < 3; ++i) x(i) = mean(i) + sigma(i) * normal();
+  return x;
+}
+
+}  // namespace platalign

@@ -1,0 +1,52 @@
+#pragma once
+/// \file rng.hpp
+/// Reproducible randomness (one documented scheme, README "Randomness").
+///
+/// Engine: xoshiro256** (Blackman & Vigna 2018), seeded by SplitMix64.
+/// Stream of a run: state = SplitMix64 expansion of
+///   mix(case seed, run index, noise source)
+/// so each (seed, run, source) triple has its own independent stream, whatever thread
+/// or order the run is computed in. Normals: Marsaglia polar method on 53-bit uniforms
+/// (own code; std::normal_distribution differs between standard libraries).
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Dense>
+
+namespace platalign {
+
+/// The noise sources of one run; each gets its own stream.
+enum class NoiseSource : std::uint64_t {
+  kInitialAttitude = 1,  ///< level/azimuth dispersion
+  kSensorErrors = 2,     ///< per-run draws of bias, scale, misalignment ...
+  kGyroNoise = 3,        ///< white rate noise held per torque period
+  kAccelNoise = 4,       ///< accelerometer noise per sample
+};
+
+/// SplitMix64 step (Steele, Lea, Flood 2014); also the seed mixer.
+std::uint64_t splitmix64(std::uint64_t& state);
+
+class Rng {
+ public:
+  /// Stream for (seed, run index, source).
+  Rng(std::uint64_t seed, std::uint64_t run_index, NoiseSource source);
+  /// Raw engine seeded directly (state from SplitMix64 of `seed`).
+  explicit Rng(std::uint64_t seed);
+
+  std::uint64_t next_u64();
+  /// Uniform in [0, 1) with 53 random bits.
+  double uniform();
+  /// Uniform in [lo, hi).
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  /// Standard normal.
+  double normal();
+  /// Componentwise mean + sigma .* N(0, 1).
+  Eigen::Vector3d normal3(const Eigen::Vector3d& mean, const Eigen::Vector3d& sigma);
+
+ private:
+  std::array<std::uint64_t, 4> s_{};
+  bool has_spare_ = false;
+  double spare_ = 0.0;
+};
+
+}  // namespace platalign

@@ -1,0 +1,73 @@
+#include "stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <boost/math/distributions/chi_squared.hpp>
+
+namespace platalign {
+
+double percentile_sorted(const std::vector<double>& s, double p) {
+  if (s.empty()) return std::nan("");
+  const double h = (static_cast<double>(s.size()) - 1.0) * p;
+  const std::size_t lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, s.size() - 1);
+  return s[lo] + (h - static_cast<double>(lo)) * (s[hi] - s[lo]);
+}
+
+void sigma_ci95(int n, double* lo, double* hi) {
+  if (n < 2) {
+    *lo = std::nan("");
+    *hi = std::nan("");
+    return;
+  }
+  // (n-1) s^2 / sigma^2 ~ chi2(n-1)  =>  sigma in [s sqrt((n-1)/q_hi), s sqrt((n-1)/q_lo)].
+  const boost::math::chi_squared chi(n - 1);
+  const double q_lo = boost::math::quantile(chi, 0.025);
+  const double q_hi = boost::math::quantile(chi, 0.975);
+  *lo = std::sqrt((n - 1) / q_hi);
+  *hi = std::sqrt((n - 1) / q_lo);
+}
+
+void chi2_mean_band95(int dof, int n, double* lo, double* hi) {
+  // Sum of n independent chi2(dof) is chi2(n dof).
+  const boost::math::chi_squared chi(static_cast<double>(dof) * n);
+  *lo = boost::math::quantile(chi, 0.025) / n;
+  *hi = boost::math::quantile(chi, 0.975) / n;
+}
+
+Summary summarize(const std::vector<double>& x) {
+  Summary s;
+  std::vector<double> v;
+  v.reserve(x.size());
+  for (double e : x)
+    if (!std::isnan(e)) v.push_back(e);
+  s.n = static_cast<int>(v.size());
+  if (v.empty()) {
+    s.mean = s.std = s.three_sigma = s.max_abs = s.p50_abs = s.p95_abs = s.p99_abs = std::nan("");
+    s.three_sigma_ci_lo = s.three_sigma_ci_hi = std::nan("");
+    return s;
+  }
+  // Two-pass mean and variance, summed in index order.
+  double sum = 0.0;
+  for (double e : v) sum += e;
+  s.mean = sum / s.n;
+  double ss = 0.0;
+  for (double e : v) ss += (e - s.mean) * (e - s.mean);
+  s.std = s.n > 1 ? std::sqrt(ss / (s.n - 1)) : 0.0;
+  s.three_sigma = 3.0 * s.std;
+  double lo, hi;
+  sigma_ci95(s.n, &lo, &hi);
+  s.three_sigma_ci_lo = s.three_sigma * lo;
+  s.three_sigma_ci_hi = s.three_sigma * hi;
+  std::vector<double> a(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) a[i] = std::abs(v[i]);
+  std::sort(a.begin(), a.end());
+  s.max_abs = a.back();
+  s.p50_abs = percentile_sorted(a, 0.50);
+  s.p95_abs = percentile_sorted(a, 0.95);
+  s.p99_abs = percentile_sorted(a, 0.99);
+  return s;
+}
+
+}  // namespace platalign

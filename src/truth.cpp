@@ -1,0 +1,257 @@
+#include "truth.hpp"
+
+#include <cmath>
+
+namespace platalign {
+
+const double kGauss5Nodes[5] = {0.5 - 0.45308992296933199640, 0.5 - 0.26923465505284154552, 0.5,
+                                0.5 + 0.26923465505284154552, 0.5 + 0.45308992296933199640};
+const double kGauss5Weights[5] = {0.11846344252809454376, 0.23931433524968323402,
+                                  0.28444444444444444444, 0.23931433524968323402,
+                                  0.11846344252809454376};
+
+Mat3 initial_attitude(double roll_rad, double pitch_rad, double azimuth_rad) {
+  // n axes: 0 = N, 1 = U, 2 = E.
+  return axis_rotation(1, azimuth_rad) * axis_rotation(2, pitch_rad) * axis_rotation(0, roll_rad);
+}
+
+RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index) {
+  RunDraws d;
+  {
+    Rng rng(seed, run_index, NoiseSource::kInitialAttitude);
+    const auto& ia = c.initial_attitude;
+    const double roll = ia.roll_center_rad + rng.uniform(-1.0, 1.0) * ia.level_half_range_rad;
+    const double pitch = ia.pitch_center_rad + rng.uniform(-1.0, 1.0) * ia.level_half_range_rad;
+    const double azimuth = ia.azimuth_center_rad + rng.uniform(-1.0, 1.0) * ia.azimuth_half_range_rad;
+    d.C_p_n0 = initial_attitude(roll, pitch, azimuth);
+  }
+  {
+    Rng rng(seed, run_index, NoiseSource::kSensorErrors);
+    d.errors = draw_sensor_errors(c, rng);
+  }
+  const int K = c.torque_periods();
+  d.gyro_noise_rad_per_s.resize(K);
+  d.accel_noise_mps2.resize(K);
+  {
+    Rng rng(seed, run_index, NoiseSource::kGyroNoise);
+    const double s = d.errors.sigma_g_rad_per_s;
+    for (auto& v : d.gyro_noise_rad_per_s)
+      for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
+  }
+  {
+    Rng rng(seed, run_index, NoiseSource::kAccelNoise);
+    const double s = d.errors.sigma_a_mps2;
+    for (auto& v : d.accel_noise_mps2)
+      for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
+  }
+  return d;
+}
+
+namespace {
+
+/// Shared pieces of both integrators.
+struct TruthContext {
+  const Case& c;
+  const RunDraws& d;
+  double T;
+  double g;
+  Mat3 C_n_i0;           // C_n_i(0)
+  Vec3 f_n;              // [0, g, 0]
+  std::vector<Vec3> u;   // [k-1]: constant part of the rate over period k
+  std::vector<Vec3> w_cmd;  // [k-1]: command over period k
+  Mat3 Cen;
+
+  TruthContext(const Case& cs, const RunDraws& ds)
+      : c(cs), d(ds), T(cs.timing.torque_period_s), g(cs.gravity.magnitude(cs.site)) {
+    Cen = C_e_n(c.site);
+    C_n_i0 = Cen.transpose();
+    f_n = f_static_n(g);
+    const int K = c.torque_periods();
+    u.resize(K);
+    const Mat3 torquer = d.errors.torquer_matrix();
+    w_cmd.resize(K);
+    for (int k = 1; k <= K; ++k) {
+      w_cmd[k - 1] = c.commands[k - 1];
+      u[k - 1] = torquer * w_cmd[k - 1] + d.errors.k_g0 + d.gyro_noise_rad_per_s[k - 1];
+    }
+  }
+  /// Specific force in i at t: C_n_i(t) f_n (Eq 4; the cone of Fig 1).
+  Vec3 f_i(double t) const { return (Cen * C_i_e(t)).transpose() * f_n; }
+  /// Period k containing t (1..K), with t in ((k-1)T, kT].
+  int period_of(double t) const {
+    int k = static_cast<int>(std::ceil(t / T - 1e-12));
+    const int K = static_cast<int>(u.size());
+    return std::min(std::max(k, 1), K);
+  }
+};
+
+/// Sample-time bookkeeping common to both integrators.
+class Sampler {
+ public:
+  Sampler(const TruthContext& tc, Trajectory& out) : tc_(tc), out_(out) {}
+  /// Times at which C_p_i is needed for sample k (period_mean: Gauss nodes; always t_k last).
+  const std::vector<double>& times_for(int k) {
+    ts_.clear();
+    const double t0 = (k - 1) * tc_.T;
+    if (tc_.c.accelerometer.sample == SampleKind::kPeriodMean)
+      for (double x : kGauss5Nodes) ts_.push_back(t0 + x * tc_.T);
+    ts_.push_back(k * tc_.T);
+    return ts_;
+  }
+  /// Record sample k from C_p_i at times_for(k).
+  void record(int k, const std::vector<Mat3>& C_p_i_at) {
+    const auto& e = tc_.d.errors;
+    const auto& ts = ts_;  // set by times_for(k)
+    (void)k;
+    Vec3 f_true = Vec3::Zero(), f_meas = Vec3::Zero();
+    if (tc_.c.accelerometer.sample == SampleKind::kPeriodMean) {
+      f_true.setZero();
+      f_meas.setZero();
+      for (int j = 0; j < 5; ++j) {
+        const Vec3 f_p = C_p_i_at[j].transpose() * tc_.f_i(ts[j]);
+        f_true += kGauss5Weights[j] * f_p;
+        f_meas += kGauss5Weights[j] * accelerometer_output(e, f_p);
+      }
+    }
+    out_.C_p_n[k] = tc_.Cen * C_i_e(ts.back()) * C_p_i_at.back();
+    if (tc_.c.accelerometer.sample == SampleKind::kInstantaneous) {
+      // f_p = C_n_p f_n = g * (row U of C_p_n)^T
+      f_true = tc_.g * out_.C_p_n[k].row(1).transpose();
+      f_meas = accelerometer_output(e, f_true);
+    }
+    f_meas += tc_.d.accel_noise_mps2[k - 1];
+    out_.f_true_p[k - 1] = f_true;
+    out_.f_meas_p[k - 1] = f_meas;
+  }
+
+ private:
+  const TruthContext& tc_;
+  Trajectory& out_;
+  std::vector<double> ts_;
+};
+
+/// Factored form: drho/dt = Jr^-1(rho) U(t) eps_f(f_p(t)).
+class FactoredSystem : public OdeSystem {
+ public:
+  FactoredSystem(const TruthContext& tc, const std::vector<Quat>& U_at_boundary, const Mat3& D0)
+      : tc_(tc), Ub_(U_at_boundary), D0_(D0) {}
+  Mat3 U(double t) const {
+    const int k = tc_.period_of(t);
+    const double tau = t - (k - 1) * tc_.T;
+    if (tau == tc_.T) return Ub_[k].toRotationMatrix();  // a sample boundary
+    return (Ub_[k - 1] * quat_from_rotvec(tc_.u[k - 1] * tau)).normalized().toRotationMatrix();
+  }
+  Mat3 C_p_i(double t, const Vec3& rho) const { return D0_ * exp_so3(rho) * U(t); }
+  void rhs(double t, const double* y, double* ydot) override {
+    const Vec3 rho(y[0], y[1], y[2]);
+    const Mat3 Ut = U(t);
+    const Mat3 C = D0_ * exp_so3(rho) * Ut;
+    const Vec3 f_p = C.transpose() * tc_.f_i(t);
+    const Vec3 r = rotvec_rate(rho, Ut * drift_f_dependent(tc_.d.errors, f_p));
+    ydot[0] = r.x();
+    ydot[1] = r.y();
+    ydot[2] = r.z();
+  }
+
+ private:
+  const TruthContext& tc_;
+  const std::vector<Quat>& Ub_;
+  Mat3 D0_;
+};
+
+/// Direct form over one period: drho/dt = Jr^-1(rho) (u_k + eps_f(f_p(t))),
+/// C_p_i(t) = C_p_i(t_{k-1}) exp(rho).
+class DirectSystem : public OdeSystem {
+ public:
+  explicit DirectSystem(const TruthContext& tc) : tc_(tc) {}
+  void start_period(int k, const Mat3& C_start) {
+    k_ = k;
+    C_start_ = C_start;
+  }
+  Mat3 C_p_i(const Vec3& rho) const { return C_start_ * exp_so3(rho); }
+  void rhs(double t, const double* y, double* ydot) override {
+    const Vec3 rho(y[0], y[1], y[2]);
+    const Mat3 C = C_p_i(rho);
+    const Vec3 f_p = C.transpose() * tc_.f_i(t);
+    const Vec3 w = tc_.u[k_ - 1] + drift_f_dependent(tc_.d.errors, f_p);
+    const Vec3 r = rotvec_rate(rho, w);
+    ydot[0] = r.x();
+    ydot[1] = r.y();
+    ydot[2] = r.z();
+  }
+
+ private:
+  const TruthContext& tc_;
+  int k_ = 1;
+  Mat3 C_start_ = Mat3::Identity();
+};
+
+}  // namespace
+
+Trajectory simulate_truth(const Case& c, const RunDraws& d) {
+  const TruthContext tc(c, d);
+  const int K = c.torque_periods();
+  Trajectory out;
+  out.torque_period_s = tc.T;
+  out.g_mps2 = tc.g;
+  out.C_p_n.resize(K + 1);
+  out.w_cmd_p.resize(K);
+  out.f_true_p.resize(K);
+  out.f_meas_p.resize(K);
+  out.w_cmd_p = tc.w_cmd;
+  out.C_p_n[0] = d.C_p_n0;
+  const Mat3 C_p_i0 = tc.C_n_i0 * d.C_p_n0;  // Eq 1 at t0, C_i_n(0) = C_e_n
+  Sampler sampler(tc, out);
+  const double T_end = K * tc.T;
+  std::vector<Mat3> C_at;
+
+  if (c.truth.integrator == TruthIntegrator::kFactored) {
+    std::vector<Quat> Ub(K + 1);
+    Ub[0] = Quat::Identity();
+    for (int k = 1; k <= K; ++k)
+      Ub[k] = (Ub[k - 1] * quat_from_rotvec(tc.u[k - 1] * tc.T)).normalized();
+    FactoredSystem sys(tc, Ub, C_p_i0);
+    Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
+    const double y0[3] = {0.0, 0.0, 0.0};
+    cv.reset(0.0, y0);
+    cv.set_stop_time(T_end);
+    double t_n = 0.0;
+    double rho[3];
+    for (int k = 1; k <= K; ++k) {
+      const auto ts = sampler.times_for(k);
+      C_at.clear();
+      for (double tau : ts) {
+        while (t_n < tau) t_n = cv.step(T_end);
+        cv.dense(tau, rho);
+        C_at.push_back(sys.C_p_i(tau, Vec3(rho[0], rho[1], rho[2])));
+      }
+      sampler.record(k, C_at);
+    }
+    out.cvode = cv.stats();
+  } else {
+    DirectSystem sys(tc);
+    Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
+    Quat q = Quat(C_p_i0).normalized();
+    const double y0[3] = {0.0, 0.0, 0.0};
+    double rho[3];
+    for (int k = 1; k <= K; ++k) {
+      const Mat3 C_start = q.toRotationMatrix();
+      sys.start_period(k, C_start);
+      cv.reset((k - 1) * tc.T, y0);
+      cv.set_stop_time(k * tc.T);
+      const auto ts = sampler.times_for(k);
+      C_at.clear();
+      for (double tau : ts) {
+        cv.advance(tau, rho);
+        C_at.push_back(sys.C_p_i(Vec3(rho[0], rho[1], rho[2])));
+      }
+      q = (q * quat_from_rotvec(Vec3(rho[0], rho[1], rho[2]))).normalized();
+      C_at.back() = q.toRotationMatrix();
+      sampler.record(k, C_at);
+    }
+    out.cvode = cv.stats();
+  }
+  return out;
+}
+
+}  // namespace platalign

@@ -1,0 +1,63 @@
+#pragma once
+/// \file truth.hpp
+/// The truth model: a gimbaled platform torqued by commanded rates, drifting with its
+/// gyro errors, on the rotating earth (NOTES.md "Physics of the platform").
+///
+///   w_ip_p(t) = (C_sg_p + dK_G) w_cmd,k + k_g0 + n_g,k + eps_f(f_p(t))      (Eq 16, 17)
+///   dC_p_i/dt = C_p_i [w_ip_p x],   C_p_n(t) = C_i_n(t) C_p_i(t)            (Eq 1, 4)
+///
+/// Two integrators, selected by `truth.integrator` and cross-checked by the tests:
+///  * factored (default): C_p_i(t) = D(t) U(t). U is the exact product of rotation
+///    exponentials of the part of the rate that is constant over each torque period
+///    (command through the torquer, drift bias, held gyro noise). D = D0 exp([rho x])
+///    carries the rest, the specific-force-dependent drift eps_f, with
+///    drho/dt = Jr^-1(rho) U(t) eps_f(t), integrated by CVODE in one solve over the
+///    whole run: its right-hand side is continuous across torque periods, so no restart
+///    is needed, and every sample time is read from CVODE's dense output.
+///  * direct: CVODE integrates the complete rate period by period (restarted at every
+///    discontinuity of the command), as a rotation vector relative to the period start.
+/// Both keep C_p_i orthonormal by construction (products of exact rotations).
+#include <cstdint>
+#include <vector>
+
+#include "case.hpp"
+#include "cvode.hpp"
+#include "sensors.hpp"
+
+namespace platalign {
+
+/// Everything random in one run, drawn from the run's streams (rng.hpp).
+struct RunDraws {
+  Mat3 C_p_n0 = Mat3::Identity();  ///< true initial attitude
+  SensorErrors errors;
+  std::vector<Vec3> gyro_noise_rad_per_s;  ///< [k-1]: held over torque period k
+  std::vector<Vec3> accel_noise_mps2;      ///< [k-1]: added to sample k
+};
+
+/// C_p_n(0) = R_U(azimuth) R_E(pitch) R_N(roll) (docs/algorithm.md §2).
+Mat3 initial_attitude(double roll_rad, double pitch_rad, double azimuth_rad);
+
+/// Draw a run's randomness for (case seed, run index).
+RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index);
+
+/// Truth trajectory sampled at the torque-period boundaries t_k = k T.
+struct Trajectory {
+  double torque_period_s = 0.0;
+  double g_mps2 = 0.0;                 ///< gravity magnitude at the site
+  std::vector<Mat3> C_p_n;             ///< [k], k = 0..K: true attitude at t_k
+  std::vector<Vec3> w_cmd_p;           ///< [k-1]: command over period k, rad/s
+  std::vector<Vec3> f_true_p;          ///< [k-1]: true specific force of sample k (no errors)
+  std::vector<Vec3> f_meas_p;          ///< [k-1]: accelerometer output of sample k (Eq 8)
+  CvodeStats cvode;
+  int periods() const { return static_cast<int>(w_cmd_p.size()); }
+  double t(int k) const { return k * torque_period_s; }
+};
+
+/// Integrate the truth for the case's whole run (coarse + fine).
+Trajectory simulate_truth(const Case& c, const RunDraws& draws);
+
+/// Gauss-Legendre nodes/weights on [0, 1], 5 points (exact to degree 9).
+extern const double kGauss5Nodes[5];
+extern const double kGauss5Weights[5];
+
+}  // namespace platalign

@@ -1,0 +1,72 @@
+#include "verdict.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace platalign {
+
+const char* to_string(Verdict v) {
+  switch (v) {
+    case Verdict::kPass: return "pass";
+    case Verdict::kFail: return "fail";
+    case Verdict::kIndeterminate: return "indeterminate";
+  }
+  return "?";
+}
+
+Verdict classify(double bound, double ci_lo, double ci_hi) {
+  if (!(ci_lo <= ci_hi)) return Verdict::kIndeterminate;  // NaN: nothing to judge on
+  if (ci_hi < bound) return Verdict::kPass;
+  if (ci_lo > bound) return Verdict::kFail;
+  return Verdict::kIndeterminate;
+}
+
+std::optional<double> time_to_bound(const Envelope& env, double bound, double until_s) {
+  std::optional<double> first;
+  for (std::size_t j = 0; j < env.t_s.size() && env.t_s[j] <= until_s + 1e-9; ++j) {
+    const double s = env.stats[j].three_sigma;
+    if (std::isfinite(s) && s < bound) {
+      if (!first) first = env.t_s[j];
+    } else {
+      first.reset();
+    }
+  }
+  return first;
+}
+
+ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Envelope& beta,
+                           const Envelope& gamma) {
+  ClaimResult r;
+  r.claim = claim;
+  const Envelope& ref = beta;
+  int j = -1;
+  for (std::size_t i = 0; i < ref.t_s.size(); ++i)
+    if (ref.t_s[i] <= claim.by_time_s + 1e-9) j = static_cast<int>(i);
+  if (j < 0) throw std::runtime_error("claim " + claim.id + ": no epoch at or before by_time_s");
+  r.evaluated_at_s = ref.t_s[j];
+  const Summary* s = nullptr;
+  if (claim.quantity == "azimuth") {
+    s = &beta.stats[j];
+    r.component = "beta";
+  } else {
+    const bool a_wins = !(gamma.stats[j].three_sigma > alpha.stats[j].three_sigma);
+    s = a_wins ? &alpha.stats[j] : &gamma.stats[j];
+    r.component = a_wins ? "alpha" : "gamma";
+  }
+  r.three_sigma_rad = s->three_sigma;
+  r.ci_lo_rad = s->three_sigma_ci_lo;
+  r.ci_hi_rad = s->three_sigma_ci_hi;
+  r.margin_rad = claim.bound_rad - s->three_sigma;
+  r.verdict = classify(claim.bound_rad, r.ci_lo_rad, r.ci_hi_rad);
+  if (claim.quantity == "azimuth") {
+    r.time_to_bound_s = time_to_bound(beta, claim.bound_rad, claim.by_time_s);
+  } else {
+    // Level: both alpha and gamma must stay below the bound.
+    const auto ta = time_to_bound(alpha, claim.bound_rad, claim.by_time_s);
+    const auto tg = time_to_bound(gamma, claim.bound_rad, claim.by_time_s);
+    if (ta && tg) r.time_to_bound_s = std::max(*ta, *tg);
+  }
+  return r;
+}
+
+}  // namespace platalign
