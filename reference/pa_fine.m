@@ -1,0 +1,221 @@
+function out = pa_fine(samples, site, timing, fs, sample_mode, C_c_i0, truth, opts)
+% PA_FINE  Fine alignment: closed-loop error-state EKF, paper §3 Eq 16-21
+%   (spec docs/algorithm.md §6).
+%
+%   out = pa_fine(samples, site, timing, fs, sample_mode, C_c_i0, truth, opts)
+%
+%   samples : struct t_s [K], w_cmd_rad_per_s [Kx3], f_p_mps2 [Kx3] (sample k at t_k = k T)
+%   site    : struct latitude_rad, longitude_rad, omega_ie_rad_per_s, g_mps2
+%   timing  : struct torque_period_s, filter_period_s, coarse_duration_s, total_duration_s
+%   fs      : struct P0 [9x9] (attitude block already in c axes), sigma_g_rad_per_s,
+%             q_drift, q_acc_bias (random-walk PSDs, scalar or 3-vector), R [3x3],
+%             feedback_drift (logical)
+%   sample_mode : 'instantaneous' | 'period_mean'
+%   C_c_i0  : computed frame at the start of the fine phase (coarse result C_c_i(T_c))
+%   truth   : [] or struct fine_C_p_n [3x3xE], D_F_rad_per_s [3], K_a0_mps2 [3]
+%   opts    : feedback_sign (+1 spec; -1 = deliberately wrong, for the negative test)
+%             phi_rate ('cmd+fb' default: w in Phi/Gamma is the rate the computed frame is
+%                       propagated with, w_cmd + d_fb; 'cmd': w_cmd only, literal Eq 18)
+%             alt_numerics (expm / inv: only to measure round-off-level agreement)
+%
+%   State X = [phi; D_F; K_a0], C_p_i = C_c_i exp([phi x]).
+%   Per torque period k: C_c_i <- C_c_i exp([(w_cmd,k + d_fb) x] T); Phi_k, Gamma_k from
+%   pa_phi_gamma; Qd_k = blkdiag(sigma_g^2 Gamma Gamma', q_D T I, q_K T I); composed
+%   Phi <- Phi_k Phi, Qd <- Phi_k Qd Phi_k' + Qd_k.  Per filter epoch: P <- Phi P Phi' + Qd,
+%   x <- Phi x; Z = f~ - g_c, g_c = C_n_c f_n, H = [[g_c x], 0, I] (Eq 19, consistent sign);
+%   Joseph update (pa_kf_update); closed loop (Eq 21, p-side form): C_c_i <- C_c_i exp([phi x]),
+%   phi <- 0; with feedback_drift d_fb <- d_fb + D_F^, D_F^ <- 0.
+%
+%   out.t [E], out.C_c_n [3x3xE] (after the feedback at the epoch), out.x [Ex9] (phi^ before
+%   reset, total D_F^ = d_fb + D_F^, K_a0^), out.sigma [Ex9] (sqrt diag P after update),
+%   out.abg [Ex3] (alpha beta gamma of C_c_n vs truth, NaN without truth),
+%   out.sigma_abg [Ex3] (sqrt diag C_c_n P_phiphi C_n_c), out.state_err [Ex6]
+%   (D_F,true - D_F^ total, K_a0,true - K_a0^), out.P, out.C_c_i (final).
+  if nargin < 7, truth = []; end
+  if nargin < 8, opts = struct(); end
+  fb_sign  = getopt(opts, 'feedback_sign', 1);
+  phi_rate = getopt(opts, 'phi_rate', 'cmd+fb');
+  alt      = getopt(opts, 'alt_numerics', false);
+  kfopts   = struct('alt_numerics', alt);
+
+  T  = timing.torque_period_s;
+  Tf = timing.filter_period_s;
+  Tc = timing.coarse_duration_s;
+  nper = round(Tf / T);
+  k0 = round(Tc / T);
+  E  = round((timing.total_duration_s - Tc) / Tf);
+  assert(abs(nper*T - Tf) < 1e-9 && abs(k0*T - Tc) < 1e-9, ...
+         'pa_fine: filter period and coarse duration must be multiples of T');
+  t = samples.t_s(:);
+  assert(numel(t) >= k0 + E*nper && ...
+         all(abs(t(k0+1:k0+E*nper) - (k0+1:k0+E*nper)'*T) < 1e-9), ...
+         'pa_fine: sample times must be t_k = k T');
+  w_cmd = samples.w_cmd_rad_per_s;
+  f_p   = samples.f_p_mps2;
+  f_n   = [0; site.g_mps2; 0];
+  mid   = strcmp(sample_mode, 'period_mean');
+  q_D = fs.q_drift(:) .* ones(3, 1);
+  q_K = fs.q_acc_bias(:) .* ones(3, 1);
+  sg2 = fs.sigma_g_rad_per_s^2;
+  R = fs.R;
+  if mid
+    % 5-point Gauss-Legendre on [-1, 1]
+    gl_x = [-sqrt(5 + 2*sqrt(10/7)), -sqrt(5 - 2*sqrt(10/7)), 0, ...
+             sqrt(5 - 2*sqrt(10/7)),  sqrt(5 + 2*sqrt(10/7))] / 3;
+    gl_w = [(322 - 13*sqrt(70)), (322 + 13*sqrt(70)), 512, ...
+            (322 + 13*sqrt(70)), (322 - 13*sqrt(70))] / 900;
+  end
+
+  C_c_i = C_c_i0;
+  P = fs.P0;
+  x = zeros(9, 1);
+  d_fb = zeros(3, 1);
+  out.t = zeros(E, 1);
+  out.C_c_n = zeros(3, 3, E);
+  out.x = zeros(E, 9);
+  out.sigma = zeros(E, 9);
+  out.abg = nan(E, 3);
+  out.sigma_abg = zeros(E, 3);
+  out.state_err = nan(E, 6);
+  for j = 1:E
+    % ---- propagate over the nper torque periods of this filter period ----
+    Phi = eye(9); Qd = zeros(9);
+    for k = k0 + (j-1)*nper + (1:nper)
+      w_c = w_cmd(k,:)' + d_fb;
+      C_c_i = C_c_i * rexp(w_c * T, alt);
+      if strcmp(phi_rate, 'cmd'), w_phi = w_cmd(k,:)'; else, w_phi = w_c; end
+      if alt
+        F = zeros(9); F(1:3,1:3) = -pa_skew(w_phi); F(1:3,4:6) = eye(3);
+        Phi_k = expm(F * T); G = Phi_k(1:3, 4:6);
+      else
+        [Phi_k, G] = pa_phi_gamma(w_phi, T);
+      end
+      Qd_k = zeros(9);
+      Qd_k(1:3,1:3) = sg2 * (G * G');
+      Qd_k(4:6,4:6) = diag(q_D * T);
+      Qd_k(7:9,7:9) = diag(q_K * T);
+      Phi = Phi_k * Phi;
+      Qd = Phi_k * Qd * Phi_k' + Qd_k;
+    end
+    P = Phi * P * Phi' + Qd;
+    x = Phi * x;
+    tk = k * T;
+
+    % ---- measurement (Eq 19, consistent form) ----
+    if mid
+      % mean of g_c(t) = C_c_i(t)' C_n_i(t) f_n over (t_{k-1}, t_k], computer's model
+      % C_c_i(t) = C_c_i(t_k) exp(-[w_c x] (t_k - t))
+      g_c = zeros(3, 1);
+      for q = 1:5
+        s = T/2 * (1 - gl_x(q));                 % t_k - t
+        C_t = C_c_i * rexp(-w_c * s, alt);
+        g_c = g_c + gl_w(q)/2 * (C_t' * (pa_C_i_n(tk - s, site)' * f_n));
+      end
+    else
+      g_c = C_c_i' * (pa_C_i_n(tk, site)' * f_n);
+    end
+    Z = f_p(k,:)' - g_c;
+    H = [pa_skew(g_c), zeros(3), eye(3)];
+    [x, P] = pa_kf_update(x, P, Z, H, R, kfopts);
+
+    % ---- record, then closed-loop feedback (Eq 21, consistent p-side form) ----
+    out.t(j) = tk;
+    out.x(j,:) = [x(1:3); x(4:6) + d_fb; x(7:9)]';
+    out.sigma(j,:) = sqrt(diag(P))';
+    C_c_i = C_c_i * rexp(fb_sign * x(1:3), alt);
+    x(1:3) = 0;
+    if fs.feedback_drift
+      d_fb = d_fb + x(4:6);
+      x(4:6) = 0;
+    end
+    C_c_n = pa_C_i_n(tk, site) * C_c_i;
+    out.C_c_n(:,:,j) = C_c_n;
+    out.sigma_abg(j,:) = sqrt(diag(C_c_n * P(1:3,1:3) * C_c_n'))';
+    if ~isempty(truth)
+      out.abg(j,:) = pa_abg(C_c_n, truth.fine_C_p_n(:,:,j));
+      out.state_err(j,:) = [truth.D_F_rad_per_s(:) - out.x(j,4:6)'; ...
+                            truth.K_a0_mps2(:) - out.x(j,7:9)']';
+    end
+  end
+  out.P = P;
+  out.C_c_i = C_c_i;
+  out.d_fb = d_fb;
+end
+
+function v = getopt(s, name, default)
+  if isfield(s, name), v = s.(name); else, v = default; end
+end
+
+function C = rexp(phi, alt)
+  if alt, C = expm(pa_skew(phi)); else, C = pa_expso3(phi); end
+end
+
+%!shared tr0
+%! tr0 = pa_make_synthetic (struct ("seed", 4, "total_s", 70, "fill_cpp", false));
+%!test
+%! % closed loop with the spec's feedback sign: error shrinks to the arcsec level;
+%! % with the opposite sign it grows (NOTES.md, Eq 21)
+%! tr = tr0;
+%! co = pa_coarse (tr.samples, tr.site, tr.timing, tr.coarse_settings, ...
+%!                 tr.accelerometer.sample, tr.truth.coarse_C_p_n);
+%! ok = pa_fine (tr.samples, tr.site, tr.timing, tr.fine_settings, ...
+%!               tr.accelerometer.sample, co.C_c_i, tr.truth);
+%! bad = pa_fine (tr.samples, tr.site, tr.timing, tr.fine_settings, ...
+%!                tr.accelerometer.sample, co.C_c_i, tr.truth, struct ("feedback_sign", -1));
+%! e0 = norm (pa_abg (co.C_p_n, tr.truth.fine_C_p_n(:,:,1)));
+%! e_ok = abs (ok.abg(end,:)) * 180/pi*3600;
+%! e_bad = norm (bad.abg(end,:));
+%! assert (all (e_ok([1 3]) < 1));          % level < 1 arcsec
+%! assert (e_ok(2) < 60);                    % azimuth improves on the coarse value
+%! assert (norm (ok.abg(end,:)) < 0.5 * e0);
+%! assert (e_bad > 10 * e0);
+%!test
+%! % synthetic truth (bias, drift, 0.1 ug noise): the filter is consistent at the end;
+%! % accelerometer bias is estimated; state errors within 3 sigma at the end
+%! tr = tr0;
+%! co = pa_coarse (tr.samples, tr.site, tr.timing, tr.coarse_settings, ...
+%!                 tr.accelerometer.sample, tr.truth.coarse_C_p_n);
+%! o = pa_fine (tr.samples, tr.site, tr.timing, tr.fine_settings, ...
+%!              tr.accelerometer.sample, co.C_c_i, tr.truth);
+%! assert (all (abs (o.state_err(end, 4:6)) < 3 * o.sigma(end, 7:9)));
+%! assert (all (abs (o.abg(end, :)) < 3 * o.sigma_abg(end, :)));
+%! assert (size (o.x), [60, 9]);
+%!test
+%! % drift feedback: same filter, total drift estimate reported; errors stay consistent
+%! tr = tr0; tr.fine_settings.feedback_drift = true;
+%! co = pa_coarse (tr.samples, tr.site, tr.timing, tr.coarse_settings, ...
+%!                 tr.accelerometer.sample, tr.truth.coarse_C_p_n);
+%! a = pa_fine (tr.samples, tr.site, tr.timing, tr.fine_settings, "instantaneous", co.C_c_i, tr.truth);
+%! tr.fine_settings.feedback_drift = false;
+%! b = pa_fine (tr.samples, tr.site, tr.timing, tr.fine_settings, "instantaneous", co.C_c_i, tr.truth);
+%! % first epoch: nothing fed back yet, identical
+%! assert (a.x(1,:), b.x(1,:), 1e-20);
+%! % both converge to similar attitudes (the two closed loops are equivalent to first order)
+%! assert (norm (pa_abg (a.C_c_n(:,:,end), b.C_c_n(:,:,end))) < 1e-7);
+%! assert (norm (a.d_fb) > 0);
+%!test
+%! % one update by hand at the first epoch (instantaneous): Z, H, Phi, Qd composition
+%! tr = tr0; T = 0.1;
+%! co = pa_coarse (tr.samples, tr.site, tr.timing, tr.coarse_settings, "instantaneous");
+%! o = pa_fine (tr.samples, tr.site, tr.timing, tr.fine_settings, "instantaneous", co.C_c_i, []);
+%! C = co.C_c_i; Phi = eye (9); Qd = zeros (9); k0 = 100;
+%! for k = k0 + (1:10)
+%!   w = tr.samples.w_cmd_rad_per_s(k,:)';
+%!   C = C * expm (pa_skew (w*T));
+%!   F = zeros (9); F(1:3,1:3) = -pa_skew (w); F(1:3,4:6) = eye (3); Pk = expm (F*T);
+%!   Q = zeros (9); Q(1:3,1:3) = tr.fine_settings.sigma_g_rad_per_s^2 * Pk(1:3,4:6)*Pk(1:3,4:6)';
+%!   Phi = Pk*Phi; Qd = Pk*Qd*Pk' + Q;
+%! end
+%! P = Phi*tr.fine_settings.P0*Phi' + Qd;
+%! g_c = C' * pa_C_i_n (11, tr.site)' * [0; tr.site.g_mps2; 0];
+%! H = [pa_skew(g_c), zeros(3), eye(3)];
+%! K = P*H' * inv (H*P*H' + tr.fine_settings.R);
+%! x = K * (tr.samples.f_p_mps2(110,:)' - g_c);
+%! % Z = f~ - g_c cancels ~9.8 m/s^2: its rounding (~2e-15 m/s^2) bounds the agreement
+%! assert (o.x(1,1:3)', x(1:3), 1e-15);
+%! assert (o.x(1,4:6)', x(4:6), 1e-20);
+%! assert (o.x(1,7:9)', x(7:9), 1e-14);
+%! assert (norm (x(1:3)) > 1e-6);
+%! Pp = (eye (9) - K*H) * P;
+%! assert (o.sigma(1,:)', sqrt (diag (Pp)), 1e-9 * max (sqrt (diag (Pp))));
+%! assert (o.C_c_n(:,:,1), pa_C_i_n (11, tr.site) * C * expm (pa_skew (x(1:3))), 1e-14);
