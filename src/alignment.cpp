@@ -30,6 +30,19 @@ RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_ind
                                        ? attitude_error_n(est, r.truth.C_p_n[k])
                                        : Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
   }
+  {
+    const auto pairs = coarse_pairs(c, r.truth);
+    const CoarseSolver solvers[3] = {CoarseSolver::kPaper, CoarseSolver::kTriad, CoarseSolver::kOptimal};
+    for (int s = 0; s < 3; ++s) {
+      try {
+        const Mat3 C_ip0_i = coarse_solve(c, pairs, solvers[s]);
+        const Mat3 est = C_i_n(c.site, c.timing.coarse_duration_s) * C_ip0_i * r.coarse.C_p_ip0_end;
+        r.coarse_abg_by_solver[s] = attitude_error_n(est, r.truth.C_p_n[c.coarse_periods()]);
+      } catch (const AlignmentError&) {
+        r.coarse_abg_by_solver[s] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      }
+    }
+  }
   r.fine = fine_align(c, r.truth, r.coarse.C_c_i_end, r.draws);
   if (r.fine.diverged) {
     r.failure = "fine filter diverged: " + r.fine.reason;

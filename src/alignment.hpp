@@ -1,6 +1,7 @@
 #pragma once
 /// \file alignment.hpp
 /// One complete alignment run: truth, coarse (§2), fine (§3), errors against truth.
+#include <array>
 #include <cstdint>
 #include <string>
 
@@ -19,6 +20,9 @@ struct RunResult {
   CoarseResult coarse;
   Vec3 coarse_abg = Vec3::Zero();          ///< error at the window end (rad)
   std::vector<Vec3> coarse_history_abg;    ///< error at each history epoch (NaN if none)
+  /// Window-end error of each coarse solver on the same samples ([paper, triad,
+  /// optimal]; NaN where a solver fails), to compare them run by run.
+  std::array<Vec3, 3> coarse_abg_by_solver;
   FineResult fine;
 };
 

@@ -88,9 +88,8 @@ std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj) {
 namespace {
 
 /// Solve with the pairs [0, last] (inclusive); throws AlignmentError when degenerate.
-Mat3 solve_upto(const Case& c, const std::vector<VectorPair>& pairs, std::size_t last,
-                double* separation) {
-  const auto& cs = c.coarse;
+Mat3 solve_upto(const Case& c, const CoarseSpec& cs, const std::vector<VectorPair>& pairs,
+                std::size_t last, double* separation) {
   const double T = c.timing.torque_period_s;
   auto index_of = [&](double t_s, std::size_t fallback) {
     if (t_s < 0.0) return fallback;
@@ -123,6 +122,14 @@ Mat3 solve_upto(const Case& c, const std::vector<VectorPair>& pairs, std::size_t
 
 }  // namespace
 
+Mat3 coarse_solve(const Case& c, const std::vector<VectorPair>& pairs, CoarseSolver solver) {
+  CoarseSpec cs = c.coarse;
+  cs.solver = solver;
+  double sep = 0.0;
+  if (pairs.empty()) throw AlignmentError("coarse: no samples in the window");
+  return solve_upto(c, cs, pairs, pairs.size() - 1, &sep);
+}
+
 CoarseResult coarse_align(const Case& c, const Trajectory& traj) {
   const auto pairs = coarse_pairs(c, traj);
   if (pairs.size() < 2) throw AlignmentError("coarse: fewer than two samples in the window");
@@ -141,7 +148,7 @@ CoarseResult coarse_align(const Case& c, const Trajectory& traj) {
     Mat3 C_p_n = Mat3::Constant(std::numeric_limits<double>::quiet_NaN());
     try {
       double sep = 0.0;
-      const Mat3 C_ip0_i = solve_upto(c, pairs, static_cast<std::size_t>(k - 1), &sep);
+      const Mat3 C_ip0_i = solve_upto(c, c.coarse, pairs, static_cast<std::size_t>(k - 1), &sep);
       C_p_n = C_i_n(c.site, t) * C_ip0_i * C_p_ip0[k];
     } catch (const AlignmentError&) {
       // too early in the window to separate two gravity directions: left NaN
@@ -150,7 +157,7 @@ CoarseResult coarse_align(const Case& c, const Trajectory& traj) {
     res.history_C_p_n.push_back(C_p_n);
   }
 
-  res.C_ip0_i = solve_upto(c, pairs, pairs.size() - 1, &res.separation_rad);
+  res.C_ip0_i = solve_upto(c, c.coarse, pairs, pairs.size() - 1, &res.separation_rad);
   res.C_p_ip0_end = C_p_ip0.back();
   res.C_c_i_end = res.C_ip0_i * res.C_p_ip0_end;                         // Eq 5
   res.C_p_n_end = C_i_n(c.site, c.timing.coarse_duration_s) * res.C_c_i_end;  // Eq 1

@@ -54,4 +54,8 @@ std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj);
 /// Run the case's coarse solver on a trajectory's samples (truth is not used).
 CoarseResult coarse_align(const Case& c, const Trajectory& traj);
 
+/// The window-end solution C_ip0_i of `solver` (other settings from the case) on given
+/// pairs; for comparing the solvers on the same data. Throws AlignmentError.
+Mat3 coarse_solve(const Case& c, const std::vector<VectorPair>& pairs, CoarseSolver solver);
+
 }  // namespace platalign

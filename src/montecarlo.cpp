@@ -35,9 +35,11 @@ void store(McData& d, const RunResult& r, int run) {
     d.coarse_abg[run] = d.fine_abg[run] = d.fine_abg_sigma[run] = d.drift_error[run] =
         d.bias_error[run] = d.drift_sigma[run] = d.bias_sigma[run] = vnan;
     d.fine_nees[run] = std::nan("");
+    for (int s = 0; s < 3; ++s) d.coarse_abg_by_solver[s][run] = vnan;
     return;
   }
   d.coarse_abg[run] = r.coarse_abg;
+  for (int s = 0; s < 3; ++s) d.coarse_abg_by_solver[s][run] = r.coarse_abg_by_solver[s];
   for (std::size_t e = 0; e < E; ++e) {
     const FineEpoch& ep = r.fine.epochs[e];
     float* s = fs + e * McData::kSeriesWidth;
@@ -80,6 +82,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
                   &d.drift_sigma, &d.bias_sigma})
     v->assign(R, Vec3::Zero());
   d.fine_nees.assign(R, 0.0);
+  for (auto& v : d.coarse_abg_by_solver) v.assign(R, Vec3::Zero());
   d.fine_series.assign(R * d.fine_epochs * McData::kSeriesWidth, 0.0f);
   d.coarse_series.assign(R * d.coarse_epochs * 3, 0.0f);
 

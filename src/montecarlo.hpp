@@ -3,6 +3,7 @@
 /// Monte Carlo engine. Run r draws everything from the streams of (seed, r) (rng.hpp),
 /// writes its results into slot r, and the statistics are computed afterwards in run
 /// order: bit-identical for any thread count and any run order.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -33,6 +34,7 @@ struct McData {
   std::vector<Vec3> coarse_abg, fine_abg, fine_abg_sigma, drift_error, bias_error;
   std::vector<Vec3> drift_sigma, bias_sigma;
   std::vector<double> fine_nees;
+  std::array<std::vector<Vec3>, 3> coarse_abg_by_solver;  ///< [paper, triad, optimal][run]
   // Per-epoch series: [run][epoch][component] flattened.
   enum Series { kAbg = 0, kAbgSigma = 3, kDriftErr = 6, kBiasErr = 9, kDriftSigma = 12,
                 kBiasSigma = 15, kNees = 18, kSeriesWidth = 19 };

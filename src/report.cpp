@@ -235,6 +235,30 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   }
   j["phases"] = {{"coarse", coarse}, {"fine", fine}};
 
+  // The three coarse solvers on the same samples of every run.
+  {
+    json cmp = {{"t_s", c.timing.coarse_duration_s}, {"case_solver", to_string(c.coarse.solver)}};
+    const CoarseSolver solvers[3] = {CoarseSolver::kPaper, CoarseSolver::kTriad, CoarseSolver::kOptimal};
+    for (int s = 0; s < 3; ++s) {
+      json js;
+      for (int k = 0; k < 3; ++k)
+        js[std::string(kAbg[k]) + "_arcsec"] = summary_json(summarize(masked(d.coarse_abg_by_solver[s], k)), u::arcsec);
+      cmp[to_string(solvers[s])] = js;
+    }
+    j["coarse_solver_comparison"] = cmp;
+  }
+
+  // Per-run final errors (arcsec), for histograms; null for failed runs.
+  {
+    json pr = {{"run", json::array()}};
+    for (int r = 0; r < d.runs; ++r) pr["run"].push_back(r);
+    for (int k = 0; k < 3; ++k) {
+      pr["coarse_" + std::string(kAbg[k]) + "_arcsec"] = scaled(masked(d.coarse_abg, k), u::arcsec);
+      pr["fine_" + std::string(kAbg[k]) + "_arcsec"] = scaled(masked(d.fine_abg, k), u::arcsec);
+    }
+    j["per_run"] = pr;
+  }
+
   // Per-epoch envelopes.
   const PhaseEnvelopes ce = coarse_envelopes(d);
   const PhaseEnvelopes fe = fine_envelopes(d);
