@@ -522,8 +522,8 @@ Case parse_case(const json& doc, const std::string& origin) {
 
   // Monte Carlo.
   const json& seed = r.at("/monte_carlo/seed");
-  if (!seed.is_number_integer() || seed.get<long long>() < 0)
-    r.error("/monte_carlo/seed", "expected a non-negative integer");
+  if (!seed.is_number_unsigned())
+    r.error("/monte_carlo/seed", "expected a non-negative integer below 2^64");
   c.monte_carlo.seed = seed.get<std::uint64_t>();
   const long runs = r.integer("/monte_carlo/runs");
   if (runs < 1 || runs > 10000000) r.error("/monte_carlo/runs", "must be in [1, 1e7]");
@@ -545,7 +545,7 @@ Case parse_case(const json& doc, const std::string& origin) {
     if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
       r.error(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
     if (cl.by_time_s > t.total_duration_s + 1e-9)
-      r.error(p + "/by_time_s", "beyond the end of the run");
+      r.error(p + "/by_time_s", "beyond the end of the run (a shorter case must set its own /claims)");
     c.claims.push_back(cl);
   }
 

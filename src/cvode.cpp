@@ -21,19 +21,28 @@ namespace {
 N_Vector nv(void* p) { return static_cast<N_Vector>(p); }
 }  // namespace
 
-int Cvode::rhs_trampoline(double t, void* y, void* ydot, void* user) {
-  auto* self = static_cast<Cvode*>(user);
-  self->system_.rhs(t, N_VGetArrayPointer(nv(y)), N_VGetArrayPointer(nv(ydot)));
-  return 0;
-}
-
-void Cvode::error_handler(int code, const char* module, const char* function, char* msg,
-                          void* user) {
-  auto* self = static_cast<Cvode*>(user);
-  self->last_message_ = std::string(module ? module : "CVODE") + "::" +
-                        (function ? function : "?") + " (" + std::to_string(code) +
-                        "): " + (msg ? msg : "");
-}
+/// C callbacks with CVODE's exact signatures. An exception thrown by the system is not
+/// allowed to unwind through CVODE's C frames: it is stored and reported as an
+/// unrecoverable right-hand-side failure (CV_RHSFUNC_FAIL), whose message carries it.
+struct CvodeCallbacks {
+  static int rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<Cvode*>(user);
+    try {
+      self->system_.rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      return 0;
+    } catch (const std::exception& e) {
+      self->rhs_exception_ = e.what();
+      return -1;
+    }
+  }
+  static void error_handler(int code, const char* module, const char* function, char* msg,
+                            void* user) {
+    auto* self = static_cast<Cvode*>(user);
+    self->last_message_ = std::string(module ? module : "CVODE") + "::" +
+                          (function ? function : "?") + " (" + std::to_string(code) +
+                          "): " + (msg ? msg : "");
+  }
+};
 
 Cvode::Cvode(OdeSystem& system, int n, double rtol, double atol, long max_steps)
     : system_(system), n_(n) {
@@ -43,13 +52,13 @@ Cvode::Cvode(OdeSystem& system, int n, double rtol, double atol, long max_steps)
   tmp_ = N_VClone(nv(y_));
   mem_ = CVodeCreate(CV_ADAMS, context_);
   if (!mem_) {
+    N_VDestroy(nv(tmp_));
     N_VDestroy(nv(y_));
     throw CvodeError("CVodeCreate failed");
   }
   try {
-    check(CVodeSetErrHandlerFn(mem_, &Cvode::error_handler, this), "CVodeSetErrHandlerFn");
-    check(CVodeInit(mem_, reinterpret_cast<CVRhsFn>(&Cvode::rhs_trampoline), 0.0, nv(y_)),
-          "CVodeInit");
+    check(CVodeSetErrHandlerFn(mem_, &CvodeCallbacks::error_handler, this), "CVodeSetErrHandlerFn");
+    check(CVodeInit(mem_, &CvodeCallbacks::rhs, 0.0, nv(y_)), "CVodeInit");
     check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
     check(CVodeSStolerances(mem_, rtol, atol), "CVodeSStolerances");
     check(CVodeSetMaxNumSteps(mem_, max_steps), "CVodeSetMaxNumSteps");
@@ -80,6 +89,7 @@ void Cvode::check(int flag, const char* call) const {
   what += name ? name : "unknown flag";
   free(name);
   if (!last_message_.empty()) what += " — " + last_message_;
+  if (!rhs_exception_.empty()) what += " (right-hand side threw: " + rhs_exception_ + ")";
   throw CvodeError(what);
 }
 

@@ -56,9 +56,7 @@ class Cvode {
 
  private:
   void check(int flag, const char* call) const;
-  static int rhs_trampoline(double t, void* y, void* ydot, void* user);
-  static void error_handler(int code, const char* module, const char* function, char* msg,
-                            void* user);
+  friend struct CvodeCallbacks;  // the C callbacks (cvode.cpp)
 
   OdeSystem& system_;
   int n_;
@@ -68,6 +66,7 @@ class Cvode {
   void* nls_ = nullptr;    // SUNNonlinearSolver
   void* mem_ = nullptr;    // CVODE memory
   mutable std::string last_message_;
+  std::string rhs_exception_;  // what an exception in OdeSystem::rhs said
   long solves_ = 0;
   CvodeStats accumulated_;  // statistics of the solves before the last reset
   CvodeStats current() const;

@@ -1,0 +1,326 @@
+// Unit tests of src/case.hpp: defaults, unit conversion, validation, schedules.
+#define BOOST_TEST_MODULE case
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+#include "case.hpp"
+#include "units.hpp"
+
+using namespace platalign;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+json minimal() {
+  return json::parse(R"({"name":"x","site":{"latitude_deg":28.2,"longitude_deg":112.9}})");
+}
+
+/// minimal() with `patch` merged in (RFC 7386 merge patch).
+json with(const json& patch) {
+  json d = minimal();
+  d.merge_patch(patch);
+  return d;
+}
+
+// Unit conversion is one multiplication of the decimal literal: <= 2 ulp.
+constexpr double kConv = 4e-16;
+bool rel_close(double a, double b, double rtol = kConv) {
+  return std::abs(a - b) <= rtol * std::max(std::abs(a), std::abs(b));
+}
+
+/// Parse must throw CaseError whose message contains every fragment.
+void expect_rejected(const json& doc, const std::vector<std::string>& fragments) {
+  try {
+    (void)parse_case(doc, "doc.json");
+    BOOST_ERROR("accepted an invalid case: " << doc.dump());
+  } catch (const CaseError& e) {
+    const std::string msg = e.what();
+    BOOST_TEST_MESSAGE("rejected: " << msg);
+    BOOST_TEST(msg.find("doc.json") != std::string::npos, msg);
+    for (const auto& f : fragments) BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' not in: " << msg);
+  }
+}
+
+fs::path temp_file(const std::string& stem, const std::string& content) {
+  const fs::path p = fs::temp_directory_path() /
+                     (stem + "_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(p) << content;
+  return p;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(minimal_case_gets_defaults_in_SI) {
+  const Case c = parse_case(minimal(), "min");
+  namespace u = units;
+  BOOST_TEST(c.name == "x");
+  BOOST_TEST(rel_close(c.site.latitude_rad, 28.2 * u::pi / 180.0));
+  BOOST_TEST(rel_close(c.site.longitude_rad, 112.9 * u::pi / 180.0));
+  BOOST_TEST(c.site.height_m == 0.0);
+  BOOST_TEST((c.gravity.kind == GravityModel::Kind::kWgs84Somigliana));
+  // Timing.
+  BOOST_TEST(c.timing.torque_period_s == 0.1);
+  BOOST_TEST(c.timing.filter_period_s == 1.0);
+  BOOST_TEST(c.timing.coarse_duration_s == 10.0);
+  BOOST_TEST(c.timing.total_duration_s == 480.0);
+  BOOST_TEST(c.torque_periods() == 4800);
+  BOOST_TEST(c.coarse_periods() == 100);
+  BOOST_TEST(c.periods_per_filter() == 10);
+  BOOST_TEST(c.filter_epochs() == 470);
+  BOOST_TEST(c.commands.size() == 4800u);
+  // Accelerometer: noise 0.1 ug, bias sigma 50/3 ug (3 sigma = 50 ug), enabled.
+  const double ug = 1e-6 * 9.80665;
+  BOOST_TEST(c.accelerometer.noise_enabled);
+  BOOST_TEST(rel_close(c.accelerometer.noise_sigma_mps2, 0.1 * ug));
+  BOOST_TEST(rel_close(c.accelerometer.noise_sigma_mps2, 0.1 * u::micro_g));
+  BOOST_TEST(c.accelerometer.bias.enabled);
+  for (int i = 0; i < 3; ++i) {
+    BOOST_TEST(rel_close(c.accelerometer.bias.sigma(i), 50.0 / 3.0 * ug));
+    BOOST_TEST(c.accelerometer.bias.mean(i) == 0.0);
+  }
+  BOOST_TEST(!c.accelerometer.scale_factor.enabled);
+  BOOST_TEST(!c.accelerometer.misalignment.enabled);
+  BOOST_TEST((c.accelerometer.sample == SampleKind::kInstantaneous));
+  // Gyro: drift sigma 0.01/3 deg/h (3 sigma = 0.01 deg/h), noise 0.001 deg/h.
+  const double deg_per_h = u::pi / 180.0 / 3600.0;
+  BOOST_TEST(c.gyro.drift_bias.enabled);
+  for (int i = 0; i < 3; ++i)
+    BOOST_TEST(rel_close(c.gyro.drift_bias.sigma(i), 0.01 / 3.0 * deg_per_h, 1e-15));
+  BOOST_TEST(rel_close(c.gyro.noise_sigma_rad_per_s, 0.001 * deg_per_h, 1e-15));
+  BOOST_TEST(!c.gyro.g_sensitive.enabled);
+  BOOST_TEST(!c.gyro.cross_terms.enabled);
+  // Fine: P0, R.
+  BOOST_TEST(rel_close(c.fine.P0_level_sigma_rad, 10.0 * u::pi / 180.0 / 3600.0, 1e-15));
+  BOOST_TEST(rel_close(c.fine.P0_azimuth_sigma_rad, 100.0 * u::pi / 180.0 / 3600.0, 1e-15));
+  BOOST_TEST(rel_close(c.fine.R_sigma_mps2, 0.1 * ug));
+  BOOST_TEST(c.fine.feedback_sign == 1);
+  // Coarse, truth, Monte Carlo.
+  BOOST_TEST((c.coarse.solver == CoarseSolver::kOptimal));
+  BOOST_TEST(c.coarse.epoch_a_s < 0.0);
+  BOOST_TEST(rel_close(c.coarse.min_separation_rad, 2.0 * u::pi / 180.0 / 3600.0, 1e-15));
+  BOOST_TEST((c.truth.integrator == TruthIntegrator::kFactored));
+  BOOST_TEST(c.truth.rtol == 1e-12);
+  BOOST_TEST(c.truth.atol_rad == 1e-14);
+  BOOST_TEST(c.monte_carlo.seed == 1u);
+  BOOST_TEST(c.monte_carlo.runs == 1000);
+  BOOST_TEST(c.claims.size() == 4u);
+  // Echo keeps the merged document in file units.
+  BOOST_TEST(c.echo.at("name") == "x");
+  BOOST_TEST(c.echo.at("timing").at("torque_period_s") == 0.1);
+  BOOST_TEST(case_defaults().at("name").is_null());  // required fields stay null in defaults
+}
+
+BOOST_AUTO_TEST_CASE(scalar_broadcast_and_units) {
+  const json patch = {
+      {"accelerometer", {{"bias_ug", {{"mean", 10.0}, {"sigma", 0}}}}},
+      {"gyro",
+       {{"drift_bias_deg_per_h", {{"mean", json::array({0.01, 0.02, -0.03})}}},
+        {"torquer_scale_factor_ppm", {{"enabled", true}, {"mean", 100.0}}}}},
+      {"fine", {{"P0", {{"drift_sigma_deg_per_h", 0.02}}}}}};
+  const Case c = parse_case(with(patch), "b");
+  const double ug = 1e-6 * 9.80665, dph = units::pi / 180.0 / 3600.0;
+  for (int i = 0; i < 3; ++i) {
+    BOOST_TEST(rel_close(c.accelerometer.bias.mean(i), 10.0 * ug));  // scalar broadcast
+    BOOST_TEST(c.accelerometer.bias.sigma(i) == 0.0);                  // integer 0 broadcast
+    BOOST_TEST(rel_close(c.gyro.torquer_scale_factor.mean(i), 100e-6));
+    BOOST_TEST(rel_close(c.fine.P0_drift_sigma_rad_per_s(i), 0.02 * dph, 1e-15));
+  }
+  BOOST_TEST(rel_close(c.gyro.drift_bias.mean(0), 0.01 * dph, 1e-15));
+  BOOST_TEST(rel_close(c.gyro.drift_bias.mean(1), 0.02 * dph, 1e-15));
+  BOOST_TEST(rel_close(c.gyro.drift_bias.mean(2), -0.03 * dph, 1e-15));
+  BOOST_TEST(c.gyro.torquer_scale_factor.enabled);
+  // Arrays in the echo after broadcast.
+  BOOST_TEST(c.echo.at("accelerometer").at("bias_ug").at("mean").size() == 3u);
+}
+
+BOOST_AUTO_TEST_CASE(rejections_name_the_key_path) {
+  // Unknown keys.
+  expect_rejected(with({{"nme", "y"}}), {"/nme", "unknown key"});
+  expect_rejected(json::parse(R"({"name":"x","site":{"latitud_deg":28.2,"longitude_deg":112.9}})"),
+                  {"/site/latitud_deg", "unknown key"});
+  expect_rejected(with({{"gyro", {{"noise", {{"sigma_deg_per_hour", 1.0}}}}}}),
+                  {"/gyro/noise/sigma_deg_per_hour"});
+  // Wrong types.
+  expect_rejected(with({{"site", {{"latitude_deg", "28.2"}}}}), {"/site/latitude_deg", "number"});
+  expect_rejected(with({{"site", {{"height_m", "0"}}}}), {"/site/height_m", "number"});
+  expect_rejected(with({{"accelerometer", {{"noise", {{"enabled", 1}}}}}}),
+                  {"/accelerometer/noise/enabled"});
+  expect_rejected(with({{"timing", {{"torque_period_s", true}}}}), {"/timing/torque_period_s"});
+  expect_rejected(with({{"accelerometer", {{"bias_ug", {{"mean", json::array({1, 2})}}}}}}),
+                  {"/accelerometer/bias_ug/mean"});
+  expect_rejected(with({{"accelerometer", {{"bias_ug", {{"mean", json::array({1, "a", 2})}}}}}}),
+                  {"/accelerometer/bias_ug/mean/1"});
+  expect_rejected(with({{"monte_carlo", {{"runs", 10.5}}}}), {"/monte_carlo/runs", "integer"});
+  // Missing required fields.
+  expect_rejected(json::parse(R"({"site":{"latitude_deg":28.2,"longitude_deg":112.9}})"),
+                  {"/name", "missing"});
+  expect_rejected(json::parse(R"({"name":"x","site":{"longitude_deg":112.9}})"),
+                  {"/site/latitude_deg", "missing"});
+  expect_rejected(json::parse(R"({"name":"x","site":{"latitude_deg":28.2}})"),
+                  {"/site/longitude_deg", "missing"});
+  expect_rejected(with({{"name", "a b"}}), {"/name"});
+  // Out of range.
+  expect_rejected(with({{"site", {{"latitude_deg", 91.0}}}}), {"/site/latitude_deg"});
+  expect_rejected(with({{"site", {{"latitude_deg", 90.0}}}}), {"/site/latitude_deg", "pole"});
+  expect_rejected(with({{"site", {{"latitude_deg", -90.0}}}}), {"/site/latitude_deg"});
+  expect_rejected(with({{"timing", {{"torque_period_s", 0.0}}}}), {"/timing/torque_period_s"});
+  expect_rejected(with({{"timing", {{"torque_period_s", -0.1}}}}), {"/timing/torque_period_s"});
+  expect_rejected(with({{"timing", {{"filter_period_s", 0.25}}}}), {"/timing/filter_period_s", "multiple"});
+  expect_rejected(with({{"timing", {{"total_duration_s", 480.5}}}}), {"/timing/total_duration_s"});
+  expect_rejected(with({{"timing", {{"total_duration_s", 10.0}}}}), {"/timing/total_duration_s"});
+  // The default 480-s claim beyond a shorter run is named.
+  expect_rejected(with({{"timing", {{"total_duration_s", 100.0}}}}), {"/claims/2/by_time_s"});
+  expect_rejected(with({{"monte_carlo", {{"runs", 0}}}}), {"/monte_carlo/runs"});
+  expect_rejected(with({{"monte_carlo", {{"runs", -1}}}}), {"/monte_carlo/runs"});
+  expect_rejected(with({{"monte_carlo", {{"seed", -3}}}}), {"/monte_carlo/seed"});
+  expect_rejected(with({{"coarse", {{"solver", "quest"}}}}), {"/coarse/solver", "quest"});
+  expect_rejected(with({{"truth", {{"integrator", "rk4"}}}}), {"/truth/integrator"});
+  expect_rejected(with({{"accelerometer", {{"noise", {{"sigma_ug", -0.1}}}}}}),
+                  {"/accelerometer/noise/sigma_ug"});
+  expect_rejected(with({{"accelerometer", {{"bias_ug", {{"sigma", -1.0}}}}}}),
+                  {"/accelerometer/bias_ug/sigma/0"});
+  expect_rejected(with({{"fine", {{"feedback_sign", 0}}}}), {"/fine/feedback_sign"});
+  // Schedules.
+  expect_rejected(
+      with({{"schedule",
+             {{"fine", {{"preset", "segments"},
+                        {"segments", json::array({{{"duration_s", 0.25}, {"rate_deg_per_s", 1.0}, {"axis", "x"}}})}}}}}}),
+      {"/schedule/fine/segments/0/duration_s", "multiple"});
+  expect_rejected(with({{"schedule", {{"fine", {{"preset", "spin"}}}}}}), {"/schedule/fine/preset", "spin"});
+  expect_rejected(with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", "w"}, {"rate_deg_per_s", 6}}}}}}),
+                  {"/schedule/fine/axis"});
+  expect_rejected(with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 6}, {"extra", 1}}}}}}),
+                  {"/schedule/fine/extra", "unknown key"});
+  expect_rejected(with({{"schedule", {{"coarse", {{"preset", "multi_axis"}, {"axes", json::array({"x"})}, {"rate_deg_per_s", 6}, {"segment_s", 0.15}}}}}}),
+                  {"/schedule/coarse/segment_s"});
+  expect_rejected(with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", json::array({0, 0, 0})}, {"rate_deg_per_s", 6}}}}}}),
+                  {"/schedule/fine/axis"});
+}
+
+BOOST_AUTO_TEST_CASE(load_case_file_errors) {
+  // Malformed JSON: the message names the file.
+  const fs::path bad = temp_file("platalign_bad_case", "{\"name\": \"x\", \"site\": {");
+  try {
+    (void)load_case(bad.string());
+    BOOST_ERROR("malformed JSON accepted");
+  } catch (const CaseError& e) {
+    const std::string msg = e.what();
+    BOOST_TEST(msg.find(bad.string()) != std::string::npos, msg);
+    BOOST_TEST(msg.find("malformed") != std::string::npos, msg);
+  }
+  fs::remove(bad);
+  // Invalid content in a good file: the file name and key path.
+  const fs::path inv = temp_file("platalign_inv_case",
+                                 R"({"name":"x","site":{"latitude_deg":28.2,"longitude_deg":112.9,"hieght_m":1}})");
+  try {
+    (void)load_case(inv.string());
+    BOOST_ERROR("unknown key accepted");
+  } catch (const CaseError& e) {
+    const std::string msg = e.what();
+    BOOST_TEST(msg.find(inv.string()) != std::string::npos, msg);
+    BOOST_TEST(msg.find("/site/hieght_m") != std::string::npos, msg);
+  }
+  fs::remove(inv);
+  // A valid file loads.
+  const fs::path ok = temp_file("platalign_ok_case", minimal().dump());
+  BOOST_TEST(load_case(ok.string()).name == "x");
+  fs::remove(ok);
+  // Missing file.
+  const std::string missing = (fs::temp_directory_path() / "platalign_no_such_case_file.json").string();
+  try {
+    (void)load_case(missing);
+    BOOST_ERROR("nonexistent file accepted");
+  } catch (const CaseError& e) {
+    BOOST_TEST(std::string(e.what()).find(missing) != std::string::npos, e.what());
+  }
+}
+
+BOOST_AUTO_TEST_CASE(shipped_cases_parse) {
+  const fs::path dir = fs::path(PLATALIGN_SOURCE_DIR) / "cases";
+  int n = 0;
+  if (fs::is_directory(dir)) {
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      if (entry.path().extension() != ".json") continue;
+      ++n;
+      BOOST_CHECK_NO_THROW((void)load_case(entry.path().string()));
+    }
+  }
+  BOOST_TEST_MESSAGE("parsed " << n << " case file(s) in " << dir);
+  BOOST_TEST(n >= 0);
+}
+
+BOOST_AUTO_TEST_CASE(single_axis_schedule_is_constant) {
+  const Case c = parse_case(
+      with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", json::array({1, 1, 0})}, {"rate_deg_per_s", 6.0}}}}}}),
+      "s");
+  const Vec3 expect = 6.0 * units::pi / 180.0 * Vec3(1, 1, 0) / std::sqrt(2.0);  // axis normalised
+  const int Kc = c.coarse_periods();
+  for (int k = 1; k <= c.torque_periods(); ++k) {
+    const Vec3 w = c.command_for_period(k);
+    BOOST_TEST((c.commands[k - 1] - w).norm() == 0.0);
+    if (k <= Kc) {
+      BOOST_TEST(w.norm() == 0.0);  // default coarse window is static
+    } else {
+      BOOST_TEST((w - expect).norm() <= 1e-15 * expect.norm());  // rounding of normalise and scale
+    }
+  }
+  // Default case: y axis, 6 deg/s.
+  const Case d = parse_case(minimal(), "d");
+  BOOST_TEST((d.command_for_period(d.coarse_periods() + 1) - Vec3(0, 6.0 * units::deg, 0)).norm() == 0.0);
+  BOOST_TEST(d.command_for_period(d.torque_periods()).y() == 6.0 * units::deg);
+}
+
+BOOST_AUTO_TEST_CASE(multi_axis_schedule_cycles) {
+  const Case c = parse_case(
+      // The default fine claims fall at 480 s: a shorter run must drop them.
+      with({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
+            {"claims", json::array()},
+            {"schedule",
+             {{"fine", {{"preset", "multi_axis"}, {"axes", json::array({"x", "y", "z"})}, {"rate_deg_per_s", 3.0}, {"segment_s", 2.0}}}}}}),
+      "m");
+  const double rate = 3.0 * units::pi / 180.0;
+  const int Kc = c.coarse_periods();
+  const int per_seg = 20;  // 2 s / 0.1 s
+  BOOST_TEST(c.torque_periods() == 400);
+  for (int k = 1; k <= c.torque_periods(); ++k) {
+    const Vec3 w = c.command_for_period(k);
+    if (k <= Kc) {
+      BOOST_TEST(w.norm() == 0.0);
+      continue;
+    }
+    const int j = k - Kc - 1;            // 0-based fine period
+    const int axis = (j / per_seg) % 3;  // x, y, z, x, y, z, ...
+    Vec3 expect = Vec3::Zero();
+    expect(axis) = rate;
+    BOOST_TEST((w - expect).norm() <= 1e-15, "k=" << k);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(segments_schedule_and_static_coarse) {
+  const json sched = {{"preset", "segments"},
+                      {"repeat", false},
+                      {"segments", json::array({{{"duration_s", 1.0}, {"rate_deg_per_s", json::array({1.0, -2.0, 0.5})}},
+                                                {{"duration_s", 0.5}, {"rate_deg_per_s", 4.0}, {"axis", "z"}}})}};
+  const Case c = parse_case(with({{"timing", {{"total_duration_s", 20.0}}}, {"claims", json::array()}, {"schedule", {{"fine", sched}}}}), "g");
+  const double d = units::pi / 180.0;
+  for (int k = 1; k <= c.torque_periods(); ++k) {
+    const Vec3 w = c.command_for_period(k);
+    const int j = k - c.coarse_periods() - 1;
+    Vec3 expect = Vec3::Zero();
+    if (j >= 0 && j < 10) expect = Vec3(1.0, -2.0, 0.5) * d;
+    else if (j >= 10 && j < 15) expect = Vec3(0, 0, 4.0 * d);
+    // j >= 15: a finished non-repeating schedule holds still.
+    BOOST_TEST((w - expect).norm() <= 1e-15, "k=" << k);
+  }
+  // Schedule::command_at directly: repeating cycle of 1.5 s.
+  Schedule s = c.fine_schedule;
+  s.repeat = true;
+  BOOST_TEST((s.command_at(1.5 + 0.25) - Vec3(1.0, -2.0, 0.5) * d).norm() <= 1e-15);
+  BOOST_TEST((s.command_at(3.0 + 1.25) - Vec3(0, 0, 4.0 * d)).norm() <= 1e-15);
+}

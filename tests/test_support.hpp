@@ -1,0 +1,28 @@
+#pragma once
+/// Helpers shared by the tests: cases built from JSON with the defaults.
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "case.hpp"
+
+namespace platalign::test {
+
+/// A case at Changsha with the given overrides merged onto the defaults.
+inline Case make_case(nlohmann::json overrides) {
+  nlohmann::json doc = {{"name", "test"},
+                        {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}, {"height_m", 50.0}}}};
+  doc.merge_patch(overrides);
+  return parse_case(doc, "test");
+}
+
+/// Every sensor error and noise off; still platform; 10 s coarse + 50 s fine.
+inline nlohmann::json errors_off() {
+  return {{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}}},
+          {"claims", nlohmann::json::array()},
+          {"accelerometer", {{"bias_ug", {{"enabled", false}}}, {"noise", {{"enabled", false}}}}},
+          {"gyro", {{"drift_bias_deg_per_h", {{"enabled", false}}}, {"noise", {{"enabled", false}}}}},
+          {"schedule", {{"coarse", {{"preset", "static"}}}, {"fine", {{"preset", "static"}}}}}};
+}
+
+}  // namespace platalign::test
