@@ -6,7 +6,9 @@
 %     --sample=instantaneous|period_mean  --still  --feedback-drift  --rate=DEG_S (6)
 %     --cpp-variant=alt      fill cpp with expm/inv numerics (to measure the round-off-level
 %                            agreement two independent implementations can reach)
-%     --cpp-variant=refine   fill cpp with the Gauss-Newton-polished optimal coarse solver
+%     --cpp-variant=svd      fill cpp with the plain SVD 'optimal' coarse solver, without the
+%                            spec's two Gauss-Newton steps (shows its rounding sensitivity)
+history_save(false);   % avoids Octave 7's 'ignoring const execution_exception' at exit
 ms_args = argv();
 ms_dir = fileparts(mfilename('fullpath'));
 if isempty(ms_dir), ms_dir = fullfile(pwd(), 'reference'); end
@@ -33,7 +35,7 @@ for ms_i = 1:numel(ms_args)
       ms_o.feedback_drift = true;
     case 'cpp_variant'
       if strcmp(ms_v, 'alt'), ms_cpp.alt_numerics = true;
-      elseif strcmp(ms_v, 'refine'), ms_cpp.optimal_refine = true;
+      elseif strcmp(ms_v, 'svd'), ms_cpp.gn_steps = 0;
       else, fprintf(stderr, 'unknown cpp variant %s\n', ms_v); exit(2); end
     otherwise
       fprintf(stderr, 'make_synthetic_trace: unknown option %s\n', ms_a); exit(2);

@@ -12,12 +12,14 @@ function out = pa_coarse(samples, site, timing, cs, sample_mode, truth_hist_C_p_
 %   truth_hist_C_p_n : 3x3xJ truth C_p_n at history_t_s, or [] (history errors then NaN)
 %   opts.alt_numerics : use expm / inv instead of Rodrigues / mrdivide (only to measure
 %                       round-off-level agreement between implementations)
-%   opts.optimal_refine : polish the 'optimal' SVD solution with Gauss-Newton steps on the
-%                       Wahba residuals (default false = the spec's plain SVD).  The plain
-%                       SVD of B = sum r z' is ill-conditioned for a short window: B's second
-%                       singular value is ~ K sep^2/12 (sep = angle swept by r), so its
-%                       rounding error is ~ 12 eps/sep^2 rad (~1e-9 rad for a 10 s window);
-%                       the polished optimum is accurate to ~ eps/sep like paper/triad.
+%   opts.gn_steps     : Gauss-Newton polish steps after the 'optimal' SVD (default 2 = the
+%                       spec; 0 exists only so the tests can show the SVD alone is worse).
+%                       The plain SVD of B = sum r z' is ill-conditioned for a short window:
+%                       B's second singular value is ~ K sep^2/12 (sep = angle swept by r),
+%                       so its rounding error is ~ 12 eps/sep^2 rad (~1e-9 rad for a 10 s
+%                       window); the polished optimum is accurate to ~ eps/sep.
+%   'optimal' sample set: window samples 1, 1+stride, 1+2 stride, ... plus the last sample
+%   of the window (or of the history window up to t_j) if the stride skips it (spec §5).
 %
 %   out.C_ip0_i  (Eq 14-15 solved with the named solver; C_ip0_i z ~ r)
 %   out.C_c_i    = C_ip0_i C_p_ip0(T_c)       (computed frame handed to the fine phase)
@@ -65,9 +67,9 @@ function out = pa_coarse(samples, site, timing, cs, sample_mode, truth_hist_C_p_
   % --- solve at the window end ---
   ia = sample_index(cs.epoch_a_s, T, Kc);
   ib = sample_index(cs.epoch_b_s, T, Kc);
-  idx_opt = 1:cs.stride:Kc;
-  refine = isfield(opts, 'optimal_refine') && opts.optimal_refine;
-  C_ip0_i = solve(cs.solver, z, r, ia, ib, idx_opt, cs.min_separation_rad, alt, refine);
+  gn = 2;
+  if isfield(opts, 'gn_steps'), gn = opts.gn_steps; end
+  C_ip0_i = solve(cs.solver, z, r, ia, ib, opt_idx(Kc, cs.stride), cs.min_separation_rad, alt, gn);
   out.C_ip0_i = C_ip0_i;
   out.C_c_i   = C_ip0_i * C_p_ip0(:,:,Kc+1);
   out.C_p_n   = pa_C_i_n(Kc*T, site) * out.C_c_i;
@@ -82,7 +84,7 @@ function out = pa_coarse(samples, site, timing, cs, sample_mode, truth_hist_C_p_
   for j = 1:J
     kj = sample_index(th(j), T, Kc);
     try
-      Cj = solve(cs.solver, z, r, ia, kj, 1:cs.stride:kj, cs.min_separation_rad, alt, refine);
+      Cj = solve(cs.solver, z, r, ia, kj, opt_idx(kj, cs.stride), cs.min_separation_rad, alt, gn);
     catch err
       if strcmp(err.identifier, 'pa_coarse:degenerate')
         continue;
@@ -94,6 +96,12 @@ function out = pa_coarse(samples, site, timing, cs, sample_mode, truth_hist_C_p_
       out.history_abg(j,:) = pa_abg(out.history_C_p_n(:,:,j), truth_hist_C_p_n(:,:,j));
     end
   end
+end
+
+function idx = opt_idx(K, stride)
+  % samples 1, 1+stride, ... plus the last sample K if the stride skips it (spec §5)
+  idx = 1:stride:K;
+  if idx(end) ~= K, idx(end+1) = K; end
 end
 
 function k = sample_index(ts, T, Kmax)
@@ -117,7 +125,7 @@ function check_sep(ra, rb, minsep, what)
   end
 end
 
-function C = solve(solver, z, r, ia, ib, idx, minsep, alt, refine)
+function C = solve(solver, z, r, ia, ib, idx, minsep, alt, gn)
   switch solver
     case 'paper'
       % Eq 14-15, consistent order C = N M^-1, then nearest rotation U V'
@@ -143,15 +151,15 @@ function C = solve(solver, z, r, ia, ib, idx, minsep, alt, refine)
       B = ru * zu';
       [U, ~, V] = svd(B);
       C = U * diag([1, 1, det(U) * det(V)]) * V';
-      if refine
-        % Gauss-Newton on sum |r_k - exp([d x]) C z_k|^2: A d = sum y_k x e_k,
-        % A = sum (|y|^2 I - y y'), y = C z, e = r - y; fixed point = Wahba stationarity
-        for it = 1:3
-          y = C * zu; e = ru - y;
-          A = numel(idx) * eye(3) - y * y';
-          d = A \ sum(cross(y, e, 1), 2);
-          C = pa_expso3(d) * C;
-        end
+      % spec: always two Gauss-Newton steps on sum |r^_k - exp([d x]) C z^_k|^2:
+      % y_k = C z^_k, res_k = r^_k - y_k, J_k = -[y_k x];
+      % (sum J'J) d = sum J' res, i.e. (K I - sum y y') d = sum y x res (|y| = 1);
+      % C <- exp([d x]) C
+      for it = 1:gn
+        y = C * zu; e = ru - y;
+        A = sum(y(:).^2) * eye(3) - y * y';
+        d = A \ sum(cross(y, e, 1), 2);
+        C = rexp(d, alt) * C;
       end
     otherwise
       error('pa_coarse:solver', 'pa_coarse: unknown solver "%s"', solver);
@@ -205,10 +213,10 @@ end
 %!     assert (norm (pa_logso3 (out.C_ip0_i * Ct')) < 2e-11);
 %!   end
 %!   cs.solver = "optimal";
-%!   out = pa_coarse (samples, site, timing, cs);
+%!   out = pa_coarse (samples, site, timing, cs, [], [], struct ("gn_steps", 0));
 %!   e_svd = norm (pa_logso3 (out.C_ip0_i * Ct'));
 %!   assert (e_svd < 5e-8);
-%!   out = pa_coarse (samples, site, timing, cs, [], [], struct ("optimal_refine", true));
+%!   out = pa_coarse (samples, site, timing, cs);          % spec: SVD + 2 Gauss-Newton steps
 %!   assert (norm (pa_logso3 (out.C_ip0_i * Ct')) < 2e-11);
 %! end
 %!test
@@ -281,3 +289,56 @@ end
 %! assert (norm (pa_logso3 (out.C_ip0_i * Ct')) < 1e-12);
 %! out = pa_coarse (samples, site, timing, cs, "instantaneous");
 %! assert (norm (pa_logso3 (out.C_ip0_i * Ct')) > 1e-6);   % the mode matters
+%!function [samples, site, timing, cs, Ct] = cone_case (seed, lat, stride)
+%!  % still platform (w_cmd = 0, so C_p_ip0 = I exactly): z_k = f~_k = Ct' r_k exactly the
+%!  % 10 s earth-rate cone of reference vectors r_k = C_n_i(t_k) f_n, noise free
+%!  randn ("state", seed); rand ("state", seed);
+%!  site = struct ("latitude_rad", lat, "longitude_rad", 1.97, ...
+%!                 "omega_ie_rad_per_s", 7.292115e-5, "g_mps2", 9.79);
+%!  T = 0.1; K = 100;
+%!  timing = struct ("torque_period_s", T, "coarse_duration_s", K*T);
+%!  ax = randn (3, 1); Ct = pa_expso3 (pi * rand () * ax / norm (ax));
+%!  f = zeros (K, 3);
+%!  for k = 1:K, f(k,:) = (Ct' * (pa_C_i_n (k*T, site)' * [0; 9.79; 0]))'; end
+%!  samples = struct ("t_s", (1:K)' * T, "w_cmd_rad_per_s", zeros (K, 3), "f_p_mps2", f);
+%!  cs = struct ("solver", "optimal", "epoch_a_s", T, "epoch_b_s", K*T, "stride", stride, ...
+%!               "min_separation_rad", 1e-6, "history_t_s", []);
+%!test
+%! % spec §5 Gauss-Newton polish: noise-free vectors on a 10 s cone (sep ~ 6.4e-4 rad).
+%! % SVD + 2 GN steps recovers C_ip0_i to <= 1e-12 rad; the SVD alone is much worse
+%! % (~12 eps/sep^2 ~ 1e-9 rad): the polish is what makes 1e-6 arcsec agreement possible
+%! e_gn = zeros (1, 6); e_svd = zeros (1, 6); e_gn1 = zeros (1, 6);
+%! for seed = 1:6
+%!   [samples, site, timing, cs, Ct] = cone_case (seed, (seed - 3.5) * 0.4, 1);
+%!   o = pa_coarse (samples, site, timing, cs);
+%!   e_gn(seed) = norm (pa_logso3 (o.C_ip0_i * Ct'));
+%!   o = pa_coarse (samples, site, timing, cs, [], [], struct ("gn_steps", 0));
+%!   e_svd(seed) = norm (pa_logso3 (o.C_ip0_i * Ct'));
+%!   o = pa_coarse (samples, site, timing, cs, [], [], struct ("gn_steps", 1));
+%!   e_gn1(seed) = norm (pa_logso3 (o.C_ip0_i * Ct'));
+%! end
+%! printf ("      [GN polish: SVD+2 GN worst %.2e rad, 1 GN %.2e, SVD alone %.2e]\n", max (e_gn), max (e_gn1), max (e_svd));
+%! assert (max (e_gn) <= 1e-12);
+%! assert (max (e_svd) > 100 * max (e_gn));
+%! assert (max (e_svd) > 1e-11);
+%!test
+%! % 'optimal' sample set: 1, 1+stride, ... plus the last sample if the stride skips it.
+%! % K = 100, stride 7: samples 1, 8, ..., 99 and 100.  Changing a skipped sample (98) must
+%! % leave the result bit-identical; changing sample 100 must change it.
+%! [samples, site, timing, cs] = cone_case (3, 0.5, 7);
+%! o0 = pa_coarse (samples, site, timing, cs);
+%! s2 = samples; s2.f_p_mps2(98, :) += [1e-3 -2e-3 3e-3];
+%! o1 = pa_coarse (s2, site, timing, cs);
+%! assert (isequal (o1.C_ip0_i, o0.C_ip0_i));
+%! s2 = samples; s2.f_p_mps2(100, :) += [1e-3 -2e-3 3e-3];
+%! o1 = pa_coarse (s2, site, timing, cs);
+%! assert (norm (pa_logso3 (o1.C_ip0_i * o0.C_ip0_i')) > 1e-6);
+%! s2 = samples; s2.f_p_mps2(99, :) += [1e-3 -2e-3 3e-3];
+%! o1 = pa_coarse (s2, site, timing, cs);
+%! assert (norm (pa_logso3 (o1.C_ip0_i * o0.C_ip0_i')) > 1e-6);
+%! % history at t_j = 5 s (sample 50, skipped by the stride: 1, 8, ..., 43, 50 used)
+%! cs.history_t_s = 5; C50 = eye (3);
+%! o0 = pa_coarse (samples, site, timing, cs);
+%! s2 = samples; s2.f_p_mps2(50, :) += [1e-3 -2e-3 3e-3];
+%! o1 = pa_coarse (s2, site, timing, cs);
+%! assert (norm (pa_logso3 (o1.history_C_p_n(:,:,1) * o0.history_C_p_n(:,:,1)')) > 1e-6);

@@ -5,17 +5,33 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
 %
 %   Categories and metrics:
 %     attitudes (coarse C_ip0_i, coarse C_p_n, fine C_c_n): angle |log(A B')| [arcsec]
-%     coarse history and fine alpha/beta/gamma vs truth: max |difference| [arcsec]
+%     coarse history alpha/beta/gamma: max |difference| x sep(t_j)/sep(t_end) [arcsec]
+%       (see below), fine alpha/beta/gamma vs truth: max |difference| [arcsec]
 %     fine phi^ (before reset): |difference| [arcsec]
-%     fine D_F^ and K_a0^: |a - b| / max(|b|, floor), floor = 1e-3 x the state's prior
-%       sigma sqrt(P0(i,i)).  The estimates pass through zero, where a pure relative
-%       difference is meaningless; 1e-3 sigma is far below anything physically relevant,
-%       so near zero the check becomes an absolute one of tol x 1e-3 sigma.
+%     fine D_F^ and K_a0^: |a_i - b_i| / sigma_i, sigma_i = the C++ posterior 1-sigma of the
+%       same state at the same epoch (cpp.fine_sigma); tolerance 1e-6.
+%       Why in units of sigma: two correct double-precision implementations differ by
+%       rounding amplified by the filter's conditioning.  The estimates are resolved to
+%       |x|/sigma ~ 1e3-1e4, so a ~1e-9 relative rounding-level difference of the gains
+%       (sigma itself moves 2-5e-9 relative for a 1e-13 rad change of the initial attitude)
+%       and the slow loss of orthogonality of the propagated C_c_i (det - 1 ~ 1e-13 after
+%       4700 Rodrigues steps, absorbed into K_a0^ as a g_c scale error) appear as
+%       1e-8-1e-7 sigma.  A relative test is meaningless at zero crossings, and 1e-9
+%       relative is unreachable (2e-6 measured on the C++ baseline).  Measured worst,
+%       Octave vs C++: 2e-7 sigma (README).  A real discrepancy moves the estimates by
+%       far more: a 1e-7 m/s^2 bump of one accelerometer sample by 3.5e-3 sigma (D_F^) and
+%       4.5e-4 sigma (K_a0^), a 1e-9 rad/s bump of one command by 9e-5 sigma, a feedback
+%       sign error by 2e7 sigma.
 %     fine sigma (sqrt diag P): |a - b| / |b|
-%   tol: struct attitude_arcsec (1e-6), state_rel (1e-9), sigma_rel (1e-9), time_s (1e-9).
+%   Coarse history conditioning: the solve at history epoch t_j uses reference directions
+%   separated by only sep(t_j) (angle between r at epoch a, or the first optimal sample,
+%   and r at t_j).  Its rounding sensitivity is ~eps/sep(t_j), so the allowed difference at
+%   t_j is tol x sep(t_end)/sep(t_j), t_end = window end (measured: the raw difference
+%   falls like 1/sep, 7.8e-7 arcsec at t = 0.5 s vs 1.7e-8 at 10 s on the C++ baseline).
+%   tol: struct attitude_arcsec (1e-6), state_sigma (1e-6), sigma_rel (1e-9), time_s (1e-9).
   if nargin < 3 || isempty(tol), tol = struct(); end
   if nargin < 4, quiet = false; end
-  tol = defaults(tol, struct('attitude_arcsec', 1e-6, 'state_rel', 1e-9, ...
+  tol = defaults(tol, struct('attitude_arcsec', 1e-6, 'state_sigma', 1e-6, ...
                              'sigma_rel', 1e-9, 'time_s', 1e-9));
   as = 180/pi*3600;
   ok = true; rep = struct();
@@ -31,9 +47,6 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
       ok = false; c.(need{i}) = [];
     end
   end
-  P0 = tr.fine_settings.P0;
-  floor_D = max(1e-3 * sqrt(diag(P0(4:6,4:6)))', realmin);
-  floor_K = max(1e-3 * sqrt(diag(P0(7:9,7:9)))', realmin);
   t = ref.fine_t_s;
 
   % ---- coarse ----
@@ -57,9 +70,19 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
     ok = false; rep.coarse_history = Inf;
   else
     D = abs(A - B); D(isnan(D)) = 0;
-    [w, j] = max(max(D, [], 2));
-    [ok, rep.coarse_history] = line_(ok, quiet, 'coarse history abg', w * as, 'arcsec', ...
-         at_t(tr.coarse_settings.history_t_s, j), tol.attitude_arcsec);
+    Dm = max(D, [], 2);
+    sc = hist_sep_scale(tr);                 % sep(t_j) / sep(t_end), see header
+    [w, j] = max(Dm .* sc);
+    [wr, jr] = max(Dm);
+    if isempty(w), w = 0; wr = 0; end
+    [ok, rep.coarse_history] = line_(ok, quiet, 'coarse history abg x sep(t_j)/sep(T_c)', ...
+         w * as, 'arcsec', at_t(tr.coarse_settings.history_t_s, j), tol.attitude_arcsec);
+    rep.coarse_history_raw = wr * as;
+    if ~quiet && ~isempty(jr)
+      printf('    (raw, unscaled: worst %.3e arcsec at %s, allowed there %.3e; at T_c %.3e)\n', ...
+             wr * as, at_t(tr.coarse_settings.history_t_s, jr), ...
+             tol.attitude_arcsec / max(sc(jr), realmin), Dm(end) * as);
+    end
   end
 
   % ---- fine ----
@@ -74,30 +97,47 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
   end
   [w, j] = max(abs(t - c.fine_t_s));
   [ok, rep.fine_t] = line_(ok, quiet, 'fine epoch times', w, 's', at_t(t, j), tol.time_s);
+  % Fine attitudes: allowed difference at epoch k = max(tol.attitude_arcsec,
+  % tol.state_sigma x the C++ posterior attitude sigma at k).  Early in the fine phase the
+  % azimuth is resolved from level signals ~Omega_ie cos L t times smaller, so rounding is
+  % amplified by ~1/(Omega_ie cos L t) (~800 at t = 20 s): measured 1.5-3e-6 arcsec at
+  % t = 20-35 s on a 20 deg/s tilted-axis trace, the same between the Octave with expm and
+  % with Rodrigues (--alt-numerics) as between Octave and C++.  The posterior sigma
+  % carries exactly that conditioning; once converged the absolute 1e-6 arcsec applies.
+  allow = max(tol.attitude_arcsec, tol.state_sigma * max(c.fine_sigma(:,1:3), [], 2) * as);
   a = zeros(E, 1);
   for k = 1:E, a(k) = ang(ref.fine_C_c_n(:,:,k), c.fine_C_c_n(:,:,k)); end
-  [w, j] = max(a);
-  [ok, rep.fine_C_c_n] = line_(ok, quiet, 'fine C_c_n (angle)', w * as, 'arcsec', ...
-       at_t(t, j), tol.attitude_arcsec);
-  d = sqrt(sum((ref.fine_x(:,1:3) - c.fine_x(:,1:3)).^2, 2));
-  [w, j] = max(d);
-  [ok, rep.fine_phi] = line_(ok, quiet, 'fine phi^ (before reset)', w * as, 'arcsec', ...
-       at_t(t, j), tol.attitude_arcsec);
-  [w, j, ax] = relmax(ref.fine_x(:,4:6), c.fine_x(:,4:6), floor_D);
-  [ok, rep.fine_D_F] = line_(ok, quiet, sprintf('fine D_F^ total (rel, floor %.2g rad/s)', floor_D(1)), ...
-       w, 'rel', sprintf('%s axis %d', at_t(t, j), ax), tol.state_rel);
-  [w, j, ax] = relmax(ref.fine_x(:,7:9), c.fine_x(:,7:9), floor_K);
-  [ok, rep.fine_K_a0] = line_(ok, quiet, sprintf('fine K_a0^ (rel, floor %.2g m/s^2)', floor_K(1)), ...
-       w, 'rel', sprintf('%s axis %d', at_t(t, j), ax), tol.state_rel);
+  [w, j] = max(a * as ./ allow);
+  [ok, rep.fine_C_c_n] = line_(ok, quiet, 'fine C_c_n (angle / allowed)', w, 'ratio', ...
+       at_t(t, j), 1.0);
   if ~quiet
-    % INFO: state differences in units of the filter's own posterior 1-sigma
-    for blk = {{'D_F^', 4:6}, {'K_a0^', 7:9}}
-      ii = blk{1}{2};
-      r = abs(ref.fine_x(:,ii) - c.fine_x(:,ii)) ./ c.fine_sigma(:,ii);
-      [m, jj] = max(r(:)); [jr, ~] = ind2sub(size(r), jj);
-      printf('%-40s       %10.3e %-6s %-24s                 INFO\n', ...
-             sprintf('fine %s |diff| / posterior sigma', blk{1}{1}), m, '', at_t(t, jr));
+    printf('    (worst angle %.3e arcsec at %s, allowed there %.3e; at the last epoch %.3e arcsec)\n', ...
+           a(j) * as, at_t(t, j), allow(j), a(end) * as);
+  end
+  d = sqrt(sum((ref.fine_x(:,1:3) - c.fine_x(:,1:3)).^2, 2));
+  [w, j] = max(d * as ./ allow);
+  [ok, rep.fine_phi] = line_(ok, quiet, 'fine phi^ (before reset) / allowed', w, 'ratio', ...
+       at_t(t, j), 1.0);
+  % D_F^ and K_a0^ in units of the C++ posterior sigma of the same state and epoch
+  for blk = {{'D_F^ total', 4:6, 'fine_D_F'}, {'K_a0^', 7:9, 'fine_K_a0'}}
+    ii = blk{1}{2};
+    r = abs(ref.fine_x(:,ii) - c.fine_x(:,ii)) ./ max(c.fine_sigma(:,ii), realmin);
+    r(isnan(r)) = Inf;
+    [m, jj] = max(r(:)); [jr, ax] = ind2sub(size(r), jj);
+    [ok, rep.(blk{1}{3})] = line_(ok, quiet, sprintf('fine %s |diff|/posterior sigma', blk{1}{1}), ...
+         m, 'sigma', sprintf('%s axis %d', at_t(t, jr), ax), tol.state_sigma);
+    if ~quiet
+      rel = abs(ref.fine_x(:,ii) - c.fine_x(:,ii)) ./ abs(c.fine_x(:,ii));
+      printf('    (INFO: worst |diff| %.3e, worst plain relative %.3e: meaningless near zero crossings)\n', ...
+             max(max(abs(ref.fine_x(:,ii) - c.fine_x(:,ii)))), max(rel(:)));
     end
+  end
+  if ~quiet
+    printf(['    (why sigma units: two correct implementations differ by rounding amplified\n' ...
+            '     by the filter''s conditioning, 1e-8..2e-7 sigma measured; a plain relative\n' ...
+            '     test fails at zero crossings.  A real discrepancy is far larger: a 1e-7 m/s^2\n' ...
+            '     bump of one sample moves D_F^ by 3.5e-3 sigma and K_a0^ by 4.5e-4 sigma, a\n' ...
+            '     feedback sign error by ~1e7 sigma.  See reference/README.md)\n']);
   end
   [w, j, ax] = relmax(ref.fine_sigma, c.fine_sigma, realmin * ones(1, 9));
   [ok, rep.fine_sigma] = line_(ok, quiet, 'fine 1-sigma, 9 states (rel)', w, 'rel', ...
@@ -108,10 +148,31 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
     ok = false; rep.fine_abg = Inf;
   else
     D = abs(A - B); D(isnan(D)) = 0;
-    [w, j] = max(max(D, [], 2));
-    [ok, rep.fine_abg] = line_(ok, quiet, 'fine abg vs truth', w * as, 'arcsec', at_t(t, j), ...
-         tol.attitude_arcsec);
+    [w, j] = max(max(D, [], 2) * as ./ allow);
+    [ok, rep.fine_abg] = line_(ok, quiet, 'fine abg vs truth / allowed', w, 'ratio', at_t(t, j), 1.0);
   end
+end
+
+function sc = hist_sep_scale(tr)
+  % sep(t_j)/sep(t_end): angle between the first reference direction of the solve
+  % (epoch a for paper/triad, sample 1 for optimal) and r at t_j, over the same at T_c
+  th = tr.coarse_settings.history_t_s(:);
+  site = tr.site; f_n = [0; site.g_mps2; 0];
+  if strcmp(tr.coarse_settings.solver, 'optimal')
+    ta = tr.timing.torque_period_s;
+  else
+    ta = tr.coarse_settings.epoch_a_s;
+  end
+  ra = pa_C_i_n(ta, site)' * f_n;
+  s_end = sep_(ra, pa_C_i_n(tr.timing.coarse_duration_s, site)' * f_n);
+  sc = ones(numel(th), 1);
+  for j = 1:numel(th)
+    sc(j) = min(1, sep_(ra, pa_C_i_n(th(j), site)' * f_n) / s_end);
+  end
+end
+
+function a = sep_(ra, rb)
+  a = atan2(norm(cross(ra, rb)), ra' * rb);
 end
 
 function s = defaults(s, d)
@@ -170,4 +231,15 @@ end
 %! r2 = ref; r2.fine_sigma(3, 5) *= 1 + 3e-9;
 %! assert (! pa_crosscheck (tr, r2, [], true));
 %! r2 = ref; r2.coarse_history_abg_rad(1, :) = 0;
+%! assert (! pa_crosscheck (tr, r2, [], true));
+%! % a D_F^ or K_a0^ difference of 2e-6 posterior sigma at one epoch is caught, 5e-7 is not
+%! for ii = [5 8]
+%!   r2 = ref; r2.fine_x(7, ii) += 2e-6 * tr.cpp.fine_sigma(7, ii);
+%!   assert (! pa_crosscheck (tr, r2, [], true));
+%!   r2 = ref; r2.fine_x(7, ii) += 5e-7 * tr.cpp.fine_sigma(7, ii);
+%!   assert (pa_crosscheck (tr, r2, [], true));
+%! end
+%! % the history tolerance is scaled by sep(t_end)/sep(t_j) only: a difference of
+%! % 2e-6 arcsec at the window end is caught
+%! r2 = ref; r2.coarse_history_abg_rad(end, 1) += 2e-6 / (180/pi*3600);
 %! assert (! pa_crosscheck (tr, r2, [], true));

@@ -22,7 +22,8 @@ function out = pa_fine(samples, site, timing, fs, sample_mode, C_c_i0, truth, op
 %   Per torque period k: C_c_i <- C_c_i exp([(w_cmd,k + d_fb) x] T); Phi_k, Gamma_k from
 %   pa_phi_gamma; Qd_k = blkdiag(sigma_g^2 Gamma Gamma', q_D T I, q_K T I); composed
 %   Phi <- Phi_k Phi, Qd <- Phi_k Qd Phi_k' + Qd_k.  Per filter epoch: P <- Phi P Phi' + Qd,
-%   x <- Phi x; Z = f~ - g_c, g_c = C_n_c f_n, H = [[g_c x], 0, I] (Eq 19, consistent sign);
+%   x <- Phi x; Z = f~ - g_c, g_c = C_n_c f_n, H = [[g_c x], 0, I] (Eq 19, consistent sign;
+%   period_mean: g_c and H from pa_period_mean_meas, H_D nonzero);
 %   Joseph update (pa_kf_update); closed loop (Eq 21, p-side form): C_c_i <- C_c_i exp([phi x]),
 %   phi <- 0; with feedback_drift d_fb <- d_fb + D_F^, D_F^ <- 0.
 %
@@ -58,14 +59,6 @@ function out = pa_fine(samples, site, timing, fs, sample_mode, C_c_i0, truth, op
   q_K = fs.q_acc_bias(:) .* ones(3, 1);
   sg2 = fs.sigma_g_rad_per_s^2;
   R = fs.R;
-  if mid
-    % 5-point Gauss-Legendre on [-1, 1]
-    gl_x = [-sqrt(5 + 2*sqrt(10/7)), -sqrt(5 - 2*sqrt(10/7)), 0, ...
-             sqrt(5 - 2*sqrt(10/7)),  sqrt(5 + 2*sqrt(10/7))] / 3;
-    gl_w = [(322 - 13*sqrt(70)), (322 + 13*sqrt(70)), 512, ...
-            (322 + 13*sqrt(70)), (322 - 13*sqrt(70))] / 900;
-  end
-
   C_c_i = C_c_i0;
   P = fs.P0;
   x = zeros(9, 1);
@@ -82,6 +75,7 @@ function out = pa_fine(samples, site, timing, fs, sample_mode, C_c_i0, truth, op
     Phi = eye(9); Qd = zeros(9);
     for k = k0 + (j-1)*nper + (1:nper)
       w_c = w_cmd(k,:)' + d_fb;
+      C_start = C_c_i;                       % C_c_i(t_k - T), for period_mean
       C_c_i = C_c_i * rexp(w_c * T, alt);
       if strcmp(phi_rate, 'cmd'), w_phi = w_cmd(k,:)'; else, w_phi = w_c; end
       if alt
@@ -103,19 +97,15 @@ function out = pa_fine(samples, site, timing, fs, sample_mode, C_c_i0, truth, op
 
     % ---- measurement (Eq 19, consistent form) ----
     if mid
-      % mean of g_c(t) = C_c_i(t)' C_n_i(t) f_n over (t_{k-1}, t_k], computer's model
-      % C_c_i(t) = C_c_i(t_k) exp(-[w_c x] (t_k - t))
-      g_c = zeros(3, 1);
-      for q = 1:5
-        s = T/2 * (1 - gl_x(q));                 % t_k - t
-        C_t = C_c_i * rexp(-w_c * s, alt);
-        g_c = g_c + gl_w(q)/2 * (C_t' * (pa_C_i_n(tk - s, site)' * f_n));
-      end
+      % period_mean over the last torque period (t_k - T, t_k] with its rate w_c:
+      % 5-point Gauss-Legendre mean of g_c, H_phi and H_D with the within-period
+      % rotation of phi and the drift (spec §6; pa_period_mean_meas)
+      [g_c, H] = pa_period_mean_meas(C_start, w_c, tk, T, site, alt);
     else
       g_c = C_c_i' * (pa_C_i_n(tk, site)' * f_n);
+      H = [pa_skew(g_c), zeros(3), eye(3)];
     end
     Z = f_p(k,:)' - g_c;
-    H = [pa_skew(g_c), zeros(3), eye(3)];
     [x, P] = pa_kf_update(x, P, Z, H, R, kfopts);
 
     % ---- record, then closed-loop feedback (Eq 21, consistent p-side form) ----
@@ -219,3 +209,14 @@ end
 %! Pp = (eye (9) - K*H) * P;
 %! assert (o.sigma(1,:)', sqrt (diag (Pp)), 1e-9 * max (sqrt (diag (Pp))));
 %! assert (o.C_c_n(:,:,1), pa_C_i_n (11, tr.site) * C * expm (pa_skew (x(1:3))), 1e-14);
+%!test
+%! % period_mean sampling (spec §6: H_phi, H_D with the within-period rotation): with
+%! % period-mean truth samples the filter stays consistent (errors within 3 sigma)
+%! tr = pa_make_synthetic (struct ("seed", 5, "total_s", 70, "fill_cpp", false, ...
+%!                                 "sample", "period_mean"));
+%! co = pa_coarse (tr.samples, tr.site, tr.timing, tr.coarse_settings, "period_mean", ...
+%!                 tr.truth.coarse_C_p_n);
+%! o = pa_fine (tr.samples, tr.site, tr.timing, tr.fine_settings, "period_mean", co.C_c_i, tr.truth);
+%! assert (all (abs (o.state_err(end, 4:6)) < 3 * o.sigma(end, 7:9)));
+%! assert (all (abs (o.abg(end, :)) < 3 * o.sigma_abg(end, :)));
+%! assert (all (abs (o.abg(end, [1 3])) * 180/pi*3600 < 1));

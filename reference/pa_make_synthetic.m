@@ -72,14 +72,17 @@ function tr = pa_make_synthetic(o)
   for k = 1:K
     f_clean(k,:) = (C_p_n(:,:,k)' * f_n)';
   end
+  f_inst = f_clean;
   if strcmp(o.sample, 'period_mean')
-    f_meas = period_mean_f(C_p_i, w_ip_p, T, tr.site, f_n, C_p_n0);
-  else
-    f_meas = f_clean;
+    % f_p_clean is the sample without sensor errors: for period_mean the period mean
+    % (docs/algorithm.md §7), like the C++ exporter.
+    f_clean = period_mean_f(C_p_i, w_ip_p, T, tr.site, f_n, C_p_n0);
   end
+  f_meas = f_clean;
   v = randn(K, 3) * o.accel_noise_ug * ug;
   f_meas = f_meas + K_a0' + v;
   tr.samples = struct('t_s', t, 'w_cmd_rad_per_s', w_cmd, 'f_p_mps2', f_meas);
+  tr.synthetic_f_inst = f_inst;  % not part of the trace format; for this file's tests
   tr.accelerometer = struct('sample', o.sample, 'noise_sigma_mps2', o.accel_noise_ug*ug);
 
   hist_t = [T; (1:o.coarse_s)'];
@@ -151,7 +154,8 @@ end
 %! % period_mean samples are close to the mid-point value (to O(T^2))
 %! tr = pa_make_synthetic (struct ("fill_cpp", false, "total_s", 12, "still", false, ...
 %!                                 "sample", "period_mean", "accel_noise_ug", 0, "K_a0_ug", [0 0 0]));
-%! f = tr.samples.f_p_mps2; fc = tr.truth.f_p_clean_mps2;
+%! f = tr.samples.f_p_mps2;
+%! fc = tr.synthetic_f_inst;  % the instantaneous values C_n_p(t_k) f_n
 %! mid = (fc(2:end,:) + fc(1:end-1,:)) / 2;
 %! assert (max (max (abs (f(2:end,:) - mid))) < 1e-4);
 %! assert (max (max (abs (f(2:end,:) - fc(2:end,:)))) > 1e-3);

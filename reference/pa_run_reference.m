@@ -3,7 +3,7 @@ function [cpp, co, fo] = pa_run_reference(tr, opts)
 %   trace struct and return the results laid out like the trace's 'cpp' section (§7):
 %   coarse_C_ip0_i, coarse_C_p_n, coarse_history_abg_rad [Jx3], fine_t_s [E],
 %   fine_C_c_n [3x3xE], fine_x [Ex9], fine_sigma [Ex9], fine_abg_rad [Ex3].
-%   opts is passed to both (feedback_sign, phi_rate, alt_numerics, optimal_refine).
+%   opts is passed to both (feedback_sign, phi_rate, alt_numerics, gn_steps).
   if nargin < 2, opts = struct(); end
   truth = []; hist_truth = [];
   if isfield(tr, 'truth')

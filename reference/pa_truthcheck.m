@@ -49,31 +49,69 @@ function [ok, rep] = pa_truthcheck(tr, quiet)
   end
   [ok, rep.ortho] = line_(ok, quiet, 'truth C_p_n orthonormal, det +1', w, '', tol_pass(w, 1e-12));
 
-  % (a) f_p_clean = C_n_p f_n at the coarse and fine epochs
+  % (a) f_p_clean against the truth attitude at the coarse and fine epochs.
+  %     instantaneous: f_p_clean(t_k) = C_n_p(t_k) f_n, to 1e-12 relative.
+  %     period_mean: f_p_clean(t_k) = mean over (t_k - T, t_k] of C_n_p(tau) f_n, with the
+  %     platform's motion over the period rebuilt from the truth at t_k and the rate
+  %     w_cmd + D_F (composite Simpson, 40 intervals).  The held gyro noise is not in the
+  %     trace: it turns the platform by <= ~sigma_g T ~ 5e-10 rad over a period, so the
+  %     tolerance is 1e-8 relative (20x margin).  Cone: |mean of r_i over the period| is
+  %     shorter than g by (Omega_ie T)^2/24 ~ 2e-12, hence 1e-10 there.
+  mean_mode_a = strcmp(tr.accelerometer.sample, 'period_mean');
+  T = tr.timing.torque_period_s;
   fc = tru.f_p_clean_mps2;
-  w = 0;
   Cs = cat(3, tru.coarse_C_p_n, tru.fine_C_p_n); ks = [kc; kf];
+  ts = [tru.coarse_t_s(:); tru.fine_t_s(:)];
+  u_all = tr.samples.w_cmd_rad_per_s + tru.D_F_rad_per_s(:)';
+  fpred = zeros(numel(ks), 3);
   for i = 1:numel(ks)
-    w = max(w, norm(fc(ks(i),:)' - Cs(:,:,i)' * f_n) / g);
+    if mean_mode_a
+      C_p_i_end = pa_C_i_n(ts(i), site)' * Cs(:,:,i);
+      u = u_all(ks(i), :)';
+      nsim = 40; acc = zeros(3, 1);
+      for m = 0:nsim
+        wgt = 1 + (m > 0 && m < nsim) * (1 + mod(m, 2) * 2);   % 1 4 2 4 ... 4 1
+        tau = ts(i) - T + m * T / nsim;
+        C_p_i = C_p_i_end * pa_expso3(-u * (ts(i) - tau));
+        acc = acc + wgt * (C_p_i' * (pa_C_i_n(tau, site)' * f_n));
+      end
+      fpred(i, :) = (acc / (3 * nsim))';
+    else
+      fpred(i, :) = (Cs(:,:,i)' * f_n)';
+    end
   end
-  [ok, rep.f_clean] = line_(ok, quiet, 'f_p_clean = C_n_p f_n at epochs (rel)', w, '', ...
-                            tol_pass(w, 1e-12));
+  w = max(sqrt(sum((fc(ks,:) - fpred).^2, 2))) / g;
+  if mean_mode_a
+    [ok, rep.f_clean] = line_(ok, quiet, 'f_p_clean = mean C_n_p f_n (period, rel)', w, '', ...
+                              tol_pass(w, 1e-8));
+  else
+    [ok, rep.f_clean] = line_(ok, quiet, 'f_p_clean = C_n_p f_n at epochs (rel)', w, '', ...
+                              tol_pass(w, 1e-12));
+  end
 
-  % (a) cone of the inertial gravity direction at the fine epochs
-  wa = 0; wn = 0;
-  C_i_n = pa_C_i_n(fine_t, site);
-  for j = 1:numel(fine_t)
-    C_p_i = C_i_n(:,:,j)' * tru.fine_C_p_n(:,:,j);        % paper Eq 1
-    r_i = C_p_i * fc(kf(j),:)';
-    wa = max(wa, abs(atan2(norm(r_i(1:2)), r_i(3)) - (pi/2 - L)));
-    wn = max(wn, abs(norm(r_i) - g) / g);
+  % (a) cone of the inertial gravity direction at the fine epochs: the clean sample mapped
+  %     to i with the truth attitude.  Not for period_mean: a mean over a turning platform
+  %     is not a point of the cone (its component across the turn is shorter by
+  %     ~(w T)^2/24); the period-mean check above covers those samples instead.
+  if mean_mode_a
+    info(quiet, 'cone check', NaN, '', '(not applicable to period_mean samples)');
+  else
+    wa = 0; wn = 0;
+    C_i_n = pa_C_i_n(fine_t, site);
+    for j = 1:numel(fine_t)
+      C_p_i = C_i_n(:,:,j)' * tru.fine_C_p_n(:,:,j);        % paper Eq 1
+      r_i = C_p_i * fc(kf(j),:)';
+      wa = max(wa, abs(atan2(norm(r_i(1:2)), r_i(3)) - (pi/2 - L)));
+      wn = max(wn, abs(norm(r_i) - g) / g);
+    end
+    [ok, rep.cone] = line_(ok, quiet, 'cone: angle(r_i, z_i) = 90 deg - L', wa, 'rad', tol_pass(wa, 1e-12));
+    [ok, rep.cone_norm] = line_(ok, quiet, 'cone: |r_i| = g (rel)', wn, '', tol_pass(wn, 1e-12));
   end
-  [ok, rep.cone] = line_(ok, quiet, 'cone: angle(r_i, z_i) = 90 deg - L', wa, 'rad', tol_pass(wa, 1e-12));
-  [ok, rep.cone_norm] = line_(ok, quiet, 'cone: |r_i| = g (rel)', wn, '', tol_pass(wn, 1e-12));
 
   % (a) INFO lines
   info(quiet, 'g (trace) - WGS-84 Somigliana(L, h)', g - pa_gravity(L, site.height_m), 'm/s^2', ...
        '(nonzero only with a constant-g option)');
+  C_i_n = pa_C_i_n(fine_t, site);
   C = pa_C_i_n(0, site)' * tru.C_p_n_t0;
   wcmd = tr.samples.w_cmd_rad_per_s; D_F = tru.D_F_rad_per_s(:)';
   jf = 1; wmax = 0;
@@ -129,7 +167,8 @@ function [ok, rep] = pa_truthcheck(tr, quiet)
       fmean(k,:) = fpred(k,:);
     end
   end
-  w = max(abs(fc(:) - fpred(:))) / g;
+  % f_p_clean is the error-free sample: instantaneous, or the period mean (spec §7)
+  w = max(abs(fc(:) - fmean(:))) / g;
   [ok, rep.still_fclean] = line_(ok, quiet, '(b) f_p_clean = C_n_p(t) f_n, all k (rel)', w, '', tol_pass(w, 1e-12));
   d = tr.samples.f_p_mps2 - fmean;
   if sa == 0

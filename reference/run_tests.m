@@ -3,6 +3,7 @@
 %   octave-cli --no-gui --eval "run('reference/run_tests.m')"
 % Prints one line per file and a final line "N passed, M failed" (test blocks); a file
 % without tests counts as one failure.  Exits 1 if anything failed, 0 otherwise.
+history_save(false);   % avoids Octave 7's 'ignoring const execution_exception' at exit
 rt_dir = fileparts(mfilename('fullpath'));
 if isempty(rt_dir), rt_dir = fullfile(pwd(), 'reference'); end
 addpath(rt_dir);
@@ -37,4 +38,4 @@ for rt_i = 1:numel(rt_files)
   rt_fail = rt_fail + (rt_nmax - rt_n);
 end
 printf('%d passed, %d failed\n', rt_pass, rt_fail);
-exit(rt_fail > 0);
+exit(double(rt_fail > 0));

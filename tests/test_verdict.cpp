@@ -1,0 +1,70 @@
+#define BOOST_TEST_MODULE verdict
+#include <boost/test/unit_test.hpp>
+
+#include "verdict.hpp"
+
+BOOST_TEST_DONT_PRINT_LOG_VALUE(platalign::Verdict)
+
+using namespace platalign;
+
+namespace {
+Envelope envelope(const std::vector<double>& t, const std::vector<double>& three_sigma) {
+  Envelope e;
+  e.t_s = t;
+  for (double s : three_sigma) {
+    Summary m;
+    m.n = 1000;
+    m.three_sigma = s;
+    m.three_sigma_ci_lo = 0.95 * s;
+    m.three_sigma_ci_hi = 1.05 * s;
+    e.stats.push_back(m);
+  }
+  return e;
+}
+Claim claim(const char* quantity, double bound, double by) {
+  Claim c;
+  c.id = "x";
+  c.phase = "fine";
+  c.quantity = quantity;
+  c.bound_rad = bound;
+  c.by_time_s = by;
+  return c;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(classification) {
+  BOOST_TEST(classify(10.0, 8.0, 9.0) == Verdict::kPass);
+  BOOST_TEST(classify(10.0, 11.0, 12.0) == Verdict::kFail);
+  BOOST_TEST(classify(10.0, 9.5, 10.5) == Verdict::kIndeterminate);
+  BOOST_TEST(classify(10.0, std::nan(""), std::nan("")) == Verdict::kIndeterminate);
+}
+
+BOOST_AUTO_TEST_CASE(time_to_bound_is_the_last_entry_below) {
+  // Dips below at t=2, rises at t=3, stays below from t=4.
+  const Envelope e = envelope({1, 2, 3, 4, 5}, {20, 5, 12, 8, 7});
+  BOOST_TEST(*time_to_bound(e, 10.0, 5.0) == 4.0);
+  BOOST_TEST(!time_to_bound(e, 6.0, 5.0).has_value());
+  // Only epochs up to until_s count.
+  BOOST_TEST(*time_to_bound(e, 10.0, 2.0) == 2.0);
+}
+
+BOOST_AUTO_TEST_CASE(level_takes_the_worse_axis_azimuth_takes_beta) {
+  const std::vector<double> t = {1, 2, 3};
+  const Envelope a = envelope(t, {9, 6, 4});
+  const Envelope b = envelope(t, {30, 25, 18});
+  const Envelope g = envelope(t, {9, 7, 5.5});
+  const ClaimResult lv = evaluate_claim(claim("level", 5.0, 3.0), a, b, g);
+  BOOST_TEST(lv.component == "gamma");
+  BOOST_TEST(lv.three_sigma_rad == 5.5);
+  BOOST_TEST(lv.verdict == Verdict::kFail);  // CI [5.225, 5.775] above 5
+  BOOST_TEST(!lv.time_to_bound_s.has_value());
+  const ClaimResult az = evaluate_claim(claim("azimuth", 20.0, 3.0), a, b, g);
+  BOOST_TEST(az.component == "beta");
+  BOOST_TEST(az.verdict == Verdict::kPass);  // CI [17.1, 18.9]
+  BOOST_TEST(*az.time_to_bound_s == 3.0);
+  BOOST_TEST(az.margin_rad == 2.0);
+  // Evaluated at the last epoch at or before by_time_s.
+  const ClaimResult early = evaluate_claim(claim("azimuth", 26.0, 2.5), a, b, g);
+  BOOST_TEST(early.evaluated_at_s == 2.0);
+  BOOST_TEST(early.verdict == Verdict::kIndeterminate);  // CI [23.75, 26.25]
+}
