@@ -134,22 +134,40 @@ FineResult fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_s
   PeriodTransition pt_cached;
   Mat3 step_cached = Mat3::Identity();
 
+  // Schedules hold a rate for many periods: the transition of a filter period whose
+  // torque periods all have the cached rate is the cached composition.
+  FilterTransition ft_cached;
+  bool ft_valid = false;
   for (int j = 1; j <= E; ++j) {
+    const int k0 = Kc + (j - 1) * per + 1, k1 = Kc + j * per;
+    bool constant = true;
+    for (int k = k0; k <= k1; ++k) constant = constant && (traj.w_cmd_p[k - 1] + d_fb) == w_cached;
+    const bool reuse = ft_valid && constant && j > 1;
     FilterTransition ft;
     Mat3 C_c_i_period_start = C_c_i;
     Vec3 w_last = Vec3::Zero();
-    for (int k = Kc + (j - 1) * per + 1; k <= Kc + j * per; ++k) {
+    for (int k = k0; k <= k1; ++k) {
       const Vec3 w = traj.w_cmd_p[k - 1] + d_fb;  // the computed frame's rate
-      if (k == Kc + 1 || w != w_cached) {  // schedules hold a rate for many periods
+      if (k == Kc + 1 || w != w_cached) {
         w_cached = w;
         pt_cached = period_transition(w, T);
         step_cached = pt_cached.A.transpose();  // exp([w x] T)
       }
       C_c_i_period_start = C_c_i;
       C_c_i = C_c_i * step_cached;
-      ft.append(pt_cached, f.Q_gyro_noise_sigma_rad_per_s, f.Q_drift_rw_psd,
-                f.Q_acc_bias_rw_psd, T);
+      if (!reuse)
+        ft.append(pt_cached, f.Q_gyro_noise_sigma_rad_per_s, f.Q_drift_rw_psd,
+                  f.Q_acc_bias_rw_psd, T);
       w_last = w;
+    }
+    if (reuse) {
+      ft = ft_cached;
+    } else {
+      // Valid for reuse only if every torque period had the rate now cached.
+      bool all_same = true;
+      for (int k = k0; k <= k1; ++k) all_same = all_same && (traj.w_cmd_p[k - 1] + d_fb) == w_cached;
+      ft_cached = ft;
+      ft_valid = all_same;
     }
     ekf_predict(x, P, ft);
 

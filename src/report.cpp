@@ -84,6 +84,19 @@ std::vector<double> fine_series_mean(const McData& d, int k) {
   return m;
 }
 
+/// Root mean square over the finite values: the filter's average predicted variance, to
+/// compare with the Monte Carlo variance.
+double rms(const std::vector<double>& v) {
+  double s = 0.0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) {
+      s += x * x;
+      ++n;
+    }
+  return n ? std::sqrt(s / n) : std::nan("");
+}
+
 std::vector<double> column(const std::vector<Vec3>& v, int k) {
   std::vector<double> c(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) c[i] = v[i](k);
@@ -215,6 +228,7 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
     fine[std::string(kAbg[k]) + "_arcsec"] = summary_json(summarize(masked(d.fine_abg, k)), u::arcsec);
     fine["filter_sigma_" + std::string(kAbg[k]) + "_arcsec_mean"] =
         num(summarize(masked(d.fine_abg_sigma, k)).mean / u::arcsec);
+    fine["filter_sigma_" + std::string(kAbg[k]) + "_arcsec_rms"] = num(rms(masked(d.fine_abg_sigma, k)) / u::arcsec);
   }
   for (int k = 0; k < 3; ++k) {
     fine["drift_error_" + std::string(kXyz[k]) + "_deg_per_h"] =
@@ -223,8 +237,10 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
         summary_json(summarize(masked(d.bias_error, k)), u::micro_g);
     fine["filter_sigma_drift_" + std::string(kXyz[k]) + "_deg_per_h_mean"] =
         num(summarize(masked(d.drift_sigma, k)).mean / u::deg_per_h);
+    fine["filter_sigma_drift_" + std::string(kXyz[k]) + "_deg_per_h_rms"] = num(rms(masked(d.drift_sigma, k)) / u::deg_per_h);
     fine["filter_sigma_bias_" + std::string(kXyz[k]) + "_ug_mean"] =
         num(summarize(masked(d.bias_sigma, k)).mean / u::micro_g);
+    fine["filter_sigma_bias_" + std::string(kXyz[k]) + "_ug_rms"] = num(rms(masked(d.bias_sigma, k)) / u::micro_g);
   }
   {
     const Summary ns = summarize(d.fine_nees);

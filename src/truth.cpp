@@ -216,17 +216,25 @@ Trajectory simulate_truth(const Case& c, const RunDraws& d) {
     cv.reset(0.0, y0);
     cv.set_stop_time(T_end);
     double t_n = 0.0;
-    double rho[3];
+    double rho[3] = {0.0, 0.0, 0.0};
+    // Without specific-force-dependent drift the right-hand side is exactly zero, CVODE
+    // keeps rho == 0 bit for bit, and reading its dense output at every sample would only
+    // return zeros: the solve still runs (its statistics are reported), the reads are
+    // skipped.
+    const bool residual = d.errors.has_f_dependent_drift();
     for (int k = 1; k <= K; ++k) {
-      const auto ts = sampler.times_for(k);
+      const auto& ts = sampler.times_for(k);
       C_at.clear();
       for (double tau : ts) {
-        while (t_n < tau) t_n = cv.step(T_end);
-        cv.dense(tau, rho);
+        if (residual) {
+          while (t_n < tau) t_n = cv.step(T_end);
+          cv.dense(tau, rho);
+        }
         C_at.push_back(sys.C_p_i(tau, Vec3(rho[0], rho[1], rho[2])));
       }
       sampler.record(k, C_at);
     }
+    while (t_n < T_end) t_n = cv.step(T_end);  // finish the solve
     out.cvode = cv.stats();
   } else {
     DirectSystem sys(tc);
@@ -239,7 +247,7 @@ Trajectory simulate_truth(const Case& c, const RunDraws& d) {
       sys.start_period(k, C_start);
       cv.reset((k - 1) * tc.T, y0);
       cv.set_stop_time(k * tc.T);
-      const auto ts = sampler.times_for(k);
+      const auto& ts = sampler.times_for(k);
       C_at.clear();
       for (double tau : ts) {
         cv.advance(tau, rho);

@@ -15,3 +15,4 @@ foreach(module rotation earth rng case sensors truth cvode coarse fine alignment
   platalign_add_test(test_${module} unit)
 endforeach()
 include(${CMAKE_CURRENT_SOURCE_DIR}/crosscheck.cmake OPTIONAL)
+platalign_add_test(test_acceptance acceptance)
