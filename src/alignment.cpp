@@ -6,20 +6,30 @@ namespace platalign {
 
 RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index) {
   RunResult r;
+  run_alignment(c, seed, run_index, r);
+  return r;
+}
+
+void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r) {
   r.seed = seed;
   r.run_index = run_index;
-  r.draws = draw_run(c, seed, run_index);
+  r.ok = false;
+  r.failure.clear();
+  r.coarse_history_abg.clear();
+  r.coarse = CoarseResult{};
+  r.fine.epochs.clear();
+  draw_run(c, seed, run_index, r.draws);
   try {
-    r.truth = simulate_truth(c, r.draws);
+    simulate_truth(c, r.draws, r.truth);
   } catch (const CvodeError& e) {
     r.failure = std::string("truth integration: ") + e.what();
-    return r;
+    return;
   }
   try {
     r.coarse = coarse_align(c, r.truth);
   } catch (const AlignmentError& e) {
     r.failure = e.what();
-    return r;
+    return;
   }
   const double T = c.timing.torque_period_s;
   r.coarse_abg = attitude_error_n(r.coarse.C_p_n_end, r.truth.C_p_n[c.coarse_periods()]);
@@ -43,13 +53,12 @@ RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_ind
       }
     }
   }
-  r.fine = fine_align(c, r.truth, r.coarse.C_c_i_end, r.draws);
+  fine_align(c, r.truth, r.coarse.C_c_i_end, r.draws, r.fine);
   if (r.fine.diverged) {
     r.failure = "fine filter diverged: " + r.fine.reason;
-    return r;
+    return;
   }
   r.ok = true;
-  return r;
 }
 
 }  // namespace platalign

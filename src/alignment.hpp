@@ -29,5 +29,7 @@ struct RunResult {
 /// Run one alignment; never throws for physics/numerics failures (recorded in the
 /// result), only for programming errors.
 RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index);
+/// The same into `r`, reusing its buffers (bit-identical results).
+void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r);
 
 }  // namespace platalign

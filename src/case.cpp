@@ -522,7 +522,7 @@ Case parse_case(const json& doc, const std::string& origin) {
 
   // Monte Carlo.
   const json& seed = r.at("/monte_carlo/seed");
-  if (!seed.is_number_unsigned())
+  if (!seed.is_number_unsigned() && !(seed.is_number_integer() && seed.get<long long>() >= 0))
     r.error("/monte_carlo/seed", "expected a non-negative integer below 2^64");
   c.monte_carlo.seed = seed.get<std::uint64_t>();
   const long runs = r.integer("/monte_carlo/runs");

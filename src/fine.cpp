@@ -106,6 +106,13 @@ bool ekf_update(Vec9& x, Mat9& P, const Eigen::Vector3d& z, const Mat39& H, cons
 
 FineResult fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_start,
                       const RunDraws& truth) {
+  FineResult res;
+  fine_align(c, traj, C_c_i_start, truth, res);
+  return res;
+}
+
+void fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_start,
+                const RunDraws& truth, FineResult& res) {
   const auto& f = c.fine;
   const double T = c.timing.torque_period_s;
   const int Kc = c.coarse_periods();
@@ -114,7 +121,9 @@ FineResult fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_s
   const Vec3 f_n = f_static_n(traj.g_mps2);
   const bool mean_sample = c.accelerometer.sample == SampleKind::kPeriodMean;
 
-  FineResult res;
+  res.epochs.clear();
+  res.diverged = false;
+  res.reason.clear();
   res.epochs.reserve(E);
   Mat3 C_c_i = C_c_i_start;
   Vec3 d_fb = Vec3::Zero();  // drift fed back into the computed frame
@@ -238,7 +247,6 @@ FineResult fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_s
       break;
     }
   }
-  return res;
 }
 
 }  // namespace platalign

@@ -76,5 +76,8 @@ struct FineResult {
 /// and draws) is used only to evaluate errors, never by the filter.
 FineResult fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_start,
                       const RunDraws& truth);
+/// The same into `out`, reusing its buffers.
+void fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_start,
+                const RunDraws& truth, FineResult& out);
 
 }  // namespace platalign

@@ -94,22 +94,22 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   std::mutex merge;
   std::vector<CvodeStats> cvode_per_run(R);
   auto worker = [&]() {
+    RunResult r;  // this thread's workspace: its buffers are reused run after run
     for (;;) {
       const int run = next.fetch_add(1);
       if (run >= opt.runs) return;
-      RunResult r;
       try {
-        r = run_alignment(c, opt.seed, static_cast<std::uint64_t>(run));
+        run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r);
       } catch (const std::exception& e) {
         // Anything else escaping a run is recorded, never crashes the batch.
-        r = RunResult{};
+        r.ok = false;
         r.failure = std::string("internal error: ") + e.what();
       }
       cvode_per_run[run] = r.truth.cvode;
       store(d, r, run);
       if (run == opt.keep_run) {
         std::lock_guard<std::mutex> lock(merge);
-        d.kept = std::move(r);
+        d.kept = r;
       }
       const int n = ++done;
       if (opt.progress && (n % 10 == 0 || n == opt.runs)) {

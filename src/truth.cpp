@@ -17,6 +17,11 @@ Mat3 initial_attitude(double roll_rad, double pitch_rad, double azimuth_rad) {
 
 RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index) {
   RunDraws d;
+  draw_run(c, seed, run_index, d);
+  return d;
+}
+
+void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDraws& d) {
   {
     Rng rng(seed, run_index, NoiseSource::kInitialAttitude);
     const auto& ia = c.initial_attitude;
@@ -44,7 +49,6 @@ RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index) {
     for (auto& v : d.accel_noise_mps2)
       for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
   }
-  return d;
 }
 
 namespace {
@@ -57,12 +61,17 @@ struct TruthContext {
   double g;
   Mat3 C_n_i0;           // C_n_i(0)
   Vec3 f_n;              // [0, g, 0]
-  std::vector<Vec3> u;   // [k-1]: constant part of the rate over period k
-  std::vector<Vec3> w_cmd;  // [k-1]: command over period k
+  std::vector<Vec3>& u;      // [k-1]: constant part of the rate over period k
+  std::vector<Vec3>& w_cmd;  // [k-1]: command over period k
+  static std::vector<Vec3>& scratch(int i) {
+    static thread_local std::vector<Vec3> s[2];  // workspace, reused across runs
+    return s[i];
+  }
   Mat3 Cen;
 
   TruthContext(const Case& cs, const RunDraws& ds)
-      : c(cs), d(ds), T(cs.timing.torque_period_s), g(cs.gravity.magnitude(cs.site)) {
+      : c(cs), d(ds), T(cs.timing.torque_period_s), g(cs.gravity.magnitude(cs.site)),
+        u(scratch(0)), w_cmd(scratch(1)) {
     Cen = C_e_n(c.site);
     C_n_i0 = Cen.transpose();
     f_n = f_static_n(g);
@@ -189,9 +198,15 @@ class DirectSystem : public OdeSystem {
 }  // namespace
 
 Trajectory simulate_truth(const Case& c, const RunDraws& d) {
+  Trajectory out;
+  simulate_truth(c, d, out);
+  return out;
+}
+
+void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
   const TruthContext tc(c, d);
   const int K = c.torque_periods();
-  Trajectory out;
+  out.cvode = CvodeStats{};
   out.torque_period_s = tc.T;
   out.g_mps2 = tc.g;
   out.C_p_n.resize(K + 1);
@@ -203,10 +218,11 @@ Trajectory simulate_truth(const Case& c, const RunDraws& d) {
   const Mat3 C_p_i0 = tc.C_n_i0 * d.C_p_n0;  // Eq 1 at t0, C_i_n(0) = C_e_n
   Sampler sampler(tc, out);
   const double T_end = K * tc.T;
-  std::vector<Mat3> C_at;
+  static thread_local std::vector<Mat3> C_at;
 
   if (c.truth.integrator == TruthIntegrator::kFactored) {
-    std::vector<Quat> Ub(K + 1);
+    static thread_local std::vector<Quat> Ub;  // workspace, reused across runs
+    Ub.resize(K + 1);
     Ub[0] = Quat::Identity();
     for (int k = 1; k <= K; ++k)
       Ub[k] = (Ub[k - 1] * quat_from_rotvec(tc.u[k - 1] * tc.T)).normalized();
@@ -259,7 +275,6 @@ Trajectory simulate_truth(const Case& c, const RunDraws& d) {
     }
     out.cvode = cv.stats();
   }
-  return out;
 }
 
 }  // namespace platalign

@@ -39,6 +39,8 @@ Mat3 initial_attitude(double roll_rad, double pitch_rad, double azimuth_rad);
 
 /// Draw a run's randomness for (case seed, run index).
 RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index);
+/// The same into `out`, reusing its buffers (the Monte Carlo's per-thread workspace).
+void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDraws& out);
 
 /// Truth trajectory sampled at the torque-period boundaries t_k = k T.
 struct Trajectory {
@@ -55,6 +57,8 @@ struct Trajectory {
 
 /// Integrate the truth for the case's whole run (coarse + fine).
 Trajectory simulate_truth(const Case& c, const RunDraws& draws);
+/// The same into `out`, reusing its buffers.
+void simulate_truth(const Case& c, const RunDraws& draws, Trajectory& out);
 
 /// Gauss-Legendre nodes/weights on [0, 1], 5 points (exact to degree 9).
 extern const double kGauss5Nodes[5];

@@ -16,3 +16,6 @@ foreach(module rotation earth rng case sensors truth cvode coarse fine alignment
 endforeach()
 include(${CMAKE_CURRENT_SOURCE_DIR}/crosscheck.cmake OPTIONAL)
 platalign_add_test(test_acceptance acceptance)
+if(TARGET test_cli)
+  add_dependencies(test_cli platalign)  # it runs the executable
+endif()

@@ -1,0 +1,172 @@
+#define BOOST_TEST_MODULE cli
+// The `platalign` executable end to end: exit codes (0 ok, 1 verdict failed, 2 bad input,
+// 3 internal error), one message naming the file and key path, no half-written output.
+#include <boost/test/unit_test.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const std::string kExe = PLATALIGN_BINARY_DIR "/src/platalign";
+
+struct Result {
+  int status = -1;
+  std::string output;  // stdout + stderr
+};
+
+Result run(const std::string& args) {
+  Result r;
+  const std::string cmd = kExe + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  BOOST_REQUIRE(p);
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("platalign_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+  static int& counter() {
+    static int c = 0;
+    return c;
+  }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path / name) << text;
+    return (path / name).string();
+  }
+};
+
+json short_case() {
+  return {{"name", "cli_short"},
+          {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}}},
+          {"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
+          {"claims", {{{"id", "fine_azimuth"}, {"phase", "fine"}, {"quantity", "azimuth"},
+                       {"bound_arcsec", 2000.0}, {"by_time_s", 40.0}}}},
+          {"monte_carlo", {{"seed", 3}, {"runs", 8}}}};
+}
+
+/// A bad case: exit 2, the key path named, and nothing written to --out.
+void expect_rejected(const json& doc, const std::string& key_path) {
+  TempDir d;
+  const std::string file = d.write("case.json", doc.dump());
+  const fs::path out = d.path / "out";
+  const Result r = run("run " + file + " --out " + out.string() + " --quiet");
+  BOOST_TEST(r.status == 2, "exit status " << r.status << " for " << key_path << ": " << r.output);
+  BOOST_TEST(r.output.find(key_path) != std::string::npos, "message does not name " << key_path << ": " << r.output);
+  BOOST_TEST(r.output.find(file) != std::string::npos, "message does not name the file: " << r.output);
+  BOOST_TEST(!fs::exists(out), "output written for a rejected case");
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(version_and_help) {
+  const Result v = run("--version");
+  BOOST_TEST(v.status == 0);
+  BOOST_TEST(v.output.find("platalign") != std::string::npos);
+  const Result h = run("run --help");
+  BOOST_TEST(h.status == 0);
+  BOOST_TEST(h.output.find("--runs") != std::string::npos);
+  const Result none = run("");
+  BOOST_TEST(none.status == 2);  // a subcommand is required
+  const Result bad = run("run --no-such-option x");
+  BOOST_TEST(bad.status == 2);
+}
+
+BOOST_AUTO_TEST_CASE(bad_cases_are_rejected_with_the_key_path) {
+  json j = short_case();
+  j["site"]["latitud_deg"] = 1.0;
+  expect_rejected(j, "/site/latitud_deg");  // unknown key
+  j = short_case();
+  j["timing"]["torque_period_s"] = "0.1";
+  expect_rejected(j, "/timing/torque_period_s");  // wrong type
+  j = short_case();
+  j["timing"]["torque_period_s"] = -0.1;
+  expect_rejected(j, "/timing/torque_period_s");  // non-positive period
+  j = short_case();
+  j["site"]["latitude_deg"] = 90.0;
+  expect_rejected(j, "/site/latitude_deg");  // pole: coarse solve singular
+  j = short_case();
+  j["monte_carlo"]["runs"] = 0;
+  expect_rejected(j, "/monte_carlo/runs");  // non-positive run count
+  j = short_case();
+  j.erase("name");
+  expect_rejected(j, "/name");  // missing required
+}
+
+BOOST_AUTO_TEST_CASE(malformed_json_and_bad_flags) {
+  TempDir d;
+  const std::string file = d.write("broken.json", "{\"name\": \"x\", ");
+  const Result r = run("run " + file + " --out " + (d.path / "o").string());
+  BOOST_TEST(r.status == 2);
+  BOOST_TEST(r.output.find("malformed JSON") != std::string::npos);
+  BOOST_TEST(r.output.find(file) != std::string::npos);
+  BOOST_TEST(!fs::exists(d.path / "o"));
+  const std::string good = d.write("good.json", short_case().dump());
+  const Result z = run("run " + good + " --runs 0 --out " + (d.path / "o").string());
+  BOOST_TEST(z.status == 2);
+  BOOST_TEST(z.output.find("--runs") != std::string::npos);
+  BOOST_TEST(!fs::exists(d.path / "o"));
+}
+
+BOOST_AUTO_TEST_CASE(run_then_check_exit_codes) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const Result r = run("run " + file + " --out " + (d.path / "rep").string() + " --quiet");
+  BOOST_TEST(r.status == 0, r.output);
+  const std::string report = (d.path / "rep" / "report.json").string();
+  BOOST_REQUIRE(fs::exists(report));
+  const Result ok = run("check " + report);
+  BOOST_TEST(ok.status == 0, ok.output);
+  BOOST_TEST(ok.output.find("pass") != std::string::npos);
+  // An impossible bound: the same data now fails the claim -> exit 1.
+  json failing = short_case();
+  failing["claims"][0]["bound_arcsec"] = 1e-6;
+  const std::string f2 = d.write("failing.json", failing.dump());
+  BOOST_TEST(run("run " + f2 + " --out " + (d.path / "rep2").string() + " --quiet").status == 0);
+  const Result bad = run("check " + (d.path / "rep2" / "report.json").string());
+  BOOST_TEST(bad.status == 1, bad.output);
+  BOOST_TEST(bad.output.find("fail") != std::string::npos);
+  // Not a report -> bad input.
+  const std::string notrep = d.write("not_a_report.json", "{\"schema\": \"x\"}");
+  BOOST_TEST(run("check " + notrep).status == 2);
+}
+
+BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "one";
+  const Result r = run("run-one " + file + " --seed 4 --out " + out.string());
+  BOOST_TEST(r.status == 0, r.output);
+  std::ifstream in(out / "run.json");
+  const json j = json::parse(in);
+  BOOST_TEST(j["seed"].get<int>() == 4);
+  BOOST_TEST(j["ok"].get<bool>());
+  BOOST_TEST(j.contains("cvode"));
+  BOOST_TEST(j["fine"]["t_s"].get<double>() == 40.0);
+  std::ifstream csv(out / "history.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  BOOST_TEST(header.rfind("phase,t_s,alpha_arcsec,beta_arcsec,gamma_arcsec", 0) == 0);
+  int coarse = 0, fine = 0;
+  while (std::getline(csv, line)) (line.rfind("coarse", 0) == 0 ? coarse : fine)++;
+  BOOST_TEST(coarse == 20);  // every 0.5 s of the 10 s window
+  BOOST_TEST(fine == 30);    // every 1 s of the 30 s fine phase
+}
