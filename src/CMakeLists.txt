@@ -16,6 +16,8 @@ add_library(platalign_core
   verdict.cpp
   report.cpp
   trace.cpp
+  plots.cpp
+  html_report.cpp
 )
 target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}

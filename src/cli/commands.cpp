@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "alignment.hpp"
+#include "html_report.hpp"
 #include "montecarlo.hpp"
 #include "report.hpp"
 #include "trace.hpp"
@@ -54,6 +55,12 @@ json read_json(const std::string& path) {
   }
 }
 
+bool any_claim_failed(const json& report) {
+  for (const auto& v : report["verdicts"])
+    if (v["verdict"] == "fail") return true;
+  return false;
+}
+
 }  // namespace
 
 int cmd_run(const RunArgs& a) {
@@ -86,7 +93,15 @@ int cmd_run(const RunArgs& a) {
                   fmt(v["bound_arcsec"].get<double>()).c_str(), v["verdict"].get<std::string>().c_str());
     std::printf("wrote %s/report.json\n", dir.c_str());
   }
-  return kExitOk;
+  if (!a.html) return a.strict && any_claim_failed(report) ? kExitVerdictFailed : kExitOk;
+  ReportArgs rep;
+  rep.dir = dir;
+  rep.strict = a.strict;
+  if (a.quiet) {
+    const ReportOutcome o = write_html_report(dir);
+    return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
+  }
+  return cmd_report(rep);
 }
 
 int cmd_run_one(const RunOneArgs& a) {
@@ -192,6 +207,28 @@ int cmd_check(const std::string& report_file) {
   }
   std::printf("%d claim(s) failed\n", failed);
   return failed ? kExitVerdictFailed : kExitOk;
+}
+
+int cmd_report(const ReportArgs& a) {
+  ReportOptions opt;
+  opt.plots = a.plots;
+  const ReportOutcome o = write_html_report(a.dir, opt);
+  std::printf("%s: %d claim(s): %d pass, %d fail, %d indeterminate\n", a.dir.c_str(), o.claims,
+              o.claims - o.failed - o.indeterminate, o.failed, o.indeterminate);
+  std::printf("wrote %s/index.html, %s/report.md%s\n", a.dir.c_str(), a.dir.c_str(),
+              a.plots ? (" and " + std::to_string(o.files.size() - 2) + " plots in " + a.dir + "/plots").c_str() : "");
+  return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
+}
+
+int cmd_compare(const CompareArgs& a) {
+  std::vector<fs::path> reports(a.reports.begin(), a.reports.end());
+  ReportOptions opt;
+  opt.plots = a.plots;
+  const ReportOutcome o = write_comparison(reports, a.out_dir, opt);
+  std::printf("%zu case(s), %d claim(s): %d fail, %d indeterminate\n", reports.size(), o.claims, o.failed,
+              o.indeterminate);
+  std::printf("wrote %s/compare.html and %s/compare.md\n", a.out_dir.c_str(), a.out_dir.c_str());
+  return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
 }
 
 int cmd_bench_truth(const std::string& case_file) {

@@ -20,7 +20,8 @@ struct RunArgs {
   long long seed = -1;    ///< -1: the case's monte_carlo.seed
   std::string out_dir;    ///< default reports/<case name>
   bool quiet = false;
-  bool html = true;       ///< also write index.html / report.md
+  bool html = true;       ///< also write index.html / report.md / plots
+  bool strict = false;    ///< exit 1 if a claim fails
 };
 int cmd_run(const RunArgs& a);
 
@@ -33,6 +34,23 @@ struct RunOneArgs {
 int cmd_run_one(const RunOneArgs& a);
 
 int cmd_check(const std::string& report_file);
+
+struct ReportArgs {
+  std::string dir;      ///< holds report.json
+  bool plots = true;    ///< false: --no-plots
+  bool strict = false;  ///< exit 1 if a claim fails
+};
+/// DIR/index.html, DIR/report.md, DIR/plots/*.svg from DIR/report.json.
+int cmd_report(const ReportArgs& a);
+
+struct CompareArgs {
+  std::vector<std::string> reports;  ///< report.json files or directories
+  std::string out_dir = "reports/compare";
+  bool plots = true;
+  bool strict = false;
+};
+/// OUT/compare.html, OUT/compare.md, OUT/plots/compare_fine_envelopes.svg.
+int cmd_compare(const CompareArgs& a);
 
 struct BenchArgs {
   std::string case_file;

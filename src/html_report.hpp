@@ -1,0 +1,86 @@
+#pragma once
+/// \file html_report.hpp
+/// The human-readable validation report: from a `platalign-report/1` document
+/// (docs/report-schema.md) to DIR/index.html (self-contained: inline SVG, no scripts,
+/// no network; well-formed XHTML-compatible markup), its Markdown twin DIR/report.md,
+/// and the plots DIR/plots/*.svg (gnuplot, plots.hpp). Plus the several-case comparison
+/// (compare.html / compare.md).
+///
+/// Every number printed from report.json sits in an element whose `data-key` attribute
+/// holds the JSON pointer it came from (and `data-scale` when the printed value is a
+/// multiple of it, e.g. 3 x a filter 1-sigma), so the page can be checked against the
+/// document mechanically. In the comparison, `data-report` names the report's index.
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace platalign {
+
+/// Bad report input (unreadable file, malformed JSON, wrong schema, missing key or
+/// wrong type). The message names the file and the key path. CLI exit status 2.
+class ReportInputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A report.json document with accessors by JSON pointer whose errors name the file
+/// and the key path. null reads as NaN (the schema's "value does not exist").
+class ReportDoc {
+ public:
+  ReportDoc(nlohmann::json doc, std::string origin);
+  /// Read, parse and check the schema and the top-level keys. Throws ReportInputError.
+  static ReportDoc load(const std::filesystem::path& file);
+
+  const nlohmann::json& at(const std::string& pointer) const;
+  bool has(const std::string& pointer) const;
+  double number(const std::string& pointer) const;             ///< null: NaN
+  std::string text(const std::string& pointer) const;
+  std::vector<double> numbers(const std::string& pointer) const;  ///< null entries: NaN
+  std::size_t size(const std::string& pointer) const;          ///< array length
+
+  const nlohmann::json& doc() const { return doc_; }
+  const std::string& origin() const { return origin_; }
+  /// "origin: pointer: what" — the message of every error about this document.
+  [[noreturn]] void fail(const std::string& pointer, const std::string& what) const;
+
+ private:
+  nlohmann::json doc_;
+  std::string origin_;
+};
+
+struct ReportOptions {
+  bool plots = true;  ///< false: no gnuplot; the figures say they were not generated
+};
+
+struct ReportOutcome {
+  int claims = 0;         ///< verdicts in the report(s)
+  int failed = 0;         ///< verdict "fail"
+  int indeterminate = 0;  ///< verdict "indeterminate"
+  std::vector<std::filesystem::path> files;  ///< written, in order
+};
+
+/// The plot file stems of one case report (DIR/plots/<name>.svg), in page order.
+std::vector<std::string> report_plot_names();
+
+/// Read DIR/report.json; write DIR/plots/*.svg, then DIR/report.md, then DIR/index.html
+/// (each atomically: nothing is written unless the document is valid and every plot
+/// rendered). Throws ReportInputError (bad input) or plots::PlotError (gnuplot).
+ReportOutcome write_html_report(const std::filesystem::path& dir, const ReportOptions& opt = {});
+
+/// `report` may name a report.json or a directory holding one.
+std::filesystem::path resolve_report_file(const std::filesystem::path& report);
+
+/// Several reports in one table and one envelope plot (fine β and level 3σ vs time):
+/// out_dir/compare.html, out_dir/compare.md, out_dir/plots/compare_fine_envelopes.svg.
+ReportOutcome write_comparison(const std::vector<std::filesystem::path>& reports,
+                               const std::filesystem::path& out_dir,
+                               const ReportOptions& opt = {});
+
+/// `sig` significant digits (printf %g), "n/a" for a non-finite value. Used for every
+/// number of the HTML and Markdown pages.
+std::string format_number(double v, int sig = 4);
+
+}  // namespace platalign

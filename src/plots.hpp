@@ -1,0 +1,78 @@
+#pragma once
+/// \file plots.hpp
+/// SVG plots through gnuplot (a subprocess; `set terminal svg`). The caller describes
+/// each plot as data (series, horizontal reference lines, axis labels with units); one
+/// gnuplot run renders all of them from a script and data files written into a
+/// temporary directory inside the output directory, and each finished SVG is moved into
+/// place by rename (a failed run leaves the previous plots untouched).
+///
+/// The executable is `gnuplot` on PATH, or $PLATALIGN_GNUPLOT if set.
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace platalign::plots {
+
+/// gnuplot is missing, failed, or produced no output. The message says which and
+/// carries the tail of gnuplot's own messages.
+class PlotError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Style {
+  kLine,    ///< solid line
+  kDashed,  ///< dashed line
+  kDotted,  ///< dotted line
+  kPoints,  ///< markers only
+  kBoxes,   ///< histogram bars (x = bin centre, y = count), width Plot::box_width
+  kBand,    ///< shaded band between y (lower) and y_hi (upper)
+};
+
+/// One curve. Non-finite values are gaps; on a log axis so are values <= 0.
+struct Series {
+  std::string title;          ///< legend entry; empty: no entry
+  std::vector<double> x, y;   ///< same length
+  std::vector<double> y_hi;   ///< kBand only: the upper edge
+  Style style = Style::kLine;
+  std::string color = "#1f77b4";  ///< #rrggbb
+  double width = 1.5;             ///< line width (gnuplot lw)
+};
+
+/// A horizontal reference line across the whole plot (a claim bound, a prediction).
+struct HLine {
+  double y = 0.0;
+  std::string title;
+  std::string color = "#d62728";
+  Style style = Style::kDashed;
+};
+
+struct Plot {
+  std::string name;     ///< file stem: <name>.svg; [A-Za-z0-9_-] only
+  std::string title;
+  std::string x_label;  ///< with unit, e.g. "time since start of alignment (s)"
+  std::string y_label;  ///< with unit
+  bool log_y = false;
+  double box_width = 0.0;  ///< kBoxes bar width in x units; 0: gnuplot's choice
+  std::string key_position = "top right";  ///< gnuplot `set key` placement
+  /// Fixed y range (axis units); NaN: autoscale. Curves outside are clipped.
+  double y_min = std::numeric_limits<double>::quiet_NaN();
+  double y_max = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Series> series;
+  std::vector<HLine> hlines;
+  int width_px = 720, height_px = 420;
+};
+
+/// The gnuplot executable used: $PLATALIGN_GNUPLOT or "gnuplot".
+std::string gnuplot_executable();
+
+/// Render every plot to out_dir/<name>.svg (out_dir is created). Throws PlotError.
+void render(const std::vector<Plot>& plots, const std::filesystem::path& out_dir);
+
+/// Histogram of the finite values: `bins` equal bins over [min, max]. Returns the bin
+/// centres and counts as a kBoxes series, and the bin width through *bin_width.
+Series histogram(const std::vector<double>& values, int bins, double* bin_width);
+
+}  // namespace platalign::plots

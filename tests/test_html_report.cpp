@@ -1,0 +1,652 @@
+// Unit tests of src/html_report.hpp and src/plots.hpp: a small Monte Carlo run in-process,
+// its report.json rendered to index.html / report.md / plots/*.svg and checked against
+// the document: well-formed markup, every section and plot present, every printed number
+// equal to its report.json value to the printed precision, failures visible, bad input
+// rejected with the file and key path and without touching the outputs.
+#define BOOST_TEST_MODULE html_report
+#include <boost/test/unit_test.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <cstring>
+#include <vector>
+
+#include "case.hpp"
+#include "html_report.hpp"
+#include "montecarlo.hpp"
+#include "plots.hpp"
+#include "report.hpp"
+
+using namespace platalign;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// A minimal XML parser: enough to prove the page is well-formed (XHTML-compatible) and
+// to read the text of the elements that carry data-key.
+
+struct Node {
+  std::string tag;
+  std::map<std::string, std::string> attrs;
+  std::vector<Node> children;
+  std::string text;  ///< own text, entities decoded (children's text not included)
+
+  std::string all_text() const {
+    std::string t = text;
+    for (const auto& c : children) t += c.all_text();
+    return t;
+  }
+  std::string attr(const std::string& name) const {
+    auto it = attrs.find(name);
+    return it == attrs.end() ? "" : it->second;
+  }
+  template <class F>
+  void visit(F&& f) const {
+    f(*this);
+    for (const auto& c : children) c.visit(f);
+  }
+};
+
+class XmlParser {
+ public:
+  explicit XmlParser(const std::string& s) : s_(s) {}
+
+  /// The root element; throws std::runtime_error with the byte offset on any defect.
+  Node parse() {
+    skip_prolog();
+    Node root = element();
+    skip_misc();
+    if (i_ != s_.size()) fail("content after the root element");
+    return root;
+  }
+
+ private:
+  const std::string& s_;
+  std::size_t i_ = 0;
+
+  [[noreturn]] void fail(const std::string& what) const {
+    const std::size_t from = i_ > 60 ? i_ - 60 : 0;
+    throw std::runtime_error("not well-formed at byte " + std::to_string(i_) + ": " + what + " near '" +
+                             s_.substr(from, 120) + "'");
+  }
+  bool starts(const char* p) const { return s_.compare(i_, std::strlen(p), p) == 0; }
+  void skip_ws() {
+    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
+  }
+  void skip_until(const char* end) {
+    const auto e = s_.find(end, i_);
+    if (e == std::string::npos) fail(std::string("unterminated, expected ") + end);
+    i_ = e + std::strlen(end);
+  }
+  void skip_misc() {
+    for (;;) {
+      skip_ws();
+      if (starts("<!--")) skip_until("-->");
+      else if (starts("<?")) skip_until("?>");
+      else return;
+    }
+  }
+  void skip_prolog() {
+    skip_misc();
+    if (starts("<!DOCTYPE")) skip_until(">");
+    skip_misc();
+  }
+  std::string name() {
+    const std::size_t b = i_;
+    while (i_ < s_.size() && (std::isalnum(static_cast<unsigned char>(s_[i_])) || s_[i_] == '-' || s_[i_] == '_' ||
+                              s_[i_] == ':' || s_[i_] == '.'))
+      ++i_;
+    if (i_ == b) fail("expected a name");
+    return s_.substr(b, i_ - b);
+  }
+  /// Text with references decoded; a bare '&' is an error.
+  std::string decode(const std::string& raw) {
+    std::string out;
+    for (std::size_t k = 0; k < raw.size(); ++k) {
+      if (raw[k] != '&') {
+        out += raw[k];
+        continue;
+      }
+      const auto semi = raw.find(';', k);
+      if (semi == std::string::npos || semi - k > 10) fail("bare '&' in text or attribute");
+      const std::string ref = raw.substr(k + 1, semi - k - 1);
+      static const std::map<std::string, std::string> named = {
+          {"amp", "&"}, {"lt", "<"}, {"gt", ">"}, {"quot", "\""}, {"apos", "'"}};
+      if (auto it = named.find(ref); it != named.end()) {
+        out += it->second;
+      } else if (!ref.empty() && ref[0] == '#') {
+        const long cp = ref.size() > 1 && (ref[1] == 'x' || ref[1] == 'X') ? std::stol(ref.substr(2), nullptr, 16)
+                                                                            : std::stol(ref.substr(1));
+        if (cp < 0x80) out += static_cast<char>(cp);
+        else out += "?";  // non-ASCII references do not occur in numbers
+      } else {
+        fail("unknown entity &" + ref + ";");
+      }
+      k = semi;
+    }
+    return out;
+  }
+  Node element() {
+    if (!starts("<")) fail("expected '<'");
+    ++i_;
+    Node n;
+    n.tag = name();
+    for (;;) {
+      skip_ws();
+      if (starts("/>")) {
+        i_ += 2;
+        return n;
+      }
+      if (starts(">")) {
+        ++i_;
+        break;
+      }
+      const std::string a = name();
+      skip_ws();
+      if (!starts("=")) fail("attribute " + a + " without a value");
+      ++i_;
+      skip_ws();
+      const char q = i_ < s_.size() ? s_[i_] : '\0';
+      if (q != '"' && q != '\'') fail("unquoted attribute " + a);
+      const auto e = s_.find(q, i_ + 1);
+      if (e == std::string::npos) fail("unterminated attribute " + a);
+      const std::string raw = s_.substr(i_ + 1, e - i_ - 1);
+      if (raw.find('<') != std::string::npos) fail("'<' in attribute " + a);
+      if (!n.attrs.emplace(a, decode(raw)).second) fail("duplicate attribute " + a);
+      i_ = e + 1;
+    }
+    // Content. <style> holds CSS: no markup inside by construction, taken as text.
+    for (;;) {
+      if (i_ >= s_.size()) fail("unclosed <" + n.tag + ">");
+      if (starts("</")) {
+        i_ += 2;
+        const std::string close = name();
+        if (close != n.tag) fail("</" + close + "> closes <" + n.tag + ">");
+        skip_ws();
+        if (!starts(">")) fail("expected '>'");
+        ++i_;
+        return n;
+      }
+      if (starts("<!--")) {
+        skip_until("-->");
+      } else if (starts("<![CDATA[")) {
+        const std::size_t b = i_ + 9;
+        skip_until("]]>");
+        n.text += s_.substr(b, i_ - 3 - b);
+      } else if (starts("<")) {
+        n.children.push_back(element());
+      } else {
+        const auto e = s_.find('<', i_);
+        if (e == std::string::npos) fail("text runs to the end");
+        n.text += decode(s_.substr(i_, e - i_));
+        i_ = e;
+      }
+    }
+  }
+};
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Is `printed` the value v to its printed precision (half a unit of its last digit)?
+bool matches_printed(const std::string& printed, double v) {
+  char* end = nullptr;
+  const double t = std::strtod(printed.c_str(), &end);
+  if (end == printed.c_str() || *end != '\0') return false;
+  const auto e = printed.find_first_of("eE");
+  const std::string mantissa = printed.substr(0, e);
+  const int exponent = e == std::string::npos ? 0 : std::stoi(printed.substr(e + 1));
+  const auto dot = mantissa.find('.');
+  const int decimals = dot == std::string::npos ? 0 : static_cast<int>(mantissa.size() - dot - 1);
+  const double half_unit = 0.5 * std::pow(10.0, exponent - decimals);
+  return std::abs(t - v) <= half_unit * (1.0 + 1e-9) + 1e-300;
+}
+
+fs::path fresh_dir(const std::string& stem) {
+  const fs::path d = fs::temp_directory_path() / ("platalign_html_" + stem + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+/// The short case of the tests: 10 s coarse + 50 s fine, defaults otherwise, with the
+/// given claims.
+Case short_case(const std::string& name, const json& claims) {
+  json doc = {{"name", name},
+              {"description", "10 s coarse + 50 s fine, defaults otherwise <&> \"quoted\""},
+              {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}, {"height_m", 50.0}}},
+              {"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}}},
+              {"monte_carlo", {{"seed", 4242u}, {"runs", 20}}},
+              {"claims", claims},
+              {"assumptions", json::array({{{"parameter", "test"}, {"value", "a & b"}, {"reason", "x < y"}}})}};
+  return parse_case(doc, name + ".json");
+}
+
+json passing_claims() {
+  return json::array({{{"id", "coarse_level"}, {"phase", "coarse"}, {"quantity", "level"}, {"bound_arcsec", 1e4},
+                       {"by_time_s", 10.0}, {"source", "test: a loose coarse bound"}},
+                      {{"id", "fine_azimuth"}, {"phase", "fine"}, {"quantity", "azimuth"}, {"bound_arcsec", 1e4},
+                       {"by_time_s", 60.0}, {"source", "test: a loose fine bound"}}});
+}
+
+json failing_claims() {
+  json c = passing_claims();
+  c.push_back({{"id", "tiny_fine_level"}, {"phase", "fine"}, {"quantity", "level"}, {"bound_arcsec", 1e-6},
+               {"by_time_s", 60.0}, {"source", "test: a bound nobody meets"}});
+  return c;
+}
+
+/// Run the Monte Carlo of a case and write DIR/report.json; returns the document.
+json write_report_json(const Case& c, const fs::path& dir) {
+  McOptions opt;
+  opt.runs = c.monte_carlo.runs;
+  opt.seed = c.monte_carlo.seed;
+  opt.threads = 2;
+  const McData d = run_monte_carlo(c, opt);
+  ReportContext ctx;
+  ctx.case_file = c.name + ".json";
+  ctx.peak_rss_mb = peak_rss_mb();
+  const json report = build_report(c, d, opt, ctx);
+  write_file_atomic((dir / "report.json").string(), report.dump(1) + "\n");
+  return report;
+}
+
+/// One passing and one failing case, generated once for all tests.
+struct Reports {
+  fs::path pass_dir, fail_dir;
+  json pass_json, fail_json;
+  ReportOutcome pass_outcome, fail_outcome;
+  Reports() {
+    pass_dir = fresh_dir("pass");
+    fail_dir = fresh_dir("fail");
+    pass_json = write_report_json(short_case("short_pass", passing_claims()), pass_dir);
+    fail_json = write_report_json(short_case("short_fail", failing_claims()), fail_dir);
+    pass_outcome = write_html_report(pass_dir);
+    fail_outcome = write_html_report(fail_dir);
+  }
+  ~Reports() {
+    std::error_code ec;
+    fs::remove_all(pass_dir, ec);
+    fs::remove_all(fail_dir, ec);
+  }
+};
+
+const Reports& reports() {
+  static const Reports r;
+  return r;
+}
+
+const Node* find_by_attr(const Node& root, const std::string& attr, const std::string& value) {
+  const Node* found = nullptr;
+  root.visit([&](const Node& n) {
+    if (!found && n.attr(attr) == value) found = &n;
+  });
+  return found;
+}
+
+/// Every data-key element's text against the report value at that pointer. Returns the
+/// set of keys seen.
+std::map<std::string, std::string> check_keyed_values(const Node& root, const std::vector<const json*>& docs) {
+  std::map<std::string, std::string> seen;
+  root.visit([&](const Node& n) {
+    const std::string key = n.attr("data-key");
+    if (key.empty()) return;
+    const std::string report_attr = n.attr("data-report");
+    const std::size_t r = report_attr.empty() ? 0 : std::stoul(report_attr);
+    BOOST_TEST_REQUIRE(r < docs.size());
+    const json::json_pointer ptr(key);
+    BOOST_TEST_REQUIRE(docs[r]->contains(ptr), "data-key " << key << " is not in report.json");
+    const json& v = (*docs[r])[ptr];
+    const std::string text = n.all_text();
+    const double scale = n.attr("data-scale").empty() ? 1.0 : std::stod(n.attr("data-scale"));
+    if (v.is_number()) {
+      BOOST_TEST(matches_printed(text, scale * v.get<double>()),
+                 key << ": printed '" << text << "', report.json " << v.dump() << " x " << scale);
+    } else if (v.is_null()) {
+      BOOST_TEST((text == "n/a" || text == "never"), key << ": null printed as '" << text << "'");
+    } else if (v.is_string()) {
+      BOOST_TEST(text == v.get<std::string>(), key << ": '" << text << "' vs " << v.dump());
+    } else if (v.is_boolean()) {
+      BOOST_TEST(text == (v.get<bool>() ? "yes" : "NO"), key << ": '" << text << "'");
+    } else {
+      BOOST_ERROR(key << ": a " << v.type_name() << " printed as '" << text << "'");
+    }
+    seen[(report_attr.empty() ? "" : report_attr + ":") + key] = text;
+  });
+  return seen;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(number_formatting) {
+  BOOST_TEST(format_number(210.65465636933513) == "210.7");
+  BOOST_TEST(format_number(0.05710737500504218) == "0.05711");
+  BOOST_TEST(format_number(NAN) == "n/a");
+  BOOST_TEST(format_number(-1.1155, 6) == "-1.1155");
+  BOOST_TEST(matches_printed("210.7", 210.65465636933513));
+  BOOST_TEST(!matches_printed("210.6", 210.65465636933513));
+  BOOST_TEST(matches_printed("1.541e-05", 1.540859671668532e-05));
+  BOOST_TEST(matches_printed("20170601", 20170601.0));
+}
+
+BOOST_AUTO_TEST_CASE(every_file_and_plot_is_written) {
+  const Reports& r = reports();
+  for (const fs::path& dir : {r.pass_dir, r.fail_dir}) {
+    for (const char* f : {"index.html", "report.md", "report.json"}) {
+      BOOST_TEST_REQUIRE(fs::exists(dir / f), dir / f);
+      BOOST_TEST(fs::file_size(dir / f) > 0u);
+    }
+    for (const std::string& name : report_plot_names()) {
+      const fs::path svg = dir / "plots" / (name + ".svg");
+      BOOST_TEST_REQUIRE(fs::exists(svg), svg);
+      BOOST_TEST(fs::file_size(svg) > 0u);
+      const std::string text = read(svg);
+      BOOST_TEST(text.find("<svg") != std::string::npos, svg);
+      BOOST_TEST(XmlParser(text).parse().tag == "svg");
+    }
+    // No scratch directory left behind.
+    for (const auto& e : fs::directory_iterator(dir / "plots")) BOOST_TEST(e.path().extension() == ".svg", e.path());
+  }
+  BOOST_TEST(r.pass_outcome.files.size() == report_plot_names().size() + 2);
+}
+
+BOOST_AUTO_TEST_CASE(html_is_well_formed_self_contained_and_complete) {
+  const Reports& r = reports();
+  const std::string html = read(r.pass_dir / "index.html");
+  Node root;
+  BOOST_REQUIRE_NO_THROW(root = XmlParser(html).parse());
+  BOOST_TEST(root.tag == "html");
+  BOOST_TEST(html.find("<script") == std::string::npos);
+  root.visit([](const Node& n) {
+    BOOST_TEST(n.tag != "img");
+    BOOST_TEST(n.tag != "link");
+    for (const char* a : {"src", "href", "xlink:href"}) {
+      const std::string v = n.attr(a);
+      BOOST_TEST((v.empty() || v[0] == '#'), "external reference " << a << "=" << v);
+    }
+  });
+  std::map<std::string, int> ids;
+  root.visit([&](const Node& n) {
+    if (!n.attr("id").empty()) ++ids[n.attr("id")];
+  });
+  for (const auto& [id, count] : ids) BOOST_TEST(count == 1, "id " << id << " used " << count << " times");
+
+  for (const char* section : {"verdicts", "table2", "solvers", "predictions", "figs", "envelopes", "histograms",
+                              "states", "nees", "run", "assumptions", "case"}) {
+    const Node* s = find_by_attr(root, "id", section);
+    BOOST_TEST_REQUIRE(s != nullptr, "section " << section);
+    BOOST_TEST(s->tag == "section");
+    bool has_content = false;
+    s->visit([&](const Node& n) { has_content |= n.tag == "table" || n.tag == "svg" || n.tag == "pre"; });
+    BOOST_TEST(has_content, "section " << section << " is empty");
+  }
+  for (const std::string& name : report_plot_names()) {
+    const Node* f = find_by_attr(root, "id", "fig-" + name);
+    BOOST_TEST_REQUIRE(f != nullptr, "figure " << name);
+    bool has_svg = false;
+    f->visit([&](const Node& n) { has_svg |= n.tag == "svg"; });
+    BOOST_TEST(has_svg, "figure " << name << " has no inline SVG");
+  }
+  // The case echo is the report's, verbatim.
+  const Node* pre = nullptr;
+  root.visit([&](const Node& n) {
+    if (!pre && n.tag == "pre") pre = &n;
+  });
+  BOOST_TEST_REQUIRE(pre != nullptr);
+  BOOST_TEST(json::parse(pre->all_text()) == r.pass_json["case"]["echo"]);
+  // Text with markup characters arrives escaped and decodes back.
+  BOOST_TEST(root.all_text().find("<&> \"quoted\"") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(printed_numbers_equal_the_report) {
+  const Reports& r = reports();
+  for (const auto* which : {&r.pass_dir, &r.fail_dir}) {
+    const json& doc = which == &r.pass_dir ? r.pass_json : r.fail_json;
+    const Node root = XmlParser(read(*which / "index.html")).parse();
+    const auto seen = check_keyed_values(root, {&doc});
+    BOOST_TEST(seen.size() > 150u);
+    std::vector<std::string> required = {"/seed", "/runs/requested", "/runs/failed", "/performance/wall_s",
+                                         "/performance/runs_per_s", "/performance/peak_rss_mb",
+                                         "/performance/cvode/steps", "/phases/fine/nees/mean",
+                                         "/phases/fine/nees/band95/0", "/predictions/coarse_level_three_sigma_bias_floor_arcsec",
+                                         "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec",
+                                         "/phases/fine/filter_sigma_beta_arcsec_mean"};
+    for (const char* phase : {"coarse", "fine"})
+      for (const char* a : {"alpha", "beta", "gamma"}) {
+        required.push_back(std::string("/phases/") + phase + "/" + a + "_arcsec/three_sigma");
+        required.push_back(std::string("/phases/") + phase + "/" + a + "_arcsec/three_sigma_ci95/1");
+        required.push_back(std::string("/phases/") + phase + "/" + a + "_arcsec/mean");
+        required.push_back(std::string("/paper_table2/") + phase + "/" + a + "/three_sigma");
+      }
+    for (const char* s : {"paper", "triad", "optimal"})
+      for (const char* a : {"alpha", "beta", "gamma"})
+        required.push_back(std::string("/coarse_solver_comparison/") + s + "/" + a + "_arcsec/three_sigma");
+    for (std::size_t i = 0; i < doc["verdicts"].size(); ++i)
+      for (const char* k : {"three_sigma_arcsec", "three_sigma_ci95_arcsec/0", "three_sigma_ci95_arcsec/1",
+                            "margin_arcsec", "bound_arcsec", "time_to_bound_s", "verdict"})
+        required.push_back("/verdicts/" + std::to_string(i) + "/" + k);
+    for (std::size_t i = 0; i < doc["assumptions"].size(); ++i) required.push_back("/assumptions/" + std::to_string(i) + "/reason");
+    for (const auto& k : required) BOOST_TEST(seen.count(k) == 1u, "not printed: " << k);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(verdicts_are_marked_and_failures_shown) {
+  const Reports& r = reports();
+  BOOST_TEST(r.pass_outcome.failed == 0);
+  BOOST_TEST(r.fail_outcome.failed == 1);
+  BOOST_TEST(r.fail_outcome.claims == 3);
+  for (const auto* which : {&r.pass_dir, &r.fail_dir}) {
+    const json& doc = which == &r.pass_dir ? r.pass_json : r.fail_json;
+    const Node root = XmlParser(read(*which / "index.html")).parse();
+    for (const auto& v : doc["verdicts"]) {
+      const Node* cell = find_by_attr(root, "data-claim", v["id"].get<std::string>());
+      BOOST_TEST_REQUIRE(cell != nullptr, "no verdict cell for " << v["id"]);
+      BOOST_TEST(cell->attr("class").find("v-" + v["verdict"].get<std::string>()) != std::string::npos,
+                 v["id"] << ": class '" << cell->attr("class") << "'");
+    }
+  }
+  BOOST_TEST(r.fail_json["verdicts"][2]["verdict"] == "fail");
+  const Node root = XmlParser(read(r.fail_dir / "index.html")).parse();
+  const Node* tiny = find_by_attr(root, "data-claim", "tiny_fine_level");
+  BOOST_TEST_REQUIRE(tiny != nullptr);
+  BOOST_TEST(tiny->attr("class") == "verdict v-fail");
+  BOOST_TEST(tiny->all_text().find("fail") != std::string::npos);
+  // The Markdown twin shows it too, in the claim's row.
+  const std::string md = read(r.fail_dir / "report.md");
+  const auto row = md.find("| tiny\\_fine\\_level |");
+  BOOST_TEST_REQUIRE(row != std::string::npos);
+  const std::string line = md.substr(row, md.find('\n', row) - row);
+  BOOST_TEST(line.find("fail") != std::string::npos, line);
+}
+
+BOOST_AUTO_TEST_CASE(markdown_twin_has_every_section_and_plot) {
+  const Reports& r = reports();
+  const std::string md = read(r.pass_dir / "report.md");
+  for (const char* h : {"## Verdicts", "## Table 2", "## Coarse solver comparison", "## Analytic predictions",
+                        "## Filter consistency (NEES)", "## Assumptions ledger", "## Case echo", "```json"})
+    BOOST_TEST(md.find(h) != std::string::npos, h);
+  for (const std::string& name : report_plot_names())
+    BOOST_TEST(md.find("](plots/" + name + ".svg)") != std::string::npos, name);
+  BOOST_TEST(md.find(format_number(r.pass_json["phases"]["fine"]["beta_arcsec"]["three_sigma"].get<double>())) !=
+             std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(comparison_of_two_cases) {
+  const Reports& r = reports();
+  const fs::path out = fresh_dir("compare");
+  const ReportOutcome o = write_comparison({r.pass_dir, r.fail_dir / "report.json"}, out);
+  BOOST_TEST(o.failed == 1);
+  for (const char* f : {"compare.html", "compare.md", "plots/compare_fine_envelopes.svg"}) {
+    BOOST_TEST_REQUIRE(fs::exists(out / f), f);
+    BOOST_TEST(fs::file_size(out / f) > 0u);
+  }
+  const Node root = XmlParser(read(out / "compare.html")).parse();
+  const auto seen = check_keyed_values(root, {&r.pass_json, &r.fail_json});
+  for (const char* rep : {"0:", "1:"})
+    for (const char* phase : {"coarse", "fine"})
+      for (const char* a : {"alpha", "beta", "gamma"})
+        BOOST_TEST(seen.count(std::string(rep) + "/phases/" + phase + "/" + a + "_arcsec/three_sigma") == 1u);
+  const Node* tiny = find_by_attr(root, "data-claim", "tiny_fine_level");
+  BOOST_TEST_REQUIRE(tiny != nullptr);
+  BOOST_TEST(tiny->attr("class") == "verdict v-fail");
+  const std::string md = read(out / "compare.md");
+  BOOST_TEST(md.find("short\\_pass") != std::string::npos);  // Markdown-escaped
+  BOOST_TEST(md.find("](plots/compare_fine_envelopes.svg)") != std::string::npos);
+  fs::remove_all(out);
+}
+
+// ---------------------------------------------------------------------------------------
+// Bad input: exit-2 errors naming the file and key path; outputs untouched.
+
+namespace {
+
+/// A copy of the passing report with `edit` applied, in its own directory.
+fs::path edited_report(const std::string& stem, const std::function<void(json&)>& edit) {
+  const fs::path dir = fresh_dir(stem);
+  json doc = reports().pass_json;
+  edit(doc);
+  std::ofstream(dir / "report.json") << doc.dump();
+  return dir;
+}
+
+void expect_input_error(const fs::path& dir, const std::vector<std::string>& fragments) {
+  try {
+    (void)write_html_report(dir);
+    BOOST_ERROR("accepted bad input in " << dir);
+  } catch (const ReportInputError& e) {
+    const std::string msg = e.what();
+    BOOST_TEST_MESSAGE("rejected: " << msg);
+    BOOST_TEST(msg.find((dir / "report.json").string()) != std::string::npos, msg);
+    for (const auto& f : fragments) BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' not in: " << msg);
+  }
+  BOOST_TEST(!fs::exists(dir / "index.html"));
+  BOOST_TEST(!fs::exists(dir / "report.md"));
+  BOOST_TEST(!fs::exists(dir / "plots"));
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(missing_malformed_and_wrong_reports_are_rejected) {
+  const fs::path empty = fresh_dir("missing");
+  expect_input_error(empty, {"cannot open"});
+
+  const fs::path malformed = fresh_dir("malformed");
+  std::ofstream(malformed / "report.json") << "{\"schema\": \"platalign-report/1\", ";
+  expect_input_error(malformed, {"malformed JSON"});
+
+  expect_input_error(edited_report("schema", [](json& d) { d["schema"] = "platalign-report/0"; }),
+                     {"/schema", "platalign-report/1"});
+  expect_input_error(edited_report("nokey", [](json& d) { d["phases"]["fine"]["beta_arcsec"].erase("three_sigma"); }),
+                     {"/phases/fine/beta_arcsec/three_sigma", "missing"});
+  expect_input_error(edited_report("notop", [](json& d) { d.erase("envelopes"); }), {"/envelopes", "missing"});
+  expect_input_error(edited_report("type", [](json& d) { d["verdicts"][1]["bound_arcsec"] = "ten"; }),
+                     {"/verdicts/1/bound_arcsec", "expected a number"});
+  expect_input_error(edited_report("length", [](json& d) { d["envelopes"]["fine"]["t_s"].erase(0); }),
+                     {"/envelopes/fine/t_s"});
+  expect_input_error(edited_report("verdict", [](json& d) { d["verdicts"][0]["verdict"] = "maybe"; }),
+                     {"/verdicts/0/verdict", "maybe"});
+  for (const char* s : {"missing", "malformed", "schema", "nokey", "notop", "type", "length", "verdict"})
+    fs::remove_all(fs::temp_directory_path() / ("platalign_html_" + std::string(s) + "_" + std::to_string(::getpid())));
+}
+
+BOOST_AUTO_TEST_CASE(missing_gnuplot_is_a_clear_error_and_leaves_the_old_page) {
+  const fs::path dir = edited_report("nognuplot", [](json&) {});
+  const std::string sentinel = "<html><body>previous page</body></html>\n";
+  std::ofstream(dir / "index.html") << sentinel;
+  const char* old = std::getenv("PLATALIGN_GNUPLOT");
+  const std::optional<std::string> saved = old ? std::optional<std::string>(old) : std::nullopt;
+  ::setenv("PLATALIGN_GNUPLOT", "/nonexistent/gnuplot", 1);
+  try {
+    (void)write_html_report(dir);
+    BOOST_ERROR("rendered without gnuplot");
+  } catch (const plots::PlotError& e) {
+    BOOST_TEST_MESSAGE("rejected: " << e.what());
+    BOOST_TEST(std::string(e.what()).find("gnuplot not found") != std::string::npos, e.what());
+  }
+  if (saved) ::setenv("PLATALIGN_GNUPLOT", saved->c_str(), 1);
+  else ::unsetenv("PLATALIGN_GNUPLOT");
+  BOOST_TEST(read(dir / "index.html") == sentinel);
+  BOOST_TEST(!fs::exists(dir / "report.md"));
+  // --no-plots needs no gnuplot and still gives a complete, well-formed page.
+  ::setenv("PLATALIGN_GNUPLOT", "/nonexistent/gnuplot", 1);
+  ReportOptions opt;
+  opt.plots = false;
+  BOOST_CHECK_NO_THROW(write_html_report(dir, opt));
+  if (saved) ::setenv("PLATALIGN_GNUPLOT", saved->c_str(), 1);
+  else ::unsetenv("PLATALIGN_GNUPLOT");
+  BOOST_TEST(XmlParser(read(dir / "index.html")).parse().tag == "html");
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(gnuplot_failure_carries_its_message) {
+  const fs::path dir = fresh_dir("badplot");
+  plots::Plot p;
+  p.name = "ok";
+  plots::Series s;
+  s.x = {0.0, 1.0};
+  s.y = {1.0, 2.0};
+  p.series.push_back(s);
+  plots::Plot bad = p;
+  bad.name = "bad";
+  bad.key_position = "nowhere_valid_zzz";  // gnuplot rejects the `set key` command
+  BOOST_CHECK_THROW(plots::render({p, bad}, dir), plots::PlotError);
+  BOOST_TEST(!fs::exists(dir / "ok.svg"));  // all or nothing
+  BOOST_CHECK_THROW(plots::render({plots::Plot{}}, dir), plots::PlotError);  // empty name
+  plots::render({p}, dir);
+  BOOST_TEST(fs::file_size(dir / "ok.svg") > 0u);
+  fs::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------------
+// The executable's exit codes for report/compare (skipped if it is not built yet).
+
+namespace {
+int run_cli(const std::string& args) {
+  const std::string cmd = std::string(PLATALIGN_BINARY_DIR) + "/src/platalign " + args + " >/dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(cli_exit_codes) {
+  if (!fs::exists(fs::path(PLATALIGN_BINARY_DIR) / "src" / "platalign")) {
+    BOOST_TEST_MESSAGE("platalign executable not built; skipped");
+    return;
+  }
+  // Copies: the commands below rewrite the pages.
+  const fs::path pass = edited_report("cli_pass", [](json&) {});
+  const fs::path fail = fresh_dir("cli_fail");
+  fs::copy_file(reports().fail_dir / "report.json", fail / "report.json");
+  const fs::path missing = fresh_dir("cli_missing");
+  BOOST_TEST(run_cli("report " + missing.string()) == 2);
+  BOOST_TEST(run_cli("report " + pass.string() + " --no-plots") == 0);
+  BOOST_TEST(run_cli("report " + fail.string() + " --strict --no-plots") == 1);
+  BOOST_TEST(run_cli("report " + fail.string() + " --no-plots") == 0);
+  const fs::path out = fresh_dir("cli_compare");
+  BOOST_TEST(run_cli("compare " + pass.string() + " " + missing.string() + " --out " + out.string()) == 2);
+  BOOST_TEST(!fs::exists(out / "compare.html"));
+  BOOST_TEST(run_cli("compare " + pass.string() + " " + fail.string() + " --out " + out.string() +
+                     " --no-plots") == 0);
+  BOOST_TEST(run_cli("report --no-such-option " + pass.string()) == 2);
+  BOOST_TEST(run_cli("--help") == 0);
+  BOOST_TEST(run_cli("report --help") == 0);
+  BOOST_TEST(run_cli("--version") == 0);
+  for (const auto& d : {pass, fail, missing, out}) fs::remove_all(d);
+}
