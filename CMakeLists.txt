@@ -19,19 +19,6 @@ find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS unit_test_framework)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
-# The version string reported in every output (git describe when available).
-find_package(Git QUIET)
-set(PLATALIGN_GIT_DESCRIBE "v${PROJECT_VERSION}")
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
-                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                  OUTPUT_VARIABLE _describe OUTPUT_STRIP_TRAILING_WHITESPACE
-                  ERROR_QUIET RESULT_VARIABLE _describe_rc)
-  if(_describe_rc EQUAL 0 AND _describe)
-    set(PLATALIGN_GIT_DESCRIBE "${_describe}")
-  endif()
-endif()
-
 add_library(platalign_warnings INTERFACE)
 target_compile_options(platalign_warnings INTERFACE -Wall -Wextra -Wpedantic)
 if(PLATALIGN_SANITIZE)

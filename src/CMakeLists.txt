@@ -1,4 +1,10 @@
-configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
+# version.hpp: `git describe` of the tree being built, refreshed at every build.
+set(PLATALIGN_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp)
+add_custom_target(platalign_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PLATALIGN_VERSION_HEADER}
+          -DFALLBACK=v${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${PLATALIGN_VERSION_HEADER}
+  COMMENT "platalign version header")
 
 add_library(platalign_core
   case.cpp
@@ -27,6 +33,7 @@ target_link_libraries(platalign_core
          Threads::Threads
   PRIVATE platalign_warnings)
 target_compile_features(platalign_core PUBLIC cxx_std_20)
+add_dependencies(platalign_core platalign_version)
 
 add_executable(platalign cli/main.cpp cli/commands.cpp)
 target_link_libraries(platalign PRIVATE platalign_core platalign_warnings CLI11::CLI11)

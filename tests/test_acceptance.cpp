@@ -6,6 +6,8 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <functional>
 
 #include "report.hpp"
 #include "units.hpp"
@@ -138,4 +140,44 @@ BOOST_AUTO_TEST_CASE(reproducible_at_any_thread_count) {
   const json r1 = build_report(b.c, d1, o, {"cases/paper_baseline.json", 0.0});
   for (const char* k : {"phases", "envelopes", "verdicts", "coarse_solver_comparison", "per_run"})
     BOOST_TEST(r1[k].dump() == b.report[k].dump(), "section " << k << " differs between 1 and 2 threads");
+}
+
+// Issue 6: the committed validation record (reports/paper_baseline/report.json) is what
+// this build regenerates with the same case and seed. Same binary and libm: identical.
+// Another CPU or libm may round sin/cos/log differently by 1 ulp; amplified by the
+// filter's conditioning (the cross-check measured ~1e-7 relative on sigmas for ulp
+// changes of the inputs) this stays far below 1e-6 relative, the tolerance used here.
+BOOST_AUTO_TEST_CASE(regenerated_statistics_match_the_committed_record) {
+  std::ifstream in(PLATALIGN_SOURCE_DIR "/reports/paper_baseline/report.json");
+  BOOST_REQUIRE_MESSAGE(in, "reports/paper_baseline/report.json is missing: run scripts/reproduce");
+  const json rec = json::parse(in);
+  const json& now = baseline().report;
+  BOOST_TEST(rec["seed"] == now["seed"]);
+  BOOST_TEST(rec["runs"] == now["runs"]);
+  double worst = 0.0;
+  int compared = 0;
+  // Walk two documents in parallel and compare every number.
+  std::function<void(const json&, const json&, const std::string&)> walk =
+      [&](const json& a, const json& b, const std::string& path) {
+        if (a.is_number() && b.is_number()) {
+          const double x = a.get<double>(), y = b.get<double>();
+          const double rel = std::abs(x - y) / std::max(std::abs(y), 1e-300);
+          if (x != y) worst = std::max(worst, rel);
+          BOOST_TEST(rel <= 1e-6, path << ": record " << x << " now " << y);
+          ++compared;
+        } else if (a.is_object() && b.is_object()) {
+          BOOST_TEST(a.size() == b.size(), path << ": keys differ");
+          for (auto it = a.begin(); it != a.end(); ++it)
+            if (b.contains(it.key())) walk(it.value(), b[it.key()], path + "/" + it.key());
+        } else if (a.is_array() && b.is_array()) {
+          BOOST_TEST(a.size() == b.size(), path << ": lengths differ");
+          for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) walk(a[i], b[i], path + "/" + std::to_string(i));
+        } else {
+          BOOST_TEST(a == b, path << ": record " << a.dump() << " now " << b.dump());
+        }
+      };
+  for (const char* k : {"phases", "verdicts", "coarse_solver_comparison", "envelopes", "per_run", "predictions"})
+    walk(rec[k], now[k], std::string("/") + k);
+  BOOST_TEST_MESSAGE("compared " << compared << " numbers with the committed record; worst relative difference " << worst);
+  BOOST_TEST(compared > 10000);
 }
