@@ -58,6 +58,15 @@ void FilterTransition::append(const PeriodTransition& k, double sigma_g, double 
   A = k.A * A;
 }
 
+Mat9 initial_covariance(const FineSpec& f, const Mat3& C_c_n) {
+  Mat9 P = Mat9::Zero();
+  const Vec3 s_n(f.P0_level_sigma_rad, f.P0_azimuth_sigma_rad, f.P0_level_sigma_rad);
+  P.block<3, 3>(kPhi, kPhi) = C_c_n.transpose() * Mat3(s_n.cwiseAbs2().asDiagonal()) * C_c_n;
+  P.block<3, 3>(kDrift, kDrift) = f.P0_drift_sigma_rad_per_s.cwiseAbs2().asDiagonal();
+  P.block<3, 3>(kAccBias, kAccBias) = f.P0_acc_bias_sigma_mps2.cwiseAbs2().asDiagonal();
+  return P;
+}
+
 Mat39 measurement_jacobian(const Vec3& g_c) {
   Mat39 H = Mat39::Zero();
   H.block<3, 3>(0, kPhi) = skew(g_c);
@@ -128,15 +137,7 @@ void fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_start,
   Mat3 C_c_i = C_c_i_start;
   Vec3 d_fb = Vec3::Zero();  // drift fed back into the computed frame
   Vec9 x = Vec9::Zero();     // §4.1: initial estimates 0 (phi from the coarse result)
-  Mat9 P = Mat9::Zero();
-  {
-    // P0: attitude sigmas are given in n axes (level, azimuth), rotated into c.
-    const Mat3 C_c_n = C_i_n(c.site, c.timing.coarse_duration_s) * C_c_i;
-    const Vec3 s_n(f.P0_level_sigma_rad, f.P0_azimuth_sigma_rad, f.P0_level_sigma_rad);
-    P.block<3, 3>(kPhi, kPhi) = C_c_n.transpose() * Mat3(s_n.cwiseAbs2().asDiagonal()) * C_c_n;
-    P.block<3, 3>(kDrift, kDrift) = f.P0_drift_sigma_rad_per_s.cwiseAbs2().asDiagonal();
-    P.block<3, 3>(kAccBias, kAccBias) = f.P0_acc_bias_sigma_mps2.cwiseAbs2().asDiagonal();
-  }
+  Mat9 P = initial_covariance(f, C_i_n(c.site, c.timing.coarse_duration_s) * C_c_i);
   const Mat3 R = f.R_sigma_mps2 * f.R_sigma_mps2 * Mat3::Identity();
   const Mat3 Cen = C_e_n(c.site);
   Vec3 w_cached = Vec3::Zero();

@@ -53,6 +53,10 @@ void ekf_predict(Vec9& x, Mat9& P, const FilterTransition& ft);
 bool ekf_update(Vec9& x, Mat9& P, const Eigen::Vector3d& z, const Mat39& H, const Mat3& R,
                 double* nis = nullptr);
 
+/// P0 (§4.1 and the case): attitude sigmas given in n axes (level, azimuth) rotated into
+/// c with the computed attitude at the start of the fine phase; D_F and K_a0 diagonal.
+Mat9 initial_covariance(const FineSpec& f, const Mat3& C_c_n);
+
 /// One filter epoch's outputs (SI).
 struct FineEpoch {
   double t_s = 0.0;

@@ -909,8 +909,11 @@ void predictions_section(Page& page, const ReportDoc& d) {
   for (const Row r : {Row{"coarse \u03B1 (level): 3\u03C3_\u2207 / g", "coarse_level_three_sigma_bias_floor_arcsec", "alpha"},
                       Row{"coarse \u03B3 (level): 3\u03C3_\u2207 / g", "coarse_level_three_sigma_bias_floor_arcsec", "gamma"},
                       Row{"coarse \u03B2 (azimuth): 3\u03C3_\u03B5 / (\u03A9_ie cos L)",
-                          "coarse_azimuth_three_sigma_drift_floor_arcsec", "beta"}}) {
+                          "coarse_azimuth_three_sigma_drift_floor_arcsec", "beta"},
+                      Row{"coarse \u03B2, two-epoch solvers: drift \u2295 3\u221A2 \u03C3_a / (g \u03A9_ie cos L \u0394t)",
+                          "coarse_azimuth_three_sigma_two_epoch_arcsec", "beta"}}) {
     const std::string pred = std::string("/predictions/") + r.prediction;
+    if (!d.has(pred)) continue;  // older reports
     const std::string measured = std::string("/phases/coarse/") + r.angle + "_arcsec";
     const double ratio = d.number(measured + "/three_sigma") / d.number(pred);
     t.rows.push_back({cell(r.label), cell({num_span(d, pred)}), three_sigma_cell(d, measured),
@@ -923,20 +926,20 @@ void predictions_section(Page& page, const ReportDoc& d) {
   // The filter's own prediction of its error against the Monte Carlo scatter.
   Table f;
   f.head = {"fine state error at t = " + format_number(d.number("/phases/fine/t_s")) + " s", "unit",
-            "filter 3\u03C3 (3 \u00D7 mean \u03C3)", "Monte Carlo 3\u03C3 [95 %]", "Monte Carlo / filter"};
+            "filter 3\u03C3 (3 \u00D7 rms \u03C3)", "Monte Carlo 3\u03C3 [95 %]", "Monte Carlo / filter"};
   struct State {
     std::string label, summary, sigma, unit;
   };
   std::vector<State> states;
   for (const Angle& a : kAngles)
     states.push_back({std::string(a.symbol) + " (" + a.about + ")", std::string(a.key) + "_arcsec",
-                      std::string("filter_sigma_") + a.key + "_arcsec_mean", "\u2033"});
+                      std::string("filter_sigma_") + a.key + "_arcsec_rms", "\u2033"});
   for (const char* ax : {"x", "y", "z"})
     states.push_back({std::string("D_F,") + ax, std::string("drift_error_") + ax + "_deg_per_h",
-                      std::string("filter_sigma_drift_") + ax + "_deg_per_h_mean", "deg/h"});
+                      std::string("filter_sigma_drift_") + ax + "_deg_per_h_rms", "deg/h"});
   for (const char* ax : {"x", "y", "z"})
     states.push_back({std::string("K_a0,") + ax, std::string("bias_error_") + ax + "_ug",
-                      std::string("filter_sigma_bias_") + ax + "_ug_mean", "\u00B5g"});
+                      std::string("filter_sigma_bias_") + ax + "_ug_rms", "\u00B5g"});
   for (const State& s : states) {
     const std::string sigma = "/phases/fine/" + s.sigma;
     const std::string summary = "/phases/fine/" + s.summary;

@@ -335,14 +335,26 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
     const double sb = ab.enabled ? ab.sigma.mean() : 0.0;
     const double sd = db.enabled ? db.sigma.mean() : 0.0;
     const double coslat = std::cos(c.site.latitude_rad);
+    // Two-epoch solvers (paper, TRIAD): the arc between the epochs, along E, has length
+    // g Omega cos L dt; the noise across it (N) of the two samples turns the azimuth.
+    const double T = c.timing.torque_period_s;
+    const double ta = c.coarse.epoch_a_s > 0 ? c.coarse.epoch_a_s : T;
+    const double tb = c.coarse.epoch_b_s > 0 ? c.coarse.epoch_b_s : c.timing.coarse_duration_s;
+    const double sa = c.accelerometer.noise_enabled ? c.accelerometer.noise_sigma_mps2 : 0.0;
+    const double drift3 = 3.0 * sd / (kOmegaIe * coslat);
+    const double noise3 = 3.0 * std::sqrt(2.0) * sa / (g * kOmegaIe * coslat * (tb - ta));
     j["predictions"] = {
         {"coarse_level_three_sigma_bias_floor_arcsec", 3.0 * sb / g / u::arcsec},
-        {"coarse_azimuth_three_sigma_drift_floor_arcsec", 3.0 * sd / (kOmegaIe * coslat) / u::arcsec},
+        {"coarse_azimuth_three_sigma_drift_floor_arcsec", drift3 / u::arcsec},
+        {"coarse_azimuth_three_sigma_two_epoch_noise_arcsec", noise3 / u::arcsec},
+        {"coarse_azimuth_three_sigma_two_epoch_arcsec", std::hypot(drift3, noise3) / u::arcsec},
         {"explanation",
          "level = horizontal accelerometer bias / g; azimuth (still platform) = east drift / "
          "(Omega_ie cos L). With the inertial-frame TRIAD/optimal coarse solution the "
          "bias term nabla_E tan L / g of the textbook gyrocompass limit does not appear: "
-         "an inertially fixed bias shifts both gravity samples alike (see README)."}};
+         "an inertially fixed bias shifts both gravity samples alike (see README). Two-epoch "
+         "solvers add the samples' noise across the arc: 3 sqrt(2) sigma_a / (g Omega_ie cos L dt), "
+         "in quadrature with the drift term."}};
   }
   {
     // The kept run, for Figs 3-8.

@@ -29,7 +29,6 @@ json build_trace(const Case& c, const RunResult& r) {
   if (!r.ok) throw std::runtime_error("cannot export a failed run: " + r.failure);
   const Trajectory& tr = r.truth;
   const int K = tr.periods();
-  const int Kc = c.coarse_periods();
   json j;
   j["format"] = kTraceFormat;
   j["case_name"] = c.name;
@@ -62,14 +61,7 @@ json build_trace(const Case& c, const RunResult& r) {
                           {"history_t_s", hist_t}};
   // P0 as the filter builds it (rotated into c at the start of the fine phase).
   const auto& fs = c.fine;
-  Mat9 P0 = Mat9::Zero();
-  {
-    const Mat3 C_c_n = C_i_n(c.site, c.timing.coarse_duration_s) * r.coarse.C_c_i_end;
-    const Vec3 s_n(fs.P0_level_sigma_rad, fs.P0_azimuth_sigma_rad, fs.P0_level_sigma_rad);
-    P0.block<3, 3>(kPhi, kPhi) = C_c_n.transpose() * Mat3(s_n.cwiseAbs2().asDiagonal()) * C_c_n;
-    P0.block<3, 3>(kDrift, kDrift) = fs.P0_drift_sigma_rad_per_s.cwiseAbs2().asDiagonal();
-    P0.block<3, 3>(kAccBias, kAccBias) = fs.P0_acc_bias_sigma_mps2.cwiseAbs2().asDiagonal();
-  }
+  const Mat9 P0 = initial_covariance(fs, C_i_n(c.site, c.timing.coarse_duration_s) * r.coarse.C_c_i_end);
   j["fine_settings"] = {{"P0", matN(P0)},
                         {"P0_n_sigma_rad", {fs.P0_level_sigma_rad, fs.P0_azimuth_sigma_rad, fs.P0_level_sigma_rad}},
                         {"sigma_g_rad_per_s", fs.Q_gyro_noise_sigma_rad_per_s},
@@ -118,7 +110,6 @@ json build_trace(const Case& c, const RunResult& r) {
               {"fine_x", cx},
               {"fine_sigma", csig},
               {"fine_abg_rad", cabg}};
-  (void)Kc;
   return j;
 }
 

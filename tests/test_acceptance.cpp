@@ -97,6 +97,9 @@ BOOST_AUTO_TEST_CASE(coarse_azimuth_claim_and_its_budget) {
   const double drift = at(r, "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec");
   const double noise = 3.0 * std::sqrt(2.0) * 0.1 * u::micro_g / (g * kOmegaIe * std::cos(L) * 9.9) / u::arcsec;
   const double predicted = std::hypot(drift, noise);
+  // The report's own prediction is the same budget.
+  BOOST_TEST(at(r, "/predictions/coarse_azimuth_three_sigma_two_epoch_arcsec") == predicted,
+             boost::test_tools::tolerance(1e-12));
   BOOST_TEST_MESSAGE("coarse azimuth 3sigma " << v["three_sigma_arcsec"] << " predicted " << predicted);
   BOOST_TEST(predicted > 200.0);
   BOOST_TEST(inside_ci(predicted, r["phases"]["coarse"]["beta_arcsec"]));

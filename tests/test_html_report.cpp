@@ -427,7 +427,7 @@ BOOST_AUTO_TEST_CASE(printed_numbers_equal_the_report) {
                                          "/performance/cvode/steps", "/phases/fine/nees/mean",
                                          "/phases/fine/nees/band95/0", "/predictions/coarse_level_three_sigma_bias_floor_arcsec",
                                          "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec",
-                                         "/phases/fine/filter_sigma_beta_arcsec_mean"};
+                                         "/phases/fine/filter_sigma_beta_arcsec_rms"};
     for (const char* phase : {"coarse", "fine"})
       for (const char* a : {"alpha", "beta", "gamma"}) {
         required.push_back(std::string("/phases/") + phase + "/" + a + "_arcsec/three_sigma");
