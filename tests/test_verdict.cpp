@@ -22,10 +22,11 @@ Envelope envelope(const std::vector<double>& t, const std::vector<double>& three
   return e;
 }
 Claim claim(const char* quantity, double bound, double by) {
+  // Strings moved in (assigning a literal trips GCC 12's false -Wrestrict, PR 105329).
   Claim c;
-  c.id = "x";
-  c.phase = "fine";
-  c.quantity = quantity;
+  c.id = std::string("x");
+  c.phase = std::string("fine");
+  c.quantity = std::string(quantity);
   c.bound_rad = bound;
   c.by_time_s = by;
   return c;
