@@ -625,7 +625,7 @@ std::vector<plots::Plot> sample_run_plots(const ReportDoc& d) {
           p.series.push_back(line("filter \u22123\u03C3", t2, scaled(sigma, -3.0), kFilterColor, plots::Style::kDashed));
         }
       }
-      p.series.insert(p.series.begin(), line(std::string(a.symbol) + " (truth \u2212 estimate)", t, y, a.color));
+      p.series.insert(p.series.begin(), line(std::string(a.symbol) + " (estimate vs truth: log(C_est C_true\u1D40))", t, y, a.color));
       out.push_back(std::move(p));
       ++fig;
     }
