@@ -2,6 +2,8 @@
 #define BOOST_TEST_MODULE sensors
 #include <boost/test/unit_test.hpp>
 
+#include "test_support.hpp"
+
 #include <cmath>
 
 #include "case.hpp"
@@ -18,13 +20,7 @@ constexpr double kEps = 2.220446049250313e-16;
 
 /// Case with every sensor error and noise switched off, then `patch` merged in.
 Case make_case(const json& patch) {
-  json d = json::parse(R"({"name":"s","site":{"latitude_deg":28.2,"longitude_deg":112.9},
-    "accelerometer":{"bias_ug":{"enabled":false},"scale_factor_ppm":{"enabled":false},
-      "asymmetry_ppm":{"enabled":false},"misalignment_arcsec":{"enabled":false},
-      "noise":{"enabled":false}},
-    "gyro":{"drift_bias_deg_per_h":{"enabled":false},"g_sensitive_deg_per_h_per_g":{"enabled":false},
-      "cross_terms_deg_per_h_per_g2":{"enabled":false},"noise":{"enabled":false},
-      "torquer_misalignment_arcsec":{"enabled":false},"torquer_scale_factor_ppm":{"enabled":false}}})");
+  json d = test::all_error_terms_off("s");
   d.merge_patch(patch);
   return parse_case(d, "sensors-test");
 }

@@ -25,4 +25,18 @@ inline nlohmann::json errors_off() {
           {"schedule", {{"coarse", {{"preset", "static"}}}, {"fine", {{"preset", "static"}}}}}};
 }
 
+/// A case document with every sensor error term and noise switched off (still platform,
+/// default timing): the base of the one-term-at-a-time tests.
+inline nlohmann::json all_error_terms_off(const std::string& name) {
+  nlohmann::json d = nlohmann::json::parse(R"({"site":{"latitude_deg":28.2,"longitude_deg":112.9},
+    "accelerometer":{"bias_ug":{"enabled":false},"scale_factor_ppm":{"enabled":false},
+      "asymmetry_ppm":{"enabled":false},"misalignment_arcsec":{"enabled":false},
+      "noise":{"enabled":false}},
+    "gyro":{"drift_bias_deg_per_h":{"enabled":false},"g_sensitive_deg_per_h_per_g":{"enabled":false},
+      "cross_terms_deg_per_h_per_g2":{"enabled":false},"noise":{"enabled":false},
+      "torquer_misalignment_arcsec":{"enabled":false},"torquer_scale_factor_ppm":{"enabled":false}}})");
+  d["name"] = name;
+  return d;
+}
+
 }  // namespace platalign::test

@@ -3,6 +3,8 @@
 #define BOOST_TEST_MODULE truth
 #include <boost/test/unit_test.hpp>
 
+#include "test_support.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <vector>
@@ -23,15 +25,7 @@ constexpr double kDegPerH = kDeg / 3600.0;
 constexpr double kLat = 28.2, kLon = 112.9;
 
 /// Case with every sensor error and noise switched off, then `patch` merged in.
-json base_doc() {
-  return json::parse(R"({"name":"t","site":{"latitude_deg":28.2,"longitude_deg":112.9},
-    "accelerometer":{"bias_ug":{"enabled":false},"scale_factor_ppm":{"enabled":false},
-      "asymmetry_ppm":{"enabled":false},"misalignment_arcsec":{"enabled":false},
-      "noise":{"enabled":false}},
-    "gyro":{"drift_bias_deg_per_h":{"enabled":false},"g_sensitive_deg_per_h_per_g":{"enabled":false},
-      "cross_terms_deg_per_h_per_g2":{"enabled":false},"noise":{"enabled":false},
-      "torquer_misalignment_arcsec":{"enabled":false},"torquer_scale_factor_ppm":{"enabled":false}}})");
-}
+json base_doc() { return test::all_error_terms_off("t"); }
 Case make_case(const json& patch) {
   json d = base_doc();
   d.merge_patch(patch);
