@@ -110,8 +110,7 @@ class Sampler {
   /// Record sample k from C_p_i at times_for(k).
   void record(int k, const std::vector<Mat3>& C_p_i_at) {
     const auto& e = tc_.d.errors;
-    const auto& ts = ts_;  // set by times_for(k)
-    (void)k;
+    const auto& ts = ts_;  // set by times_for(k) just before
     Vec3 f_true = Vec3::Zero(), f_meas = Vec3::Zero();
     if (tc_.c.accelerometer.sample == SampleKind::kPeriodMean) {
       f_true.setZero();
