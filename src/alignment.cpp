@@ -41,7 +41,7 @@ void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, R
                                        : Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
   }
   {
-    const auto pairs = coarse_pairs(c, r.truth);
+    const auto& pairs = r.coarse.pairs;  // the same samples the case's solver used
     const CoarseSolver solvers[3] = {CoarseSolver::kPaper, CoarseSolver::kTriad, CoarseSolver::kOptimal};
     for (int s = 0; s < 3; ++s) {
       try {

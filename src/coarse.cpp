@@ -58,7 +58,8 @@ Mat3 solve_optimal(const std::vector<VectorPair>& pairs) {
   return C;
 }
 
-std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj) {
+std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj,
+                                     std::vector<Mat3>* C_p_ip0_at) {
   const int Kc = c.coarse_periods();
   const double T = c.timing.torque_period_s;
   const Vec3 f_n = f_static_n(traj.g_mps2);
@@ -66,6 +67,7 @@ std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj) {
   std::vector<VectorPair> pairs;
   pairs.reserve(Kc);
   Mat3 C_p_ip0 = Mat3::Identity();  // Eq 6-7: from the commands only
+  if (C_p_ip0_at) C_p_ip0_at->assign(1, C_p_ip0);
   for (int k = 1; k <= Kc; ++k) {
     const Vec3& w = traj.w_cmd_p[k - 1];
     VectorPair p;
@@ -75,6 +77,7 @@ std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj) {
       p.z_ip0 = C_p_ip0 * exp_so3(w * (0.5 * T)) * traj.f_meas_p[k - 1];
     }
     C_p_ip0 = C_p_ip0 * exp_so3(w * T);
+    if (C_p_ip0_at) C_p_ip0_at->push_back(C_p_ip0);
     if (!mean) {
       p.t_s = k * T;
       p.z_ip0 = C_p_ip0 * traj.f_meas_p[k - 1];  // Z_a^ip0 = C_p_ip0 Z_a
@@ -131,15 +134,12 @@ Mat3 coarse_solve(const Case& c, const std::vector<VectorPair>& pairs, CoarseSol
 }
 
 CoarseResult coarse_align(const Case& c, const Trajectory& traj) {
-  const auto pairs = coarse_pairs(c, traj);
+  CoarseResult res;
+  std::vector<Mat3> C_p_ip0;  // the computer's C_p_ip0 at each sample boundary (Eq 6-7)
+  res.pairs = coarse_pairs(c, traj, &C_p_ip0);
+  const auto& pairs = res.pairs;
   if (pairs.size() < 2) throw AlignmentError("coarse: fewer than two samples in the window");
   const double T = c.timing.torque_period_s;
-  CoarseResult res;
-
-  // The computer's C_p_ip0 at each sample boundary (Eq 6-7).
-  std::vector<Mat3> C_p_ip0(pairs.size() + 1, Mat3::Identity());
-  for (std::size_t k = 1; k <= pairs.size(); ++k)
-    C_p_ip0[k] = C_p_ip0[k - 1] * exp_so3(traj.w_cmd_p[k - 1] * T);
 
   // History: the same solver on the samples up to each history epoch.
   const int step = static_cast<int>(std::lround(c.coarse.history_step_s / T));

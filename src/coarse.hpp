@@ -44,12 +44,16 @@ struct CoarseResult {
   Mat3 C_c_i_end = Mat3::Identity();  ///< computed frame handed to the fine phase
   Mat3 C_p_n_end = Mat3::Identity();  ///< coarse result at the window end (Eq 1, 5)
   double separation_rad = 0.0;        ///< angle between the gravity directions used
+  std::vector<VectorPair> pairs;      ///< the window's vector pairs (for other solvers)
   std::vector<double> history_t_s;    ///< epochs of the error history
   std::vector<Mat3> history_C_p_n;    ///< estimate at each history epoch (NaN if degenerate)
 };
 
-/// Vector pairs of every sample in the coarse window (docs/algorithm.md §5).
-std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj);
+/// Vector pairs of every sample in the coarse window (docs/algorithm.md §5). If
+/// `C_p_ip0_at` is given it receives the computer's C_p_ip0 (Eq 6-7) at every sample
+/// boundary t_k, k = 0..K_c.
+std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj,
+                                     std::vector<Mat3>* C_p_ip0_at = nullptr);
 
 /// Run the case's coarse solver on a trajectory's samples (truth is not used).
 CoarseResult coarse_align(const Case& c, const Trajectory& traj);
