@@ -6,8 +6,14 @@ add_custom_target(platalign_version
   BYPRODUCTS ${PLATALIGN_VERSION_HEADER}
   COMMENT "platalign version header")
 
+# The paper's Table 2 is data (data/paper_table2.json), compiled in as a string.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_table2.json PLATALIGN_PAPER_TABLE2)
+configure_file(data/paper_table2.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/paper_table2.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/paper_table2.json)
+
 add_library(platalign_core
   case.cpp
+  timeline.cpp
   cvode.cpp
   earth.cpp
   rng.cpp
@@ -15,12 +21,17 @@ add_library(platalign_core
   sensors.cpp
   truth.cpp
   coarse.cpp
+  fine_model.cpp
   fine.cpp
+  scoring.cpp
   alignment.cpp
   stats.cpp
   montecarlo.cpp
   verdict.cpp
+  claims.cpp
+  predictions.cpp
   report.cpp
+  run_record.cpp
   trace.cpp
   plots.cpp
   html_report.cpp

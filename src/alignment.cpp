@@ -1,7 +1,5 @@
 #include "alignment.hpp"
 
-#include <limits>
-
 namespace platalign {
 
 RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index) {
@@ -15,49 +13,31 @@ void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, R
   r.run_index = run_index;
   r.ok = false;
   r.failure.clear();
-  r.coarse_history_abg.clear();
   r.coarse = CoarseResult{};
   r.fine.epochs.clear();
+  r.score.coarse_history_abg.clear();
+  r.score.fine.clear();
   draw_run(c, seed, run_index, r.draws);
   try {
-    simulate_truth(c, r.draws, r.truth);
+    simulate_truth(c, r.draws, r.sim);
   } catch (const CvodeError& e) {
     r.failure = std::string("truth integration: ") + e.what();
     return;
   }
+  const CoarseSetup coarse = CoarseSetup::of(c);
   try {
-    r.coarse = coarse_align(c, r.truth);
+    r.coarse = coarse_align(coarse, r.sim.meas);
   } catch (const AlignmentError& e) {
     r.failure = e.what();
     return;
   }
-  const double T = c.timing.torque_period_s;
-  r.coarse_abg = attitude_error_n(r.coarse.C_p_n_end, r.truth.C_p_n[c.coarse_periods()]);
-  for (std::size_t i = 0; i < r.coarse.history_t_s.size(); ++i) {
-    const int k = static_cast<int>(std::lround(r.coarse.history_t_s[i] / T));
-    const Mat3& est = r.coarse.history_C_p_n[i];
-    r.coarse_history_abg.push_back(est.allFinite()
-                                       ? attitude_error_n(est, r.truth.C_p_n[k])
-                                       : Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
-  }
-  {
-    const auto& pairs = r.coarse.pairs;  // the same samples the case's solver used
-    const CoarseSolver solvers[3] = {CoarseSolver::kPaper, CoarseSolver::kTriad, CoarseSolver::kOptimal};
-    for (int s = 0; s < 3; ++s) {
-      try {
-        const Mat3 C_ip0_i = coarse_solve(c, pairs, solvers[s]);
-        const Mat3 est = C_i_n(c.site, c.timing.coarse_duration_s) * C_ip0_i * r.coarse.C_p_ip0_end;
-        r.coarse_abg_by_solver[s] = attitude_error_n(est, r.truth.C_p_n[c.coarse_periods()]);
-      } catch (const AlignmentError&) {
-        r.coarse_abg_by_solver[s] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-      }
-    }
-  }
-  fine_align(c, r.truth, r.coarse.C_c_i_end, r.draws, r.fine);
-  if (r.fine.diverged) {
-    r.failure = "fine filter diverged: " + r.fine.reason;
-    return;
-  }
+  score_coarse(coarse, r.sim, r.coarse, r.score);
+  fine_align(FineSetup::of(c), r.sim.meas, r.coarse.C_c_i_end, r.fine);
+  // The scoring's finding comes first: it concerns an epoch the filter completed, so it
+  // precedes any failure the filter itself ran into later.
+  r.failure = score_fine(r.sim, r.draws, r.fine, r.score);
+  if (r.failure.empty() && r.fine.diverged) r.failure = "fine filter diverged: " + r.fine.reason;
+  if (!r.failure.empty()) return;
   r.ok = true;
 }
 

@@ -1,12 +1,15 @@
 #pragma once
 /// \file alignment.hpp
-/// One complete alignment run: truth, coarse (§2), fine (§3), errors against truth.
-#include <array>
+/// One complete alignment run, assembled from the case: the simulator produces the
+/// measurements and the truth, the coarse (§2) and fine (§3) alignment see only the
+/// measurements, and the scoring compares their estimates with the truth.
 #include <cstdint>
 #include <string>
 
 #include "coarse.hpp"
 #include "fine.hpp"
+#include "scoring.hpp"
+#include "truth.hpp"
 
 namespace platalign {
 
@@ -16,14 +19,10 @@ struct RunResult {
   bool ok = false;
   std::string failure;  ///< reason when !ok (CVODE failure, degenerate coarse, divergence)
   RunDraws draws;
-  Trajectory truth;
-  CoarseResult coarse;
-  Vec3 coarse_abg = Vec3::Zero();          ///< error at the window end (rad)
-  std::vector<Vec3> coarse_history_abg;    ///< error at each history epoch (NaN if none)
-  /// Window-end error of each coarse solver on the same samples ([paper, triad,
-  /// optimal]; NaN where a solver fails), to compare them run by run.
-  std::array<Vec3, 3> coarse_abg_by_solver;
-  FineResult fine;
+  Trajectory sim;       ///< measurements and truth
+  CoarseResult coarse;  ///< the coarse estimate
+  FineResult fine;      ///< the fine estimates
+  RunScore score;       ///< both against the truth
 };
 
 /// Run one alignment; never throws for physics/numerics failures (recorded in the

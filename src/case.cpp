@@ -5,6 +5,7 @@
 #include <set>
 #include <sstream>
 
+#include "coarse.hpp"
 #include "units.hpp"
 
 namespace platalign {
@@ -351,19 +352,11 @@ Vec3 Schedule::command_at(double tau_s) const {
   return segments.back().w_cmd_p;
 }
 
-int Case::torque_periods() const {
-  return static_cast<int>(std::lround(timing.total_duration_s / timing.torque_period_s));
-}
-int Case::coarse_periods() const {
-  return static_cast<int>(std::lround(timing.coarse_duration_s / timing.torque_period_s));
-}
-int Case::periods_per_filter() const {
-  return static_cast<int>(std::lround(timing.filter_period_s / timing.torque_period_s));
-}
-int Case::filter_epochs() const {
-  return static_cast<int>(
-      std::lround((timing.total_duration_s - timing.coarse_duration_s) / timing.filter_period_s));
-}
+Timeline Case::timeline() const { return Timeline::of(timing, coarse.history_step_s); }
+int Case::torque_periods() const { return timeline().periods; }
+int Case::coarse_periods() const { return timeline().coarse_periods; }
+int Case::periods_per_filter() const { return timeline().periods_per_filter; }
+int Case::filter_epochs() const { return timeline().fine_epochs; }
 Vec3 Case::command_for_period(int k) const {
   // Evaluate the schedule at the middle of the period so that segment boundaries,
   // which are multiples of the period, never fall on a rounding edge.
@@ -377,14 +370,6 @@ const json& case_defaults() {
   return defaults;
 }
 
-const char* to_string(CoarseSolver s) {
-  switch (s) {
-    case CoarseSolver::kPaper: return "paper";
-    case CoarseSolver::kTriad: return "triad";
-    case CoarseSolver::kOptimal: return "optimal";
-  }
-  return "?";
-}
 const char* to_string(SampleKind s) {
   return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
 }
@@ -470,9 +455,7 @@ Case parse_case(const json& doc, const std::string& origin) {
 
   // Coarse.
   auto& cs = c.coarse;
-  const std::string solver = r.choice("/coarse/solver", {"paper", "triad", "optimal"});
-  cs.solver = solver == "paper" ? CoarseSolver::kPaper
-              : solver == "triad" ? CoarseSolver::kTriad : CoarseSolver::kOptimal;
+  cs.solver = r.choice("/coarse/solver", coarse_solver_ids());
   for (const char* key : {"/coarse/epoch_a_s", "/coarse/epoch_b_s"}) {
     const json& e = r.at(key);
     double v = -1.0;

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "earth.hpp"
+#include "timeline.hpp"
 
 namespace platalign {
 
@@ -72,10 +73,8 @@ struct Schedule {
   Vec3 command_at(double tau_s) const;
 };
 
-enum class CoarseSolver { kPaper, kTriad, kOptimal };
-
 struct CoarseSpec {
-  CoarseSolver solver = CoarseSolver::kOptimal;
+  std::string solver = "optimal";  ///< an id of coarse_solvers() (coarse.hpp)
   double epoch_a_s = -1.0;  ///< s; < 0: first sample of the window (paper/triad)
   double epoch_b_s = -1.0;  ///< s; < 0: last sample of the window (paper/triad)
   int stride = 1;           ///< optimal: use every stride-th sample
@@ -156,10 +155,11 @@ struct Case {
   nlohmann::json assumptions = nlohmann::json::array();  ///< the ledger, echoed verbatim
   nlohmann::json echo;  ///< merged document (file + defaults), in the file's units
 
-  int torque_periods() const;       ///< total number of torque periods
+  int torque_periods() const;       ///< total number of torque periods (Timeline::periods)
   int coarse_periods() const;       ///< torque periods in the coarse window
   int periods_per_filter() const;   ///< torque periods per filter period
   int filter_epochs() const;        ///< filter epochs in the fine phase
+  Timeline timeline() const;        ///< every time grid of a run (timeline.hpp)
   /// Command over torque period k (1-based: covers ((k-1)T, kT]), from the schedules.
   Vec3 command_for_period(int k) const;
   /// command_for_period(k) for k = 1..K at [k-1], filled by parse_case().
@@ -175,7 +175,6 @@ Case parse_case(const nlohmann::json& doc, const std::string& origin);
 /// Read and parse a case file. Throws CaseError (unreadable, malformed, invalid).
 Case load_case(const std::string& path);
 
-const char* to_string(CoarseSolver s);
 const char* to_string(SampleKind s);
 
 }  // namespace platalign

@@ -58,31 +58,31 @@ Mat3 solve_optimal(const std::vector<VectorPair>& pairs) {
   return C;
 }
 
-std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj,
+std::vector<VectorPair> coarse_pairs(const NavSite& nav, const Measurements& meas,
                                      std::vector<Mat3>* C_p_ip0_at) {
-  const int Kc = c.coarse_periods();
-  const double T = c.timing.torque_period_s;
-  const Vec3 f_n = f_static_n(traj.g_mps2);
-  const bool mean = c.accelerometer.sample == SampleKind::kPeriodMean;
+  const int Kc = meas.timeline.coarse_periods;
+  const double T = meas.timeline.torque_period_s;
+  const Vec3 f_n = f_static_n(nav.g_mps2);
+  const bool mean = meas.sample == SampleKind::kPeriodMean;
   std::vector<VectorPair> pairs;
   pairs.reserve(Kc);
   Mat3 C_p_ip0 = Mat3::Identity();  // Eq 6-7: from the commands only
   if (C_p_ip0_at) C_p_ip0_at->assign(1, C_p_ip0);
   for (int k = 1; k <= Kc; ++k) {
-    const Vec3& w = traj.w_cmd_p[k - 1];
+    const Vec3& w = meas.w_cmd_p[k - 1];
     VectorPair p;
     if (mean) {
       // A period mean belongs to the period mid-point (exact to O((w T)^2)).
       p.t_s = (k - 0.5) * T;
-      p.z_ip0 = C_p_ip0 * exp_so3(w * (0.5 * T)) * traj.f_meas_p[k - 1];
+      p.z_ip0 = C_p_ip0 * exp_so3(w * (0.5 * T)) * meas.f_meas_p[k - 1];
     }
     C_p_ip0 = C_p_ip0 * exp_so3(w * T);
     if (C_p_ip0_at) C_p_ip0_at->push_back(C_p_ip0);
     if (!mean) {
       p.t_s = k * T;
-      p.z_ip0 = C_p_ip0 * traj.f_meas_p[k - 1];  // Z_a^ip0 = C_p_ip0 Z_a
+      p.z_ip0 = C_p_ip0 * meas.f_meas_p[k - 1];  // Z_a^ip0 = C_p_ip0 Z_a
     }
-    p.r_i = C_i_n(c.site, p.t_s).transpose() * f_n;  // Eq 13: C_n_i (-g_n)
+    p.r_i = C_i_n(nav.site, p.t_s).transpose() * f_n;  // Eq 13: C_n_i (-g_n)
     pairs.push_back(p);
   }
   return pairs;
@@ -90,66 +90,104 @@ std::vector<VectorPair> coarse_pairs(const Case& c, const Trajectory& traj,
 
 namespace {
 
-/// Solve with the pairs [0, last] (inclusive); throws AlignmentError when degenerate.
-Mat3 solve_upto(const Case& c, const CoarseSpec& cs, const std::vector<VectorPair>& pairs,
-                std::size_t last, double* separation) {
-  const double T = c.timing.torque_period_s;
-  auto index_of = [&](double t_s, std::size_t fallback) {
-    if (t_s < 0.0) return fallback;
-    return static_cast<std::size_t>(std::lround(t_s / T)) - 1;
-  };
-  if (cs.solver == CoarseSolver::kOptimal) {
-    std::vector<VectorPair> used;
-    for (std::size_t i = 0; i <= last; i += static_cast<std::size_t>(cs.stride)) used.push_back(pairs[i]);
-    if (used.back().t_s != pairs[last].t_s) used.push_back(pairs[last]);
-    *separation = angle_between(used.front().r_i, used.back().r_i);
-    if (used.size() < 2 || *separation < cs.min_separation_rad)
-      throw AlignmentError("coarse (optimal): the gravity directions span only " +
-                           std::to_string(*separation / units::arcsec) +
-                           " arcsec, below coarse.min_separation_arcsec (window too short or "
-                           "site at a pole)");
-    return solve_optimal(used);
-  }
-  const std::size_t a = std::min(index_of(cs.epoch_a_s, 0), last);
-  const std::size_t b = std::min(index_of(cs.epoch_b_s, last), last);
+[[noreturn]] void too_close(const char* solver, double separation_rad, const char* what,
+                            const char* after) {
+  throw AlignmentError(std::string("coarse (") + solver + "): the gravity directions " + what + " " +
+                       std::to_string(separation_rad / units::arcsec) + " arcsec" + after +
+                       ", below coarse.min_separation_arcsec (window too short or site at a pole)");
+}
+
+/// Pair index of epoch t_s (a multiple of T), or `fallback` when the epoch is unset (< 0).
+std::size_t pair_index(double t_s, double T, std::size_t fallback) {
+  if (t_s < 0.0) return fallback;
+  return static_cast<std::size_t>(std::lround(t_s / T)) - 1;
+}
+
+/// The two epochs of a two-epoch solver among pairs[0..last].
+std::pair<std::size_t, std::size_t> two_epochs(const CoarseSpec& cs, const std::vector<VectorPair>& pairs,
+                                               std::size_t last, double T, const char* solver,
+                                               double* separation) {
+  const std::size_t a = std::min(pair_index(cs.epoch_a_s, T, 0), last);
+  const std::size_t b = std::min(pair_index(cs.epoch_b_s, T, last), last);
   *separation = angle_between(pairs[a].r_i, pairs[b].r_i);
-  if (b <= a || *separation < cs.min_separation_rad)
-    throw AlignmentError(std::string("coarse (") + to_string(cs.solver) +
-                         "): the gravity directions at the two epochs are " +
-                         std::to_string(*separation / units::arcsec) +
-                         " arcsec apart, below coarse.min_separation_arcsec (window too short "
-                         "or site at a pole)");
-  return cs.solver == CoarseSolver::kPaper ? solve_paper(pairs[a], pairs[b])
-                                           : solve_triad(pairs[a], pairs[b]);
+  if (b <= a || *separation < cs.min_separation_rad) too_close(solver, *separation, "at the two epochs are", " apart");
+  return {a, b};
+}
+
+Mat3 paper_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last, double T,
+                double* separation) {
+  const auto [a, b] = two_epochs(cs, pairs, last, T, "paper", separation);
+  return solve_paper(pairs[a], pairs[b]);
+}
+
+Mat3 triad_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last, double T,
+                double* separation) {
+  const auto [a, b] = two_epochs(cs, pairs, last, T, "triad", separation);
+  return solve_triad(pairs[a], pairs[b]);
+}
+
+Mat3 optimal_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last, double,
+                  double* separation) {
+  std::vector<VectorPair> used;
+  for (std::size_t i = 0; i <= last; i += static_cast<std::size_t>(cs.stride)) used.push_back(pairs[i]);
+  if (used.back().t_s != pairs[last].t_s) used.push_back(pairs[last]);
+  *separation = angle_between(used.front().r_i, used.back().r_i);
+  if (used.size() < 2 || *separation < cs.min_separation_rad) too_close("optimal", *separation, "span only", "");
+  return solve_optimal(used);
+}
+
+constexpr CoarseSolverDef kSolvers[] = {
+    {"paper", "paper Eq 14\u201315", true, &paper_upto},
+    {"triad", "TRIAD", true, &triad_upto},
+    {"optimal", "optimal fit", false, &optimal_upto},
+};
+
+const CoarseSolverDef& solver_of(const CoarseSpec& cs) {
+  const int i = coarse_solver_index(cs.solver);
+  if (i < 0) throw AlignmentError("coarse: unknown solver \"" + cs.solver + "\"");
+  return kSolvers[i];
 }
 
 }  // namespace
 
-Mat3 coarse_solve(const Case& c, const std::vector<VectorPair>& pairs, CoarseSolver solver) {
-  CoarseSpec cs = c.coarse;
-  cs.solver = solver;
-  double sep = 0.0;
-  if (pairs.empty()) throw AlignmentError("coarse: no samples in the window");
-  return solve_upto(c, cs, pairs, pairs.size() - 1, &sep);
+std::span<const CoarseSolverDef> coarse_solvers() { return kSolvers; }
+
+int coarse_solver_index(const std::string& id) {
+  for (std::size_t i = 0; i < std::size(kSolvers); ++i)
+    if (id == kSolvers[i].id) return static_cast<int>(i);
+  return -1;
 }
 
-CoarseResult coarse_align(const Case& c, const Trajectory& traj) {
+std::vector<std::string> coarse_solver_ids() {
+  std::vector<std::string> ids;
+  for (const auto& s : kSolvers) ids.emplace_back(s.id);
+  return ids;
+}
+
+Mat3 coarse_solve_C_p_n(const CoarseSetup& setup, const CoarseResult& r, const Timeline& tl, int solver_index) {
+  if (r.pairs.empty()) throw AlignmentError("coarse: no samples in the window");
+  double sep = 0.0;
+  const Mat3 C_ip0_i = kSolvers[solver_index].solve(setup.spec, r.pairs, r.pairs.size() - 1, tl.torque_period_s, &sep);
+  return C_i_n(setup.nav.site, tl.coarse_end_s()) * C_ip0_i * r.C_p_ip0_end;
+}
+
+CoarseResult coarse_align(const CoarseSetup& setup, const Measurements& meas) {
+  const Timeline& tl = meas.timeline;
+  const CoarseSolverDef& solver = solver_of(setup.spec);
   CoarseResult res;
   std::vector<Mat3> C_p_ip0;  // the computer's C_p_ip0 at each sample boundary (Eq 6-7)
-  res.pairs = coarse_pairs(c, traj, &C_p_ip0);
+  res.pairs = coarse_pairs(setup.nav, meas, &C_p_ip0);
   const auto& pairs = res.pairs;
   if (pairs.size() < 2) throw AlignmentError("coarse: fewer than two samples in the window");
-  const double T = c.timing.torque_period_s;
 
   // History: the same solver on the samples up to each history epoch.
-  const int step = static_cast<int>(std::lround(c.coarse.history_step_s / T));
-  for (int k = step; k <= static_cast<int>(pairs.size()); k += step) {
-    const double t = k * T;
+  for (int k : tl.coarse_history_periods()) {
+    const double t = tl.t(k);
     Mat3 C_p_n = Mat3::Constant(std::numeric_limits<double>::quiet_NaN());
     try {
       double sep = 0.0;
-      const Mat3 C_ip0_i = solve_upto(c, c.coarse, pairs, static_cast<std::size_t>(k - 1), &sep);
-      C_p_n = C_i_n(c.site, t) * C_ip0_i * C_p_ip0[k];
+      const Mat3 C_ip0_i = solver.solve(setup.spec, pairs, static_cast<std::size_t>(k - 1), tl.torque_period_s, &sep);
+      C_p_n = C_i_n(setup.nav.site, t) * C_ip0_i * C_p_ip0[k];
     } catch (const AlignmentError&) {
       // too early in the window to separate two gravity directions: left NaN
     }
@@ -157,10 +195,10 @@ CoarseResult coarse_align(const Case& c, const Trajectory& traj) {
     res.history_C_p_n.push_back(C_p_n);
   }
 
-  res.C_ip0_i = solve_upto(c, c.coarse, pairs, pairs.size() - 1, &res.separation_rad);
+  res.C_ip0_i = solver.solve(setup.spec, pairs, pairs.size() - 1, tl.torque_period_s, &res.separation_rad);
   res.C_p_ip0_end = C_p_ip0.back();
-  res.C_c_i_end = res.C_ip0_i * res.C_p_ip0_end;                         // Eq 5
-  res.C_p_n_end = C_i_n(c.site, c.timing.coarse_duration_s) * res.C_c_i_end;  // Eq 1
+  res.C_c_i_end = res.C_ip0_i * res.C_p_ip0_end;                       // Eq 5
+  res.C_p_n_end = C_i_n(setup.nav.site, tl.coarse_end_s()) * res.C_c_i_end;  // Eq 1
   return res;
 }
 

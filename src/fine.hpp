@@ -1,73 +1,70 @@
 #pragma once
 /// \file fine.hpp
 /// Fine alignment (paper §3, Eq 16-21): a closed-loop error-state EKF run while the
-/// platform is torqued. Conventions (NOTES.md): C_p_i = C_c_i exp([phi x]), phi in
-/// c/p axes; then phi' = -[w x] phi + D_F (Eq 18) and Z = f_meas - C_n_c f_n =
-/// [g_c x] phi + K_a0 with g_c = C_n_c f_n (Eq 19 written with the specific force).
+/// platform is torqued. The filter sees only the measurements (measurements.hpp) and
+/// its own tuning; its model is fine_model.hpp. Errors against the truth are formed by
+/// the scoring (scoring.hpp), never here.
 #include <string>
 #include <vector>
 
-#include "case.hpp"
-#include "truth.hpp"
+#include "fine_model.hpp"
+#include "measurements.hpp"
 
 namespace platalign {
 
-/// Error-state layout (Eq 20: X = [phi, D_F, K_a0]).
-inline constexpr int kPhi = 0;
-inline constexpr int kDrift = 3;
-inline constexpr int kAccBias = 6;
-inline constexpr int kStates = 9;
-
-using Vec9 = Eigen::Matrix<double, kStates, 1>;
-using Mat9 = Eigen::Matrix<double, kStates, kStates>;
-using Mat39 = Eigen::Matrix<double, 3, kStates>;
-
-/// Exact discretisation over one torque period of constant computed-frame rate w.
-struct PeriodTransition {
-  Mat3 A;      ///< exp(-[w x] T): phi -> phi
-  Mat3 Gamma;  ///< int_0^T exp(-[w x] s) ds: D_F -> phi (and held gyro noise -> phi)
-};
-PeriodTransition period_transition(const Vec3& w, double T);
-
-/// The block-structured transition of one filter period, Phi = [[A, G, 0], [0, I, 0],
-/// [0, 0, I]], and its process noise, accumulated over the torque periods in blocks
-/// (phi-phi, phi-D, D-D, K-K: the others stay zero for this structure).
-struct FilterTransition {
-  Mat3 A = Mat3::Identity();
-  Mat3 G = Mat3::Zero();
-  Mat3 Q_pp = Mat3::Zero(), Q_pd = Mat3::Zero(), Q_dd = Mat3::Zero(), Q_kk = Mat3::Zero();
-  Mat9 Phi() const;
-  Mat9 Qd() const;
-  /// Append one torque period: Phi <- Phi_k Phi, Qd <- Phi_k Qd Phi_k^T + Qd_k, where
-  /// Qd_k = diag-blocks(sg^2 Gamma Gamma^T, q_D T I, q_K T I).
-  void append(const PeriodTransition& k, double sigma_g, double q_drift, double q_bias, double T);
+/// What the fine filter is given: its tuning and the computer's site model.
+struct FineSetup {
+  FineSpec tuning;
+  NavSite nav;
+  static FineSetup of(const Case& c) { return {c.fine, NavSite::of(c)}; }
 };
 
-/// Eq 19 Jacobian for an instantaneous sample: H = [[g_c x], 0, I].
-Mat39 measurement_jacobian(const Vec3& g_c);
+/// Caches the composed transition of a filter period: schedules hold a rate for many
+/// periods, and a filter period whose torque periods all have the cached rate reuses it.
+class TransitionCache {
+ public:
+  /// The per-period transition for computed-frame rate w (recomputed when w changes).
+  const PeriodTransition& period(const Vec3& w, double T);
+  /// The filter period's transition if every torque period had rate `w_all`, else null.
+  const FilterTransition* filter_period(const Vec3& w_all) const {
+    return valid_ && w_all == w_filter_ ? &filter_ : nullptr;
+  }
+  void store_filter_period(const Vec3& w_all, const FilterTransition& ft) {
+    filter_ = ft;
+    w_filter_ = w_all;
+    valid_ = true;
+  }
+  void clear() { valid_ = have_period_ = false; }
 
-/// Predict over one filter period (P <- Phi P Phi^T + Qd, x <- Phi x), using the block
-/// structure of Phi; P kept symmetric.
-void ekf_predict(Vec9& x, Mat9& P, const FilterTransition& ft);
+ private:
+  bool have_period_ = false, valid_ = false;
+  Vec3 w_period_ = Vec3::Zero(), w_filter_ = Vec3::Zero();
+  PeriodTransition period_{};
+  FilterTransition filter_;
+};
+
+/// Predict over one filter period: x <- Phi x, P <- Phi P Phi^T + Qd, P kept symmetric.
+void ekf_predict(StateVec& x, StateMat& P, const FilterTransition& ft);
 /// Joseph-form update; returns false if the innovation covariance is not positive.
-bool ekf_update(Vec9& x, Mat9& P, const Eigen::Vector3d& z, const Mat39& H, const Mat3& R,
+bool ekf_update(StateVec& x, StateMat& P, const Vec3& z, const MeasJacobian& H, const Mat3& R,
                 double* nis = nullptr);
 
-/// P0 (§4.1 and the case): attitude sigmas given in n axes (level, azimuth) rotated into
-/// c with the computed attitude at the start of the fine phase; D_F and K_a0 diagonal.
-Mat9 initial_covariance(const FineSpec& f, const Mat3& C_c_n);
+/// The closed loop (Eq 21 in its consistent p-side form): C_c_i <- C_c_i exp([phi x]),
+/// phi <- 0; with drift feedback the D_F estimate moves into the computed frame's rate.
+struct Feedback {
+  int sign = 1;               ///< +1 consistent; -1 flipped (the convention test)
+  bool drift = false;
+  Vec3 drift_rad_per_s = Vec3::Zero();  ///< drift fed back so far
+  void apply(StateVec& x, Mat3& C_c_i);
+};
 
-/// One filter epoch's outputs (SI).
+/// One filter epoch's estimate (SI).
 struct FineEpoch {
   double t_s = 0.0;
+  int period = 0;                 ///< torque period ending at t_s
   Mat3 C_c_n = Mat3::Identity();  ///< corrected estimate of C_p_n
-  Vec9 x = Vec9::Zero();          ///< phi-hat before the reset, total D_F-hat, K_a0-hat
-  Vec9 sigma = Vec9::Zero();      ///< sqrt(diag P) after the update
-  Vec3 abg_sigma = Vec3::Zero();  ///< filter 1-sigma of alpha, beta, gamma (n axes)
-  Vec3 abg = Vec3::Zero();        ///< alpha, beta, gamma against the truth (rad)
-  Vec3 drift_error = Vec3::Zero();  ///< k_g0 - D_F-hat (rad/s)
-  Vec3 bias_error = Vec3::Zero();   ///< K_a0 - K_a0-hat (m/s^2)
-  double nees = 0.0;              ///< e^T P^-1 e of the 9-state error after the update
+  StateVec x = StateVec::Zero();  ///< phi-hat before the reset; total D_F-hat; K_a0-hat
+  StateMat P = StateMat::Zero();  ///< covariance after the update
 };
 
 struct FineResult {
@@ -76,12 +73,10 @@ struct FineResult {
   std::string reason;
 };
 
-/// Run the fine phase from the coarse computed frame C_c_i(T_c). `truth` (trajectory
-/// and draws) is used only to evaluate errors, never by the filter.
-FineResult fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_start,
-                      const RunDraws& truth);
+/// Run the fine phase from the coarse computed frame C_c_i at the end of the window.
+FineResult fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start);
 /// The same into `out`, reusing its buffers.
-void fine_align(const Case& c, const Trajectory& traj, const Mat3& C_c_i_start,
-                const RunDraws& truth, FineResult& out);
+void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
+                FineResult& out);
 
 }  // namespace platalign

@@ -1,11 +1,10 @@
 #include "montecarlo.hpp"
 
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <mutex>
 #include <thread>
 
@@ -17,74 +16,73 @@ int McData::failed() const {
   return f;
 }
 
+void FineSeries::fill(const FineEpochScore& s, double* row) {
+  for (int k = 0; k < 3; ++k) {
+    row[kAbg + k] = s.abg(k);
+    row[kAbgSigma + k] = s.abg_sigma(k);
+  }
+  for (const StateBlock& b : kStateLayout) {
+    if (b.attitude) continue;
+    for (int i = 0; i < b.size; ++i) {
+      row[error(b) + i] = s.error(b.offset + i);
+      row[sigma(b) + i] = s.sigma(b.offset + i);
+    }
+  }
+  row[kNees] = s.nees;
+}
+
 namespace {
 
 void store(McData& d, const RunResult& r, int run) {
-  const float nan = std::nanf("");
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  constexpr int W = FineSeries::kWidth;
   const std::size_t E = d.fine_epochs, J = d.coarse_epochs;
-  float* fs = &d.fine_series[static_cast<std::size_t>(run) * E * McData::kSeriesWidth];
+  float* fs = &d.fine_series[static_cast<std::size_t>(run) * E * W];
   float* cs = &d.coarse_series[static_cast<std::size_t>(run) * J * 3];
+  double* last = &d.fine_final[static_cast<std::size_t>(run) * W];
   d.ok[run] = r.ok ? 1 : 0;
   d.failure[run] = r.failure;
+  const auto& hist = r.score.coarse_history_abg;
   for (std::size_t j = 0; j < J; ++j)
-    for (int k = 0; k < 3; ++k)
-      cs[j * 3 + k] = j < r.coarse_history_abg.size() ? static_cast<float>(r.coarse_history_abg[j](k)) : nan;
+    for (int k = 0; k < 3; ++k) cs[j * 3 + k] = j < hist.size() ? static_cast<float>(hist[j](k)) : NAN;
   if (!r.ok) {
-    std::fill(fs, fs + E * McData::kSeriesWidth, nan);
-    const Vec3 vnan = Vec3::Constant(std::nan(""));
-    d.coarse_abg[run] = d.fine_abg[run] = d.fine_abg_sigma[run] = d.drift_error[run] =
-        d.bias_error[run] = d.drift_sigma[run] = d.bias_sigma[run] = vnan;
-    d.fine_nees[run] = std::nan("");
-    for (int s = 0; s < 3; ++s) d.coarse_abg_by_solver[s][run] = vnan;
+    std::fill(fs, fs + E * W, NAN);
+    std::fill(last, last + W, nan);
+    d.coarse_abg[run] = Vec3::Constant(nan);
+    for (auto& s : d.coarse_abg_by_solver) s[run] = Vec3::Constant(nan);
     return;
   }
-  d.coarse_abg[run] = r.coarse_abg;
-  for (int s = 0; s < 3; ++s) d.coarse_abg_by_solver[s][run] = r.coarse_abg_by_solver[s];
+  d.coarse_abg[run] = r.score.coarse_abg;
+  for (std::size_t s = 0; s < d.coarse_abg_by_solver.size(); ++s)
+    d.coarse_abg_by_solver[s][run] = r.score.coarse_abg_by_solver[s];
+  double row[W];
   for (std::size_t e = 0; e < E; ++e) {
-    const FineEpoch& ep = r.fine.epochs[e];
-    float* s = fs + e * McData::kSeriesWidth;
-    for (int k = 0; k < 3; ++k) {
-      s[McData::kAbg + k] = static_cast<float>(ep.abg(k));
-      s[McData::kAbgSigma + k] = static_cast<float>(ep.abg_sigma(k));
-      s[McData::kDriftErr + k] = static_cast<float>(ep.drift_error(k));
-      s[McData::kBiasErr + k] = static_cast<float>(ep.bias_error(k));
-      s[McData::kDriftSigma + k] = static_cast<float>(ep.sigma(kDrift + k));
-      s[McData::kBiasSigma + k] = static_cast<float>(ep.sigma(kAccBias + k));
-    }
-    s[McData::kNees] = static_cast<float>(ep.nees);
+    FineSeries::fill(r.score.fine[e], row);
+    for (int k = 0; k < W; ++k) fs[e * W + k] = static_cast<float>(row[k]);
   }
-  const FineEpoch& last = r.fine.epochs.back();
-  d.fine_abg[run] = last.abg;
-  d.fine_abg_sigma[run] = last.abg_sigma;
-  d.drift_error[run] = last.drift_error;
-  d.bias_error[run] = last.bias_error;
-  d.drift_sigma[run] = last.sigma.segment<3>(kDrift);
-  d.bias_sigma[run] = last.sigma.segment<3>(kAccBias);
-  d.fine_nees[run] = last.nees;
+  FineSeries::fill(r.score.fine.back(), last);
 }
 
 }  // namespace
 
 McData run_monte_carlo(const Case& c, const McOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
+  const Timeline tl = c.timeline();
   McData d;
   d.runs = opt.runs;
-  d.fine_epochs = c.filter_epochs();
-  for (int j = 1; j <= d.fine_epochs; ++j)
-    d.fine_t_s.push_back(c.timing.coarse_duration_s + j * c.timing.filter_period_s);
-  const int hstep = static_cast<int>(std::lround(c.coarse.history_step_s / c.timing.torque_period_s));
-  for (int k = hstep; k <= c.coarse_periods(); k += hstep) d.coarse_t_s.push_back(k * c.timing.torque_period_s);
+  d.fine_t_s = tl.fine_epoch_times();
+  d.coarse_t_s = tl.coarse_history_times();
+  d.fine_epochs = static_cast<int>(d.fine_t_s.size());
   d.coarse_epochs = static_cast<int>(d.coarse_t_s.size());
   const std::size_t R = opt.runs;
   d.ok.assign(R, 0);
   d.failure.assign(R, "");
-  for (auto* v : {&d.coarse_abg, &d.fine_abg, &d.fine_abg_sigma, &d.drift_error, &d.bias_error,
-                  &d.drift_sigma, &d.bias_sigma})
-    v->assign(R, Vec3::Zero());
-  d.fine_nees.assign(R, 0.0);
-  for (auto& v : d.coarse_abg_by_solver) v.assign(R, Vec3::Zero());
-  d.fine_series.assign(R * d.fine_epochs * McData::kSeriesWidth, 0.0f);
+  d.coarse_abg.assign(R, Vec3::Zero());
+  d.coarse_abg_by_solver.assign(coarse_solvers().size(), std::vector<Vec3>(R, Vec3::Zero()));
+  d.fine_final.assign(R * FineSeries::kWidth, 0.0);
+  d.fine_series.assign(R * d.fine_epochs * FineSeries::kWidth, 0.0f);
   d.coarse_series.assign(R * d.coarse_epochs * 3, 0.0f);
+  d.kept_run = opt.keep_run;
 
   int threads = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min(threads, opt.runs));
@@ -105,7 +103,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
         r.ok = false;
         r.failure = std::string("internal error: ") + e.what();
       }
-      cvode_per_run[run] = r.truth.cvode;
+      cvode_per_run[run] = r.sim.truth.cvode;
       store(d, r, run);
       if (run == opt.keep_run) {
         std::lock_guard<std::mutex> lock(merge);

@@ -1,9 +1,8 @@
 #pragma once
 /// \file montecarlo.hpp
 /// Monte Carlo engine. Run r draws everything from the streams of (seed, r) (rng.hpp),
-/// writes its results into slot r, and the statistics are computed afterwards in run
+/// writes its scores into slot r, and the statistics are computed afterwards in run
 /// order: bit-identical for any thread count and any run order.
-#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -20,36 +19,55 @@ struct McOptions {
   int keep_run = 0;         ///< the run kept in full (Figs 3-8 of the report)
 };
 
-/// Per-run results, kept compactly (per-epoch series in float: 7 significant digits
-/// are ample for envelopes and keep 1000 runs x 470 epochs x 19 series near 36 MB).
+/// The per-epoch fine series of one run, laid out from kStateLayout: alpha, beta, gamma;
+/// their filter 1-sigma; the estimation error (truth - estimate) of every non-attitude
+/// state; its filter 1-sigma; the NEES. Adding a state block changes nothing here.
+struct FineSeries {
+  static_assert(kStateLayout[0].attitude && kStateLayout[0].offset == 0 && kStateLayout[0].size == 3,
+                "the attitude block comes first");
+  static constexpr int kAbg = 0;
+  static constexpr int kAbgSigma = 3;
+  static constexpr int kOtherStates = kStates - 3;  ///< states of the non-attitude blocks
+  static constexpr int error(const StateBlock& b) { return 6 + b.offset - 3; }
+  static constexpr int sigma(const StateBlock& b) { return 6 + kOtherStates + b.offset - 3; }
+  static constexpr int kNees = 6 + 2 * kOtherStates;
+  static constexpr int kWidth = kNees + 1;
+  /// Fill one epoch's row (kWidth values) from its score.
+  static void fill(const FineEpochScore& s, double* row);
+};
+
+/// Per-run results, kept compactly (per-epoch series in float: 7 significant digits are
+/// ample for envelopes and keep 1000 runs x 470 epochs x 19 series near 36 MB).
 struct McData {
   int runs = 0;
   int fine_epochs = 0;
   int coarse_epochs = 0;
-  std::vector<double> fine_t_s;    ///< [E]
-  std::vector<double> coarse_t_s;  ///< [J]
+  std::vector<double> fine_t_s;    ///< [E], Timeline::fine_epoch_times()
+  std::vector<double> coarse_t_s;  ///< [J], Timeline::coarse_history_times()
   std::vector<std::uint8_t> ok;    ///< [runs]
   std::vector<std::string> failure;  ///< [runs], empty when ok
-  // End-of-phase values, SI, [runs].
-  std::vector<Vec3> coarse_abg, fine_abg, fine_abg_sigma, drift_error, bias_error;
-  std::vector<Vec3> drift_sigma, bias_sigma;
-  std::vector<double> fine_nees;
-  std::array<std::vector<Vec3>, 3> coarse_abg_by_solver;  ///< [paper, triad, optimal][run]
-  // Per-epoch series: [run][epoch][component] flattened.
-  enum Series { kAbg = 0, kAbgSigma = 3, kDriftErr = 6, kBiasErr = 9, kDriftSigma = 12,
-                kBiasSigma = 15, kNees = 18, kSeriesWidth = 19 };
-  std::vector<float> fine_series;    ///< runs * E * kSeriesWidth
+  // End-of-phase values in double, SI; NaN for failed runs.
+  std::vector<Vec3> coarse_abg;                         ///< [run]
+  std::vector<std::vector<Vec3>> coarse_abg_by_solver;  ///< [solver][run], coarse_solvers() order
+  std::vector<double> fine_final;                       ///< [run * FineSeries::kWidth]
+  // Per-epoch series, [run][epoch][component] flattened.
+  std::vector<float> fine_series;    ///< runs * E * FineSeries::kWidth
   std::vector<float> coarse_series;  ///< runs * J * 3 (alpha, beta, gamma)
   CvodeStats cvode;                  ///< summed over all runs
   RunResult kept;                    ///< the run `keep_run` in full
+  int kept_run = 0;                  ///< its index
   double wall_s = 0.0;
   int threads = 1;
 
   float fine(int run, int epoch, int k) const {
-    return fine_series[(static_cast<std::size_t>(run) * fine_epochs + epoch) * kSeriesWidth + k];
+    return fine_series[(static_cast<std::size_t>(run) * fine_epochs + epoch) * FineSeries::kWidth + k];
   }
   float coarse(int run, int epoch, int k) const {
     return coarse_series[(static_cast<std::size_t>(run) * coarse_epochs + epoch) * 3 + k];
+  }
+  /// Component k (FineSeries offset) of run's final fine epoch.
+  double final_fine(int run, int k) const {
+    return fine_final[static_cast<std::size_t>(run) * FineSeries::kWidth + k];
   }
   int failed() const;
 };

@@ -10,6 +10,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "claims.hpp"
+#include "paper_table2.hpp"
+#include "predictions.hpp"
 #include "units.hpp"
 #include "version.hpp"
 
@@ -36,52 +39,24 @@ json summary_json(const Summary& s, double unit) {
 
 /// Column-wise envelope: {mean: [...], three_sigma: [...], ...} in `unit`.
 json envelope_json(const Envelope& e, double unit) {
+  using Field = double Summary::*;
+  static const std::pair<const char*, Field> kFields[] = {
+      {"mean", &Summary::mean},
+      {"std", &Summary::std},
+      {"three_sigma", &Summary::three_sigma},
+      {"three_sigma_ci95_lo", &Summary::three_sigma_ci_lo},
+      {"three_sigma_ci95_hi", &Summary::three_sigma_ci_hi},
+      {"max_abs", &Summary::max_abs},
+      {"p50_abs", &Summary::p50_abs},
+      {"p95_abs", &Summary::p95_abs},
+      {"p99_abs", &Summary::p99_abs}};
   json j;
-  for (const char* k : {"mean", "std", "three_sigma", "three_sigma_ci95_lo", "three_sigma_ci95_hi",
-                        "max_abs", "p50_abs", "p95_abs", "p99_abs"})
-    j[k] = json::array();
-  for (const auto& s : e.stats) {
-    j["mean"].push_back(num(s.mean / unit));
-    j["std"].push_back(num(s.std / unit));
-    j["three_sigma"].push_back(num(s.three_sigma / unit));
-    j["three_sigma_ci95_lo"].push_back(num(s.three_sigma_ci_lo / unit));
-    j["three_sigma_ci95_hi"].push_back(num(s.three_sigma_ci_hi / unit));
-    j["max_abs"].push_back(num(s.max_abs / unit));
-    j["p50_abs"].push_back(num(s.p50_abs / unit));
-    j["p95_abs"].push_back(num(s.p95_abs / unit));
-    j["p99_abs"].push_back(num(s.p99_abs / unit));
+  for (const auto& [key, field] : kFields) {
+    json a = json::array();
+    for (const auto& s : e.stats) a.push_back(num(s.*field / unit));
+    j[key] = a;
   }
   return j;
-}
-
-/// Envelope of fine series component k (McData::Series offset + axis).
-Envelope fine_series_envelope(const McData& d, int k) {
-  Envelope env;
-  env.t_s = d.fine_t_s;
-  std::vector<double> col(d.runs);
-  for (int e = 0; e < d.fine_epochs; ++e) {
-    for (int r = 0; r < d.runs; ++r) col[r] = d.fine(r, e, k);
-    env.stats.push_back(summarize(col));
-  }
-  return env;
-}
-
-/// Mean over successful runs of fine series component k at each epoch.
-std::vector<double> fine_series_mean(const McData& d, int k) {
-  std::vector<double> m(d.fine_epochs, 0.0);
-  for (int e = 0; e < d.fine_epochs; ++e) {
-    double s = 0.0;
-    int n = 0;
-    for (int r = 0; r < d.runs; ++r) {
-      const double v = d.fine(r, e, k);
-      if (std::isfinite(v)) {
-        s += v;
-        ++n;
-      }
-    }
-    m[e] = n ? s / n : std::nan("");
-  }
-  return m;
 }
 
 /// Root mean square over the finite values: the filter's average predicted variance, to
@@ -95,12 +70,6 @@ double rms(const std::vector<double>& v) {
       ++n;
     }
   return n ? std::sqrt(s / n) : std::nan("");
-}
-
-std::vector<double> column(const std::vector<Vec3>& v, int k) {
-  std::vector<double> c(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) c[i] = v[i](k);
-  return c;
 }
 
 json scaled(const std::vector<double>& v, double unit) {
@@ -117,76 +86,216 @@ std::string utc_now() {
 }
 
 const char* const kAbg[3] = {"alpha", "beta", "gamma"};
-const char* const kXyz[3] = {"x", "y", "z"};
+
+/// "<block>_error_<axis>_<unit>", the report key of one state component's error.
+std::string error_key(const StateBlock& b, int i) {
+  return std::string(b.id) + "_error_" + kAxisNames[i] + "_" + b.unit;
+}
+/// "filter_sigma_<block>_<axis>_<unit>", the stem of its filter 1-sigma keys.
+std::string sigma_key(const StateBlock& b, int i) {
+  return std::string("filter_sigma_") + b.id + "_" + kAxisNames[i] + "_" + b.unit;
+}
+
+/// Column k of per-run Vec3 values, NaN for failed runs.
+std::vector<double> masked(const McData& d, const std::vector<Vec3>& v, int k) {
+  std::vector<double> col(v.size());
+  for (std::size_t r = 0; r < v.size(); ++r) col[r] = d.ok[r] ? v[r](k) : std::nan("");
+  return col;
+}
+/// Final fine component k (a FineSeries offset) of every run, NaN for failed runs.
+std::vector<double> final_column(const McData& d, int k) {
+  std::vector<double> col(d.runs);
+  for (int r = 0; r < d.runs; ++r) col[r] = d.ok[r] ? d.final_fine(r, k) : std::nan("");
+  return col;
+}
+
+json state_layout_json() {
+  json a = json::array();
+  for (const StateBlock& b : kStateLayout) {
+    json comps = json::array();
+    for (int i = 0; i < b.size; ++i) comps.push_back(kAxisNames[i]);
+    a.push_back({{"id", b.id}, {"symbol", b.symbol}, {"title", b.title}, {"size", b.size},
+                 {"unit", b.unit}, {"unit_label", b.unit_label}, {"components", comps},
+                 {"attitude", b.attitude}});
+  }
+  return a;
+}
+
+json solvers_json() {
+  json a = json::array();
+  for (const CoarseSolverDef& s : coarse_solvers())
+    a.push_back({{"id", s.id}, {"title", s.title}, {"two_epoch", s.two_epoch}});
+  return a;
+}
+
+json performance_json(const Case& c, const McData& d, const ReportContext& ctx) {
+  return {{"wall_s", d.wall_s},
+          {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
+          {"threads", d.threads},
+          {"peak_rss_mb", ctx.peak_rss_mb},
+          {"cvode",
+           {{"steps", d.cvode.steps},
+            {"rhs_evals", d.cvode.rhs_evals},
+            {"error_test_failures", d.cvode.error_test_failures},
+            {"nonlinear_conv_failures", d.cvode.nonlinear_conv_failures},
+            {"solves", d.cvode.solves},
+            {"integrator", c.truth.integrator == TruthIntegrator::kFactored ? "factored" : "direct"}}}};
+}
+
+/// End-of-phase statistics: alpha, beta, gamma of both phases, every state block's
+/// estimation error with the filter's sigma, the NEES.
+json phases_json(const Case& c, const McData& d) {
+  namespace u = units;
+  json coarse = {{"t_s", c.timing.coarse_duration_s}};
+  json fine = {{"t_s", c.timing.total_duration_s}};
+  for (int k = 0; k < 3; ++k) {
+    const std::string a = kAbg[k];
+    coarse[a + "_arcsec"] = summary_json(summarize(masked(d, d.coarse_abg, k)), u::arcsec);
+    fine[a + "_arcsec"] = summary_json(summarize(final_column(d, FineSeries::kAbg + k)), u::arcsec);
+    const std::vector<double> sig = final_column(d, FineSeries::kAbgSigma + k);
+    fine["filter_sigma_" + a + "_arcsec_mean"] = num(summarize(sig).mean / u::arcsec);
+    fine["filter_sigma_" + a + "_arcsec_rms"] = num(rms(sig) / u::arcsec);
+  }
+  for (const StateBlock& b : kStateLayout) {
+    if (b.attitude) continue;
+    for (int i = 0; i < b.size; ++i) {
+      fine[error_key(b, i)] = summary_json(summarize(final_column(d, FineSeries::error(b) + i)), b.unit_si);
+      const std::vector<double> sig = final_column(d, FineSeries::sigma(b) + i);
+      fine[sigma_key(b, i) + "_mean"] = num(summarize(sig).mean / b.unit_si);
+      fine[sigma_key(b, i) + "_rms"] = num(rms(sig) / b.unit_si);
+    }
+  }
+  const Summary ns = summarize(final_column(d, FineSeries::kNees));
+  double lo = 0, hi = 0;
+  chi2_mean_band95(kStates, std::max(1, ns.n), &lo, &hi);
+  fine["nees"] = {{"mean", num(ns.mean)}, {"dof", kStates}, {"band95", {lo, hi}},
+                  {"consistent", ns.mean >= lo && ns.mean <= hi}};
+  return {{"coarse", coarse}, {"fine", fine}};
+}
+
+/// Every coarse solver on the same samples of every run.
+json solver_comparison_json(const Case& c, const McData& d) {
+  json cmp = {{"t_s", c.timing.coarse_duration_s}, {"case_solver", c.coarse.solver}};
+  const auto solvers = coarse_solvers();
+  for (std::size_t s = 0; s < solvers.size(); ++s) {
+    json js;
+    for (int k = 0; k < 3; ++k)
+      js[std::string(kAbg[k]) + "_arcsec"] =
+          summary_json(summarize(masked(d, d.coarse_abg_by_solver[s], k)), units::arcsec);
+    cmp[solvers[s].id] = js;
+  }
+  return cmp;
+}
+
+/// Per-run final errors (arcsec), for histograms; null for failed runs.
+json per_run_json(const McData& d) {
+  json pr = {{"run", json::array()}};
+  for (int r = 0; r < d.runs; ++r) pr["run"].push_back(r);
+  for (int k = 0; k < 3; ++k) {
+    pr["coarse_" + std::string(kAbg[k]) + "_arcsec"] = scaled(masked(d, d.coarse_abg, k), units::arcsec);
+    pr["fine_" + std::string(kAbg[k]) + "_arcsec"] = scaled(final_column(d, FineSeries::kAbg + k), units::arcsec);
+  }
+  return pr;
+}
+
+/// Per-epoch envelopes of both phases.
+json envelopes_json(const McData& d) {
+  const double arcsec = units::arcsec;
+  const PhaseEnvelopes ce = coarse_envelopes(d);
+  const PhaseEnvelopes fe = fine_envelopes(d);
+  json env_c = {{"t_s", d.coarse_t_s}};
+  env_c["alpha_arcsec"] = envelope_json(ce.alpha, arcsec);
+  env_c["beta_arcsec"] = envelope_json(ce.beta, arcsec);
+  env_c["gamma_arcsec"] = envelope_json(ce.gamma, arcsec);
+  json env_f = {{"t_s", d.fine_t_s}};
+  const Envelope* fa[3] = {&fe.alpha, &fe.beta, &fe.gamma};
+  for (int k = 0; k < 3; ++k) {
+    json e = envelope_json(*fa[k], arcsec);
+    e["filter_sigma_mean"] = scaled(fine_series_mean(d, FineSeries::kAbgSigma + k), arcsec);
+    env_f[std::string(kAbg[k]) + "_arcsec"] = e;
+  }
+  for (const StateBlock& b : kStateLayout) {
+    if (b.attitude) continue;
+    for (int i = 0; i < b.size; ++i) {
+      json e = envelope_json(fine_series_envelope(d, FineSeries::error(b) + i), b.unit_si);
+      e["filter_sigma_mean"] = scaled(fine_series_mean(d, FineSeries::sigma(b) + i), b.unit_si);
+      env_f[error_key(b, i)] = e;
+    }
+  }
+  double lo = 0, hi = 0;
+  chi2_mean_band95(kStates, std::max(1, d.runs - d.failed()), &lo, &hi);
+  env_f["nees"] = {{"mean", scaled(fine_series_mean(d, FineSeries::kNees), 1.0)}, {"band95", {lo, hi}}};
+  return {{"coarse", env_c}, {"fine", env_f}};
+}
+
+json verdicts_json(const Case& c, const McData& d) {
+  const double arcsec = units::arcsec;
+  json verdicts = json::array();
+  for (const auto& v : evaluate_claims(c, d)) {
+    verdicts.push_back({{"id", v.claim.id},
+                        {"phase", v.claim.phase},
+                        {"quantity", v.claim.quantity},
+                        {"source", v.claim.source},
+                        {"bound_arcsec", v.claim.bound_rad / arcsec},
+                        {"by_time_s", v.claim.by_time_s},
+                        {"evaluated_at_s", v.evaluated_at_s},
+                        {"decisive_component", v.component},
+                        {"three_sigma_arcsec", num(v.three_sigma_rad / arcsec)},
+                        {"three_sigma_ci95_arcsec", {num(v.ci_lo_rad / arcsec), num(v.ci_hi_rad / arcsec)}},
+                        {"margin_arcsec", num(v.margin_rad / arcsec)},
+                        {"verdict", to_string(v.verdict)},
+                        {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
+  }
+  return verdicts;
+}
+
+json predictions_json(const Case& c) {
+  const CoarsePredictions p = predict_coarse(c);
+  const double arcsec = units::arcsec;
+  return {{"coarse_level_three_sigma_bias_floor_arcsec", p.level_bias_floor_rad / arcsec},
+          {"coarse_azimuth_three_sigma_drift_floor_arcsec", p.azimuth_drift_floor_rad / arcsec},
+          {"coarse_azimuth_three_sigma_two_epoch_noise_arcsec", p.azimuth_two_epoch_noise_rad / arcsec},
+          {"coarse_azimuth_three_sigma_two_epoch_arcsec", p.azimuth_two_epoch_rad / arcsec},
+          {"explanation", kCoarsePredictionsExplanation}};
+}
+
+/// The kept run, for Figs 3-8.
+json sample_run_json(const McData& d) {
+  const RunResult& k = d.kept;
+  json s = {{"run", d.kept_run}, {"ok", k.ok}};
+  if (!k.ok) {
+    s["failure"] = k.failure;
+    return s;
+  }
+  json ch = {{"t_s", k.coarse.history_t_s}};
+  json fh = json::object();
+  std::vector<double> ft;
+  for (const auto& ep : k.score.fine) ft.push_back(ep.t_s);
+  fh["t_s"] = ft;
+  for (int q = 0; q < 3; ++q) {
+    std::vector<double> cv, fv, fsig;
+    for (const auto& a : k.score.coarse_history_abg) cv.push_back(a(q));
+    for (const auto& ep : k.score.fine) {
+      fv.push_back(ep.abg(q));
+      fsig.push_back(ep.abg_sigma(q));
+    }
+    ch[std::string(kAbg[q]) + "_arcsec"] = scaled(cv, units::arcsec);
+    fh[std::string(kAbg[q]) + "_arcsec"] = scaled(fv, units::arcsec);
+    fh[std::string(kAbg[q]) + "_sigma_arcsec"] = scaled(fsig, units::arcsec);
+  }
+  s["coarse"] = ch;
+  s["fine"] = fh;
+  return s;
+}
 
 }  // namespace
 
-PhaseEnvelopes coarse_envelopes(const McData& d) {
-  PhaseEnvelopes p;
-  Envelope* e[3] = {&p.alpha, &p.beta, &p.gamma};
-  std::vector<double> col(d.runs);
-  for (int k = 0; k < 3; ++k) {
-    e[k]->t_s = d.coarse_t_s;
-    for (int j = 0; j < d.coarse_epochs; ++j) {
-      for (int r = 0; r < d.runs; ++r) col[r] = d.ok[r] ? d.coarse(r, j, k) : std::nan("");
-      e[k]->stats.push_back(summarize(col));
-    }
-  }
-  return p;
-}
-
-PhaseEnvelopes fine_envelopes(const McData& d) {
-  PhaseEnvelopes p;
-  p.alpha = fine_series_envelope(d, McData::kAbg + 0);
-  p.beta = fine_series_envelope(d, McData::kAbg + 1);
-  p.gamma = fine_series_envelope(d, McData::kAbg + 2);
-  return p;
-}
-
-std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d) {
-  // Coarse claims are judged on the final coarse solution (double precision, the window
-  // end) when by_time_s reaches it, on the history otherwise.
-  const PhaseEnvelopes coarse = coarse_envelopes(d);
-  const PhaseEnvelopes fine = fine_envelopes(d);
-  std::vector<ClaimResult> out;
-  for (const auto& cl : c.claims) {
-    if (cl.phase == "coarse") {
-      PhaseEnvelopes ce = coarse;
-      if (cl.by_time_s >= c.timing.coarse_duration_s - 1e-9) {
-        std::vector<double> col[3];
-        for (int k = 0; k < 3; ++k) {
-          for (int r = 0; r < d.runs; ++r) col[k].push_back(d.ok[r] ? d.coarse_abg[r](k) : std::nan(""));
-        }
-        Envelope* e[3] = {&ce.alpha, &ce.beta, &ce.gamma};
-        for (int k = 0; k < 3; ++k) {
-          if (!e[k]->t_s.empty() && std::abs(e[k]->t_s.back() - c.timing.coarse_duration_s) < 1e-9) {
-            e[k]->stats.back() = summarize(col[k]);
-          } else {
-            e[k]->t_s.push_back(c.timing.coarse_duration_s);
-            e[k]->stats.push_back(summarize(col[k]));
-          }
-        }
-      }
-      out.push_back(evaluate_claim(cl, ce.alpha, ce.beta, ce.gamma));
-    } else {
-      out.push_back(evaluate_claim(cl, fine.alpha, fine.beta, fine.gamma));
-    }
-  }
-  return out;
-}
-
 json paper_table2() {
-  return {{"source", "Table 2 of the paper (arcsec); 'standard deviation (3 sigma)' = 3 x sample std"},
-          {"coarse", {{"alpha", {{"mean", -0.0013}, {"three_sigma", 3.9384}}},
-                      {"beta", {{"mean", -1.1155}, {"three_sigma", 149.0133}}},
-                      {"gamma", {{"mean", -0.0501}, {"three_sigma", 4.2030}}}}},
-          {"fine", {{"alpha", {{"mean", -0.0242}, {"three_sigma", 1.6406}}},
-                    {"beta", {{"mean", 0.0833}, {"three_sigma", 12.8112}}},
-                    {"gamma", {{"mean", -0.0327}, {"three_sigma", 1.3791}}}}}};
+  static const json table = json::parse(kPaperTable2Json);
+  return table;
 }
 
 json build_report(const Case& c, const McData& d, const McOptions& opt, const ReportContext& ctx) {
-  namespace u = units;
   json j;
   j["schema"] = kReportSchema;
   j["tool"] = {{"name", "platalign"}, {"version", kVersion}};
@@ -202,188 +311,17 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   for (int r = 0; r < d.runs; ++r)
     if (!d.ok[r]) failed.push_back({{"run", r}, {"reason", d.failure[r]}});
   j["failed_runs"] = failed;
-  const double rss = ctx.peak_rss_mb;
-  j["performance"] = {
-      {"wall_s", d.wall_s},
-      {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
-      {"threads", d.threads},
-      {"peak_rss_mb", rss},
-      {"cvode", {{"steps", d.cvode.steps}, {"rhs_evals", d.cvode.rhs_evals},
-                 {"error_test_failures", d.cvode.error_test_failures},
-                 {"nonlinear_conv_failures", d.cvode.nonlinear_conv_failures},
-                 {"solves", d.cvode.solves},
-                 {"integrator", c.truth.integrator == TruthIntegrator::kFactored ? "factored" : "direct"}}}};
-
-  // End-of-phase statistics.
-  auto masked = [&](const std::vector<Vec3>& v, int k) {
-    std::vector<double> col = column(v, k);
-    for (int r = 0; r < d.runs; ++r)
-      if (!d.ok[r]) col[r] = std::nan("");
-    return col;
-  };
-  json coarse = {{"t_s", c.timing.coarse_duration_s}};
-  json fine = {{"t_s", c.timing.total_duration_s}};
-  for (int k = 0; k < 3; ++k) {
-    coarse[std::string(kAbg[k]) + "_arcsec"] = summary_json(summarize(masked(d.coarse_abg, k)), u::arcsec);
-    fine[std::string(kAbg[k]) + "_arcsec"] = summary_json(summarize(masked(d.fine_abg, k)), u::arcsec);
-    fine["filter_sigma_" + std::string(kAbg[k]) + "_arcsec_mean"] =
-        num(summarize(masked(d.fine_abg_sigma, k)).mean / u::arcsec);
-    fine["filter_sigma_" + std::string(kAbg[k]) + "_arcsec_rms"] = num(rms(masked(d.fine_abg_sigma, k)) / u::arcsec);
-  }
-  for (int k = 0; k < 3; ++k) {
-    fine["drift_error_" + std::string(kXyz[k]) + "_deg_per_h"] =
-        summary_json(summarize(masked(d.drift_error, k)), u::deg_per_h);
-    fine["bias_error_" + std::string(kXyz[k]) + "_ug"] =
-        summary_json(summarize(masked(d.bias_error, k)), u::micro_g);
-    fine["filter_sigma_drift_" + std::string(kXyz[k]) + "_deg_per_h_mean"] =
-        num(summarize(masked(d.drift_sigma, k)).mean / u::deg_per_h);
-    fine["filter_sigma_drift_" + std::string(kXyz[k]) + "_deg_per_h_rms"] = num(rms(masked(d.drift_sigma, k)) / u::deg_per_h);
-    fine["filter_sigma_bias_" + std::string(kXyz[k]) + "_ug_mean"] =
-        num(summarize(masked(d.bias_sigma, k)).mean / u::micro_g);
-    fine["filter_sigma_bias_" + std::string(kXyz[k]) + "_ug_rms"] = num(rms(masked(d.bias_sigma, k)) / u::micro_g);
-  }
-  {
-    const Summary ns = summarize(d.fine_nees);
-    double lo = 0, hi = 0;
-    chi2_mean_band95(kStates, std::max(1, ns.n), &lo, &hi);
-    fine["nees"] = {{"mean", num(ns.mean)}, {"dof", kStates}, {"band95", {lo, hi}},
-                    {"consistent", ns.mean >= lo && ns.mean <= hi}};
-  }
-  j["phases"] = {{"coarse", coarse}, {"fine", fine}};
-
-  // The three coarse solvers on the same samples of every run.
-  {
-    json cmp = {{"t_s", c.timing.coarse_duration_s}, {"case_solver", to_string(c.coarse.solver)}};
-    const CoarseSolver solvers[3] = {CoarseSolver::kPaper, CoarseSolver::kTriad, CoarseSolver::kOptimal};
-    for (int s = 0; s < 3; ++s) {
-      json js;
-      for (int k = 0; k < 3; ++k)
-        js[std::string(kAbg[k]) + "_arcsec"] = summary_json(summarize(masked(d.coarse_abg_by_solver[s], k)), u::arcsec);
-      cmp[to_string(solvers[s])] = js;
-    }
-    j["coarse_solver_comparison"] = cmp;
-  }
-
-  // Per-run final errors (arcsec), for histograms; null for failed runs.
-  {
-    json pr = {{"run", json::array()}};
-    for (int r = 0; r < d.runs; ++r) pr["run"].push_back(r);
-    for (int k = 0; k < 3; ++k) {
-      pr["coarse_" + std::string(kAbg[k]) + "_arcsec"] = scaled(masked(d.coarse_abg, k), u::arcsec);
-      pr["fine_" + std::string(kAbg[k]) + "_arcsec"] = scaled(masked(d.fine_abg, k), u::arcsec);
-    }
-    j["per_run"] = pr;
-  }
-
-  // Per-epoch envelopes.
-  const PhaseEnvelopes ce = coarse_envelopes(d);
-  const PhaseEnvelopes fe = fine_envelopes(d);
-  json env_c = {{"t_s", d.coarse_t_s}};
-  env_c["alpha_arcsec"] = envelope_json(ce.alpha, u::arcsec);
-  env_c["beta_arcsec"] = envelope_json(ce.beta, u::arcsec);
-  env_c["gamma_arcsec"] = envelope_json(ce.gamma, u::arcsec);
-  json env_f = {{"t_s", d.fine_t_s}};
-  const Envelope* fa[3] = {&fe.alpha, &fe.beta, &fe.gamma};
-  for (int k = 0; k < 3; ++k) {
-    json e = envelope_json(*fa[k], u::arcsec);
-    e["filter_sigma_mean"] = scaled(fine_series_mean(d, McData::kAbgSigma + k), u::arcsec);
-    env_f[std::string(kAbg[k]) + "_arcsec"] = e;
-  }
-  for (int k = 0; k < 3; ++k) {
-    json de = envelope_json(fine_series_envelope(d, McData::kDriftErr + k), u::deg_per_h);
-    de["filter_sigma_mean"] = scaled(fine_series_mean(d, McData::kDriftSigma + k), u::deg_per_h);
-    env_f["drift_error_" + std::string(kXyz[k]) + "_deg_per_h"] = de;
-    json be = envelope_json(fine_series_envelope(d, McData::kBiasErr + k), u::micro_g);
-    be["filter_sigma_mean"] = scaled(fine_series_mean(d, McData::kBiasSigma + k), u::micro_g);
-    env_f["bias_error_" + std::string(kXyz[k]) + "_ug"] = be;
-  }
-  {
-    const std::vector<double> nees = fine_series_mean(d, McData::kNees);
-    double lo = 0, hi = 0;
-    chi2_mean_band95(kStates, std::max(1, d.runs - d.failed()), &lo, &hi);
-    env_f["nees"] = {{"mean", scaled(nees, 1.0)}, {"band95", {lo, hi}}};
-  }
-  j["envelopes"] = {{"coarse", env_c}, {"fine", env_f}};
-
-  // Verdicts.
-  json verdicts = json::array();
-  for (const auto& v : evaluate_claims(c, d)) {
-    verdicts.push_back({{"id", v.claim.id},
-                        {"phase", v.claim.phase},
-                        {"quantity", v.claim.quantity},
-                        {"source", v.claim.source},
-                        {"bound_arcsec", v.claim.bound_rad / u::arcsec},
-                        {"by_time_s", v.claim.by_time_s},
-                        {"evaluated_at_s", v.evaluated_at_s},
-                        {"decisive_component", v.component},
-                        {"three_sigma_arcsec", num(v.three_sigma_rad / u::arcsec)},
-                        {"three_sigma_ci95_arcsec", {num(v.ci_lo_rad / u::arcsec), num(v.ci_hi_rad / u::arcsec)}},
-                        {"margin_arcsec", num(v.margin_rad / u::arcsec)},
-                        {"verdict", to_string(v.verdict)},
-                        {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
-  }
-  j["verdicts"] = verdicts;
+  j["performance"] = performance_json(c, d, ctx);
+  j["state_layout"] = state_layout_json();
+  j["coarse_solvers"] = solvers_json();
+  j["phases"] = phases_json(c, d);
+  j["coarse_solver_comparison"] = solver_comparison_json(c, d);
+  j["per_run"] = per_run_json(d);
+  j["envelopes"] = envelopes_json(d);
+  j["verdicts"] = verdicts_json(c, d);
   j["paper_table2"] = paper_table2();
-
-  // Analytic static-base limits next to the measurements (NOTES.md, README "Findings").
-  {
-    const double g = c.gravity.magnitude(c.site);
-    const auto& ab = c.accelerometer.bias;
-    const auto& db = c.gyro.drift_bias;
-    // Horizontal bias 1-sigma: with a uniform azimuth, any n-axis component of an
-    // isotropic p-axis bias has the per-axis sigma (mean over axes if not isotropic).
-    const double sb = ab.enabled ? ab.sigma.mean() : 0.0;
-    const double sd = db.enabled ? db.sigma.mean() : 0.0;
-    const double coslat = std::cos(c.site.latitude_rad);
-    // Two-epoch solvers (paper, TRIAD): the arc between the epochs, along E, has length
-    // g Omega cos L dt; the noise across it (N) of the two samples turns the azimuth.
-    const double T = c.timing.torque_period_s;
-    const double ta = c.coarse.epoch_a_s > 0 ? c.coarse.epoch_a_s : T;
-    const double tb = c.coarse.epoch_b_s > 0 ? c.coarse.epoch_b_s : c.timing.coarse_duration_s;
-    const double sa = c.accelerometer.noise_enabled ? c.accelerometer.noise_sigma_mps2 : 0.0;
-    const double drift3 = 3.0 * sd / (kOmegaIe * coslat);
-    const double noise3 = 3.0 * std::sqrt(2.0) * sa / (g * kOmegaIe * coslat * (tb - ta));
-    j["predictions"] = {
-        {"coarse_level_three_sigma_bias_floor_arcsec", 3.0 * sb / g / u::arcsec},
-        {"coarse_azimuth_three_sigma_drift_floor_arcsec", drift3 / u::arcsec},
-        {"coarse_azimuth_three_sigma_two_epoch_noise_arcsec", noise3 / u::arcsec},
-        {"coarse_azimuth_three_sigma_two_epoch_arcsec", std::hypot(drift3, noise3) / u::arcsec},
-        {"explanation",
-         "level = horizontal accelerometer bias / g; azimuth (still platform) = east drift / "
-         "(Omega_ie cos L). With the inertial-frame TRIAD/optimal coarse solution the "
-         "bias term nabla_E tan L / g of the textbook gyrocompass limit does not appear: "
-         "an inertially fixed bias shifts both gravity samples alike (see README). Two-epoch "
-         "solvers add the samples' noise across the arc: 3 sqrt(2) sigma_a / (g Omega_ie cos L dt), "
-         "in quadrature with the drift term."}};
-  }
-  {
-    // The kept run, for Figs 3-8.
-    const RunResult& k = d.kept;
-    json s = {{"run", opt.keep_run}, {"ok", k.ok}};
-    if (k.ok) {
-      json ch = {{"t_s", k.coarse.history_t_s}};
-      json fh = json::object();
-      std::vector<double> ft;
-      for (const auto& ep : k.fine.epochs) ft.push_back(ep.t_s);
-      fh["t_s"] = ft;
-      for (int q = 0; q < 3; ++q) {
-        std::vector<double> cv, fv, fsig;
-        for (const auto& a : k.coarse_history_abg) cv.push_back(a(q));
-        for (const auto& ep : k.fine.epochs) {
-          fv.push_back(ep.abg(q));
-          fsig.push_back(ep.abg_sigma(q));
-        }
-        ch[std::string(kAbg[q]) + "_arcsec"] = scaled(cv, u::arcsec);
-        fh[std::string(kAbg[q]) + "_arcsec"] = scaled(fv, u::arcsec);
-        fh[std::string(kAbg[q]) + "_sigma_arcsec"] = scaled(fsig, u::arcsec);
-      }
-      s["coarse"] = ch;
-      s["fine"] = fh;
-    } else {
-      s["failure"] = k.failure;
-    }
-    j["sample_run"] = s;
-  }
+  j["predictions"] = predictions_json(c);
+  j["sample_run"] = sample_run_json(d);
   return j;
 }
 

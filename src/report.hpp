@@ -6,22 +6,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "claims.hpp"
 #include "montecarlo.hpp"
-#include "verdict.hpp"
 
 namespace platalign {
 
 inline constexpr const char* kReportSchema = "platalign-report/1";
-
-/// Envelopes of alpha, beta, gamma over the phase's epochs, from the MC data.
-struct PhaseEnvelopes {
-  Envelope alpha, beta, gamma;
-};
-PhaseEnvelopes coarse_envelopes(const McData& d);
-PhaseEnvelopes fine_envelopes(const McData& d);
-
-/// All verdicts of the case's claims.
-std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d);
 
 struct ReportContext {
   std::string case_file;
@@ -39,7 +29,8 @@ void write_file_atomic(const std::string& path, const std::string& text);
 /// Peak resident set size of this process (MB), from /proc/self/status (VmHWM).
 double peak_rss_mb();
 
-/// The paper's Table 2 (arcsec), for the side-by-side comparison.
+/// The paper's Table 2 (arcsec), for the side-by-side comparison: the data file
+/// src/data/paper_table2.json, compiled in.
 nlohmann::json paper_table2();
 
 }  // namespace platalign

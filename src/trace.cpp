@@ -27,8 +27,9 @@ json matN(const M& m) {
 
 json build_trace(const Case& c, const RunResult& r) {
   if (!r.ok) throw std::runtime_error("cannot export a failed run: " + r.failure);
-  const Trajectory& tr = r.truth;
-  const int K = tr.periods();
+  const Measurements& meas = r.sim.meas;
+  const TruthSamples& tr = r.sim.truth;
+  const int K = meas.periods();
   json j;
   j["format"] = kTraceFormat;
   j["case_name"] = c.name;
@@ -44,16 +45,16 @@ json build_trace(const Case& c, const RunResult& r) {
                  {"total_duration_s", c.timing.total_duration_s}};
   json t = json::array(), w = json::array(), f = json::array(), fc = json::array();
   for (int k = 1; k <= K; ++k) {
-    t.push_back(tr.t(k));
-    w.push_back(vec(tr.w_cmd_p[k - 1]));
-    f.push_back(vec(tr.f_meas_p[k - 1]));
+    t.push_back(meas.timeline.t(k));
+    w.push_back(vec(meas.w_cmd_p[k - 1]));
+    f.push_back(vec(meas.f_meas_p[k - 1]));
     fc.push_back(vec(tr.f_true_p[k - 1]));
   }
   j["samples"] = {{"t_s", t}, {"w_cmd_rad_per_s", w}, {"f_p_mps2", f}};
   j["accelerometer"] = {{"sample", to_string(c.accelerometer.sample)},
                         {"noise_sigma_mps2", r.draws.errors.sigma_a_mps2}};
   json hist_t = r.coarse.history_t_s;
-  j["coarse_settings"] = {{"solver", to_string(c.coarse.solver)},
+  j["coarse_settings"] = {{"solver", c.coarse.solver},
                           {"epoch_a_s", c.coarse.epoch_a_s > 0 ? c.coarse.epoch_a_s : c.timing.torque_period_s},
                           {"epoch_b_s", c.coarse.epoch_b_s > 0 ? c.coarse.epoch_b_s : c.timing.coarse_duration_s},
                           {"stride", c.coarse.stride},
@@ -61,36 +62,37 @@ json build_trace(const Case& c, const RunResult& r) {
                           {"history_t_s", hist_t}};
   // P0 as the filter builds it (rotated into c at the start of the fine phase).
   const auto& fs = c.fine;
-  const Mat9 P0 = initial_covariance(fs, C_i_n(c.site, c.timing.coarse_duration_s) * r.coarse.C_c_i_end);
+  const StateMat P0 = initial_covariance(fs, C_i_n(c.site, meas.timeline.coarse_end_s()) * r.coarse.C_c_i_end);
   j["fine_settings"] = {{"P0", matN(P0)},
                         {"P0_n_sigma_rad", {fs.P0_level_sigma_rad, fs.P0_azimuth_sigma_rad, fs.P0_level_sigma_rad}},
                         {"sigma_g_rad_per_s", fs.Q_gyro_noise_sigma_rad_per_s},
                         {"q_drift", fs.Q_drift_rw_psd},
                         {"q_acc_bias", fs.Q_acc_bias_rw_psd},
-                        {"R", mat(fs.R_sigma_mps2 * fs.R_sigma_mps2 * Mat3::Identity())},
+                        {"R", mat(measurement_covariance(fs))},
                         {"feedback_drift", fs.feedback_drift},
                         {"feedback_sign", fs.feedback_sign}};
   json ct = json::array(), cC = json::array();
-  for (double th : r.coarse.history_t_s) {
-    const int k = static_cast<int>(std::lround(th / c.timing.torque_period_s));
-    ct.push_back(th);
-    cC.push_back(mat(tr.C_p_n[k]));
+  const std::vector<int> hist_k = meas.timeline.coarse_history_periods();
+  for (std::size_t i = 0; i < r.coarse.history_t_s.size(); ++i) {
+    ct.push_back(r.coarse.history_t_s[i]);
+    cC.push_back(mat(tr.C_p_n[hist_k[i]]));
   }
   json ft = json::array(), fC = json::array(), cft = json::array(), cfC = json::array(),
        cx = json::array(), csig = json::array(), cabg = json::array();
-  for (const auto& ep : r.fine.epochs) {
-    const int k = static_cast<int>(std::lround(ep.t_s / c.timing.torque_period_s));
+  for (std::size_t e = 0; e < r.fine.epochs.size(); ++e) {
+    const FineEpoch& ep = r.fine.epochs[e];
+    const FineEpochScore& sc = r.score.fine[e];
     ft.push_back(ep.t_s);
-    fC.push_back(mat(tr.C_p_n[k]));
+    fC.push_back(mat(tr.C_p_n[ep.period]));
     cfC.push_back(mat(ep.C_c_n));
     json xs = json::array(), ss = json::array();
     for (int i = 0; i < kStates; ++i) {
       xs.push_back(ep.x(i));
-      ss.push_back(ep.sigma(i));
+      ss.push_back(sc.sigma(i));
     }
     cx.push_back(xs);
     csig.push_back(ss);
-    cabg.push_back(vec(ep.abg));
+    cabg.push_back(vec(sc.abg));
   }
   j["truth"] = {{"C_p_n_t0", mat(tr.C_p_n[0])},
                 {"coarse_t_s", ct},
@@ -101,7 +103,7 @@ json build_trace(const Case& c, const RunResult& r) {
                 {"K_a0_mps2", vec(r.draws.errors.K_a0)},
                 {"f_p_clean_mps2", fc}};
   json chabg = json::array();
-  for (const auto& a : r.coarse_history_abg) chabg.push_back(a.allFinite() ? vec(a) : json::array({nullptr, nullptr, nullptr}));
+  for (const auto& a : r.score.coarse_history_abg) chabg.push_back(a.allFinite() ? vec(a) : json::array({nullptr, nullptr, nullptr}));
   j["cpp"] = {{"coarse_C_ip0_i", mat(r.coarse.C_ip0_i)},
               {"coarse_C_p_n", mat(r.coarse.C_p_n_end)},
               {"coarse_history_abg_rad", chabg},

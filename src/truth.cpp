@@ -2,13 +2,9 @@
 
 #include <cmath>
 
-namespace platalign {
+#include "quadrature.hpp"
 
-const double kGauss5Nodes[5] = {0.5 - 0.45308992296933199640, 0.5 - 0.26923465505284154552, 0.5,
-                                0.5 + 0.26923465505284154552, 0.5 + 0.45308992296933199640};
-const double kGauss5Weights[5] = {0.11846344252809454376, 0.23931433524968323402,
-                                  0.28444444444444444444, 0.23931433524968323402,
-                                  0.11846344252809454376};
+namespace platalign {
 
 Mat3 initial_attitude(double roll_rad, double pitch_rad, double azimuth_rad) {
   // n axes: 0 = N, 1 = U, 2 = E.
@@ -121,15 +117,15 @@ class Sampler {
         f_meas += kGauss5Weights[j] * accelerometer_output(e, f_p);
       }
     }
-    out_.C_p_n[k] = tc_.Cen * C_i_e(ts.back()) * C_p_i_at.back();
+    out_.truth.C_p_n[k] = tc_.Cen * C_i_e(ts.back()) * C_p_i_at.back();
     if (tc_.c.accelerometer.sample == SampleKind::kInstantaneous) {
       // f_p = C_n_p f_n = g * (row U of C_p_n)^T
-      f_true = tc_.g * out_.C_p_n[k].row(1).transpose();
+      f_true = tc_.g * out_.truth.C_p_n[k].row(1).transpose();
       f_meas = accelerometer_output(e, f_true);
     }
     f_meas += tc_.d.accel_noise_mps2[k - 1];
-    out_.f_true_p[k - 1] = f_true;
-    out_.f_meas_p[k - 1] = f_meas;
+    out_.truth.f_true_p[k - 1] = f_true;
+    out_.meas.f_meas_p[k - 1] = f_meas;
   }
 
  private:
@@ -205,15 +201,15 @@ Trajectory simulate_truth(const Case& c, const RunDraws& d) {
 void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
   const TruthContext tc(c, d);
   const int K = c.torque_periods();
-  out.cvode = CvodeStats{};
-  out.torque_period_s = tc.T;
-  out.g_mps2 = tc.g;
-  out.C_p_n.resize(K + 1);
-  out.w_cmd_p.resize(K);
-  out.f_true_p.resize(K);
-  out.f_meas_p.resize(K);
-  out.w_cmd_p = tc.w_cmd;
-  out.C_p_n[0] = d.C_p_n0;
+  out.meas.timeline = Timeline::of(c.timing, c.coarse.history_step_s);
+  out.meas.sample = c.accelerometer.sample;
+  out.meas.w_cmd_p = tc.w_cmd;
+  out.meas.f_meas_p.resize(K);
+  out.truth.cvode = CvodeStats{};
+  out.truth.g_mps2 = tc.g;
+  out.truth.C_p_n.resize(K + 1);
+  out.truth.f_true_p.resize(K);
+  out.truth.C_p_n[0] = d.C_p_n0;
   const Mat3 C_p_i0 = tc.C_n_i0 * d.C_p_n0;  // Eq 1 at t0, C_i_n(0) = C_e_n
   Sampler sampler(tc, out);
   const double T_end = K * tc.T;
@@ -250,7 +246,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
       sampler.record(k, C_at);
     }
     while (t_n < T_end) t_n = cv.step(T_end);  // finish the solve
-    out.cvode = cv.stats();
+    out.truth.cvode = cv.stats();
   } else {
     DirectSystem sys(tc);
     Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
@@ -272,7 +268,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
       C_at.back() = q.toRotationMatrix();
       sampler.record(k, C_at);
     }
-    out.cvode = cv.stats();
+    out.truth.cvode = cv.stats();
   }
 }
 

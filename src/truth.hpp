@@ -22,6 +22,7 @@
 
 #include "case.hpp"
 #include "cvode.hpp"
+#include "measurements.hpp"
 #include "sensors.hpp"
 
 namespace platalign {
@@ -42,26 +43,25 @@ RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index);
 /// The same into `out`, reusing its buffers (the Monte Carlo's per-thread workspace).
 void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDraws& out);
 
-/// Truth trajectory sampled at the torque-period boundaries t_k = k T.
-struct Trajectory {
-  double torque_period_s = 0.0;
-  double g_mps2 = 0.0;                 ///< gravity magnitude at the site
+/// What only the simulator knows about a run, sampled at the torque-period boundaries.
+struct TruthSamples {
+  double g_mps2 = 0.0;                 ///< gravity magnitude of the truth model at the site
   std::vector<Mat3> C_p_n;             ///< [k], k = 0..K: true attitude at t_k
-  std::vector<Vec3> w_cmd_p;           ///< [k-1]: command over period k, rad/s
   std::vector<Vec3> f_true_p;          ///< [k-1]: true specific force of sample k (no errors)
-  std::vector<Vec3> f_meas_p;          ///< [k-1]: accelerometer output of sample k (Eq 8)
   CvodeStats cvode;
-  int periods() const { return static_cast<int>(w_cmd_p.size()); }
-  double t(int k) const { return k * torque_period_s; }
+};
+
+/// A simulated run: the measurements a platform computer would have, and the truth
+/// behind them, kept apart so that the estimators can be handed only the first.
+struct Trajectory {
+  Measurements meas;
+  TruthSamples truth;
+  int periods() const { return meas.periods(); }
 };
 
 /// Integrate the truth for the case's whole run (coarse + fine).
 Trajectory simulate_truth(const Case& c, const RunDraws& draws);
 /// The same into `out`, reusing its buffers.
 void simulate_truth(const Case& c, const RunDraws& draws, Trajectory& out);
-
-/// Gauss-Legendre nodes/weights on [0, 1], 5 points (exact to degree 9).
-extern const double kGauss5Nodes[5];
-extern const double kGauss5Weights[5];
 
 }  // namespace platalign

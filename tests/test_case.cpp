@@ -101,7 +101,7 @@ BOOST_AUTO_TEST_CASE(minimal_case_gets_defaults_in_SI) {
   BOOST_TEST(rel_close(c.fine.R_sigma_mps2, 0.1 * ug));
   BOOST_TEST(c.fine.feedback_sign == 1);
   // Coarse, truth, Monte Carlo.
-  BOOST_TEST((c.coarse.solver == CoarseSolver::kOptimal));
+  BOOST_TEST(c.coarse.solver == "optimal");
   BOOST_TEST(c.coarse.epoch_a_s < 0.0);
   BOOST_TEST(rel_close(c.coarse.min_separation_rad, 2.0 * u::pi / 180.0 / 3600.0, 1e-15));
   BOOST_TEST((c.truth.integrator == TruthIntegrator::kFactored));

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "coarse.hpp"
+#include "truth.hpp"
 #include "test_support.hpp"
 #include "units.hpp"
 
@@ -27,13 +28,13 @@ CoarseResult coarse_for(const Case& c, const Mat3& C_p_n0, Trajectory* traj_out 
   d.C_p_n0 = C_p_n0;
   const Trajectory tr = simulate_truth(c, d);
   if (traj_out) *traj_out = tr;
-  return coarse_align(c, tr);
+  return coarse_align(CoarseSetup::of(c), tr.meas);
 }
 
 Vec3 coarse_error(const Case& c, const Mat3& C_p_n0) {
   Trajectory tr;
   const CoarseResult r = coarse_for(c, C_p_n0, &tr);
-  return attitude_error_n(r.C_p_n_end, tr.C_p_n[c.coarse_periods()]);
+  return attitude_error_n(r.C_p_n_end, tr.truth.C_p_n[c.coarse_periods()]);
 }
 
 }  // namespace
@@ -165,7 +166,7 @@ BOOST_AUTO_TEST_CASE(other_solvers_static_limits) {
       RunDraws d = draw_run(c, 5, run);
       d.C_p_n0 = Mat3::Identity();
       const Trajectory tr = simulate_truth(c, d);
-      const Vec3 e = attitude_error_n(coarse_align(c, tr).C_p_n_end, tr.C_p_n[c.coarse_periods()]);
+      const Vec3 e = attitude_error_n(coarse_align(CoarseSetup::of(c), tr.meas).C_p_n_end, tr.truth.C_p_n[c.coarse_periods()]);
       ss[s] += e(1) * e(1);
       sa[s] += e(0) * e(0);
     }
@@ -201,11 +202,11 @@ BOOST_AUTO_TEST_CASE(singular_geometry_is_an_error) {
   // ... and the solver itself refuses it when called directly.
   Case c = test::make_case(test::errors_off());
   c.site.latitude_rad = u::pi / 2;
-  for (auto solver : {CoarseSolver::kPaper, CoarseSolver::kTriad, CoarseSolver::kOptimal}) {
-    c.coarse.solver = solver;
+  for (const CoarseSolverDef& solver : coarse_solvers()) {
+    c.coarse.solver = solver.id;
     RunDraws d = draw_run(c, 1, 0);
     const Trajectory tr = simulate_truth(c, d);
-    BOOST_CHECK_EXCEPTION(coarse_align(c, tr), AlignmentError, [](const AlignmentError& e) {
+    BOOST_CHECK_EXCEPTION(coarse_align(CoarseSetup::of(c), tr.meas), AlignmentError, [](const AlignmentError& e) {
       return std::string(e.what()).find("min_separation") != std::string::npos;
     });
   }
@@ -219,7 +220,7 @@ BOOST_AUTO_TEST_CASE(singular_geometry_is_an_error) {
   Case c2 = test::make_case(test::errors_off());
   c2.coarse.min_separation_rad = 1.0;  // more than the window can give
   const Trajectory tr = simulate_truth(c2, draw_run(c2, 1, 0));
-  BOOST_CHECK_THROW(coarse_align(c2, tr), AlignmentError);
+  BOOST_CHECK_THROW(coarse_align(CoarseSetup::of(c2), tr.meas), AlignmentError);
 }
 
 // Eq 15 printed as M N^-1 is the transpose-inverse of the consistent N M^-1: check our
@@ -243,7 +244,7 @@ BOOST_AUTO_TEST_CASE(history_ends_at_final_solution) {
   o["accelerometer"]["noise"] = {{"enabled", true}, {"sigma_ug", 0.1}};
   const Case c = test::make_case(o);
   const Trajectory tr = simulate_truth(c, draw_run(c, 1, 0));
-  const CoarseResult r = coarse_align(c, tr);
+  const CoarseResult r = coarse_align(CoarseSetup::of(c), tr.meas);
   BOOST_REQUIRE(!r.history_C_p_n.empty());
   BOOST_TEST(std::abs(r.history_t_s.back() - c.timing.coarse_duration_s) < 1e-12);
   BOOST_TEST((r.history_C_p_n.back() - r.C_p_n_end).norm() < 1e-12);

@@ -84,14 +84,14 @@ BOOST_AUTO_TEST_CASE(transition_matches_nonlinear_kinematics) {
 // nonlinear measurement z(phi, K) = exp(-[phi x]) g_c + K - g_c.
 BOOST_AUTO_TEST_CASE(measurement_jacobian_numerical) {
   const Vec3 g_c = 9.79 * Vec3(0.1, 0.98, -0.17).normalized();
-  const Mat39 H = measurement_jacobian(g_c);
-  Mat39 Hn = Mat39::Zero();
+  const MeasJacobian H = measurement_jacobian(g_c);
+  MeasJacobian Hn = MeasJacobian::Zero();
   const double h = 1e-6;
-  auto z = [&](const Vec9& x) -> Vec3 {
+  auto z = [&](const StateVec& x) -> Vec3 {
     return exp_so3(-x.segment<3>(kPhi)) * g_c + x.segment<3>(kAccBias) - g_c;
   };
   for (int i = 0; i < kStates; ++i) {
-    Vec9 xp = Vec9::Zero(), xm = Vec9::Zero();
+    StateVec xp = StateVec::Zero(), xm = StateVec::Zero();
     xp(i) = h;
     xm(i) = -h;
     Hn.col(i) = (z(xp) - z(xm)) / (2 * h);
@@ -106,18 +106,18 @@ BOOST_AUTO_TEST_CASE(joseph_update_equals_standard_form) {
   Eigen::Matrix<double, 9, 9> L = Eigen::Matrix<double, 9, 9>::Zero();
   for (int i = 0; i < 9; ++i)
     for (int j = 0; j <= i; ++j) L(i, j) = rng.normal() + (i == j ? 3.0 : 0.0);
-  Mat9 P = L * L.transpose();
-  const Mat39 H = measurement_jacobian(Vec3(0.5, 9.7, 0.3));
+  StateMat P = L * L.transpose();
+  const MeasJacobian H = measurement_jacobian(Vec3(0.5, 9.7, 0.3));
   const Mat3 R = 0.04 * Mat3::Identity();
-  Vec9 x = Vec9::Zero();
+  StateVec x = StateVec::Zero();
   const Vec3 z(0.1, -0.2, 0.05);
-  Mat9 P_std = P;
+  StateMat P_std = P;
   {
     const Mat3 S = H * P * H.transpose() + R;
     const Eigen::Matrix<double, 9, 3> K = P * H.transpose() * S.inverse();
-    P_std = (Mat9::Identity() - K * H) * P;
+    P_std = (StateMat::Identity() - K * H) * P;
   }
-  Vec9 x1 = x;
+  StateVec x1 = x;
   BOOST_REQUIRE(ekf_update(x1, P, z, H, R));
   BOOST_TEST((P - P_std).cwiseAbs().maxCoeff() < 1e-10 * P_std.cwiseAbs().maxCoeff());
   BOOST_TEST((P - P.transpose()).cwiseAbs().maxCoeff() == 0.0);
@@ -131,11 +131,11 @@ BOOST_AUTO_TEST_CASE(block_predict_equals_dense) {
   Rng rng(4);
   Eigen::Matrix<double, 9, 9> L;
   for (int i = 0; i < 81; ++i) L(i) = rng.normal();
-  Mat9 P = L * L.transpose();
-  Vec9 x;
+  StateMat P = L * L.transpose();
+  StateVec x;
   for (int i = 0; i < 9; ++i) x(i) = rng.normal();
-  const Mat9 P_dense = ft.Phi() * P * ft.Phi().transpose() + ft.Qd();
-  const Vec9 x_dense = ft.Phi() * x;
+  const StateMat P_dense = ft.Phi() * P * ft.Phi().transpose() + ft.Qd();
+  const StateVec x_dense = ft.Phi() * x;
   ekf_predict(x, P, ft);
   BOOST_TEST((P - P_dense).cwiseAbs().maxCoeff() < 1e-12 * P_dense.cwiseAbs().maxCoeff());
   BOOST_TEST((x - x_dense).cwiseAbs().maxCoeff() < 1e-14);
@@ -150,8 +150,8 @@ BOOST_AUTO_TEST_CASE(static_schedule_is_drift_limited_rotation_is_not) {
   const Case cs = test::make_case(deterministic(drift, Vec3(20, 0, -20), {{"preset", "static"}}));
   const RunResult rs = run_alignment(cs, 1, 0);
   BOOST_REQUIRE(rs.ok);
-  const double beta_static = rs.fine.epochs.back().abg(1);
-  BOOST_TEST_MESSAGE("static: beta coarse " << rs.coarse_abg(1) / u::arcsec << "\", fine end "
+  const double beta_static = rs.score.fine.back().abg(1);
+  BOOST_TEST_MESSAGE("static: beta coarse " << rs.score.coarse_abg(1) / u::arcsec << "\", fine end "
                      << beta_static / u::arcsec << "\", drift limit " << limit / u::arcsec << "\"");
   // The filter cannot separate the drift from the azimuth: the error stays at the limit
   // (within 10 %: the slow earth-rate modulation over 300 s barely helps).
@@ -161,24 +161,24 @@ BOOST_AUTO_TEST_CASE(static_schedule_is_drift_limited_rotation_is_not) {
                                                 {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 6.0}}));
   const RunResult rr = run_alignment(cr, 1, 0);
   BOOST_REQUIRE(rr.ok);
-  const double beta_rot = rr.fine.epochs.back().abg(1);
+  const double beta_rot = rr.score.fine.back().abg(1);
   BOOST_TEST_MESSAGE("rotating: beta fine end " << beta_rot / u::arcsec << "\"");
   BOOST_TEST(std::abs(beta_rot) < 20.0 * u::arcsec);
   BOOST_TEST(std::abs(beta_rot) < 0.05 * std::abs(beta_static));
   // Rotation about (near) up leaves the horizontal drift unobservable: in steady state it
   // holds a constant phi = -(w x D)/|w|^2 in p axes (0.1" here), which the accelerometer
   // bias state mimics exactly. Its attitude effect stays bounded by |D|/|w|.
-  const double dz_single = rr.fine.epochs.back().drift_error(2);
+  const double dz_single = rr.score.fine.back().error(kDrift + 2);
   BOOST_TEST_MESSAGE("single axis y: east drift error " << dz_single / u::deg_per_h << " deg/h of 0.01");
   BOOST_TEST(std::abs(dz_single) > 0.5 * 0.01 * u::deg_per_h);
-  BOOST_TEST(rr.fine.epochs.back().abg.norm() < 2.0 * 0.01 * u::deg_per_h / (6.0 * u::deg_per_s));
+  BOOST_TEST(rr.score.fine.back().abg.norm() < 2.0 * 0.01 * u::deg_per_h / (6.0 * u::deg_per_s));
   // A three-axis sequence modulates every component: the drift becomes observable.
   const Case cm = test::make_case(deterministic(drift, Vec3(20, 0, -20),
                                                 {{"preset", "multi_axis"}, {"axes", {"y", "x", "z"}},
                                                  {"rate_deg_per_s", 6.0}, {"segment_s", 60.0}}));
   const RunResult rm = run_alignment(cm, 1, 0);
   BOOST_REQUIRE(rm.ok);
-  const double dz_multi = rm.fine.epochs.back().drift_error(2);
+  const double dz_multi = rm.score.fine.back().error(kDrift + 2);
   BOOST_TEST_MESSAGE("multi axis: east drift error " << dz_multi / u::deg_per_h << " deg/h of 0.01");
   BOOST_TEST(std::abs(dz_multi) < 0.1 * 0.01 * u::deg_per_h);
 }
@@ -195,10 +195,10 @@ BOOST_AUTO_TEST_CASE(feedback_sign_convention) {
   const RunResult rg = run_alignment(good, 1, 0);
   const RunResult rf = run_alignment(flipped, 1, 0);
   BOOST_REQUIRE(rg.ok);
-  const double e0 = rg.coarse_abg.norm();
-  const double eg = rg.fine.epochs.back().abg.norm();
+  const double e0 = rg.score.coarse_abg.norm();
+  const double eg = rg.score.fine.back().abg.norm();
   // The flipped loop diverges (recorded as a failed run) or ends far worse.
-  const double ef = rf.fine.epochs.empty() ? 1.0 : rf.fine.epochs.back().abg.norm();
+  const double ef = rf.score.fine.empty() ? 1.0 : rf.score.fine.back().abg.norm();
   BOOST_TEST_MESSAGE("coarse " << e0 / u::arcsec << "\"; consistent feedback " << eg / u::arcsec
                      << "\"; flipped " << ef / u::arcsec << "\" (" << (rf.ok ? "ran" : rf.failure) << ")");
   BOOST_TEST(eg < 0.1 * e0);
@@ -215,7 +215,7 @@ BOOST_AUTO_TEST_CASE(drift_feedback_equivalent) {
   const RunResult ra = run_alignment(a, 1, 0), rb = run_alignment(b, 1, 0);
   BOOST_REQUIRE(ra.ok);
   BOOST_REQUIRE(rb.ok);
-  const Vec3 da = ra.fine.epochs.back().abg, db = rb.fine.epochs.back().abg;
+  const Vec3 da = ra.score.fine.back().abg, db = rb.score.fine.back().abg;
   BOOST_TEST_MESSAGE("final error, drift kept " << (da / u::arcsec).transpose() << "\", fed back "
                      << (db / u::arcsec).transpose() << "\"");
   // Equivalent to first order; both small. Differences of second order (< 0.05").
@@ -233,7 +233,7 @@ BOOST_AUTO_TEST_CASE(period_mean_measurement_consistent) {
   BOOST_REQUIRE(r.ok);
   // Noise-free with a fast rotation: the filter still converges as with instantaneous
   // samples (a wrong H for the mean would leave errors of (w T)^2/24 g ~ 1e-5 rad).
-  const Vec3 e = r.fine.epochs.back().abg;
+  const Vec3 e = r.score.fine.back().abg;
   BOOST_TEST_MESSAGE("period_mean, 20 deg/s: final error " << (e / u::arcsec).transpose() << "\"");
   BOOST_TEST(e.norm() < 1.0 * u::arcsec);
 }

@@ -16,11 +16,9 @@ Case short_baseline() {
   return test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 70.0}}},
                           {"claims", json::array()}});
 }
-bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
-}
-bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+template <typename T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
 }
 }  // namespace
 
@@ -39,7 +37,7 @@ BOOST_AUTO_TEST_CASE(bit_identical_across_threads_and_reruns) {
   for (const McData* x : {&b, &d}) {
     BOOST_TEST(same_bits(a.fine_series, x->fine_series));
     BOOST_TEST(same_bits(a.coarse_series, x->coarse_series));
-    BOOST_TEST(same_bits(a.fine_abg, x->fine_abg));
+    BOOST_TEST(same_bits(a.fine_final, x->fine_final));
     BOOST_TEST(same_bits(a.coarse_abg, x->coarse_abg));
   }
   // The statistics built from them, too (report minus timing fields).
@@ -51,7 +49,7 @@ BOOST_AUTO_TEST_CASE(bit_identical_across_threads_and_reruns) {
   // A different seed gives different numbers (the test can fail).
   o.seed = 78;
   const McData e = run_monte_carlo(c, o);
-  BOOST_TEST(!same_bits(a.fine_abg, e.fine_abg));
+  BOOST_TEST(!same_bits(a.fine_final, e.fine_final));
 }
 
 // Run r of a Monte Carlo is the same as run_alignment(seed, r) alone: streams depend on
@@ -65,7 +63,7 @@ BOOST_AUTO_TEST_CASE(run_depends_only_on_seed_and_index) {
   const McData m = run_monte_carlo(c, o);
   const RunResult r4 = run_alignment(c, 5, 4);
   BOOST_REQUIRE(r4.ok);
-  BOOST_TEST((m.fine_abg[4] - r4.fine.epochs.back().abg).norm() == 0.0);
+  BOOST_TEST((Vec3(m.final_fine(4, FineSeries::kAbg), m.final_fine(4, FineSeries::kAbg + 1), m.final_fine(4, FineSeries::kAbg + 2)) - r4.score.fine.back().abg).norm() == 0.0);
 }
 
 // Issue 4, 2: a run whose integration fails is recorded with its reason, counted, and

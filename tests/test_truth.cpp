@@ -46,7 +46,7 @@ Site test_site() {
 
 /// C_p_i(t_k) from the truth output: C_n_i(t_k) C_p_n(t_k).
 Mat3 C_p_i_of(const Trajectory& tr, int k) {
-  return C_i_n(test_site(), tr.t(k)).transpose() * tr.C_p_n[k];
+  return C_i_n(test_site(), tr.meas.timeline.t(k)).transpose() * tr.truth.C_p_n[k];
 }
 
 /// A piecewise-constant schedule in whole torque periods (test-side bookkeeping).
@@ -83,13 +83,13 @@ template <class Cmd>
 double closed_form_worst(const Case& c, const Trajectory& tr, const RunDraws& d, Cmd cmd) {
   const double T = c.timing.torque_period_s;
   Mat3 C_p_i = C_e_n(test_site()).transpose() * d.C_p_n0;  // C_n_i(0) = C_e_n^T
-  double worst = angle(attitude_error_n(tr.C_p_n[0], d.C_p_n0));
+  double worst = angle(attitude_error_n(tr.truth.C_p_n[0], d.C_p_n0));
   for (int k = 1; k <= c.torque_periods(); ++k) {
     const Vec3 w = cmd(k);
-    BOOST_TEST_REQUIRE((tr.w_cmd_p[k - 1] - w).norm() <= 1e-15, "k=" << k);
+    BOOST_TEST_REQUIRE((tr.meas.w_cmd_p[k - 1] - w).norm() <= 1e-15, "k=" << k);
     C_p_i = C_p_i * exp_so3(w * T);
     const Mat3 C_p_n = C_i_n(test_site(), k * T) * C_p_i;
-    worst = std::max(worst, angle(attitude_error_n(tr.C_p_n[k], C_p_n)));
+    worst = std::max(worst, angle(attitude_error_n(tr.truth.C_p_n[k], C_p_n)));
   }
   return worst;
 }
@@ -239,21 +239,21 @@ BOOST_AUTO_TEST_CASE(b_still_platform_sees_the_gravity_cone) {
     const Trajectory tr = simulate_truth(c, d);
     const Mat3 C_p_i0 = C_e_n(test_site()).transpose() * d.C_p_n0;
     double worst_cone = 0.0, worst_az = 0.0, worst_g = 0.0, worst_still = 0.0;
-    BOOST_TEST(std::abs(tr.g_mps2 - g) <= 1e-14 * g);
+    BOOST_TEST(std::abs(tr.truth.g_mps2 - g) <= 1e-14 * g);
     for (int k = 1; k <= tr.periods(); ++k) {
-      const double t = tr.t(k);
+      const double t = tr.meas.timeline.t(k);
       const Mat3 C_p_i = C_p_i_of(tr, k);
       worst_still = std::max(worst_still, angle(log_so3(C_p_i0.transpose() * C_p_i)));
-      const Vec3 f_i = C_p_i * tr.f_true_p[k - 1];
+      const Vec3 f_i = C_p_i * tr.truth.f_true_p[k - 1];
       // Half-angle of the cone about the i z-axis: 90 deg - L.
       const double from_z = std::atan2(std::hypot(f_i.x(), f_i.y()), f_i.z());
       worst_cone = std::max(worst_cone, std::abs(from_z - (units::pi / 2 - L)));
       // Azimuth advances with the earth: lambda + Omega_ie t.
       const double az = std::atan2(f_i.y(), f_i.x());
       worst_az = std::max(worst_az, std::abs(std::remainder(az - (lam + 7.292115e-5 * t), 2 * units::pi)));
-      worst_g = std::max(worst_g, std::abs(tr.f_true_p[k - 1].norm() - g) / g);
+      worst_g = std::max(worst_g, std::abs(tr.truth.f_true_p[k - 1].norm() - g) / g);
       // No errors: the measurement is the true force.
-      BOOST_TEST_REQUIRE((tr.f_meas_p[k - 1] - tr.f_true_p[k - 1]).norm() == 0.0);
+      BOOST_TEST_REQUIRE((tr.meas.f_meas_p[k - 1] - tr.truth.f_true_p[k - 1]).norm() == 0.0);
     }
     BOOST_TEST_MESSAGE("(b) still " << integ << ": cone angle err " << worst_cone << " rad, azimuth err " << worst_az
                                     << " rad, |f| rel err " << worst_g << ", platform motion in i " << worst_still
@@ -290,15 +290,15 @@ BOOST_AUTO_TEST_CASE(b_period_mean_sample_is_the_period_average) {
     for (int i = 1; i < n; ++i) s += (i % 2 ? 4.0 : 2.0) * f_p(i * T / n);
     const Vec3 mean = s * (T / n / 3) / T;
     // C0 carries the truth's rounding (~1e-15); tolerance 1e-12 relative to g.
-    worst = std::max(worst, (tr.f_true_p[k - 1] - mean).norm() / g);
+    worst = std::max(worst, (tr.truth.f_true_p[k - 1] - mean).norm() / g);
     // The noise-free output is the mean of Eq 8, i.e. mean + bias here.
-    BOOST_TEST((tr.f_meas_p[k - 1] - tr.f_true_p[k - 1] - Vec3(0, 7.0 * kMicroG, 0)).norm() <= 1e-12 * g);
+    BOOST_TEST((tr.meas.f_meas_p[k - 1] - tr.truth.f_true_p[k - 1] - Vec3(0, 7.0 * kMicroG, 0)).norm() <= 1e-12 * g);
   }
   BOOST_TEST_MESSAGE("(b') period_mean: worst |f_true - Simpson mean| / g = " << worst);
   BOOST_TEST(worst <= 1e-12);
   // The period mean differs from the end-of-period instantaneous value (rotation 3 deg
   // per period), so the check above discriminates.
-  BOOST_TEST((tr.f_true_p[150] - tr.g_mps2 * tr.C_p_n[151].row(1).transpose()).norm() > 1e-3);
+  BOOST_TEST((tr.truth.f_true_p[150] - tr.truth.g_mps2 * tr.truth.C_p_n[151].row(1).transpose()).norm() > 1e-3);
 }
 
 BOOST_AUTO_TEST_CASE(c_accelerometer_bias_alone) {
@@ -307,11 +307,11 @@ BOOST_AUTO_TEST_CASE(c_accelerometer_bias_alone) {
   const Vec3 bias(10.0 * kMicroG, 0, 0);
   double worst = 0.0;
   for (int k = 1; k <= tr.periods(); ++k)
-    worst = std::max(worst, (tr.f_meas_p[k - 1] - tr.f_true_p[k - 1] - bias).norm());
+    worst = std::max(worst, (tr.meas.f_meas_p[k - 1] - tr.truth.f_true_p[k - 1] - bias).norm());
   // f_meas = fl(f_true + bias); the difference recovers the bias to 1 ulp of |f| ~ 2e-15,
   // i.e. 1e-12 relative to |f| (the bias itself is 1e-5 of |f|).
   BOOST_TEST_MESSAGE("(c) bias: worst |f_meas - f_true - 10 ug| = " << worst << " m/s^2");
-  BOOST_TEST(worst <= 1e-12 * tr.g_mps2);
+  BOOST_TEST(worst <= 1e-12 * tr.truth.g_mps2);
 }
 
 BOOST_AUTO_TEST_CASE(c_drift_bias_rotates_the_still_platform) {
@@ -323,10 +323,10 @@ BOOST_AUTO_TEST_CASE(c_drift_bias_rotates_the_still_platform) {
   double worst = 0.0;
   for (int k = 1; k <= tr.periods(); ++k) {
     const Vec3 rot = log_so3(C0.transpose() * C_p_i_of(tr, k));
-    worst = std::max(worst, (rot - Vec3(eps * tr.t(k), 0, 0)).norm());
+    worst = std::max(worst, (rot - Vec3(eps * tr.meas.timeline.t(k), 0, 0)).norm());
   }
   BOOST_TEST_MESSAGE("(c) drift bias: worst |log(C0^T C(t)) - eps t| = " << worst << " rad (eps t_end = "
-                                                                         << eps * tr.t(tr.periods()) << ")");
+                                                                         << eps * tr.meas.timeline.t(tr.periods()) << ")");
   BOOST_TEST(worst <= 1e-12);  // brief's bound: rounding of the products, ~1e-15 per step
 }
 
@@ -363,9 +363,9 @@ BOOST_AUTO_TEST_CASE(d_orthonormal_with_all_errors_on) {
     const RunDraws d = draw_run(c, 11, 0);
     BOOST_TEST_REQUIRE(d.errors.has_f_dependent_drift());
     const Trajectory tr = simulate_truth(c, d);
-    BOOST_TEST(tr.C_p_n.size() == 4801u);
+    BOOST_TEST(tr.truth.C_p_n.size() == 4801u);
     double worst = 0.0;
-    for (const Mat3& C : tr.C_p_n) worst = std::max(worst, orthonormality_error(C));
+    for (const Mat3& C : tr.truth.C_p_n) worst = std::max(worst, orthonormality_error(C));
     BOOST_TEST_MESSAGE("(d) all errors on, 480 s " << integ << ": worst orthonormality " << worst << " ("
                                                   << seconds_since(t0) << " s)");
     BOOST_TEST(worst <= 1e-12);  // exact rotations composed; rounding ~K eps at most
@@ -406,11 +406,11 @@ void factored_vs_direct(const char* sample) {
 
   double worst_fd = 0.0, worst_f_ref = 0.0, worst_d_ref = 0.0, effect = 0.0, worst_f_meas = 0.0;
   for (int k = 0; k <= tf.periods(); ++k) {
-    worst_fd = std::max(worst_fd, angle(attitude_error_n(tf.C_p_n[k], td.C_p_n[k])));
-    worst_f_ref = std::max(worst_f_ref, angle(attitude_error_n(tf.C_p_n[k], ref[k])));
-    worst_d_ref = std::max(worst_d_ref, angle(attitude_error_n(td.C_p_n[k], ref[k])));
-    effect = std::max(effect, angle(attitude_error_n(tf.C_p_n[k], t_nof.C_p_n[k])));
-    if (k > 0) worst_f_meas = std::max(worst_f_meas, (tf.f_meas_p[k - 1] - td.f_meas_p[k - 1]).norm());
+    worst_fd = std::max(worst_fd, angle(attitude_error_n(tf.truth.C_p_n[k], td.truth.C_p_n[k])));
+    worst_f_ref = std::max(worst_f_ref, angle(attitude_error_n(tf.truth.C_p_n[k], ref[k])));
+    worst_d_ref = std::max(worst_d_ref, angle(attitude_error_n(td.truth.C_p_n[k], ref[k])));
+    effect = std::max(effect, angle(attitude_error_n(tf.truth.C_p_n[k], t_nof.truth.C_p_n[k])));
+    if (k > 0) worst_f_meas = std::max(worst_f_meas, (tf.meas.f_meas_p[k - 1] - td.meas.f_meas_p[k - 1]).norm());
   }
   BOOST_TEST_MESSAGE("(e) " << sample << " factored vs direct: worst " << worst_fd << " rad; factored vs midpoint ref " << worst_f_ref
                                                       << " rad; direct vs ref " << worst_d_ref
@@ -423,18 +423,18 @@ void factored_vs_direct(const char* sample) {
   // The comparison is meaningful: the f-dependent drift moves the platform by >> 1e-10.
   BOOST_TEST(effect >= 1e-7);
   // Samples agree: attitude error 1e-10 rad moves f by <= g * 1e-10.
-  BOOST_TEST(worst_f_meas <= 1e-10 * tf.g_mps2 * 2);
+  BOOST_TEST(worst_f_meas <= 1e-10 * tf.truth.g_mps2 * 2);
   // (g) CVODE statistics are reported.
   for (const Trajectory* t : {&tf, &td}) {
-    BOOST_TEST(t->cvode.steps > 0);
-    BOOST_TEST(t->cvode.rhs_evals > 0);
-    BOOST_TEST(t->cvode.rhs_evals >= t->cvode.steps);
+    BOOST_TEST(t->truth.cvode.steps > 0);
+    BOOST_TEST(t->truth.cvode.rhs_evals > 0);
+    BOOST_TEST(t->truth.cvode.rhs_evals >= t->truth.cvode.steps);
   }
-  BOOST_TEST(tf.cvode.solves == 1);                  // factored: one solve over the run
-  BOOST_TEST(td.cvode.solves == cd.torque_periods());  // direct: restarted every period
-  BOOST_TEST_MESSAGE("(g) CVODE factored: steps " << tf.cvode.steps << ", rhs " << tf.cvode.rhs_evals
-                                                  << "; direct: steps " << td.cvode.steps << ", rhs "
-                                                  << td.cvode.rhs_evals << ", solves " << td.cvode.solves);
+  BOOST_TEST(tf.truth.cvode.solves == 1);                  // factored: one solve over the run
+  BOOST_TEST(td.truth.cvode.solves == cd.torque_periods());  // direct: restarted every period
+  BOOST_TEST_MESSAGE("(g) CVODE factored: steps " << tf.truth.cvode.steps << ", rhs " << tf.truth.cvode.rhs_evals
+                                                  << "; direct: steps " << td.truth.cvode.steps << ", rhs "
+                                                  << td.truth.cvode.rhs_evals << ", solves " << td.truth.cvode.solves);
 }
 }  // namespace
 
@@ -447,23 +447,23 @@ BOOST_AUTO_TEST_CASE(f_same_case_and_seed_is_deterministic) {
   p["claims"] = json::array();
   const Case c = make_case(p);
   const Trajectory a = run(c, 5, 2), b = run(c, 5, 2);
-  BOOST_TEST_REQUIRE(a.C_p_n.size() == b.C_p_n.size());
+  BOOST_TEST_REQUIRE(a.truth.C_p_n.size() == b.truth.C_p_n.size());
   bool same = true;
-  for (std::size_t k = 0; k < a.C_p_n.size(); ++k) same = same && a.C_p_n[k] == b.C_p_n[k];
+  for (std::size_t k = 0; k < a.truth.C_p_n.size(); ++k) same = same && a.truth.C_p_n[k] == b.truth.C_p_n[k];
   for (int k = 0; k < a.periods(); ++k)
-    same = same && a.f_meas_p[k] == b.f_meas_p[k] && a.f_true_p[k] == b.f_true_p[k] && a.w_cmd_p[k] == b.w_cmd_p[k];
+    same = same && a.meas.f_meas_p[k] == b.meas.f_meas_p[k] && a.truth.f_true_p[k] == b.truth.f_true_p[k] && a.meas.w_cmd_p[k] == b.meas.w_cmd_p[k];
   BOOST_TEST(same);  // exact equality, bit for bit
-  BOOST_TEST(a.cvode.steps == b.cvode.steps);
+  BOOST_TEST(a.truth.cvode.steps == b.truth.cvode.steps);
   // A different run index gives a different trajectory.
   const Trajectory o = run(c, 5, 3);
-  BOOST_TEST(!(o.C_p_n.back() == a.C_p_n.back()));
-  BOOST_TEST(!(o.f_meas_p.back() == a.f_meas_p.back()));
+  BOOST_TEST(!(o.truth.C_p_n.back() == a.truth.C_p_n.back()));
+  BOOST_TEST(!(o.meas.f_meas_p.back() == a.meas.f_meas_p.back()));
 }
 
 BOOST_AUTO_TEST_CASE(g_cvode_statistics_reported_without_f_drift) {
   const Case c = make_case({{"timing", {{"total_duration_s", 20.0}}}, {"claims", json::array()}});
   const Trajectory t = run(c);
-  BOOST_TEST(t.cvode.steps > 0);
-  BOOST_TEST(t.cvode.rhs_evals > 0);
-  BOOST_TEST(t.cvode.solves >= 1);
+  BOOST_TEST(t.truth.cvode.steps > 0);
+  BOOST_TEST(t.truth.cvode.rhs_evals > 0);
+  BOOST_TEST(t.truth.cvode.solves >= 1);
 }

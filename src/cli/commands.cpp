@@ -16,6 +16,7 @@
 #include "html_report.hpp"
 #include "montecarlo.hpp"
 #include "report.hpp"
+#include "run_record.hpp"
 #include "trace.hpp"
 #include "units.hpp"
 #include "version.hpp"
@@ -109,72 +110,17 @@ int cmd_run_one(const RunOneArgs& a) {
   if (a.run_index < 0) throw CaseError("--run: must be >= 0");
   const RunResult r = run_alignment(c, c.monte_carlo.seed, static_cast<std::uint64_t>(a.run_index));
   const std::string dir = a.out_dir.empty() ? "out/" + c.name + "-run" + std::to_string(a.run_index) : a.out_dir;
-  json j;
-  j["schema"] = "platalign-run/1";
-  j["tool"] = {{"name", "platalign"}, {"version", kVersion}};
-  j["case"] = c.echo;
-  j["seed"] = c.monte_carlo.seed;
-  j["run_index"] = a.run_index;
-  j["ok"] = r.ok;
-  j["failure"] = r.failure;
-  j["cvode"] = {{"steps", r.truth.cvode.steps}, {"rhs_evals", r.truth.cvode.rhs_evals},
-                {"error_test_failures", r.truth.cvode.error_test_failures},
-                {"solves", r.truth.cvode.solves}};
-  auto abg = [](const Vec3& v) {
-    return json{{"alpha_arcsec", v(0) / u::arcsec}, {"beta_arcsec", v(1) / u::arcsec},
-                {"gamma_arcsec", v(2) / u::arcsec}};
-  };
-  j["truth_draws"] = {{"drift_bias_deg_per_h", {r.draws.errors.k_g0(0) / u::deg_per_h, r.draws.errors.k_g0(1) / u::deg_per_h, r.draws.errors.k_g0(2) / u::deg_per_h}},
-                      {"acc_bias_ug", {r.draws.errors.K_a0(0) / u::micro_g, r.draws.errors.K_a0(1) / u::micro_g, r.draws.errors.K_a0(2) / u::micro_g}}};
-  if (r.coarse.history_t_s.size() || r.ok) j["coarse"] = {{"t_s", c.timing.coarse_duration_s}, {"error", abg(r.coarse_abg)},
-                                                          {"separation_arcsec", r.coarse.separation_rad / u::arcsec}};
-  std::ostringstream csv;
-  csv << std::setprecision(10);
-  csv << "phase,t_s,alpha_arcsec,beta_arcsec,gamma_arcsec,"
-         "phi_hat_x_arcsec,phi_hat_y_arcsec,phi_hat_z_arcsec,"
-         "drift_hat_x_deg_per_h,drift_hat_y_deg_per_h,drift_hat_z_deg_per_h,"
-         "bias_hat_x_ug,bias_hat_y_ug,bias_hat_z_ug,"
-         "sigma_alpha_arcsec,sigma_beta_arcsec,sigma_gamma_arcsec,"
-         "sigma_drift_x_deg_per_h,sigma_drift_y_deg_per_h,sigma_drift_z_deg_per_h,"
-         "sigma_bias_x_ug,sigma_bias_y_ug,sigma_bias_z_ug,"
-         "drift_error_x_deg_per_h,drift_error_y_deg_per_h,drift_error_z_deg_per_h,"
-         "bias_error_x_ug,bias_error_y_ug,bias_error_z_ug,nees\n";
-  for (std::size_t i = 0; i < r.coarse_history_abg.size(); ++i) {
-    const Vec3& e = r.coarse_history_abg[i];
-    csv << "coarse," << r.coarse.history_t_s[i];
-    for (int k = 0; k < 3; ++k) csv << "," << e(k) / u::arcsec;
-    for (int k = 0; k < 25; ++k) csv << ",nan";
-    csv << "\n";
-  }
-  for (const auto& ep : r.fine.epochs) {
-    csv << "fine," << ep.t_s;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.abg(k) / u::arcsec;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.x(kPhi + k) / u::arcsec;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.x(kDrift + k) / u::deg_per_h;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.x(kAccBias + k) / u::micro_g;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.abg_sigma(k) / u::arcsec;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.sigma(kDrift + k) / u::deg_per_h;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.sigma(kAccBias + k) / u::micro_g;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.drift_error(k) / u::deg_per_h;
-    for (int k = 0; k < 3; ++k) csv << "," << ep.bias_error(k) / u::micro_g;
-    csv << "," << ep.nees << "\n";
-  }
-  if (!r.fine.epochs.empty()) {
-    const auto& last = r.fine.epochs.back();
-    j["fine"] = {{"t_s", last.t_s}, {"error", abg(last.abg)}, {"filter_sigma", abg(last.abg_sigma)},
-                 {"nees", last.nees},
-                 {"drift_error_deg_per_h", {last.drift_error(0) / u::deg_per_h, last.drift_error(1) / u::deg_per_h, last.drift_error(2) / u::deg_per_h}},
-                 {"bias_error_ug", {last.bias_error(0) / u::micro_g, last.bias_error(1) / u::micro_g, last.bias_error(2) / u::micro_g}}};
-  }
-  write_file_atomic(dir + "/history.csv", csv.str());
+  const json j = build_run_json(c, r);
+  write_file_atomic(dir + "/history.csv", build_history_csv(r));
   write_file_atomic(dir + "/run.json", j.dump(1) + "\n");
   std::printf("%s run %lld: %s\n", c.name.c_str(), a.run_index, r.ok ? "ok" : r.failure.c_str());
-  if (j.contains("coarse"))
+  if (j.contains("coarse")) {
+    const Vec3& e = r.score.coarse_abg;
     std::printf("  coarse at %g s: alpha %s\" beta %s\" gamma %s\"\n", c.timing.coarse_duration_s,
-                fmt(r.coarse_abg(0) / u::arcsec).c_str(), fmt(r.coarse_abg(1) / u::arcsec).c_str(),
-                fmt(r.coarse_abg(2) / u::arcsec).c_str());
-  if (!r.fine.epochs.empty()) {
-    const auto& last = r.fine.epochs.back();
+                fmt(e(0) / u::arcsec).c_str(), fmt(e(1) / u::arcsec).c_str(), fmt(e(2) / u::arcsec).c_str());
+  }
+  if (!r.score.fine.empty()) {
+    const auto& last = r.score.fine.back();
     std::printf("  fine at %g s:   alpha %s\" beta %s\" gamma %s\"\n", last.t_s,
                 fmt(last.abg(0) / u::arcsec).c_str(), fmt(last.abg(1) / u::arcsec).c_str(),
                 fmt(last.abg(2) / u::arcsec).c_str());
@@ -248,12 +194,13 @@ int cmd_bench_truth(const std::string& case_file) {
     if (integ == TruthIntegrator::kFactored) {
       ref = tr;
     } else {
-      for (std::size_t k = 0; k < tr.C_p_n.size(); ++k)
-        diff = std::max(diff, attitude_error_n(tr.C_p_n[k], ref.C_p_n[k]).norm());
+      for (std::size_t k = 0; k < tr.truth.C_p_n.size(); ++k)
+        diff = std::max(diff, attitude_error_n(tr.truth.C_p_n[k], ref.truth.C_p_n[k]).norm());
     }
     std::printf("  %-8s wall %9.3f ms  steps %8ld  rhs %8ld  err-test-fails %5ld  solves %6ld%s\n",
                 integ == TruthIntegrator::kFactored ? "factored" : "direct", wall * 1e3,
-                tr.cvode.steps, tr.cvode.rhs_evals, tr.cvode.error_test_failures, tr.cvode.solves,
+                tr.truth.cvode.steps, tr.truth.cvode.rhs_evals, tr.truth.cvode.error_test_failures,
+                tr.truth.cvode.solves,
                 integ == TruthIntegrator::kDirect ? ("  max |factored - direct| " + fmt(diff, 3) + " rad").c_str() : "");
   }
   return kExitOk;
@@ -275,7 +222,7 @@ int cmd_bench(const BenchArgs& a) {
     opt.threads = threads;
     const McData d = run_monte_carlo(c, opt);
     std::vector<double> beta;
-    for (const auto& v : d.fine_abg) beta.push_back(v(1));
+    for (int r = 0; r < d.runs; ++r) beta.push_back(d.final_fine(r, FineSeries::kAbg + 1));
     if (ref_beta.empty()) ref_beta = beta; else identical = identical && beta == ref_beta;
     if (threads == 1) wall1 = d.wall_s;
     std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n", threads,
@@ -305,7 +252,7 @@ int cmd_export_trace(const ExportArgs& a) {
   // nlohmann::json writes doubles round-trip exact (shortest representation that
   // reads back to the same double).
   write_file_atomic(a.out_file, build_trace(c, r).dump() + "\n");
-  std::printf("wrote %s (%d samples, %zu filter epochs)\n", a.out_file.c_str(), r.truth.periods(),
+  std::printf("wrote %s (%d samples, %zu filter epochs)\n", a.out_file.c_str(), r.sim.periods(),
               r.fine.epochs.size());
   return kExitOk;
 }

@@ -1,0 +1,96 @@
+#include "claims.hpp"
+
+#include <cmath>
+
+namespace platalign {
+
+PhaseEnvelopes coarse_envelopes(const McData& d) {
+  PhaseEnvelopes p;
+  Envelope* e[3] = {&p.alpha, &p.beta, &p.gamma};
+  std::vector<double> col(d.runs);
+  for (int k = 0; k < 3; ++k) {
+    e[k]->t_s = d.coarse_t_s;
+    for (int j = 0; j < d.coarse_epochs; ++j) {
+      for (int r = 0; r < d.runs; ++r) col[r] = d.ok[r] ? d.coarse(r, j, k) : std::nan("");
+      e[k]->stats.push_back(summarize(col));
+    }
+  }
+  return p;
+}
+
+Envelope fine_series_envelope(const McData& d, int k) {
+  Envelope env;
+  env.t_s = d.fine_t_s;
+  std::vector<double> col(d.runs);
+  for (int e = 0; e < d.fine_epochs; ++e) {
+    for (int r = 0; r < d.runs; ++r) col[r] = d.fine(r, e, k);
+    env.stats.push_back(summarize(col));
+  }
+  return env;
+}
+
+std::vector<double> fine_series_mean(const McData& d, int k) {
+  std::vector<double> m(d.fine_epochs, 0.0);
+  for (int e = 0; e < d.fine_epochs; ++e) {
+    double s = 0.0;
+    int n = 0;
+    for (int r = 0; r < d.runs; ++r) {
+      const double v = d.fine(r, e, k);
+      if (std::isfinite(v)) {
+        s += v;
+        ++n;
+      }
+    }
+    m[e] = n ? s / n : std::nan("");
+  }
+  return m;
+}
+
+PhaseEnvelopes fine_envelopes(const McData& d) {
+  PhaseEnvelopes p;
+  p.alpha = fine_series_envelope(d, FineSeries::kAbg + 0);
+  p.beta = fine_series_envelope(d, FineSeries::kAbg + 1);
+  p.gamma = fine_series_envelope(d, FineSeries::kAbg + 2);
+  return p;
+}
+
+namespace {
+
+/// The coarse envelopes with the window-end epoch replaced (or appended) by the final
+/// coarse solution of every successful run.
+PhaseEnvelopes coarse_with_final(const McData& d, const PhaseEnvelopes& history, double t_end_s) {
+  PhaseEnvelopes ce = history;
+  Envelope* e[3] = {&ce.alpha, &ce.beta, &ce.gamma};
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> col;
+    for (int r = 0; r < d.runs; ++r) col.push_back(d.ok[r] ? d.coarse_abg[r](k) : std::nan(""));
+    if (!e[k]->t_s.empty() && std::abs(e[k]->t_s.back() - t_end_s) < 1e-9) {
+      e[k]->stats.back() = summarize(col);
+    } else {
+      e[k]->t_s.push_back(t_end_s);
+      e[k]->stats.push_back(summarize(col));
+    }
+  }
+  return ce;
+}
+
+}  // namespace
+
+std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d) {
+  const PhaseEnvelopes coarse = coarse_envelopes(d);
+  const PhaseEnvelopes fine = fine_envelopes(d);
+  const double t_coarse_end = c.timeline().coarse_end_s();
+  std::vector<ClaimResult> out;
+  for (const auto& cl : c.claims) {
+    if (cl.phase == "coarse") {
+      const PhaseEnvelopes ce =
+          cl.by_time_s >= c.timing.coarse_duration_s - 1e-9 ? coarse_with_final(d, coarse, t_coarse_end) : coarse;
+      out.push_back(evaluate_claim(cl, ce.alpha, ce.beta, ce.gamma));
+    } else {
+      out.push_back(evaluate_claim(cl, fine.alpha, fine.beta, fine.gamma));
+    }
+  }
+  return out;
+}
+
+}  // namespace platalign

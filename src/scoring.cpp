@@ -1,0 +1,62 @@
+#include "scoring.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace platalign {
+
+void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseResult& coarse, RunScore& out) {
+  const Timeline& tl = sim.meas.timeline;
+  const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  const Mat3& C_p_n_end = sim.truth.C_p_n[tl.coarse_periods];
+  out.coarse_abg = attitude_error_n(coarse.C_p_n_end, C_p_n_end);
+  out.coarse_history_abg.clear();
+  const std::vector<int> ks = tl.coarse_history_periods();
+  for (std::size_t i = 0; i < coarse.history_C_p_n.size(); ++i) {
+    const Mat3& est = coarse.history_C_p_n[i];
+    out.coarse_history_abg.push_back(est.allFinite() ? attitude_error_n(est, sim.truth.C_p_n[ks[i]]) : nan);
+  }
+  const auto solvers = coarse_solvers();
+  out.coarse_abg_by_solver.assign(solvers.size(), nan);
+  for (std::size_t s = 0; s < solvers.size(); ++s) {
+    try {
+      out.coarse_abg_by_solver[s] =
+          attitude_error_n(coarse_solve_C_p_n(setup, coarse, tl, static_cast<int>(s)), C_p_n_end);
+    } catch (const AlignmentError&) {
+      // this solver cannot solve this window: NaN
+    }
+  }
+}
+
+std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine, RunScore& out) {
+  out.fine.clear();
+  out.fine.reserve(fine.epochs.size());
+  for (const FineEpoch& ep : fine.epochs) {
+    FineEpochScore s;
+    s.t_s = ep.t_s;
+    const Mat3& C_p_n_true = sim.truth.C_p_n[ep.period];
+    s.abg = attitude_error_n(ep.C_c_n, C_p_n_true);
+    s.sigma = ep.P.diagonal().cwiseMax(0.0).cwiseSqrt();
+    const Mat3 P_n = ep.C_c_n * ep.P.block<3, 3>(kPhi, kPhi) * ep.C_c_n.transpose();
+    s.abg_sigma = P_n.diagonal().cwiseMax(0.0).cwiseSqrt();
+    for (const StateBlock& b : kStateLayout) {
+      if (b.attitude) {
+        // phi after the reset: C_p = C_c exp([phi x]) (docs/conventions.md).
+        s.error.segment<3>(b.offset) = log_so3(ep.C_c_n.transpose() * C_p_n_true);
+      } else {
+        double truth[kStates];
+        b.truth(draws.errors, truth);
+        for (int i = 0; i < b.size; ++i) s.error(b.offset + i) = truth[i] - ep.x(b.offset + i);
+      }
+    }
+    Eigen::LLT<StateMat> llt(ep.P);
+    s.nees = s.error.dot(llt.solve(s.error));
+    out.fine.push_back(s);
+    if (!s.abg.allFinite() || s.abg.cwiseAbs().maxCoeff() > kSmallAngleLimitRad)
+      return "fine filter diverged: attitude error beyond 0.1 rad (small-angle model broken) at t = " +
+             std::to_string(ep.t_s) + " s";
+  }
+  return "";
+}
+
+}  // namespace platalign

@@ -1,0 +1,46 @@
+#pragma once
+/// \file scoring.hpp
+/// The one place where estimates meet the truth: alignment errors alpha, beta, gamma
+/// (attitude_error_n, about N, U, E), state-estimation errors (truth - estimate) of
+/// every block of kStateLayout, the filter's own sigmas, and the NEES. The estimators
+/// (coarse.hpp, fine.hpp) never see what is computed here.
+#include <string>
+#include <vector>
+
+#include "coarse.hpp"
+#include "fine.hpp"
+#include "truth.hpp"
+
+namespace platalign {
+
+/// One fine epoch scored against the truth (SI).
+struct FineEpochScore {
+  double t_s = 0.0;
+  Vec3 abg = Vec3::Zero();            ///< alpha, beta, gamma: estimate vs truth, n axes
+  Vec3 abg_sigma = Vec3::Zero();      ///< the filter's 1-sigma of alpha, beta, gamma
+  StateVec error = StateVec::Zero();  ///< truth - estimate (attitude block: log(C_c^T C_p))
+  StateVec sigma = StateVec::Zero();  ///< sqrt(diag P)
+  double nees = 0.0;                  ///< error^T P^-1 error
+};
+
+struct RunScore {
+  Vec3 coarse_abg = Vec3::Zero();         ///< at the window end
+  std::vector<Vec3> coarse_history_abg;   ///< at each history epoch (NaN if none)
+  /// Window-end error of every coarse solver on the same samples (coarse_solvers()
+  /// order; NaN where a solver fails).
+  std::vector<Vec3> coarse_abg_by_solver;
+  std::vector<FineEpochScore> fine;       ///< one per filter epoch
+};
+
+/// The attitude beyond which the filter's small-angle model is broken (rad).
+inline constexpr double kSmallAngleLimitRad = 0.1;
+
+/// Score the coarse phase: final and history errors, and every solver on the run's pairs.
+void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseResult& coarse,
+                  RunScore& out);
+/// Score the fine epochs. Returns a failure reason (empty if none): the first epoch whose
+/// true attitude error leaves the small-angle model (the filter has then diverged).
+std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
+                       RunScore& out);
+
+}  // namespace platalign

@@ -1,0 +1,34 @@
+#pragma once
+/// \file timeline.hpp
+/// The time grids of a run, defined once: torque periods k = 1..K cover ((k-1)T, kT];
+/// the coarse window is periods 1..Kc; fine epoch j = 1..E ends at period Kc + j P
+/// (P torque periods per filter period); the coarse error history is sampled every
+/// `history_step` periods inside the window. Every module that needs an epoch time or
+/// its period index asks this struct.
+#include <vector>
+
+namespace platalign {
+
+struct TimingSpec;
+
+struct Timeline {
+  double torque_period_s = 0.1;  ///< T, s
+  int periods = 0;               ///< K: torque periods in the run
+  int coarse_periods = 0;        ///< Kc: torque periods in the coarse window
+  int periods_per_filter = 1;    ///< P: torque periods per filter period
+  int fine_epochs = 0;           ///< E: filter epochs in the fine phase
+  int history_step = 1;          ///< torque periods between coarse history epochs
+
+  static Timeline of(const TimingSpec& timing, double coarse_history_step_s);
+
+  double t(int k) const { return k * torque_period_s; }  ///< end of period k, s
+  double coarse_end_s() const { return t(coarse_periods); }
+  /// Period whose end is fine epoch j (1-based).
+  int fine_epoch_period(int j) const { return coarse_periods + j * periods_per_filter; }
+  double fine_epoch_time(int j) const { return t(fine_epoch_period(j)); }
+  std::vector<double> fine_epoch_times() const;        ///< [j-1]: fine epoch j, s
+  std::vector<int> coarse_history_periods() const;     ///< k = step, 2 step, ... <= Kc
+  std::vector<double> coarse_history_times() const;    ///< t(k) of the above, s
+};
+
+}  // namespace platalign
