@@ -9,6 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(PLATALIGN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(PLATALIGN_CROSSCHECK "Register the GNU Octave cross-check tests (label crosscheck; needs octave-cli)" ON)
 
 include(CTest)
 
@@ -18,6 +19,14 @@ find_package(nlohmann_json 3.2 REQUIRED)
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS unit_test_framework)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+if(BUILD_TESTING AND PLATALIGN_CROSSCHECK)
+  find_program(OCTAVE_CLI octave-cli)
+  if(NOT OCTAVE_CLI)
+    message(FATAL_ERROR "PLATALIGN_CROSSCHECK is ON but octave-cli was not found. Install GNU Octave "
+                        "(scripts/setup does), or configure with -DPLATALIGN_CROSSCHECK=OFF to build and "
+                        "run the C++ tests without the Octave cross-check.")
+  endif()
+endif()
 
 add_library(platalign_warnings INTERFACE)
 target_compile_options(platalign_warnings INTERFACE -Wall -Wextra -Wpedantic)

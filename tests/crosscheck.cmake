@@ -1,7 +1,7 @@
 # Cross-check of the C++ against the independent GNU Octave reference (reference/README.md).
 #
-# include()d from tests/CMakeLists.txt (target `platalign` exists, PROJECT_SOURCE_DIR = repo
-# root).  All tests carry LABELS crosscheck:  ctest -L crosscheck --output-on-failure  (-V
+# include()d from tests/CMakeLists.txt when PLATALIGN_CROSSCHECK is ON (target `platalign`
+# exists, PROJECT_SOURCE_DIR = repo root).  All tests carry LABELS crosscheck:  ctest -L crosscheck --output-on-failure  (-V
 # shows the measured worst differences of the passing tests too).
 #
 # This file is ALSO the wrapper script of the perturbation tests, run as
@@ -29,7 +29,7 @@ if(CMAKE_SCRIPT_MODE_FILE)
 endif()
 
 # ---- configure mode: register the tests ----
-find_program(OCTAVE_CLI octave-cli REQUIRED)
+# OCTAVE_CLI: found (or configure stopped) in the top CMakeLists.txt, PLATALIGN_CROSSCHECK.
 
 set(XC_REF ${PROJECT_SOURCE_DIR}/reference)
 set(XC_TRACES ${CMAKE_CURRENT_BINARY_DIR}/traces)
