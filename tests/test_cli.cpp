@@ -12,47 +12,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/run_cli.hpp"
+#include "support/temp_dir.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-const std::string kExe = PLATALIGN_BINARY_DIR "/src/platalign";
-
-struct Result {
-  int status = -1;
-  std::string output;  // stdout + stderr
-};
-
-Result run(const std::string& args) {
-  Result r;
-  const std::string cmd = kExe + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  BOOST_REQUIRE(p);
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("platalign_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  static int& counter() {
-    static int c = 0;
-    return c;
-  }
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(path / name) << text;
-    return (path / name).string();
-  }
-};
+using platalign::test::CliResult;
+using platalign::test::run_cli;
+using platalign::test::TempDir;
 
 json short_case() {
   return {{"name", "cli_short"},
@@ -68,7 +38,7 @@ void expect_rejected(const json& doc, const std::string& key_path) {
   TempDir d;
   const std::string file = d.write("case.json", doc.dump());
   const fs::path out = d.path / "out";
-  const Result r = run("run " + file + " --out " + out.string() + " --quiet");
+  const CliResult r = run_cli("run " + file + " --out " + out.string() + " --quiet");
   BOOST_TEST(r.status == 2, "exit status " << r.status << " for " << key_path << ": " << r.output);
   BOOST_TEST(r.output.find(key_path) != std::string::npos, "message does not name " << key_path << ": " << r.output);
   BOOST_TEST(r.output.find(file) != std::string::npos, "message does not name the file: " << r.output);
@@ -78,15 +48,15 @@ void expect_rejected(const json& doc, const std::string& key_path) {
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(version_and_help) {
-  const Result v = run("--version");
+  const CliResult v = run_cli("--version");
   BOOST_TEST(v.status == 0);
   BOOST_TEST(v.output.find("platalign") != std::string::npos);
-  const Result h = run("run --help");
+  const CliResult h = run_cli("run --help");
   BOOST_TEST(h.status == 0);
   BOOST_TEST(h.output.find("--runs") != std::string::npos);
-  const Result none = run("");
+  const CliResult none = run_cli("");
   BOOST_TEST(none.status == 2);  // a subcommand is required
-  const Result bad = run("run --no-such-option x");
+  const CliResult bad = run_cli("run --no-such-option x");
   BOOST_TEST(bad.status == 2);
 }
 
@@ -114,13 +84,13 @@ BOOST_AUTO_TEST_CASE(bad_cases_are_rejected_with_the_key_path) {
 BOOST_AUTO_TEST_CASE(malformed_json_and_bad_flags) {
   TempDir d;
   const std::string file = d.write("broken.json", "{\"name\": \"x\", ");
-  const Result r = run("run " + file + " --out " + (d.path / "o").string());
+  const CliResult r = run_cli("run " + file + " --out " + (d.path / "o").string());
   BOOST_TEST(r.status == 2);
   BOOST_TEST(r.output.find("malformed JSON") != std::string::npos);
   BOOST_TEST(r.output.find(file) != std::string::npos);
   BOOST_TEST(!fs::exists(d.path / "o"));
   const std::string good = d.write("good.json", short_case().dump());
-  const Result z = run("run " + good + " --runs 0 --out " + (d.path / "o").string());
+  const CliResult z = run_cli("run " + good + " --runs 0 --out " + (d.path / "o").string());
   BOOST_TEST(z.status == 2);
   BOOST_TEST(z.output.find("--runs") != std::string::npos);
   BOOST_TEST(!fs::exists(d.path / "o"));
@@ -129,31 +99,31 @@ BOOST_AUTO_TEST_CASE(malformed_json_and_bad_flags) {
 BOOST_AUTO_TEST_CASE(run_then_check_exit_codes) {
   TempDir d;
   const std::string file = d.write("case.json", short_case().dump());
-  const Result r = run("run " + file + " --out " + (d.path / "rep").string() + " --quiet");
+  const CliResult r = run_cli("run " + file + " --out " + (d.path / "rep").string() + " --quiet");
   BOOST_TEST(r.status == 0, r.output);
   const std::string report = (d.path / "rep" / "report.json").string();
   BOOST_REQUIRE(fs::exists(report));
-  const Result ok = run("check " + report);
+  const CliResult ok = run_cli("check " + report);
   BOOST_TEST(ok.status == 0, ok.output);
   BOOST_TEST(ok.output.find("pass") != std::string::npos);
   // An impossible bound: the same data now fails the claim -> exit 1.
   json failing = short_case();
   failing["claims"][0]["bound_arcsec"] = 1e-6;
   const std::string f2 = d.write("failing.json", failing.dump());
-  BOOST_TEST(run("run " + f2 + " --out " + (d.path / "rep2").string() + " --quiet").status == 0);
-  const Result bad = run("check " + (d.path / "rep2" / "report.json").string());
+  BOOST_TEST(run_cli("run " + f2 + " --out " + (d.path / "rep2").string() + " --quiet").status == 0);
+  const CliResult bad = run_cli("check " + (d.path / "rep2" / "report.json").string());
   BOOST_TEST(bad.status == 1, bad.output);
   BOOST_TEST(bad.output.find("fail") != std::string::npos);
   // Not a report -> bad input.
   const std::string notrep = d.write("not_a_report.json", "{\"schema\": \"x\"}");
-  BOOST_TEST(run("check " + notrep).status == 2);
+  BOOST_TEST(run_cli("check " + notrep).status == 2);
 }
 
 BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {
   TempDir d;
   const std::string file = d.write("case.json", short_case().dump());
   const fs::path out = d.path / "one";
-  const Result r = run("run-one " + file + " --seed 4 --out " + out.string());
+  const CliResult r = run_cli("run-one " + file + " --seed 4 --out " + out.string());
   BOOST_TEST(r.status == 0, r.output);
   std::ifstream in(out / "run.json");
   const json j = json::parse(in);

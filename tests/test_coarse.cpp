@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "coarse.hpp"
-#include "test_support.hpp"
+#include "support/cases.hpp"
 #include "units.hpp"
 
 using namespace platalign;

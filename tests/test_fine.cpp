@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "alignment.hpp"
-#include "test_support.hpp"
+#include "support/cases.hpp"
 #include "units.hpp"
 
 using namespace platalign;

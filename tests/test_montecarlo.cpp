@@ -5,7 +5,7 @@
 
 #include "montecarlo.hpp"
 #include "report.hpp"
-#include "test_support.hpp"
+#include "support/cases.hpp"
 
 using namespace platalign;
 using nlohmann::json;

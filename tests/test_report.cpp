@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "report.hpp"
-#include "test_support.hpp"
+#include "support/cases.hpp"
 #include "units.hpp"
 
 using namespace platalign;

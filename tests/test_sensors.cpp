@@ -2,7 +2,7 @@
 #define BOOST_TEST_MODULE sensors
 #include <boost/test/unit_test.hpp>
 
-#include "test_support.hpp"
+#include "support/cases.hpp"
 
 #include <cmath>
 

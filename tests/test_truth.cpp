@@ -3,7 +3,7 @@
 #define BOOST_TEST_MODULE truth
 #include <boost/test/unit_test.hpp>
 
-#include "test_support.hpp"
+#include "support/cases.hpp"
 
 #include <chrono>
 #include <cmath>

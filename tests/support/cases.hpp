@@ -1,5 +1,5 @@
 #pragma once
-/// Helpers shared by the tests: cases built from JSON with the defaults.
+/// Shared test support: cases built from JSON with the defaults.
 #include <string>
 
 #include <nlohmann/json.hpp>
