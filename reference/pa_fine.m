@@ -144,7 +144,7 @@ end
 %! tr0 = pa_make_synthetic (struct ("seed", 4, "total_s", 70, "fill_cpp", false));
 %!test
 %! % closed loop with the spec's feedback sign: error shrinks to the arcsec level;
-%! % with the opposite sign it grows (NOTES.md, Eq 21)
+%! % with the opposite sign it grows (docs/conventions.md, Eq 21)
 %! tr = tr0;
 %! co = pa_coarse (tr.samples, tr.site, tr.timing, tr.coarse_settings, ...
 %!                 tr.accelerometer.sample, tr.truth.coarse_C_p_n);

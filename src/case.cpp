@@ -405,7 +405,7 @@ Case parse_case(const json& doc, const std::string& origin) {
   c.description = r.string("/description");
 
   // Site. The inertial coarse alignment needs the gravity direction to move in i:
-  // at a pole it stays on the earth axis (NOTES.md, Eq 14 degenerates).
+  // at a pole it stays on the earth axis (docs/conventions.md, Eq 14 degenerates).
   const double lat_deg = r.in_range("/site/latitude_deg", -90.0, 90.0);
   if (std::abs(lat_deg) >= 89.9)
     r.error("/site/latitude_deg",

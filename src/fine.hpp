@@ -1,7 +1,7 @@
 #pragma once
 /// \file fine.hpp
 /// Fine alignment (paper §3, Eq 16-21): a closed-loop error-state EKF run while the
-/// platform is torqued. Conventions (NOTES.md): C_p_i = C_c_i exp([phi x]), phi in
+/// platform is torqued. Conventions (docs/conventions.md): C_p_i = C_c_i exp([phi x]), phi in
 /// c/p axes; then phi' = -[w x] phi + D_F (Eq 18) and Z = f_meas - C_n_c f_n =
 /// [g_c x] phi + K_a0 with g_c = C_n_c f_n (Eq 19 written with the specific force).
 #include <string>

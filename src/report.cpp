@@ -325,7 +325,7 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["verdicts"] = verdicts;
   j["paper_table2"] = paper_table2();
 
-  // Analytic static-base limits next to the measurements (NOTES.md, README "Findings").
+  // Analytic static-base limits next to the measurements (docs/conventions.md, README "Findings").
   {
     const double g = c.gravity.magnitude(c.site);
     const auto& ab = c.accelerometer.bias;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file rotation.hpp
-/// SO(3) utilities. Name rule (NOTES.md): C_a_b maps coordinates in a to b.
+/// SO(3) utilities. Name rule (docs/conventions.md): C_a_b maps coordinates in a to b.
 #include <Eigen/Dense>
 
 namespace platalign {

@@ -1,7 +1,7 @@
 #pragma once
 /// \file truth.hpp
 /// The truth model: a gimbaled platform torqued by commanded rates, drifting with its
-/// gyro errors, on the rotating earth (NOTES.md "Physics of the platform").
+/// gyro errors, on the rotating earth (docs/conventions.md "Signs and error definitions").
 ///
 ///   w_ip_p(t) = (C_sg_p + dK_G) w_cmd,k + k_g0 + n_g,k + eps_f(f_p(t))      (Eq 16, 17)
 ///   dC_p_i/dt = C_p_i [w_ip_p x],   C_p_n(t) = C_i_n(t) C_p_i(t)            (Eq 1, 4)

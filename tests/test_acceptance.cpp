@@ -145,7 +145,7 @@ BOOST_AUTO_TEST_CASE(reproducible_at_any_thread_count) {
     BOOST_TEST(r1[k].dump() == b.report[k].dump(), "section " << k << " differs between 1 and 2 threads");
 }
 
-// Issue 6: the committed validation record (reports/paper_baseline/report.json) is what
+// Validation record: the committed reports/paper_baseline/report.json is what
 // this build regenerates with the same case and seed. Same binary and libm: identical.
 // Another CPU or libm may round sin/cos/log differently by 1 ulp; amplified by the
 // filter's conditioning (the cross-check measured ~1e-7 relative on sigmas for ulp

@@ -38,7 +38,7 @@ Vec3 coarse_error(const Case& c, const Mat3& C_p_n0) {
 
 }  // namespace
 
-// Issue 3, 6(a): errors off, noise off -> every solver exact at any attitude.
+// Exactness: errors off, noise off -> every solver exact at any attitude.
 BOOST_AUTO_TEST_CASE(noise_free_all_attitude_every_solver) {
   Rng rng(12345);
   for (const char* solver : {"paper", "triad", "optimal"}) {
@@ -51,13 +51,13 @@ BOOST_AUTO_TEST_CASE(noise_free_all_attitude_every_solver) {
       worst = std::max(worst, e.norm() / u::arcsec);
     }
     BOOST_TEST_MESSAGE(solver << ": worst noise-free coarse error " << worst << " arcsec");
-    // Bound of the issue: 1e-3 arcsec. The measured error is rounding amplified by the
+    // Required bound: 1e-3 arcsec. The measured error is rounding amplified by the
     // ~1/separation conditioning of the cone geometry (separation 6.4e-4 rad).
     BOOST_TEST(worst <= 1e-3);
   }
 }
 
-// Issue 3, 6(a): also with the platform rotating during the coarse window (Eq 6-7 used).
+// Exactness also with the platform rotating during the coarse window (Eq 6-7 used).
 BOOST_AUTO_TEST_CASE(noise_free_rotating_window) {
   Rng rng(99);
   json o = test::errors_off();
@@ -71,8 +71,8 @@ BOOST_AUTO_TEST_CASE(noise_free_rotating_window) {
   }
 }
 
-// Issue 3, 6(b): one error at a time, still level platform (p = n), TRIAD.
-// Derivation (README "Coarse alignment: static limits", N-U-E, delta = log(C_est C_true^T)):
+// Static-base limits, one error at a time, still level platform (p = n), TRIAD.
+// Derivation (docs/conventions.md "Static-base limits", N-U-E, delta = log(C_est C_true^T)):
 //  * bias b (p = n axes): the primary vector is up + b_h/g, so the estimate is rotated by
 //    alpha = -b_E/g about N and gamma = +b_N/g about E. An inertially fixed bias shifts
 //    both gravity samples alike, so the azimuth gets no b tan(L)/g term.
@@ -130,7 +130,7 @@ BOOST_AUTO_TEST_CASE(triad_static_limits) {
   }
 }
 
-// Issue 3, 6(b), other solvers: measure what each error source does to them.
+// Static-base limits of the other solvers: measure what each error source does to them.
 // * optimal: same first-order limits as TRIAD (the bias is common to all samples and the
 //   drift bends the whole arc alike).
 // * paper: C = N M^-1 is not a rotation; its nearest rotation splits the error of the
@@ -190,7 +190,7 @@ BOOST_AUTO_TEST_CASE(other_solvers_static_limits) {
   BOOST_TEST(a_paper > 10.0 * a_triad);
 }
 
-// Issue 3, 6(f): singular geometry gives a clear error, not a garbage attitude.
+// Singular geometry gives a clear error, not a garbage attitude.
 BOOST_AUTO_TEST_CASE(singular_geometry_is_an_error) {
   // At the pole the loader rejects the site (naming the field) ...
   json pole = test::errors_off();

@@ -46,7 +46,7 @@ json deterministic(const Vec3& drift_deg_per_h, const Vec3& bias_ug, const json&
 
 }  // namespace
 
-// Issue 3, 6(e): the discretisation equals the matrix exponential of Eq 20's system.
+// The discretisation equals the matrix exponential of Eq 20's system.
 BOOST_AUTO_TEST_CASE(transition_equals_matrix_exponential) {
   for (const Vec3& w : std::vector<Vec3>{Vec3(0.0, 0.1047, 0.0), Vec3(0.3, -0.2, 0.5), Vec3(1e-7, 0.0, 2e-7), Vec3(0.0, 0.0, 0.0)}) {
     const double T = 0.1;
@@ -60,7 +60,7 @@ BOOST_AUTO_TEST_CASE(transition_equals_matrix_exponential) {
   }
 }
 
-// Issue 3, 6(e): the linear model against the nonlinear kinematics it linearises.
+// The linear model against the nonlinear kinematics it linearises.
 // C_c turns at w, C_p at w + D; phi(T) = log(C_c^T C_p) must equal A phi0 + Gamma D to
 // second order in the small quantities.
 BOOST_AUTO_TEST_CASE(transition_matches_nonlinear_kinematics) {
@@ -80,7 +80,7 @@ BOOST_AUTO_TEST_CASE(transition_matches_nonlinear_kinematics) {
   BOOST_TEST((phi1 - phi0).norm() > 1e-7);  // the map does something
 }
 
-// Issue 3, 6(e): analytic measurement Jacobian vs central differences of the
+// Analytic measurement Jacobian vs central differences of the
 // nonlinear measurement z(phi, K) = exp(-[phi x]) g_c + K - g_c.
 BOOST_AUTO_TEST_CASE(measurement_jacobian_numerical) {
   const Vec3 g_c = 9.79 * Vec3(0.1, 0.98, -0.17).normalized();
@@ -141,7 +141,7 @@ BOOST_AUTO_TEST_CASE(block_predict_equals_dense) {
   BOOST_TEST((x - x_dense).cwiseAbs().maxCoeff() < 1e-14);
 }
 
-// Issue 3, 6(c): a static fine phase leaves the azimuth at the drift limit; torquing
+// A static fine phase leaves the azimuth at the drift limit; torquing
 // drives it below 20".
 BOOST_AUTO_TEST_CASE(static_schedule_is_drift_limited_rotation_is_not) {
   const double L = 28.2 * u::deg;
@@ -183,7 +183,7 @@ BOOST_AUTO_TEST_CASE(static_schedule_is_drift_limited_rotation_is_not) {
   BOOST_TEST(std::abs(dz_multi) < 0.1 * 0.01 * u::deg_per_h);
 }
 
-// Issue 3, 6(d): the convention test of NOTES.md — the consistent feedback (Eq 21 on
+// Feedback sign convention (docs/conventions.md, Eq 21): the consistent feedback (Eq 21 on
 // the p side) shrinks the truth error; the flipped sign makes it grow.
 BOOST_AUTO_TEST_CASE(feedback_sign_convention) {
   json o = deterministic(Vec3(0.003, -0.002, 0.004), Vec3(10, -5, 8),

@@ -24,7 +24,7 @@ bool same_bits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 }
 }  // namespace
 
-// Issue 4, 2: bit-identical for any thread count and any run order, and on a rerun.
+// Reproducibility: bit-identical for any thread count and any run order, and on a rerun.
 BOOST_AUTO_TEST_CASE(bit_identical_across_threads_and_reruns) {
   const Case c = short_baseline();
   McOptions o;
@@ -68,7 +68,7 @@ BOOST_AUTO_TEST_CASE(run_depends_only_on_seed_and_index) {
   BOOST_TEST((m.fine_abg[4] - r4.fine.epochs.back().abg).norm() == 0.0);
 }
 
-// Issue 4, 2: a run whose integration fails is recorded with its reason, counted, and
+// Failure handling: a run whose integration fails is recorded with its reason, counted, and
 // the batch goes on.
 BOOST_AUTO_TEST_CASE(failed_runs_are_recorded_not_fatal) {
   Case c = short_baseline();
