@@ -11,7 +11,8 @@ namespace platalign::test {
 /// temp/<prefix><stem>_<pid>: one fixed name per test process and stem, so a test can
 /// rebuild the name to clean up after itself.
 inline std::filesystem::path process_temp_path(const std::string& prefix, const std::string& stem) {
-  return std::filesystem::temp_directory_path() / (prefix + stem + "_" + std::to_string(::getpid()));
+  return std::filesystem::temp_directory_path() /
+         (prefix + stem + "_" + std::to_string(::getpid()));
 }
 
 /// process_temp_path(prefix, stem), emptied and created; the caller removes it.

@@ -53,8 +53,8 @@ class XmlParser {
 
   [[noreturn]] void fail(const std::string& what) const {
     const std::size_t from = i_ > 60 ? i_ - 60 : 0;
-    throw std::runtime_error("not well-formed at byte " + std::to_string(i_) + ": " + what + " near '" +
-                             s_.substr(from, 120) + "'");
+    throw std::runtime_error("not well-formed at byte " + std::to_string(i_) + ": " + what +
+                             " near '" + s_.substr(from, 120) + "'");
   }
   bool starts(const char* p) const { return s_.compare(i_, std::strlen(p), p) == 0; }
   void skip_ws() {
@@ -68,9 +68,12 @@ class XmlParser {
   void skip_misc() {
     for (;;) {
       skip_ws();
-      if (starts("<!--")) skip_until("-->");
-      else if (starts("<?")) skip_until("?>");
-      else return;
+      if (starts("<!--"))
+        skip_until("-->");
+      else if (starts("<?"))
+        skip_until("?>");
+      else
+        return;
     }
   }
   void skip_prolog() {
@@ -80,8 +83,8 @@ class XmlParser {
   }
   std::string name() {
     const std::size_t b = i_;
-    while (i_ < s_.size() && (std::isalnum(static_cast<unsigned char>(s_[i_])) || s_[i_] == '-' || s_[i_] == '_' ||
-                              s_[i_] == ':' || s_[i_] == '.'))
+    while (i_ < s_.size() && (std::isalnum(static_cast<unsigned char>(s_[i_])) || s_[i_] == '-' ||
+                              s_[i_] == '_' || s_[i_] == ':' || s_[i_] == '.'))
       ++i_;
     if (i_ == b) fail("expected a name");
     return s_.substr(b, i_ - b);
@@ -102,10 +105,13 @@ class XmlParser {
       if (auto it = named.find(ref); it != named.end()) {
         out += it->second;
       } else if (!ref.empty() && ref[0] == '#') {
-        const long cp = ref.size() > 1 && (ref[1] == 'x' || ref[1] == 'X') ? std::stol(ref.substr(2), nullptr, 16)
-                                                                            : std::stol(ref.substr(1));
-        if (cp < 0x80) out += static_cast<char>(cp);
-        else out += "?";  // non-ASCII references do not occur in numbers
+        const long cp = ref.size() > 1 && (ref[1] == 'x' || ref[1] == 'X')
+                            ? std::stol(ref.substr(2), nullptr, 16)
+                            : std::stol(ref.substr(1));
+        if (cp < 0x80)
+          out += static_cast<char>(cp);
+        else
+          out += "?";  // non-ASCII references do not occur in numbers
       } else {
         fail("unknown entity &" + ref + ";");
       }
