@@ -5,7 +5,7 @@
 
 #include "montecarlo.hpp"
 #include "report.hpp"
-#include "test_support.hpp"
+#include "support/cases.hpp"
 
 using namespace platalign;
 using nlohmann::json;
@@ -22,7 +22,7 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
 }
 }  // namespace
 
-// Issue 4, 2: bit-identical for any thread count and any run order, and on a rerun.
+// Reproducibility: bit-identical for any thread count and any run order, and on a rerun.
 BOOST_AUTO_TEST_CASE(bit_identical_across_threads_and_reruns) {
   const Case c = short_baseline();
   McOptions o;
@@ -66,7 +66,7 @@ BOOST_AUTO_TEST_CASE(run_depends_only_on_seed_and_index) {
   BOOST_TEST((Vec3(m.final_fine(4, FineSeries::kAbg), m.final_fine(4, FineSeries::kAbg + 1), m.final_fine(4, FineSeries::kAbg + 2)) - r4.score.fine.back().abg).norm() == 0.0);
 }
 
-// Issue 4, 2: a run whose integration fails is recorded with its reason, counted, and
+// Failure handling: a run whose integration fails is recorded with its reason, counted, and
 // the batch goes on.
 BOOST_AUTO_TEST_CASE(failed_runs_are_recorded_not_fatal) {
   Case c = short_baseline();
