@@ -14,8 +14,19 @@ const PeriodTransition& TransitionCache::period(const Vec3& w, double T) {
 }
 
 void ekf_predict(StateVec& x, StateMat& P, const FilterTransition& ft) {
-  x = (ft.Phi() * x).eval();
-  P = (ft.Phi() * P * ft.Phi().transpose()).eval() + ft.Qd();
+  // Phi = I except its phi rows [A, G, 0] (fine_model.hpp): only the phi rows/columns change.
+  x.segment<3>(kPhi) = ft.A * x.segment<3>(kPhi) + ft.G * x.segment<3>(kDrift);
+  // Rows: (Phi P)_phi = A P_phi,: + G P_D,:
+  const Eigen::Matrix<double, 3, kStates> top = ft.A * P.middleRows<3>(kPhi) + ft.G * P.middleRows<3>(kDrift);
+  P.middleRows<3>(kPhi) = top;
+  // Columns: (Phi P Phi^T)_:,phi = (Phi P)_:,phi A^T + (Phi P)_:,D G^T
+  const Eigen::Matrix<double, kStates, 3> left =
+      P.middleCols<3>(kPhi) * ft.A.transpose() + P.middleCols<3>(kDrift) * ft.G.transpose();
+  P.middleCols<3>(kPhi) = left;
+  // + Qd, by its non-zero blocks.
+  for (const int r : {kPhi, kDrift})
+    for (const int c : {kPhi, kDrift}) P.block<3, 3>(r, c) += ft.Qd().block<3, 3>(r, c);
+  P.block<3, 3>(kAccBias, kAccBias) += ft.Qd().block<3, 3>(kAccBias, kAccBias);
   P = 0.5 * (P + P.transpose()).eval();
 }
 
@@ -128,6 +139,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
     ep.x.segment<3>(kDrift) += fb.drift_rad_per_s;  // total drift estimate
     fb.apply(x, C_c_i);                              // Eq 21
     ep.C_c_n = (C_e_n_site * C_i_e(t_e)) * C_c_i;
+    ep.C_c_i = C_c_i;
     ep.P = P;
     res.epochs.push_back(ep);
     if (!x.allFinite() || !P.allFinite()) {

@@ -63,6 +63,7 @@ struct FineEpoch {
   double t_s = 0.0;
   int period = 0;                 ///< torque period ending at t_s
   Mat3 C_c_n = Mat3::Identity();  ///< corrected estimate of C_p_n
+  Mat3 C_c_i = Mat3::Identity();  ///< the corrected computed frame in i
   StateVec x = StateVec::Zero();  ///< phi-hat before the reset; total D_F-hat; K_a0-hat
   StateMat P = StateMat::Zero();  ///< covariance after the update
 };

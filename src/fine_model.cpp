@@ -44,10 +44,39 @@ StateMat period_noise(const PeriodTransition& k, const ProcessNoise& q, double T
   return Q;
 }
 
+StateMat FilterTransition::Phi() const {
+  StateMat F = StateMat::Identity();
+  F.block<3, 3>(kPhi, kPhi) = A;
+  F.block<3, 3>(kPhi, kDrift) = G;
+  return F;
+}
+
 void FilterTransition::append(const PeriodTransition& k, const ProcessNoise& q, double T) {
-  const StateMat F = period_phi(k);
-  Qd_ = (F * Qd_ * F.transpose()).eval() + period_noise(k, q, T);
-  Phi_ = (F * Phi_).eval();
+  auto Q_pp = Qd_.block<3, 3>(kPhi, kPhi);
+  auto Q_pd = Qd_.block<3, 3>(kPhi, kDrift);
+  auto Q_dp = Qd_.block<3, 3>(kDrift, kPhi);
+  auto Q_dd = Qd_.block<3, 3>(kDrift, kDrift);
+  auto Q_kk = Qd_.block<3, 3>(kAccBias, kAccBias);
+  // Phi_k Qd Phi_k^T by blocks (Phi_k = [[A, Gamma, 0], [0, I, 0], [0, 0, I]]); the
+  // phi-D and D-D blocks are identically zero unless the drift is a random walk.
+  if (q.q_drift > 0.0 || Q_dd.any()) {
+    const Mat3 AQpd = k.A * Q_pd;
+    const Mat3 pp = k.A * Q_pp * k.A.transpose() + AQpd * k.Gamma.transpose() +
+                    k.Gamma * AQpd.transpose() + k.Gamma * Q_dd * k.Gamma.transpose();
+    const Mat3 pd = AQpd + k.Gamma * Q_dd;
+    Q_pp = pp;
+    Q_pd = pd;
+    Q_dp = pd.transpose();
+    Q_dd += (q.q_drift * T) * Mat3::Identity();
+  } else {
+    const Mat3 pp = k.A * Q_pp * k.A.transpose();
+    Q_pp = pp;
+  }
+  // + Qd_k of this period: held gyro noise enters like the drift, through Gamma.
+  Q_pp += (q.sigma_g * q.sigma_g) * k.Gamma * k.Gamma.transpose();
+  Q_kk += (q.q_bias * T) * Mat3::Identity();
+  G = k.A * G + k.Gamma;
+  A = k.A * A;
 }
 
 MeasJacobian measurement_jacobian(const Vec3& g_c) {

@@ -77,17 +77,22 @@ struct ProcessNoise {
   static ProcessNoise of(const FineSpec& f);
 };
 
-/// Eq 18 over one torque period: Phi_k = I with [A, Gamma] in the phi rows.
+/// Eq 18 over one torque period as a dense matrix: Phi_k = I with [A, Gamma] in the phi
+/// rows (for tests and for the trace; the filter uses the structure below).
 StateMat period_phi(const PeriodTransition& k);
 /// Qd_k of one torque period: held gyro noise through Gamma, random walks on D_F, K_a0.
 StateMat period_noise(const PeriodTransition& k, const ProcessNoise& q, double T);
 
 /// The transition and process noise of one filter period, composed torque period by
-/// torque period: Phi <- Phi_k Phi, Qd <- Phi_k Qd Phi_k^T + Qd_k.
+/// torque period: Phi <- Phi_k Phi, Qd <- Phi_k Qd Phi_k^T + Qd_k. The model's structure
+/// is used: every block other than phi is a random constant or random walk, so Phi is
+/// the identity except its phi rows [A, G, 0], and Qd has only the phi-phi, phi-D, D-D
+/// and K-K blocks. A new block that couples into phi adds its column to the phi rows here.
 struct FilterTransition {
-  StateMat Phi_ = StateMat::Identity();
-  StateMat Qd_ = StateMat::Zero();
-  const StateMat& Phi() const { return Phi_; }
+  Mat3 A = Mat3::Identity();      ///< phi -> phi over the filter period
+  Mat3 G = Mat3::Zero();          ///< D_F -> phi over the filter period
+  StateMat Qd_ = StateMat::Zero();  ///< process noise, by blocks (see above)
+  StateMat Phi() const;           ///< dense Phi
   const StateMat& Qd() const { return Qd_; }
   void append(const PeriodTransition& k, const ProcessNoise& q, double T);
   void append(const PeriodTransition& k, double sigma_g, double q_drift, double q_bias, double T) {

@@ -28,7 +28,9 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
   }
 }
 
-std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine, RunScore& out) {
+std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
+                       RunScore& out) {
+  const Mat3 C_e_n_site = C_e_n(site);
   out.fine.clear();
   out.fine.reserve(fine.epochs.size());
   for (const FineEpoch& ep : fine.epochs) {
@@ -41,8 +43,9 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
     s.abg_sigma = P_n.diagonal().cwiseMax(0.0).cwiseSqrt();
     for (const StateBlock& b : kStateLayout) {
       if (b.attitude) {
-        // phi after the reset: C_p = C_c exp([phi x]) (docs/conventions.md).
-        s.error.segment<3>(b.offset) = log_so3(ep.C_c_n.transpose() * C_p_n_true);
+        // phi after the reset: C_p_i = C_c_i exp([phi x]) (docs/conventions.md).
+        s.error.segment<3>(b.offset) =
+            log_so3(ep.C_c_i.transpose() * (C_e_n_site * C_i_e(ep.t_s)).transpose() * C_p_n_true);
       } else {
         double truth[kStates];
         b.truth(draws.errors, truth);

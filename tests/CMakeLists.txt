@@ -15,7 +15,7 @@ endfunction()
 
 # alignment and trace have no module test of their own yet (covered through
 # test_montecarlo, test_acceptance and the crosscheck's export-trace tests).
-foreach(module rotation earth rng case sensors truth cvode coarse fine stats montecarlo report verdict html_report cli)
+foreach(module rotation earth rng case sensors truth cvode coarse fine_model fine stats montecarlo report verdict html_report cli)
   platalign_add_test(test_${module} unit)
 endforeach()
 if(PLATALIGN_CROSSCHECK)

@@ -13,25 +13,6 @@ namespace u = units;
 
 namespace {
 
-/// exp of a general matrix by scaling and squaring of the Taylor series (for tests).
-template <typename M>
-M expm(const M& A) {
-  int s = 0;
-  double n = A.cwiseAbs().rowwise().sum().maxCoeff();
-  while (n > 0.5) {
-    n /= 2;
-    ++s;
-  }
-  const M B = A / std::pow(2.0, s);
-  M term = M::Identity(), sum = M::Identity();
-  for (int k = 1; k < 30; ++k) {
-    term = term * B / static_cast<double>(k);
-    sum += term;
-  }
-  for (int i = 0; i < s; ++i) sum = sum * sum;
-  return sum;
-}
-
 /// Baseline physics on a level platform (p = n at t0) with chosen D_F, K_a0; no noise.
 json deterministic(const Vec3& drift_deg_per_h, const Vec3& bias_ug, const json& fine_schedule) {
   json o = test::errors_off();
@@ -45,60 +26,6 @@ json deterministic(const Vec3& drift_deg_per_h, const Vec3& bias_ug, const json&
 }
 
 }  // namespace
-
-// The discretisation equals the matrix exponential of Eq 20's system.
-BOOST_AUTO_TEST_CASE(transition_equals_matrix_exponential) {
-  for (const Vec3& w : std::vector<Vec3>{Vec3(0.0, 0.1047, 0.0), Vec3(0.3, -0.2, 0.5), Vec3(1e-7, 0.0, 2e-7), Vec3(0.0, 0.0, 0.0)}) {
-    const double T = 0.1;
-    Eigen::Matrix<double, 6, 6> F = Eigen::Matrix<double, 6, 6>::Zero();
-    F.block<3, 3>(0, 0) = -skew(w);  // Eq 18: phi' = -[w x] phi + D_F
-    F.block<3, 3>(0, 3) = Mat3::Identity();
-    const Eigen::Matrix<double, 6, 6> E = expm(Eigen::Matrix<double, 6, 6>(F * T));
-    const PeriodTransition pt = period_transition(w, T);
-    BOOST_TEST((pt.A - E.block<3, 3>(0, 0)).cwiseAbs().maxCoeff() < 1e-14);
-    BOOST_TEST((pt.Gamma - E.block<3, 3>(0, 3)).cwiseAbs().maxCoeff() < 1e-15);
-  }
-}
-
-// The linear model against the nonlinear kinematics it linearises.
-// C_c turns at w, C_p at w + D; phi(T) = log(C_c^T C_p) must equal A phi0 + Gamma D to
-// second order in the small quantities.
-BOOST_AUTO_TEST_CASE(transition_matches_nonlinear_kinematics) {
-  const Vec3 w(0.02, 0.1, -0.05);
-  const double T = 0.1;
-  const Vec3 phi0(2e-5, -1e-5, 3e-5);
-  const Vec3 D(1e-6, -2e-6, 5e-7);  // large drifts so that the check has teeth
-  const Mat3 C_c0 = exp_so3(Vec3(0.3, 0.2, 0.1));
-  const Mat3 C_p0 = C_c0 * exp_so3(phi0);
-  const Mat3 C_c1 = C_c0 * exp_so3(w * T);
-  const Mat3 C_p1 = C_p0 * exp_so3((w + D) * T);
-  const Vec3 phi1 = log_so3(C_c1.transpose() * C_p1);
-  const PeriodTransition pt = period_transition(w, T);
-  const Vec3 lin = pt.A * phi0 + pt.Gamma * D;
-  // Second-order terms ~ |phi0| |D| T + |D T|^2 ~ 1e-11; demand 1e-10.
-  BOOST_TEST((phi1 - lin).norm() < 1e-10);
-  BOOST_TEST((phi1 - phi0).norm() > 1e-7);  // the map does something
-}
-
-// Analytic measurement Jacobian vs central differences of the
-// nonlinear measurement z(phi, K) = exp(-[phi x]) g_c + K - g_c.
-BOOST_AUTO_TEST_CASE(measurement_jacobian_numerical) {
-  const Vec3 g_c = 9.79 * Vec3(0.1, 0.98, -0.17).normalized();
-  const MeasJacobian H = measurement_jacobian(g_c);
-  MeasJacobian Hn = MeasJacobian::Zero();
-  const double h = 1e-6;
-  auto z = [&](const StateVec& x) -> Vec3 {
-    return exp_so3(-x.segment<3>(kPhi)) * g_c + x.segment<3>(kAccBias) - g_c;
-  };
-  for (int i = 0; i < kStates; ++i) {
-    StateVec xp = StateVec::Zero(), xm = StateVec::Zero();
-    xp(i) = h;
-    xm(i) = -h;
-    Hn.col(i) = (z(xp) - z(xm)) / (2 * h);
-  }
-  // Central differences: truncation ~ g h^2 ~ 1e-11, rounding ~ g eps / h ~ 1e-9.
-  BOOST_TEST((H - Hn).cwiseAbs().maxCoeff() < 1e-8);
-}
 
 // The Joseph update equals the textbook update for the optimal gain, and keeps P symmetric.
 BOOST_AUTO_TEST_CASE(joseph_update_equals_standard_form) {
@@ -123,8 +50,8 @@ BOOST_AUTO_TEST_CASE(joseph_update_equals_standard_form) {
   BOOST_TEST((P - P.transpose()).cwiseAbs().maxCoeff() == 0.0);
 }
 
-// Predict by blocks equals the dense Phi P Phi^T + Qd.
-BOOST_AUTO_TEST_CASE(block_predict_equals_dense) {
+// Predict is Phi P Phi^T + Qd with Phi, Qd of the composed filter period.
+BOOST_AUTO_TEST_CASE(predict_is_phi_p_phi_t_plus_qd) {
   FilterTransition ft;
   for (int k = 0; k < 10; ++k)
     ft.append(period_transition(Vec3(0.01 * k, 0.1, -0.02), 0.1), 1e-8, 1e-14, 1e-12, 0.1);
@@ -236,4 +163,36 @@ BOOST_AUTO_TEST_CASE(period_mean_measurement_consistent) {
   const Vec3 e = r.score.fine.back().abg;
   BOOST_TEST_MESSAGE("period_mean, 20 deg/s: final error " << (e / u::arcsec).transpose() << "\"");
   BOOST_TEST(e.norm() < 1.0 * u::arcsec);
+}
+
+// The filter runs on measurements alone: hand-made samples of an inertially fixed
+// platform of exactly known attitude (no simulator, no truth object) keep a correct
+// start exact, and a start off by a few arcsec converges in level towards the attitude
+// the samples imply. (Not to zero: on a still platform the level error and the
+// horizontal accelerometer bias are one observable combination, and the filter splits
+// the 17" between them by their P0 of 10" and 16.7 ug = 3.4".)
+BOOST_AUTO_TEST_CASE(filter_needs_only_measurements) {
+  const Case c = test::make_case(test::errors_off());
+  const FineSetup setup = FineSetup::of(c);
+  const Timeline tl = c.timeline();
+  const Mat3 C_p_i = exp_so3(Vec3(0.01, 1.0, -0.02));  // fixed: zero commanded rate
+  Measurements m;
+  m.timeline = tl;
+  m.w_cmd_p.assign(tl.periods, Vec3::Zero());
+  for (int k = 1; k <= tl.periods; ++k)
+    m.f_meas_p.push_back(C_p_i.transpose() * C_i_n(c.site, tl.t(k)).transpose() * f_static_n(setup.nav.g_mps2));
+  const Mat3 C_p_n_end = C_i_n(c.site, tl.t(tl.periods)) * C_p_i;
+  const FineResult exact = fine_align(setup, m, C_p_i);
+  BOOST_REQUIRE(!exact.diverged);
+  BOOST_REQUIRE(exact.epochs.size() == static_cast<std::size_t>(tl.fine_epochs));
+  const double e_exact = attitude_error_n(exact.epochs.back().C_c_n, C_p_n_end).norm();
+  BOOST_TEST_MESSAGE("exact start: final error " << e_exact / u::arcsec << "\"");
+  BOOST_TEST(e_exact < 1e-3 * u::arcsec);
+  const Mat3 C_c_i_off = C_p_i * exp_so3(Vec3(20, -10, 15) * u::arcsec);
+  const FineResult off = fine_align(setup, m, C_c_i_off);
+  BOOST_REQUIRE(!off.diverged);
+  const Vec3 e0 = attitude_error_n(C_i_n(c.site, tl.coarse_end_s()) * C_c_i_off, C_i_n(c.site, tl.coarse_end_s()) * C_p_i);
+  const Vec3 e1 = attitude_error_n(off.epochs.back().C_c_n, C_p_n_end);
+  BOOST_TEST_MESSAGE("start off by " << (e0 / u::arcsec).transpose() << "\": final " << (e1 / u::arcsec).transpose() << "\"");
+  BOOST_TEST(std::hypot(e1(0), e1(2)) < 0.2 * std::hypot(e0(0), e0(2)));
 }
