@@ -6,6 +6,18 @@ add_custom_target(platalign_version
   BYPRODUCTS ${PLATALIGN_VERSION_HEADER}
   COMMENT "platalign version header")
 
+# The input/output floor shared by the simulator and the report layer: the one JSON
+# reader, the number formatter, atomic file writes. Depends on nlohmann_json only.
+add_library(platalign_io
+  io/json_reader.cpp
+  io/format.cpp
+  io/files.cpp
+  io/report_schema.cpp
+)
+target_include_directories(platalign_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(platalign_io PUBLIC nlohmann_json::nlohmann_json PRIVATE platalign_warnings)
+target_compile_features(platalign_io PUBLIC cxx_std_20)
+
 add_library(platalign_core
   case.cpp
   cvode.cpp
@@ -29,7 +41,7 @@ target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
   ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(platalign_core
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json SUNDIALS::cvode SUNDIALS::nvecserial
+  PUBLIC platalign_io Eigen3::Eigen nlohmann_json::nlohmann_json SUNDIALS::cvode SUNDIALS::nvecserial
          Threads::Threads
   PRIVATE platalign_warnings)
 target_compile_features(platalign_core PUBLIC cxx_std_20)

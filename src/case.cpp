@@ -1,10 +1,10 @@
 #include "case.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <set>
-#include <sstream>
 
+#include "io/format.hpp"
+#include "io/json_reader.hpp"
 #include "units.hpp"
 
 namespace platalign {
@@ -83,9 +83,11 @@ const std::set<std::string> kReplaceWhole = {"/schedule/coarse", "/schedule/fine
                                              "/assumptions", "/coarse/epoch_a_s",
                                              "/coarse/epoch_b_s"};
 
+/// The merge runs before there is a merged document to read: errors name the user's
+/// file and key path in the reader's format.
 [[noreturn]] void fail(const std::string& origin, const std::string& path,
                        const std::string& what) {
-  throw CaseError(origin + ": " + (path.empty() ? std::string("/") : path) + ": " + what);
+  JsonReader(json(), origin).fail(path, what);
 }
 
 const char* type_name(const json& j) { return j.type_name(); }
@@ -138,98 +140,69 @@ void merge_into(json& base, const json& user, const std::string& path,
   }
 }
 
-/// Typed accessors on the merged document; each names its path on failure.
-class Reader {
- public:
-  Reader(const json& root, std::string origin) : root_(root), origin_(std::move(origin)) {}
+// Typed reads of the merged document, through the one JSON reader. The defaults mark a
+// required field with null, so here null and absent both read "missing required field";
+// numbers must be finite; ranges are checked with the value printed.
 
-  const json& at(const std::string& path) const {
-    const json::json_pointer ptr(path);
-    if (!root_.contains(ptr)) fail(origin_, path, "missing required field");
-    return root_.at(ptr);
+const json& required(const JsonReader& r, const std::string& path) {
+  if (!r.has(path) || r.at(path).is_null()) r.fail(path, "missing required field");
+  return r.at(path);
+}
+double number(const JsonReader& r, const std::string& path) {
+  (void)required(r, path);
+  return r.finite_number(path);
+}
+std::string fmt(double v) { return format_number(v, 10); }
+double positive(const JsonReader& r, const std::string& path) {
+  const double v = number(r, path);
+  if (!(v > 0.0)) r.fail(path, "must be > 0, got " + fmt(v));
+  return v;
+}
+double non_negative(const JsonReader& r, const std::string& path) {
+  const double v = number(r, path);
+  if (v < 0.0) r.fail(path, "must be >= 0, got " + fmt(v));
+  return v;
+}
+double in_range(const JsonReader& r, const std::string& path, double lo, double hi) {
+  const double v = number(r, path);
+  if (v < lo || v > hi) r.fail(path, "must be in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
+  return v;
+}
+long long integer(const JsonReader& r, const std::string& path) {
+  (void)required(r, path);
+  return r.integer(path);
+}
+bool boolean(const JsonReader& r, const std::string& path) {
+  (void)required(r, path);
+  return r.boolean(path);
+}
+std::string text(const JsonReader& r, const std::string& path) {
+  (void)required(r, path);
+  return r.text(path);
+}
+std::string choice(const JsonReader& r, const std::string& path, const std::vector<std::string>& options) {
+  (void)required(r, path);
+  return r.choice(path, options);
+}
+template <int N>
+Eigen::Matrix<double, N, 1> vec(const JsonReader& r, const std::string& path, double scale, bool non_neg) {
+  const json& j = required(r, path);
+  Eigen::Matrix<double, N, 1> v;
+  if (!j.is_array() || j.size() != N) r.fail(path, "expected " + std::to_string(N) + " numbers");
+  for (int i = 0; i < N; ++i) {
+    const std::string p = json_child(path, static_cast<std::size_t>(i));
+    v(i) = (non_neg ? non_negative(r, p) : number(r, p)) * scale;
   }
-  double number(const std::string& path) const {
-    const json& j = at(path);
-    if (j.is_null()) fail(origin_, path, "missing required field");
-    if (!j.is_number()) fail(origin_, path, std::string("expected a number, got ") + j.type_name());
-    const double v = j.get<double>();
-    if (!std::isfinite(v)) fail(origin_, path, "must be finite");
-    return v;
-  }
-  double positive(const std::string& path) const {
-    const double v = number(path);
-    if (!(v > 0.0)) fail(origin_, path, "must be > 0, got " + fmt(v));
-    return v;
-  }
-  double non_negative(const std::string& path) const {
-    const double v = number(path);
-    if (v < 0.0) fail(origin_, path, "must be >= 0, got " + fmt(v));
-    return v;
-  }
-  double in_range(const std::string& path, double lo, double hi) const {
-    const double v = number(path);
-    if (v < lo || v > hi) fail(origin_, path, "must be in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
-    return v;
-  }
-  long integer(const std::string& path) const {
-    const json& j = at(path);
-    if (!j.is_number_integer()) fail(origin_, path, "expected an integer");
-    return j.get<long>();
-  }
-  bool boolean(const std::string& path) const {
-    const json& j = at(path);
-    if (!j.is_boolean()) fail(origin_, path, "expected true or false");
-    return j.get<bool>();
-  }
-  std::string string(const std::string& path) const {
-    const json& j = at(path);
-    if (j.is_null()) fail(origin_, path, "missing required field");
-    if (!j.is_string()) fail(origin_, path, std::string("expected a string, got ") + j.type_name());
-    return j.get<std::string>();
-  }
-  std::string choice(const std::string& path, const std::vector<std::string>& options) const {
-    const std::string v = string(path);
-    for (const auto& o : options)
-      if (v == o) return v;
-    std::string list;
-    for (const auto& o : options) list += (list.empty() ? "" : ", ") + o;
-    fail(origin_, path, "unknown value \"" + v + "\" (expected one of: " + list + ")");
-  }
-  template <int N>
-  Eigen::Matrix<double, N, 1> vec(const std::string& path, double scale, bool non_neg) const {
-    const json& j = at(path);
-    Eigen::Matrix<double, N, 1> v;
-    if (!j.is_array() || j.size() != N) fail(origin_, path, "expected " + std::to_string(N) + " numbers");
-    for (int i = 0; i < N; ++i) {
-      const std::string p = path + "/" + std::to_string(i);
-      v(i) = (non_neg ? non_negative(p) : number(p)) * scale;
-    }
-    return v;
-  }
-  template <int N>
-  RandomTerm<N> term(const std::string& path, double scale) const {
-    RandomTerm<N> t;
-    t.enabled = boolean(path + "/enabled");
-    t.mean = vec<N>(path + "/mean", scale, false);
-    t.sigma = vec<N>(path + "/sigma", scale, true);
-    return t;
-  }
-  [[noreturn]] void error(const std::string& path, const std::string& what) const {
-    fail(origin_, path, what);
-  }
-  const std::string& origin() const { return origin_; }
-
-  static std::string fmt(double v) {
-    std::ostringstream s;
-    s.precision(10);
-    s << v;
-    return s.str();
-  }
-
- private:
-  const json& root_;
-  std::string origin_;
-};
+  return v;
+}
+template <int N>
+RandomTerm<N> term(const JsonReader& r, const std::string& path, double scale) {
+  RandomTerm<N> t;
+  t.enabled = boolean(r, path + "/enabled");
+  t.mean = vec<N>(r, path + "/mean", scale, false);
+  t.sigma = vec<N>(r, path + "/sigma", scale, true);
+  return t;
+}
 
 /// Is x an integer multiple of unit (to 1e-9 relative)?
 bool is_multiple(double x, double unit) {
@@ -237,63 +210,63 @@ bool is_multiple(double x, double unit) {
   return std::abs(r - std::round(r)) < 1e-9 * std::max(1.0, r) && std::round(r) >= 1.0;
 }
 
-Vec3 parse_axis(const Reader& r, const json& j, const std::string& path) {
+Vec3 parse_axis(const JsonReader& r, const json& j, const std::string& path) {
   if (j.is_string()) {
     const std::string s = j.get<std::string>();
     if (s == "x") return Vec3::UnitX();
     if (s == "y") return Vec3::UnitY();
     if (s == "z") return Vec3::UnitZ();
-    r.error(path, "unknown axis \"" + s + "\" (expected x, y, z or a 3-vector)");
+    r.fail(path, "unknown axis \"" + s + "\" (expected x, y, z or a 3-vector)");
   }
-  if (!j.is_array() || j.size() != 3) r.error(path, "expected \"x\", \"y\", \"z\" or 3 numbers");
+  if (!j.is_array() || j.size() != 3) r.fail(path, "expected \"x\", \"y\", \"z\" or 3 numbers");
   Vec3 a;
   for (int i = 0; i < 3; ++i) {
-    if (!j[i].is_number()) r.error(path + "/" + std::to_string(i), "expected a number");
+    if (!j[i].is_number()) r.fail(path + "/" + std::to_string(i), "expected a number");
     a(i) = j[i].get<double>();
   }
-  if (!(a.norm() > 0.0)) r.error(path, "axis must be non-zero");
+  if (!(a.norm() > 0.0)) r.fail(path, "axis must be non-zero");
   return a.normalized();
 }
 
-void check_keys(const Reader& r, const json& obj, const std::string& path,
+void check_keys(const JsonReader& r, const json& obj, const std::string& path,
                 const std::set<std::string>& allowed) {
-  if (!obj.is_object()) r.error(path, "expected an object");
+  if (!obj.is_object()) r.fail(path, "expected an object");
   for (auto it = obj.begin(); it != obj.end(); ++it)
-    if (!allowed.count(it.key())) r.error(path + "/" + it.key(), "unknown key");
+    if (!allowed.count(it.key())) r.fail(path + "/" + it.key(), "unknown key");
 }
 
-double get_positive(const Reader& r, const json& obj, const std::string& path, const char* key) {
-  if (!obj.contains(key)) r.error(path + "/" + key, "missing required field");
+double get_positive(const JsonReader& r, const json& obj, const std::string& path, const char* key) {
+  if (!obj.contains(key)) r.fail(path + "/" + key, "missing required field");
   const json& j = obj.at(key);
-  if (!j.is_number()) r.error(path + "/" + key, "expected a number");
+  if (!j.is_number()) r.fail(path + "/" + key, "expected a number");
   const double v = j.get<double>();
-  if (!(v > 0.0) || !std::isfinite(v)) r.error(path + "/" + key, "must be > 0, got " + Reader::fmt(v));
+  if (!(v > 0.0) || !std::isfinite(v)) r.fail(path + "/" + key, "must be > 0, got " + fmt(v));
   return v;
 }
 
-Schedule parse_schedule(const Reader& r, const std::string& path, double torque_period_s) {
+Schedule parse_schedule(const JsonReader& r, const std::string& path, double torque_period_s) {
   const json& j = r.at(path);
-  if (!j.is_object()) r.error(path, "expected an object");
-  if (!j.contains("preset")) r.error(path + "/preset", "missing required field");
+  if (!j.is_object()) r.fail(path, "expected an object");
+  if (!j.contains("preset")) r.fail(path + "/preset", "missing required field");
   Schedule s;
-  s.preset = r.choice(path + "/preset", {"static", "single_axis", "multi_axis", "segments"});
+  s.preset = choice(r, path + "/preset", {"static", "single_axis", "multi_axis", "segments"});
   auto check_duration = [&](double d, const std::string& p) {
     if (!is_multiple(d, torque_period_s))
-      r.error(p, "must be a positive multiple of the torque period (" + Reader::fmt(torque_period_s) + " s)");
+      r.fail(p, "must be a positive multiple of the torque period (" + fmt(torque_period_s) + " s)");
   };
   if (s.preset == "static") {
     check_keys(r, j, path, {"preset"});
     s.segments.push_back({torque_period_s, Vec3::Zero()});
   } else if (s.preset == "single_axis") {
     check_keys(r, j, path, {"preset", "axis", "rate_deg_per_s"});
-    if (!j.contains("axis")) r.error(path + "/axis", "missing required field");
+    if (!j.contains("axis")) r.fail(path + "/axis", "missing required field");
     const Vec3 axis = parse_axis(r, j.at("axis"), path + "/axis");
     const double rate = get_positive(r, j, path, "rate_deg_per_s") * units::deg_per_s;
     s.segments.push_back({torque_period_s, rate * axis});
   } else if (s.preset == "multi_axis") {
     check_keys(r, j, path, {"preset", "axes", "rate_deg_per_s", "segment_s"});
     if (!j.contains("axes") || !j.at("axes").is_array() || j.at("axes").empty())
-      r.error(path + "/axes", "expected a non-empty list of axes");
+      r.fail(path + "/axes", "expected a non-empty list of axes");
     const double rate = get_positive(r, j, path, "rate_deg_per_s") * units::deg_per_s;
     const double seg = get_positive(r, j, path, "segment_s");
     check_duration(seg, path + "/segment_s");
@@ -303,11 +276,11 @@ Schedule parse_schedule(const Reader& r, const std::string& path, double torque_
   } else {
     check_keys(r, j, path, {"preset", "segments", "repeat"});
     if (j.contains("repeat")) {
-      if (!j.at("repeat").is_boolean()) r.error(path + "/repeat", "expected true or false");
+      if (!j.at("repeat").is_boolean()) r.fail(path + "/repeat", "expected true or false");
       s.repeat = j.at("repeat").get<bool>();
     }
     if (!j.contains("segments") || !j.at("segments").is_array() || j.at("segments").empty())
-      r.error(path + "/segments", "expected a non-empty list of segments");
+      r.fail(path + "/segments", "expected a non-empty list of segments");
     for (std::size_t i = 0; i < j.at("segments").size(); ++i) {
       const std::string sp = path + "/segments/" + std::to_string(i);
       const json& sj = j.at("segments")[i];
@@ -315,15 +288,15 @@ Schedule parse_schedule(const Reader& r, const std::string& path, double torque_
       Segment seg;
       seg.duration_s = get_positive(r, sj, sp, "duration_s");
       check_duration(seg.duration_s, sp + "/duration_s");
-      if (!sj.contains("rate_deg_per_s")) r.error(sp + "/rate_deg_per_s", "missing required field");
+      if (!sj.contains("rate_deg_per_s")) r.fail(sp + "/rate_deg_per_s", "missing required field");
       const json& rj = sj.at("rate_deg_per_s");
       if (sj.contains("axis")) {
-        if (!rj.is_number()) r.error(sp + "/rate_deg_per_s", "expected a number when an axis is given");
+        if (!rj.is_number()) r.fail(sp + "/rate_deg_per_s", "expected a number when an axis is given");
         seg.w_cmd_p = rj.get<double>() * units::deg_per_s * parse_axis(r, sj.at("axis"), sp + "/axis");
       } else {
-        if (!rj.is_array() || rj.size() != 3) r.error(sp + "/rate_deg_per_s", "expected 3 numbers (or a number with an axis)");
+        if (!rj.is_array() || rj.size() != 3) r.fail(sp + "/rate_deg_per_s", "expected 3 numbers (or a number with an axis)");
         for (int k = 0; k < 3; ++k) {
-          if (!rj[k].is_number()) r.error(sp + "/rate_deg_per_s/" + std::to_string(k), "expected a number");
+          if (!rj[k].is_number()) r.fail(sp + "/rate_deg_per_s/" + std::to_string(k), "expected a number");
           seg.w_cmd_p(k) = rj[k].get<double>() * units::deg_per_s;
         }
       }
@@ -392,77 +365,77 @@ const char* to_string(SampleKind s) {
 Case parse_case(const json& doc, const std::string& origin) {
   json merged = case_defaults();
   merge_into(merged, doc, "", origin);
-  const Reader r(merged, origin);
+  const JsonReader r(merged, origin);
   namespace u = units;
   Case c;
   c.echo = merged;
 
-  if (r.string("/schema") != "platalign-case/1")
-    r.error("/schema", "unsupported schema \"" + r.string("/schema") + "\" (expected platalign-case/1)");
-  c.name = r.string("/name");
+  if (text(r, "/schema") != "platalign-case/1")
+    r.fail("/schema", "unsupported schema \"" + text(r, "/schema") + "\" (expected platalign-case/1)");
+  c.name = text(r, "/name");
   if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
-    r.error("/name", "must be a non-empty name without spaces or slashes");
-  c.description = r.string("/description");
+    r.fail("/name", "must be a non-empty name without spaces or slashes");
+  c.description = text(r, "/description");
 
   // Site. The inertial coarse alignment needs the gravity direction to move in i:
   // at a pole it stays on the earth axis (NOTES.md, Eq 14 degenerates).
-  const double lat_deg = r.in_range("/site/latitude_deg", -90.0, 90.0);
+  const double lat_deg = in_range(r, "/site/latitude_deg", -90.0, 90.0);
   if (std::abs(lat_deg) >= 89.9)
-    r.error("/site/latitude_deg",
+    r.fail("/site/latitude_deg",
             "|latitude| must be < 89.9 deg: at a pole the gravity direction does not move in "
             "the inertial frame and the coarse alignment (Eq 14-15) is singular");
   c.site.latitude_rad = lat_deg * u::deg;
-  c.site.longitude_rad = r.in_range("/site/longitude_deg", -180.0, 360.0) * u::deg;
-  c.site.height_m = r.in_range("/site/height_m", -1000.0, 50000.0);
-  const std::string gm = r.choice("/gravity/model", {"wgs84_somigliana", "constant"});
+  c.site.longitude_rad = in_range(r, "/site/longitude_deg", -180.0, 360.0) * u::deg;
+  c.site.height_m = in_range(r, "/site/height_m", -1000.0, 50000.0);
+  const std::string gm = choice(r, "/gravity/model", {"wgs84_somigliana", "constant"});
   c.gravity.kind = gm == "constant" ? GravityModel::Kind::kConstant : GravityModel::Kind::kWgs84Somigliana;
-  c.gravity.constant_mps2 = r.positive("/gravity/constant_mps2");
+  c.gravity.constant_mps2 = positive(r, "/gravity/constant_mps2");
 
   // Timing.
   auto& t = c.timing;
-  t.torque_period_s = r.positive("/timing/torque_period_s");
-  t.filter_period_s = r.positive("/timing/filter_period_s");
-  t.coarse_duration_s = r.positive("/timing/coarse_duration_s");
-  t.total_duration_s = r.positive("/timing/total_duration_s");
+  t.torque_period_s = positive(r, "/timing/torque_period_s");
+  t.filter_period_s = positive(r, "/timing/filter_period_s");
+  t.coarse_duration_s = positive(r, "/timing/coarse_duration_s");
+  t.total_duration_s = positive(r, "/timing/total_duration_s");
   if (!is_multiple(t.filter_period_s, t.torque_period_s))
-    r.error("/timing/filter_period_s", "must be a multiple of the torque period");
+    r.fail("/timing/filter_period_s", "must be a multiple of the torque period");
   if (!is_multiple(t.coarse_duration_s, t.torque_period_s))
-    r.error("/timing/coarse_duration_s", "must be a multiple of the torque period");
+    r.fail("/timing/coarse_duration_s", "must be a multiple of the torque period");
   if (!(t.total_duration_s > t.coarse_duration_s))
-    r.error("/timing/total_duration_s", "must be longer than the coarse window");
+    r.fail("/timing/total_duration_s", "must be longer than the coarse window");
   if (!is_multiple(t.total_duration_s - t.coarse_duration_s, t.filter_period_s))
-    r.error("/timing/total_duration_s", "the fine phase (total - coarse) must be a multiple of the filter period");
+    r.fail("/timing/total_duration_s", "the fine phase (total - coarse) must be a multiple of the filter period");
   if (t.total_duration_s / t.torque_period_s > 1e7)
-    r.error("/timing/total_duration_s", "more than 1e7 torque periods");
+    r.fail("/timing/total_duration_s", "more than 1e7 torque periods");
 
   // Initial attitude.
   auto& ia = c.initial_attitude;
-  ia.roll_center_rad = r.in_range("/initial_attitude/roll_deg", -180.0, 180.0) * u::deg;
-  ia.pitch_center_rad = r.in_range("/initial_attitude/pitch_deg", -90.0, 90.0) * u::deg;
-  ia.azimuth_center_rad = r.in_range("/initial_attitude/azimuth_deg", -180.0, 360.0) * u::deg;
-  ia.level_half_range_rad = r.in_range("/initial_attitude/level_half_range_deg", 0.0, 90.0) * u::deg;
-  ia.azimuth_half_range_rad = r.in_range("/initial_attitude/azimuth_half_range_deg", 0.0, 180.0) * u::deg;
+  ia.roll_center_rad = in_range(r, "/initial_attitude/roll_deg", -180.0, 180.0) * u::deg;
+  ia.pitch_center_rad = in_range(r, "/initial_attitude/pitch_deg", -90.0, 90.0) * u::deg;
+  ia.azimuth_center_rad = in_range(r, "/initial_attitude/azimuth_deg", -180.0, 360.0) * u::deg;
+  ia.level_half_range_rad = in_range(r, "/initial_attitude/level_half_range_deg", 0.0, 90.0) * u::deg;
+  ia.azimuth_half_range_rad = in_range(r, "/initial_attitude/azimuth_half_range_deg", 0.0, 180.0) * u::deg;
 
   // Accelerometer (Eq 8-9).
   auto& a = c.accelerometer;
-  a.bias = r.term<3>("/accelerometer/bias_ug", u::micro_g);
-  a.scale_factor = r.term<3>("/accelerometer/scale_factor_ppm", u::ppm);
-  a.asymmetry = r.term<3>("/accelerometer/asymmetry_ppm", u::ppm);
-  a.misalignment = r.term<6>("/accelerometer/misalignment_arcsec", u::arcsec);
-  a.noise_enabled = r.boolean("/accelerometer/noise/enabled");
-  a.noise_sigma_mps2 = r.non_negative("/accelerometer/noise/sigma_ug") * u::micro_g;
-  a.sample = r.choice("/accelerometer/sample", {"instantaneous", "period_mean"}) == "instantaneous"
+  a.bias = term<3>(r, "/accelerometer/bias_ug", u::micro_g);
+  a.scale_factor = term<3>(r, "/accelerometer/scale_factor_ppm", u::ppm);
+  a.asymmetry = term<3>(r, "/accelerometer/asymmetry_ppm", u::ppm);
+  a.misalignment = term<6>(r, "/accelerometer/misalignment_arcsec", u::arcsec);
+  a.noise_enabled = boolean(r, "/accelerometer/noise/enabled");
+  a.noise_sigma_mps2 = non_negative(r, "/accelerometer/noise/sigma_ug") * u::micro_g;
+  a.sample = choice(r, "/accelerometer/sample", {"instantaneous", "period_mean"}) == "instantaneous"
                  ? SampleKind::kInstantaneous : SampleKind::kPeriodMean;
 
   // Gyro (Eq 17) and torquer (Eq 16).
   auto& g = c.gyro;
-  g.drift_bias = r.term<3>("/gyro/drift_bias_deg_per_h", u::deg_per_h);
-  g.g_sensitive = r.term<9>("/gyro/g_sensitive_deg_per_h_per_g", u::deg_per_h_per_g);
-  g.cross_terms = r.term<9>("/gyro/cross_terms_deg_per_h_per_g2", u::deg_per_h_per_g2);
-  g.noise_enabled = r.boolean("/gyro/noise/enabled");
-  g.noise_sigma_rad_per_s = r.non_negative("/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
-  g.torquer_misalignment = r.term<6>("/gyro/torquer_misalignment_arcsec", u::arcsec);
-  g.torquer_scale_factor = r.term<3>("/gyro/torquer_scale_factor_ppm", u::ppm);
+  g.drift_bias = term<3>(r, "/gyro/drift_bias_deg_per_h", u::deg_per_h);
+  g.g_sensitive = term<9>(r, "/gyro/g_sensitive_deg_per_h_per_g", u::deg_per_h_per_g);
+  g.cross_terms = term<9>(r, "/gyro/cross_terms_deg_per_h_per_g2", u::deg_per_h_per_g2);
+  g.noise_enabled = boolean(r, "/gyro/noise/enabled");
+  g.noise_sigma_rad_per_s = non_negative(r, "/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
+  g.torquer_misalignment = term<6>(r, "/gyro/torquer_misalignment_arcsec", u::arcsec);
+  g.torquer_scale_factor = term<3>(r, "/gyro/torquer_scale_factor_ppm", u::ppm);
 
   // Schedules.
   c.coarse_schedule = parse_schedule(r, "/schedule/coarse", t.torque_period_s);
@@ -470,93 +443,90 @@ Case parse_case(const json& doc, const std::string& origin) {
 
   // Coarse.
   auto& cs = c.coarse;
-  const std::string solver = r.choice("/coarse/solver", {"paper", "triad", "optimal"});
+  const std::string solver = choice(r, "/coarse/solver", {"paper", "triad", "optimal"});
   cs.solver = solver == "paper" ? CoarseSolver::kPaper
               : solver == "triad" ? CoarseSolver::kTriad : CoarseSolver::kOptimal;
   for (const char* key : {"/coarse/epoch_a_s", "/coarse/epoch_b_s"}) {
     const json& e = r.at(key);
     double v = -1.0;
     if (!e.is_null()) {
-      v = r.in_range(key, t.torque_period_s, t.coarse_duration_s);
-      if (!is_multiple(v, t.torque_period_s)) r.error(key, "must be a multiple of the torque period");
+      v = in_range(r, key, t.torque_period_s, t.coarse_duration_s);
+      if (!is_multiple(v, t.torque_period_s)) r.fail(key, "must be a multiple of the torque period");
     }
     (std::string(key) == "/coarse/epoch_a_s" ? cs.epoch_a_s : cs.epoch_b_s) = v;
   }
   if (cs.epoch_a_s > 0 && cs.epoch_b_s > 0 && !(cs.epoch_b_s > cs.epoch_a_s))
-    r.error("/coarse/epoch_b_s", "must be later than /coarse/epoch_a_s");
-  cs.stride = static_cast<int>(r.integer("/coarse/stride"));
-  if (cs.stride < 1) r.error("/coarse/stride", "must be >= 1");
-  cs.min_separation_rad = r.positive("/coarse/min_separation_arcsec") * u::arcsec;
-  cs.history_step_s = r.positive("/coarse/history_step_s");
+    r.fail("/coarse/epoch_b_s", "must be later than /coarse/epoch_a_s");
+  cs.stride = static_cast<int>(integer(r, "/coarse/stride"));
+  if (cs.stride < 1) r.fail("/coarse/stride", "must be >= 1");
+  cs.min_separation_rad = positive(r, "/coarse/min_separation_arcsec") * u::arcsec;
+  cs.history_step_s = positive(r, "/coarse/history_step_s");
   if (!is_multiple(cs.history_step_s, t.torque_period_s))
-    r.error("/coarse/history_step_s", "must be a multiple of the torque period");
+    r.fail("/coarse/history_step_s", "must be a multiple of the torque period");
   // The gravity direction turns by about Omega_ie * window * cos(L) over the window.
   const double separation = kOmegaIe * t.coarse_duration_s * std::cos(c.site.latitude_rad);
   if (separation < cs.min_separation_rad)
-    r.error("/timing/coarse_duration_s",
-            "coarse window too short: gravity turns only " + Reader::fmt(separation / u::arcsec) +
+    r.fail("/timing/coarse_duration_s",
+            "coarse window too short: gravity turns only " + fmt(separation / u::arcsec) +
                 " arcsec in i over it, below /coarse/min_separation_arcsec");
 
   // Fine.
   auto& f = c.fine;
-  f.P0_level_sigma_rad = r.positive("/fine/P0/level_sigma_arcsec") * u::arcsec;
-  f.P0_azimuth_sigma_rad = r.positive("/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
-  f.P0_drift_sigma_rad_per_s = r.vec<3>("/fine/P0/drift_sigma_deg_per_h", u::deg_per_h, true);
-  f.P0_acc_bias_sigma_mps2 = r.vec<3>("/fine/P0/acc_bias_sigma_ug", u::micro_g, true);
-  f.Q_gyro_noise_sigma_rad_per_s = r.non_negative("/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
-  f.Q_drift_rw_psd = r.non_negative("/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
-  f.Q_acc_bias_rw_psd = r.non_negative("/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
-  f.R_sigma_mps2 = r.positive("/fine/R/sigma_ug") * u::micro_g;
-  f.feedback_drift = r.boolean("/fine/feedback_drift");
-  f.feedback_sign = static_cast<int>(r.integer("/fine/feedback_sign"));
-  if (f.feedback_sign != 1 && f.feedback_sign != -1) r.error("/fine/feedback_sign", "must be 1 or -1");
+  f.P0_level_sigma_rad = positive(r, "/fine/P0/level_sigma_arcsec") * u::arcsec;
+  f.P0_azimuth_sigma_rad = positive(r, "/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
+  f.P0_drift_sigma_rad_per_s = vec<3>(r, "/fine/P0/drift_sigma_deg_per_h", u::deg_per_h, true);
+  f.P0_acc_bias_sigma_mps2 = vec<3>(r, "/fine/P0/acc_bias_sigma_ug", u::micro_g, true);
+  f.Q_gyro_noise_sigma_rad_per_s = non_negative(r, "/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
+  f.Q_drift_rw_psd = non_negative(r, "/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
+  f.Q_acc_bias_rw_psd = non_negative(r, "/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
+  f.R_sigma_mps2 = positive(r, "/fine/R/sigma_ug") * u::micro_g;
+  f.feedback_drift = boolean(r, "/fine/feedback_drift");
+  f.feedback_sign = static_cast<int>(integer(r, "/fine/feedback_sign"));
+  if (f.feedback_sign != 1 && f.feedback_sign != -1) r.fail("/fine/feedback_sign", "must be 1 or -1");
 
   // Truth integrator.
   auto& tr = c.truth;
-  tr.integrator = r.choice("/truth/integrator", {"factored", "direct"}) == "factored"
+  tr.integrator = choice(r, "/truth/integrator", {"factored", "direct"}) == "factored"
                       ? TruthIntegrator::kFactored : TruthIntegrator::kDirect;
-  tr.rtol = r.in_range("/truth/rtol", 1e-15, 1e-3);
-  tr.atol_rad = r.in_range("/truth/atol_rad", 1e-20, 1e-3);
-  tr.max_steps = r.integer("/truth/max_steps");
-  if (tr.max_steps < 1) r.error("/truth/max_steps", "must be >= 1");
+  tr.rtol = in_range(r, "/truth/rtol", 1e-15, 1e-3);
+  tr.atol_rad = in_range(r, "/truth/atol_rad", 1e-20, 1e-3);
+  tr.max_steps = integer(r, "/truth/max_steps");
+  if (tr.max_steps < 1) r.fail("/truth/max_steps", "must be >= 1");
 
   // Monte Carlo.
-  const json& seed = r.at("/monte_carlo/seed");
-  if (!seed.is_number_unsigned() && !(seed.is_number_integer() && seed.get<long long>() >= 0))
-    r.error("/monte_carlo/seed", "expected a non-negative integer below 2^64");
-  c.monte_carlo.seed = seed.get<std::uint64_t>();
-  const long runs = r.integer("/monte_carlo/runs");
-  if (runs < 1 || runs > 10000000) r.error("/monte_carlo/runs", "must be in [1, 1e7]");
+  c.monte_carlo.seed = r.uint64("/monte_carlo/seed");
+  const long runs = integer(r, "/monte_carlo/runs");
+  if (runs < 1 || runs > 10000000) r.fail("/monte_carlo/runs", "must be in [1, 1e7]");
   c.monte_carlo.runs = static_cast<int>(runs);
 
   // Claims.
   const json& claims = r.at("/claims");
-  if (!claims.is_array()) r.error("/claims", "expected a list");
+  if (!claims.is_array()) r.fail("/claims", "expected a list");
   for (std::size_t i = 0; i < claims.size(); ++i) {
     const std::string p = "/claims/" + std::to_string(i);
     check_keys(r, claims[i], p, {"id", "phase", "quantity", "bound_arcsec", "by_time_s", "source"});
     Claim cl;
-    cl.id = r.string(p + "/id");
-    cl.phase = r.choice(p + "/phase", {"coarse", "fine"});
-    cl.quantity = r.choice(p + "/quantity", {"level", "azimuth"});
-    cl.bound_rad = r.positive(p + "/bound_arcsec") * u::arcsec;
-    cl.by_time_s = r.positive(p + "/by_time_s");
-    if (claims[i].contains("source")) cl.source = r.string(p + "/source");
+    cl.id = text(r, p + "/id");
+    cl.phase = choice(r, p + "/phase", {"coarse", "fine"});
+    cl.quantity = choice(r, p + "/quantity", {"level", "azimuth"});
+    cl.bound_rad = positive(r, p + "/bound_arcsec") * u::arcsec;
+    cl.by_time_s = positive(r, p + "/by_time_s");
+    if (claims[i].contains("source")) cl.source = text(r, p + "/source");
     if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
-      r.error(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
+      r.fail(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
     if (cl.by_time_s > t.total_duration_s + 1e-9)
-      r.error(p + "/by_time_s", "beyond the end of the run (a shorter case must set its own /claims)");
+      r.fail(p + "/by_time_s", "beyond the end of the run (a shorter case must set its own /claims)");
     c.claims.push_back(cl);
   }
 
   // Ledger.
   const json& ledger = r.at("/assumptions");
-  if (!ledger.is_array()) r.error("/assumptions", "expected a list");
+  if (!ledger.is_array()) r.fail("/assumptions", "expected a list");
   for (std::size_t i = 0; i < ledger.size(); ++i) {
     const std::string p = "/assumptions/" + std::to_string(i);
     check_keys(r, ledger[i], p, {"parameter", "value", "reason"});
-    for (const char* k : {"/parameter", "/reason"}) (void)r.string(p + k);
-    if (!ledger[i].contains("value")) r.error(p + "/value", "missing required field");
+    for (const char* k : {"/parameter", "/reason"}) (void)text(r, p + k);
+    if (!ledger[i].contains("value")) r.fail(p + "/value", "missing required field");
   }
   c.assumptions = ledger;
   c.commands.resize(c.torque_periods());
@@ -565,15 +535,8 @@ Case parse_case(const json& doc, const std::string& origin) {
 }
 
 Case load_case(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CaseError(path + ": cannot open the case file");
-  json doc;
-  try {
-    doc = json::parse(in, nullptr, true, /*ignore_comments=*/false);
-  } catch (const json::parse_error& e) {
-    throw CaseError(path + ": malformed JSON: " + e.what());
-  }
-  return parse_case(doc, path);
+  const JsonReader file = load_json_file(path, "case file");
+  return parse_case(file.doc(), path);
 }
 
 }  // namespace platalign

@@ -13,14 +13,13 @@
 #include <nlohmann/json.hpp>
 
 #include "earth.hpp"
+#include "io/json_reader.hpp"
 
 namespace platalign {
 
-/// Bad input: the message names the file and key path. CLI exit status 2.
-class CaseError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+/// Bad input: the message names the file and key path. CLI exit status 2. The one
+/// input error of io/json_reader.hpp, under the name the case code has always used.
+using CaseError = InputError;
 
 /// A per-run random error term: value = mean + sigma * N(0,1) per component, drawn once
 /// per run; `enabled = false` switches the term off (value 0).

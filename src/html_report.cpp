@@ -12,7 +12,8 @@
 #include <utility>
 
 #include "plots.hpp"
-#include "report.hpp"
+#include "io/files.hpp"
+#include "io/report_schema.hpp"
 #include "version.hpp"
 
 namespace platalign {
@@ -20,108 +21,14 @@ namespace platalign {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-// ---------------------------------------------------------------------------------------
-// ReportDoc
-
-ReportDoc::ReportDoc(json doc, std::string origin) : doc_(std::move(doc)), origin_(std::move(origin)) {}
-
-void ReportDoc::fail(const std::string& pointer, const std::string& what) const {
-  throw ReportInputError(origin_ + ": " + (pointer.empty() ? "/" : pointer) + ": " + what);
-}
-
-const json& ReportDoc::at(const std::string& pointer) const {
-  json::json_pointer ptr;
-  try {
-    ptr = json::json_pointer(pointer);
-  } catch (const json::exception& e) {
-    fail(pointer, std::string("bad key path: ") + e.what());
-  }
-  // Walk the pointer so the message names the first missing level, not just the leaf.
-  const json* node = &doc_;
-  std::string walked;
-  std::istringstream parts(pointer.size() > 1 ? pointer.substr(1) : "");
-  std::string token;
-  while (pointer.size() > 1 && std::getline(parts, token, '/')) {
-    walked += "/" + token;
-    if (node->is_object()) {
-      auto it = node->find(token);
-      if (it == node->end()) fail(walked, "missing");
-      node = &*it;
-    } else if (node->is_array()) {
-      const bool digits = !token.empty() && std::all_of(token.begin(), token.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)) != 0; });
-      if (!digits) fail(walked, "expected an array index");
-      const std::size_t index = std::stoul(token);
-      if (index >= node->size())
-        fail(walked, "missing (the array has " + std::to_string(node->size()) + " entries)");
-      node = &(*node)[index];
-    } else {
-      fail(walked, std::string("missing (parent is a ") + node->type_name() + ")");
-    }
-  }
-  return *node;
-}
-
-bool ReportDoc::has(const std::string& pointer) const {
-  try {
-    return doc_.contains(json::json_pointer(pointer));
-  } catch (const json::exception&) {
-    return false;
-  }
-}
-
-double ReportDoc::number(const std::string& pointer) const {
-  const json& v = at(pointer);
-  if (v.is_null()) return NAN;
-  if (!v.is_number()) fail(pointer, std::string("expected a number, got ") + v.type_name());
-  return v.get<double>();
-}
-
-std::string ReportDoc::text(const std::string& pointer) const {
-  const json& v = at(pointer);
-  if (!v.is_string()) fail(pointer, std::string("expected a string, got ") + v.type_name());
-  return v.get<std::string>();
-}
-
-std::vector<double> ReportDoc::numbers(const std::string& pointer) const {
-  const json& v = at(pointer);
-  if (!v.is_array()) fail(pointer, std::string("expected an array of numbers, got ") + v.type_name());
-  std::vector<double> out;
-  out.reserve(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (v[i].is_null()) out.push_back(NAN);
-    else if (v[i].is_number()) out.push_back(v[i].get<double>());
-    else fail(pointer + "/" + std::to_string(i), std::string("expected a number, got ") + v[i].type_name());
-  }
-  return out;
-}
-
-std::size_t ReportDoc::size(const std::string& pointer) const {
-  const json& v = at(pointer);
-  if (!v.is_array()) fail(pointer, std::string("expected an array, got ") + v.type_name());
-  return v.size();
-}
-
-ReportDoc ReportDoc::load(const fs::path& file) {
-  const std::string origin = file.string();
-  std::ifstream in(file);
-  if (!in) throw ReportInputError(origin + ": cannot open (no report.json here?)");
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw ReportInputError(origin + ": malformed JSON: " + e.what());
-  }
-  ReportDoc d(std::move(doc), origin);
-  if (!d.doc_.is_object()) d.fail("", std::string("expected a JSON object, got ") + d.doc_.type_name());
-  const std::string schema = d.text("/schema");
-  if (schema != kReportSchema)
-    d.fail("/schema", "is \"" + schema + "\", expected \"" + kReportSchema + "\"");
+ReportDoc load_case_report(const fs::path& file) {
+  ReportDoc d = load_report_json(file);
   for (const char* key : {"/tool", "/case", "/seed", "/runs", "/failed_runs", "/performance", "/phases/coarse",
                           "/phases/fine", "/coarse_solver_comparison", "/envelopes/coarse", "/envelopes/fine",
                           "/verdicts", "/paper_table2", "/predictions", "/sample_run", "/per_run",
                           "/assumptions"})
     (void)d.at(key);
-  if (!d.at("/verdicts").is_array()) d.fail("/verdicts", "expected an array");
+  (void)d.size("/verdicts");
   return d;
 }
 
@@ -129,13 +36,6 @@ fs::path resolve_report_file(const fs::path& report) {
   std::error_code ec;
   if (fs::is_directory(report, ec)) return report / "report.json";
   return report;
-}
-
-std::string format_number(double v, int sig) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", sig, v);
-  return buf;
 }
 
 namespace {
@@ -463,7 +363,7 @@ Span text_span(const std::string& t) { return Span{t}; }
 
 Span num_span(const ReportDoc& d, const std::string& ptr, int sig = 4, int report = -1) {
   Span s;
-  s.text = format_number(d.number(ptr), sig);
+  s.text = format_number(d.number_or_nan(ptr), sig);
   s.key = ptr;
   s.report = report;
   return s;
@@ -548,8 +448,8 @@ std::string arcsec_label(const Angle& a) { return std::string(a.symbol) + " erro
 /// x and y of equal length (report arrays), or a ReportInputError naming both.
 std::pair<std::vector<double>, std::vector<double>> xy(const ReportDoc& d, const std::string& x_ptr,
                                                        const std::string& y_ptr) {
-  auto x = d.numbers(x_ptr);
-  auto y = d.numbers(y_ptr);
+  auto x = d.numbers_or_nan(x_ptr);
+  auto y = d.numbers_or_nan(y_ptr);
   if (x.size() != y.size())
     d.fail(y_ptr, "has " + std::to_string(y.size()) + " entries, " + x_ptr + " has " + std::to_string(x.size()));
   return {std::move(x), std::move(y)};
@@ -581,9 +481,9 @@ std::vector<plots::HLine> claim_lines(const ReportDoc& d, const std::string& pha
     const bool applies = (q == "azimuth" && angle == "beta") || (q == "level" && angle != "beta");
     if (!applies) continue;
     plots::HLine h;
-    h.y = d.number(v + "/bound_arcsec");
+    h.y = d.number_or_nan(v + "/bound_arcsec");
     h.title = "claim " + d.text(v + "/id") + ": 3\u03C3 < " + format_number(h.y) + "\u2033 by " +
-              format_number(d.number(v + "/by_time_s")) + " s";
+              format_number(d.number_or_nan(v + "/by_time_s")) + " s";
     h.color = kBoundColor;
     out.push_back(h);
   }
@@ -670,7 +570,7 @@ std::vector<plots::Plot> envelope_plots(const ReportDoc& d) {
                                           ? "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec"
                                           : "/predictions/coarse_level_three_sigma_bias_floor_arcsec";
         plots::HLine h;
-        h.y = d.number(floor_key);
+        h.y = d.number_or_nan(floor_key);
         h.title = "analytic 3\u03C3 floor " + format_number(h.y) + "\u2033";
         h.color = kFloorColor;
         h.style = plots::Style::kDotted;
@@ -689,7 +589,7 @@ std::vector<plots::Plot> histogram_plots(const ReportDoc& d) {
   for (const char* phase : {"coarse", "fine"}) {
     for (const Angle& a : kAngles) {
       const std::string key = std::string(phase) + "_" + a.key + "_arcsec";
-      const std::vector<double> v = d.numbers("/per_run/" + key);
+      const std::vector<double> v = d.numbers_or_nan("/per_run/" + key);
       std::size_t n = 0;
       for (double x : v) n += std::isfinite(x) ? 1 : 0;
       const int bins = std::clamp(static_cast<int>(std::ceil(2.0 * std::cbrt(static_cast<double>(n)))), 5, 60);
@@ -700,13 +600,13 @@ std::vector<plots::Plot> histogram_plots(const ReportDoc& d) {
       plots::Plot p;
       p.name = std::string("hist_") + key.substr(0, key.size() - 7);
       p.title = std::string("Final ") + phase + " " + a.symbol + " error at t = " +
-                format_number(d.number(std::string("/phases/") + phase + "/t_s")) + " s, " + std::to_string(n) + " runs";
+                format_number(d.number_or_nan(std::string("/phases/") + phase + "/t_s")) + " s, " + std::to_string(n) + " runs";
       p.x_label = std::string(a.symbol) + " error (arcsec)";
       p.y_label = "runs per bin";
       p.box_width = w;
       p.series.push_back(std::move(h));
-      const double mean = d.number(std::string("/phases/") + phase + "/" + a.key + "_arcsec/mean");
-      const double sd = d.number(std::string("/phases/") + phase + "/" + a.key + "_arcsec/std");
+      const double mean = d.number_or_nan(std::string("/phases/") + phase + "/" + a.key + "_arcsec/mean");
+      const double sd = d.number_or_nan(std::string("/phases/") + phase + "/" + a.key + "_arcsec/std");
       if (std::isfinite(mean) && std::isfinite(sd) && sd > 0.0 && w > 0.0 && !p.series[0].x.empty()) {
         plots::Series g = line("normal(mean, std) \u00D7 runs \u00D7 bin width", {}, {}, kFilterColor);
         const double lo = std::min(p.series[0].x.front() - w, mean - 4 * sd);
@@ -771,13 +671,13 @@ plots::Plot nees_plot(const ReportDoc& d) {
   const std::string band = "/envelopes/fine/nees/band95";
   for (int k = 0; k < 2; ++k) {
     plots::HLine h;
-    h.y = d.number(band + "/" + std::to_string(k));
+    h.y = d.number_or_nan(band + "/" + std::to_string(k));
     h.title = k == 0 ? "95 % band for the mean of N \u03C7\u00B2(9)" : "";
     h.color = kFloorColor;
     p.hlines.push_back(h);
   }
   plots::HLine dof;
-  dof.y = d.has("/phases/fine/nees/dof") ? d.number("/phases/fine/nees/dof") : 9.0;
+  dof.y = d.has("/phases/fine/nees/dof") ? d.number_or_nan("/phases/fine/nees/dof") : 9.0;
   dof.title = "dof";
   dof.color = kFilterColor;
   dof.style = plots::Style::kDotted;
@@ -842,8 +742,8 @@ void verdict_section(Page& page, const ReportDoc& d, ReportOutcome& outcome) {
 void table2_section(Page& page, const ReportDoc& d) {
   page.heading("table2", "Table 2: paper vs ours");
   Table t;
-  const std::string tc = format_number(d.number("/phases/coarse/t_s"));
-  const std::string tf = format_number(d.number("/phases/fine/t_s"));
+  const std::string tc = format_number(d.number_or_nan("/phases/coarse/t_s"));
+  const std::string tf = format_number(d.number_or_nan("/phases/fine/t_s"));
   t.head = {"angle",
             "coarse mean, paper (\u2033)", "coarse mean, ours (\u2033)",
             "coarse 3\u03C3, paper (\u2033)", "coarse 3\u03C3, ours [95 %] (\u2033)",
@@ -915,7 +815,7 @@ void predictions_section(Page& page, const ReportDoc& d) {
     const std::string pred = std::string("/predictions/") + r.prediction;
     if (!d.has(pred)) continue;  // older reports
     const std::string measured = std::string("/phases/coarse/") + r.angle + "_arcsec";
-    const double ratio = d.number(measured + "/three_sigma") / d.number(pred);
+    const double ratio = d.number_or_nan(measured + "/three_sigma") / d.number_or_nan(pred);
     t.rows.push_back({cell(r.label), cell({num_span(d, pred)}), three_sigma_cell(d, measured),
                       three_sigma_cell(d, std::string("/coarse_solver_comparison/optimal/") + r.angle + "_arcsec"),
                       cell(format_number(ratio, 3))});
@@ -925,7 +825,7 @@ void predictions_section(Page& page, const ReportDoc& d) {
 
   // The filter's own prediction of its error against the Monte Carlo scatter.
   Table f;
-  f.head = {"fine state error at t = " + format_number(d.number("/phases/fine/t_s")) + " s", "unit",
+  f.head = {"fine state error at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s", "unit",
             "filter 3\u03C3 (3 \u00D7 rms \u03C3)", "Monte Carlo 3\u03C3 [95 %]", "Monte Carlo / filter"};
   struct State {
     std::string label, summary, sigma, unit;
@@ -945,8 +845,8 @@ void predictions_section(Page& page, const ReportDoc& d) {
     const std::string summary = "/phases/fine/" + s.summary;
     Span filter3 = num_span(d, sigma);
     filter3.scale = 3.0;
-    filter3.text = format_number(3.0 * d.number(sigma));
-    const double ratio = d.number(summary + "/three_sigma") / (3.0 * d.number(sigma));
+    filter3.text = format_number(3.0 * d.number_or_nan(sigma));
+    const double ratio = d.number_or_nan(summary + "/three_sigma") / (3.0 * d.number_or_nan(sigma));
     f.rows.push_back({cell(s.label), cell(s.unit), cell({filter3}), three_sigma_cell(d, summary),
                       cell(format_number(ratio, 3))});
   }
@@ -985,7 +885,7 @@ void nees_section(Page& page, const ReportDoc& d) {
   page.heading("nees", "Filter consistency (NEES)");
   const bool consistent = d.at("/phases/fine/nees/consistent").is_boolean() && d.at("/phases/fine/nees/consistent").get<bool>();
   Table t;
-  t.head = {"mean NEES at t = " + format_number(d.number("/phases/fine/t_s")) + " s", "dof",
+  t.head = {"mean NEES at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s", "dof",
             "95 % band for the mean of N \u03C7\u00B2(dof)", "consistent"};
   Span c{consistent ? "yes" : "NO", "/phases/fine/nees/consistent"};
   t.rows.push_back({cell({num_span(d, "/phases/fine/nees/mean")}), cell({int_span(d, "/phases/fine/nees/dof")}),
@@ -1192,7 +1092,7 @@ plots::Plot compare_plot(const std::vector<ReportDoc>& docs, const std::vector<s
     p.series.push_back(line(labels[i] + ": level", t, level, color, plots::Style::kDashed));
     for (std::size_t k = 0; k < d.size("/verdicts"); ++k) {
       const std::string v = "/verdicts/" + std::to_string(k);
-      if (d.text(v + "/phase") == "fine") bounds.insert({d.text(v + "/quantity"), d.number(v + "/bound_arcsec")});
+      if (d.text(v + "/phase") == "fine") bounds.insert({d.text(v + "/quantity"), d.number_or_nan(v + "/bound_arcsec")});
     }
   }
   for (const auto& [quantity, bound] : bounds) {
@@ -1224,7 +1124,7 @@ std::vector<std::string> report_plot_names() {
 }
 
 ReportOutcome write_html_report(const fs::path& dir, const ReportOptions& opt) {
-  const ReportDoc d = ReportDoc::load(dir / "report.json");
+  const ReportDoc d = load_case_report(dir / "report.json");
   // Everything is built from the document before anything is written: a bad key stops
   // the command with nothing changed.
   const std::vector<plots::Plot> plots = case_plots(d);
@@ -1248,7 +1148,7 @@ ReportOutcome write_comparison(const std::vector<fs::path>& reports, const fs::p
                                const ReportOptions& opt) {
   if (reports.empty()) throw ReportInputError("compare: no reports given");
   std::vector<ReportDoc> docs;
-  for (const auto& r : reports) docs.push_back(ReportDoc::load(resolve_report_file(r)));
+  for (const auto& r : reports) docs.push_back(load_case_report(resolve_report_file(r)));
   std::vector<std::string> labels;
   std::map<std::string, int> seen;
   for (const auto& d : docs) ++seen[d.text("/case/name")];

@@ -17,39 +17,22 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/format.hpp"  // format_number: every printed number
+#include "io/json_reader.hpp"
+
 namespace platalign {
 
 /// Bad report input (unreadable file, malformed JSON, wrong schema, missing key or
-/// wrong type). The message names the file and the key path. CLI exit status 2.
-class ReportInputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+/// wrong type): the one input error of io/json_reader.hpp. The message names the file
+/// and the key path. CLI exit status 2.
+using ReportInputError = InputError;
 
-/// A report.json document with accessors by JSON pointer whose errors name the file
-/// and the key path. null reads as NaN (the schema's "value does not exist").
-class ReportDoc {
- public:
-  ReportDoc(nlohmann::json doc, std::string origin);
-  /// Read, parse and check the schema and the top-level keys. Throws ReportInputError.
-  static ReportDoc load(const std::filesystem::path& file);
+/// A report.json document: the one JSON reader (null reads as NaN through
+/// number_or_nan, the schema's "value does not exist").
+using ReportDoc = JsonReader;
 
-  const nlohmann::json& at(const std::string& pointer) const;
-  bool has(const std::string& pointer) const;
-  double number(const std::string& pointer) const;             ///< null: NaN
-  std::string text(const std::string& pointer) const;
-  std::vector<double> numbers(const std::string& pointer) const;  ///< null entries: NaN
-  std::size_t size(const std::string& pointer) const;          ///< array length
-
-  const nlohmann::json& doc() const { return doc_; }
-  const std::string& origin() const { return origin_; }
-  /// "origin: pointer: what" — the message of every error about this document.
-  [[noreturn]] void fail(const std::string& pointer, const std::string& what) const;
-
- private:
-  nlohmann::json doc_;
-  std::string origin_;
-};
+/// Read a case report: parse, check the schema and the top-level keys the pages need.
+ReportDoc load_case_report(const std::filesystem::path& file);
 
 struct ReportOptions {
   bool plots = true;  ///< false: no gnuplot; the figures say they were not generated
@@ -78,9 +61,5 @@ std::filesystem::path resolve_report_file(const std::filesystem::path& report);
 ReportOutcome write_comparison(const std::vector<std::filesystem::path>& reports,
                                const std::filesystem::path& out_dir,
                                const ReportOptions& opt = {});
-
-/// `sig` significant digits (printf %g), "n/a" for a non-finite value. Used for every
-/// number of the HTML and Markdown pages.
-std::string format_number(double v, int sig = 4);
 
 }  // namespace platalign

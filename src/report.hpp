@@ -6,12 +6,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/files.hpp"  // write_file_atomic, peak_rss_mb: every report writer needs them
+#include "io/report_schema.hpp"
 #include "montecarlo.hpp"
 #include "verdict.hpp"
 
 namespace platalign {
-
-inline constexpr const char* kReportSchema = "platalign-report/1";
 
 /// Envelopes of alpha, beta, gamma over the phase's epochs, from the MC data.
 struct PhaseEnvelopes {
@@ -31,13 +31,6 @@ struct ReportContext {
 /// Build the report document.
 nlohmann::json build_report(const Case& c, const McData& d, const McOptions& opt,
                             const ReportContext& ctx);
-
-/// Write text to path atomically: a temporary file in the same directory, flushed,
-/// then renamed over the target (an interrupted run leaves no half file).
-void write_file_atomic(const std::string& path, const std::string& text);
-
-/// Peak resident set size of this process (MB), from /proc/self/status (VmHWM).
-double peak_rss_mb();
 
 /// The paper's Table 2 (arcsec), for the side-by-side comparison.
 nlohmann::json paper_table2();

@@ -13,6 +13,9 @@
 #include <thread>
 
 #include "alignment.hpp"
+#include "io/format.hpp"
+#include "io/json_reader.hpp"
+#include "io/report_schema.hpp"
 #include "html_report.hpp"
 #include "montecarlo.hpp"
 #include "report.hpp"
@@ -38,26 +41,11 @@ Case load_with_overrides(const std::string& file, long long seed, int runs) {
   return c;
 }
 
-std::string fmt(double v, int prec = 4) {
-  if (!std::isfinite(v)) return "nan";
-  std::ostringstream s;
-  s << std::setprecision(prec) << v;
-  return s.str();
-}
+std::string fmt(double v, int sig = 4) { return format_number(v, sig); }
 
-json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CaseError(path + ": cannot open");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw CaseError(path + ": malformed JSON: " + e.what());
-  }
-}
-
-bool any_claim_failed(const json& report) {
-  for (const auto& v : report["verdicts"])
-    if (v["verdict"] == "fail") return true;
+bool any_claim_failed(const JsonReader& report) {
+  for (std::size_t i = 0; i < report.size("/verdicts"); ++i)
+    if (report.text(json_child("/verdicts", i) + "/verdict") == "fail") return true;
   return false;
 }
 
@@ -78,30 +66,32 @@ int cmd_run(const RunArgs& a) {
   ctx.case_file = a.case_file;
   ctx.peak_rss_mb = peak_rss_mb();
   const json report = build_report(c, d, opt, ctx);
+  const JsonReader rep(report, "report.json");
   const std::string dir = a.out_dir.empty() ? "reports/" + c.name : a.out_dir;
   write_file_atomic(dir + "/report.json", report.dump(1) + "\n");
   if (!a.quiet) {
     std::printf("%s: %d runs (%d failed) in %.2f s (%.0f runs/s, %d threads), peak RSS %.1f MB\n",
                 c.name.c_str(), d.runs, d.failed(), d.wall_s, d.runs / d.wall_s, d.threads,
                 ctx.peak_rss_mb);
-    for (const auto& v : report["verdicts"])
-      std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n",
-                  v["id"].get<std::string>().c_str(),
-                  fmt(v["three_sigma_arcsec"].is_null() ? NAN : v["three_sigma_arcsec"].get<double>()).c_str(),
-                  fmt(v["three_sigma_ci95_arcsec"][0].is_null() ? NAN : v["three_sigma_ci95_arcsec"][0].get<double>()).c_str(),
-                  fmt(v["three_sigma_ci95_arcsec"][1].is_null() ? NAN : v["three_sigma_ci95_arcsec"][1].get<double>()).c_str(),
-                  fmt(v["bound_arcsec"].get<double>()).c_str(), v["verdict"].get<std::string>().c_str());
+    for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
+      const std::string v = json_child("/verdicts", i);
+      std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n", rep.text(v + "/id").c_str(),
+                  fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
+                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
+                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
+                  fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.text(v + "/verdict").c_str());
+    }
     std::printf("wrote %s/report.json\n", dir.c_str());
   }
-  if (!a.html) return a.strict && any_claim_failed(report) ? kExitVerdictFailed : kExitOk;
-  ReportArgs rep;
-  rep.dir = dir;
-  rep.strict = a.strict;
+  if (!a.html) return a.strict && any_claim_failed(rep) ? kExitVerdictFailed : kExitOk;
+  ReportArgs rep_args;
+  rep_args.dir = dir;
+  rep_args.strict = a.strict;
   if (a.quiet) {
     const ReportOutcome o = write_html_report(dir);
     return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
   }
-  return cmd_report(rep);
+  return cmd_report(rep_args);
 }
 
 int cmd_run_one(const RunOneArgs& a) {
@@ -184,27 +174,29 @@ int cmd_run_one(const RunOneArgs& a) {
 }
 
 int cmd_check(const std::string& report_file) {
-  const json rep = read_json(report_file);
-  if (!rep.contains("schema") || rep["schema"] != kReportSchema)
-    throw CaseError(report_file + ": /schema: not a " + std::string(kReportSchema) + " report");
-  if (!rep.contains("verdicts") || !rep["verdicts"].is_array())
-    throw CaseError(report_file + ": /verdicts: missing");
+  const JsonReader rep = load_report_json(report_file);
+  // Everything is read before anything is printed: a bad field is one error, exit 2.
+  std::string out = report_file + " (" + rep.text("/case/name") + ", " + std::to_string(rep.integer("/runs/requested")) +
+                    " runs, seed " + std::to_string(rep.uint64("/seed")) + ")\n";
   int failed = 0;
-  std::printf("%s (%s, %d runs, seed %s)\n", report_file.c_str(),
-              rep["case"]["name"].get<std::string>().c_str(), rep["runs"]["requested"].get<int>(),
-              rep["seed"].dump().c_str());
-  for (const auto& v : rep["verdicts"]) {
-    const std::string verdict = v["verdict"];
+  for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
+    const std::string v = json_child("/verdicts", i);
+    const std::string verdict = rep.choice(v + "/verdict", {"pass", "fail", "indeterminate"});
     if (verdict == "fail") ++failed;
-    const auto val = [](const json& x) { return x.is_null() ? NAN : x.get<double>(); };
-    std::printf("  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" time-to-bound %s\n",
-                verdict.c_str(), v["id"].get<std::string>().c_str(),
-                v["phase"].get<std::string>().c_str(), v["quantity"].get<std::string>().c_str(),
-                fmt(val(v["three_sigma_arcsec"])).c_str(), fmt(val(v["three_sigma_ci95_arcsec"][0])).c_str(),
-                fmt(val(v["three_sigma_ci95_arcsec"][1])).c_str(), fmt(v["bound_arcsec"].get<double>()).c_str(),
-                v["by_time_s"].get<double>(), fmt(val(v["margin_arcsec"])).c_str(),
-                v["time_to_bound_s"].is_null() ? "never" : (fmt(v["time_to_bound_s"].get<double>()) + " s").c_str());
+    const double ttb = rep.number_or_nan(v + "/time_to_bound_s");
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" time-to-bound %s\n",
+                  verdict.c_str(), rep.text(v + "/id").c_str(), rep.text(v + "/phase").c_str(),
+                  rep.text(v + "/quantity").c_str(), fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
+                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
+                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
+                  fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.number(v + "/by_time_s"),
+                  fmt(rep.number_or_nan(v + "/margin_arcsec")).c_str(),
+                  std::isnan(ttb) ? "never" : (fmt(ttb) + " s").c_str());
+    out += line;
   }
+  std::fputs(out.c_str(), stdout);
   std::printf("%d claim(s) failed\n", failed);
   return failed ? kExitVerdictFailed : kExitOk;
 }

@@ -120,10 +120,7 @@ int main(int argc, char** argv) {
     if (c_bt->parsed()) return cmd_bench_truth(bench_truth_case);
     if (c_bench->parsed()) return cmd_bench(bench);
     if (c_ex->parsed()) return cmd_export_trace(ex);
-  } catch (const platalign::CaseError& e) {
-    std::fprintf(stderr, "platalign: error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const platalign::ReportInputError& e) {
+  } catch (const platalign::InputError& e) {  // a case, a report, a flag value
     std::fprintf(stderr, "platalign: error: %s\n", e.what());
     return kExitBadInput;
   } catch (const platalign::plots::PlotError& e) {

@@ -1,0 +1,18 @@
+#pragma once
+/// \file report_schema.hpp
+/// The report document's schema name (docs/report-schema.md), shared by its writer
+/// (src/report.cpp) and its readers (src/report/, `platalign check`), and the one way
+/// to open a report for reading.
+#include <filesystem>
+
+#include "io/json_reader.hpp"
+
+namespace platalign {
+
+inline constexpr const char* kReportSchema = "platalign-report/1";
+
+/// Read and parse a report.json and check that it is a JSON object whose /schema is
+/// kReportSchema. Throws InputError naming the file (and the key).
+JsonReader load_report_json(const std::filesystem::path& file);
+
+}  // namespace platalign
