@@ -34,8 +34,6 @@ add_library(platalign_core
   verdict.cpp
   report.cpp
   trace.cpp
-  plots.cpp
-  html_report.cpp
 )
 target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
@@ -47,5 +45,23 @@ target_link_libraries(platalign_core
 target_compile_features(platalign_core PUBLIC cxx_std_20)
 add_dependencies(platalign_core platalign_version)
 
+# The reporting layer: report.json -> HTML/Markdown pages and gnuplot figures. It reads
+# the document through platalign_io only; nothing of the simulator (no case.hpp,
+# montecarlo.hpp, cvode.hpp, Eigen, SUNDIALS) is visible to it.
+add_library(platalign_report
+  report/page.cpp
+  report/cells.cpp
+  report/layout.cpp
+  report/figures.cpp
+  report/case_page.cpp
+  report/compare_page.cpp
+  report/html_report.cpp
+  report/plots.cpp
+)
+target_include_directories(platalign_report PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(platalign_report PUBLIC platalign_io PRIVATE platalign_warnings)
+target_compile_features(platalign_report PUBLIC cxx_std_20)
+add_dependencies(platalign_report platalign_version)
+
 add_executable(platalign cli/main.cpp cli/commands.cpp)
-target_link_libraries(platalign PRIVATE platalign_core platalign_warnings CLI11::CLI11)
+target_link_libraries(platalign PRIVATE platalign_core platalign_report platalign_warnings CLI11::CLI11)

@@ -4,7 +4,7 @@ function(platalign_add_test name label)
     return()
   endif()
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE platalign_core platalign_warnings Boost::unit_test_framework)
+  target_link_libraries(${name} PRIVATE platalign_core platalign_report platalign_warnings Boost::unit_test_framework)
   target_compile_definitions(${name} PRIVATE
     PLATALIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PLATALIGN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)

@@ -23,9 +23,9 @@
 #include <vector>
 
 #include "case.hpp"
-#include "html_report.hpp"
+#include "report/html_report.hpp"
 #include "montecarlo.hpp"
-#include "plots.hpp"
+#include "report/plots.hpp"
 #include "report.hpp"
 
 using namespace platalign;

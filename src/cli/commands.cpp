@@ -16,7 +16,7 @@
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
 #include "io/report_schema.hpp"
-#include "html_report.hpp"
+#include "report/html_report.hpp"
 #include "montecarlo.hpp"
 #include "report.hpp"
 #include "trace.hpp"

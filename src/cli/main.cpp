@@ -9,8 +9,8 @@
 #include "case.hpp"
 #include "commands.hpp"
 #include "cvode.hpp"
-#include "html_report.hpp"
-#include "plots.hpp"
+#include "report/html_report.hpp"
+#include "report/plots.hpp"
 #include "version.hpp"
 
 int main(int argc, char** argv) {

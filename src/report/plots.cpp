@@ -1,4 +1,4 @@
-#include "plots.hpp"
+#include "report/plots.hpp"
 
 #include <fcntl.h>
 #include <spawn.h>

@@ -3,7 +3,7 @@
 /// The human-readable validation report: from a `platalign-report/1` document
 /// (docs/report-schema.md) to DIR/index.html (self-contained: inline SVG, no scripts,
 /// no network; well-formed XHTML-compatible markup), its Markdown twin DIR/report.md,
-/// and the plots DIR/plots/*.svg (gnuplot, plots.hpp). Plus the several-case comparison
+/// and the plots DIR/plots/*.svg (gnuplot, report/plots.hpp). Plus the several-case comparison
 /// (compare.html / compare.md).
 ///
 /// Every number printed from report.json sits in an element whose `data-key` attribute
@@ -15,8 +15,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "io/format.hpp"  // format_number: every printed number
 #include "io/json_reader.hpp"
 
@@ -27,12 +25,9 @@ namespace platalign {
 /// and the key path. CLI exit status 2.
 using ReportInputError = InputError;
 
-/// A report.json document: the one JSON reader (null reads as NaN through
-/// number_or_nan, the schema's "value does not exist").
-using ReportDoc = JsonReader;
-
 /// Read a case report: parse, check the schema and the top-level keys the pages need.
-ReportDoc load_case_report(const std::filesystem::path& file);
+/// Throws ReportInputError.
+JsonReader load_case_report(const std::filesystem::path& file);
 
 struct ReportOptions {
   bool plots = true;  ///< false: no gnuplot; the figures say they were not generated
@@ -45,8 +40,11 @@ struct ReportOutcome {
   std::vector<std::filesystem::path> files;  ///< written, in order
 };
 
-/// The plot file stems of one case report (DIR/plots/<name>.svg), in page order.
+/// The plot file stems of one case report (DIR/plots/<name>.svg), in page order, for
+/// a report without /state_layout (today's filter) or for the given report. Both come
+/// from the one figure table (report/figures.hpp).
 std::vector<std::string> report_plot_names();
+std::vector<std::string> report_plot_names(const JsonReader& report);
 
 /// Read DIR/report.json; write DIR/plots/*.svg, then DIR/report.md, then DIR/index.html
 /// (each atomically: nothing is written unless the document is valid and every plot

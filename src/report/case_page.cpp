@@ -1,0 +1,309 @@
+// The case page: one report.json as verdicts, tables and figures.
+#include <algorithm>
+#include <cctype>
+#include <map>
+
+#include "io/format.hpp"
+#include "report/cells.hpp"
+#include "report/layout.hpp"
+#include "report/pages.hpp"
+
+namespace platalign::report {
+
+namespace {
+
+void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
+  page.heading("verdicts", "Verdicts");
+  Table t;
+  t.head = {"claim", "source", "phase", "quantity", "bound (\u2033)", "by (s)", "evaluated at (s)", "decisive",
+            "our 3\u03C3 (\u2033)", "95 % interval of 3\u03C3 (\u2033)", "margin (\u2033)", "time to bound (s)", "verdict"};
+  std::map<std::string, int> counts;
+  for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
+    const std::string v = json_child("/verdicts", i);
+    const std::string verdict = d.text(v + "/verdict");
+    ++counts[verdict];
+    Cell ttb = d.at(v + "/time_to_bound_s").is_null() ? cell({Span{"never", v + "/time_to_bound_s"}})
+                                                        : cell({num_span(d, v + "/time_to_bound_s")});
+    t.rows.push_back({cell({str_span(d, v + "/id")}), cell({str_span(d, v + "/source")}),
+                      cell({str_span(d, v + "/phase")}), cell({str_span(d, v + "/quantity")}),
+                      cell({num_span(d, v + "/bound_arcsec")}), cell({num_span(d, v + "/by_time_s")}),
+                      cell({num_span(d, v + "/evaluated_at_s")}), cell({str_span(d, v + "/decisive_component")}),
+                      cell({num_span(d, v + "/three_sigma_arcsec")}),
+                      cell({text_span("["), num_span(d, v + "/three_sigma_ci95_arcsec/0"), text_span(", "),
+                            num_span(d, v + "/three_sigma_ci95_arcsec/1"), text_span("]")}),
+                      cell({num_span(d, v + "/margin_arcsec")}), ttb, verdict_cell(d, v)});
+  }
+  outcome.claims += static_cast<int>(d.size("/verdicts"));
+  outcome.failed += counts["fail"];
+  outcome.indeterminate += counts["indeterminate"];
+  std::vector<Span> summary;
+  for (const char* v : {"pass", "fail", "indeterminate"}) {
+    Span s{std::to_string(counts[v]) + " " + v};
+    s.cls = std::string("badge v-") + v;
+    s.md_text = std::string(verdict_style(v).md_symbol) + " " + std::to_string(counts[v]) + " " + v + "  ";
+    summary.push_back(s);
+  }
+  page.para(summary, "summary");
+  page.table(std::move(t), "verdicts");
+  page.para("A claim passes when the whole 95 % interval of our 3\u03C3 lies below the bound, fails when it lies "
+            "wholly above, and is indeterminate otherwise. Level = the larger of \u03B1 and \u03B3; azimuth = \u03B2. "
+            "Time to bound: the first epoch after which 3\u03C3 stays below the bound.",
+            "note");
+}
+
+void table2_section(Page& page, const JsonReader& d) {
+  page.heading("table2", "Table 2: paper vs ours");
+  Table t;
+  const std::string tc = format_number(d.number_or_nan("/phases/coarse/t_s"));
+  const std::string tf = format_number(d.number_or_nan("/phases/fine/t_s"));
+  t.head = {"angle",
+            "coarse mean, paper (\u2033)", "coarse mean, ours (\u2033)",
+            "coarse 3\u03C3, paper (\u2033)", "coarse 3\u03C3, ours [95 %] (\u2033)",
+            "fine mean, paper (\u2033)", "fine mean, ours (\u2033)",
+            "fine 3\u03C3, paper (\u2033)", "fine 3\u03C3, ours [95 %] (\u2033)"};
+  for (const Angle& a : kAngles) {
+    std::vector<Cell> row{cell(std::string(a.symbol) + " (" + a.about + ")")};
+    for (const char* phase : {"coarse", "fine"}) {
+      const std::string paper = std::string("/paper_table2/") + phase + "/" + a.key;
+      const std::string ours = std::string("/phases/") + phase + "/" + a.key + "_arcsec";
+      row.push_back(cell({num_span(d, paper + "/mean", 6)}));
+      row.push_back(cell({num_span(d, ours + "/mean")}));
+      row.push_back(cell({num_span(d, paper + "/three_sigma", 6)}));
+      row.push_back(three_sigma_cell(d, ours));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  page.table(std::move(t));
+  std::vector<Span> note{text_span("Ours: coarse at t = " + tc + " s, fine at t = " + tf + " s, over "),
+                         int_span(d, "/runs/succeeded"), text_span(" successful runs. ")};
+  if (d.has("/paper_table2/source")) note.push_back(str_span(d, "/paper_table2/source"));
+  page.para(note, "note");
+}
+
+void solver_section(Page& page, const JsonReader& d) {
+  page.heading("solvers", "Coarse solver comparison");
+  const std::string case_solver = d.text("/coarse_solver_comparison/case_solver");
+  const std::vector<CoarseSolverRef> solvers = coarse_solvers(d);
+  Table t;
+  t.head = {"angle", "paper Table 2 3\u03C3 (\u2033)"};
+  for (const CoarseSolverRef& s : solvers)
+    t.head.push_back(s.title + (case_solver == s.id ? " (the case's)" : "") + ": 3\u03C3 [95 %] (\u2033)");
+  for (const Angle& a : kAngles) {
+    std::vector<Cell> row{cell(std::string(a.symbol) + " (" + a.about + ")"),
+                          cell({num_span(d, std::string("/paper_table2/coarse/") + a.key + "/three_sigma", 6)})};
+    for (const CoarseSolverRef& s : solvers)
+      row.push_back(three_sigma_cell(d, "/coarse_solver_comparison/" + s.id + "/" + a.key + "_arcsec"));
+    t.rows.push_back(std::move(row));
+  }
+  page.table(std::move(t));
+  std::vector<Span> note{text_span("Each solver on the same samples of every run, at t = ")};
+  if (d.has("/coarse_solver_comparison/t_s")) note.push_back(num_span(d, "/coarse_solver_comparison/t_s"));
+  else note.push_back(num_span(d, "/phases/coarse/t_s"));
+  note.push_back(text_span(" s. The case uses "));
+  note.push_back(str_span(d, "/coarse_solver_comparison/case_solver"));
+  note.push_back(text_span("."));
+  page.para(note, "note");
+}
+
+void predictions_section(Page& page, const JsonReader& d) {
+  page.heading("predictions", "Analytic predictions vs measurements");
+  const std::string case_solver = d.text("/coarse_solver_comparison/case_solver");
+  Table t;
+  t.head = {"quantity", "prediction (\u2033)", "measured 3\u03C3, case solver (" + case_solver + ") [95 %] (\u2033)",
+            "measured 3\u03C3, optimal solver [95 %] (\u2033)", "measured / predicted"};
+  struct Row {
+    const char* label;
+    const char* prediction;
+    const char* angle;
+  };
+  for (const Row r : {Row{"coarse \u03B1 (level): 3\u03C3_\u2207 / g", "coarse_level_three_sigma_bias_floor_arcsec", "alpha"},
+                      Row{"coarse \u03B3 (level): 3\u03C3_\u2207 / g", "coarse_level_three_sigma_bias_floor_arcsec", "gamma"},
+                      Row{"coarse \u03B2 (azimuth): 3\u03C3_\u03B5 / (\u03A9_ie cos L)",
+                          "coarse_azimuth_three_sigma_drift_floor_arcsec", "beta"},
+                      Row{"coarse \u03B2, two-epoch solvers: drift \u2295 3\u221A2 \u03C3_a / (g \u03A9_ie cos L \u0394t)",
+                          "coarse_azimuth_three_sigma_two_epoch_arcsec", "beta"}}) {
+    const std::string pred = std::string("/predictions/") + r.prediction;
+    if (!d.has(pred)) continue;  // older reports
+    const std::string measured = std::string("/phases/coarse/") + r.angle + "_arcsec";
+    const double ratio = d.number_or_nan(measured + "/three_sigma") / d.number_or_nan(pred);
+    t.rows.push_back({cell(r.label), cell({num_span(d, pred)}), three_sigma_cell(d, measured),
+                      three_sigma_cell(d, std::string("/coarse_solver_comparison/optimal/") + r.angle + "_arcsec"),
+                      cell(format_number(ratio, 3))});
+  }
+  page.table(std::move(t));
+  if (d.has("/predictions/explanation")) page.para({str_span(d, "/predictions/explanation")}, "note");
+
+}
+
+/// The filter's own prediction of its error against the Monte Carlo scatter: the angles,
+/// then every component of every estimated block of /state_layout.
+void filter_honesty_table(Page& page, const JsonReader& d) {
+  Table f;
+  f.head = {"fine state error at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s", "unit",
+            "filter 3\u03C3 (3 \u00D7 rms \u03C3)", "Monte Carlo 3\u03C3 [95 %]", "Monte Carlo / filter"};
+  struct State {
+    std::string label, summary, sigma, unit;
+  };
+  std::vector<State> states;
+  for (const Angle& a : kAngles)
+    states.push_back({std::string(a.symbol) + " (" + a.about + ")", std::string(a.key) + "_arcsec",
+                      std::string("filter_sigma_") + a.key + "_arcsec_rms", "\u2033"});
+  for (const StateBlock& b : estimated_blocks(state_layout(d)))
+    for (const std::string& c : b.components)
+      states.push_back({b.symbol + "," + c, b.summary_key(c), b.sigma_key(c, "rms"), b.unit_label});
+  for (const State& s : states) {
+    const std::string sigma = "/phases/fine/" + s.sigma;
+    const std::string summary = "/phases/fine/" + s.summary;
+    Span filter3 = num_span(d, sigma);
+    filter3.scale = 3.0;
+    filter3.text = format_number(3.0 * d.number_or_nan(sigma));
+    const double ratio = d.number_or_nan(summary + "/three_sigma") / (3.0 * d.number_or_nan(sigma));
+    f.rows.push_back({cell(s.label), cell(s.unit), cell({filter3}), three_sigma_cell(d, summary),
+                      cell(format_number(ratio, 3))});
+  }
+  page.para("The fine filter's predicted 3\u03C3 next to the scatter it actually achieved (ratio \u2248 1: the "
+            "filter is honest about its error):");
+  page.table(std::move(f));
+}
+
+/// "Gyro drift D_F and accelerometer bias K_a0 estimation" from the estimated blocks.
+std::string states_heading(const std::vector<StateBlock>& blocks) {
+  std::string h;
+  for (std::size_t i = 0; i < blocks.size(); ++i)
+    h += (i == 0 ? "" : i + 1 == blocks.size() ? " and " : ", ") + blocks[i].title + " " + blocks[i].symbol;
+  if (!h.empty()) h[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(h[0])));
+  return h + " estimation";
+}
+
+void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
+  namespace fb = figure_block;
+  page.heading("figs", "Figs 3\u20138: one run (run " + int_span(d, "/sample_run/run").text + ")");
+  page.para("The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine), drawn as \u03B1, \u03B2, \u03B3: the errors of the kept "
+            "run about N, U (azimuth), E. The paper's \u00A74.2 calls its \u03C6_z the azimuth, so its figure order may "
+            "differ; here Fig 3/4/5 (6/7/8) = \u03B1/\u03B2/\u03B3. Fine plots carry the filter's \u00B13\u03C3 "
+            "(clipped: the y range frames the error).",
+            "note");
+  page.figures(figures.in(fb::kSampleRun));
+  page.heading("envelopes", "Monte Carlo 3\u03C3 envelopes");
+  page.para("3\u03C3 over the runs at each epoch (log scale) with its 95 % interval, the claim bounds (red dashed), the "
+            "analytic coarse floors (grey dotted) and, in the fine phase, the filter's predicted 3\u03C3 (black dashed).",
+            "note");
+  page.figures(figures.in(fb::kEnvelopesCoarse));
+  page.figures(figures.in(fb::kEnvelopesFine));
+  page.heading("histograms", "Final errors over the runs");
+  page.figures(figures.in(fb::kHistograms));
+  page.heading("states", states_heading(estimated_blocks(state_layout(d))));
+  page.para("Solid: Monte Carlo 3\u03C3 of truth \u2212 estimate; dashed: the filter's 3\u03C3 (3 \u00D7 mean \u03C3).", "note");
+  page.figures(figures.in(fb::kStates));
+}
+
+void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
+  page.heading("nees", "Filter consistency (NEES)");
+  const bool consistent = d.at("/phases/fine/nees/consistent").is_boolean() && d.at("/phases/fine/nees/consistent").get<bool>();
+  Table t;
+  t.head = {"mean NEES at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s", "dof",
+            "95 % band for the mean of N \u03C7\u00B2(dof)", "consistent"};
+  Span c{consistent ? "yes" : "NO", "/phases/fine/nees/consistent"};
+  t.rows.push_back({cell({num_span(d, "/phases/fine/nees/mean")}), cell({int_span(d, "/phases/fine/nees/dof")}),
+                    cell({text_span("["), num_span(d, "/phases/fine/nees/band95/0"), text_span(", "),
+                          num_span(d, "/phases/fine/nees/band95/1"), text_span("]")}),
+                    cell({c}, consistent ? "verdict v-pass" : "verdict v-fail")});
+  page.table(std::move(t));
+  page.figures(figures.in(figure_block::kNees));
+}
+
+void run_section(Page& page, const JsonReader& d) {
+  page.heading("run", "Run: tool, seed, runs, performance");
+  Table t;
+  t.head = {"item", "value"};
+  auto row = [&](const std::string& label, std::vector<Span> v) { t.rows.push_back({cell(label), cell(std::move(v))}); };
+  row("tool", {str_span(d, "/tool/name"), text_span(" "), str_span(d, "/tool/version")});
+  if (d.has("/generated_utc")) row("generated (UTC)", {str_span(d, "/generated_utc")});
+  row("case", {str_span(d, "/case/name")});
+  if (d.has("/case/file")) row("case file", {str_span(d, "/case/file")});
+  row("seed", {int_span(d, "/seed")});
+  row("runs requested", {int_span(d, "/runs/requested")});
+  row("runs succeeded", {int_span(d, "/runs/succeeded")});
+  row("runs failed", {int_span(d, "/runs/failed")});
+  row("wall time (s)", {num_span(d, "/performance/wall_s")});
+  row("runs per second", {num_span(d, "/performance/runs_per_s")});
+  if (d.has("/performance/threads")) row("threads", {int_span(d, "/performance/threads")});
+  row("peak RSS (MB)", {num_span(d, "/performance/peak_rss_mb")});
+  const std::string cv = "/performance/cvode";
+  if (d.has(cv + "/integrator")) row("CVODE truth integrator", {str_span(d, cv + "/integrator")});
+  for (const auto& [key, label] : std::vector<std::pair<std::string, std::string>>{
+           {"steps", "CVODE steps"},
+           {"rhs_evals", "CVODE right-hand-side evaluations"},
+           {"error_test_failures", "CVODE error-test failures"},
+           {"nonlinear_conv_failures", "CVODE nonlinear convergence failures"},
+           {"solves", "CVODE solves"}})
+    if (d.has(cv + "/" + key)) row(label + " (summed over runs)", {int_span(d, cv + "/" + key)});
+  page.table(std::move(t));
+
+  const std::size_t failed = d.size("/failed_runs");
+  if (failed == 0) {
+    page.para("No run failed.");
+    return;
+  }
+  constexpr std::size_t kMaxListed = 200;
+  page.para(std::to_string(failed) + " failed run(s)" +
+            (failed > kMaxListed ? " (the first " + std::to_string(kMaxListed) + " listed)" : "") + ":");
+  Table f;
+  f.head = {"run", "reason"};
+  for (std::size_t i = 0; i < std::min(failed, kMaxListed); ++i) {
+    const std::string p = "/failed_runs/" + std::to_string(i);
+    f.rows.push_back({cell({int_span(d, p + "/run")}), cell({str_span(d, p + "/reason")})});
+  }
+  page.table(std::move(f));
+}
+
+void assumptions_section(Page& page, const JsonReader& d) {
+  page.heading("assumptions", "Assumptions ledger");
+  const std::size_t n = d.size("/assumptions");
+  if (n == 0) {
+    page.para("The case states no assumptions.");
+    return;
+  }
+  page.para("Every parameter the paper leaves unstated, with the value used and why.", "note");
+  Table t;
+  t.head = {"parameter", "value", "reason"};
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string p = "/assumptions/" + std::to_string(i);
+    t.rows.push_back({cell({str_span(d, p + "/parameter")}), cell({str_span(d, p + "/value")}),
+                      cell({str_span(d, p + "/reason")})});
+  }
+  page.table(std::move(t));
+}
+
+void case_section(Page& page, const JsonReader& d) {
+  page.heading("case", "Case echo");
+  page.para("The complete merged case (file + defaults), in the file's units:", "note");
+  page.pre(d.at("/case/echo").dump(2));
+}
+
+}  // namespace
+
+Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& outcome) {
+  Page page;
+  page.title = "platalign validation report: " + d.text("/case/name");
+  std::vector<Span> intro;
+  if (d.has("/case/description")) intro.push_back(str_span(d, "/case/description"));
+  if (!intro.empty()) page.para(intro);
+  page.para({text_span("platalign "), str_span(d, "/tool/version"), text_span(", seed "), int_span(d, "/seed"),
+             text_span(", "), int_span(d, "/runs/succeeded"), text_span(" of "), int_span(d, "/runs/requested"),
+             text_span(" runs succeeded.")},
+            "note");
+  verdict_section(page, d, outcome);
+  table2_section(page, d);
+  solver_section(page, d);
+  predictions_section(page, d);
+  filter_honesty_table(page, d);
+  plots_section(page, d, figures);
+  nees_section(page, d, figures);
+  run_section(page, d);
+  assumptions_section(page, d);
+  case_section(page, d);
+  return page;
+}
+
+}  // namespace platalign::report

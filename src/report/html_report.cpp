@@ -1,0 +1,101 @@
+#include "report/html_report.hpp"
+
+#include <map>
+
+#include "io/files.hpp"
+#include "io/report_schema.hpp"
+#include "report/figures.hpp"
+#include "report/layout.hpp"
+#include "report/pages.hpp"
+#include "report/plots.hpp"
+
+namespace platalign {
+
+using report::CaseFigures;
+namespace fs = std::filesystem;
+
+JsonReader load_case_report(const fs::path& file) {
+  JsonReader d = load_report_json(file);
+  for (const char* key : {"/tool", "/case", "/seed", "/runs", "/failed_runs", "/performance", "/phases/coarse",
+                          "/phases/fine", "/coarse_solver_comparison", "/envelopes/coarse", "/envelopes/fine",
+                          "/verdicts", "/paper_table2", "/predictions", "/sample_run", "/per_run",
+                          "/assumptions"})
+    (void)d.at(key);
+  (void)d.size("/verdicts");
+  return d;
+}
+
+fs::path resolve_report_file(const fs::path& report) {
+  std::error_code ec;
+  if (fs::is_directory(report, ec)) return report / "report.json";
+  return report;
+}
+
+namespace {
+
+std::vector<std::string> names_of(const std::vector<report::FigureSpec>& table) {
+  std::vector<std::string> names;
+  for (const auto& f : table) names.push_back(f.name);
+  return names;
+}
+
+}  // namespace
+
+std::vector<std::string> report_plot_names() {
+  return names_of(report::case_figure_table(report::default_state_layout()));
+}
+
+std::vector<std::string> report_plot_names(const JsonReader& report) {
+  return names_of(report::case_figure_table(report::state_layout(report)));
+}
+
+ReportOutcome write_html_report(const fs::path& dir, const ReportOptions& opt) {
+  const JsonReader d = load_case_report(dir / "report.json");
+  // Everything is built from the document before anything is written: a bad key stops
+  // the command with nothing changed.
+  const CaseFigures figures = report::build_case_figures(d);
+  ReportOutcome outcome;
+  const report::Page page = report::case_page(d, figures, outcome);
+  const fs::path plot_dir = dir / "plots";
+  if (opt.plots) {
+    plots::render(figures.plots, plot_dir);
+    for (const auto& p : figures.plots) outcome.files.push_back(plot_dir / (p.name + ".svg"));
+  }
+  const std::string html = report::render_html(page, plot_dir, opt.plots);
+  const std::string md = report::render_markdown(page, opt.plots);
+  write_file_atomic((dir / "report.md").string(), md);
+  outcome.files.push_back(dir / "report.md");
+  write_file_atomic((dir / "index.html").string(), html);
+  outcome.files.push_back(dir / "index.html");
+  return outcome;
+}
+
+ReportOutcome write_comparison(const std::vector<fs::path>& reports, const fs::path& out_dir,
+                               const ReportOptions& opt) {
+  if (reports.empty()) throw ReportInputError("compare: no reports given");
+  std::vector<JsonReader> docs;
+  for (const auto& r : reports) docs.push_back(load_case_report(resolve_report_file(r)));
+  std::vector<std::string> labels;
+  std::map<std::string, int> seen;
+  for (const auto& d : docs) ++seen[d.text("/case/name")];
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    const std::string name = docs[i].text("/case/name");
+    labels.push_back(seen[name] > 1 ? name + " #" + std::to_string(i) : name);
+  }
+  ReportOutcome outcome;
+  const report::Page page = report::compare_page(docs, labels, outcome);
+  const plots::Plot plot = report::compare_plot(docs, labels);
+  const fs::path plot_dir = out_dir / "plots";
+  if (opt.plots) {
+    plots::render({plot}, plot_dir);
+    outcome.files.push_back(plot_dir / (plot.name + ".svg"));
+  }
+  const std::string html = report::render_html(page, plot_dir, opt.plots);
+  write_file_atomic((out_dir / "compare.md").string(), report::render_markdown(page, opt.plots));
+  outcome.files.push_back(out_dir / "compare.md");
+  write_file_atomic((out_dir / "compare.html").string(), html);
+  outcome.files.push_back(out_dir / "compare.html");
+  return outcome;
+}
+
+}  // namespace platalign

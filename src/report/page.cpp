@@ -1,0 +1,255 @@
+#include "report/page.hpp"
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "io/format.hpp"
+#include "version.hpp"
+
+namespace platalign::report {
+
+namespace fs = std::filesystem;
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char ch : s) {
+    switch (ch) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += ch;
+    }
+  }
+  return out;
+}
+
+std::string md_escape(const std::string& s) {
+  std::string out;
+  for (char ch : s) {
+    if (ch == '|') out += "\\|";
+    else if (ch == '\n') out += ' ';
+    else if (ch == '*' || ch == '_' || ch == '`' || ch == '<') out += std::string("\\") + ch;
+    else out += ch;
+  }
+  return out;
+}
+
+namespace {
+
+std::string render_span_html(const Span& s) {
+  if (s.key.empty() && s.cls.empty() && !s.hidden) return html_escape(s.text);
+  std::ostringstream o;
+  o << "<span";
+  if (!s.cls.empty()) o << " class=\"" << html_escape(s.cls) << "\"";
+  if (s.hidden) o << " aria-hidden=\"true\"";
+  if (!s.key.empty()) o << " data-key=\"" << html_escape(s.key) << "\"";
+  if (s.scale != 1.0) o << " data-scale=\"" << format_number(s.scale, 17) << "\"";
+  if (s.report >= 0) o << " data-report=\"" << s.report << "\"";
+  o << ">" << html_escape(s.text) << "</span>";
+  return o.str();
+}
+
+std::string render_spans_html(const std::vector<Span>& spans) {
+  std::string out;
+  for (const Span& s : spans) out += render_span_html(s);
+  return out;
+}
+
+std::string render_spans_md(const std::vector<Span>& spans) {
+  std::string out;
+  for (const Span& s : spans) out += md_escape(s.md_text.empty() ? s.text : s.md_text);
+  return out;
+}
+
+constexpr const char* kCss = R"(
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 1.5em auto; max-width: 1500px; padding: 0 1em; color: #1b1b1b; line-height: 1.4; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; }
+h2 { border-bottom: 2px solid #ccd; padding-bottom: 0.15em; margin-top: 1.8em; }
+table { border-collapse: collapse; margin: 0.6em 0 1em; font-size: 0.92em; }
+th, td { border: 1px solid #c8c8d0; padding: 0.25em 0.55em; vertical-align: top; }
+th { background: #eef0f6; text-align: left; }
+td { font-variant-numeric: tabular-nums; }
+tr:nth-child(even) td { background: #fafafc; }
+td.verdict, span.badge { font-weight: bold; text-transform: uppercase; white-space: nowrap; }
+td.v-pass, span.v-pass { background: #d8f5d8 !important; color: #0b5d0b; }
+td.v-fail, span.v-fail { background: #fbd5d5 !important; color: #8f0b0b; }
+td.v-indeterminate, span.v-indeterminate { background: #fff1c4 !important; color: #6b4e00; }
+span.badge { padding: 0.15em 0.6em; border-radius: 0.8em; margin-right: 0.5em; }
+td.v-absent { color: #888; }
+.note { color: #555; font-size: 0.9em; }
+.summary { font-size: 1.1em; }
+pre { background: #f4f4f8; border: 1px solid #ddd; padding: 0.8em; overflow-x: auto; font-size: 0.82em; max-height: 40em; }
+nav ol { columns: 2; font-size: 0.92em; }
+div.figures { display: flex; flex-wrap: wrap; gap: 1em; }
+figure { margin: 0; border: 1px solid #e2e2e8; padding: 0.4em; background: #fff; }
+figure svg { max-width: 100%; height: auto; display: block; }
+figcaption { font-size: 0.85em; color: #333; max-width: 720px; }
+)";
+
+/// gnuplot's SVG inlined into the page: no XML prolog, ids prefixed (several plots in
+/// one page must not share ids), the title set.
+std::string inline_svg(const std::string& svg, const std::string& prefix, const std::string& title) {
+  const auto start = svg.find("<svg");
+  if (start == std::string::npos) return "";
+  std::string s = svg.substr(start);
+  const std::string gp_title = "<title>Gnuplot</title>";
+  if (auto t = s.find(gp_title); t != std::string::npos) s.replace(t, gp_title.size(), "<title>" + html_escape(title) + "</title>");
+  std::string out;
+  out.reserve(s.size() + 1024);
+  // gnuplot repeats some group ids (gnuplot_plot_N) within one file: those get a suffix.
+  // References (href, url()) point at <defs> entries, which are unique.
+  const std::vector<std::string> id_openers = {" id='", " id=\"", "\tid='", "\tid=\""};
+  const std::vector<std::string> ref_openers = {"href='#", "href=\"#", "url(#"};
+  std::map<std::string, int> seen;
+  for (std::size_t i = 0; i < s.size();) {
+    bool matched = false;
+    for (const std::string& pat : id_openers) {
+      if (s.compare(i, pat.size(), pat) != 0) continue;
+      const char quote = pat.back();
+      const auto end = s.find(quote, i + pat.size());
+      if (end == std::string::npos) break;
+      const std::string id = s.substr(i + pat.size(), end - i - pat.size());
+      const int n = seen[id]++;
+      out += pat;
+      out += prefix;
+      out += id;
+      if (n) out += '-' + std::to_string(n + 1);  // char + string: no GCC 12 false -Wrestrict
+      i = end;
+      matched = true;
+      break;
+    }
+    for (const std::string& pat : ref_openers) {
+      if (matched || s.compare(i, pat.size(), pat) != 0) continue;
+      out += pat + prefix;
+      i += pat.size();
+      matched = true;
+    }
+    if (!matched) out += s[i++];
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string render_html(const Page& page, const fs::path& plot_dir, bool with_plots) {
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n"
+    << "<meta charset=\"utf-8\"/>\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"/>\n"
+    << "<meta name=\"generator\" content=\"platalign " << html_escape(kVersion) << "\"/>\n"
+    << "<title>" << html_escape(page.title) << "</title>\n<style>" << kCss << "</style>\n</head>\n<body>\n"
+    << "<h1>" << html_escape(page.title) << "</h1>\n";
+  o << "<nav><ol>\n";
+  for (const Block& b : page.blocks)
+    if (b.kind == Block::Kind::kHeading)
+      o << "<li><a href=\"#" << html_escape(b.id) << "\">" << html_escape(b.text) << "</a></li>\n";
+  o << "</ol></nav>\n";
+  bool open_section = false;
+  for (const Block& b : page.blocks) {
+    switch (b.kind) {
+      case Block::Kind::kHeading:
+        if (open_section) o << "</section>\n";
+        o << "<section id=\"" << html_escape(b.id) << "\">\n<h2>" << html_escape(b.text) << "</h2>\n";
+        open_section = true;
+        break;
+      case Block::Kind::kPara:
+        o << "<p" << (b.cls.empty() ? "" : " class=\"" + html_escape(b.cls) + "\"") << ">"
+          << render_spans_html(b.spans) << "</p>\n";
+        break;
+      case Block::Kind::kTable: {
+        o << "<table" << (b.cls.empty() ? "" : " class=\"" + html_escape(b.cls) + "\"") << ">\n<thead><tr>";
+        for (const std::string& h : b.table.head) o << "<th>" << html_escape(h) << "</th>";
+        o << "</tr></thead>\n<tbody>\n";
+        for (const auto& row : b.table.rows) {
+          o << "<tr>";
+          for (const Cell& c : row) {
+            o << "<td";
+            if (!c.cls.empty()) o << " class=\"" << html_escape(c.cls) << "\"";
+            if (!c.claim.empty()) o << " data-claim=\"" << html_escape(c.claim) << "\"";
+            o << ">" << render_spans_html(c.spans) << "</td>";
+          }
+          o << "</tr>\n";
+        }
+        o << "</tbody>\n</table>\n";
+        break;
+      }
+      case Block::Kind::kFigures:
+        o << "<div class=\"figures\">\n";
+        for (const FigureRef& f : b.figures) {
+          o << "<figure id=\"fig-" << html_escape(f.plot) << "\">\n";
+          std::string svg;
+          if (with_plots) {
+            std::ifstream in(plot_dir / (f.plot + ".svg"));
+            std::ostringstream s;
+            s << in.rdbuf();
+            svg = inline_svg(s.str(), f.plot + "-", f.caption);
+          }
+          if (svg.empty()) o << "<p class=\"note\">(plot not generated: --no-plots)</p>\n";
+          else o << svg << "\n";
+          o << "<figcaption>" << html_escape(f.caption) << " <span class=\"note\">(plots/" << html_escape(f.plot)
+            << ".svg)</span></figcaption>\n</figure>\n";
+        }
+        o << "</div>\n";
+        break;
+      case Block::Kind::kPre:
+        o << "<pre>" << html_escape(b.text) << "</pre>\n";
+        break;
+    }
+  }
+  if (open_section) o << "</section>\n";
+  o << "<footer><p class=\"note\">Generated by platalign " << html_escape(kVersion)
+    << ". Every printed number carries its report.json key path in data-key.</p></footer>\n";
+  o << "</body>\n</html>\n";
+  return o.str();
+}
+
+std::string render_markdown(const Page& page, bool with_plots) {
+  std::ostringstream o;
+  o << "# " << md_escape(page.title) << "\n\n";
+  int n = 0;
+  for (const Block& b : page.blocks)
+    if (b.kind == Block::Kind::kHeading) o << ++n << ". [" << md_escape(b.text) << "](#" << b.id << ")\n";
+  o << "\n";
+  for (const Block& b : page.blocks) {
+    switch (b.kind) {
+      case Block::Kind::kHeading:
+        o << "<a id=\"" << b.id << "\"></a>\n## " << md_escape(b.text) << "\n\n";
+        break;
+      case Block::Kind::kPara:
+        o << render_spans_md(b.spans) << "\n\n";
+        break;
+      case Block::Kind::kTable: {
+        o << "|";
+        for (const std::string& h : b.table.head) o << " " << md_escape(h) << " |";
+        o << "\n|";
+        for (std::size_t i = 0; i < b.table.head.size(); ++i) o << "---|";
+        o << "\n";
+        for (const auto& row : b.table.rows) {
+          o << "|";
+          for (const Cell& c : row) o << " " << render_spans_md(c.spans) << " |";
+          o << "\n";
+        }
+        o << "\n";
+        break;
+      }
+      case Block::Kind::kFigures:
+        for (const FigureRef& f : b.figures) {
+          if (with_plots) o << "![" << md_escape(f.caption) << "](plots/" << f.plot << ".svg)\n\n";
+          else o << "*(plot " << f.plot << " not generated: --no-plots)*\n\n";
+          o << "*" << md_escape(f.caption) << "*\n\n";
+        }
+        break;
+      case Block::Kind::kPre:
+        o << "```json\n" << b.text << "\n```\n\n";
+        break;
+    }
+  }
+  o << "---\nGenerated by platalign " << kVersion << ".\n";
+  return o.str();
+}
+
+
+}  // namespace platalign::report

@@ -1,0 +1,25 @@
+#pragma once
+/// \file pages.hpp
+/// The pages of the report layer (internal to src/report/): each is built whole from
+/// its document(s) before anything is written, so a bad key stops with nothing changed.
+#include <string>
+#include <vector>
+
+#include "io/json_reader.hpp"
+#include "report/figures.hpp"
+#include "report/html_report.hpp"
+#include "report/page.hpp"
+#include "report/plots.hpp"
+
+namespace platalign::report {
+
+/// The case page of one report; counts its verdicts into `outcome`.
+Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& outcome);
+
+/// The comparison page of several reports (labels: one per report, unique).
+Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::string>& labels,
+                  ReportOutcome& outcome);
+/// The comparison's one plot: fine β and level 3σ vs time per case.
+plots::Plot compare_plot(const std::vector<JsonReader>& docs, const std::vector<std::string>& labels);
+
+}  // namespace platalign::report
