@@ -1,17 +1,30 @@
-# Boost.Test executables, one per src/ module (tests/test_<module>.cpp), labelled.
+# Boost.Test executables, one per src/ module, labelled. By default tests/<name>.cpp
+# linked with the whole library; SOURCE names a file in a subdirectory (tests mirror
+# src/: tests/io/ for src/io/) and LIBS the libraries it needs (the io tests link
+# platalign_io alone, which proves the layer stands on its own).
 function(platalign_add_test name label)
-  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+  cmake_parse_arguments(PARSE_ARGV 2 ARG "" "SOURCE" "LIBS")
+  if(NOT ARG_SOURCE)
+    set(ARG_SOURCE ${name}.cpp)
+  endif()
+  if(NOT ARG_LIBS)
+    set(ARG_LIBS platalign_core platalign_report)
+  endif()
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_SOURCE})
     return()
   endif()
-  add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE platalign_core platalign_report platalign_warnings Boost::unit_test_framework)
+  add_executable(${name} ${ARG_SOURCE})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} platalign_warnings Boost::unit_test_framework)
   target_compile_definitions(${name} PRIVATE
     PLATALIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PLATALIGN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)
   set_tests_properties(${name} PROPERTIES LABELS "${label}")
 endfunction()
 
-foreach(module rotation earth rng case sensors truth cvode coarse fine alignment stats montecarlo report verdict trace html_report cli)
+platalign_add_test(test_json_reader unit SOURCE io/test_json_reader.cpp LIBS platalign_io)
+platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
+foreach(module rotation earth rng case sensors truth cvode coarse fine alignment stats montecarlo report verdict trace cli)
   platalign_add_test(test_${module} unit)
 endforeach()
 include(${CMAKE_CURRENT_SOURCE_DIR}/crosscheck.cmake OPTIONAL)

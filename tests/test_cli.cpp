@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -147,6 +149,58 @@ BOOST_AUTO_TEST_CASE(run_then_check_exit_codes) {
   // Not a report -> bad input.
   const std::string notrep = d.write("not_a_report.json", "{\"schema\": \"x\"}");
   BOOST_TEST(run("check " + notrep).status == 2);
+}
+
+/// `platalign <args>` must exit 2 with one message naming the file and every fragment.
+void expect_bad_input(const std::string& args, const std::string& file, const std::vector<std::string>& fragments) {
+  const Result r = run(args);
+  BOOST_TEST(r.status == 2, "exit status " << r.status << " for " << args << ": " << r.output);
+  BOOST_TEST(r.output.find("platalign: error: " + file + ": ") != std::string::npos, "file not named: " << r.output);
+  for (const auto& f : fragments) BOOST_TEST(r.output.find(f) != std::string::npos, "'" << f << "' not in: " << r.output);
+  BOOST_TEST(r.output.find("json.exception") == std::string::npos, "a raw nlohmann error: " << r.output);
+}
+
+BOOST_AUTO_TEST_CASE(check_names_the_missing_or_mistyped_field) {
+  TempDir d;
+  const std::string bare = d.write("bare.json", R"({"schema":"platalign-report/1","verdicts":[{"verdict":"pass"}]})");
+  expect_bad_input("check " + bare, bare, {"/case: missing"});
+  const json head = json::parse(R"({"schema":"platalign-report/1","case":{"name":"x"},"runs":{"requested":4},"seed":1})");
+  json no_id = head;
+  no_id["verdicts"] = json::parse(R"([{"verdict":"pass"}])");
+  const std::string f1 = d.write("no_id.json", no_id.dump());
+  expect_bad_input("check " + f1, f1, {"/verdicts/0/id: missing"});
+  json typed = head;
+  typed["verdicts"] = json::parse(R"([{"verdict":"pass","id":"a","phase":"fine","quantity":"level",
+    "three_sigma_arcsec":1,"three_sigma_ci95_arcsec":[1,2],"bound_arcsec":"five","by_time_s":4,
+    "margin_arcsec":1,"time_to_bound_s":null}])");
+  const std::string f2 = d.write("typed.json", typed.dump());
+  expect_bad_input("check " + f2, f2, {"/verdicts/0/bound_arcsec: expected a number, got string"});
+  typed["verdicts"][0]["bound_arcsec"] = 5;
+  typed["verdicts"][0]["verdict"] = "maybe";
+  const std::string f3 = d.write("verdict.json", typed.dump());
+  expect_bad_input("check " + f3, f3, {"/verdicts/0/verdict", "maybe"});
+  typed["verdicts"][0]["verdict"] = "pass";
+  const std::string f4 = d.write("good.json", typed.dump());
+  const Result ok = run("check " + f4);
+  BOOST_TEST(ok.status == 0, ok.output);
+  BOOST_TEST(ok.output.find("time-to-bound never") != std::string::npos, ok.output);
+}
+
+BOOST_AUTO_TEST_CASE(numbers_outside_double_range_are_bad_input_with_the_key) {
+  TempDir d;
+  std::string text = short_case().dump();
+  const std::string lat = "\"latitude_deg\":28.2";
+  BOOST_REQUIRE(text.find(lat) != std::string::npos);
+  text.replace(text.find(lat), lat.size(), "\"latitude_deg\":1e400");
+  const std::string c = d.write("huge.json", text);
+  expect_bad_input("run " + c + " --out " + (d.path / "o").string() + " --quiet", c,
+                   {"/site/latitude_deg: number out of double range"});
+  BOOST_TEST(!fs::exists(d.path / "o"));
+  const std::string r = d.write("report.json", R"({"schema":"platalign-report/1","case":{"name":"x"},
+    "runs":{"requested":4},"seed":1,"verdicts":[{"verdict":"pass","bound_arcsec":-1e400}]})");
+  expect_bad_input("check " + r, r, {"/verdicts/0/bound_arcsec: number out of double range"});
+  expect_bad_input("report " + d.path.string() + " --no-plots", r, {"/verdicts/0/bound_arcsec: number out of double range"});
+  BOOST_TEST(!fs::exists(d.path / "index.html"));
 }
 
 BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {

@@ -175,24 +175,33 @@ int cmd_run_one(const RunOneArgs& a) {
 
 int cmd_check(const std::string& report_file) {
   const JsonReader rep = load_report_json(report_file);
-  // Everything is read before anything is printed: a bad field is one error, exit 2.
-  std::string out = report_file + " (" + rep.text("/case/name") + ", " + std::to_string(rep.integer("/runs/requested")) +
-                    " runs, seed " + std::to_string(rep.uint64("/seed")) + ")\n";
+  // Everything is read, in document order, before anything is printed: a bad field is
+  // one error naming it (exit 2) and no partial listing.
+  const std::string name = rep.text("/case/name");
+  const long long requested = rep.integer("/runs/requested");
+  const std::uint64_t seed = rep.uint64("/seed");
+  std::string out = report_file + " (" + name + ", " + std::to_string(requested) + " runs, seed " +
+                    std::to_string(seed) + ")\n";
   int failed = 0;
   for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
+    const std::string id = rep.text(v + "/id");
     const std::string verdict = rep.choice(v + "/verdict", {"pass", "fail", "indeterminate"});
-    if (verdict == "fail") ++failed;
+    const std::string phase = rep.text(v + "/phase");
+    const std::string quantity = rep.text(v + "/quantity");
+    const double three_sigma = rep.number_or_nan(v + "/three_sigma_arcsec");
+    const double ci_lo = rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0");
+    const double ci_hi = rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1");
+    const double bound = rep.number(v + "/bound_arcsec");
+    const double by = rep.number(v + "/by_time_s");
+    const double margin = rep.number_or_nan(v + "/margin_arcsec");
     const double ttb = rep.number_or_nan(v + "/time_to_bound_s");
+    if (verdict == "fail") ++failed;
     char line[512];
     std::snprintf(line, sizeof line,
                   "  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" time-to-bound %s\n",
-                  verdict.c_str(), rep.text(v + "/id").c_str(), rep.text(v + "/phase").c_str(),
-                  rep.text(v + "/quantity").c_str(), fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
-                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
-                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
-                  fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.number(v + "/by_time_s"),
-                  fmt(rep.number_or_nan(v + "/margin_arcsec")).c_str(),
+                  verdict.c_str(), id.c_str(), phase.c_str(), quantity.c_str(), fmt(three_sigma).c_str(),
+                  fmt(ci_lo).c_str(), fmt(ci_hi).c_str(), fmt(bound).c_str(), by, fmt(margin).c_str(),
                   std::isnan(ttb) ? "never" : (fmt(ttb) + " s").c_str());
     out += line;
   }

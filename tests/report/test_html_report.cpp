@@ -1,4 +1,4 @@
-// Unit tests of src/html_report.hpp and src/plots.hpp: a small Monte Carlo run in-process,
+// Unit tests of src/report/ (html_report.hpp, figures.hpp, layout.hpp, plots.hpp): a small Monte Carlo run in-process,
 // its report.json rendered to index.html / report.md / plots/*.svg and checked against
 // the document: well-formed markup, every section and plot present, every printed number
 // equal to its report.json value to the printed precision, failures visible, bad input
@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -335,11 +336,7 @@ std::map<std::string, std::string> check_keyed_values(const Node& root, const st
 
 }  // namespace
 
-BOOST_AUTO_TEST_CASE(number_formatting) {
-  BOOST_TEST(format_number(210.65465636933513) == "210.7");
-  BOOST_TEST(format_number(0.05710737500504218) == "0.05711");
-  BOOST_TEST(format_number(NAN) == "n/a");
-  BOOST_TEST(format_number(-1.1155, 6) == "-1.1155");
+BOOST_AUTO_TEST_CASE(printed_number_matcher) {
   BOOST_TEST(matches_printed("210.7", 210.65465636933513));
   BOOST_TEST(!matches_printed("210.6", 210.65465636933513));
   BOOST_TEST(matches_printed("1.541e-05", 1.540859671668532e-05));
@@ -649,4 +646,71 @@ BOOST_AUTO_TEST_CASE(cli_exit_codes) {
   BOOST_TEST(run_cli("report --help") == 0);
   BOOST_TEST(run_cli("--version") == 0);
   for (const auto& d : {pass, fail, missing, out}) fs::remove_all(d);
+}
+
+// ---------------------------------------------------------------------------------------
+// The pages iterate the document's own layout: /state_layout and /coarse_solvers.
+
+BOOST_AUTO_TEST_CASE(state_blocks_and_solvers_come_from_the_document) {
+  const fs::path dir = edited_report("layout", [](json& d) {
+    // A fourth state block, "tsf", whose numbers are copies of the drift block's.
+    d["state_layout"] = json::parse(R"([
+      {"id":"phi","title":"attitude error","symbol":"\u03c6","size":3,"unit":"arcsec","unit_label":"\u2033",
+       "components":["x","y","z"],"attitude":true},
+      {"id":"drift","title":"gyro drift","symbol":"D_F","size":3,"unit":"deg_per_h","unit_label":"deg/h",
+       "components":["x","y","z"],"attitude":false},
+      {"id":"bias","title":"accelerometer bias","symbol":"K_a0","size":3,"unit":"ug","unit_label":"\u00b5g",
+       "components":["x","y","z"],"attitude":false},
+      {"id":"tsf","title":"torquer scale factor","symbol":"K_T","size":2,"unit":"ppm","unit_label":"ppm",
+       "components":["x","y"],"attitude":false}])");
+    for (const char* c : {"x", "y"}) {
+      const std::string from = std::string("drift_error_") + c + "_deg_per_h";
+      const std::string to = std::string("tsf_error_") + c + "_ppm";
+      d["phases"]["fine"][to] = d["phases"]["fine"][from];
+      d["envelopes"]["fine"][to] = d["envelopes"]["fine"][from];
+      for (const char* stat : {"mean", "rms"})
+        d["phases"]["fine"][std::string("filter_sigma_tsf_") + c + "_ppm_" + stat] =
+            d["phases"]["fine"][std::string("filter_sigma_drift_") + c + "_deg_per_h_" + stat];
+    }
+    d["coarse_solvers"] = json::parse(R"([{"id":"optimal","title":"optimal fit"},{"id":"paper","title":"the paper method"}])");
+  });
+  const JsonReader doc = load_case_report(dir / "report.json");
+  const std::vector<std::string> names = report_plot_names(doc);
+  BOOST_TEST(names.size() == report_plot_names().size() + 1);
+  BOOST_TEST(std::count(names.begin(), names.end(), "envelope_fine_tsf") == 1);
+  ReportOptions opt;
+  opt.plots = false;
+  (void)write_html_report(dir, opt);
+  const std::string html = read(dir / "index.html");
+  const Node root = XmlParser(html).parse();
+  const auto seen = check_keyed_values(root, {&doc.doc()});
+  BOOST_TEST(seen.count("/phases/fine/tsf_error_y_ppm/three_sigma") == 1u);
+  BOOST_TEST(seen.count("/phases/fine/filter_sigma_tsf_x_ppm_rms") == 1u);
+  BOOST_TEST(seen.count("/phases/fine/tsf_error_z_ppm/three_sigma") == 0u);
+  BOOST_TEST(find_by_attr(root, "id", "fig-envelope_fine_tsf") != nullptr);
+  BOOST_TEST(html.find("Gyro drift D_F, accelerometer bias K_a0 and torquer scale factor K_T estimation") !=
+             std::string::npos);
+  BOOST_TEST(html.find("the paper method: 3\u03C3") != std::string::npos);
+  BOOST_TEST(html.find("TRIAD: 3\u03C3") == std::string::npos);
+  BOOST_TEST(html.find("optimal fit (the case&#39;s)") != std::string::npos);
+  BOOST_TEST(seen.count("/coarse_solver_comparison/triad/beta_arcsec/three_sigma") == 0u);
+  BOOST_TEST(seen.count("/coarse_solver_comparison/paper/beta_arcsec/three_sigma") == 1u);
+  fs::remove_all(dir);
+
+  // A malformed layout entry is bad input naming its key.
+  expect_input_error(edited_report("badlayout", [](json& d) {
+                       d["state_layout"] = json::array({{{"id", "drift"}, {"title", "gyro drift"}}});
+                     }),
+                     {"/state_layout/0/symbol", "missing"});
+  fs::remove_all(fs::temp_directory_path() / ("platalign_html_badlayout_" + std::to_string(::getpid())));
+}
+
+BOOST_AUTO_TEST_CASE(default_plot_names_are_todays) {
+  const std::vector<std::string> names = report_plot_names();
+  BOOST_TEST(names.size() == 21u);
+  BOOST_TEST(names.front() == "fig3_coarse_alpha");
+  BOOST_TEST(names[17] == "hist_fine_gamma");
+  BOOST_TEST(names[18] == "envelope_fine_drift");
+  BOOST_TEST(names[19] == "envelope_fine_bias");
+  BOOST_TEST(names.back() == "nees_fine");
 }
