@@ -11,6 +11,18 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_table2.json PLATALIGN_PAPER_TAB
 configure_file(data/paper_table2.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/paper_table2.hpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/paper_table2.json)
 
+# The input/output floor shared by the simulator and the report layer: the one JSON
+# reader, the number formatter, atomic file writes. Depends on nlohmann_json only.
+add_library(platalign_io
+  io/json_reader.cpp
+  io/format.cpp
+  io/files.cpp
+  io/report_schema.cpp
+)
+target_include_directories(platalign_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(platalign_io PUBLIC nlohmann_json::nlohmann_json PRIVATE platalign_warnings)
+target_compile_features(platalign_io PUBLIC cxx_std_20)
+
 add_library(platalign_core
   case.cpp
   timeline.cpp
@@ -33,18 +45,34 @@ add_library(platalign_core
   report.cpp
   run_record.cpp
   trace.cpp
-  plots.cpp
-  html_report.cpp
 )
 target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
   ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(platalign_core
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json SUNDIALS::cvode SUNDIALS::nvecserial
+  PUBLIC platalign_io Eigen3::Eigen nlohmann_json::nlohmann_json SUNDIALS::cvode SUNDIALS::nvecserial
          Threads::Threads
   PRIVATE platalign_warnings)
 target_compile_features(platalign_core PUBLIC cxx_std_20)
 add_dependencies(platalign_core platalign_version)
 
+# The reporting layer: report.json -> HTML/Markdown pages and gnuplot figures. It reads
+# the document through platalign_io only; nothing of the simulator (no case.hpp,
+# montecarlo.hpp, cvode.hpp, Eigen, SUNDIALS) is visible to it.
+add_library(platalign_report
+  report/page.cpp
+  report/cells.cpp
+  report/layout.cpp
+  report/figures.cpp
+  report/case_page.cpp
+  report/compare_page.cpp
+  report/html_report.cpp
+  report/plots.cpp
+)
+target_include_directories(platalign_report PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(platalign_report PUBLIC platalign_io PRIVATE platalign_warnings)
+target_compile_features(platalign_report PUBLIC cxx_std_20)
+add_dependencies(platalign_report platalign_version)
+
 add_executable(platalign cli/main.cpp cli/commands.cpp)
-target_link_libraries(platalign PRIVATE platalign_core platalign_warnings CLI11::CLI11)
+target_link_libraries(platalign PRIVATE platalign_core platalign_report platalign_warnings CLI11::CLI11)

@@ -7,11 +7,11 @@
 #include <nlohmann/json.hpp>
 
 #include "claims.hpp"
+#include "io/files.hpp"  // write_file_atomic, peak_rss_mb: every report writer needs them
+#include "io/report_schema.hpp"
 #include "montecarlo.hpp"
 
 namespace platalign {
-
-inline constexpr const char* kReportSchema = "platalign-report/1";
 
 struct ReportContext {
   std::string case_file;
@@ -21,13 +21,6 @@ struct ReportContext {
 /// Build the report document.
 nlohmann::json build_report(const Case& c, const McData& d, const McOptions& opt,
                             const ReportContext& ctx);
-
-/// Write text to path atomically: a temporary file in the same directory, flushed,
-/// then renamed over the target (an interrupted run leaves no half file).
-void write_file_atomic(const std::string& path, const std::string& text);
-
-/// Peak resident set size of this process (MB), from /proc/self/status (VmHWM).
-double peak_rss_mb();
 
 /// The paper's Table 2 (arcsec), for the side-by-side comparison: the data file
 /// src/data/paper_table2.json, compiled in.

@@ -1,21 +1,33 @@
-# Boost.Test executables, one per src/ module (tests/test_<module>.cpp), labelled.
-# A listed module without its file is a configure error, not a silently missing test.
+# Boost.Test executables, one per src/ module, labelled. By default tests/<name>.cpp
+# linked with the whole library; SOURCE names a file in a subdirectory (tests mirror
+# src/: tests/io/ for src/io/) and LIBS the libraries it needs (the io tests link
+# platalign_io alone, which proves the layer stands on its own).
 function(platalign_add_test name label)
-  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
-    message(FATAL_ERROR "platalign_add_test(${name}): tests/${name}.cpp does not exist. "
+  cmake_parse_arguments(PARSE_ARGV 2 ARG "" "SOURCE" "LIBS")
+  if(NOT ARG_SOURCE)
+    set(ARG_SOURCE ${name}.cpp)
+  endif()
+  if(NOT ARG_LIBS)
+    set(ARG_LIBS platalign_core platalign_report)
+  endif()
+  # A listed module without its file is a configure error, not a silently missing test.
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_SOURCE})
+    message(FATAL_ERROR "platalign_add_test(${name}): tests/${ARG_SOURCE} does not exist. "
                         "Add the file or remove ${name} from the list in tests/CMakeLists.txt.")
   endif()
-  add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE platalign_core platalign_warnings Boost::unit_test_framework)
+  add_executable(${name} ${ARG_SOURCE})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} platalign_warnings Boost::unit_test_framework)
   target_compile_definitions(${name} PRIVATE
     PLATALIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PLATALIGN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)
   set_tests_properties(${name} PROPERTIES LABELS "${label}")
 endfunction()
 
-# alignment and trace have no module test of their own yet (covered through
-# test_montecarlo, test_acceptance and the crosscheck's export-trace tests).
-foreach(module rotation earth rng case sensors truth cvode coarse fine_model fine stats montecarlo report verdict html_report cli)
+platalign_add_test(test_json_reader unit SOURCE io/test_json_reader.cpp LIBS platalign_io)
+platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
+foreach(module rotation earth rng case timeline sensors truth cvode coarse fine_model fine scoring alignment stats
+               montecarlo verdict claims predictions report run_record trace cli)
   platalign_add_test(test_${module} unit)
 endforeach()
 if(PLATALIGN_CROSSCHECK)
