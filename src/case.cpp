@@ -347,21 +347,13 @@ const char* to_string(SampleKind s) {
   return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
 }
 
-Case parse_case(const json& doc, const std::string& origin) {
-  json merged = case_defaults();
-  merge_into(merged, doc, "", origin);
-  const JsonReader r(merged, origin);
+namespace {
+
+// One parser per section of the case; parse_case() calls them in file order, so the
+// first bad key reported is the first in the file.
+
+void parse_site(const JsonReader& r, Case& c) {
   namespace u = units;
-  Case c;
-  c.echo = merged;
-
-  if (text(r, "/schema") != "platalign-case/1")
-    r.fail("/schema", "unsupported schema \"" + text(r, "/schema") + "\" (expected platalign-case/1)");
-  c.name = text(r, "/name");
-  if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
-    r.fail("/name", "must be a non-empty name without spaces or slashes");
-  c.description = text(r, "/description");
-
   // Site. The inertial coarse alignment needs the gravity direction to move in i:
   // at a pole it stays on the earth axis (docs/conventions.md, Eq 14 degenerates).
   const double lat_deg = in_range(r, "/site/latitude_deg", -90.0, 90.0);
@@ -375,9 +367,11 @@ Case parse_case(const json& doc, const std::string& origin) {
   const std::string gm = choice(r, "/gravity/model", {"wgs84_somigliana", "constant"});
   c.gravity.kind = gm == "constant" ? GravityModel::Kind::kConstant : GravityModel::Kind::kWgs84Somigliana;
   c.gravity.constant_mps2 = positive(r, "/gravity/constant_mps2");
+}
 
+TimingSpec parse_timing(const JsonReader& r) {
+  TimingSpec t;
   // Timing.
-  auto& t = c.timing;
   t.torque_period_s = positive(r, "/timing/torque_period_s");
   t.filter_period_s = positive(r, "/timing/filter_period_s");
   t.coarse_duration_s = positive(r, "/timing/coarse_duration_s");
@@ -392,17 +386,25 @@ Case parse_case(const json& doc, const std::string& origin) {
     r.fail("/timing/total_duration_s", "the fine phase (total - coarse) must be a multiple of the filter period");
   if (t.total_duration_s / t.torque_period_s > 1e7)
     r.fail("/timing/total_duration_s", "more than 1e7 torque periods");
+  return t;
+}
 
+InitialAttitudeSpec parse_initial_attitude(const JsonReader& r) {
+  namespace u = units;
+  InitialAttitudeSpec ia;
   // Initial attitude.
-  auto& ia = c.initial_attitude;
   ia.roll_center_rad = in_range(r, "/initial_attitude/roll_deg", -180.0, 180.0) * u::deg;
   ia.pitch_center_rad = in_range(r, "/initial_attitude/pitch_deg", -90.0, 90.0) * u::deg;
   ia.azimuth_center_rad = in_range(r, "/initial_attitude/azimuth_deg", -180.0, 360.0) * u::deg;
   ia.level_half_range_rad = in_range(r, "/initial_attitude/level_half_range_deg", 0.0, 90.0) * u::deg;
   ia.azimuth_half_range_rad = in_range(r, "/initial_attitude/azimuth_half_range_deg", 0.0, 180.0) * u::deg;
+  return ia;
+}
 
+AccelerometerSpec parse_accelerometer(const JsonReader& r) {
+  namespace u = units;
+  AccelerometerSpec a;
   // Accelerometer (Eq 8-9).
-  auto& a = c.accelerometer;
   a.bias = term<3>(r, "/accelerometer/bias_ug", u::micro_g);
   a.scale_factor = term<3>(r, "/accelerometer/scale_factor_ppm", u::ppm);
   a.asymmetry = term<3>(r, "/accelerometer/asymmetry_ppm", u::ppm);
@@ -411,9 +413,13 @@ Case parse_case(const json& doc, const std::string& origin) {
   a.noise_sigma_mps2 = non_negative(r, "/accelerometer/noise/sigma_ug") * u::micro_g;
   a.sample = choice(r, "/accelerometer/sample", {"instantaneous", "period_mean"}) == "instantaneous"
                  ? SampleKind::kInstantaneous : SampleKind::kPeriodMean;
+  return a;
+}
 
+GyroSpec parse_gyro(const JsonReader& r) {
+  namespace u = units;
+  GyroSpec g;
   // Gyro (Eq 17) and torquer (Eq 16).
-  auto& g = c.gyro;
   g.drift_bias = term<3>(r, "/gyro/drift_bias_deg_per_h", u::deg_per_h);
   g.g_sensitive = term<9>(r, "/gyro/g_sensitive_deg_per_h_per_g", u::deg_per_h_per_g);
   g.cross_terms = term<9>(r, "/gyro/cross_terms_deg_per_h_per_g2", u::deg_per_h_per_g2);
@@ -421,13 +427,13 @@ Case parse_case(const json& doc, const std::string& origin) {
   g.noise_sigma_rad_per_s = non_negative(r, "/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
   g.torquer_misalignment = term<6>(r, "/gyro/torquer_misalignment_arcsec", u::arcsec);
   g.torquer_scale_factor = term<3>(r, "/gyro/torquer_scale_factor_ppm", u::ppm);
+  return g;
+}
 
-  // Schedules.
-  c.coarse_schedule = parse_schedule(r, "/schedule/coarse", t.torque_period_s);
-  c.fine_schedule = parse_schedule(r, "/schedule/fine", t.torque_period_s);
-
+CoarseSpec parse_coarse(const JsonReader& r, const TimingSpec& t, const Site& site) {
+  namespace u = units;
+  CoarseSpec cs;
   // Coarse.
-  auto& cs = c.coarse;
   cs.solver = choice(r, "/coarse/solver", coarse_solver_ids());
   for (const char* key : {"/coarse/epoch_a_s", "/coarse/epoch_b_s"}) {
     const json& e = r.at(key);
@@ -447,14 +453,18 @@ Case parse_case(const json& doc, const std::string& origin) {
   if (!is_multiple(cs.history_step_s, t.torque_period_s))
     r.fail("/coarse/history_step_s", "must be a multiple of the torque period");
   // The gravity direction turns by about Omega_ie * window * cos(L) over the window.
-  const double separation = kOmegaIe * t.coarse_duration_s * std::cos(c.site.latitude_rad);
+  const double separation = kOmegaIe * t.coarse_duration_s * std::cos(site.latitude_rad);
   if (separation < cs.min_separation_rad)
     r.fail("/timing/coarse_duration_s",
             "coarse window too short: gravity turns only " + fmt(separation / u::arcsec) +
                 " arcsec in i over it, below /coarse/min_separation_arcsec");
+  return cs;
+}
 
+FineSpec parse_fine(const JsonReader& r) {
+  namespace u = units;
+  FineSpec f;
   // Fine.
-  auto& f = c.fine;
   f.P0_level_sigma_rad = positive(r, "/fine/P0/level_sigma_arcsec") * u::arcsec;
   f.P0_azimuth_sigma_rad = positive(r, "/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
   f.P0_drift_sigma_rad_per_s = vec<3>(r, "/fine/P0/drift_sigma_deg_per_h", u::deg_per_h, true);
@@ -466,22 +476,34 @@ Case parse_case(const json& doc, const std::string& origin) {
   f.feedback_drift = boolean(r, "/fine/feedback_drift");
   f.feedback_sign = static_cast<int>(integer(r, "/fine/feedback_sign"));
   if (f.feedback_sign != 1 && f.feedback_sign != -1) r.fail("/fine/feedback_sign", "must be 1 or -1");
+  return f;
+}
 
+TruthSpec parse_truth(const JsonReader& r) {
+  TruthSpec tr;
   // Truth integrator.
-  auto& tr = c.truth;
   tr.integrator = choice(r, "/truth/integrator", {"factored", "direct"}) == "factored"
                       ? TruthIntegrator::kFactored : TruthIntegrator::kDirect;
   tr.rtol = in_range(r, "/truth/rtol", 1e-15, 1e-3);
   tr.atol_rad = in_range(r, "/truth/atol_rad", 1e-20, 1e-3);
   tr.max_steps = integer(r, "/truth/max_steps");
   if (tr.max_steps < 1) r.fail("/truth/max_steps", "must be >= 1");
+  return tr;
+}
 
+MonteCarloSpec parse_monte_carlo(const JsonReader& r) {
+  MonteCarloSpec mc;
   // Monte Carlo.
-  c.monte_carlo.seed = r.uint64("/monte_carlo/seed");
+  mc.seed = r.uint64("/monte_carlo/seed");
   const long runs = integer(r, "/monte_carlo/runs");
   if (runs < 1 || runs > 10000000) r.fail("/monte_carlo/runs", "must be in [1, 1e7]");
-  c.monte_carlo.runs = static_cast<int>(runs);
+  mc.runs = static_cast<int>(runs);
+  return mc;
+}
 
+std::vector<Claim> parse_claims(const JsonReader& r, const TimingSpec& t) {
+  namespace u = units;
+  std::vector<Claim> out;
   // Claims.
   const json& claims = r.at("/claims");
   if (!claims.is_array()) r.fail("/claims", "expected a list");
@@ -499,9 +521,12 @@ Case parse_case(const json& doc, const std::string& origin) {
       r.fail(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
     if (cl.by_time_s > t.total_duration_s + 1e-9)
       r.fail(p + "/by_time_s", "beyond the end of the run (a shorter case must set its own /claims)");
-    c.claims.push_back(cl);
+    out.push_back(cl);
   }
+  return out;
+}
 
+json parse_ledger(const JsonReader& r) {
   // Ledger.
   const json& ledger = r.at("/assumptions");
   if (!ledger.is_array()) r.fail("/assumptions", "expected a list");
@@ -511,7 +536,37 @@ Case parse_case(const json& doc, const std::string& origin) {
     for (const char* k : {"/parameter", "/reason"}) (void)text(r, p + k);
     if (!ledger[i].contains("value")) r.fail(p + "/value", "missing required field");
   }
-  c.assumptions = ledger;
+  return ledger;
+}
+
+}  // namespace
+
+Case parse_case(const json& doc, const std::string& origin) {
+  json merged = case_defaults();
+  merge_into(merged, doc, "", origin);
+  const JsonReader r(merged, origin);
+  Case c;
+  c.echo = merged;
+
+  if (text(r, "/schema") != "platalign-case/1")
+    r.fail("/schema", "unsupported schema \"" + text(r, "/schema") + "\" (expected platalign-case/1)");
+  c.name = text(r, "/name");
+  if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
+    r.fail("/name", "must be a non-empty name without spaces or slashes");
+  c.description = text(r, "/description");
+  parse_site(r, c);
+  c.timing = parse_timing(r);
+  c.initial_attitude = parse_initial_attitude(r);
+  c.accelerometer = parse_accelerometer(r);
+  c.gyro = parse_gyro(r);
+  c.coarse_schedule = parse_schedule(r, "/schedule/coarse", c.timing.torque_period_s);
+  c.fine_schedule = parse_schedule(r, "/schedule/fine", c.timing.torque_period_s);
+  c.coarse = parse_coarse(r, c.timing, c.site);
+  c.fine = parse_fine(r);
+  c.truth = parse_truth(r);
+  c.monte_carlo = parse_monte_carlo(r);
+  c.claims = parse_claims(r, c.timing);
+  c.assumptions = parse_ledger(r);
   c.commands.resize(c.torque_periods());
   for (int k = 1; k <= c.torque_periods(); ++k) c.commands[k - 1] = c.command_for_period(k);
   return c;
