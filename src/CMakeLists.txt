@@ -45,6 +45,7 @@ add_library(platalign_core
   report.cpp
   run_record.cpp
   trace.cpp
+  bench.cpp
 )
 target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "alignment.hpp"
+#include "bench.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
 #include "io/report_schema.hpp"
@@ -179,31 +180,14 @@ int cmd_compare(const CompareArgs& a) {
 }
 
 int cmd_bench_truth(const std::string& case_file) {
-  Case c = load_case(case_file);
-  const RunDraws d = draw_run(c, c.monte_carlo.seed, 0);
+  const Case c = load_case(case_file);
   std::printf("truth benchmark: %s, one %.0f-s run, %d torque periods\n", c.name.c_str(),
               c.timing.total_duration_s, c.torque_periods());
-  Trajectory ref;
-  for (auto integ : {TruthIntegrator::kFactored, TruthIntegrator::kDirect}) {
-    c.truth.integrator = integ;
-    const int reps = integ == TruthIntegrator::kFactored ? 20 : 1;
-    Trajectory tr;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int i = 0; i < reps; ++i) tr = simulate_truth(c, d);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
-    double diff = 0.0;
-    if (integ == TruthIntegrator::kFactored) {
-      ref = tr;
-    } else {
-      for (std::size_t k = 0; k < tr.truth.C_p_n.size(); ++k)
-        diff = std::max(diff, attitude_error_n(tr.truth.C_p_n[k], ref.truth.C_p_n[k]).norm());
-    }
+  for (const TruthBenchRow& r : bench_truth(c))
     std::printf("  %-8s wall %9.3f ms  steps %8ld  rhs %8ld  err-test-fails %5ld  solves %6ld%s\n",
-                integ == TruthIntegrator::kFactored ? "factored" : "direct", wall * 1e3,
-                tr.truth.cvode.steps, tr.truth.cvode.rhs_evals, tr.truth.cvode.error_test_failures,
-                tr.truth.cvode.solves,
-                integ == TruthIntegrator::kDirect ? ("  max |factored - direct| " + fmt(diff, 3) + " rad").c_str() : "");
-  }
+                r.integrator.c_str(), r.wall_s * 1e3, r.cvode.steps, r.cvode.rhs_evals, r.cvode.error_test_failures,
+                r.cvode.solves,
+                r.integrator == "direct" ? ("  max |factored - direct| " + fmt(r.max_diff_rad, 3) + " rad").c_str() : "");
   return kExitOk;
 }
 
@@ -211,35 +195,15 @@ int cmd_bench(const BenchArgs& a) {
   const Case c = load_case(a.case_file);
   if (a.runs < 1) throw CaseError("--runs: must be >= 1");
   std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), a.runs);
-  json out = {{"case", c.name}, {"runs", a.runs}, {"tool_version", kVersion}};
-  json rows = json::array();
-  std::vector<double> ref_beta;
-  bool identical = true;
-  double wall1 = 0.0;
-  for (int threads : {1, 2}) {
-    McOptions opt;
-    opt.runs = a.runs;
-    opt.seed = c.monte_carlo.seed;
-    opt.threads = threads;
-    const McData d = run_monte_carlo(c, opt);
-    std::vector<double> beta;
-    for (int r = 0; r < d.runs; ++r) beta.push_back(d.final_fine(r, FineSeries::kAbg + 1));
-    if (ref_beta.empty()) ref_beta = beta; else identical = identical && beta == ref_beta;
-    if (threads == 1) wall1 = d.wall_s;
-    std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n", threads,
-                d.wall_s, d.runs / d.wall_s, wall1 / d.wall_s, d.cvode.steps);
-    rows.push_back({{"threads", threads}, {"wall_s", d.wall_s}, {"runs_per_s", d.runs / d.wall_s},
-                    {"speedup", wall1 / d.wall_s}});
-  }
-  const double rss = peak_rss_mb();
-  std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", rss, identical ? "yes" : "NO");
+  const McBench b = bench_monte_carlo(c, a.runs, {1, 2});
+  for (const McBenchRow& r : b.rows)
+    std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n", r.threads, r.wall_s,
+                r.runs_per_s, r.speedup, r.cvode_steps);
+  std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", b.peak_rss_mb,
+              b.identical_across_threads ? "yes" : "NO");
   std::printf("  targets: <= 2 s wall for 1000 runs on 2 cores, <= 100 MB peak RSS\n");
-  out["rows"] = rows;
-  out["peak_rss_mb"] = rss;
-  out["identical_across_threads"] = identical;
-  out["hardware_threads"] = std::thread::hardware_concurrency();
-  if (!a.out_file.empty()) write_file_atomic(a.out_file, out.dump(1) + "\n");
-  return identical ? kExitOk : kExitInternal;
+  if (!a.out_file.empty()) write_file_atomic(a.out_file, b.to_json().dump(1) + "\n");
+  return b.identical_across_threads ? kExitOk : kExitInternal;
 }
 
 int cmd_export_trace(const ExportArgs& a) {

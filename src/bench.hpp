@@ -1,0 +1,45 @@
+#pragma once
+/// \file bench.hpp
+/// The benchmarks behind `platalign bench` and `bench-truth`: measured figures as data,
+/// printed by the CLI and recorded in the report folder.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "case.hpp"
+#include "cvode.hpp"
+
+namespace platalign {
+
+/// One truth integrator on run 0 of a case.
+struct TruthBenchRow {
+  std::string integrator;      ///< "factored" or "direct"
+  double wall_s = 0.0;         ///< per run, s
+  CvodeStats cvode;
+  double max_diff_rad = 0.0;   ///< direct only: max |factored - direct| over the samples
+};
+std::vector<TruthBenchRow> bench_truth(Case c);
+
+/// One thread count of the Monte Carlo.
+struct McBenchRow {
+  int threads = 1;
+  double wall_s = 0.0;
+  double runs_per_s = 0.0;
+  double speedup = 1.0;  ///< against the first row
+  long cvode_steps = 0;
+};
+struct McBench {
+  std::string case_name;
+  int runs = 0;
+  std::vector<McBenchRow> rows;
+  /// Every run's final fine values are the same bits at every thread count (NaN-aware:
+  /// compared as bits, so a failed run's NaN equals itself).
+  bool identical_across_threads = true;
+  double peak_rss_mb = 0.0;
+  nlohmann::json to_json() const;
+};
+/// The Monte Carlo of `runs` runs of the case on each of `thread_counts`.
+McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& thread_counts);
+
+}  // namespace platalign
