@@ -2,6 +2,9 @@
 /// The thin `platalign` executable: argument parsing (CLI11) and exit codes only.
 #include <cstdio>
 #include <exception>
+#include <functional>
+#include <memory>
+#include <vector>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -13,8 +16,125 @@
 #include "report/plots.hpp"
 #include "version.hpp"
 
+namespace {
+
+using namespace platalign::cli;
+
+/// One subcommand: its CLI11 declaration and what runs it once parsed. Its arguments
+/// live in a shared_ptr owned by the action, so each declaration is one function.
+struct Command {
+  CLI::App* sub;
+  std::function<int()> run;
+};
+
+/// `run`: the Monte Carlo of a case and its reports.
+Command add_run(CLI::App& app) {
+  auto run = std::make_shared<RunArgs>();
+  auto* sub = app.add_subcommand(
+      "run", "Monte Carlo of a case: statistics, verdicts, DIR/report.json, then the HTML/Markdown report");
+  sub->add_option("case", run->case_file, "case file (cases/*.json)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--runs", run->runs, "number of Monte Carlo runs, >= 1 [default: the case's monte_carlo.runs]");
+  sub->add_option("--threads", run->threads, "worker threads, 0 = all cores [default: 0]");
+  sub->add_option("--seed", run->seed, "Monte Carlo seed, >= 0 [default: the case's monte_carlo.seed]");
+  sub->add_option("--out", run->out_dir, "output directory [default: reports/<case name>]")->type_name("DIR");
+  sub->add_flag("--quiet", run->quiet, "no progress or summary [default: off]");
+  sub->add_flag_callback("--no-html", [run] { run->html = false; },
+                           "write only report.json, not index.html, report.md and plots/ [default: write them]");
+  sub->add_flag("--strict", run->strict, "exit 1 if any claim fails [default: exit 0 once written]");
+
+  return {sub, [=] { return cmd_run(*run); }};
+}
+
+/// `run-one`: one alignment run.
+Command add_run_one(CLI::App& app) {
+  auto one = std::make_shared<RunOneArgs>();
+  auto* sub = app.add_subcommand("run-one", "one alignment run: DIR/run.json and DIR/history.csv (Figs 3-8 data)");
+  sub->add_option("case", one->case_file, "case file")->required()->check(CLI::ExistingFile);
+  sub->add_option("--seed", one->seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
+  sub->add_option("--run", one->run_index, "run index within the seed's Monte Carlo, >= 0 [default: 0]");
+  sub->add_option("--out", one->out_dir, "output directory [default: out/<case>-run<index>]");
+
+  return {sub, [=] { return cmd_run_one(*one); }};
+}
+
+/// `report`: the human-readable pages of a report.json.
+Command add_report(CLI::App& app) {
+  auto rep = std::make_shared<ReportArgs>();
+  auto* sub = app.add_subcommand(
+      "report", "human-readable report of DIR/report.json: DIR/index.html (self-contained, inline SVG),\n"
+                "DIR/report.md and DIR/plots/*.svg (gnuplot)");
+  // Not CLI::ExistingDirectory: a missing directory is reported as bad input naming the
+  // report.json it looked for (exit 2), like every other bad report.
+  sub->add_option("dir", rep->dir, "directory holding report.json (as written by `run --out DIR`)")
+      ->required()
+      ->type_name("DIR");
+  sub->add_flag_callback("--no-plots", [rep] { rep->plots = false; },
+                           "skip gnuplot; the pages say the plots were not generated [default: plot]");
+  sub->add_flag("--strict", rep->strict, "exit 1 if any claim fails [default: exit 0 once written]");
+
+  return {sub, [=] { return cmd_report(*rep); }};
+}
+
+/// `compare`: several reports side by side.
+Command add_compare(CLI::App& app) {
+  auto cmp = std::make_shared<CompareArgs>();
+  auto* sub = app.add_subcommand(
+      "compare", "several cases side by side: OUT/compare.html, OUT/compare.md and\n"
+                 "OUT/plots/compare_fine_envelopes.svg (fine azimuth and level 3-sigma vs time)");
+  sub->add_option("reports", cmp->reports, "report.json files, or directories holding one (one or more)")
+      ->required()
+      ->type_name("REPORT");
+  sub->add_option("--out", cmp->out_dir, "output directory [default: reports/compare]")->type_name("OUT");
+  sub->add_flag_callback("--no-plots", [cmp] { cmp->plots = false; }, "skip gnuplot [default: plot]");
+  sub->add_flag("--strict", cmp->strict, "exit 1 if any claim of any case fails [default: exit 0 once written]");
+
+  return {sub, [=] { return cmd_compare(*cmp); }};
+}
+
+/// `bench`: the Monte Carlo benchmark.
+Command add_bench(CLI::App& app) {
+  auto bench = std::make_shared<BenchArgs>();
+  auto* sub = app.add_subcommand("bench", "Monte Carlo wall time, runs/s, 1 vs 2 threads, peak RSS");
+  sub->add_option("case", bench->case_file, "case file")->required()->check(CLI::ExistingFile);
+  sub->add_option("--runs", bench->runs, "number of runs, >= 1 [default: 1000]");
+  sub->add_option("--out", bench->out_file, "also write the figures to this JSON file [default: none]");
+
+  return {sub, [=] { return cmd_bench(*bench); }};
+}
+
+/// `export-trace`: one run for the Octave reference.
+Command add_export_trace(CLI::App& app) {
+  auto ex = std::make_shared<ExportArgs>();
+  auto* sub = app.add_subcommand("export-trace", "one run's alignment inputs, truth and C++ results (docs/algorithm.md §7)");
+  sub->add_option("case", ex->case_file, "case file")->required()->check(CLI::ExistingFile);
+  sub->add_option("--seed", ex->seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
+  sub->add_option("--run", ex->run_index, "run index, >= 0 [default: 0]");
+  sub->add_option("--out", ex->out_file, "trace file (JSON) [required]")->required();
+
+  return {sub, [=] { return cmd_export_trace(*ex); }};
+}
+
+/// `check`: the verdicts of a report.json.
+Command add_check(CLI::App& app) {
+  auto report_file = std::make_shared<std::string>();
+  auto* sub = app.add_subcommand("check", "print the verdicts of a report; exit 1 if any claim fails");
+  sub->add_option("report", *report_file, "report.json")->required()->check(CLI::ExistingFile);
+
+  return {sub, [=] { return cmd_check(*report_file); }};
+}
+
+/// `bench-truth`: both truth integrators on one run.
+Command add_bench_truth(CLI::App& app) {
+  auto file = std::make_shared<std::string>();
+  auto* sub = app.add_subcommand("bench-truth", "wall time and CVODE statistics of one truth run (both integrators)");
+  sub->add_option("case", *file, "case file")->required()->check(CLI::ExistingFile);
+
+  return {sub, [=] { return cmd_bench_truth(*file); }};
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  using namespace platalign::cli;
   CLI::App app{
       "platalign — verification harness for the initial alignment of an all-attitude inertial\n"
       "platform on a static base (coarse inertial-frame analytic + closed-loop EKF fine).\n"
@@ -33,70 +153,9 @@ int main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "print the help of every subcommand and exit");
   app.require_subcommand(1);
 
-  RunArgs run;
-  auto* c_run = app.add_subcommand(
-      "run", "Monte Carlo of a case: statistics, verdicts, DIR/report.json, then the HTML/Markdown report");
-  c_run->add_option("case", run.case_file, "case file (cases/*.json)")->required()->check(CLI::ExistingFile);
-  c_run->add_option("--runs", run.runs, "number of Monte Carlo runs, >= 1 [default: the case's monte_carlo.runs]");
-  c_run->add_option("--threads", run.threads, "worker threads, 0 = all cores [default: 0]");
-  c_run->add_option("--seed", run.seed, "Monte Carlo seed, >= 0 [default: the case's monte_carlo.seed]");
-  c_run->add_option("--out", run.out_dir, "output directory [default: reports/<case name>]")->type_name("DIR");
-  c_run->add_flag("--quiet", run.quiet, "no progress or summary [default: off]");
-  c_run->add_flag_callback("--no-html", [&run] { run.html = false; },
-                           "write only report.json, not index.html, report.md and plots/ [default: write them]");
-  c_run->add_flag("--strict", run.strict, "exit 1 if any claim fails [default: exit 0 once written]");
-
-  RunOneArgs one;
-  auto* c_one = app.add_subcommand("run-one", "one alignment run: DIR/run.json and DIR/history.csv (Figs 3-8 data)");
-  c_one->add_option("case", one.case_file, "case file")->required()->check(CLI::ExistingFile);
-  c_one->add_option("--seed", one.seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
-  c_one->add_option("--run", one.run_index, "run index within the seed's Monte Carlo, >= 0 [default: 0]");
-  c_one->add_option("--out", one.out_dir, "output directory [default: out/<case>-run<index>]");
-
-  std::string report_file;
-  auto* c_check = app.add_subcommand("check", "print the verdicts of a report; exit 1 if any claim fails");
-  c_check->add_option("report", report_file, "report.json")->required()->check(CLI::ExistingFile);
-
-  ReportArgs rep;
-  auto* c_rep = app.add_subcommand(
-      "report", "human-readable report of DIR/report.json: DIR/index.html (self-contained, inline SVG),\n"
-                "DIR/report.md and DIR/plots/*.svg (gnuplot)");
-  // Not CLI::ExistingDirectory: a missing directory is reported as bad input naming the
-  // report.json it looked for (exit 2), like every other bad report.
-  c_rep->add_option("dir", rep.dir, "directory holding report.json (as written by `run --out DIR`)")
-      ->required()
-      ->type_name("DIR");
-  c_rep->add_flag_callback("--no-plots", [&rep] { rep.plots = false; },
-                           "skip gnuplot; the pages say the plots were not generated [default: plot]");
-  c_rep->add_flag("--strict", rep.strict, "exit 1 if any claim fails [default: exit 0 once written]");
-
-  CompareArgs cmp;
-  auto* c_cmp = app.add_subcommand(
-      "compare", "several cases side by side: OUT/compare.html, OUT/compare.md and\n"
-                 "OUT/plots/compare_fine_envelopes.svg (fine azimuth and level 3-sigma vs time)");
-  c_cmp->add_option("reports", cmp.reports, "report.json files, or directories holding one (one or more)")
-      ->required()
-      ->type_name("REPORT");
-  c_cmp->add_option("--out", cmp.out_dir, "output directory [default: reports/compare]")->type_name("OUT");
-  c_cmp->add_flag_callback("--no-plots", [&cmp] { cmp.plots = false; }, "skip gnuplot [default: plot]");
-  c_cmp->add_flag("--strict", cmp.strict, "exit 1 if any claim of any case fails [default: exit 0 once written]");
-
-  std::string bench_truth_case;
-  auto* c_bt = app.add_subcommand("bench-truth", "wall time and CVODE statistics of one truth run (both integrators)");
-  c_bt->add_option("case", bench_truth_case, "case file")->required()->check(CLI::ExistingFile);
-
-  BenchArgs bench;
-  auto* c_bench = app.add_subcommand("bench", "Monte Carlo wall time, runs/s, 1 vs 2 threads, peak RSS");
-  c_bench->add_option("case", bench.case_file, "case file")->required()->check(CLI::ExistingFile);
-  c_bench->add_option("--runs", bench.runs, "number of runs, >= 1 [default: 1000]");
-  c_bench->add_option("--out", bench.out_file, "also write the figures to this JSON file [default: none]");
-
-  ExportArgs ex;
-  auto* c_ex = app.add_subcommand("export-trace", "one run's alignment inputs, truth and C++ results (docs/algorithm.md §7)");
-  c_ex->add_option("case", ex.case_file, "case file")->required()->check(CLI::ExistingFile);
-  c_ex->add_option("--seed", ex.seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
-  c_ex->add_option("--run", ex.run_index, "run index, >= 0 [default: 0]");
-  c_ex->add_option("--out", ex.out_file, "trace file (JSON) [required]")->required();
+  const std::vector<Command> commands = {add_run(app),     add_run_one(app),     add_check(app),
+                                         add_report(app),  add_compare(app),     add_bench_truth(app),
+                                         add_bench(app),   add_export_trace(app)};
 
   try {
     app.parse(argc, argv);
@@ -112,14 +171,8 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (c_run->parsed()) return cmd_run(run);
-    if (c_one->parsed()) return cmd_run_one(one);
-    if (c_check->parsed()) return cmd_check(report_file);
-    if (c_rep->parsed()) return cmd_report(rep);
-    if (c_cmp->parsed()) return cmd_compare(cmp);
-    if (c_bt->parsed()) return cmd_bench_truth(bench_truth_case);
-    if (c_bench->parsed()) return cmd_bench(bench);
-    if (c_ex->parsed()) return cmd_export_trace(ex);
+    for (const Command& c : commands)
+      if (c.sub->parsed()) return c.run();
   } catch (const platalign::InputError& e) {  // a case, a report, a flag value
     std::fprintf(stderr, "platalign: error: %s\n", e.what());
     return kExitBadInput;
