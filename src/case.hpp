@@ -76,6 +76,10 @@ struct CoarseSpec {
   std::string solver = "optimal";  ///< an id of coarse_solvers() (coarse.hpp)
   double epoch_a_s = -1.0;  ///< s; < 0: first sample of the window (paper/triad)
   double epoch_b_s = -1.0;  ///< s; < 0: last sample of the window (paper/triad)
+  /// The two epochs the two-epoch solvers use (s): the set ones, else the window's first
+  /// sample (T) and last sample (the window's end).
+  double epoch_a_or_first(double torque_period_s) const { return epoch_a_s > 0 ? epoch_a_s : torque_period_s; }
+  double epoch_b_or_last(double window_end_s) const { return epoch_b_s > 0 ? epoch_b_s : window_end_s; }
   int stride = 1;           ///< optimal: use every stride-th sample
   double min_separation_rad = 0.0;  ///< rad, least angle between the gravity directions
   double history_step_s = 0.5;      ///< s, spacing of the coarse error history

@@ -24,8 +24,8 @@ CoarsePredictions predict_coarse(const Case& c) {
   // Two-epoch solvers: the arc between the epochs, along E, has length g Omega cos L dt;
   // the noise across it (N) of the two samples turns the azimuth.
   const double T = c.timing.torque_period_s;
-  const double ta = c.coarse.epoch_a_s > 0 ? c.coarse.epoch_a_s : T;
-  const double tb = c.coarse.epoch_b_s > 0 ? c.coarse.epoch_b_s : c.timing.coarse_duration_s;
+  const double ta = c.coarse.epoch_a_or_first(T);
+  const double tb = c.coarse.epoch_b_or_last(c.timing.coarse_duration_s);
   const double sa = c.accelerometer.noise_enabled ? c.accelerometer.noise_sigma_mps2 : 0.0;
   CoarsePredictions p;
   p.level_bias_floor_rad = 3.0 * sb / g;

@@ -55,8 +55,8 @@ json build_trace(const Case& c, const RunResult& r) {
                         {"noise_sigma_mps2", r.draws.errors.sigma_a_mps2}};
   json hist_t = r.coarse.history_t_s;
   j["coarse_settings"] = {{"solver", c.coarse.solver},
-                          {"epoch_a_s", c.coarse.epoch_a_s > 0 ? c.coarse.epoch_a_s : c.timing.torque_period_s},
-                          {"epoch_b_s", c.coarse.epoch_b_s > 0 ? c.coarse.epoch_b_s : c.timing.coarse_duration_s},
+                          {"epoch_a_s", c.coarse.epoch_a_or_first(c.timing.torque_period_s)},
+                          {"epoch_b_s", c.coarse.epoch_b_or_last(c.timing.coarse_duration_s)},
                           {"stride", c.coarse.stride},
                           {"min_separation_rad", c.coarse.min_separation_rad},
                           {"history_t_s", hist_t}};

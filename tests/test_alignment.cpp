@@ -7,16 +7,9 @@
 
 using namespace platalign;
 
-namespace {
-Case short_case() {
-  return test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
-                          {"claims", nlohmann::json::array()}});
-}
-}  // namespace
-
 // A workspace reused run after run gives the same bits as a fresh one.
 BOOST_AUTO_TEST_CASE(reused_workspace_is_bit_identical) {
-  const Case c = short_case();
+  const Case c = test::short_case(40.0);
   RunResult reused;
   run_alignment(c, 3, 7, reused);
   run_alignment(c, 3, 2, reused);
@@ -32,18 +25,18 @@ BOOST_AUTO_TEST_CASE(reused_workspace_is_bit_identical) {
 
 // Each stage's failure is recorded with its reason, and the run says not ok.
 BOOST_AUTO_TEST_CASE(stage_failures_are_recorded) {
-  Case c = short_case();
+  Case c = test::short_case(40.0);
   c.truth.integrator = TruthIntegrator::kDirect;
   c.truth.max_steps = 1;
   const RunResult t = run_alignment(c, 1, 0);
   BOOST_TEST(!t.ok);
   BOOST_TEST(t.failure.find("truth integration") == 0u);
-  Case g = short_case();
+  Case g = test::short_case(40.0);
   g.coarse.min_separation_rad = 1.0;
   const RunResult a = run_alignment(g, 1, 0);
   BOOST_TEST(!a.ok);
   BOOST_TEST(a.failure.find("coarse") == 0u);
-  Case f = short_case();
+  Case f = test::short_case(40.0);
   f.fine.feedback_sign = -1;
   const RunResult d = run_alignment(f, 1, 0);
   BOOST_TEST(!d.ok);

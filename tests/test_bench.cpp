@@ -8,15 +8,8 @@
 
 using namespace platalign;
 
-namespace {
-Case short_case() {
-  return test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 30.0}}},
-                          {"claims", nlohmann::json::array()}});
-}
-}  // namespace
-
 BOOST_AUTO_TEST_CASE(monte_carlo_rows_and_reproducibility) {
-  const McBench b = bench_monte_carlo(short_case(), 6, {1, 2});
+  const McBench b = bench_monte_carlo(test::short_case(30.0), 6, {1, 2});
   BOOST_REQUIRE(b.rows.size() == 2u);
   BOOST_TEST(b.rows[0].threads == 1);
   BOOST_TEST(b.rows[1].threads == 2);
@@ -30,14 +23,14 @@ BOOST_AUTO_TEST_CASE(monte_carlo_rows_and_reproducibility) {
 
 // Failed runs are NaN in every thread count; NaN != NaN must not read as "not identical".
 BOOST_AUTO_TEST_CASE(failed_runs_are_not_a_false_alarm) {
-  Case c = short_case();
+  Case c = test::short_case(30.0);
   c.fine.feedback_sign = -1;  // every run diverges
   const McBench b = bench_monte_carlo(c, 4, {1, 2});
   BOOST_TEST(b.identical_across_threads);
 }
 
 BOOST_AUTO_TEST_CASE(truth_integrators_agree) {
-  const std::vector<TruthBenchRow> rows = bench_truth(short_case());
+  const std::vector<TruthBenchRow> rows = bench_truth(test::short_case(30.0));
   BOOST_REQUIRE(rows.size() == 2u);
   BOOST_TEST(rows[0].integrator == "factored");
   BOOST_TEST(rows[1].max_diff_rad < 1e-10);

@@ -14,9 +14,7 @@ namespace u = units;
 
 namespace {
 RunResult short_run() {
-  return run_alignment(test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 30.0}}},
-                                        {"claims", nlohmann::json::array()}}),
-                       1, 0);
+  return run_alignment(test::short_case(30.0), 1, 0);
 }
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
@@ -61,8 +59,7 @@ BOOST_AUTO_TEST_CASE(history_columns_follow_the_layout) {
 }
 
 BOOST_AUTO_TEST_CASE(run_json_carries_the_final_errors) {
-  const Case c = test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 30.0}}},
-                                  {"claims", nlohmann::json::array()}});
+  const Case c = test::short_case(30.0);
   const RunResult r = run_alignment(c, 1, 0);
   const nlohmann::json j = build_run_json(c, r);
   BOOST_TEST(j["schema"] == kRunSchema);

@@ -10,8 +10,7 @@
 using namespace platalign;
 
 BOOST_AUTO_TEST_CASE(trace_holds_inputs_truth_and_results) {
-  const Case c = test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 30.0}}},
-                                  {"claims", nlohmann::json::array()}});
+  const Case c = test::short_case(30.0);
   const RunResult r = run_alignment(c, 1, 0);
   BOOST_REQUIRE(r.ok);
   const nlohmann::json t = build_trace(c, r);
@@ -27,8 +26,7 @@ BOOST_AUTO_TEST_CASE(trace_holds_inputs_truth_and_results) {
 }
 
 BOOST_AUTO_TEST_CASE(a_failed_run_has_no_trace) {
-  Case c = test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 30.0}}},
-                            {"claims", nlohmann::json::array()}});
+  Case c = test::short_case(30.0);
   c.fine.feedback_sign = -1;
   const RunResult r = run_alignment(c, 1, 0);
   BOOST_REQUIRE(!r.ok);

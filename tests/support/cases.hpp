@@ -16,6 +16,12 @@ inline Case make_case(nlohmann::json overrides) {
   return parse_case(doc, "test");
 }
 
+/// The default (paper) physics over a short run: 10 s coarse + (total - 10) s fine, no claims.
+inline Case short_case(double total_duration_s) {
+  return make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", total_duration_s}}},
+                    {"claims", nlohmann::json::array()}});
+}
+
 /// Every sensor error and noise off; still platform; 10 s coarse + 50 s fine.
 inline nlohmann::json errors_off() {
   return {{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}}},
