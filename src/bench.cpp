@@ -22,13 +22,15 @@ std::vector<TruthBenchRow> bench_truth(Case c) {
     for (int i = 0; i < reps; ++i) tr = simulate_truth(c, d);
     TruthBenchRow row;
     row.integrator = integ == TruthIntegrator::kFactored ? "factored" : "direct";
-    row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+    row.wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
     row.cvode = tr.truth.cvode;
     if (integ == TruthIntegrator::kFactored) {
       ref = tr;
     } else {
       for (std::size_t k = 0; k < tr.truth.C_p_n.size(); ++k)
-        row.max_diff_rad = std::max(row.max_diff_rad, attitude_error_n(tr.truth.C_p_n[k], ref.truth.C_p_n[k]).norm());
+        row.max_diff_rad = std::max(row.max_diff_rad,
+                                    attitude_error_n(tr.truth.C_p_n[k], ref.truth.C_p_n[k]).norm());
     }
     rows.push_back(row);
   }
@@ -49,8 +51,9 @@ McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& threa
     if (ref.empty()) {
       ref = d.fine_final;
     } else {
-      b.identical_across_threads = b.identical_across_threads && ref.size() == d.fine_final.size() &&
-                                   std::memcmp(ref.data(), d.fine_final.data(), ref.size() * sizeof(double)) == 0;
+      b.identical_across_threads =
+          b.identical_across_threads && ref.size() == d.fine_final.size() &&
+          std::memcmp(ref.data(), d.fine_final.data(), ref.size() * sizeof(double)) == 0;
     }
     McBenchRow row;
     row.threads = d.threads;
@@ -67,7 +70,10 @@ McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& threa
 nlohmann::json McBench::to_json() const {
   nlohmann::json rs = nlohmann::json::array();
   for (const auto& r : rows)
-    rs.push_back({{"threads", r.threads}, {"wall_s", r.wall_s}, {"runs_per_s", r.runs_per_s}, {"speedup", r.speedup}});
+    rs.push_back({{"threads", r.threads},
+                  {"wall_s", r.wall_s},
+                  {"runs_per_s", r.runs_per_s},
+                  {"speedup", r.speedup}});
   return {{"case", case_name},
           {"runs", runs},
           {"tool_version", kVersion},

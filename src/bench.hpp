@@ -2,10 +2,9 @@
 /// \file bench.hpp
 /// The benchmarks behind `platalign bench` and `bench-truth`: measured figures as data,
 /// printed by the CLI and recorded in the report folder.
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "case.hpp"
 #include "cvode.hpp"
@@ -14,10 +13,10 @@ namespace platalign {
 
 /// One truth integrator on run 0 of a case.
 struct TruthBenchRow {
-  std::string integrator;      ///< "factored" or "direct"
-  double wall_s = 0.0;         ///< per run, s
+  std::string integrator;  ///< "factored" or "direct"
+  double wall_s = 0.0;     ///< per run, s
   CvodeStats cvode;
-  double max_diff_rad = 0.0;   ///< direct only: max |factored - direct| over the samples
+  double max_diff_rad = 0.0;  ///< direct only: max |factored - direct| over the samples
 };
 std::vector<TruthBenchRow> bench_truth(Case c);
 

@@ -80,9 +80,9 @@ const char* const kDefaultsText = R"JSON(
 )JSON";
 
 /// Keys whose value is replaced wholesale (polymorphic or list-valued).
-const std::set<std::string> kReplaceWhole = {"/schedule/coarse", "/schedule/fine", "/claims",
-                                             "/assumptions", "/coarse/epoch_a_s",
-                                             "/coarse/epoch_b_s"};
+const std::set<std::string> kReplaceWhole = {"/schedule/coarse",  "/schedule/fine",
+                                             "/claims",           "/assumptions",
+                                             "/coarse/epoch_a_s", "/coarse/epoch_b_s"};
 
 /// The merge runs before there is a merged document to read: errors name the user's
 /// file and key path in the reader's format.
@@ -94,9 +94,9 @@ const std::set<std::string> kReplaceWhole = {"/schedule/coarse", "/schedule/fine
 const char* type_name(const json& j) { return j.type_name(); }
 
 /// Merge `user` onto `base` (both objects) with type checks; unknown keys rejected.
-void merge_into(json& base, const json& user, const std::string& path,
-                const std::string& origin) {
-  if (!user.is_object()) fail(origin, path, std::string("expected an object, got ") + type_name(user));
+void merge_into(json& base, const json& user, const std::string& path, const std::string& origin) {
+  if (!user.is_object())
+    fail(origin, path, std::string("expected an object, got ") + type_name(user));
   for (auto it = user.begin(); it != user.end(); ++it) {
     const std::string key_path = path + "/" + it.key();
     if (!base.contains(it.key())) fail(origin, key_path, "unknown key");
@@ -166,7 +166,8 @@ double non_negative(const JsonReader& r, const std::string& path) {
 }
 double in_range(const JsonReader& r, const std::string& path, double lo, double hi) {
   const double v = number(r, path);
-  if (v < lo || v > hi) r.fail(path, "must be in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
+  if (v < lo || v > hi)
+    r.fail(path, "must be in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
   return v;
 }
 long long integer(const JsonReader& r, const std::string& path) {
@@ -181,12 +182,14 @@ std::string text(const JsonReader& r, const std::string& path) {
   (void)required(r, path);
   return r.text(path);
 }
-std::string choice(const JsonReader& r, const std::string& path, const std::vector<std::string>& options) {
+std::string choice(const JsonReader& r, const std::string& path,
+                   const std::vector<std::string>& options) {
   (void)required(r, path);
   return r.choice(path, options);
 }
 template <int N>
-Eigen::Matrix<double, N, 1> vec(const JsonReader& r, const std::string& path, double scale, bool non_neg) {
+Eigen::Matrix<double, N, 1> vec(const JsonReader& r, const std::string& path, double scale,
+                                bool non_neg) {
   const json& j = required(r, path);
   Eigen::Matrix<double, N, 1> v;
   if (!j.is_array() || j.size() != N) r.fail(path, "expected " + std::to_string(N) + " numbers");
@@ -236,7 +239,8 @@ void check_keys(const JsonReader& r, const json& obj, const std::string& path,
     if (!allowed.count(it.key())) r.fail(path + "/" + it.key(), "unknown key");
 }
 
-double get_positive(const JsonReader& r, const json& obj, const std::string& path, const char* key) {
+double get_positive(const JsonReader& r, const json& obj, const std::string& path,
+                    const char* key) {
   if (!obj.contains(key)) r.fail(path + "/" + key, "missing required field");
   const json& j = obj.at(key);
   if (!j.is_number()) r.fail(path + "/" + key, "expected a number");
@@ -253,7 +257,8 @@ Schedule parse_schedule(const JsonReader& r, const std::string& path, double tor
   s.preset = choice(r, path + "/preset", {"static", "single_axis", "multi_axis", "segments"});
   auto check_duration = [&](double d, const std::string& p) {
     if (!is_multiple(d, torque_period_s))
-      r.fail(p, "must be a positive multiple of the torque period (" + fmt(torque_period_s) + " s)");
+      r.fail(p,
+             "must be a positive multiple of the torque period (" + fmt(torque_period_s) + " s)");
   };
   if (s.preset == "static") {
     check_keys(r, j, path, {"preset"});
@@ -292,12 +297,16 @@ Schedule parse_schedule(const JsonReader& r, const std::string& path, double tor
       if (!sj.contains("rate_deg_per_s")) r.fail(sp + "/rate_deg_per_s", "missing required field");
       const json& rj = sj.at("rate_deg_per_s");
       if (sj.contains("axis")) {
-        if (!rj.is_number()) r.fail(sp + "/rate_deg_per_s", "expected a number when an axis is given");
-        seg.w_cmd_p = rj.get<double>() * units::deg_per_s * parse_axis(r, sj.at("axis"), sp + "/axis");
+        if (!rj.is_number())
+          r.fail(sp + "/rate_deg_per_s", "expected a number when an axis is given");
+        seg.w_cmd_p =
+            rj.get<double>() * units::deg_per_s * parse_axis(r, sj.at("axis"), sp + "/axis");
       } else {
-        if (!rj.is_array() || rj.size() != 3) r.fail(sp + "/rate_deg_per_s", "expected 3 numbers (or a number with an axis)");
+        if (!rj.is_array() || rj.size() != 3)
+          r.fail(sp + "/rate_deg_per_s", "expected 3 numbers (or a number with an axis)");
         for (int k = 0; k < 3; ++k) {
-          if (!rj[k].is_number()) r.fail(sp + "/rate_deg_per_s/" + std::to_string(k), "expected a number");
+          if (!rj[k].is_number())
+            r.fail(sp + "/rate_deg_per_s/" + std::to_string(k), "expected a number");
           seg.w_cmd_p(k) = rj[k].get<double>() * units::deg_per_s;
         }
       }
@@ -359,13 +368,14 @@ void parse_site(const JsonReader& r, Case& c) {
   const double lat_deg = in_range(r, "/site/latitude_deg", -90.0, 90.0);
   if (std::abs(lat_deg) >= 89.9)
     r.fail("/site/latitude_deg",
-            "|latitude| must be < 89.9 deg: at a pole the gravity direction does not move in "
-            "the inertial frame and the coarse alignment (Eq 14-15) is singular");
+           "|latitude| must be < 89.9 deg: at a pole the gravity direction does not move in "
+           "the inertial frame and the coarse alignment (Eq 14-15) is singular");
   c.site.latitude_rad = lat_deg * u::deg;
   c.site.longitude_rad = in_range(r, "/site/longitude_deg", -180.0, 360.0) * u::deg;
   c.site.height_m = in_range(r, "/site/height_m", -1000.0, 50000.0);
   const std::string gm = choice(r, "/gravity/model", {"wgs84_somigliana", "constant"});
-  c.gravity.kind = gm == "constant" ? GravityModel::Kind::kConstant : GravityModel::Kind::kWgs84Somigliana;
+  c.gravity.kind =
+      gm == "constant" ? GravityModel::Kind::kConstant : GravityModel::Kind::kWgs84Somigliana;
   c.gravity.constant_mps2 = positive(r, "/gravity/constant_mps2");
 }
 
@@ -383,7 +393,8 @@ TimingSpec parse_timing(const JsonReader& r) {
   if (!(t.total_duration_s > t.coarse_duration_s))
     r.fail("/timing/total_duration_s", "must be longer than the coarse window");
   if (!is_multiple(t.total_duration_s - t.coarse_duration_s, t.filter_period_s))
-    r.fail("/timing/total_duration_s", "the fine phase (total - coarse) must be a multiple of the filter period");
+    r.fail("/timing/total_duration_s",
+           "the fine phase (total - coarse) must be a multiple of the filter period");
   if (t.total_duration_s / t.torque_period_s > 1e7)
     r.fail("/timing/total_duration_s", "more than 1e7 torque periods");
   return t;
@@ -396,8 +407,10 @@ InitialAttitudeSpec parse_initial_attitude(const JsonReader& r) {
   ia.roll_center_rad = in_range(r, "/initial_attitude/roll_deg", -180.0, 180.0) * u::deg;
   ia.pitch_center_rad = in_range(r, "/initial_attitude/pitch_deg", -90.0, 90.0) * u::deg;
   ia.azimuth_center_rad = in_range(r, "/initial_attitude/azimuth_deg", -180.0, 360.0) * u::deg;
-  ia.level_half_range_rad = in_range(r, "/initial_attitude/level_half_range_deg", 0.0, 90.0) * u::deg;
-  ia.azimuth_half_range_rad = in_range(r, "/initial_attitude/azimuth_half_range_deg", 0.0, 180.0) * u::deg;
+  ia.level_half_range_rad =
+      in_range(r, "/initial_attitude/level_half_range_deg", 0.0, 90.0) * u::deg;
+  ia.azimuth_half_range_rad =
+      in_range(r, "/initial_attitude/azimuth_half_range_deg", 0.0, 180.0) * u::deg;
   return ia;
 }
 
@@ -412,7 +425,8 @@ AccelerometerSpec parse_accelerometer(const JsonReader& r) {
   a.noise_enabled = boolean(r, "/accelerometer/noise/enabled");
   a.noise_sigma_mps2 = non_negative(r, "/accelerometer/noise/sigma_ug") * u::micro_g;
   a.sample = choice(r, "/accelerometer/sample", {"instantaneous", "period_mean"}) == "instantaneous"
-                 ? SampleKind::kInstantaneous : SampleKind::kPeriodMean;
+                 ? SampleKind::kInstantaneous
+                 : SampleKind::kPeriodMean;
   return a;
 }
 
@@ -440,7 +454,8 @@ CoarseSpec parse_coarse(const JsonReader& r, const TimingSpec& t, const Site& si
     double v = -1.0;
     if (!e.is_null()) {
       v = in_range(r, key, t.torque_period_s, t.coarse_duration_s);
-      if (!is_multiple(v, t.torque_period_s)) r.fail(key, "must be a multiple of the torque period");
+      if (!is_multiple(v, t.torque_period_s))
+        r.fail(key, "must be a multiple of the torque period");
     }
     (std::string(key) == "/coarse/epoch_a_s" ? cs.epoch_a_s : cs.epoch_b_s) = v;
   }
@@ -456,8 +471,8 @@ CoarseSpec parse_coarse(const JsonReader& r, const TimingSpec& t, const Site& si
   const double separation = kOmegaIe * t.coarse_duration_s * std::cos(site.latitude_rad);
   if (separation < cs.min_separation_rad)
     r.fail("/timing/coarse_duration_s",
-            "coarse window too short: gravity turns only " + fmt(separation / u::arcsec) +
-                " arcsec in i over it, below /coarse/min_separation_arcsec");
+           "coarse window too short: gravity turns only " + fmt(separation / u::arcsec) +
+               " arcsec in i over it, below /coarse/min_separation_arcsec");
   return cs;
 }
 
@@ -469,13 +484,17 @@ FineSpec parse_fine(const JsonReader& r) {
   f.P0_azimuth_sigma_rad = positive(r, "/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
   f.P0_drift_sigma_rad_per_s = vec<3>(r, "/fine/P0/drift_sigma_deg_per_h", u::deg_per_h, true);
   f.P0_acc_bias_sigma_mps2 = vec<3>(r, "/fine/P0/acc_bias_sigma_ug", u::micro_g, true);
-  f.Q_gyro_noise_sigma_rad_per_s = non_negative(r, "/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
-  f.Q_drift_rw_psd = non_negative(r, "/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
-  f.Q_acc_bias_rw_psd = non_negative(r, "/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
+  f.Q_gyro_noise_sigma_rad_per_s =
+      non_negative(r, "/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
+  f.Q_drift_rw_psd =
+      non_negative(r, "/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
+  f.Q_acc_bias_rw_psd =
+      non_negative(r, "/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
   f.R_sigma_mps2 = positive(r, "/fine/R/sigma_ug") * u::micro_g;
   f.feedback_drift = boolean(r, "/fine/feedback_drift");
   f.feedback_sign = static_cast<int>(integer(r, "/fine/feedback_sign"));
-  if (f.feedback_sign != 1 && f.feedback_sign != -1) r.fail("/fine/feedback_sign", "must be 1 or -1");
+  if (f.feedback_sign != 1 && f.feedback_sign != -1)
+    r.fail("/fine/feedback_sign", "must be 1 or -1");
   return f;
 }
 
@@ -483,7 +502,8 @@ TruthSpec parse_truth(const JsonReader& r) {
   TruthSpec tr;
   // Truth integrator.
   tr.integrator = choice(r, "/truth/integrator", {"factored", "direct"}) == "factored"
-                      ? TruthIntegrator::kFactored : TruthIntegrator::kDirect;
+                      ? TruthIntegrator::kFactored
+                      : TruthIntegrator::kDirect;
   tr.rtol = in_range(r, "/truth/rtol", 1e-15, 1e-3);
   tr.atol_rad = in_range(r, "/truth/atol_rad", 1e-20, 1e-3);
   tr.max_steps = integer(r, "/truth/max_steps");
@@ -520,7 +540,8 @@ std::vector<Claim> parse_claims(const JsonReader& r, const TimingSpec& t) {
     if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
       r.fail(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
     if (cl.by_time_s > t.total_duration_s + 1e-9)
-      r.fail(p + "/by_time_s", "beyond the end of the run (a shorter case must set its own /claims)");
+      r.fail(p + "/by_time_s",
+             "beyond the end of the run (a shorter case must set its own /claims)");
     out.push_back(cl);
   }
   return out;
@@ -549,7 +570,8 @@ Case parse_case(const json& doc, const std::string& origin) {
   c.echo = merged;
 
   if (text(r, "/schema") != "platalign-case/1")
-    r.fail("/schema", "unsupported schema \"" + text(r, "/schema") + "\" (expected platalign-case/1)");
+    r.fail("/schema",
+           "unsupported schema \"" + text(r, "/schema") + "\" (expected platalign-case/1)");
   c.name = text(r, "/name");
   if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
     r.fail("/name", "must be a non-empty name without spaces or slashes");

@@ -6,11 +6,10 @@
 /// rejects unknown keys, wrong types and out-of-range values with the key path, and
 /// keeps the merged document as the echo written into every report.
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "earth.hpp"
 #include "io/json_reader.hpp"
@@ -48,9 +47,11 @@ struct AccelerometerSpec {
 
 /// Eq 17 gyro drift, Eq 16 torquer errors.
 struct GyroSpec {
-  RandomTerm<3> drift_bias;    ///< k_g0, rad/s
-  RandomTerm<9> g_sensitive;   ///< k_g1 (row-major 3x3: gyro axis x specific-force axis), (rad/s)/(m/s^2)
-  RandomTerm<9> cross_terms;   ///< k_g3 (row-major 3x3: gyro axis x [fx fy, fx fz, fy fz]), (rad/s)/(m/s^2)^2
+  RandomTerm<3> drift_bias;  ///< k_g0, rad/s
+  RandomTerm<9>
+      g_sensitive;  ///< k_g1 (row-major 3x3: gyro axis x specific-force axis), (rad/s)/(m/s^2)
+  RandomTerm<9>
+      cross_terms;  ///< k_g3 (row-major 3x3: gyro axis x [fx fy, fx fz, fy fz]), (rad/s)/(m/s^2)^2
   bool noise_enabled = true;
   double noise_sigma_rad_per_s = 0.0;  ///< rad/s, 1 sigma, held over each torque period
   RandomTerm<6> torquer_misalignment;  ///< C_sg_p = I + E (same layout as accelerometer), rad
@@ -59,7 +60,7 @@ struct GyroSpec {
 
 /// One segment of a torque schedule: an inertial rate command held for a duration.
 struct Segment {
-  double duration_s = 0.0;   ///< s, a multiple of the torque period
+  double duration_s = 0.0;      ///< s, a multiple of the torque period
   Vec3 w_cmd_p = Vec3::Zero();  ///< rad/s, platform axes
 };
 
@@ -74,34 +75,38 @@ struct Schedule {
 
 struct CoarseSpec {
   std::string solver = "optimal";  ///< an id of coarse_solvers() (coarse.hpp)
-  double epoch_a_s = -1.0;  ///< s; < 0: first sample of the window (paper/triad)
-  double epoch_b_s = -1.0;  ///< s; < 0: last sample of the window (paper/triad)
+  double epoch_a_s = -1.0;         ///< s; < 0: first sample of the window (paper/triad)
+  double epoch_b_s = -1.0;         ///< s; < 0: last sample of the window (paper/triad)
   /// The two epochs the two-epoch solvers use (s): the set ones, else the window's first
   /// sample (T) and last sample (the window's end).
-  double epoch_a_or_first(double torque_period_s) const { return epoch_a_s > 0 ? epoch_a_s : torque_period_s; }
-  double epoch_b_or_last(double window_end_s) const { return epoch_b_s > 0 ? epoch_b_s : window_end_s; }
-  int stride = 1;           ///< optimal: use every stride-th sample
+  double epoch_a_or_first(double torque_period_s) const {
+    return epoch_a_s > 0 ? epoch_a_s : torque_period_s;
+  }
+  double epoch_b_or_last(double window_end_s) const {
+    return epoch_b_s > 0 ? epoch_b_s : window_end_s;
+  }
+  int stride = 1;                   ///< optimal: use every stride-th sample
   double min_separation_rad = 0.0;  ///< rad, least angle between the gravity directions
   double history_step_s = 0.5;      ///< s, spacing of the coarse error history
 };
 
 struct FineSpec {
-  double P0_level_sigma_rad = 0.0;    ///< rad, about N and E
-  double P0_azimuth_sigma_rad = 0.0;  ///< rad, about U
+  double P0_level_sigma_rad = 0.0;               ///< rad, about N and E
+  double P0_azimuth_sigma_rad = 0.0;             ///< rad, about U
   Vec3 P0_drift_sigma_rad_per_s = Vec3::Zero();  ///< rad/s
   Vec3 P0_acc_bias_sigma_mps2 = Vec3::Zero();    ///< m/s^2
   double Q_gyro_noise_sigma_rad_per_s = 0.0;     ///< rad/s held per torque period
-  double Q_drift_rw_psd = 0.0;       ///< (rad/s)^2/s
-  double Q_acc_bias_rw_psd = 0.0;    ///< (m/s^2)^2/s
-  double R_sigma_mps2 = 0.0;         ///< m/s^2 per axis
+  double Q_drift_rw_psd = 0.0;                   ///< (rad/s)^2/s
+  double Q_acc_bias_rw_psd = 0.0;                ///< (m/s^2)^2/s
+  double R_sigma_mps2 = 0.0;                     ///< m/s^2 per axis
   bool feedback_drift = false;
   /// +1: Eq 21 in the consistent form; -1 flips it (diagnostic for the convention test).
   int feedback_sign = 1;
 };
 
 struct TimingSpec {
-  double torque_period_s = 0.1;   ///< s
-  double filter_period_s = 1.0;   ///< s
+  double torque_period_s = 0.1;     ///< s
+  double filter_period_s = 1.0;     ///< s
   double coarse_duration_s = 10.0;  ///< s
   double total_duration_s = 480.0;  ///< s
 };
@@ -127,8 +132,8 @@ struct TruthSpec {
 /// `bound_rad` by `by_time_s` (time since the start of alignment).
 struct Claim {
   std::string id;
-  std::string phase;     ///< "coarse" or "fine"
-  std::string quantity;  ///< "level" (max of alpha, gamma) or "azimuth" (beta)
+  std::string phase;       ///< "coarse" or "fine"
+  std::string quantity;    ///< "level" (max of alpha, gamma) or "azimuth" (beta)
   double bound_rad = 0.0;  ///< rad
   double by_time_s = 0.0;  ///< s
   std::string source;      ///< where the paper says it
@@ -158,11 +163,11 @@ struct Case {
   nlohmann::json assumptions = nlohmann::json::array();  ///< the ledger, echoed verbatim
   nlohmann::json echo;  ///< merged document (file + defaults), in the file's units
 
-  int torque_periods() const;       ///< total number of torque periods (Timeline::periods)
-  int coarse_periods() const;       ///< torque periods in the coarse window
-  int periods_per_filter() const;   ///< torque periods per filter period
-  int filter_epochs() const;        ///< filter epochs in the fine phase
-  Timeline timeline() const;        ///< every time grid of a run (timeline.hpp)
+  int torque_periods() const;      ///< total number of torque periods (Timeline::periods)
+  int coarse_periods() const;      ///< torque periods in the coarse window
+  int periods_per_filter() const;  ///< torque periods per filter period
+  int filter_epochs() const;       ///< filter epochs in the fine phase
+  Timeline timeline() const;       ///< every time grid of a run (timeline.hpp)
   /// Command over torque period k (1-based: covers ((k-1)T, kT]), from the schedules.
   Vec3 command_for_period(int k) const;
   /// command_for_period(k) for k = 1..K at [k-1], filled by parse_case().

@@ -83,8 +83,9 @@ std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d) {
   std::vector<ClaimResult> out;
   for (const auto& cl : c.claims) {
     if (cl.phase == "coarse") {
-      const PhaseEnvelopes ce =
-          cl.by_time_s >= c.timing.coarse_duration_s - 1e-9 ? coarse_with_final(d, coarse, t_coarse_end) : coarse;
+      const PhaseEnvelopes ce = cl.by_time_s >= c.timing.coarse_duration_s - 1e-9
+                                    ? coarse_with_final(d, coarse, t_coarse_end)
+                                    : coarse;
       out.push_back(evaluate_claim(cl, ce.alpha, ce.beta, ce.gamma));
     } else {
       out.push_back(evaluate_claim(cl, fine.alpha, fine.beta, fine.gamma));

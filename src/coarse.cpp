@@ -92,8 +92,8 @@ namespace {
 
 [[noreturn]] void too_close(const char* solver, double separation_rad, const char* what,
                             const char* after) {
-  throw AlignmentError(std::string("coarse (") + solver + "): the gravity directions " + what + " " +
-                       std::to_string(separation_rad / units::arcsec) + " arcsec" + after +
+  throw AlignmentError(std::string("coarse (") + solver + "): the gravity directions " + what +
+                       " " + std::to_string(separation_rad / units::arcsec) + " arcsec" + after +
                        ", below coarse.min_separation_arcsec (window too short or site at a pole)");
 }
 
@@ -104,35 +104,39 @@ std::size_t pair_index(double t_s, double T, std::size_t fallback) {
 }
 
 /// The two epochs of a two-epoch solver among pairs[0..last].
-std::pair<std::size_t, std::size_t> two_epochs(const CoarseSpec& cs, const std::vector<VectorPair>& pairs,
+std::pair<std::size_t, std::size_t> two_epochs(const CoarseSpec& cs,
+                                               const std::vector<VectorPair>& pairs,
                                                std::size_t last, double T, const char* solver,
                                                double* separation) {
   const std::size_t a = std::min(pair_index(cs.epoch_a_s, T, 0), last);
   const std::size_t b = std::min(pair_index(cs.epoch_b_s, T, last), last);
   *separation = angle_between(pairs[a].r_i, pairs[b].r_i);
-  if (b <= a || *separation < cs.min_separation_rad) too_close(solver, *separation, "at the two epochs are", " apart");
+  if (b <= a || *separation < cs.min_separation_rad)
+    too_close(solver, *separation, "at the two epochs are", " apart");
   return {a, b};
 }
 
-Mat3 paper_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last, double T,
-                double* separation) {
+Mat3 paper_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last,
+                double T, double* separation) {
   const auto [a, b] = two_epochs(cs, pairs, last, T, "paper", separation);
   return solve_paper(pairs[a], pairs[b]);
 }
 
-Mat3 triad_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last, double T,
-                double* separation) {
+Mat3 triad_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last,
+                double T, double* separation) {
   const auto [a, b] = two_epochs(cs, pairs, last, T, "triad", separation);
   return solve_triad(pairs[a], pairs[b]);
 }
 
-Mat3 optimal_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last, double,
-                  double* separation) {
+Mat3 optimal_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last,
+                  double, double* separation) {
   std::vector<VectorPair> used;
-  for (std::size_t i = 0; i <= last; i += static_cast<std::size_t>(cs.stride)) used.push_back(pairs[i]);
+  for (std::size_t i = 0; i <= last; i += static_cast<std::size_t>(cs.stride))
+    used.push_back(pairs[i]);
   if (used.back().t_s != pairs[last].t_s) used.push_back(pairs[last]);
   *separation = angle_between(used.front().r_i, used.back().r_i);
-  if (used.size() < 2 || *separation < cs.min_separation_rad) too_close("optimal", *separation, "span only", "");
+  if (used.size() < 2 || *separation < cs.min_separation_rad)
+    too_close("optimal", *separation, "span only", "");
   return solve_optimal(used);
 }
 
@@ -164,10 +168,12 @@ std::vector<std::string> coarse_solver_ids() {
   return ids;
 }
 
-Mat3 coarse_solve_C_p_n(const CoarseSetup& setup, const CoarseResult& r, const Timeline& tl, int solver_index) {
+Mat3 coarse_solve_C_p_n(const CoarseSetup& setup, const CoarseResult& r, const Timeline& tl,
+                        int solver_index) {
   if (r.pairs.empty()) throw AlignmentError("coarse: no samples in the window");
   double sep = 0.0;
-  const Mat3 C_ip0_i = kSolvers[solver_index].solve(setup.spec, r.pairs, r.pairs.size() - 1, tl.torque_period_s, &sep);
+  const Mat3 C_ip0_i = kSolvers[solver_index].solve(setup.spec, r.pairs, r.pairs.size() - 1,
+                                                    tl.torque_period_s, &sep);
   return C_i_n(setup.nav.site, tl.coarse_end_s()) * C_ip0_i * r.C_p_ip0_end;
 }
 
@@ -186,7 +192,8 @@ CoarseResult coarse_align(const CoarseSetup& setup, const Measurements& meas) {
     Mat3 C_p_n = Mat3::Constant(std::numeric_limits<double>::quiet_NaN());
     try {
       double sep = 0.0;
-      const Mat3 C_ip0_i = solver.solve(setup.spec, pairs, static_cast<std::size_t>(k - 1), tl.torque_period_s, &sep);
+      const Mat3 C_ip0_i = solver.solve(setup.spec, pairs, static_cast<std::size_t>(k - 1),
+                                        tl.torque_period_s, &sep);
       C_p_n = C_i_n(setup.nav.site, t) * C_ip0_i * C_p_ip0[k];
     } catch (const AlignmentError&) {
       // too early in the window to separate two gravity directions: left NaN
@@ -195,9 +202,10 @@ CoarseResult coarse_align(const CoarseSetup& setup, const Measurements& meas) {
     res.history_C_p_n.push_back(C_p_n);
   }
 
-  res.C_ip0_i = solver.solve(setup.spec, pairs, pairs.size() - 1, tl.torque_period_s, &res.separation_rad);
+  res.C_ip0_i =
+      solver.solve(setup.spec, pairs, pairs.size() - 1, tl.torque_period_s, &res.separation_rad);
   res.C_p_ip0_end = C_p_ip0.back();
-  res.C_c_i_end = res.C_ip0_i * res.C_p_ip0_end;                       // Eq 5
+  res.C_c_i_end = res.C_ip0_i * res.C_p_ip0_end;                             // Eq 5
   res.C_p_n_end = C_i_n(setup.nav.site, tl.coarse_end_s()) * res.C_c_i_end;  // Eq 1
   return res;
 }

@@ -43,9 +43,9 @@ double angle_between(const Vec3& a, const Vec3& b);
 
 /// One coarse solver of the list.
 struct CoarseSolverDef {
-  const char* id;      ///< the case's coarse.solver value and the report key
-  const char* title;   ///< as printed
-  bool two_epoch;      ///< uses two epochs (coarse.epoch_a_s/epoch_b_s), not all samples
+  const char* id;     ///< the case's coarse.solver value and the report key
+  const char* title;  ///< as printed
+  bool two_epoch;     ///< uses two epochs (coarse.epoch_a_s/epoch_b_s), not all samples
   /// C_ip0_i from pairs[0..last]; sets *separation_rad to the angle between the gravity
   /// directions used; throws AlignmentError when degenerate.
   Mat3 (*solve)(const CoarseSpec& spec, const std::vector<VectorPair>& pairs, std::size_t last,
@@ -67,14 +67,14 @@ struct CoarseSetup {
 };
 
 struct CoarseResult {
-  Mat3 C_ip0_i = Mat3::Identity();    ///< solved (Eq 15)
+  Mat3 C_ip0_i = Mat3::Identity();      ///< solved (Eq 15)
   Mat3 C_p_ip0_end = Mat3::Identity();  ///< computer's C_p_ip0 at the window end (Eq 6-7)
-  Mat3 C_c_i_end = Mat3::Identity();  ///< computed frame handed to the fine phase
-  Mat3 C_p_n_end = Mat3::Identity();  ///< coarse result at the window end (Eq 1, 5)
-  double separation_rad = 0.0;        ///< angle between the gravity directions used
-  std::vector<VectorPair> pairs;      ///< the window's vector pairs (for other solvers)
-  std::vector<double> history_t_s;    ///< epochs of the error history (Timeline grid)
-  std::vector<Mat3> history_C_p_n;    ///< estimate at each history epoch (NaN if degenerate)
+  Mat3 C_c_i_end = Mat3::Identity();    ///< computed frame handed to the fine phase
+  Mat3 C_p_n_end = Mat3::Identity();    ///< coarse result at the window end (Eq 1, 5)
+  double separation_rad = 0.0;          ///< angle between the gravity directions used
+  std::vector<VectorPair> pairs;        ///< the window's vector pairs (for other solvers)
+  std::vector<double> history_t_s;      ///< epochs of the error history (Timeline grid)
+  std::vector<Mat3> history_C_p_n;      ///< estimate at each history epoch (NaN if degenerate)
 };
 
 /// Vector pairs of every sample in the coarse window (docs/algorithm.md §5). If

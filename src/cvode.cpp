@@ -1,10 +1,10 @@
 #include "cvode.hpp"
 
-#include <cstring>
-
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include <cstring>
 
 namespace platalign {
 
@@ -38,8 +38,8 @@ struct CvodeCallbacks {
   static void error_handler(int code, const char* module, const char* function, char* msg,
                             void* user) {
     auto* self = static_cast<Cvode*>(user);
-    self->last_message_ = std::string(module ? module : "CVODE") + "::" +
-                          (function ? function : "?") + " (" + std::to_string(code) +
+    self->last_message_ = std::string(module ? module : "CVODE") +
+                          "::" + (function ? function : "?") + " (" + std::to_string(code) +
                           "): " + (msg ? msg : "");
   }
 };
@@ -100,7 +100,9 @@ void Cvode::reset(double t0, const double* y0) {
   ++solves_;
 }
 
-void Cvode::set_stop_time(double t_stop) { check(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime"); }
+void Cvode::set_stop_time(double t_stop) {
+  check(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
+}
 
 double Cvode::step(double t_toward) {
   double t = 0.0;

@@ -6,9 +6,8 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
-#include <vector>
-
 #include <sundials/sundials_context.hpp>
+#include <vector>
 
 namespace platalign {
 
@@ -61,10 +60,10 @@ class Cvode {
   OdeSystem& system_;
   int n_;
   sundials::Context context_;
-  void* y_ = nullptr;      // N_Vector
-  void* tmp_ = nullptr;    // N_Vector for dense output
-  void* nls_ = nullptr;    // SUNNonlinearSolver
-  void* mem_ = nullptr;    // CVODE memory
+  void* y_ = nullptr;    // N_Vector
+  void* tmp_ = nullptr;  // N_Vector for dense output
+  void* nls_ = nullptr;  // SUNNonlinearSolver
+  void* mem_ = nullptr;  // CVODE memory
   mutable std::string last_message_;
   std::string rhs_exception_;  // what an exception in OdeSystem::rhs said
   long solves_ = 0;

@@ -29,12 +29,12 @@ Mat3 C_i_n(const Site& site, double t_s) { return C_e_n(site) * C_i_e(t_s); }
 Vec3 w_ie_i() { return Vec3(0.0, 0.0, kOmegaIe); }
 
 double normal_gravity_wgs84(double latitude_rad, double height_m) {
-  constexpr double gamma_e = 9.7803253359;       // equatorial normal gravity, m/s^2
-  constexpr double k = 0.00193185265241;         // Somigliana constant
-  constexpr double e2 = 6.69437999013e-3;        // first eccentricity squared
-  constexpr double a = 6378137.0;                // semi-major axis, m
-  constexpr double f = 1.0 / 298.257223563;      // flattening
-  constexpr double m = 0.00344978650684;         // omega^2 a^2 b / GM
+  constexpr double gamma_e = 9.7803253359;   // equatorial normal gravity, m/s^2
+  constexpr double k = 0.00193185265241;     // Somigliana constant
+  constexpr double e2 = 6.69437999013e-3;    // first eccentricity squared
+  constexpr double a = 6378137.0;            // semi-major axis, m
+  constexpr double f = 1.0 / 298.257223563;  // flattening
+  constexpr double m = 0.00344978650684;     // omega^2 a^2 b / GM
   const double s2 = std::pow(std::sin(latitude_rad), 2);
   const double gamma = gamma_e * (1.0 + k * s2) / std::sqrt(1.0 - e2 * s2);
   const double h = height_m;

@@ -17,7 +17,8 @@ void ekf_predict(StateVec& x, StateMat& P, const FilterTransition& ft) {
   // Phi = I except its phi rows [A, G, 0] (fine_model.hpp): only the phi rows/columns change.
   x.segment<3>(kPhi) = ft.A * x.segment<3>(kPhi) + ft.G * x.segment<3>(kDrift);
   // Rows: (Phi P)_phi = A P_phi,: + G P_D,:
-  const Eigen::Matrix<double, 3, kStates> top = ft.A * P.middleRows<3>(kPhi) + ft.G * P.middleRows<3>(kDrift);
+  const Eigen::Matrix<double, 3, kStates> top =
+      ft.A * P.middleRows<3>(kPhi) + ft.G * P.middleRows<3>(kDrift);
   P.middleRows<3>(kPhi) = top;
   // Columns: (Phi P Phi^T)_:,phi = (Phi P)_:,phi A^T + (Phi P)_:,D G^T
   const Eigen::Matrix<double, kStates, 3> left =
@@ -78,7 +79,8 @@ Vec3 propagate_filter_period(const Measurements& meas, int j, const Feedback& fb
   const int k1 = tl.fine_epoch_period(j), k0 = k1 - tl.periods_per_filter + 1;
   bool constant = true;  // one rate over the whole filter period?
   const Vec3 w_first = meas.w_cmd_p[k0 - 1] + fb.drift_rad_per_s;
-  for (int k = k0; k <= k1; ++k) constant = constant && (meas.w_cmd_p[k - 1] + fb.drift_rad_per_s) == w_first;
+  for (int k = k0; k <= k1; ++k)
+    constant = constant && (meas.w_cmd_p[k - 1] + fb.drift_rad_per_s) == w_first;
   const FilterTransition* cached = constant ? cache.filter_period(w_first) : nullptr;
   ft = cached ? *cached : FilterTransition{};
   Vec3 w = w_first;
@@ -129,7 +131,8 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
     const Vec3 z = meas.f_meas_p[k_e - 1] - m.f_pred_p;  // Eq 19
     if (!ekf_update(x, P, z, m.H, R)) {
       res.diverged = true;
-      res.reason = "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s";
+      res.reason =
+          "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s";
       return;
     }
     FineEpoch ep;
@@ -137,7 +140,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
     ep.period = k_e;
     ep.x = x;
     ep.x.segment<3>(kDrift) += fb.drift_rad_per_s;  // total drift estimate
-    fb.apply(x, C_c_i);                              // Eq 21
+    fb.apply(x, C_c_i);                             // Eq 21
     ep.C_c_n = (C_e_n_site * C_i_e(t_e)) * C_c_i;
     ep.C_c_i = C_c_i;
     ep.P = P;

@@ -52,7 +52,7 @@ bool ekf_update(StateVec& x, StateMat& P, const Vec3& z, const MeasJacobian& H, 
 /// The closed loop (Eq 21 in its consistent p-side form): C_c_i <- C_c_i exp([phi x]),
 /// phi <- 0; with drift feedback the D_F estimate moves into the computed frame's rate.
 struct Feedback {
-  int sign = 1;               ///< +1 consistent; -1 flipped (the convention test)
+  int sign = 1;  ///< +1 consistent; -1 flipped (the convention test)
   bool drift = false;
   Vec3 drift_rad_per_s = Vec3::Zero();  ///< drift fed back so far
   void apply(StateVec& x, Mat3& C_c_i);

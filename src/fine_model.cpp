@@ -120,6 +120,8 @@ StateMat initial_covariance(const FineSpec& f, const Mat3& C_c_n) {
   return P;
 }
 
-Mat3 measurement_covariance(const FineSpec& f) { return f.R_sigma_mps2 * f.R_sigma_mps2 * Mat3::Identity(); }
+Mat3 measurement_covariance(const FineSpec& f) {
+  return f.R_sigma_mps2 * f.R_sigma_mps2 * Mat3::Identity();
+}
 
 }  // namespace platalign

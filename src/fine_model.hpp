@@ -40,9 +40,13 @@ struct StateBlock {
 inline constexpr std::array<StateBlock, 3> kStateLayout = {{
     {"phi", "phi", "attitude error", 0, 3, "arcsec", "\u2033", units::arcsec, true, nullptr},
     {"drift", "D_F", "gyro drift", 3, 3, "deg_per_h", "deg/h", units::deg_per_h, false,
-     [](const SensorErrors& e, double* out) { for (int i = 0; i < 3; ++i) out[i] = e.k_g0(i); }},
+     [](const SensorErrors& e, double* out) {
+       for (int i = 0; i < 3; ++i) out[i] = e.k_g0(i);
+     }},
     {"bias", "K_a0", "accelerometer bias", 6, 3, "ug", "\u00B5g", units::micro_g, false,
-     [](const SensorErrors& e, double* out) { for (int i = 0; i < 3; ++i) out[i] = e.K_a0(i); }},
+     [](const SensorErrors& e, double* out) {
+       for (int i = 0; i < 3; ++i) out[i] = e.K_a0(i);
+     }},
 }};
 
 inline constexpr int kStates = [] {
@@ -89,10 +93,10 @@ StateMat period_noise(const PeriodTransition& k, const ProcessNoise& q, double T
 /// the identity except its phi rows [A, G, 0], and Qd has only the phi-phi, phi-D, D-D
 /// and K-K blocks. A new block that couples into phi adds its column to the phi rows here.
 struct FilterTransition {
-  Mat3 A = Mat3::Identity();      ///< phi -> phi over the filter period
-  Mat3 G = Mat3::Zero();          ///< D_F -> phi over the filter period
+  Mat3 A = Mat3::Identity();        ///< phi -> phi over the filter period
+  Mat3 G = Mat3::Zero();            ///< D_F -> phi over the filter period
   StateMat Qd_ = StateMat::Zero();  ///< process noise, by blocks (see above)
-  StateMat Phi() const;           ///< dense Phi
+  StateMat Phi() const;             ///< dense Phi
   const StateMat& Qd() const { return Qd_; }
   void append(const PeriodTransition& k, const ProcessNoise& q, double T);
   void append(const PeriodTransition& k, double sigma_g, double q_drift, double q_bias, double T) {

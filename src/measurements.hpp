@@ -15,8 +15,8 @@ namespace platalign {
 
 /// The navigation computer's model of where it stands.
 struct NavSite {
-  Site site;             ///< latitude, longitude, height (SI)
-  double g_mps2 = 0.0;   ///< normal gravity magnitude at the site, m/s^2
+  Site site;            ///< latitude, longitude, height (SI)
+  double g_mps2 = 0.0;  ///< normal gravity magnitude at the site, m/s^2
   static NavSite of(const Case& c) { return {c.site, c.gravity.magnitude(c.site)}; }
 };
 

@@ -44,7 +44,8 @@ void store(McData& d, const RunResult& r, int run) {
   d.failure[run] = r.failure;
   const auto& hist = r.score.coarse_history_abg;
   for (std::size_t j = 0; j < J; ++j)
-    for (int k = 0; k < 3; ++k) cs[j * 3 + k] = j < hist.size() ? static_cast<float>(hist[j](k)) : NAN;
+    for (int k = 0; k < 3; ++k)
+      cs[j * 3 + k] = j < hist.size() ? static_cast<float>(hist[j](k)) : NAN;
   if (!r.ok) {
     std::fill(fs, fs + E * W, NAN);
     std::fill(last, last + W, nan);
@@ -84,7 +85,8 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   d.coarse_series.assign(R * d.coarse_epochs * 3, 0.0f);
   d.kept_run = opt.keep_run;
 
-  int threads = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
+  int threads =
+      opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min(threads, opt.runs));
   d.threads = threads;
   std::atomic<int> next{0};

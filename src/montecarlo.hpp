@@ -13,17 +13,18 @@ namespace platalign {
 
 struct McOptions {
   int runs = 1000;
-  int threads = 0;          ///< 0: all hardware threads
+  int threads = 0;  ///< 0: all hardware threads
   std::uint64_t seed = 1;
-  bool progress = false;    ///< progress bar on stderr
-  int keep_run = 0;         ///< the run kept in full (Figs 3-8 of the report)
+  bool progress = false;  ///< progress bar on stderr
+  int keep_run = 0;       ///< the run kept in full (Figs 3-8 of the report)
 };
 
 /// The per-epoch fine series of one run, laid out from kStateLayout: alpha, beta, gamma;
 /// their filter 1-sigma; the estimation error (truth - estimate) of every non-attitude
 /// state; its filter 1-sigma; the NEES. Adding a state block changes nothing here.
 struct FineSeries {
-  static_assert(kStateLayout[0].attitude && kStateLayout[0].offset == 0 && kStateLayout[0].size == 3,
+  static_assert(kStateLayout[0].attitude && kStateLayout[0].offset == 0 &&
+                    kStateLayout[0].size == 3,
                 "the attitude block comes first");
   static constexpr int kAbg = 0;
   static constexpr int kAbgSigma = 3;
@@ -42,9 +43,9 @@ struct McData {
   int runs = 0;
   int fine_epochs = 0;
   int coarse_epochs = 0;
-  std::vector<double> fine_t_s;    ///< [E], Timeline::fine_epoch_times()
-  std::vector<double> coarse_t_s;  ///< [J], Timeline::coarse_history_times()
-  std::vector<std::uint8_t> ok;    ///< [runs]
+  std::vector<double> fine_t_s;      ///< [E], Timeline::fine_epoch_times()
+  std::vector<double> coarse_t_s;    ///< [J], Timeline::coarse_history_times()
+  std::vector<std::uint8_t> ok;      ///< [runs]
   std::vector<std::string> failure;  ///< [runs], empty when ok
   // End-of-phase values in double, SI; NaN for failed runs.
   std::vector<Vec3> coarse_abg;                         ///< [run]
@@ -60,7 +61,8 @@ struct McData {
   int threads = 1;
 
   float fine(int run, int epoch, int k) const {
-    return fine_series[(static_cast<std::size_t>(run) * fine_epochs + epoch) * FineSeries::kWidth + k];
+    return fine_series[(static_cast<std::size_t>(run) * fine_epochs + epoch) * FineSeries::kWidth +
+                       k];
   }
   float coarse(int run, int epoch, int k) const {
     return coarse_series[(static_cast<std::size_t>(run) * coarse_epochs + epoch) * 3 + k];

@@ -114,8 +114,13 @@ json state_layout_json() {
   for (const StateBlock& b : kStateLayout) {
     json comps = json::array();
     for (int i = 0; i < b.size; ++i) comps.push_back(kAxisNames[i]);
-    a.push_back({{"id", b.id}, {"symbol", b.symbol}, {"title", b.title}, {"size", b.size},
-                 {"unit", b.unit}, {"unit_label", b.unit_label}, {"components", comps},
+    a.push_back({{"id", b.id},
+                 {"symbol", b.symbol},
+                 {"title", b.title},
+                 {"size", b.size},
+                 {"unit", b.unit},
+                 {"unit_label", b.unit_label},
+                 {"components", comps},
                  {"attitude", b.attitude}});
   }
   return a;
@@ -129,17 +134,18 @@ json solvers_json() {
 }
 
 json performance_json(const Case& c, const McData& d, const ReportContext& ctx) {
-  return {{"wall_s", d.wall_s},
-          {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
-          {"threads", d.threads},
-          {"peak_rss_mb", ctx.peak_rss_mb},
-          {"cvode",
-           {{"steps", d.cvode.steps},
-            {"rhs_evals", d.cvode.rhs_evals},
-            {"error_test_failures", d.cvode.error_test_failures},
-            {"nonlinear_conv_failures", d.cvode.nonlinear_conv_failures},
-            {"solves", d.cvode.solves},
-            {"integrator", c.truth.integrator == TruthIntegrator::kFactored ? "factored" : "direct"}}}};
+  return {
+      {"wall_s", d.wall_s},
+      {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
+      {"threads", d.threads},
+      {"peak_rss_mb", ctx.peak_rss_mb},
+      {"cvode",
+       {{"steps", d.cvode.steps},
+        {"rhs_evals", d.cvode.rhs_evals},
+        {"error_test_failures", d.cvode.error_test_failures},
+        {"nonlinear_conv_failures", d.cvode.nonlinear_conv_failures},
+        {"solves", d.cvode.solves},
+        {"integrator", c.truth.integrator == TruthIntegrator::kFactored ? "factored" : "direct"}}}};
 }
 
 /// End-of-phase statistics: alpha, beta, gamma of both phases, every state block's
@@ -159,7 +165,8 @@ json phases_json(const Case& c, const McData& d) {
   for (const StateBlock& b : kStateLayout) {
     if (b.attitude) continue;
     for (int i = 0; i < b.size; ++i) {
-      fine[error_key(b, i)] = summary_json(summarize(final_column(d, FineSeries::error(b) + i)), b.unit_si);
+      fine[error_key(b, i)] =
+          summary_json(summarize(final_column(d, FineSeries::error(b) + i)), b.unit_si);
       const std::vector<double> sig = final_column(d, FineSeries::sigma(b) + i);
       fine[sigma_key(b, i) + "_mean"] = num(summarize(sig).mean / b.unit_si);
       fine[sigma_key(b, i) + "_rms"] = num(rms(sig) / b.unit_si);
@@ -168,7 +175,9 @@ json phases_json(const Case& c, const McData& d) {
   const Summary ns = summarize(final_column(d, FineSeries::kNees));
   double lo = 0, hi = 0;
   chi2_mean_band95(kStates, std::max(1, ns.n), &lo, &hi);
-  fine["nees"] = {{"mean", num(ns.mean)}, {"dof", kStates}, {"band95", {lo, hi}},
+  fine["nees"] = {{"mean", num(ns.mean)},
+                  {"dof", kStates},
+                  {"band95", {lo, hi}},
                   {"consistent", ns.mean >= lo && ns.mean <= hi}};
   return {{"coarse", coarse}, {"fine", fine}};
 }
@@ -192,8 +201,10 @@ json per_run_json(const McData& d) {
   json pr = {{"run", json::array()}};
   for (int r = 0; r < d.runs; ++r) pr["run"].push_back(r);
   for (int k = 0; k < 3; ++k) {
-    pr["coarse_" + std::string(kAbg[k]) + "_arcsec"] = scaled(masked(d, d.coarse_abg, k), units::arcsec);
-    pr["fine_" + std::string(kAbg[k]) + "_arcsec"] = scaled(final_column(d, FineSeries::kAbg + k), units::arcsec);
+    pr["coarse_" + std::string(kAbg[k]) + "_arcsec"] =
+        scaled(masked(d, d.coarse_abg, k), units::arcsec);
+    pr["fine_" + std::string(kAbg[k]) + "_arcsec"] =
+        scaled(final_column(d, FineSeries::kAbg + k), units::arcsec);
   }
   return pr;
 }
@@ -224,7 +235,8 @@ json envelopes_json(const McData& d) {
   }
   double lo = 0, hi = 0;
   chi2_mean_band95(kStates, std::max(1, d.runs - d.failed()), &lo, &hi);
-  env_f["nees"] = {{"mean", scaled(fine_series_mean(d, FineSeries::kNees), 1.0)}, {"band95", {lo, hi}}};
+  env_f["nees"] = {{"mean", scaled(fine_series_mean(d, FineSeries::kNees), 1.0)},
+                   {"band95", {lo, hi}}};
   return {{"coarse", env_c}, {"fine", env_f}};
 }
 
@@ -232,19 +244,20 @@ json verdicts_json(const Case& c, const McData& d) {
   const double arcsec = units::arcsec;
   json verdicts = json::array();
   for (const auto& v : evaluate_claims(c, d)) {
-    verdicts.push_back({{"id", v.claim.id},
-                        {"phase", v.claim.phase},
-                        {"quantity", v.claim.quantity},
-                        {"source", v.claim.source},
-                        {"bound_arcsec", v.claim.bound_rad / arcsec},
-                        {"by_time_s", v.claim.by_time_s},
-                        {"evaluated_at_s", v.evaluated_at_s},
-                        {"decisive_component", v.component},
-                        {"three_sigma_arcsec", num(v.three_sigma_rad / arcsec)},
-                        {"three_sigma_ci95_arcsec", {num(v.ci_lo_rad / arcsec), num(v.ci_hi_rad / arcsec)}},
-                        {"margin_arcsec", num(v.margin_rad / arcsec)},
-                        {"verdict", to_string(v.verdict)},
-                        {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
+    verdicts.push_back(
+        {{"id", v.claim.id},
+         {"phase", v.claim.phase},
+         {"quantity", v.claim.quantity},
+         {"source", v.claim.source},
+         {"bound_arcsec", v.claim.bound_rad / arcsec},
+         {"by_time_s", v.claim.by_time_s},
+         {"evaluated_at_s", v.evaluated_at_s},
+         {"decisive_component", v.component},
+         {"three_sigma_arcsec", num(v.three_sigma_rad / arcsec)},
+         {"three_sigma_ci95_arcsec", {num(v.ci_lo_rad / arcsec), num(v.ci_hi_rad / arcsec)}},
+         {"margin_arcsec", num(v.margin_rad / arcsec)},
+         {"verdict", to_string(v.verdict)},
+         {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
   }
   return verdicts;
 }
@@ -252,11 +265,12 @@ json verdicts_json(const Case& c, const McData& d) {
 json predictions_json(const Case& c) {
   const CoarsePredictions p = predict_coarse(c);
   const double arcsec = units::arcsec;
-  return {{"coarse_level_three_sigma_bias_floor_arcsec", p.level_bias_floor_rad / arcsec},
-          {"coarse_azimuth_three_sigma_drift_floor_arcsec", p.azimuth_drift_floor_rad / arcsec},
-          {"coarse_azimuth_three_sigma_two_epoch_noise_arcsec", p.azimuth_two_epoch_noise_rad / arcsec},
-          {"coarse_azimuth_three_sigma_two_epoch_arcsec", p.azimuth_two_epoch_rad / arcsec},
-          {"explanation", kCoarsePredictionsExplanation}};
+  return {
+      {"coarse_level_three_sigma_bias_floor_arcsec", p.level_bias_floor_rad / arcsec},
+      {"coarse_azimuth_three_sigma_drift_floor_arcsec", p.azimuth_drift_floor_rad / arcsec},
+      {"coarse_azimuth_three_sigma_two_epoch_noise_arcsec", p.azimuth_two_epoch_noise_rad / arcsec},
+      {"coarse_azimuth_three_sigma_two_epoch_arcsec", p.azimuth_two_epoch_rad / arcsec},
+      {"explanation", kCoarsePredictionsExplanation}};
 }
 
 /// The kept run, for Figs 3-8.
@@ -300,10 +314,13 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["schema"] = kReportSchema;
   j["tool"] = {{"name", "platalign"}, {"version", kVersion}};
   j["generated_utc"] = utc_now();
-  j["units"] = {{"angles", "arcsec"}, {"drift", "deg/h"}, {"accelerometer_bias", "ug"},
-                {"time", "s"}, {"nees", "dimensionless"}};
-  j["case"] = {{"name", c.name}, {"file", ctx.case_file}, {"description", c.description},
-               {"echo", c.echo}};
+  j["units"] = {{"angles", "arcsec"},
+                {"drift", "deg/h"},
+                {"accelerometer_bias", "ug"},
+                {"time", "s"},
+                {"nees", "dimensionless"}};
+  j["case"] = {
+      {"name", c.name}, {"file", ctx.case_file}, {"description", c.description}, {"echo", c.echo}};
   j["assumptions"] = c.assumptions;
   j["seed"] = opt.seed;
   j["runs"] = {{"requested", d.runs}, {"succeeded", d.runs - d.failed()}, {"failed", d.failed()}};

@@ -2,9 +2,8 @@
 /// \file report.hpp
 /// The machine-readable Monte Carlo report (schema: docs/report-schema.md,
 /// "platalign-report/1"). Angles in arcsec, drift in deg/h, accelerometer bias in µg.
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "claims.hpp"
 #include "io/files.hpp"  // write_file_atomic, peak_rss_mb: every report writer needs them

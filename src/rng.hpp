@@ -8,10 +8,9 @@
 /// so each (seed, run, source) triple has its own independent stream, whatever thread
 /// or order the run is computed in. Normals: Marsaglia polar method on 53-bit uniforms
 /// (own code; std::normal_distribution differs between standard libraries).
+#include <Eigen/Dense>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Dense>
 
 namespace platalign {
 

@@ -15,11 +15,14 @@ namespace {
 const char* const kAbg[3] = {"alpha", "beta", "gamma"};
 
 json abg_json(const Vec3& v) {
-  return json{{"alpha_arcsec", v(0) / units::arcsec}, {"beta_arcsec", v(1) / units::arcsec},
+  return json{{"alpha_arcsec", v(0) / units::arcsec},
+              {"beta_arcsec", v(1) / units::arcsec},
               {"gamma_arcsec", v(2) / units::arcsec}};
 }
 
-json scaled3(const Vec3& v, double unit) { return json::array({v(0) / unit, v(1) / unit, v(2) / unit}); }
+json scaled3(const Vec3& v, double unit) {
+  return json::array({v(0) / unit, v(1) / unit, v(2) / unit});
+}
 
 }  // namespace
 
@@ -33,8 +36,10 @@ json build_run_json(const Case& c, const RunResult& r) {
   j["ok"] = r.ok;
   j["failure"] = r.failure;
   const CvodeStats& cv = r.sim.truth.cvode;
-  j["cvode"] = {{"steps", cv.steps}, {"rhs_evals", cv.rhs_evals},
-                {"error_test_failures", cv.error_test_failures}, {"solves", cv.solves}};
+  j["cvode"] = {{"steps", cv.steps},
+                {"rhs_evals", cv.rhs_evals},
+                {"error_test_failures", cv.error_test_failures},
+                {"solves", cv.solves}};
   j["truth_draws"] = {{"drift_bias_deg_per_h", scaled3(r.draws.errors.k_g0, units::deg_per_h)},
                       {"acc_bias_ug", scaled3(r.draws.errors.K_a0, units::micro_g)}};
   if (!r.coarse.history_t_s.empty() || r.ok)
@@ -43,7 +48,9 @@ json build_run_json(const Case& c, const RunResult& r) {
                    {"separation_arcsec", r.coarse.separation_rad / units::arcsec}};
   if (!r.score.fine.empty()) {
     const FineEpochScore& last = r.score.fine.back();
-    json fine = {{"t_s", last.t_s}, {"error", abg_json(last.abg)}, {"filter_sigma", abg_json(last.abg_sigma)},
+    json fine = {{"t_s", last.t_s},
+                 {"error", abg_json(last.abg)},
+                 {"filter_sigma", abg_json(last.abg_sigma)},
                  {"nees", last.nees}};
     for (const StateBlock& b : kStateLayout) {
       if (b.attitude) continue;
@@ -60,14 +67,17 @@ std::vector<std::string> history_columns() {
   std::vector<std::string> cols = {"phase", "t_s"};
   for (const char* a : kAbg) cols.push_back(std::string(a) + "_arcsec");
   for (const StateBlock& b : kStateLayout)
-    for (int i = 0; i < b.size; ++i) cols.push_back(std::string(b.id) + "_hat_" + kAxisNames[i] + "_" + b.unit);
+    for (int i = 0; i < b.size; ++i)
+      cols.push_back(std::string(b.id) + "_hat_" + kAxisNames[i] + "_" + b.unit);
   for (const char* a : kAbg) cols.push_back(std::string("sigma_") + a + "_arcsec");
   for (const StateBlock& b : kStateLayout)
     if (!b.attitude)
-      for (int i = 0; i < b.size; ++i) cols.push_back(std::string("sigma_") + b.id + "_" + kAxisNames[i] + "_" + b.unit);
+      for (int i = 0; i < b.size; ++i)
+        cols.push_back(std::string("sigma_") + b.id + "_" + kAxisNames[i] + "_" + b.unit);
   for (const StateBlock& b : kStateLayout)
     if (!b.attitude)
-      for (int i = 0; i < b.size; ++i) cols.push_back(std::string(b.id) + "_error_" + kAxisNames[i] + "_" + b.unit);
+      for (int i = 0; i < b.size; ++i)
+        cols.push_back(std::string(b.id) + "_error_" + kAxisNames[i] + "_" + b.unit);
   cols.push_back("nees");
   return cols;
 }

@@ -4,10 +4,9 @@
 /// ("platalign-run/1": the case echo, the run's draws, its final errors) and
 /// history.csv (one row per coarse history epoch and per filter epoch). The CSV columns
 /// come from kStateLayout: adding a state block adds its columns here by itself.
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "alignment.hpp"
 

@@ -5,7 +5,8 @@
 
 namespace platalign {
 
-void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseResult& coarse, RunScore& out) {
+void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseResult& coarse,
+                  RunScore& out) {
   const Timeline& tl = sim.meas.timeline;
   const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   const Mat3& C_p_n_end = sim.truth.C_p_n[tl.coarse_periods];
@@ -14,7 +15,8 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
   const std::vector<int> ks = tl.coarse_history_periods();
   for (std::size_t i = 0; i < coarse.history_C_p_n.size(); ++i) {
     const Mat3& est = coarse.history_C_p_n[i];
-    out.coarse_history_abg.push_back(est.allFinite() ? attitude_error_n(est, sim.truth.C_p_n[ks[i]]) : nan);
+    out.coarse_history_abg.push_back(est.allFinite() ? attitude_error_n(est, sim.truth.C_p_n[ks[i]])
+                                                     : nan);
   }
   const auto solvers = coarse_solvers();
   out.coarse_abg_by_solver.assign(solvers.size(), nan);
@@ -28,8 +30,8 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
   }
 }
 
-std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
-                       RunScore& out) {
+std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& draws,
+                       const FineResult& fine, RunScore& out) {
   const Mat3 C_e_n_site = C_e_n(site);
   out.fine.clear();
   out.fine.reserve(fine.epochs.size());
@@ -56,7 +58,8 @@ std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& 
     s.nees = s.error.dot(llt.solve(s.error));
     out.fine.push_back(s);
     if (!s.abg.allFinite() || s.abg.cwiseAbs().maxCoeff() > kSmallAngleLimitRad)
-      return "fine filter diverged: attitude error beyond 0.1 rad (small-angle model broken) at t = " +
+      return "fine filter diverged: attitude error beyond 0.1 rad (small-angle model broken) at t "
+             "= " +
              std::to_string(ep.t_s) + " s";
   }
   return "";

@@ -24,12 +24,12 @@ struct FineEpochScore {
 };
 
 struct RunScore {
-  Vec3 coarse_abg = Vec3::Zero();         ///< at the window end
-  std::vector<Vec3> coarse_history_abg;   ///< at each history epoch (NaN if none)
+  Vec3 coarse_abg = Vec3::Zero();        ///< at the window end
+  std::vector<Vec3> coarse_history_abg;  ///< at each history epoch (NaN if none)
   /// Window-end error of every coarse solver on the same samples (coarse_solvers()
   /// order; NaN where a solver fails).
   std::vector<Vec3> coarse_abg_by_solver;
-  std::vector<FineEpochScore> fine;       ///< one per filter epoch
+  std::vector<FineEpochScore> fine;  ///< one per filter epoch
 };
 
 /// The attitude beyond which the filter's small-angle model is broken (rad).

@@ -54,7 +54,7 @@ SensorErrors draw_sensor_errors(const Case& c, Rng& rng) {
 }
 
 Vec3 accelerometer_output(const SensorErrors& e, const Vec3& f_p) {
-  const Vec3 a = e.C_p_sa * f_p;                       // Eq 9
+  const Vec3 a = e.C_p_sa * f_p;                                                    // Eq 9
   return e.K_a0 + a + e.K_a1.cwiseProduct(a) + e.K_a1s.cwiseProduct(a.cwiseAbs());  // Eq 8
 }
 

@@ -9,15 +9,15 @@ namespace platalign {
 /// The sensor errors of one run (SI), drawn from the case's RandomTerms.
 struct SensorErrors {
   // Accelerometer, Eq 8-9.
-  Vec3 K_a0 = Vec3::Zero();    ///< bias, m/s^2
-  Vec3 K_a1 = Vec3::Zero();    ///< diagonal scale-factor error, dimensionless
-  Vec3 K_a1s = Vec3::Zero();   ///< diagonal asymmetry K_a1*, dimensionless
+  Vec3 K_a0 = Vec3::Zero();        ///< bias, m/s^2
+  Vec3 K_a1 = Vec3::Zero();        ///< diagonal scale-factor error, dimensionless
+  Vec3 K_a1s = Vec3::Zero();       ///< diagonal asymmetry K_a1*, dimensionless
   Mat3 C_p_sa = Mat3::Identity();  ///< installation (non-orthogonal), dimensionless
-  double sigma_a_mps2 = 0.0;   ///< noise per sample, m/s^2
+  double sigma_a_mps2 = 0.0;       ///< noise per sample, m/s^2
   // Gyro drift, Eq 17.
-  Vec3 k_g0 = Vec3::Zero();    ///< drift bias, rad/s
-  Mat3 K_g1 = Mat3::Zero();    ///< first-order specific-force terms, (rad/s)/(m/s^2)
-  Mat3 K_g3 = Mat3::Zero();    ///< cross terms on [fx fy, fx fz, fy fz], (rad/s)/(m/s^2)^2
+  Vec3 k_g0 = Vec3::Zero();        ///< drift bias, rad/s
+  Mat3 K_g1 = Mat3::Zero();        ///< first-order specific-force terms, (rad/s)/(m/s^2)
+  Mat3 K_g3 = Mat3::Zero();        ///< cross terms on [fx fy, fx fz, fy fz], (rad/s)/(m/s^2)^2
   double sigma_g_rad_per_s = 0.0;  ///< white rate noise held per torque period, rad/s
   // Torquer, Eq 16.
   Mat3 C_sg_p = Mat3::Identity();  ///< installation, dimensionless

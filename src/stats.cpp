@@ -1,9 +1,8 @@
 #include "stats.hpp"
 
 #include <algorithm>
-#include <cmath>
-
 #include <boost/math/distributions/chi_squared.hpp>
+#include <cmath>
 
 namespace platalign {
 

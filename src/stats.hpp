@@ -10,8 +10,8 @@ namespace platalign {
 struct Summary {
   int n = 0;
   double mean = 0.0;
-  double std = 0.0;          ///< sample standard deviation (n - 1)
-  double three_sigma = 0.0;  ///< 3 * std (the paper's "standard deviation (3 sigma)")
+  double std = 0.0;                ///< sample standard deviation (n - 1)
+  double three_sigma = 0.0;        ///< 3 * std (the paper's "standard deviation (3 sigma)")
   double three_sigma_ci_lo = 0.0;  ///< 95 % interval on 3 sigma (chi-square, n - 1 dof)
   double three_sigma_ci_hi = 0.0;
   double max_abs = 0.0;

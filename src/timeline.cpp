@@ -28,7 +28,8 @@ std::vector<double> Timeline::fine_epoch_times() const {
 
 std::vector<int> Timeline::coarse_history_periods() const {
   std::vector<int> k;
-  for (int i = history_step; history_step > 0 && i <= coarse_periods; i += history_step) k.push_back(i);
+  for (int i = history_step; history_step > 0 && i <= coarse_periods; i += history_step)
+    k.push_back(i);
   return k;
 }
 

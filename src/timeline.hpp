@@ -26,9 +26,9 @@ struct Timeline {
   /// Period whose end is fine epoch j (1-based).
   int fine_epoch_period(int j) const { return coarse_periods + j * periods_per_filter; }
   double fine_epoch_time(int j) const { return t(fine_epoch_period(j)); }
-  std::vector<double> fine_epoch_times() const;        ///< [j-1]: fine epoch j, s
-  std::vector<int> coarse_history_periods() const;     ///< k = step, 2 step, ... <= Kc
-  std::vector<double> coarse_history_times() const;    ///< t(k) of the above, s
+  std::vector<double> fine_epoch_times() const;      ///< [j-1]: fine epoch j, s
+  std::vector<int> coarse_history_periods() const;   ///< k = step, 2 step, ... <= Kc
+  std::vector<double> coarse_history_times() const;  ///< t(k) of the above, s
 };
 
 }  // namespace platalign

@@ -35,10 +35,13 @@ json build_trace(const Case& c, const RunResult& r) {
   j["case_name"] = c.name;
   j["seed"] = r.seed;
   j["run_index"] = r.run_index;
-  j["site"] = {{"latitude_rad", c.site.latitude_rad}, {"longitude_rad", c.site.longitude_rad},
-               {"height_m", c.site.height_m}, {"omega_ie_rad_per_s", kOmegaIe},
+  j["site"] = {{"latitude_rad", c.site.latitude_rad},
+               {"longitude_rad", c.site.longitude_rad},
+               {"height_m", c.site.height_m},
+               {"omega_ie_rad_per_s", kOmegaIe},
                {"g_mps2", tr.g_mps2},
-               {"gravity_model", c.gravity.kind == GravityModel::Kind::kConstant ? "constant" : "wgs84_somigliana"}};
+               {"gravity_model",
+                c.gravity.kind == GravityModel::Kind::kConstant ? "constant" : "wgs84_somigliana"}};
   j["timing"] = {{"torque_period_s", c.timing.torque_period_s},
                  {"filter_period_s", c.timing.filter_period_s},
                  {"coarse_duration_s", c.timing.coarse_duration_s},
@@ -62,15 +65,17 @@ json build_trace(const Case& c, const RunResult& r) {
                           {"history_t_s", hist_t}};
   // P0 as the filter builds it (rotated into c at the start of the fine phase).
   const auto& fs = c.fine;
-  const StateMat P0 = initial_covariance(fs, C_i_n(c.site, meas.timeline.coarse_end_s()) * r.coarse.C_c_i_end);
-  j["fine_settings"] = {{"P0", matN(P0)},
-                        {"P0_n_sigma_rad", {fs.P0_level_sigma_rad, fs.P0_azimuth_sigma_rad, fs.P0_level_sigma_rad}},
-                        {"sigma_g_rad_per_s", fs.Q_gyro_noise_sigma_rad_per_s},
-                        {"q_drift", fs.Q_drift_rw_psd},
-                        {"q_acc_bias", fs.Q_acc_bias_rw_psd},
-                        {"R", mat(measurement_covariance(fs))},
-                        {"feedback_drift", fs.feedback_drift},
-                        {"feedback_sign", fs.feedback_sign}};
+  const StateMat P0 =
+      initial_covariance(fs, C_i_n(c.site, meas.timeline.coarse_end_s()) * r.coarse.C_c_i_end);
+  j["fine_settings"] = {
+      {"P0", matN(P0)},
+      {"P0_n_sigma_rad", {fs.P0_level_sigma_rad, fs.P0_azimuth_sigma_rad, fs.P0_level_sigma_rad}},
+      {"sigma_g_rad_per_s", fs.Q_gyro_noise_sigma_rad_per_s},
+      {"q_drift", fs.Q_drift_rw_psd},
+      {"q_acc_bias", fs.Q_acc_bias_rw_psd},
+      {"R", mat(measurement_covariance(fs))},
+      {"feedback_drift", fs.feedback_drift},
+      {"feedback_sign", fs.feedback_sign}};
   json ct = json::array(), cC = json::array();
   const std::vector<int> hist_k = meas.timeline.coarse_history_periods();
   for (std::size_t i = 0; i < r.coarse.history_t_s.size(); ++i) {
@@ -103,7 +108,8 @@ json build_trace(const Case& c, const RunResult& r) {
                 {"K_a0_mps2", vec(r.draws.errors.K_a0)},
                 {"f_p_clean_mps2", fc}};
   json chabg = json::array();
-  for (const auto& a : r.score.coarse_history_abg) chabg.push_back(a.allFinite() ? vec(a) : json::array({nullptr, nullptr, nullptr}));
+  for (const auto& a : r.score.coarse_history_abg)
+    chabg.push_back(a.allFinite() ? vec(a) : json::array({nullptr, nullptr, nullptr}));
   j["cpp"] = {{"coarse_C_ip0_i", mat(r.coarse.C_ip0_i)},
               {"coarse_C_p_n", mat(r.coarse.C_p_n_end)},
               {"coarse_history_abg_rad", chabg},

@@ -23,7 +23,8 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
     const auto& ia = c.initial_attitude;
     const double roll = ia.roll_center_rad + rng.uniform(-1.0, 1.0) * ia.level_half_range_rad;
     const double pitch = ia.pitch_center_rad + rng.uniform(-1.0, 1.0) * ia.level_half_range_rad;
-    const double azimuth = ia.azimuth_center_rad + rng.uniform(-1.0, 1.0) * ia.azimuth_half_range_rad;
+    const double azimuth =
+        ia.azimuth_center_rad + rng.uniform(-1.0, 1.0) * ia.azimuth_half_range_rad;
     d.C_p_n0 = initial_attitude(roll, pitch, azimuth);
   }
   {
@@ -55,8 +56,8 @@ struct TruthContext {
   const RunDraws& d;
   double T;
   double g;
-  Mat3 C_n_i0;           // C_n_i(0)
-  Vec3 f_n;              // [0, g, 0]
+  Mat3 C_n_i0;               // C_n_i(0)
+  Vec3 f_n;                  // [0, g, 0]
   std::vector<Vec3>& u;      // [k-1]: constant part of the rate over period k
   std::vector<Vec3>& w_cmd;  // [k-1]: command over period k
   static std::vector<Vec3>& scratch(int i) {
@@ -66,8 +67,12 @@ struct TruthContext {
   Mat3 Cen;
 
   TruthContext(const Case& cs, const RunDraws& ds)
-      : c(cs), d(ds), T(cs.timing.torque_period_s), g(cs.gravity.magnitude(cs.site)),
-        u(scratch(0)), w_cmd(scratch(1)) {
+      : c(cs),
+        d(ds),
+        T(cs.timing.torque_period_s),
+        g(cs.gravity.magnitude(cs.site)),
+        u(scratch(0)),
+        w_cmd(scratch(1)) {
     Cen = C_e_n(c.site);
     C_n_i0 = Cen.transpose();
     f_n = f_static_n(g);

@@ -45,9 +45,9 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
 
 /// What only the simulator knows about a run, sampled at the torque-period boundaries.
 struct TruthSamples {
-  double g_mps2 = 0.0;                 ///< gravity magnitude of the truth model at the site
-  std::vector<Mat3> C_p_n;             ///< [k], k = 0..K: true attitude at t_k
-  std::vector<Vec3> f_true_p;          ///< [k-1]: true specific force of sample k (no errors)
+  double g_mps2 = 0.0;         ///< gravity magnitude of the truth model at the site
+  std::vector<Mat3> C_p_n;     ///< [k], k = 0..K: true attitude at t_k
+  std::vector<Vec3> f_true_p;  ///< [k-1]: true specific force of sample k (no errors)
   CvodeStats cvode;
 };
 

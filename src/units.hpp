@@ -7,16 +7,16 @@
 namespace platalign::units {
 
 inline constexpr double pi = std::numbers::pi;
-inline constexpr double deg = pi / 180.0;              ///< 1 degree in rad
-inline constexpr double arcsec = deg / 3600.0;         ///< 1 arcsecond in rad
-inline constexpr double hour = 3600.0;                 ///< 1 hour in s
-inline constexpr double deg_per_h = deg / hour;        ///< 1 deg/h in rad/s
-inline constexpr double deg_per_s = deg;               ///< 1 deg/s in rad/s
+inline constexpr double deg = pi / 180.0;        ///< 1 degree in rad
+inline constexpr double arcsec = deg / 3600.0;   ///< 1 arcsecond in rad
+inline constexpr double hour = 3600.0;           ///< 1 hour in s
+inline constexpr double deg_per_h = deg / hour;  ///< 1 deg/h in rad/s
+inline constexpr double deg_per_s = deg;         ///< 1 deg/s in rad/s
 /// Conventional standard gravity (CGPM 1901), the unit behind "µg" and "/g".
-inline constexpr double g0 = 9.80665;                  ///< m/s^2
-inline constexpr double micro_g = 1e-6 * g0;           ///< 1 µg in m/s^2
-inline constexpr double ppm = 1e-6;                    ///< dimensionless
-inline constexpr double deg_per_h_per_g = deg_per_h / g0;        ///< (deg/h)/g in (rad/s)/(m/s^2)
+inline constexpr double g0 = 9.80665;                              ///< m/s^2
+inline constexpr double micro_g = 1e-6 * g0;                       ///< 1 µg in m/s^2
+inline constexpr double ppm = 1e-6;                                ///< dimensionless
+inline constexpr double deg_per_h_per_g = deg_per_h / g0;          ///< (deg/h)/g in (rad/s)/(m/s^2)
 inline constexpr double deg_per_h_per_g2 = deg_per_h / (g0 * g0);  ///< (deg/h)/g^2
 
 }  // namespace platalign::units

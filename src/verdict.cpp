@@ -7,9 +7,12 @@ namespace platalign {
 
 const char* to_string(Verdict v) {
   switch (v) {
-    case Verdict::kPass: return "pass";
-    case Verdict::kFail: return "fail";
-    case Verdict::kIndeterminate: return "indeterminate";
+    case Verdict::kPass:
+      return "pass";
+    case Verdict::kFail:
+      return "fail";
+    case Verdict::kIndeterminate:
+      return "indeterminate";
   }
   return "?";
 }

@@ -21,11 +21,11 @@ struct Envelope {
 
 struct ClaimResult {
   Claim claim;
-  double evaluated_at_s = 0.0;   ///< the last epoch at or before by_time_s
-  std::string component;         ///< alpha, beta or gamma: the one that decides
+  double evaluated_at_s = 0.0;  ///< the last epoch at or before by_time_s
+  std::string component;        ///< alpha, beta or gamma: the one that decides
   double three_sigma_rad = 0.0;
   double ci_lo_rad = 0.0, ci_hi_rad = 0.0;
-  double margin_rad = 0.0;       ///< bound - 3 sigma (> 0: inside the bound)
+  double margin_rad = 0.0;  ///< bound - 3 sigma (> 0: inside the bound)
   Verdict verdict = Verdict::kIndeterminate;
   std::optional<double> time_to_bound_s;  ///< first epoch after which 3 sigma stays below
 };

@@ -4,7 +4,6 @@
 // reaches on the paper's claims, and — where a claim does not hold with the paper's own
 // parameters — the measured finding that explains it, against its analytic prediction.
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -43,11 +42,14 @@ const json& verdict(const std::string& id) {
   throw std::runtime_error("no verdict " + id);
 }
 
-double at(const json& j, const char* pointer) { return j.at(json::json_pointer(pointer)).get<double>(); }
+double at(const json& j, const char* pointer) {
+  return j.at(json::json_pointer(pointer)).get<double>();
+}
 
 /// Is x inside the 95 % interval of a Summary (arcsec)?
 bool inside_ci(double x, const json& summary) {
-  return summary["three_sigma_ci95"][0].get<double>() <= x && x <= summary["three_sigma_ci95"][1].get<double>();
+  return summary["three_sigma_ci95"][0].get<double>() <= x &&
+         x <= summary["three_sigma_ci95"][1].get<double>();
 }
 
 }  // namespace
@@ -73,10 +75,13 @@ BOOST_AUTO_TEST_CASE(coarse_level_claim_fails_and_why) {
   const json& cmp = r["coarse_solver_comparison"];
   for (const char* s : {"triad", "optimal"}) {
     for (const char* a : {"alpha_arcsec", "gamma_arcsec"}) {
-      BOOST_TEST_MESSAGE(s << " " << a << " 3sigma " << cmp[s][a]["three_sigma"] << " floor " << floor);
-      BOOST_TEST(inside_ci(floor, cmp[s][a]), s << " " << a << ": the bias floor is outside its 95 % interval");
+      BOOST_TEST_MESSAGE(s << " " << a << " 3sigma " << cmp[s][a]["three_sigma"] << " floor "
+                           << floor);
+      BOOST_TEST(inside_ci(floor, cmp[s][a]),
+                 s << " " << a << ": the bias floor is outside its 95 % interval");
       // Table 2's coarse level 3 sigma is below what its own bias allows.
-      BOOST_TEST(cmp[s][a]["three_sigma_ci95"][0].get<double>() > at(r, "/paper_table2/coarse/gamma/three_sigma"));
+      BOOST_TEST(cmp[s][a]["three_sigma_ci95"][0].get<double>() >
+                 at(r, "/paper_table2/coarse/gamma/three_sigma"));
     }
   }
   // The paper solver's level about N is noise-driven and several times the floor.
@@ -95,12 +100,14 @@ BOOST_AUTO_TEST_CASE(coarse_azimuth_claim_and_its_budget) {
   const double L = at(r, "/case/echo/site/latitude_deg") * u::deg;
   const double g = baseline().c.gravity.magnitude(baseline().c.site);
   const double drift = at(r, "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec");
-  const double noise = 3.0 * std::sqrt(2.0) * 0.1 * u::micro_g / (g * kOmegaIe * std::cos(L) * 9.9) / u::arcsec;
+  const double noise =
+      3.0 * std::sqrt(2.0) * 0.1 * u::micro_g / (g * kOmegaIe * std::cos(L) * 9.9) / u::arcsec;
   const double predicted = std::hypot(drift, noise);
   // The report's own prediction is the same budget.
   BOOST_TEST(at(r, "/predictions/coarse_azimuth_three_sigma_two_epoch_arcsec") == predicted,
              boost::test_tools::tolerance(1e-12));
-  BOOST_TEST_MESSAGE("coarse azimuth 3sigma " << v["three_sigma_arcsec"] << " predicted " << predicted);
+  BOOST_TEST_MESSAGE("coarse azimuth 3sigma " << v["three_sigma_arcsec"] << " predicted "
+                                              << predicted);
   BOOST_TEST(predicted > 200.0);
   BOOST_TEST(inside_ci(predicted, r["phases"]["coarse"]["beta_arcsec"]));
   const json& opt = r["coarse_solver_comparison"]["optimal"]["beta_arcsec"];
@@ -128,7 +135,8 @@ BOOST_AUTO_TEST_CASE(fine_claims_hold) {
   // interval; allow +-8 % (~2x that) for the spread of the runs' own sigma estimates.
   for (const char* a : {"alpha", "beta", "gamma"}) {
     const double mc = at(r, ("/phases/fine/" + std::string(a) + "_arcsec/std").c_str());
-    const double kf = at(r, ("/phases/fine/filter_sigma_" + std::string(a) + "_arcsec_rms").c_str());
+    const double kf =
+        at(r, ("/phases/fine/filter_sigma_" + std::string(a) + "_arcsec_rms").c_str());
     BOOST_TEST_MESSAGE(a << ": MC std " << mc << "\" filter rms sigma " << kf << "\"");
     BOOST_TEST(std::abs(mc / kf - 1.0) < 0.08);
   }
@@ -142,7 +150,8 @@ BOOST_AUTO_TEST_CASE(reproducible_at_any_thread_count) {
   const McData d1 = run_monte_carlo(b.c, o);
   const json r1 = build_report(b.c, d1, o, {"cases/paper_baseline.json", 0.0});
   for (const char* k : {"phases", "envelopes", "verdicts", "coarse_solver_comparison", "per_run"})
-    BOOST_TEST(r1[k].dump() == b.report[k].dump(), "section " << k << " differs between 1 and 2 threads");
+    BOOST_TEST(r1[k].dump() == b.report[k].dump(),
+               "section " << k << " differs between 1 and 2 threads");
 }
 
 // Validation record: the committed reports/paper_baseline/report.json is what
@@ -174,13 +183,17 @@ BOOST_AUTO_TEST_CASE(regenerated_statistics_match_the_committed_record) {
             if (b.contains(it.key())) walk(it.value(), b[it.key()], path + "/" + it.key());
         } else if (a.is_array() && b.is_array()) {
           BOOST_TEST(a.size() == b.size(), path << ": lengths differ");
-          for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) walk(a[i], b[i], path + "/" + std::to_string(i));
+          for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+            walk(a[i], b[i], path + "/" + std::to_string(i));
         } else {
           BOOST_TEST(a == b, path << ": record " << a.dump() << " now " << b.dump());
         }
       };
-  for (const char* k : {"phases", "verdicts", "coarse_solver_comparison", "envelopes", "per_run", "predictions"})
+  for (const char* k :
+       {"phases", "verdicts", "coarse_solver_comparison", "envelopes", "per_run", "predictions"})
     walk(rec[k], now[k], std::string("/") + k);
-  BOOST_TEST_MESSAGE("compared " << compared << " numbers with the committed record; worst relative difference " << worst);
+  BOOST_TEST_MESSAGE("compared " << compared
+                                 << " numbers with the committed record; worst relative difference "
+                                 << worst);
   BOOST_TEST(compared > 10000);
 }

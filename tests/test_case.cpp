@@ -1,12 +1,12 @@
 // Unit tests of src/case.hpp: defaults, unit conversion, validation, schedules.
 #define BOOST_TEST_MODULE case
-#include <boost/test/unit_test.hpp>
+#include <unistd.h>
 
+#include <boost/test/unit_test.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 #include "case.hpp"
 #include "units.hpp"
@@ -43,13 +43,14 @@ void expect_rejected(const json& doc, const std::vector<std::string>& fragments)
     const std::string msg = e.what();
     BOOST_TEST_MESSAGE("rejected: " << msg);
     BOOST_TEST(msg.find("doc.json") != std::string::npos, msg);
-    for (const auto& f : fragments) BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' not in: " << msg);
+    for (const auto& f : fragments)
+      BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' not in: " << msg);
   }
 }
 
 fs::path temp_file(const std::string& stem, const std::string& content) {
-  const fs::path p = fs::temp_directory_path() /
-                     (stem + "_" + std::to_string(::getpid()) + ".json");
+  const fs::path p =
+      fs::temp_directory_path() / (stem + "_" + std::to_string(::getpid()) + ".json");
   std::ofstream(p) << content;
   return p;
 }
@@ -117,17 +118,16 @@ BOOST_AUTO_TEST_CASE(minimal_case_gets_defaults_in_SI) {
 }
 
 BOOST_AUTO_TEST_CASE(scalar_broadcast_and_units) {
-  const json patch = {
-      {"accelerometer", {{"bias_ug", {{"mean", 10.0}, {"sigma", 0}}}}},
-      {"gyro",
-       {{"drift_bias_deg_per_h", {{"mean", json::array({0.01, 0.02, -0.03})}}},
-        {"torquer_scale_factor_ppm", {{"enabled", true}, {"mean", 100.0}}}}},
-      {"fine", {{"P0", {{"drift_sigma_deg_per_h", 0.02}}}}}};
+  const json patch = {{"accelerometer", {{"bias_ug", {{"mean", 10.0}, {"sigma", 0}}}}},
+                      {"gyro",
+                       {{"drift_bias_deg_per_h", {{"mean", json::array({0.01, 0.02, -0.03})}}},
+                        {"torquer_scale_factor_ppm", {{"enabled", true}, {"mean", 100.0}}}}},
+                      {"fine", {{"P0", {{"drift_sigma_deg_per_h", 0.02}}}}}};
   const Case c = parse_case(with(patch), "b");
   const double ug = 1e-6 * 9.80665, dph = units::pi / 180.0 / 3600.0;
   for (int i = 0; i < 3; ++i) {
     BOOST_TEST(rel_close(c.accelerometer.bias.mean(i), 10.0 * ug));  // scalar broadcast
-    BOOST_TEST(c.accelerometer.bias.sigma(i) == 0.0);                  // integer 0 broadcast
+    BOOST_TEST(c.accelerometer.bias.sigma(i) == 0.0);                // integer 0 broadcast
     BOOST_TEST(rel_close(c.gyro.torquer_scale_factor.mean(i), 100e-6));
     BOOST_TEST(rel_close(c.fine.P0_drift_sigma_rad_per_s(i), 0.02 * dph, 1e-15));
   }
@@ -171,7 +171,8 @@ BOOST_AUTO_TEST_CASE(rejections_name_the_key_path) {
   expect_rejected(with({{"site", {{"latitude_deg", -90.0}}}}), {"/site/latitude_deg"});
   expect_rejected(with({{"timing", {{"torque_period_s", 0.0}}}}), {"/timing/torque_period_s"});
   expect_rejected(with({{"timing", {{"torque_period_s", -0.1}}}}), {"/timing/torque_period_s"});
-  expect_rejected(with({{"timing", {{"filter_period_s", 0.25}}}}), {"/timing/filter_period_s", "multiple"});
+  expect_rejected(with({{"timing", {{"filter_period_s", 0.25}}}}),
+                  {"/timing/filter_period_s", "multiple"});
   expect_rejected(with({{"timing", {{"total_duration_s", 480.5}}}}), {"/timing/total_duration_s"});
   expect_rejected(with({{"timing", {{"total_duration_s", 10.0}}}}), {"/timing/total_duration_s"});
   // The default 480-s claim beyond a shorter run is named.
@@ -189,17 +190,35 @@ BOOST_AUTO_TEST_CASE(rejections_name_the_key_path) {
   // Schedules.
   expect_rejected(
       with({{"schedule",
-             {{"fine", {{"preset", "segments"},
-                        {"segments", json::array({{{"duration_s", 0.25}, {"rate_deg_per_s", 1.0}, {"axis", "x"}}})}}}}}}),
+             {{"fine",
+               {{"preset", "segments"},
+                {"segments",
+                 json::array(
+                     {{{"duration_s", 0.25}, {"rate_deg_per_s", 1.0}, {"axis", "x"}}})}}}}}}),
       {"/schedule/fine/segments/0/duration_s", "multiple"});
-  expect_rejected(with({{"schedule", {{"fine", {{"preset", "spin"}}}}}}), {"/schedule/fine/preset", "spin"});
-  expect_rejected(with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", "w"}, {"rate_deg_per_s", 6}}}}}}),
-                  {"/schedule/fine/axis"});
-  expect_rejected(with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 6}, {"extra", 1}}}}}}),
-                  {"/schedule/fine/extra", "unknown key"});
-  expect_rejected(with({{"schedule", {{"coarse", {{"preset", "multi_axis"}, {"axes", json::array({"x"})}, {"rate_deg_per_s", 6}, {"segment_s", 0.15}}}}}}),
+  expect_rejected(with({{"schedule", {{"fine", {{"preset", "spin"}}}}}}),
+                  {"/schedule/fine/preset", "spin"});
+  expect_rejected(
+      with({{"schedule",
+             {{"fine", {{"preset", "single_axis"}, {"axis", "w"}, {"rate_deg_per_s", 6}}}}}}),
+      {"/schedule/fine/axis"});
+  expect_rejected(
+      with({{"schedule",
+             {{"fine",
+               {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 6}, {"extra", 1}}}}}}),
+      {"/schedule/fine/extra", "unknown key"});
+  expect_rejected(with({{"schedule",
+                         {{"coarse",
+                           {{"preset", "multi_axis"},
+                            {"axes", json::array({"x"})},
+                            {"rate_deg_per_s", 6},
+                            {"segment_s", 0.15}}}}}}),
                   {"/schedule/coarse/segment_s"});
-  expect_rejected(with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", json::array({0, 0, 0})}, {"rate_deg_per_s", 6}}}}}}),
+  expect_rejected(with({{"schedule",
+                         {{"fine",
+                           {{"preset", "single_axis"},
+                            {"axis", json::array({0, 0, 0})},
+                            {"rate_deg_per_s", 6}}}}}}),
                   {"/schedule/fine/axis"});
 }
 
@@ -216,8 +235,9 @@ BOOST_AUTO_TEST_CASE(load_case_file_errors) {
   }
   fs::remove(bad);
   // Invalid content in a good file: the file name and key path.
-  const fs::path inv = temp_file("platalign_inv_case",
-                                 R"({"name":"x","site":{"latitude_deg":28.2,"longitude_deg":112.9,"hieght_m":1}})");
+  const fs::path inv =
+      temp_file("platalign_inv_case",
+                R"({"name":"x","site":{"latitude_deg":28.2,"longitude_deg":112.9,"hieght_m":1}})");
   try {
     (void)load_case(inv.string());
     BOOST_ERROR("unknown key accepted");
@@ -232,7 +252,8 @@ BOOST_AUTO_TEST_CASE(load_case_file_errors) {
   BOOST_TEST(load_case(ok.string()).name == "x");
   fs::remove(ok);
   // Missing file.
-  const std::string missing = (fs::temp_directory_path() / "platalign_no_such_case_file.json").string();
+  const std::string missing =
+      (fs::temp_directory_path() / "platalign_no_such_case_file.json").string();
   try {
     (void)load_case(missing);
     BOOST_ERROR("nonexistent file accepted");
@@ -256,9 +277,12 @@ BOOST_AUTO_TEST_CASE(shipped_cases_parse) {
 }
 
 BOOST_AUTO_TEST_CASE(single_axis_schedule_is_constant) {
-  const Case c = parse_case(
-      with({{"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", json::array({1, 1, 0})}, {"rate_deg_per_s", 6.0}}}}}}),
-      "s");
+  const Case c = parse_case(with({{"schedule",
+                                   {{"fine",
+                                     {{"preset", "single_axis"},
+                                      {"axis", json::array({1, 1, 0})},
+                                      {"rate_deg_per_s", 6.0}}}}}}),
+                            "s");
   const Vec3 expect = 6.0 * units::pi / 180.0 * Vec3(1, 1, 0) / std::sqrt(2.0);  // axis normalised
   const int Kc = c.coarse_periods();
   for (int k = 1; k <= c.torque_periods(); ++k) {
@@ -272,7 +296,8 @@ BOOST_AUTO_TEST_CASE(single_axis_schedule_is_constant) {
   }
   // Default case: y axis, 6 deg/s.
   const Case d = parse_case(minimal(), "d");
-  BOOST_TEST((d.command_for_period(d.coarse_periods() + 1) - Vec3(0, 6.0 * units::deg, 0)).norm() == 0.0);
+  BOOST_TEST((d.command_for_period(d.coarse_periods() + 1) - Vec3(0, 6.0 * units::deg, 0)).norm() ==
+             0.0);
   BOOST_TEST(d.command_for_period(d.torque_periods()).y() == 6.0 * units::deg);
 }
 
@@ -282,7 +307,11 @@ BOOST_AUTO_TEST_CASE(multi_axis_schedule_cycles) {
       with({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
             {"claims", json::array()},
             {"schedule",
-             {{"fine", {{"preset", "multi_axis"}, {"axes", json::array({"x", "y", "z"})}, {"rate_deg_per_s", 3.0}, {"segment_s", 2.0}}}}}}),
+             {{"fine",
+               {{"preset", "multi_axis"},
+                {"axes", json::array({"x", "y", "z"})},
+                {"rate_deg_per_s", 3.0},
+                {"segment_s", 2.0}}}}}}),
       "m");
   const double rate = 3.0 * units::pi / 180.0;
   const int Kc = c.coarse_periods();
@@ -303,18 +332,25 @@ BOOST_AUTO_TEST_CASE(multi_axis_schedule_cycles) {
 }
 
 BOOST_AUTO_TEST_CASE(segments_schedule_and_static_coarse) {
-  const json sched = {{"preset", "segments"},
-                      {"repeat", false},
-                      {"segments", json::array({{{"duration_s", 1.0}, {"rate_deg_per_s", json::array({1.0, -2.0, 0.5})}},
-                                                {{"duration_s", 0.5}, {"rate_deg_per_s", 4.0}, {"axis", "z"}}})}};
-  const Case c = parse_case(with({{"timing", {{"total_duration_s", 20.0}}}, {"claims", json::array()}, {"schedule", {{"fine", sched}}}}), "g");
+  const json sched = {
+      {"preset", "segments"},
+      {"repeat", false},
+      {"segments",
+       json::array({{{"duration_s", 1.0}, {"rate_deg_per_s", json::array({1.0, -2.0, 0.5})}},
+                    {{"duration_s", 0.5}, {"rate_deg_per_s", 4.0}, {"axis", "z"}}})}};
+  const Case c = parse_case(with({{"timing", {{"total_duration_s", 20.0}}},
+                                  {"claims", json::array()},
+                                  {"schedule", {{"fine", sched}}}}),
+                            "g");
   const double d = units::pi / 180.0;
   for (int k = 1; k <= c.torque_periods(); ++k) {
     const Vec3 w = c.command_for_period(k);
     const int j = k - c.coarse_periods() - 1;
     Vec3 expect = Vec3::Zero();
-    if (j >= 0 && j < 10) expect = Vec3(1.0, -2.0, 0.5) * d;
-    else if (j >= 10 && j < 15) expect = Vec3(0, 0, 4.0 * d);
+    if (j >= 0 && j < 10)
+      expect = Vec3(1.0, -2.0, 0.5) * d;
+    else if (j >= 10 && j < 15)
+      expect = Vec3(0, 0, 4.0 * d);
     // j >= 15: a finished non-repeating schedule holds still.
     BOOST_TEST((w - expect).norm() <= 1e-15, "k=" << k);
   }

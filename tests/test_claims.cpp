@@ -2,7 +2,6 @@
 // Unit tests of src/claims.hpp on hand-made Monte Carlo data whose statistics are known
 // in closed form: envelopes, the coarse window-end substitution, verdicts, time to bound.
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 
 #include "claims.hpp"
@@ -19,10 +18,26 @@ namespace {
 Case claims_case() {
   json o = test::errors_off();
   o["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 30.0}};
-  o["claims"] = {{{"id", "cl"}, {"phase", "coarse"}, {"quantity", "level"}, {"bound_arcsec", 10.0}, {"by_time_s", 10.0}},
-                 {{"id", "ca"}, {"phase", "coarse"}, {"quantity", "azimuth"}, {"bound_arcsec", 10.0}, {"by_time_s", 5.0}},
-                 {{"id", "fl"}, {"phase", "fine"}, {"quantity", "level"}, {"bound_arcsec", 5.0}, {"by_time_s", 30.0}},
-                 {{"id", "fa"}, {"phase", "fine"}, {"quantity", "azimuth"}, {"bound_arcsec", 1.0}, {"by_time_s", 30.0}}};
+  o["claims"] = {{{"id", "cl"},
+                  {"phase", "coarse"},
+                  {"quantity", "level"},
+                  {"bound_arcsec", 10.0},
+                  {"by_time_s", 10.0}},
+                 {{"id", "ca"},
+                  {"phase", "coarse"},
+                  {"quantity", "azimuth"},
+                  {"bound_arcsec", 10.0},
+                  {"by_time_s", 5.0}},
+                 {{"id", "fl"},
+                  {"phase", "fine"},
+                  {"quantity", "level"},
+                  {"bound_arcsec", 5.0},
+                  {"by_time_s", 30.0}},
+                 {{"id", "fa"},
+                  {"phase", "fine"},
+                  {"quantity", "azimuth"},
+                  {"bound_arcsec", 1.0},
+                  {"by_time_s", 30.0}}};
   return test::make_case(o);
 }
 
@@ -47,7 +62,8 @@ McData synthetic(const Case& c, int runs) {
   for (int r = 0; r < runs; ++r) {
     const double s = r % 2 ? -1.0 : 1.0;
     for (int e = 0; e < d.fine_epochs; ++e) {
-      float* row = &d.fine_series[(static_cast<std::size_t>(r) * d.fine_epochs + e) * FineSeries::kWidth];
+      float* row =
+          &d.fine_series[(static_cast<std::size_t>(r) * d.fine_epochs + e) * FineSeries::kWidth];
       row[FineSeries::kAbg + 0] = static_cast<float>(s * 2.0 * u::arcsec);
       row[FineSeries::kAbg + 1] = static_cast<float>(s * 10.0 / d.fine_t_s[e] * u::arcsec);
       row[FineSeries::kAbg + 2] = static_cast<float>(s * 1.0 * u::arcsec);
@@ -70,12 +86,15 @@ BOOST_AUTO_TEST_CASE(envelopes_have_the_closed_form_sigma) {
   const McData d = synthetic(c, n);
   const PhaseEnvelopes f = fine_envelopes(d);
   const double k = std::sqrt(static_cast<double>(n) / (n - 1));
-  BOOST_TEST(f.alpha.stats.back().three_sigma / u::arcsec == 6.0 * k, boost::test_tools::tolerance(1e-6));
-  BOOST_TEST(f.gamma.stats.front().three_sigma / u::arcsec == 3.0 * k, boost::test_tools::tolerance(1e-6));
+  BOOST_TEST(f.alpha.stats.back().three_sigma / u::arcsec == 6.0 * k,
+             boost::test_tools::tolerance(1e-6));
+  BOOST_TEST(f.gamma.stats.front().three_sigma / u::arcsec == 3.0 * k,
+             boost::test_tools::tolerance(1e-6));
   BOOST_TEST(f.beta.stats.back().mean == 0.0);
   const PhaseEnvelopes co = coarse_envelopes(d);
   BOOST_TEST(co.beta.stats.size() == 20u);
-  BOOST_TEST(co.beta.stats[3].three_sigma / u::arcsec == 300.0 * k, boost::test_tools::tolerance(1e-6));
+  BOOST_TEST(co.beta.stats[3].three_sigma / u::arcsec == 300.0 * k,
+             boost::test_tools::tolerance(1e-6));
   // A failed run is left out of the coarse envelope.
   McData g = d;
   g.ok[0] = 0;

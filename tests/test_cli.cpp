@@ -1,18 +1,16 @@
 #define BOOST_TEST_MODULE cli
 // The `platalign` executable end to end: exit codes (0 ok, 1 verdict failed, 2 bad input,
 // 3 internal error), one message naming the file and key path, no half-written output.
-#include <boost/test/unit_test.hpp>
-
 #include <sys/wait.h>
 
+#include <boost/test/unit_test.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
@@ -30,8 +28,12 @@ json short_case() {
   return {{"name", "cli_short"},
           {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}}},
           {"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
-          {"claims", {{{"id", "fine_azimuth"}, {"phase", "fine"}, {"quantity", "azimuth"},
-                       {"bound_arcsec", 2000.0}, {"by_time_s", 40.0}}}},
+          {"claims",
+           {{{"id", "fine_azimuth"},
+             {"phase", "fine"},
+             {"quantity", "azimuth"},
+             {"bound_arcsec", 2000.0},
+             {"by_time_s", 40.0}}}},
           {"monte_carlo", {{"seed", 3}, {"runs", 8}}}};
 }
 
@@ -42,8 +44,10 @@ void expect_rejected(const json& doc, const std::string& key_path) {
   const fs::path out = d.path / "out";
   const CliResult r = run_cli("run " + file + " --out " + out.string() + " --quiet");
   BOOST_TEST(r.status == 2, "exit status " << r.status << " for " << key_path << ": " << r.output);
-  BOOST_TEST(r.output.find(key_path) != std::string::npos, "message does not name " << key_path << ": " << r.output);
-  BOOST_TEST(r.output.find(file) != std::string::npos, "message does not name the file: " << r.output);
+  BOOST_TEST(r.output.find(key_path) != std::string::npos,
+             "message does not name " << key_path << ": " << r.output);
+  BOOST_TEST(r.output.find(file) != std::string::npos,
+             "message does not name the file: " << r.output);
   BOOST_TEST(!fs::exists(out), "output written for a rejected case");
 }
 
@@ -112,7 +116,8 @@ BOOST_AUTO_TEST_CASE(run_then_check_exit_codes) {
   json failing = short_case();
   failing["claims"][0]["bound_arcsec"] = 1e-6;
   const std::string f2 = d.write("failing.json", failing.dump());
-  BOOST_TEST(run_cli("run " + f2 + " --out " + (d.path / "rep2").string() + " --quiet").status == 0);
+  BOOST_TEST(run_cli("run " + f2 + " --out " + (d.path / "rep2").string() + " --quiet").status ==
+             0);
   const CliResult bad = run_cli("check " + (d.path / "rep2" / "report.json").string());
   BOOST_TEST(bad.status == 1, bad.output);
   BOOST_TEST(bad.output.find("fail") != std::string::npos);
@@ -122,19 +127,25 @@ BOOST_AUTO_TEST_CASE(run_then_check_exit_codes) {
 }
 
 /// `platalign <args>` must exit 2 with one message naming the file and every fragment.
-void expect_bad_input(const std::string& args, const std::string& file, const std::vector<std::string>& fragments) {
+void expect_bad_input(const std::string& args, const std::string& file,
+                      const std::vector<std::string>& fragments) {
   const CliResult r = run_cli(args);
   BOOST_TEST(r.status == 2, "exit status " << r.status << " for " << args << ": " << r.output);
-  BOOST_TEST(r.output.find("platalign: error: " + file + ": ") != std::string::npos, "file not named: " << r.output);
-  for (const auto& f : fragments) BOOST_TEST(r.output.find(f) != std::string::npos, "'" << f << "' not in: " << r.output);
-  BOOST_TEST(r.output.find("json.exception") == std::string::npos, "a raw nlohmann error: " << r.output);
+  BOOST_TEST(r.output.find("platalign: error: " + file + ": ") != std::string::npos,
+             "file not named: " << r.output);
+  for (const auto& f : fragments)
+    BOOST_TEST(r.output.find(f) != std::string::npos, "'" << f << "' not in: " << r.output);
+  BOOST_TEST(r.output.find("json.exception") == std::string::npos,
+             "a raw nlohmann error: " << r.output);
 }
 
 BOOST_AUTO_TEST_CASE(check_names_the_missing_or_mistyped_field) {
   TempDir d;
-  const std::string bare = d.write("bare.json", R"({"schema":"platalign-report/1","verdicts":[{"verdict":"pass"}]})");
+  const std::string bare =
+      d.write("bare.json", R"({"schema":"platalign-report/1","verdicts":[{"verdict":"pass"}]})");
   expect_bad_input("check " + bare, bare, {"/case: missing"});
-  const json head = json::parse(R"({"schema":"platalign-report/1","case":{"name":"x"},"runs":{"requested":4},"seed":1})");
+  const json head = json::parse(
+      R"({"schema":"platalign-report/1","case":{"name":"x"},"runs":{"requested":4},"seed":1})");
   json no_id = head;
   no_id["verdicts"] = json::parse(R"([{"verdict":"pass"}])");
   const std::string f1 = d.write("no_id.json", no_id.dump());
@@ -166,10 +177,12 @@ BOOST_AUTO_TEST_CASE(numbers_outside_double_range_are_bad_input_with_the_key) {
   expect_bad_input("run " + c + " --out " + (d.path / "o").string() + " --quiet", c,
                    {"/site/latitude_deg: number out of double range"});
   BOOST_TEST(!fs::exists(d.path / "o"));
-  const std::string r = d.write("report.json", R"({"schema":"platalign-report/1","case":{"name":"x"},
+  const std::string r =
+      d.write("report.json", R"({"schema":"platalign-report/1","case":{"name":"x"},
     "runs":{"requested":4},"seed":1,"verdicts":[{"verdict":"pass","bound_arcsec":-1e400}]})");
   expect_bad_input("check " + r, r, {"/verdicts/0/bound_arcsec: number out of double range"});
-  expect_bad_input("report " + d.path.string() + " --no-plots", r, {"/verdicts/0/bound_arcsec: number out of double range"});
+  expect_bad_input("report " + d.path.string() + " --no-plots", r,
+                   {"/verdicts/0/bound_arcsec: number out of double range"});
   BOOST_TEST(!fs::exists(d.path / "index.html"));
 }
 

@@ -1,6 +1,5 @@
 #define BOOST_TEST_MODULE coarse
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 
 #include "coarse.hpp"
@@ -17,8 +16,9 @@ namespace {
 /// A uniformly random rotation (Shoemake), from the project's own engine.
 Mat3 random_rotation(Rng& rng) {
   const double u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
-  const Quat q(std::sqrt(u1) * std::cos(2 * u::pi * u3), std::sqrt(1 - u1) * std::sin(2 * u::pi * u2),
-               std::sqrt(1 - u1) * std::cos(2 * u::pi * u2), std::sqrt(u1) * std::sin(2 * u::pi * u3));
+  const Quat q(
+      std::sqrt(u1) * std::cos(2 * u::pi * u3), std::sqrt(1 - u1) * std::sin(2 * u::pi * u2),
+      std::sqrt(1 - u1) * std::cos(2 * u::pi * u2), std::sqrt(u1) * std::sin(2 * u::pi * u3));
   return q.normalized().toRotationMatrix();
 }
 
@@ -62,7 +62,10 @@ BOOST_AUTO_TEST_CASE(noise_free_all_attitude_every_solver) {
 BOOST_AUTO_TEST_CASE(noise_free_rotating_window) {
   Rng rng(99);
   json o = test::errors_off();
-  o["schedule"]["coarse"] = {{"preset", "multi_axis"}, {"axes", {"x", "y", "z"}}, {"rate_deg_per_s", 3.0}, {"segment_s", 2.0}};
+  o["schedule"]["coarse"] = {{"preset", "multi_axis"},
+                             {"axes", {"x", "y", "z"}},
+                             {"rate_deg_per_s", 3.0},
+                             {"segment_s", 2.0}};
   for (const char* solver : {"paper", "triad", "optimal"}) {
     o["coarse"] = {{"solver", solver}};
     const Case c = test::make_case(o);
@@ -85,14 +88,16 @@ BOOST_AUTO_TEST_CASE(triad_static_limits) {
   o["coarse"] = {{"solver", "triad"}};
   {
     json ob = o;
-    ob["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", {30.0, 0.0, 0.0}}, {"sigma", 0.0}};
+    ob["accelerometer"]["bias_ug"] = {
+        {"enabled", true}, {"mean", {30.0, 0.0, 0.0}}, {"sigma", 0.0}};
     const Case c = test::make_case(ob);
     const double g = c.gravity.magnitude(c.site);
     const Vec3 e = coarse_error(c, Mat3::Identity());
     const double expect_gamma = 30.0 * u::micro_g / g;
-    BOOST_TEST_MESSAGE("bias N 30 ug: gamma " << e(2) / u::arcsec << "\" expected " << expect_gamma / u::arcsec
-                       << "\", beta " << e(1) / u::arcsec << "\" (textbook tan L term "
-                       << expect_gamma * std::tan(L) / u::arcsec << "\")");
+    BOOST_TEST_MESSAGE("bias N 30 ug: gamma " << e(2) / u::arcsec << "\" expected "
+                                              << expect_gamma / u::arcsec << "\", beta "
+                                              << e(1) / u::arcsec << "\" (textbook tan L term "
+                                              << expect_gamma * std::tan(L) / u::arcsec << "\")");
     BOOST_TEST(std::abs(e(2) - expect_gamma) <= 0.02 * expect_gamma);
     BOOST_TEST(std::abs(e(0)) <= 0.02 * expect_gamma);
     // No tan(L) coupling: below 2 % of what the textbook gyrocompass term would give.
@@ -100,33 +105,39 @@ BOOST_AUTO_TEST_CASE(triad_static_limits) {
   }
   {
     json ob = o;
-    ob["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", {0.0, 0.0, 30.0}}, {"sigma", 0.0}};
+    ob["accelerometer"]["bias_ug"] = {
+        {"enabled", true}, {"mean", {0.0, 0.0, 30.0}}, {"sigma", 0.0}};
     const Case c = test::make_case(ob);
     const double g = c.gravity.magnitude(c.site);
     const Vec3 e = coarse_error(c, Mat3::Identity());
     const double expect_alpha = -30.0 * u::micro_g / g;
-    BOOST_TEST_MESSAGE("bias E 30 ug: alpha " << e(0) / u::arcsec << "\" expected " << expect_alpha / u::arcsec
-                       << "\", beta " << e(1) / u::arcsec << "\"");
+    BOOST_TEST_MESSAGE("bias E 30 ug: alpha " << e(0) / u::arcsec << "\" expected "
+                                              << expect_alpha / u::arcsec << "\", beta "
+                                              << e(1) / u::arcsec << "\"");
     BOOST_TEST(std::abs(e(0) - expect_alpha) <= 0.02 * std::abs(expect_alpha));
     BOOST_TEST(std::abs(e(1)) <= 0.02 * std::abs(expect_alpha) * std::tan(L));
   }
   {
     json od = o;
-    od["gyro"]["drift_bias_deg_per_h"] = {{"enabled", true}, {"mean", {0.0, 0.0, 0.01}}, {"sigma", 0.0}};
+    od["gyro"]["drift_bias_deg_per_h"] = {
+        {"enabled", true}, {"mean", {0.0, 0.0, 0.01}}, {"sigma", 0.0}};
     const Case c = test::make_case(od);
     const Vec3 e = coarse_error(c, Mat3::Identity());
     const double expect_beta = -0.01 * u::deg_per_h / (kOmegaIe * std::cos(L));
-    BOOST_TEST_MESSAGE("drift E 0.01 deg/h: beta " << e(1) / u::arcsec << "\" expected " << expect_beta / u::arcsec << "\"");
+    BOOST_TEST_MESSAGE("drift E 0.01 deg/h: beta " << e(1) / u::arcsec << "\" expected "
+                                                   << expect_beta / u::arcsec << "\"");
     BOOST_TEST(std::abs(e(1) - expect_beta) <= 0.02 * std::abs(expect_beta));
   }
   {
     // Drift about N or U does not tilt the estimated north (first order).
     json od = o;
-    od["gyro"]["drift_bias_deg_per_h"] = {{"enabled", true}, {"mean", {0.01, 0.01, 0.0}}, {"sigma", 0.0}};
+    od["gyro"]["drift_bias_deg_per_h"] = {
+        {"enabled", true}, {"mean", {0.01, 0.01, 0.0}}, {"sigma", 0.0}};
     const Case c = test::make_case(od);
     const Vec3 e = coarse_error(c, Mat3::Identity());
     const double scale = 0.01 * u::deg_per_h / (kOmegaIe * std::cos(L));
-    BOOST_TEST_MESSAGE("drift N+U 0.01 deg/h: beta " << e(1) / u::arcsec << "\" (E-drift scale " << scale / u::arcsec << "\")");
+    BOOST_TEST_MESSAGE("drift N+U 0.01 deg/h: beta " << e(1) / u::arcsec << "\" (E-drift scale "
+                                                     << scale / u::arcsec << "\")");
     BOOST_TEST(std::abs(e(1)) <= 0.05 * scale);
   }
 }
@@ -166,27 +177,33 @@ BOOST_AUTO_TEST_CASE(other_solvers_static_limits) {
       RunDraws d = draw_run(c, 5, run);
       d.C_p_n0 = Mat3::Identity();
       const Trajectory tr = simulate_truth(c, d);
-      const Vec3 e = attitude_error_n(coarse_align(CoarseSetup::of(c), tr.meas).C_p_n_end, tr.truth.C_p_n[c.coarse_periods()]);
+      const Vec3 e = attitude_error_n(coarse_align(CoarseSetup::of(c), tr.meas).C_p_n_end,
+                                      tr.truth.C_p_n[c.coarse_periods()]);
       ss[s] += e(1) * e(1);
       sa[s] += e(0) * e(0);
     }
   }
-  const double rms_paper = std::sqrt(ss[0] / 40) / u::arcsec, rms_triad = std::sqrt(ss[1] / 40) / u::arcsec,
+  const double rms_paper = std::sqrt(ss[0] / 40) / u::arcsec,
+               rms_triad = std::sqrt(ss[1] / 40) / u::arcsec,
                rms_opt = std::sqrt(ss[2] / 40) / u::arcsec;
   // Two-sample theory: sigma_beta = sqrt(2) sigma_a / (g Omega cos L dt), dt = 9.9 s.
   const double L = 28.2 * u::deg;
-  const double theory = std::sqrt(2.0) * 0.1 * u::micro_g / (g * kOmegaIe * std::cos(L) * 9.9) / u::arcsec;
+  const double theory =
+      std::sqrt(2.0) * 0.1 * u::micro_g / (g * kOmegaIe * std::cos(L) * 9.9) / u::arcsec;
   BOOST_TEST_MESSAGE("noise 0.1 ug: rms beta paper " << rms_paper << "\", triad " << rms_triad
-                     << "\", optimal " << rms_opt << "\"; two-sample theory " << theory << "\"");
+                                                     << "\", optimal " << rms_opt
+                                                     << "\"; two-sample theory " << theory << "\"");
   // 40 samples: the rms is within +-35 % of sigma with > 99 % probability (chi2, 40 dof).
   BOOST_TEST(std::abs(rms_triad / theory - 1.0) < 0.35);
   BOOST_TEST(rms_opt < 0.6 * rms_triad);
   // Level about N under noise: TRIAD keeps the primary sample (0.1 ug ~ 0.02"); the
   // nearest rotation of N M^-1 mixes the noisy arc direction (along E) into the tilt
   // about N, at a size comparable to the azimuth error scaled by the polar factor.
-  const double a_paper = std::sqrt(sa[0] / 40) / u::arcsec, a_triad = std::sqrt(sa[1] / 40) / u::arcsec,
+  const double a_paper = std::sqrt(sa[0] / 40) / u::arcsec,
+               a_triad = std::sqrt(sa[1] / 40) / u::arcsec,
                a_opt = std::sqrt(sa[2] / 40) / u::arcsec;
-  BOOST_TEST_MESSAGE("noise 0.1 ug: rms alpha paper " << a_paper << "\", triad " << a_triad << "\", optimal " << a_opt << "\"");
+  BOOST_TEST_MESSAGE("noise 0.1 ug: rms alpha paper " << a_paper << "\", triad " << a_triad
+                                                      << "\", optimal " << a_opt << "\"");
   BOOST_TEST(a_triad < 0.1);
   BOOST_TEST(a_paper > 10.0 * a_triad);
 }
@@ -206,9 +223,10 @@ BOOST_AUTO_TEST_CASE(singular_geometry_is_an_error) {
     c.coarse.solver = solver.id;
     RunDraws d = draw_run(c, 1, 0);
     const Trajectory tr = simulate_truth(c, d);
-    BOOST_CHECK_EXCEPTION(coarse_align(CoarseSetup::of(c), tr.meas), AlignmentError, [](const AlignmentError& e) {
-      return std::string(e.what()).find("min_separation") != std::string::npos;
-    });
+    BOOST_CHECK_EXCEPTION(
+        coarse_align(CoarseSetup::of(c), tr.meas), AlignmentError, [](const AlignmentError& e) {
+          return std::string(e.what()).find("min_separation") != std::string::npos;
+        });
   }
   // A window too short to separate two gravity directions: rejected by the loader ...
   json shortw = test::errors_off();

@@ -1,7 +1,6 @@
 // Unit tests of src/cvode.hpp: the CVODE wrapper on ODEs with closed-form solutions.
 #define BOOST_TEST_MODULE cvode
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 #include <string>
 

@@ -1,8 +1,7 @@
 // Unit tests of src/earth.hpp: Eq 2-4 frames and WGS-84 normal gravity.
 #define BOOST_TEST_MODULE earth
-#include <boost/test/unit_test.hpp>
-
 #include <algorithm>
+#include <boost/test/unit_test.hpp>
 #include <cmath>
 
 #include "earth.hpp"
@@ -22,7 +21,7 @@ Site site(double lat_deg, double lon_deg, double h = 0.0) {
 }
 
 // Sites spanning both hemispheres, both longitudes signs, the equator and near-poles.
-const double kSites[][2] = {{28.2, 112.9}, {0.0, 0.0},   {-33.9, 18.4}, {45.0, -75.0},
+const double kSites[][2] = {{28.2, 112.9}, {0.0, 0.0},     {-33.9, 18.4}, {45.0, -75.0},
                             {89.0, 10.0},  {-89.5, 200.0}, {60.0, 359.0}};
 }  // namespace
 
@@ -93,8 +92,10 @@ BOOST_AUTO_TEST_CASE(wgs84_gravity_published_values) {
   BOOST_TEST(std::abs(normal_gravity_wgs84(-units::pi / 2, 0.0) - 9.8321849378) <= 1e-9);
   // Symmetric in latitude, increasing pole-wards.
   for (double L : {10.0, 28.2, 45.0, 80.0}) {
-    BOOST_TEST(normal_gravity_wgs84(L * units::deg, 0.0) == normal_gravity_wgs84(-L * units::deg, 0.0));
-    BOOST_TEST(normal_gravity_wgs84(L * units::deg, 0.0) > normal_gravity_wgs84((L - 5) * units::deg, 0.0));
+    BOOST_TEST(normal_gravity_wgs84(L * units::deg, 0.0) ==
+               normal_gravity_wgs84(-L * units::deg, 0.0));
+    BOOST_TEST(normal_gravity_wgs84(L * units::deg, 0.0) >
+               normal_gravity_wgs84((L - 5) * units::deg, 0.0));
   }
 }
 
@@ -107,7 +108,8 @@ BOOST_AUTO_TEST_CASE(wgs84_gravity_closed_form_and_height_gradient) {
     const double g0 = ge * (1 + k * s2) / std::sqrt(1 - e2 * s2);
     for (double h : {0.0, 100.0, 1000.0, 8848.0}) {
       const double expect = g0 * (1 - 2 * h / a * (1 + f + m - 2 * f * s2) + 3 * h * h / (a * a));
-      BOOST_TEST(std::abs(normal_gravity_wgs84(L, h) - expect) <= 1e-14 * expect);  // same formula, rounding
+      BOOST_TEST(std::abs(normal_gravity_wgs84(L, h) - expect) <=
+                 1e-14 * expect);  // same formula, rounding
     }
     // Exact finite-difference slope over 0..100 m (the formula is quadratic in h).
     const double slope = (normal_gravity_wgs84(L, 100.0) - normal_gravity_wgs84(L, 0.0)) / 100.0;

@@ -1,6 +1,5 @@
 #define BOOST_TEST_MODULE fine
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 
 #include "alignment.hpp"
@@ -17,8 +16,12 @@ namespace {
 json deterministic(const Vec3& drift_deg_per_h, const Vec3& bias_ug, const json& fine_schedule) {
   json o = test::errors_off();
   o["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 310.0}};
-  o["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", {bias_ug(0), bias_ug(1), bias_ug(2)}}, {"sigma", 0.0}};
-  o["gyro"]["drift_bias_deg_per_h"] = {{"enabled", true}, {"mean", {drift_deg_per_h(0), drift_deg_per_h(1), drift_deg_per_h(2)}}, {"sigma", 0.0}};
+  o["accelerometer"]["bias_ug"] = {
+      {"enabled", true}, {"mean", {bias_ug(0), bias_ug(1), bias_ug(2)}}, {"sigma", 0.0}};
+  o["gyro"]["drift_bias_deg_per_h"] = {
+      {"enabled", true},
+      {"mean", {drift_deg_per_h(0), drift_deg_per_h(1), drift_deg_per_h(2)}},
+      {"sigma", 0.0}};
   o["schedule"]["fine"] = fine_schedule;
   o["initial_attitude"] = {{"level_half_range_deg", 0.0}, {"azimuth_half_range_deg", 0.0}};
   o["coarse"] = {{"solver", "triad"}};
@@ -72,20 +75,22 @@ BOOST_AUTO_TEST_CASE(predict_is_phi_p_phi_t_plus_qd) {
 // drives it below 20".
 BOOST_AUTO_TEST_CASE(static_schedule_is_drift_limited_rotation_is_not) {
   const double L = 28.2 * u::deg;
-  const Vec3 drift(0.0, 0.0, 0.01);  // east drift (p = n)
+  const Vec3 drift(0.0, 0.0, 0.01);                                      // east drift (p = n)
   const double limit = -0.01 * u::deg_per_h / (kOmegaIe * std::cos(L));  // -155.6"
   const Case cs = test::make_case(deterministic(drift, Vec3(20, 0, -20), {{"preset", "static"}}));
   const RunResult rs = run_alignment(cs, 1, 0);
   BOOST_REQUIRE(rs.ok);
   const double beta_static = rs.score.fine.back().abg(1);
   BOOST_TEST_MESSAGE("static: beta coarse " << rs.score.coarse_abg(1) / u::arcsec << "\", fine end "
-                     << beta_static / u::arcsec << "\", drift limit " << limit / u::arcsec << "\"");
+                                            << beta_static / u::arcsec << "\", drift limit "
+                                            << limit / u::arcsec << "\"");
   // The filter cannot separate the drift from the azimuth: the error stays at the limit
   // (within 10 %: the slow earth-rate modulation over 300 s barely helps).
   BOOST_TEST(std::abs(beta_static / limit - 1.0) < 0.10);
 
-  const Case cr = test::make_case(deterministic(drift, Vec3(20, 0, -20),
-                                                {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 6.0}}));
+  const Case cr = test::make_case(
+      deterministic(drift, Vec3(20, 0, -20),
+                    {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 6.0}}));
   const RunResult rr = run_alignment(cr, 1, 0);
   BOOST_REQUIRE(rr.ok);
   const double beta_rot = rr.score.fine.back().abg(1);
@@ -96,17 +101,21 @@ BOOST_AUTO_TEST_CASE(static_schedule_is_drift_limited_rotation_is_not) {
   // holds a constant phi = -(w x D)/|w|^2 in p axes (0.1" here), which the accelerometer
   // bias state mimics exactly. Its attitude effect stays bounded by |D|/|w|.
   const double dz_single = rr.score.fine.back().error(kDrift + 2);
-  BOOST_TEST_MESSAGE("single axis y: east drift error " << dz_single / u::deg_per_h << " deg/h of 0.01");
+  BOOST_TEST_MESSAGE("single axis y: east drift error " << dz_single / u::deg_per_h
+                                                        << " deg/h of 0.01");
   BOOST_TEST(std::abs(dz_single) > 0.5 * 0.01 * u::deg_per_h);
   BOOST_TEST(rr.score.fine.back().abg.norm() < 2.0 * 0.01 * u::deg_per_h / (6.0 * u::deg_per_s));
   // A three-axis sequence modulates every component: the drift becomes observable.
   const Case cm = test::make_case(deterministic(drift, Vec3(20, 0, -20),
-                                                {{"preset", "multi_axis"}, {"axes", {"y", "x", "z"}},
-                                                 {"rate_deg_per_s", 6.0}, {"segment_s", 60.0}}));
+                                                {{"preset", "multi_axis"},
+                                                 {"axes", {"y", "x", "z"}},
+                                                 {"rate_deg_per_s", 6.0},
+                                                 {"segment_s", 60.0}}));
   const RunResult rm = run_alignment(cm, 1, 0);
   BOOST_REQUIRE(rm.ok);
   const double dz_multi = rm.score.fine.back().error(kDrift + 2);
-  BOOST_TEST_MESSAGE("multi axis: east drift error " << dz_multi / u::deg_per_h << " deg/h of 0.01");
+  BOOST_TEST_MESSAGE("multi axis: east drift error " << dz_multi / u::deg_per_h
+                                                     << " deg/h of 0.01");
   BOOST_TEST(std::abs(dz_multi) < 0.1 * 0.01 * u::deg_per_h);
 }
 
@@ -127,7 +136,8 @@ BOOST_AUTO_TEST_CASE(feedback_sign_convention) {
   // The flipped loop diverges (recorded as a failed run) or ends far worse.
   const double ef = rf.score.fine.empty() ? 1.0 : rf.score.fine.back().abg.norm();
   BOOST_TEST_MESSAGE("coarse " << e0 / u::arcsec << "\"; consistent feedback " << eg / u::arcsec
-                     << "\"; flipped " << ef / u::arcsec << "\" (" << (rf.ok ? "ran" : rf.failure) << ")");
+                               << "\"; flipped " << ef / u::arcsec << "\" ("
+                               << (rf.ok ? "ran" : rf.failure) << ")");
   BOOST_TEST(eg < 0.1 * e0);
   BOOST_TEST(ef > e0);
 }
@@ -144,7 +154,7 @@ BOOST_AUTO_TEST_CASE(drift_feedback_equivalent) {
   BOOST_REQUIRE(rb.ok);
   const Vec3 da = ra.score.fine.back().abg, db = rb.score.fine.back().abg;
   BOOST_TEST_MESSAGE("final error, drift kept " << (da / u::arcsec).transpose() << "\", fed back "
-                     << (db / u::arcsec).transpose() << "\"");
+                                                << (db / u::arcsec).transpose() << "\"");
   // Equivalent to first order; both small. Differences of second order (< 0.05").
   BOOST_TEST((da - db).norm() < 0.05 * u::arcsec);
 }
@@ -180,7 +190,8 @@ BOOST_AUTO_TEST_CASE(filter_needs_only_measurements) {
   m.timeline = tl;
   m.w_cmd_p.assign(tl.periods, Vec3::Zero());
   for (int k = 1; k <= tl.periods; ++k)
-    m.f_meas_p.push_back(C_p_i.transpose() * C_i_n(c.site, tl.t(k)).transpose() * f_static_n(setup.nav.g_mps2));
+    m.f_meas_p.push_back(C_p_i.transpose() * C_i_n(c.site, tl.t(k)).transpose() *
+                         f_static_n(setup.nav.g_mps2));
   const Mat3 C_p_n_end = C_i_n(c.site, tl.t(tl.periods)) * C_p_i;
   const FineResult exact = fine_align(setup, m, C_p_i);
   BOOST_REQUIRE(!exact.diverged);
@@ -191,8 +202,10 @@ BOOST_AUTO_TEST_CASE(filter_needs_only_measurements) {
   const Mat3 C_c_i_off = C_p_i * exp_so3(Vec3(20, -10, 15) * u::arcsec);
   const FineResult off = fine_align(setup, m, C_c_i_off);
   BOOST_REQUIRE(!off.diverged);
-  const Vec3 e0 = attitude_error_n(C_i_n(c.site, tl.coarse_end_s()) * C_c_i_off, C_i_n(c.site, tl.coarse_end_s()) * C_p_i);
+  const Vec3 e0 = attitude_error_n(C_i_n(c.site, tl.coarse_end_s()) * C_c_i_off,
+                                   C_i_n(c.site, tl.coarse_end_s()) * C_p_i);
   const Vec3 e1 = attitude_error_n(off.epochs.back().C_c_n, C_p_n_end);
-  BOOST_TEST_MESSAGE("start off by " << (e0 / u::arcsec).transpose() << "\": final " << (e1 / u::arcsec).transpose() << "\"");
+  BOOST_TEST_MESSAGE("start off by " << (e0 / u::arcsec).transpose() << "\": final "
+                                     << (e1 / u::arcsec).transpose() << "\"");
   BOOST_TEST(std::hypot(e1(0), e1(2)) < 0.2 * std::hypot(e0(0), e0(2)));
 }

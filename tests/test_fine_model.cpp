@@ -3,7 +3,6 @@
 // the measurement models and P0/R, against closed forms, independent recursions and
 // numerical differences.
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 #include <set>
 #include <string>
@@ -69,7 +68,8 @@ BOOST_AUTO_TEST_CASE(state_layout_is_consistent) {
 
 // The discretisation equals the matrix exponential of Eq 20's system.
 BOOST_AUTO_TEST_CASE(transition_equals_matrix_exponential) {
-  for (const Vec3& w : std::vector<Vec3>{Vec3(0.0, 0.1047, 0.0), Vec3(0.3, -0.2, 0.5), Vec3(1e-7, 0.0, 2e-7), Vec3(0.0, 0.0, 0.0)}) {
+  for (const Vec3& w : std::vector<Vec3>{Vec3(0.0, 0.1047, 0.0), Vec3(0.3, -0.2, 0.5),
+                                         Vec3(1e-7, 0.0, 2e-7), Vec3(0.0, 0.0, 0.0)}) {
     const double T = 0.1;
     Eigen::Matrix<double, 6, 6> F = Eigen::Matrix<double, 6, 6>::Zero();
     F.block<3, 3>(0, 0) = -skew(w);  // Eq 18: phi' = -[w x] phi + D_F
@@ -158,11 +158,13 @@ BOOST_AUTO_TEST_CASE(period_mean_measurement_limits) {
   const MeasurementModel inst = instantaneous_measurement(Cen * C_i_e(t_e) * C_c_i, f_n);
   // Earth rate over 0.1 s moves g_c by ~ g Omega T / 2 ~ 3.6e-5 m/s^2.
   BOOST_TEST((still.f_pred_p - inst.f_pred_p).norm() < 1e-4);
-  BOOST_TEST((still.H.block<3, 3>(0, kPhi) - inst.H.block<3, 3>(0, kPhi)).cwiseAbs().maxCoeff() < 1e-4);
+  BOOST_TEST((still.H.block<3, 3>(0, kPhi) - inst.H.block<3, 3>(0, kPhi)).cwiseAbs().maxCoeff() <
+             1e-4);
   BOOST_TEST((still.H.block<3, 3>(0, kAccBias) - Mat3::Identity()).norm() == 0.0);
   // D_F column: -mean over the period of [g x] Gamma(t_e - tau) ~ -[g x] T/2.
   const Mat3 expected = -skew(inst.f_pred_p) * (T / 2.0);
-  BOOST_TEST((still.H.block<3, 3>(0, kDrift) - expected).cwiseAbs().maxCoeff() < 1e-3 * expected.cwiseAbs().maxCoeff());
+  BOOST_TEST((still.H.block<3, 3>(0, kDrift) - expected).cwiseAbs().maxCoeff() <
+             1e-3 * expected.cwiseAbs().maxCoeff());
 }
 
 // P0: the level and azimuth sigmas are given in n axes and rotated into c.
@@ -179,7 +181,8 @@ BOOST_AUTO_TEST_CASE(initial_covariance_in_n_axes) {
   BOOST_TEST(std::sqrt(P_n(0, 0)) / u::arcsec == 10.0, boost::test_tools::tolerance(1e-10));
   BOOST_TEST(std::sqrt(P_n(1, 1)) / u::arcsec == 100.0, boost::test_tools::tolerance(1e-10));
   BOOST_TEST(std::abs(P_n(0, 1)) < 1e-12 * P_n(1, 1));
-  BOOST_TEST(std::sqrt(P(kAccBias + 2, kAccBias + 2)) / u::micro_g == 30.0, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(std::sqrt(P(kAccBias + 2, kAccBias + 2)) / u::micro_g == 30.0,
+             boost::test_tools::tolerance(1e-12));
   BOOST_TEST((P.block<3, 3>(kPhi, kDrift).norm() == 0.0));
   BOOST_TEST(measurement_covariance(f)(1, 1) == f.R_sigma_mps2 * f.R_sigma_mps2);
 }

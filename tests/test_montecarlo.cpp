@@ -1,6 +1,5 @@
 #define BOOST_TEST_MODULE montecarlo
 #include <boost/test/unit_test.hpp>
-
 #include <cstring>
 
 #include "montecarlo.hpp"
@@ -63,7 +62,10 @@ BOOST_AUTO_TEST_CASE(run_depends_only_on_seed_and_index) {
   const McData m = run_monte_carlo(c, o);
   const RunResult r4 = run_alignment(c, 5, 4);
   BOOST_REQUIRE(r4.ok);
-  BOOST_TEST((Vec3(m.final_fine(4, FineSeries::kAbg), m.final_fine(4, FineSeries::kAbg + 1), m.final_fine(4, FineSeries::kAbg + 2)) - r4.score.fine.back().abg).norm() == 0.0);
+  BOOST_TEST((Vec3(m.final_fine(4, FineSeries::kAbg), m.final_fine(4, FineSeries::kAbg + 1),
+                   m.final_fine(4, FineSeries::kAbg + 2)) -
+              r4.score.fine.back().abg)
+                 .norm() == 0.0);
 }
 
 // Failure handling: a run whose integration fails is recorded with its reason, counted, and

@@ -1,7 +1,6 @@
 #define BOOST_TEST_MODULE predictions
 // Unit tests of src/predictions.hpp: the static-base limits against their closed forms.
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 
 #include "predictions.hpp"

@@ -1,6 +1,5 @@
 #define BOOST_TEST_MODULE report
 #include <boost/test/unit_test.hpp>
-
 #include <filesystem>
 #include <fstream>
 
@@ -13,16 +12,21 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 BOOST_AUTO_TEST_CASE(report_has_every_documented_section) {
-  const Case c = test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
-                                  {"claims", {{{"id", "fine_azimuth"}, {"phase", "fine"}, {"quantity", "azimuth"},
-                                               {"bound_arcsec", 20.0}, {"by_time_s", 40.0}}}}});
+  const Case c =
+      test::make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
+                       {"claims",
+                        {{{"id", "fine_azimuth"},
+                          {"phase", "fine"},
+                          {"quantity", "azimuth"},
+                          {"bound_arcsec", 20.0},
+                          {"by_time_s", 40.0}}}}});
   McOptions o;
   o.runs = 12;
   const McData d = run_monte_carlo(c, o);
   const json r = build_report(c, d, o, {"x.json", 1.0});
-  for (const char* k : {"schema", "tool", "case", "assumptions", "seed", "runs", "failed_runs", "performance",
-                        "phases", "coarse_solver_comparison", "envelopes", "verdicts", "paper_table2",
-                        "predictions", "sample_run", "per_run"})
+  for (const char* k : {"schema", "tool", "case", "assumptions", "seed", "runs", "failed_runs",
+                        "performance", "phases", "coarse_solver_comparison", "envelopes",
+                        "verdicts", "paper_table2", "predictions", "sample_run", "per_run"})
     BOOST_TEST(r.contains(k), "missing " << k);
   BOOST_TEST(r["schema"] == kReportSchema);
   BOOST_TEST(r["envelopes"]["fine"]["t_s"].size() == 30u);
@@ -33,8 +37,9 @@ BOOST_AUTO_TEST_CASE(report_has_every_documented_section) {
   const auto& v = r["per_run"]["fine_beta_arcsec"];
   for (const auto& x : v) m += x.get<double>() / 12.0;
   for (const auto& x : v) ss += (x.get<double>() - m) * (x.get<double>() - m);
-  BOOST_TEST(r["phases"]["fine"]["beta_arcsec"]["three_sigma"].get<double>() ==
-                 3.0 * std::sqrt(ss / 11.0), boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(
+      r["phases"]["fine"]["beta_arcsec"]["three_sigma"].get<double>() == 3.0 * std::sqrt(ss / 11.0),
+      boost::test_tools::tolerance(1e-12));
   // The last envelope epoch is the end-of-phase statistic.
   BOOST_TEST(r["envelopes"]["fine"]["beta_arcsec"]["three_sigma"].back().get<double>() ==
                  r["phases"]["fine"]["beta_arcsec"]["three_sigma"].get<double>(),

@@ -1,8 +1,7 @@
 // Unit tests of src/rng.hpp: reproducibility, the published engine, distributions.
 #define BOOST_TEST_MODULE rng
-#include <boost/test/unit_test.hpp>
-
 #include <algorithm>
+#include <boost/test/unit_test.hpp>
 #include <cmath>
 #include <cstdint>
 #include <vector>

@@ -1,7 +1,6 @@
 // Unit tests of src/rotation.hpp (SO(3) utilities), against closed forms.
 #define BOOST_TEST_MODULE rotation
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 #include <random>
 #include <vector>
@@ -95,7 +94,8 @@ BOOST_AUTO_TEST_CASE(exp_log_round_trip) {
     // relative precision; for |phi| <= pi - 1e-8 the conditioning of the principal log
     // is bounded (quaternion route), so a few hundred eps in absolute terms suffice.
     const double tol = 1e-12 * phi.norm() + 1e-13;
-    BOOST_TEST((back - phi).norm() <= tol, "phi=" << phi.transpose() << " back=" << back.transpose());
+    BOOST_TEST((back - phi).norm() <= tol,
+               "phi=" << phi.transpose() << " back=" << back.transpose());
     worst_vec = std::max(worst_vec, (back - phi).norm());
     // And back again: exp(log(C)) == C to rounding.
     BOOST_TEST(max_abs(exp_so3(back) - C) <= 1e-14);
@@ -184,7 +184,8 @@ BOOST_AUTO_TEST_CASE(attitude_error_n_returns_delta) {
     // plus relative rounding of delta.
     BOOST_TEST((got - delta).norm() <= 1e-14 + 1e-13 * delta.norm());
     // Sign and side matter: the other order gives -delta, the other side a different vector.
-    BOOST_TEST((attitude_error_n(C, exp_so3(delta) * C) + delta).norm() <= 1e-14 + 1e-13 * delta.norm());
+    BOOST_TEST((attitude_error_n(C, exp_so3(delta) * C) + delta).norm() <=
+               1e-14 + 1e-13 * delta.norm());
   }
   // n-side vs p-side: for C = exp(a), C exp(d) is n-side exp(C d) C, so the n-side error is C d.
   const Mat3 C = axis_rotation(1, 1.0);  // 1 rad about U
@@ -202,7 +203,8 @@ BOOST_AUTO_TEST_CASE(rotvec_rate_is_inverse_right_jacobian) {
   const double h = 1e-5;
   std::vector<Vec3> rhos;
   for (int i = 0; i < 100; ++i) rhos.push_back(random_rotvec(1.0));
-  for (double th : {0.0, 1e-9, 1e-5, 1e-4, 1e-3}) rhos.push_back(th * random_unit());  // series branch
+  for (double th : {0.0, 1e-9, 1e-5, 1e-4, 1e-3})
+    rhos.push_back(th * random_unit());  // series branch
   for (double th : {0.1, 0.5, 1.0}) rhos.push_back(th * random_unit());
   double worst = 0.0;
   for (const Vec3& rho : rhos) {

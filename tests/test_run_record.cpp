@@ -1,7 +1,6 @@
 #define BOOST_TEST_MODULE run_record
 // Unit tests of src/run_record.hpp: run.json and history.csv of one run.
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 #include <sstream>
 
@@ -13,9 +12,7 @@ using namespace platalign;
 namespace u = units;
 
 namespace {
-RunResult short_run() {
-  return run_alignment(test::short_case(30.0), 1, 0);
-}
+RunResult short_run() { return run_alignment(test::short_case(30.0), 1, 0); }
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
   std::stringstream s(line);
@@ -55,7 +52,8 @@ BOOST_AUTO_TEST_CASE(history_columns_follow_the_layout) {
   // The drift-error column of x holds truth - estimate in deg/h.
   std::size_t col = 0;
   while (cols[col] != "drift_error_x_deg_per_h") ++col;
-  BOOST_TEST(std::stod(last[col]) == s.error(kDrift) / u::deg_per_h, boost::test_tools::tolerance(1e-8));
+  BOOST_TEST(std::stod(last[col]) == s.error(kDrift) / u::deg_per_h,
+             boost::test_tools::tolerance(1e-8));
 }
 
 BOOST_AUTO_TEST_CASE(run_json_carries_the_final_errors) {
@@ -64,7 +62,9 @@ BOOST_AUTO_TEST_CASE(run_json_carries_the_final_errors) {
   const nlohmann::json j = build_run_json(c, r);
   BOOST_TEST(j["schema"] == kRunSchema);
   BOOST_TEST(j["ok"].get<bool>());
-  BOOST_TEST(j["fine"]["error"]["beta_arcsec"].get<double>() == r.score.fine.back().abg(1) / u::arcsec);
+  BOOST_TEST(j["fine"]["error"]["beta_arcsec"].get<double>() ==
+             r.score.fine.back().abg(1) / u::arcsec);
   BOOST_TEST(j["fine"]["bias_error_ug"].size() == 3u);
-  BOOST_TEST(j["coarse"]["error"]["alpha_arcsec"].get<double>() == r.score.coarse_abg(0) / u::arcsec);
+  BOOST_TEST(j["coarse"]["error"]["alpha_arcsec"].get<double>() ==
+             r.score.coarse_abg(0) / u::arcsec);
 }

@@ -1,7 +1,6 @@
 #define BOOST_TEST_MODULE scoring
 // Unit tests of src/scoring.hpp: estimates with known errors against a known truth.
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 
 #include "alignment.hpp"
@@ -16,7 +15,8 @@ namespace {
 RunResult a_run() {
   nlohmann::json o = test::errors_off();
   o["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", {5.0, -3.0, 2.0}}, {"sigma", 0.0}};
-  o["gyro"]["drift_bias_deg_per_h"] = {{"enabled", true}, {"mean", {0.002, 0.001, -0.003}}, {"sigma", 0.0}};
+  o["gyro"]["drift_bias_deg_per_h"] = {
+      {"enabled", true}, {"mean", {0.002, 0.001, -0.003}}, {"sigma", 0.0}};
   return run_alignment(test::make_case(o), 1, 0);
 }
 }  // namespace

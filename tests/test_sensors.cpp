@@ -1,14 +1,12 @@
 // Unit tests of src/sensors.hpp: Eq 8-9 accelerometer and Eq 16-17 gyro error models.
 #define BOOST_TEST_MODULE sensors
 #include <boost/test/unit_test.hpp>
-
-#include "support/cases.hpp"
-
 #include <cmath>
 
 #include "case.hpp"
 #include "rng.hpp"
 #include "sensors.hpp"
+#include "support/cases.hpp"
 #include "units.hpp"
 
 using namespace platalign;
@@ -68,7 +66,8 @@ BOOST_AUTO_TEST_CASE(bias_only) {
 }
 
 BOOST_AUTO_TEST_CASE(scale_factor_only) {
-  const Case c = make_case({{"accelerometer", {{"scale_factor_ppm", on(json::array({100.0, -250.0, 30.0}))}}}});
+  const Case c = make_case(
+      {{"accelerometer", {{"scale_factor_ppm", on(json::array({100.0, -250.0, 30.0}))}}}});
   const SensorErrors e = draw(c);
   const Vec3 k(100e-6, -250e-6, 30e-6);
   BOOST_TEST((e.K_a1 - k).norm() <= 1e-15 * k.norm());  // ppm conversion: one multiply
@@ -80,7 +79,8 @@ BOOST_AUTO_TEST_CASE(scale_factor_only) {
 }
 
 BOOST_AUTO_TEST_CASE(asymmetry_only) {
-  const Case c = make_case({{"accelerometer", {{"asymmetry_ppm", on(json::array({50.0, 60.0, -70.0}))}}}});
+  const Case c =
+      make_case({{"accelerometer", {{"asymmetry_ppm", on(json::array({50.0, 60.0, -70.0}))}}}});
   const SensorErrors e = draw(c);
   const Vec3 k(50e-6, 60e-6, -70e-6);
   for (const Vec3& f : kForces) {
@@ -89,13 +89,15 @@ BOOST_AUTO_TEST_CASE(asymmetry_only) {
   }
   // The asymmetry term is even in f: out(f) + out(-f) = 2 k |f|.
   const Vec3 f = kForces[1];
-  BOOST_TEST((accelerometer_output(e, f) + accelerometer_output(e, -f) - 2 * k.cwiseProduct(f.cwiseAbs())).norm() <=
-             8 * kEps * f.norm());
+  BOOST_TEST(
+      (accelerometer_output(e, f) + accelerometer_output(e, -f) - 2 * k.cwiseProduct(f.cwiseAbs()))
+          .norm() <= 8 * kEps * f.norm());
 }
 
 BOOST_AUTO_TEST_CASE(misalignment_layout) {
   // (xy, xz, yx, yz, zx, zy) in arcsec.
-  const Case c = make_case({{"accelerometer", {{"misalignment_arcsec", on(json::array({1, 2, 3, 4, 5, 6}))}}}});
+  const Case c = make_case(
+      {{"accelerometer", {{"misalignment_arcsec", on(json::array({1, 2, 3, 4, 5, 6}))}}}});
   const SensorErrors e = draw(c);
   const double as = units::pi / 180.0 / 3600.0;
   Mat3 expect;
@@ -111,13 +113,15 @@ BOOST_AUTO_TEST_CASE(misalignment_layout) {
   for (const Vec3& f : kForces)
     BOOST_TEST((accelerometer_output(e, f) - expect * f).norm() <= 4 * kEps * f.norm());
   // The gyro torquer misalignment uses the same layout.
-  const Case cg = make_case({{"gyro", {{"torquer_misalignment_arcsec", on(json::array({1, 2, 3, 4, 5, 6}))}}}});
+  const Case cg =
+      make_case({{"gyro", {{"torquer_misalignment_arcsec", on(json::array({1, 2, 3, 4, 5, 6}))}}}});
   BOOST_TEST((draw(cg).C_sg_p - expect).cwiseAbs().maxCoeff() <= 1e-15 * as * 6);
   BOOST_TEST((draw(cg).torquer_matrix() - expect).cwiseAbs().maxCoeff() <= 1e-15 * as * 6);
 }
 
 BOOST_AUTO_TEST_CASE(torquer_scale_factor) {
-  const Case c = make_case({{"gyro", {{"torquer_scale_factor_ppm", on(json::array({0, 100, 0}))}}}});
+  const Case c =
+      make_case({{"gyro", {{"torquer_scale_factor_ppm", on(json::array({0, 100, 0}))}}}});
   const SensorErrors e = draw(c);
   Mat3 expect = Mat3::Identity();
   expect(1, 1) = 1.0 + 100e-6;
@@ -153,7 +157,8 @@ BOOST_AUTO_TEST_CASE(g_sensitive_and_cross_drift) {
   // A bias-only gyro is not f-dependent.
   const Case cb = make_case({{"gyro", {{"drift_bias_deg_per_h", on(0.01)}}}});
   BOOST_TEST(!draw(cb).has_f_dependent_drift());
-  BOOST_TEST((draw(cb).k_g0 - Vec3::Constant(0.01 * units::deg_per_h)).norm() <= 1e-15 * 0.02 * units::deg_per_h);
+  BOOST_TEST((draw(cb).k_g0 - Vec3::Constant(0.01 * units::deg_per_h)).norm() <=
+             1e-15 * 0.02 * units::deg_per_h);
 }
 
 BOOST_AUTO_TEST_CASE(switched_off_term_is_zero_even_with_mean) {
@@ -186,16 +191,19 @@ BOOST_AUTO_TEST_CASE(switched_off_term_is_zero_even_with_mean) {
   BOOST_TEST(e.dK_G.norm() == 0.0);
   BOOST_TEST(!e.has_f_dependent_drift());
   // Noise switches report their sigma when on.
-  const SensorErrors en = draw(make_case({{"accelerometer", {{"noise", {{"enabled", true}, {"sigma_ug", 0.5}}}}},
-                                          {"gyro", {{"noise", {{"enabled", true}, {"sigma_deg_per_h", 0.002}}}}}}));
+  const SensorErrors en =
+      draw(make_case({{"accelerometer", {{"noise", {{"enabled", true}, {"sigma_ug", 0.5}}}}},
+                      {"gyro", {{"noise", {{"enabled", true}, {"sigma_deg_per_h", 0.002}}}}}}));
   BOOST_TEST(std::abs(en.sigma_a_mps2 - 0.5 * units::micro_g) <= 1e-15 * en.sigma_a_mps2);
-  BOOST_TEST(std::abs(en.sigma_g_rad_per_s - 0.002 * units::deg_per_h) <= 1e-15 * en.sigma_g_rad_per_s);
+  BOOST_TEST(std::abs(en.sigma_g_rad_per_s - 0.002 * units::deg_per_h) <=
+             1e-15 * en.sigma_g_rad_per_s);
 }
 
 BOOST_AUTO_TEST_CASE(draws_of_other_terms_unchanged_when_one_is_off) {
   const char* terms_a[] = {"bias_ug", "scale_factor_ppm", "asymmetry_ppm", "misalignment_arcsec"};
-  const char* terms_g[] = {"drift_bias_deg_per_h", "g_sensitive_deg_per_h_per_g", "cross_terms_deg_per_h_per_g2",
-                           "torquer_misalignment_arcsec", "torquer_scale_factor_ppm"};
+  const char* terms_g[] = {"drift_bias_deg_per_h", "g_sensitive_deg_per_h_per_g",
+                           "cross_terms_deg_per_h_per_g2", "torquer_misalignment_arcsec",
+                           "torquer_scale_factor_ppm"};
   json all = {{"accelerometer", json::object()}, {"gyro", json::object()}};
   for (const char* t : terms_a) all["accelerometer"][t] = on(1.0, 2.0);
   for (const char* t : terms_g) all["gyro"][t] = on(1.0, 2.0);
@@ -205,8 +213,10 @@ BOOST_AUTO_TEST_CASE(draws_of_other_terms_unchanged_when_one_is_off) {
   int n_checked = 0;
   for (int which = 0; which < 9; ++which) {
     json p = all;
-    if (which < 4) p["accelerometer"][terms_a[which]]["enabled"] = false;
-    else p["gyro"][terms_g[which - 4]]["enabled"] = false;
+    if (which < 4)
+      p["accelerometer"][terms_a[which]]["enabled"] = false;
+    else
+      p["gyro"][terms_g[which - 4]]["enabled"] = false;
     const SensorErrors e = draw(make_case(p));
     // Exact equality of the other terms; zero for the switched-off one.
     BOOST_TEST(((which == 0 ? e.K_a0.norm() == 0.0 : e.K_a0 == ref.K_a0)), which);
@@ -228,7 +238,8 @@ BOOST_AUTO_TEST_CASE(draws_of_other_terms_unchanged_when_one_is_off) {
 
 BOOST_AUTO_TEST_CASE(drawn_values_follow_mean_and_sigma) {
   // Over many runs the bias draws have the requested mean and sigma (x axis).
-  const Case c = make_case({{"accelerometer", {{"bias_ug", on(json::array({10.0, 0.0, 0.0}), 20.0)}}}});
+  const Case c =
+      make_case({{"accelerometer", {{"bias_ug", on(json::array({10.0, 0.0, 0.0}), 20.0)}}}});
   const int N = 4000;
   double s = 0.0, ss = 0.0;
   for (int r = 0; r < N; ++r) {

@@ -1,6 +1,5 @@
 #define BOOST_TEST_MODULE stats
 #include <boost/test/unit_test.hpp>
-
 #include <cmath>
 
 #include "rng.hpp"
@@ -46,7 +45,9 @@ BOOST_AUTO_TEST_CASE(sigma_interval_against_tabulated_chi_square) {
   // ~1e-5 relative at k = 999.
   sigma_ci95(1000, &lo, &hi);
   const double k = 999.0;
-  auto wh = [&](double z) { return k * std::pow(1.0 - 2.0 / (9 * k) + z * std::sqrt(2.0 / (9 * k)), 3); };
+  auto wh = [&](double z) {
+    return k * std::pow(1.0 - 2.0 / (9 * k) + z * std::sqrt(2.0 / (9 * k)), 3);
+  };
   BOOST_TEST(lo == std::sqrt(k / wh(1.959964)), boost::test_tools::tolerance(1e-5));
   BOOST_TEST(hi == std::sqrt(k / wh(-1.959964)), boost::test_tools::tolerance(1e-5));
 }

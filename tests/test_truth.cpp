@@ -2,15 +2,13 @@
 // independent integrator written here.
 #define BOOST_TEST_MODULE truth
 #include <boost/test/unit_test.hpp>
-
-#include "support/cases.hpp"
-
 #include <chrono>
 #include <cmath>
 #include <vector>
 
 #include "case.hpp"
 #include "earth.hpp"
+#include "support/cases.hpp"
 #include "truth.hpp"
 #include "units.hpp"
 
@@ -31,7 +29,9 @@ Case make_case(const json& patch) {
   d.merge_patch(patch);
   return parse_case(d, "truth-test");
 }
-json on(const json& mean, const json& sigma = 0) { return {{"enabled", true}, {"mean", mean}, {"sigma", sigma}}; }
+json on(const json& mean, const json& sigma = 0) {
+  return {{"enabled", true}, {"mean", mean}, {"sigma", sigma}};
+}
 
 Trajectory run(const Case& c, std::uint64_t seed = 1, std::uint64_t run_index = 0) {
   return simulate_truth(c, draw_run(c, seed, run_index));
@@ -73,7 +73,8 @@ double angle(const Vec3& d) { return d.norm(); }
 /// Normal gravity written out here (NIMA TR8350.2 Eq 4-1, 4-3).
 double gravity_reference(double L, double h) {
   const double s2 = std::sin(L) * std::sin(L);
-  const double g0 = 9.7803253359 * (1 + 0.00193185265241 * s2) / std::sqrt(1 - 6.69437999013e-3 * s2);
+  const double g0 =
+      9.7803253359 * (1 + 0.00193185265241 * s2) / std::sqrt(1 - 6.69437999013e-3 * s2);
   const double a = 6378137.0, f = 1 / 298.257223563, m = 0.00344978650684;
   return g0 * (1 - 2 * h / a * (1 + f + m - 2 * f * s2) + 3 * h * h / (a * a));
 }
@@ -97,20 +98,23 @@ double closed_form_worst(const Case& c, const Trajectory& tr, const RunDraws& d,
 json segments_schedule() {
   return {{"fine",
            {{"preset", "segments"},
-            {"segments", json::array({{{"duration_s", 1.5}, {"rate_deg_per_s", json::array({3.0, -2.0, 1.0})}},
-                                      {{"duration_s", 0.7}, {"rate_deg_per_s", 5.0}, {"axis", "y"}},
-                                      {{"duration_s", 2.3}, {"rate_deg_per_s", json::array({-4.0, 0.0, 6.0})}},
-                                      {{"duration_s", 3.0}, {"rate_deg_per_s", 10.0}, {"axis", "z"}}})}}},
+            {"segments",
+             json::array({{{"duration_s", 1.5}, {"rate_deg_per_s", json::array({3.0, -2.0, 1.0})}},
+                          {{"duration_s", 0.7}, {"rate_deg_per_s", 5.0}, {"axis", "y"}},
+                          {{"duration_s", 2.3}, {"rate_deg_per_s", json::array({-4.0, 0.0, 6.0})}},
+                          {{"duration_s", 3.0}, {"rate_deg_per_s", 10.0}, {"axis", "z"}}})}}},
           {"coarse",
            {{"preset", "segments"},
-            {"segments", json::array({{{"duration_s", 2.0}, {"rate_deg_per_s", json::array({1.0, 0.0, 0.0})}},
-                                      {{"duration_s", 3.0}, {"rate_deg_per_s", 2.0}, {"axis", "z"}}})}}}};
+            {"segments",
+             json::array({{{"duration_s", 2.0}, {"rate_deg_per_s", json::array({1.0, 0.0, 0.0})}},
+                          {{"duration_s", 3.0}, {"rate_deg_per_s", 2.0}, {"axis", "z"}}})}}}};
 }
 const std::vector<Piece> kFinePieces = {{15, Vec3(3.0, -2.0, 1.0) * kDeg},
                                         {7, Vec3(0.0, 5.0, 0.0) * kDeg},
                                         {23, Vec3(-4.0, 0.0, 6.0) * kDeg},
                                         {30, Vec3(0.0, 0.0, 10.0) * kDeg}};
-const std::vector<Piece> kCoarsePieces = {{20, Vec3(1.0, 0.0, 0.0) * kDeg}, {30, Vec3(0.0, 0.0, 2.0) * kDeg}};
+const std::vector<Piece> kCoarsePieces = {{20, Vec3(1.0, 0.0, 0.0) * kDeg},
+                                          {30, Vec3(0.0, 0.0, 2.0) * kDeg}};
 
 /// All error terms on (sigma > 0), used by (d), (e), (f).
 json all_errors_on() {
@@ -165,19 +169,33 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 BOOST_AUTO_TEST_CASE(initial_attitude_is_RU_RE_RN) {
   const double r = 3 * kDeg, p = -4 * kDeg, a = 70 * kDeg;
-  auto Rx = [](double x) { Mat3 R; R << 1, 0, 0, 0, std::cos(x), -std::sin(x), 0, std::sin(x), std::cos(x); return R; };
-  auto Ry = [](double x) { Mat3 R; R << std::cos(x), 0, std::sin(x), 0, 1, 0, -std::sin(x), 0, std::cos(x); return R; };
-  auto Rz = [](double x) { Mat3 R; R << std::cos(x), -std::sin(x), 0, std::sin(x), std::cos(x), 0, 0, 0, 1; return R; };
+  auto Rx = [](double x) {
+    Mat3 R;
+    R << 1, 0, 0, 0, std::cos(x), -std::sin(x), 0, std::sin(x), std::cos(x);
+    return R;
+  };
+  auto Ry = [](double x) {
+    Mat3 R;
+    R << std::cos(x), 0, std::sin(x), 0, 1, 0, -std::sin(x), 0, std::cos(x);
+    return R;
+  };
+  auto Rz = [](double x) {
+    Mat3 R;
+    R << std::cos(x), -std::sin(x), 0, std::sin(x), std::cos(x), 0, 0, 0, 1;
+    return R;
+  };
   // n axes: x = N, y = U, z = E. Rounding: a few eps.
-  BOOST_TEST((initial_attitude(r, p, a) - Ry(a) * Rz(p) * Rx(r)).cwiseAbs().maxCoeff() <= 1e-15 * 8);
+  BOOST_TEST((initial_attitude(r, p, a) - Ry(a) * Rz(p) * Rx(r)).cwiseAbs().maxCoeff() <=
+             1e-15 * 8);
   // Drawn attitudes stay within the dispersion: the up axis of n seen in p has
   // tilt <= level half range * sqrt(2) (two level rotations of <= 5 deg).
   const Case c = make_case({{"timing", {{"total_duration_s", 11.0}}}, {"claims", json::array()}});
   for (int i = 0; i < 50; ++i) {
     const Mat3 C = draw_run(c, 3, i).C_p_n0;
     BOOST_TEST(orthonormality_error(C) <= 1e-14);
-    const double tilt = std::acos(std::min(1.0, (C.transpose() * Vec3::UnitY()).dot(
-                                                   initial_attitude(0, 0, 0).transpose() * Vec3::UnitY())));
+    const double tilt =
+        std::acos(std::min(1.0, (C.transpose() * Vec3::UnitY())
+                                    .dot(initial_attitude(0, 0, 0).transpose() * Vec3::UnitY())));
     BOOST_TEST(tilt <= std::sqrt(2.0) * 5 * kDeg + 1e-12);
   }
 }
@@ -191,9 +209,8 @@ BOOST_AUTO_TEST_CASE(a_closed_form_products_single_axis) {
     const auto t0 = std::chrono::steady_clock::now();
     const Trajectory tr = simulate_truth(c, d);
     const int Kc = c.coarse_periods();
-    const double worst = closed_form_worst(c, tr, d, [&](int k) {
-      return k <= Kc ? Vec3::Zero() : Vec3(0.0, 6.0 * kDeg, 0.0);
-    });
+    const double worst = closed_form_worst(
+        c, tr, d, [&](int k) { return k <= Kc ? Vec3::Zero() : Vec3(0.0, 6.0 * kDeg, 0.0); });
     BOOST_TEST_MESSAGE("(a) single_axis " << integ << ": worst attitude error " << worst << " rad ("
                                           << seconds_since(t0) << " s)");
     // 4800 products of exact rotations: rounding grows ~ K eps ~ 1e-12; bound from the brief.
@@ -204,27 +221,32 @@ BOOST_AUTO_TEST_CASE(a_closed_form_products_single_axis) {
 
 BOOST_AUTO_TEST_CASE(a_closed_form_products_piecewise) {
   for (const char* integ : {"factored", "direct"}) {
-    const Case c = make_case({{"truth", {{"integrator", integ}}}, {"schedule", segments_schedule()}});
+    const Case c =
+        make_case({{"truth", {{"integrator", integ}}}, {"schedule", segments_schedule()}});
     const RunDraws d = draw_run(c, 2, 5);
     const Trajectory tr = simulate_truth(c, d);
     const int Kc = c.coarse_periods();
     const double worst = closed_form_worst(c, tr, d, [&](int k) {
       return k <= Kc ? piecewise(kCoarsePieces, k - 1) : piecewise(kFinePieces, k - Kc - 1);
     });
-    BOOST_TEST_MESSAGE("(a) piecewise segments " << integ << ": worst attitude error " << worst << " rad");
+    BOOST_TEST_MESSAGE("(a) piecewise segments " << integ << ": worst attitude error " << worst
+                                                 << " rad");
     BOOST_TEST(worst <= 1e-10);
   }
   // multi_axis preset, x/y/z at 6 deg/s for 5 s each.
   const Case c = make_case({{"schedule",
-                             {{"fine", {{"preset", "multi_axis"}, {"axes", json::array({"x", "y", "z"})},
-                                        {"rate_deg_per_s", 6.0}, {"segment_s", 5.0}}}}}});
+                             {{"fine",
+                               {{"preset", "multi_axis"},
+                                {"axes", json::array({"x", "y", "z"})},
+                                {"rate_deg_per_s", 6.0},
+                                {"segment_s", 5.0}}}}}});
   const RunDraws d = draw_run(c, 1, 1);
   const Trajectory tr = simulate_truth(c, d);
   const int Kc = c.coarse_periods();
-  const std::vector<Piece> pcs = {{50, Vec3(6 * kDeg, 0, 0)}, {50, Vec3(0, 6 * kDeg, 0)}, {50, Vec3(0, 0, 6 * kDeg)}};
-  const double worst = closed_form_worst(c, tr, d, [&](int k) {
-    return k <= Kc ? Vec3::Zero() : piecewise(pcs, k - Kc - 1);
-  });
+  const std::vector<Piece> pcs = {
+      {50, Vec3(6 * kDeg, 0, 0)}, {50, Vec3(0, 6 * kDeg, 0)}, {50, Vec3(0, 0, 6 * kDeg)}};
+  const double worst = closed_form_worst(
+      c, tr, d, [&](int k) { return k <= Kc ? Vec3::Zero() : piecewise(pcs, k - Kc - 1); });
   BOOST_TEST_MESSAGE("(a) multi_axis factored: worst attitude error " << worst << " rad");
   BOOST_TEST(worst <= 1e-10);
 }
@@ -233,8 +255,9 @@ BOOST_AUTO_TEST_CASE(b_still_platform_sees_the_gravity_cone) {
   const double L = kLat * kDeg, lam = kLon * kDeg;
   const double g = gravity_reference(L, 0.0);
   for (const char* integ : {"factored", "direct"}) {
-    const Case c = make_case({{"truth", {{"integrator", integ}}},
-                              {"schedule", {{"coarse", {{"preset", "static"}}}, {"fine", {{"preset", "static"}}}}}});
+    const Case c = make_case(
+        {{"truth", {{"integrator", integ}}},
+         {"schedule", {{"coarse", {{"preset", "static"}}}, {"fine", {{"preset", "static"}}}}}});
     const RunDraws d = draw_run(c, 4, 2);
     const Trajectory tr = simulate_truth(c, d);
     const Mat3 C_p_i0 = C_e_n(test_site()).transpose() * d.C_p_n0;
@@ -250,17 +273,19 @@ BOOST_AUTO_TEST_CASE(b_still_platform_sees_the_gravity_cone) {
       worst_cone = std::max(worst_cone, std::abs(from_z - (units::pi / 2 - L)));
       // Azimuth advances with the earth: lambda + Omega_ie t.
       const double az = std::atan2(f_i.y(), f_i.x());
-      worst_az = std::max(worst_az, std::abs(std::remainder(az - (lam + 7.292115e-5 * t), 2 * units::pi)));
+      worst_az =
+          std::max(worst_az, std::abs(std::remainder(az - (lam + 7.292115e-5 * t), 2 * units::pi)));
       worst_g = std::max(worst_g, std::abs(tr.truth.f_true_p[k - 1].norm() - g) / g);
       // No errors: the measurement is the true force.
       BOOST_TEST_REQUIRE((tr.meas.f_meas_p[k - 1] - tr.truth.f_true_p[k - 1]).norm() == 0.0);
     }
-    BOOST_TEST_MESSAGE("(b) still " << integ << ": cone angle err " << worst_cone << " rad, azimuth err " << worst_az
-                                    << " rad, |f| rel err " << worst_g << ", platform motion in i " << worst_still
+    BOOST_TEST_MESSAGE("(b) still " << integ << ": cone angle err " << worst_cone
+                                    << " rad, azimuth err " << worst_az << " rad, |f| rel err "
+                                    << worst_g << ", platform motion in i " << worst_still
                                     << " rad");
     BOOST_TEST(worst_cone <= 1e-9);  // brief's bound; rounding of 3 matrix products ~1e-15
     BOOST_TEST(worst_az <= 1e-9);
-    BOOST_TEST(worst_g <= 1e-12);    // |C_p_n^T [0 g 0]| = g up to orthonormality ~1e-15
+    BOOST_TEST(worst_g <= 1e-12);  // |C_p_n^T [0 g 0]| = g up to orthonormality ~1e-15
     BOOST_TEST(worst_still <= 1e-12);
   }
 }
@@ -269,11 +294,16 @@ BOOST_AUTO_TEST_CASE(b_period_mean_sample_is_the_period_average) {
   // period_mean: f_true is the mean of C_n_p(t) f_n over the period. Reference: composite
   // Simpson (200 panels) of the closed-form f_p(t) = C_p_i(t)^T C_n_i(t) f_n, with
   // C_p_i(t) = C_p_i(t_{k-1}) exp([w x] tau). Simpson error ~ (T/200)^4 |f''''| ~ 1e-22.
-  const Case c = make_case({{"accelerometer", {{"sample", "period_mean"}, {"bias_ug", on(json::array({0.0, 7.0, 0.0}))}}},
-                            {"timing", {{"total_duration_s", 20.0}}},
-                            {"claims", json::array()},
-                            {"schedule", {{"fine", {{"preset", "single_axis"}, {"axis", json::array({1, 2, 2})},
-                                                    {"rate_deg_per_s", 30.0}}}}}});
+  const Case c =
+      make_case({{"accelerometer",
+                  {{"sample", "period_mean"}, {"bias_ug", on(json::array({0.0, 7.0, 0.0}))}}},
+                 {"timing", {{"total_duration_s", 20.0}}},
+                 {"claims", json::array()},
+                 {"schedule",
+                  {{"fine",
+                    {{"preset", "single_axis"},
+                     {"axis", json::array({1, 2, 2})},
+                     {"rate_deg_per_s", 30.0}}}}}});
   const RunDraws d = draw_run(c, 1, 0);
   const Trajectory tr = simulate_truth(c, d);
   const Site st = test_site();
@@ -283,7 +313,9 @@ BOOST_AUTO_TEST_CASE(b_period_mean_sample_is_the_period_average) {
     const Mat3 C0 = C_p_i_of(tr, k - 1);
     const Vec3 w = c.commands[k - 1];
     auto f_p = [&](double tau) {
-      return ((C0 * exp_so3(w * tau)).transpose() * C_i_n(st, (k - 1) * T + tau).transpose() * Vec3(0, g, 0)).eval();
+      return ((C0 * exp_so3(w * tau)).transpose() * C_i_n(st, (k - 1) * T + tau).transpose() *
+              Vec3(0, g, 0))
+          .eval();
     };
     const int n = 200;
     Vec3 s = f_p(0) + f_p(T);
@@ -292,13 +324,17 @@ BOOST_AUTO_TEST_CASE(b_period_mean_sample_is_the_period_average) {
     // C0 carries the truth's rounding (~1e-15); tolerance 1e-12 relative to g.
     worst = std::max(worst, (tr.truth.f_true_p[k - 1] - mean).norm() / g);
     // The noise-free output is the mean of Eq 8, i.e. mean + bias here.
-    BOOST_TEST((tr.meas.f_meas_p[k - 1] - tr.truth.f_true_p[k - 1] - Vec3(0, 7.0 * kMicroG, 0)).norm() <= 1e-12 * g);
+    BOOST_TEST(
+        (tr.meas.f_meas_p[k - 1] - tr.truth.f_true_p[k - 1] - Vec3(0, 7.0 * kMicroG, 0)).norm() <=
+        1e-12 * g);
   }
   BOOST_TEST_MESSAGE("(b') period_mean: worst |f_true - Simpson mean| / g = " << worst);
   BOOST_TEST(worst <= 1e-12);
   // The period mean differs from the end-of-period instantaneous value (rotation 3 deg
   // per period), so the check above discriminates.
-  BOOST_TEST((tr.truth.f_true_p[150] - tr.truth.g_mps2 * tr.truth.C_p_n[151].row(1).transpose()).norm() > 1e-3);
+  BOOST_TEST(
+      (tr.truth.f_true_p[150] - tr.truth.g_mps2 * tr.truth.C_p_n[151].row(1).transpose()).norm() >
+      1e-3);
 }
 
 BOOST_AUTO_TEST_CASE(c_accelerometer_bias_alone) {
@@ -325,18 +361,20 @@ BOOST_AUTO_TEST_CASE(c_drift_bias_rotates_the_still_platform) {
     const Vec3 rot = log_so3(C0.transpose() * C_p_i_of(tr, k));
     worst = std::max(worst, (rot - Vec3(eps * tr.meas.timeline.t(k), 0, 0)).norm());
   }
-  BOOST_TEST_MESSAGE("(c) drift bias: worst |log(C0^T C(t)) - eps t| = " << worst << " rad (eps t_end = "
-                                                                         << eps * tr.meas.timeline.t(tr.periods()) << ")");
+  BOOST_TEST_MESSAGE("(c) drift bias: worst |log(C0^T C(t)) - eps t| = "
+                     << worst << " rad (eps t_end = " << eps * tr.meas.timeline.t(tr.periods())
+                     << ")");
   BOOST_TEST(worst <= 1e-12);  // brief's bound: rounding of the products, ~1e-15 per step
 }
 
 BOOST_AUTO_TEST_CASE(c_torquer_scale_factor_scales_the_turn) {
   const double dK = 100e-6, rate = 6.0 * kDeg;
   for (const char* integ : {"factored", "direct"}) {
-    const Case c = make_case({{"truth", {{"integrator", integ}}},
-                              {"gyro", {{"torquer_scale_factor_ppm", on(json::array({0.0, 100.0, 0.0}))}}},
-                              {"timing", {{"total_duration_s", 130.0}}},
-                              {"claims", json::array()}});
+    const Case c =
+        make_case({{"truth", {{"integrator", integ}}},
+                   {"gyro", {{"torquer_scale_factor_ppm", on(json::array({0.0, 100.0, 0.0}))}}},
+                   {"timing", {{"total_duration_s", 130.0}}},
+                   {"claims", json::array()}});
     const Trajectory tr = run(c, 1, 4);
     const Mat3 C0 = C_p_i_of(tr, 0);
     const int Kc = c.coarse_periods();
@@ -344,13 +382,16 @@ BOOST_AUTO_TEST_CASE(c_torquer_scale_factor_scales_the_turn) {
     for (int k = 1; k <= tr.periods(); ++k) {
       const double cmd_angle = std::max(0, k - Kc) * c.timing.torque_period_s * rate;
       const Mat3 actual = C0.transpose() * C_p_i_of(tr, k);
-      worst = std::max(worst, angle(log_so3(actual.transpose() * exp_so3(Vec3(0, (1 + dK) * cmd_angle, 0)))));
-      worst_nominal = std::max(worst_nominal, angle(log_so3(actual.transpose() * exp_so3(Vec3(0, cmd_angle, 0)))));
+      worst = std::max(
+          worst, angle(log_so3(actual.transpose() * exp_so3(Vec3(0, (1 + dK) * cmd_angle, 0)))));
+      worst_nominal = std::max(worst_nominal,
+                               angle(log_so3(actual.transpose() * exp_so3(Vec3(0, cmd_angle, 0)))));
     }
     BOOST_TEST_MESSAGE("(c) torquer scale " << integ << ": worst err vs (1+dK) angle " << worst
-                                            << " rad; vs nominal angle " << worst_nominal << " rad");
-    BOOST_TEST(worst <= 1e-10);          // 1200 exact rotations: rounding ~1e-13
-    BOOST_TEST(worst_nominal >= 5e-4);   // dK * 12.0 rad = 1.26e-3 rad at the end
+                                            << " rad; vs nominal angle " << worst_nominal
+                                            << " rad");
+    BOOST_TEST(worst <= 1e-10);         // 1200 exact rotations: rounding ~1e-13
+    BOOST_TEST(worst_nominal >= 5e-4);  // dK * 12.0 rad = 1.26e-3 rad at the end
   }
 }
 
@@ -366,8 +407,8 @@ BOOST_AUTO_TEST_CASE(d_orthonormal_with_all_errors_on) {
     BOOST_TEST(tr.truth.C_p_n.size() == 4801u);
     double worst = 0.0;
     for (const Mat3& C : tr.truth.C_p_n) worst = std::max(worst, orthonormality_error(C));
-    BOOST_TEST_MESSAGE("(d) all errors on, 480 s " << integ << ": worst orthonormality " << worst << " ("
-                                                  << seconds_since(t0) << " s)");
+    BOOST_TEST_MESSAGE("(d) all errors on, 480 s " << integ << ": worst orthonormality " << worst
+                                                   << " (" << seconds_since(t0) << " s)");
     BOOST_TEST(worst <= 1e-12);  // exact rotations composed; rounding ~K eps at most
   }
 }
@@ -380,9 +421,14 @@ void factored_vs_direct(const char* sample) {
   // f-dependent part is well above the comparison tolerance.
   p["gyro"]["g_sensitive_deg_per_h_per_g"] = on(0.0, 0.05);
   p["gyro"]["cross_terms_deg_per_h_per_g2"] = on(0.0, 0.05);
-  p["schedule"] = {{"coarse", {{"preset", "single_axis"}, {"axis", json::array({1, 0, 1})}, {"rate_deg_per_s", 2.0}}},
-                   {"fine", {{"preset", "multi_axis"}, {"axes", json::array({"x", "y", "z", json::array({1, -1, 1})})},
-                             {"rate_deg_per_s", 6.0}, {"segment_s", 3.0}}}};
+  p["schedule"] = {
+      {"coarse",
+       {{"preset", "single_axis"}, {"axis", json::array({1, 0, 1})}, {"rate_deg_per_s", 2.0}}},
+      {"fine",
+       {{"preset", "multi_axis"},
+        {"axes", json::array({"x", "y", "z", json::array({1, -1, 1})})},
+        {"rate_deg_per_s", 6.0},
+        {"segment_s", 3.0}}}};
   json pf = p, pd = p;
   pf["truth"] = {{"integrator", "factored"}};
   pd["truth"] = {{"integrator", "direct"}};
@@ -410,12 +456,15 @@ void factored_vs_direct(const char* sample) {
     worst_f_ref = std::max(worst_f_ref, angle(attitude_error_n(tf.truth.C_p_n[k], ref[k])));
     worst_d_ref = std::max(worst_d_ref, angle(attitude_error_n(td.truth.C_p_n[k], ref[k])));
     effect = std::max(effect, angle(attitude_error_n(tf.truth.C_p_n[k], t_nof.truth.C_p_n[k])));
-    if (k > 0) worst_f_meas = std::max(worst_f_meas, (tf.meas.f_meas_p[k - 1] - td.meas.f_meas_p[k - 1]).norm());
+    if (k > 0)
+      worst_f_meas =
+          std::max(worst_f_meas, (tf.meas.f_meas_p[k - 1] - td.meas.f_meas_p[k - 1]).norm());
   }
-  BOOST_TEST_MESSAGE("(e) " << sample << " factored vs direct: worst " << worst_fd << " rad; factored vs midpoint ref " << worst_f_ref
-                                                      << " rad; direct vs ref " << worst_d_ref
-                                                      << " rad; f-dependent drift effect " << effect << " rad; times "
-                                                      << sec_f << " s / " << sec_d << " s");
+  BOOST_TEST_MESSAGE("(e) " << sample << " factored vs direct: worst " << worst_fd
+                            << " rad; factored vs midpoint ref " << worst_f_ref
+                            << " rad; direct vs ref " << worst_d_ref
+                            << " rad; f-dependent drift effect " << effect << " rad; times "
+                            << sec_f << " s / " << sec_d << " s");
   BOOST_TEST(worst_fd <= 1e-10);  // brief's bound; both at rtol 1e-12 over ~1e-5 rad of f-drift
   // Independent midpoint reference (h = 0.01 s, error analysis in reference_C_p_n).
   BOOST_TEST(worst_f_ref <= 1e-10);
@@ -430,15 +479,18 @@ void factored_vs_direct(const char* sample) {
     BOOST_TEST(t->truth.cvode.rhs_evals > 0);
     BOOST_TEST(t->truth.cvode.rhs_evals >= t->truth.cvode.steps);
   }
-  BOOST_TEST(tf.truth.cvode.solves == 1);                  // factored: one solve over the run
+  BOOST_TEST(tf.truth.cvode.solves == 1);                    // factored: one solve over the run
   BOOST_TEST(td.truth.cvode.solves == cd.torque_periods());  // direct: restarted every period
-  BOOST_TEST_MESSAGE("(g) CVODE factored: steps " << tf.truth.cvode.steps << ", rhs " << tf.truth.cvode.rhs_evals
-                                                  << "; direct: steps " << td.truth.cvode.steps << ", rhs "
-                                                  << td.truth.cvode.rhs_evals << ", solves " << td.truth.cvode.solves);
+  BOOST_TEST_MESSAGE("(g) CVODE factored: steps "
+                     << tf.truth.cvode.steps << ", rhs " << tf.truth.cvode.rhs_evals
+                     << "; direct: steps " << td.truth.cvode.steps << ", rhs "
+                     << td.truth.cvode.rhs_evals << ", solves " << td.truth.cvode.solves);
 }
 }  // namespace
 
-BOOST_AUTO_TEST_CASE(e_factored_and_direct_agree_with_g_sensitive_drift) { factored_vs_direct("instantaneous"); }
+BOOST_AUTO_TEST_CASE(e_factored_and_direct_agree_with_g_sensitive_drift) {
+  factored_vs_direct("instantaneous");
+}
 BOOST_AUTO_TEST_CASE(e_factored_and_direct_agree_period_mean) { factored_vs_direct("period_mean"); }
 
 BOOST_AUTO_TEST_CASE(f_same_case_and_seed_is_deterministic) {
@@ -449,9 +501,11 @@ BOOST_AUTO_TEST_CASE(f_same_case_and_seed_is_deterministic) {
   const Trajectory a = run(c, 5, 2), b = run(c, 5, 2);
   BOOST_TEST_REQUIRE(a.truth.C_p_n.size() == b.truth.C_p_n.size());
   bool same = true;
-  for (std::size_t k = 0; k < a.truth.C_p_n.size(); ++k) same = same && a.truth.C_p_n[k] == b.truth.C_p_n[k];
+  for (std::size_t k = 0; k < a.truth.C_p_n.size(); ++k)
+    same = same && a.truth.C_p_n[k] == b.truth.C_p_n[k];
   for (int k = 0; k < a.periods(); ++k)
-    same = same && a.meas.f_meas_p[k] == b.meas.f_meas_p[k] && a.truth.f_true_p[k] == b.truth.f_true_p[k] && a.meas.w_cmd_p[k] == b.meas.w_cmd_p[k];
+    same = same && a.meas.f_meas_p[k] == b.meas.f_meas_p[k] &&
+           a.truth.f_true_p[k] == b.truth.f_true_p[k] && a.meas.w_cmd_p[k] == b.meas.w_cmd_p[k];
   BOOST_TEST(same);  // exact equality, bit for bit
   BOOST_TEST(a.truth.cvode.steps == b.truth.cvode.steps);
   // A different run index gives a different trajectory.

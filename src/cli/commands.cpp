@@ -17,9 +17,9 @@
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
 #include "io/report_schema.hpp"
-#include "report/html_report.hpp"
 #include "montecarlo.hpp"
 #include "report.hpp"
+#include "report/html_report.hpp"
 #include "run_record.hpp"
 #include "trace.hpp"
 #include "units.hpp"
@@ -77,7 +77,8 @@ int cmd_run(const RunArgs& a) {
                 ctx.peak_rss_mb);
     for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
       const std::string v = json_child("/verdicts", i);
-      std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n", rep.text(v + "/id").c_str(),
+      std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n",
+                  rep.text(v + "/id").c_str(),
                   fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
                   fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
                   fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
@@ -100,7 +101,8 @@ int cmd_run_one(const RunOneArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, -1);
   if (a.run_index < 0) throw CaseError("--run: must be >= 0");
   const RunResult r = run_alignment(c, c.monte_carlo.seed, static_cast<std::uint64_t>(a.run_index));
-  const std::string dir = a.out_dir.empty() ? "out/" + c.name + "-run" + std::to_string(a.run_index) : a.out_dir;
+  const std::string dir =
+      a.out_dir.empty() ? "out/" + c.name + "-run" + std::to_string(a.run_index) : a.out_dir;
   const json j = build_run_json(c, r);
   write_file_atomic(dir + "/history.csv", build_history_csv(r));
   write_file_atomic(dir + "/run.json", j.dump(1) + "\n");
@@ -108,7 +110,8 @@ int cmd_run_one(const RunOneArgs& a) {
   if (j.contains("coarse")) {
     const Vec3& e = r.score.coarse_abg;
     std::printf("  coarse at %g s: alpha %s\" beta %s\" gamma %s\"\n", c.timing.coarse_duration_s,
-                fmt(e(0) / u::arcsec).c_str(), fmt(e(1) / u::arcsec).c_str(), fmt(e(2) / u::arcsec).c_str());
+                fmt(e(0) / u::arcsec).c_str(), fmt(e(1) / u::arcsec).c_str(),
+                fmt(e(2) / u::arcsec).c_str());
   }
   if (!r.score.fine.empty()) {
     const auto& last = r.score.fine.back();
@@ -146,9 +149,11 @@ int cmd_check(const std::string& report_file) {
     if (verdict == "fail") ++failed;
     char line[512];
     std::snprintf(line, sizeof line,
-                  "  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" time-to-bound %s\n",
-                  verdict.c_str(), id.c_str(), phase.c_str(), quantity.c_str(), fmt(three_sigma).c_str(),
-                  fmt(ci_lo).c_str(), fmt(ci_hi).c_str(), fmt(bound).c_str(), by, fmt(margin).c_str(),
+                  "  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" "
+                  "time-to-bound %s\n",
+                  verdict.c_str(), id.c_str(), phase.c_str(), quantity.c_str(),
+                  fmt(three_sigma).c_str(), fmt(ci_lo).c_str(), fmt(ci_hi).c_str(),
+                  fmt(bound).c_str(), by, fmt(margin).c_str(),
                   std::isnan(ttb) ? "never" : (fmt(ttb) + " s").c_str());
     out += line;
   }
@@ -163,8 +168,11 @@ int cmd_report(const ReportArgs& a) {
   const ReportOutcome o = write_html_report(a.dir, opt);
   std::printf("%s: %d claim(s): %d pass, %d fail, %d indeterminate\n", a.dir.c_str(), o.claims,
               o.claims - o.failed - o.indeterminate, o.failed, o.indeterminate);
-  std::printf("wrote %s/index.html, %s/report.md%s\n", a.dir.c_str(), a.dir.c_str(),
-              a.plots ? (" and " + std::to_string(o.files.size() - 2) + " plots in " + a.dir + "/plots").c_str() : "");
+  std::printf(
+      "wrote %s/index.html, %s/report.md%s\n", a.dir.c_str(), a.dir.c_str(),
+      a.plots
+          ? (" and " + std::to_string(o.files.size() - 2) + " plots in " + a.dir + "/plots").c_str()
+          : "");
   return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
 }
 
@@ -173,8 +181,8 @@ int cmd_compare(const CompareArgs& a) {
   ReportOptions opt;
   opt.plots = a.plots;
   const ReportOutcome o = write_comparison(reports, a.out_dir, opt);
-  std::printf("%zu case(s), %d claim(s): %d fail, %d indeterminate\n", reports.size(), o.claims, o.failed,
-              o.indeterminate);
+  std::printf("%zu case(s), %d claim(s): %d fail, %d indeterminate\n", reports.size(), o.claims,
+              o.failed, o.indeterminate);
   std::printf("wrote %s/compare.html and %s/compare.md\n", a.out_dir.c_str(), a.out_dir.c_str());
   return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
 }
@@ -185,9 +193,11 @@ int cmd_bench_truth(const std::string& case_file) {
               c.timing.total_duration_s, c.torque_periods());
   for (const TruthBenchRow& r : bench_truth(c))
     std::printf("  %-8s wall %9.3f ms  steps %8ld  rhs %8ld  err-test-fails %5ld  solves %6ld%s\n",
-                r.integrator.c_str(), r.wall_s * 1e3, r.cvode.steps, r.cvode.rhs_evals, r.cvode.error_test_failures,
-                r.cvode.solves,
-                r.integrator == "direct" ? ("  max |factored - direct| " + fmt(r.max_diff_rad, 3) + " rad").c_str() : "");
+                r.integrator.c_str(), r.wall_s * 1e3, r.cvode.steps, r.cvode.rhs_evals,
+                r.cvode.error_test_failures, r.cvode.solves,
+                r.integrator == "direct"
+                    ? ("  max |factored - direct| " + fmt(r.max_diff_rad, 3) + " rad").c_str()
+                    : "");
   return kExitOk;
 }
 
@@ -197,8 +207,8 @@ int cmd_bench(const BenchArgs& a) {
   std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), a.runs);
   const McBench b = bench_monte_carlo(c, a.runs, {1, 2});
   for (const McBenchRow& r : b.rows)
-    std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n", r.threads, r.wall_s,
-                r.runs_per_s, r.speedup, r.cvode_steps);
+    std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n",
+                r.threads, r.wall_s, r.runs_per_s, r.speedup, r.cvode_steps);
   std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", b.peak_rss_mb,
               b.identical_across_threads ? "yes" : "NO");
   std::printf("  targets: <= 2 s wall for 1000 runs on 2 cores, <= 100 MB peak RSS\n");

@@ -15,13 +15,13 @@ inline constexpr int kExitInternal = 3;
 
 struct RunArgs {
   std::string case_file;
-  int runs = -1;          ///< -1: the case's monte_carlo.runs
-  int threads = 0;        ///< 0: all cores
-  long long seed = -1;    ///< -1: the case's monte_carlo.seed
-  std::string out_dir;    ///< default reports/<case name>
+  int runs = -1;        ///< -1: the case's monte_carlo.runs
+  int threads = 0;      ///< 0: all cores
+  long long seed = -1;  ///< -1: the case's monte_carlo.seed
+  std::string out_dir;  ///< default reports/<case name>
   bool quiet = false;
-  bool html = true;       ///< also write index.html / report.md / plots
-  bool strict = false;    ///< exit 1 if a claim fails
+  bool html = true;     ///< also write index.html / report.md / plots
+  bool strict = false;  ///< exit 1 if a claim fails
 };
 int cmd_run(const RunArgs& a);
 

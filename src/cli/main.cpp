@@ -1,13 +1,12 @@
 /// \file main.cpp
 /// The thin `platalign` executable: argument parsing (CLI11) and exit codes only.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
 #include <functional>
 #include <memory>
-#include <vector>
 #include <string>
-
-#include <CLI/CLI.hpp>
+#include <vector>
 
 #include "case.hpp"
 #include "commands.hpp"
@@ -30,17 +29,25 @@ struct Command {
 /// `run`: the Monte Carlo of a case and its reports.
 Command add_run(CLI::App& app) {
   auto run = std::make_shared<RunArgs>();
-  auto* sub = app.add_subcommand(
-      "run", "Monte Carlo of a case: statistics, verdicts, DIR/report.json, then the HTML/Markdown report");
-  sub->add_option("case", run->case_file, "case file (cases/*.json)")->required()->check(CLI::ExistingFile);
-  sub->add_option("--runs", run->runs, "number of Monte Carlo runs, >= 1 [default: the case's monte_carlo.runs]");
+  auto* sub = app.add_subcommand("run",
+                                 "Monte Carlo of a case: statistics, verdicts, DIR/report.json, "
+                                 "then the HTML/Markdown report");
+  sub->add_option("case", run->case_file, "case file (cases/*.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--runs", run->runs,
+                  "number of Monte Carlo runs, >= 1 [default: the case's monte_carlo.runs]");
   sub->add_option("--threads", run->threads, "worker threads, 0 = all cores [default: 0]");
-  sub->add_option("--seed", run->seed, "Monte Carlo seed, >= 0 [default: the case's monte_carlo.seed]");
-  sub->add_option("--out", run->out_dir, "output directory [default: reports/<case name>]")->type_name("DIR");
+  sub->add_option("--seed", run->seed,
+                  "Monte Carlo seed, >= 0 [default: the case's monte_carlo.seed]");
+  sub->add_option("--out", run->out_dir, "output directory [default: reports/<case name>]")
+      ->type_name("DIR");
   sub->add_flag("--quiet", run->quiet, "no progress or summary [default: off]");
-  sub->add_flag_callback("--no-html", [run] { run->html = false; },
-                           "write only report.json, not index.html, report.md and plots/ [default: write them]");
-  sub->add_flag("--strict", run->strict, "exit 1 if any claim fails [default: exit 0 once written]");
+  sub->add_flag_callback(
+      "--no-html", [run] { run->html = false; },
+      "write only report.json, not index.html, report.md and plots/ [default: write them]");
+  sub->add_flag("--strict", run->strict,
+                "exit 1 if any claim fails [default: exit 0 once written]");
 
   return {sub, [=] { return cmd_run(*run); }};
 }
@@ -48,10 +55,12 @@ Command add_run(CLI::App& app) {
 /// `run-one`: one alignment run.
 Command add_run_one(CLI::App& app) {
   auto one = std::make_shared<RunOneArgs>();
-  auto* sub = app.add_subcommand("run-one", "one alignment run: DIR/run.json and DIR/history.csv (Figs 3-8 data)");
+  auto* sub = app.add_subcommand(
+      "run-one", "one alignment run: DIR/run.json and DIR/history.csv (Figs 3-8 data)");
   sub->add_option("case", one->case_file, "case file")->required()->check(CLI::ExistingFile);
   sub->add_option("--seed", one->seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
-  sub->add_option("--run", one->run_index, "run index within the seed's Monte Carlo, >= 0 [default: 0]");
+  sub->add_option("--run", one->run_index,
+                  "run index within the seed's Monte Carlo, >= 0 [default: 0]");
   sub->add_option("--out", one->out_dir, "output directory [default: out/<case>-run<index>]");
 
   return {sub, [=] { return cmd_run_one(*one); }};
@@ -61,16 +70,19 @@ Command add_run_one(CLI::App& app) {
 Command add_report(CLI::App& app) {
   auto rep = std::make_shared<ReportArgs>();
   auto* sub = app.add_subcommand(
-      "report", "human-readable report of DIR/report.json: DIR/index.html (self-contained, inline SVG),\n"
-                "DIR/report.md and DIR/plots/*.svg (gnuplot)");
+      "report",
+      "human-readable report of DIR/report.json: DIR/index.html (self-contained, inline SVG),\n"
+      "DIR/report.md and DIR/plots/*.svg (gnuplot)");
   // Not CLI::ExistingDirectory: a missing directory is reported as bad input naming the
   // report.json it looked for (exit 2), like every other bad report.
   sub->add_option("dir", rep->dir, "directory holding report.json (as written by `run --out DIR`)")
       ->required()
       ->type_name("DIR");
-  sub->add_flag_callback("--no-plots", [rep] { rep->plots = false; },
-                           "skip gnuplot; the pages say the plots were not generated [default: plot]");
-  sub->add_flag("--strict", rep->strict, "exit 1 if any claim fails [default: exit 0 once written]");
+  sub->add_flag_callback(
+      "--no-plots", [rep] { rep->plots = false; },
+      "skip gnuplot; the pages say the plots were not generated [default: plot]");
+  sub->add_flag("--strict", rep->strict,
+                "exit 1 if any claim fails [default: exit 0 once written]");
 
   return {sub, [=] { return cmd_report(*rep); }};
 }
@@ -79,14 +91,19 @@ Command add_report(CLI::App& app) {
 Command add_compare(CLI::App& app) {
   auto cmp = std::make_shared<CompareArgs>();
   auto* sub = app.add_subcommand(
-      "compare", "several cases side by side: OUT/compare.html, OUT/compare.md and\n"
-                 "OUT/plots/compare_fine_envelopes.svg (fine azimuth and level 3-sigma vs time)");
-  sub->add_option("reports", cmp->reports, "report.json files, or directories holding one (one or more)")
+      "compare",
+      "several cases side by side: OUT/compare.html, OUT/compare.md and\n"
+      "OUT/plots/compare_fine_envelopes.svg (fine azimuth and level 3-sigma vs time)");
+  sub->add_option("reports", cmp->reports,
+                  "report.json files, or directories holding one (one or more)")
       ->required()
       ->type_name("REPORT");
-  sub->add_option("--out", cmp->out_dir, "output directory [default: reports/compare]")->type_name("OUT");
-  sub->add_flag_callback("--no-plots", [cmp] { cmp->plots = false; }, "skip gnuplot [default: plot]");
-  sub->add_flag("--strict", cmp->strict, "exit 1 if any claim of any case fails [default: exit 0 once written]");
+  sub->add_option("--out", cmp->out_dir, "output directory [default: reports/compare]")
+      ->type_name("OUT");
+  sub->add_flag_callback(
+      "--no-plots", [cmp] { cmp->plots = false; }, "skip gnuplot [default: plot]");
+  sub->add_flag("--strict", cmp->strict,
+                "exit 1 if any claim of any case fails [default: exit 0 once written]");
 
   return {sub, [=] { return cmd_compare(*cmp); }};
 }
@@ -94,10 +111,12 @@ Command add_compare(CLI::App& app) {
 /// `bench`: the Monte Carlo benchmark.
 Command add_bench(CLI::App& app) {
   auto bench = std::make_shared<BenchArgs>();
-  auto* sub = app.add_subcommand("bench", "Monte Carlo wall time, runs/s, 1 vs 2 threads, peak RSS");
+  auto* sub =
+      app.add_subcommand("bench", "Monte Carlo wall time, runs/s, 1 vs 2 threads, peak RSS");
   sub->add_option("case", bench->case_file, "case file")->required()->check(CLI::ExistingFile);
   sub->add_option("--runs", bench->runs, "number of runs, >= 1 [default: 1000]");
-  sub->add_option("--out", bench->out_file, "also write the figures to this JSON file [default: none]");
+  sub->add_option("--out", bench->out_file,
+                  "also write the figures to this JSON file [default: none]");
 
   return {sub, [=] { return cmd_bench(*bench); }};
 }
@@ -105,7 +124,8 @@ Command add_bench(CLI::App& app) {
 /// `export-trace`: one run for the Octave reference.
 Command add_export_trace(CLI::App& app) {
   auto ex = std::make_shared<ExportArgs>();
-  auto* sub = app.add_subcommand("export-trace", "one run's alignment inputs, truth and C++ results (docs/algorithm.md §7)");
+  auto* sub = app.add_subcommand(
+      "export-trace", "one run's alignment inputs, truth and C++ results (docs/algorithm.md §7)");
   sub->add_option("case", ex->case_file, "case file")->required()->check(CLI::ExistingFile);
   sub->add_option("--seed", ex->seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
   sub->add_option("--run", ex->run_index, "run index, >= 0 [default: 0]");
@@ -117,7 +137,8 @@ Command add_export_trace(CLI::App& app) {
 /// `check`: the verdicts of a report.json.
 Command add_check(CLI::App& app) {
   auto report_file = std::make_shared<std::string>();
-  auto* sub = app.add_subcommand("check", "print the verdicts of a report; exit 1 if any claim fails");
+  auto* sub =
+      app.add_subcommand("check", "print the verdicts of a report; exit 1 if any claim fails");
   sub->add_option("report", *report_file, "report.json")->required()->check(CLI::ExistingFile);
 
   return {sub, [=] { return cmd_check(*report_file); }};
@@ -126,7 +147,8 @@ Command add_check(CLI::App& app) {
 /// `bench-truth`: both truth integrators on one run.
 Command add_bench_truth(CLI::App& app) {
   auto file = std::make_shared<std::string>();
-  auto* sub = app.add_subcommand("bench-truth", "wall time and CVODE statistics of one truth run (both integrators)");
+  auto* sub = app.add_subcommand(
+      "bench-truth", "wall time and CVODE statistics of one truth run (both integrators)");
   sub->add_option("case", *file, "case file")->required()->check(CLI::ExistingFile);
 
   return {sub, [=] { return cmd_bench_truth(*file); }};
@@ -138,24 +160,28 @@ int main(int argc, char** argv) {
   CLI::App app{
       "platalign — verification harness for the initial alignment of an all-attitude inertial\n"
       "platform on a static base (coarse inertial-frame analytic + closed-loop EKF fine).\n"
-      "Units: angles arcsec, drift deg/h, accelerometer bias ug, times s (case-file keys name theirs)."};
+      "Units: angles arcsec, drift deg/h, accelerometer bias ug, times s (case-file keys name "
+      "theirs)."};
   // Set before the subcommands are added: each inherits the footer.
   app.footer(
       "Exit codes:\n"
       "  0  ok\n"
       "  1  a verdict failed (check; report/compare/run with --strict)\n"
-      "  2  bad input: unreadable or invalid case/report file (the message names the file and key path),\n"
+      "  2  bad input: unreadable or invalid case/report file (the message names the file and key "
+      "path),\n"
       "     bad command line\n"
-      "  3  internal error (a failed run in run-one/export-trace, gnuplot missing or failing, I/O)\n"
-      "Environment: PLATALIGN_GNUPLOT  gnuplot executable for the plots [default: gnuplot on PATH]");
+      "  3  internal error (a failed run in run-one/export-trace, gnuplot missing or failing, "
+      "I/O)\n"
+      "Environment: PLATALIGN_GNUPLOT  gnuplot executable for the plots [default: gnuplot on "
+      "PATH]");
   app.set_version_flag("--version", std::string("platalign ") + platalign::kVersion,
                        "print the version (git describe of the build) and exit");
   app.set_help_all_flag("--help-all", "print the help of every subcommand and exit");
   app.require_subcommand(1);
 
-  const std::vector<Command> commands = {add_run(app),     add_run_one(app),     add_check(app),
-                                         add_report(app),  add_compare(app),     add_bench_truth(app),
-                                         add_bench(app),   add_export_trace(app)};
+  const std::vector<Command> commands = {
+      add_run(app),     add_run_one(app),     add_check(app), add_report(app),
+      add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app)};
 
   try {
     app.parse(argc, argv);

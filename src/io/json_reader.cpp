@@ -29,9 +29,12 @@ std::string unescape_token(const std::string& t) {
 std::string escape_token(const std::string& t) {
   std::string out;
   for (char ch : t) {
-    if (ch == '~') out += "~0";
-    else if (ch == '/') out += "~1";
-    else out += ch;
+    if (ch == '~')
+      out += "~0";
+    else if (ch == '/')
+      out += "~1";
+    else
+      out += ch;
   }
   return out;
 }
@@ -55,7 +58,8 @@ const json* walk(const json& root, const std::string& pointer, std::string* at, 
   std::size_t pos = 0;
   while (pos < pointer.size()) {
     const std::size_t next = pointer.find('/', pos + 1);
-    const std::string raw = pointer.substr(pos + 1, next == std::string::npos ? std::string::npos : next - pos - 1);
+    const std::string raw =
+        pointer.substr(pos + 1, next == std::string::npos ? std::string::npos : next - pos - 1);
     *at = pointer.substr(0, next);
     const std::string token = unescape_token(raw);
     if (node->is_object()) {
@@ -113,7 +117,8 @@ class PathTrackingDom : public nlohmann::json_sax<json> {
   bool end_object() override { return close(); }
   bool start_array(std::size_t) override { return open(json::array()); }
   bool end_array() override { return close(); }
-  bool parse_error(std::size_t, const std::string& last_token, const nlohmann::detail::exception& ex) override {
+  bool parse_error(std::size_t, const std::string& last_token,
+                   const nlohmann::detail::exception& ex) override {
     overflow = ex.id == 406;
     error_pointer = current_pointer(/*include_top=*/overflow);
     error_what = overflow ? "number out of double range (" + last_token + ")" : ex.what();
@@ -161,8 +166,10 @@ class PathTrackingDom : public nlohmann::json_sax<json> {
     for (std::size_t i = 0; i < n; ++i) {
       const json& node = *levels_[i].node;
       const bool top = i + 1 == levels_.size();
-      if (node.is_array()) p += "/" + std::to_string(top ? node.size() : node.size() - 1);
-      else p += "/" + escape_token(levels_[i].key);
+      if (node.is_array())
+        p += "/" + std::to_string(top ? node.size() : node.size() - 1);
+      else
+        p += "/" + escape_token(levels_[i].key);
     }
     return p;
   }
@@ -182,7 +189,8 @@ std::string malformed_message(const std::string& what, const std::string& contai
 
 }  // namespace
 
-JsonReader::JsonReader(json doc, std::string origin) : doc_(std::move(doc)), origin_(std::move(origin)) {}
+JsonReader::JsonReader(json doc, std::string origin)
+    : doc_(std::move(doc)), origin_(std::move(origin)) {}
 
 void JsonReader::fail(const std::string& pointer, const std::string& what) const {
   throw InputError(origin_ + ": " + (pointer.empty() ? "/" : pointer) + ": " + what);
@@ -222,7 +230,8 @@ double JsonReader::finite_number(const std::string& pointer) const {
 long long JsonReader::integer(const std::string& pointer) const {
   const json& v = at(pointer);
   if (!v.is_number_integer()) fail(pointer, "expected an integer" + got(v));
-  if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<long long>::max()))
+  if (v.is_number_unsigned() &&
+      v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<long long>::max()))
     fail(pointer, "integer out of range (above 2^63 - 1)");
   return v.get<long long>();
 }
@@ -264,9 +273,12 @@ std::vector<double> JsonReader::numbers_or_nan(const std::string& pointer) const
   std::vector<double> out;
   out.reserve(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) {
-    if (v[i].is_null()) out.push_back(std::numeric_limits<double>::quiet_NaN());
-    else if (v[i].is_number()) out.push_back(v[i].get<double>());
-    else fail(json_child(pointer, i), "expected a number" + got(v[i]));
+    if (v[i].is_null())
+      out.push_back(std::numeric_limits<double>::quiet_NaN());
+    else if (v[i].is_number())
+      out.push_back(v[i].get<double>());
+    else
+      fail(json_child(pointer, i), "expected a number" + got(v[i]));
   }
   return out;
 }
@@ -277,7 +289,8 @@ std::size_t JsonReader::size(const std::string& pointer) const {
   return v.size();
 }
 
-std::string JsonReader::choice(const std::string& pointer, const std::vector<std::string>& options) const {
+std::string JsonReader::choice(const std::string& pointer,
+                               const std::vector<std::string>& options) const {
   const std::string v = text(pointer);
   for (const auto& o : options)
     if (v == o) return v;
@@ -300,7 +313,8 @@ JsonReader parse_json_text(const std::string& text, const std::string& origin) {
                                   /*ignore_comments=*/false);
   if (!ok) {
     if (dom.overflow)
-      throw InputError(origin + ": " + (dom.error_pointer.empty() ? "/" : dom.error_pointer) + ": " + dom.error_what);
+      throw InputError(origin + ": " + (dom.error_pointer.empty() ? "/" : dom.error_pointer) +
+                       ": " + dom.error_what);
     throw InputError(origin + ": " + malformed_message(dom.error_what, dom.error_pointer));
   }
   return JsonReader(std::move(dom.root), origin);

@@ -10,11 +10,10 @@
 /// report schema means by null ("the value does not exist", docs/report-schema.md).
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace platalign {
 

@@ -15,23 +15,36 @@ namespace {
 void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   page.heading("verdicts", "Verdicts");
   Table t;
-  t.head = {"claim", "source", "phase", "quantity", "bound (\u2033)", "by (s)", "evaluated at (s)", "decisive",
-            "our 3\u03C3 (\u2033)", "95 % interval of 3\u03C3 (\u2033)", "margin (\u2033)", "time to bound (s)", "verdict"};
+  t.head = {"claim",
+            "source",
+            "phase",
+            "quantity",
+            "bound (\u2033)",
+            "by (s)",
+            "evaluated at (s)",
+            "decisive",
+            "our 3\u03C3 (\u2033)",
+            "95 % interval of 3\u03C3 (\u2033)",
+            "margin (\u2033)",
+            "time to bound (s)",
+            "verdict"};
   std::map<std::string, int> counts;
   for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
     const std::string verdict = d.text(v + "/verdict");
     ++counts[verdict];
-    Cell ttb = d.at(v + "/time_to_bound_s").is_null() ? cell({Span{"never", v + "/time_to_bound_s"}})
-                                                        : cell({num_span(d, v + "/time_to_bound_s")});
-    t.rows.push_back({cell({str_span(d, v + "/id")}), cell({str_span(d, v + "/source")}),
-                      cell({str_span(d, v + "/phase")}), cell({str_span(d, v + "/quantity")}),
-                      cell({num_span(d, v + "/bound_arcsec")}), cell({num_span(d, v + "/by_time_s")}),
-                      cell({num_span(d, v + "/evaluated_at_s")}), cell({str_span(d, v + "/decisive_component")}),
-                      cell({num_span(d, v + "/three_sigma_arcsec")}),
-                      cell({text_span("["), num_span(d, v + "/three_sigma_ci95_arcsec/0"), text_span(", "),
-                            num_span(d, v + "/three_sigma_ci95_arcsec/1"), text_span("]")}),
-                      cell({num_span(d, v + "/margin_arcsec")}), ttb, verdict_cell(d, v)});
+    Cell ttb = d.at(v + "/time_to_bound_s").is_null()
+                   ? cell({Span{"never", v + "/time_to_bound_s"}})
+                   : cell({num_span(d, v + "/time_to_bound_s")});
+    t.rows.push_back(
+        {cell({str_span(d, v + "/id")}), cell({str_span(d, v + "/source")}),
+         cell({str_span(d, v + "/phase")}), cell({str_span(d, v + "/quantity")}),
+         cell({num_span(d, v + "/bound_arcsec")}), cell({num_span(d, v + "/by_time_s")}),
+         cell({num_span(d, v + "/evaluated_at_s")}), cell({str_span(d, v + "/decisive_component")}),
+         cell({num_span(d, v + "/three_sigma_arcsec")}),
+         cell({text_span("["), num_span(d, v + "/three_sigma_ci95_arcsec/0"), text_span(", "),
+               num_span(d, v + "/three_sigma_ci95_arcsec/1"), text_span("]")}),
+         cell({num_span(d, v + "/margin_arcsec")}), ttb, verdict_cell(d, v)});
   }
   outcome.claims += static_cast<int>(d.size("/verdicts"));
   outcome.failed += counts["fail"];
@@ -40,15 +53,19 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   for (const char* v : {"pass", "fail", "indeterminate"}) {
     Span s{std::to_string(counts[v]) + " " + v};
     s.cls = std::string("badge v-") + v;
-    s.md_text = std::string(verdict_style(v).md_symbol) + " " + std::to_string(counts[v]) + " " + v + "  ";
+    s.md_text =
+        std::string(verdict_style(v).md_symbol) + " " + std::to_string(counts[v]) + " " + v + "  ";
     summary.push_back(s);
   }
   page.para(summary, "summary");
   page.table(std::move(t), "verdicts");
-  page.para("A claim passes when the whole 95 % interval of our 3\u03C3 lies below the bound, fails when it lies "
-            "wholly above, and is indeterminate otherwise. Level = the larger of \u03B1 and \u03B3; azimuth = \u03B2. "
-            "Time to bound: the first epoch after which 3\u03C3 stays below the bound.",
-            "note");
+  page.para(
+      "A claim passes when the whole 95 % interval of our 3\u03C3 lies below the bound, fails when "
+      "it lies "
+      "wholly above, and is indeterminate otherwise. Level = the larger of \u03B1 and \u03B3; "
+      "azimuth = \u03B2. "
+      "Time to bound: the first epoch after which 3\u03C3 stays below the bound.",
+      "note");
 }
 
 void table2_section(Page& page, const JsonReader& d) {
@@ -57,10 +74,14 @@ void table2_section(Page& page, const JsonReader& d) {
   const std::string tc = format_number(d.number_or_nan("/phases/coarse/t_s"));
   const std::string tf = format_number(d.number_or_nan("/phases/fine/t_s"));
   t.head = {"angle",
-            "coarse mean, paper (\u2033)", "coarse mean, ours (\u2033)",
-            "coarse 3\u03C3, paper (\u2033)", "coarse 3\u03C3, ours [95 %] (\u2033)",
-            "fine mean, paper (\u2033)", "fine mean, ours (\u2033)",
-            "fine 3\u03C3, paper (\u2033)", "fine 3\u03C3, ours [95 %] (\u2033)"};
+            "coarse mean, paper (\u2033)",
+            "coarse mean, ours (\u2033)",
+            "coarse 3\u03C3, paper (\u2033)",
+            "coarse 3\u03C3, ours [95 %] (\u2033)",
+            "fine mean, paper (\u2033)",
+            "fine mean, ours (\u2033)",
+            "fine 3\u03C3, paper (\u2033)",
+            "fine 3\u03C3, ours [95 %] (\u2033)"};
   for (const Angle& a : kAngles) {
     std::vector<Cell> row{cell(std::string(a.symbol) + " (" + a.about + ")")};
     for (const char* phase : {"coarse", "fine"}) {
@@ -74,8 +95,9 @@ void table2_section(Page& page, const JsonReader& d) {
     t.rows.push_back(std::move(row));
   }
   page.table(std::move(t));
-  std::vector<Span> note{text_span("Ours: coarse at t = " + tc + " s, fine at t = " + tf + " s, over "),
-                         int_span(d, "/runs/succeeded"), text_span(" successful runs. ")};
+  std::vector<Span> note{
+      text_span("Ours: coarse at t = " + tc + " s, fine at t = " + tf + " s, over "),
+      int_span(d, "/runs/succeeded"), text_span(" successful runs. ")};
   if (d.has("/paper_table2/source")) note.push_back(str_span(d, "/paper_table2/source"));
   page.para(note, "note");
 }
@@ -87,18 +109,23 @@ void solver_section(Page& page, const JsonReader& d) {
   Table t;
   t.head = {"angle", "paper Table 2 3\u03C3 (\u2033)"};
   for (const CoarseSolverRef& s : solvers)
-    t.head.push_back(s.title + (case_solver == s.id ? " (the case's)" : "") + ": 3\u03C3 [95 %] (\u2033)");
+    t.head.push_back(s.title + (case_solver == s.id ? " (the case's)" : "") +
+                     ": 3\u03C3 [95 %] (\u2033)");
   for (const Angle& a : kAngles) {
-    std::vector<Cell> row{cell(std::string(a.symbol) + " (" + a.about + ")"),
-                          cell({num_span(d, std::string("/paper_table2/coarse/") + a.key + "/three_sigma", 6)})};
+    std::vector<Cell> row{
+        cell(std::string(a.symbol) + " (" + a.about + ")"),
+        cell({num_span(d, std::string("/paper_table2/coarse/") + a.key + "/three_sigma", 6)})};
     for (const CoarseSolverRef& s : solvers)
-      row.push_back(three_sigma_cell(d, "/coarse_solver_comparison/" + s.id + "/" + a.key + "_arcsec"));
+      row.push_back(
+          three_sigma_cell(d, "/coarse_solver_comparison/" + s.id + "/" + a.key + "_arcsec"));
     t.rows.push_back(std::move(row));
   }
   page.table(std::move(t));
   std::vector<Span> note{text_span("Each solver on the same samples of every run, at t = ")};
-  if (d.has("/coarse_solver_comparison/t_s")) note.push_back(num_span(d, "/coarse_solver_comparison/t_s"));
-  else note.push_back(num_span(d, "/phases/coarse/t_s"));
+  if (d.has("/coarse_solver_comparison/t_s"))
+    note.push_back(num_span(d, "/coarse_solver_comparison/t_s"));
+  else
+    note.push_back(num_span(d, "/phases/coarse/t_s"));
   note.push_back(text_span(" s. The case uses "));
   note.push_back(str_span(d, "/coarse_solver_comparison/case_solver"));
   note.push_back(text_span("."));
@@ -109,38 +136,44 @@ void predictions_section(Page& page, const JsonReader& d) {
   page.heading("predictions", "Analytic predictions vs measurements");
   const std::string case_solver = d.text("/coarse_solver_comparison/case_solver");
   Table t;
-  t.head = {"quantity", "prediction (\u2033)", "measured 3\u03C3, case solver (" + case_solver + ") [95 %] (\u2033)",
+  t.head = {"quantity", "prediction (\u2033)",
+            "measured 3\u03C3, case solver (" + case_solver + ") [95 %] (\u2033)",
             "measured 3\u03C3, optimal solver [95 %] (\u2033)", "measured / predicted"};
   struct Row {
     const char* label;
     const char* prediction;
     const char* angle;
   };
-  for (const Row r : {Row{"coarse \u03B1 (level): 3\u03C3_\u2207 / g", "coarse_level_three_sigma_bias_floor_arcsec", "alpha"},
-                      Row{"coarse \u03B3 (level): 3\u03C3_\u2207 / g", "coarse_level_three_sigma_bias_floor_arcsec", "gamma"},
+  for (const Row r : {Row{"coarse \u03B1 (level): 3\u03C3_\u2207 / g",
+                          "coarse_level_three_sigma_bias_floor_arcsec", "alpha"},
+                      Row{"coarse \u03B3 (level): 3\u03C3_\u2207 / g",
+                          "coarse_level_three_sigma_bias_floor_arcsec", "gamma"},
                       Row{"coarse \u03B2 (azimuth): 3\u03C3_\u03B5 / (\u03A9_ie cos L)",
                           "coarse_azimuth_three_sigma_drift_floor_arcsec", "beta"},
-                      Row{"coarse \u03B2, two-epoch solvers: drift \u2295 3\u221A2 \u03C3_a / (g \u03A9_ie cos L \u0394t)",
+                      Row{"coarse \u03B2, two-epoch solvers: drift \u2295 3\u221A2 \u03C3_a / (g "
+                          "\u03A9_ie cos L \u0394t)",
                           "coarse_azimuth_three_sigma_two_epoch_arcsec", "beta"}}) {
     const std::string pred = std::string("/predictions/") + r.prediction;
     if (!d.has(pred)) continue;  // older reports
     const std::string measured = std::string("/phases/coarse/") + r.angle + "_arcsec";
     const double ratio = d.number_or_nan(measured + "/three_sigma") / d.number_or_nan(pred);
     t.rows.push_back({cell(r.label), cell({num_span(d, pred)}), three_sigma_cell(d, measured),
-                      three_sigma_cell(d, std::string("/coarse_solver_comparison/optimal/") + r.angle + "_arcsec"),
+                      three_sigma_cell(d, std::string("/coarse_solver_comparison/optimal/") +
+                                              r.angle + "_arcsec"),
                       cell(format_number(ratio, 3))});
   }
   page.table(std::move(t));
-  if (d.has("/predictions/explanation")) page.para({str_span(d, "/predictions/explanation")}, "note");
-
+  if (d.has("/predictions/explanation"))
+    page.para({str_span(d, "/predictions/explanation")}, "note");
 }
 
 /// The filter's own prediction of its error against the Monte Carlo scatter: the angles,
 /// then every component of every estimated block of /state_layout.
 void filter_honesty_table(Page& page, const JsonReader& d) {
   Table f;
-  f.head = {"fine state error at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s", "unit",
-            "filter 3\u03C3 (3 \u00D7 rms \u03C3)", "Monte Carlo 3\u03C3 [95 %]", "Monte Carlo / filter"};
+  f.head = {"fine state error at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s",
+            "unit", "filter 3\u03C3 (3 \u00D7 rms \u03C3)", "Monte Carlo 3\u03C3 [95 %]",
+            "Monte Carlo / filter"};
   struct State {
     std::string label, summary, sigma, unit;
   };
@@ -161,8 +194,10 @@ void filter_honesty_table(Page& page, const JsonReader& d) {
     f.rows.push_back({cell(s.label), cell(s.unit), cell({filter3}), three_sigma_cell(d, summary),
                       cell(format_number(ratio, 3))});
   }
-  page.para("The fine filter's predicted 3\u03C3 next to the scatter it actually achieved (ratio \u2248 1: the "
-            "filter is honest about its error):");
+  page.para(
+      "The fine filter's predicted 3\u03C3 next to the scatter it actually achieved (ratio \u2248 "
+      "1: the "
+      "filter is honest about its error):");
   page.table(std::move(f));
 }
 
@@ -170,7 +205,10 @@ void filter_honesty_table(Page& page, const JsonReader& d) {
 std::string states_heading(const std::vector<StateBlock>& blocks) {
   std::string h;
   for (std::size_t i = 0; i < blocks.size(); ++i)
-    h += (i == 0 ? "" : i + 1 == blocks.size() ? " and " : ", ") + blocks[i].title + " " + blocks[i].symbol;
+    h += (i == 0                   ? ""
+          : i + 1 == blocks.size() ? " and "
+                                   : ", ") +
+         blocks[i].title + " " + blocks[i].symbol;
   if (!h.empty()) h[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(h[0])));
   return h + " estimation";
 }
@@ -178,36 +216,48 @@ std::string states_heading(const std::vector<StateBlock>& blocks) {
 void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
   namespace fb = figure_block;
   page.heading("figs", "Figs 3\u20138: one run (run " + int_span(d, "/sample_run/run").text + ")");
-  page.para("The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine), drawn as \u03B1, \u03B2, \u03B3: the errors of the kept "
-            "run about N, U (azimuth), E. The paper's \u00A74.2 calls its \u03C6_z the azimuth, so its figure order may "
-            "differ; here Fig 3/4/5 (6/7/8) = \u03B1/\u03B2/\u03B3. Fine plots carry the filter's \u00B13\u03C3 "
-            "(clipped: the y range frames the error).",
-            "note");
+  page.para(
+      "The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine), drawn as \u03B1, \u03B2, \u03B3: "
+      "the errors of the kept "
+      "run about N, U (azimuth), E. The paper's \u00A74.2 calls its \u03C6_z the azimuth, so its "
+      "figure order may "
+      "differ; here Fig 3/4/5 (6/7/8) = \u03B1/\u03B2/\u03B3. Fine plots carry the filter's "
+      "\u00B13\u03C3 "
+      "(clipped: the y range frames the error).",
+      "note");
   page.figures(figures.in(fb::kSampleRun));
   page.heading("envelopes", "Monte Carlo 3\u03C3 envelopes");
-  page.para("3\u03C3 over the runs at each epoch (log scale) with its 95 % interval, the claim bounds (red dashed), the "
-            "analytic coarse floors (grey dotted) and, in the fine phase, the filter's predicted 3\u03C3 (black dashed).",
-            "note");
+  page.para(
+      "3\u03C3 over the runs at each epoch (log scale) with its 95 % interval, the claim bounds "
+      "(red dashed), the "
+      "analytic coarse floors (grey dotted) and, in the fine phase, the filter's predicted 3\u03C3 "
+      "(black dashed).",
+      "note");
   page.figures(figures.in(fb::kEnvelopesCoarse));
   page.figures(figures.in(fb::kEnvelopesFine));
   page.heading("histograms", "Final errors over the runs");
   page.figures(figures.in(fb::kHistograms));
   page.heading("states", states_heading(estimated_blocks(state_layout(d))));
-  page.para("Solid: Monte Carlo 3\u03C3 of truth \u2212 estimate; dashed: the filter's 3\u03C3 (3 \u00D7 mean \u03C3).", "note");
+  page.para(
+      "Solid: Monte Carlo 3\u03C3 of truth \u2212 estimate; dashed: the filter's 3\u03C3 (3 \u00D7 "
+      "mean \u03C3).",
+      "note");
   page.figures(figures.in(fb::kStates));
 }
 
 void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
   page.heading("nees", "Filter consistency (NEES)");
-  const bool consistent = d.at("/phases/fine/nees/consistent").is_boolean() && d.at("/phases/fine/nees/consistent").get<bool>();
+  const bool consistent = d.at("/phases/fine/nees/consistent").is_boolean() &&
+                          d.at("/phases/fine/nees/consistent").get<bool>();
   Table t;
   t.head = {"mean NEES at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s", "dof",
             "95 % band for the mean of N \u03C7\u00B2(dof)", "consistent"};
   Span c{consistent ? "yes" : "NO", "/phases/fine/nees/consistent"};
-  t.rows.push_back({cell({num_span(d, "/phases/fine/nees/mean")}), cell({int_span(d, "/phases/fine/nees/dof")}),
-                    cell({text_span("["), num_span(d, "/phases/fine/nees/band95/0"), text_span(", "),
-                          num_span(d, "/phases/fine/nees/band95/1"), text_span("]")}),
-                    cell({c}, consistent ? "verdict v-pass" : "verdict v-fail")});
+  t.rows.push_back(
+      {cell({num_span(d, "/phases/fine/nees/mean")}), cell({int_span(d, "/phases/fine/nees/dof")}),
+       cell({text_span("["), num_span(d, "/phases/fine/nees/band95/0"), text_span(", "),
+             num_span(d, "/phases/fine/nees/band95/1"), text_span("]")}),
+       cell({c}, consistent ? "verdict v-pass" : "verdict v-fail")});
   page.table(std::move(t));
   page.figures(figures.in(figure_block::kNees));
 }
@@ -216,7 +266,9 @@ void run_section(Page& page, const JsonReader& d) {
   page.heading("run", "Run: tool, seed, runs, performance");
   Table t;
   t.head = {"item", "value"};
-  auto row = [&](const std::string& label, std::vector<Span> v) { t.rows.push_back({cell(label), cell(std::move(v))}); };
+  auto row = [&](const std::string& label, std::vector<Span> v) {
+    t.rows.push_back({cell(label), cell(std::move(v))});
+  };
   row("tool", {str_span(d, "/tool/name"), text_span(" "), str_span(d, "/tool/version")});
   if (d.has("/generated_utc")) row("generated (UTC)", {str_span(d, "/generated_utc")});
   row("case", {str_span(d, "/case/name")});
@@ -247,7 +299,8 @@ void run_section(Page& page, const JsonReader& d) {
   }
   constexpr std::size_t kMaxListed = 200;
   page.para(std::to_string(failed) + " failed run(s)" +
-            (failed > kMaxListed ? " (the first " + std::to_string(kMaxListed) + " listed)" : "") + ":");
+            (failed > kMaxListed ? " (the first " + std::to_string(kMaxListed) + " listed)" : "") +
+            ":");
   Table f;
   f.head = {"run", "reason"};
   for (std::size_t i = 0; i < std::min(failed, kMaxListed); ++i) {
@@ -289,9 +342,9 @@ Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& o
   std::vector<Span> intro;
   if (d.has("/case/description")) intro.push_back(str_span(d, "/case/description"));
   if (!intro.empty()) page.para(intro);
-  page.para({text_span("platalign "), str_span(d, "/tool/version"), text_span(", seed "), int_span(d, "/seed"),
-             text_span(", "), int_span(d, "/runs/succeeded"), text_span(" of "), int_span(d, "/runs/requested"),
-             text_span(" runs succeeded.")},
+  page.para({text_span("platalign "), str_span(d, "/tool/version"), text_span(", seed "),
+             int_span(d, "/seed"), text_span(", "), int_span(d, "/runs/succeeded"),
+             text_span(" of "), int_span(d, "/runs/requested"), text_span(" runs succeeded.")},
             "note");
   verdict_section(page, d, outcome);
   table2_section(page, d);

@@ -22,10 +22,14 @@ Span int_span(const JsonReader& d, const std::string& ptr, int report) {
   Span s;
   s.key = ptr;
   s.report = report;
-  if (v.is_number_integer()) s.text = v.dump();
-  else if (v.is_number()) s.text = format_number(v.get<double>(), 12);
-  else if (v.is_null()) s.text = "n/a";
-  else d.fail(ptr, std::string("expected an integer, got ") + v.type_name());
+  if (v.is_number_integer())
+    s.text = v.dump();
+  else if (v.is_number())
+    s.text = format_number(v.get<double>(), 12);
+  else if (v.is_null())
+    s.text = "n/a";
+  else
+    d.fail(ptr, std::string("expected an integer, got ") + v.type_name());
   return s;
 }
 
@@ -37,7 +41,9 @@ Span str_span(const JsonReader& d, const std::string& ptr, int report) {
   return s;
 }
 
-Cell cell(std::vector<Span> spans, const std::string& cls) { return Cell{std::move(spans), cls, ""}; }
+Cell cell(std::vector<Span> spans, const std::string& cls) {
+  return Cell{std::move(spans), cls, ""};
+}
 Cell cell(const std::string& t) { return Cell{{text_span(t)}, "", ""}; }
 
 /// "3σ [lo, hi]" of a Summary at `summary` (a JSON pointer).
@@ -62,10 +68,10 @@ Cell verdict_cell(const JsonReader& d, const std::string& vptr, int report) {
   sym.md_text = st.md_symbol;
   sym.hidden = true;
   sym.cls = "sym";
-  Cell c = cell({sym, text_span(" "), str_span(d, vptr + "/verdict", report)}, "verdict v-" + verdict);
+  Cell c =
+      cell({sym, text_span(" "), str_span(d, vptr + "/verdict", report)}, "verdict v-" + verdict);
   c.claim = d.text(vptr + "/id");
   return c;
 }
-
 
 }  // namespace platalign::report

@@ -22,8 +22,10 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
   for (std::size_t i = 0; i < docs.size(); ++i) {
     const JsonReader& d = docs[i];
     const int r = static_cast<int>(i);
-    c.rows.push_back({cell(std::to_string(i)), cell({str_span(d, "/case/name", r)}), cell(d.origin()),
-                      cell({int_span(d, "/runs/succeeded", r), text_span(" / "), int_span(d, "/runs/requested", r)}),
+    c.rows.push_back({cell(std::to_string(i)), cell({str_span(d, "/case/name", r)}),
+                      cell(d.origin()),
+                      cell({int_span(d, "/runs/succeeded", r), text_span(" / "),
+                            int_span(d, "/runs/requested", r)}),
                       cell({int_span(d, "/seed", r)}), cell({str_span(d, "/tool/version", r)})});
   }
   page.table(std::move(c));
@@ -32,13 +34,15 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
   Table s;
   s.head = {"case"};
   for (const char* phase : {"coarse", "fine"})
-    for (const Angle& a : kAngles) s.head.push_back(std::string(phase) + " " + a.symbol + " 3\u03C3 (\u2033)");
+    for (const Angle& a : kAngles)
+      s.head.push_back(std::string(phase) + " " + a.symbol + " 3\u03C3 (\u2033)");
   for (std::size_t i = 0; i < docs.size(); ++i) {
     std::vector<Cell> row{cell(labels[i])};
     for (const char* phase : {"coarse", "fine"})
       for (const Angle& a : kAngles)
-        row.push_back(cell({num_span(docs[i], std::string("/phases/") + phase + "/" + a.key + "_arcsec/three_sigma", 4,
-                                     static_cast<int>(i))}));
+        row.push_back(cell({num_span(
+            docs[i], std::string("/phases/") + phase + "/" + a.key + "_arcsec/three_sigma", 4,
+            static_cast<int>(i))}));
     s.rows.push_back(std::move(row));
   }
   page.table(std::move(s));
@@ -48,7 +52,8 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
   for (const JsonReader& d : docs)
     for (std::size_t k = 0; k < d.size("/verdicts"); ++k) {
       const std::string id = d.text(json_child("/verdicts", k) + "/id");
-      if (std::find(claim_ids.begin(), claim_ids.end(), id) == claim_ids.end()) claim_ids.push_back(id);
+      if (std::find(claim_ids.begin(), claim_ids.end(), id) == claim_ids.end())
+        claim_ids.push_back(id);
     }
   Table v;
   v.head = {"case"};
@@ -82,12 +87,14 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
 
   page.heading("envelopes", "Fine 3\u03C3 envelopes");
   page.figures({{"compare_fine_envelopes",
-                 "Fine azimuth \u03B2 3\u03C3 (solid) and level max(\u03B1, \u03B3) 3\u03C3 (dashed) vs time, one colour "
+                 "Fine azimuth \u03B2 3\u03C3 (solid) and level max(\u03B1, \u03B3) 3\u03C3 "
+                 "(dashed) vs time, one colour "
                  "per case; claim bounds in grey"}});
   return page;
 }
 
-plots::Plot compare_plot(const std::vector<JsonReader>& docs, const std::vector<std::string>& labels) {
+plots::Plot compare_plot(const std::vector<JsonReader>& docs,
+                         const std::vector<std::string>& labels) {
   static constexpr const char* palette[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
                                             "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
   plots::Plot p;
@@ -104,16 +111,20 @@ plots::Plot compare_plot(const std::vector<JsonReader>& docs, const std::vector<
     const JsonReader& d = docs[i];
     const std::string color = palette[i % std::size(palette)];
     auto [t, beta] = xy(d, "/envelopes/fine/t_s", "/envelopes/fine/beta_arcsec/three_sigma");
-    const auto alpha = xy(d, "/envelopes/fine/t_s", "/envelopes/fine/alpha_arcsec/three_sigma").second;
-    const auto gamma = xy(d, "/envelopes/fine/t_s", "/envelopes/fine/gamma_arcsec/three_sigma").second;
+    const auto alpha =
+        xy(d, "/envelopes/fine/t_s", "/envelopes/fine/alpha_arcsec/three_sigma").second;
+    const auto gamma =
+        xy(d, "/envelopes/fine/t_s", "/envelopes/fine/gamma_arcsec/three_sigma").second;
     std::vector<double> level(t.size());
     for (std::size_t k = 0; k < t.size(); ++k)
-      level[k] = std::isfinite(alpha[k]) && std::isfinite(gamma[k]) ? std::max(alpha[k], gamma[k]) : NAN;
+      level[k] =
+          std::isfinite(alpha[k]) && std::isfinite(gamma[k]) ? std::max(alpha[k], gamma[k]) : NAN;
     p.series.push_back(line(labels[i] + ": \u03B2", t, beta, color));
     p.series.push_back(line(labels[i] + ": level", t, level, color, plots::Style::kDashed));
     for (std::size_t k = 0; k < d.size("/verdicts"); ++k) {
       const std::string v = json_child("/verdicts", k);
-      if (d.text(v + "/phase") == "fine") bounds.insert({d.text(v + "/quantity"), d.number_or_nan(v + "/bound_arcsec")});
+      if (d.text(v + "/phase") == "fine")
+        bounds.insert({d.text(v + "/quantity"), d.number_or_nan(v + "/bound_arcsec")});
     }
   }
   for (const auto& [quantity, bound] : bounds) {
@@ -126,6 +137,5 @@ plots::Plot compare_plot(const std::vector<JsonReader>& docs, const std::vector<
   }
   return p;
 }
-
 
 }  // namespace platalign::report

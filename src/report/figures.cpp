@@ -22,7 +22,8 @@ std::vector<double> scaled(std::vector<double> v, double k) {
 bool is_fine(const std::string& phase) { return phase == "fine"; }
 
 /// The claim bounds that apply to one angle of one phase, as horizontal lines.
-std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& phase, const std::string& angle) {
+std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& phase,
+                                      const std::string& angle) {
   std::vector<plots::HLine> out;
   for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
@@ -41,15 +42,17 @@ std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& ph
 }
 
 /// Figs 3-8: the sample run's error angle vs time; fine with the filter's ±3σ.
-plots::Plot sample_run_plot(const JsonReader& d, const std::string& phase, const Angle& a, int fig) {
+plots::Plot sample_run_plot(const JsonReader& d, const std::string& phase, const Angle& a,
+                            int fig) {
   const std::string base = "/sample_run/" + phase;
   plots::Plot p;
-  p.title = "Fig " + std::to_string(fig) + ": " + phase + " alignment error " + a.symbol + " (" + a.about +
-            "), run " + int_span(d, "/sample_run/run").text;
+  p.title = "Fig " + std::to_string(fig) + ": " + phase + " alignment error " + a.symbol + " (" +
+            a.about + "), run " + int_span(d, "/sample_run/run").text;
   p.x_label = kTimeLabel;
   p.y_label = std::string(a.symbol) + " error (arcsec)";
   auto [t, y] = xy(d, base + "/t_s", base + "/" + a.key + "_arcsec");
-  p.series.push_back(line(std::string(a.symbol) + " (estimate vs truth: log(C_est C_true\u1D40))", t, y, a.color));
+  p.series.push_back(
+      line(std::string(a.symbol) + " (estimate vs truth: log(C_est C_true\u1D40))", t, y, a.color));
   if (!is_fine(phase)) return p;
   // The filter's initial ±3σ is far wider than the error; frame the error.
   double max_abs = 0.0;
@@ -62,8 +65,10 @@ plots::Plot sample_run_plot(const JsonReader& d, const std::string& phase, const
   const std::string sig_ptr = base + "/" + a.key + "_sigma_arcsec";
   if (d.has(sig_ptr)) {
     auto [t2, sigma] = xy(d, base + "/t_s", sig_ptr);
-    p.series.push_back(line("filter +3\u03C3", t2, scaled(sigma, 3.0), kFilterColor, plots::Style::kDashed));
-    p.series.push_back(line("filter \u22123\u03C3", t2, scaled(sigma, -3.0), kFilterColor, plots::Style::kDashed));
+    p.series.push_back(
+        line("filter +3\u03C3", t2, scaled(sigma, 3.0), kFilterColor, plots::Style::kDashed));
+    p.series.push_back(
+        line("filter \u22123\u03C3", t2, scaled(sigma, -3.0), kFilterColor, plots::Style::kDashed));
   }
   return p;
 }
@@ -75,8 +80,8 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
   const std::string env = "/envelopes/" + phase + "/" + a.key + "_arcsec";
   const std::string t_ptr = "/envelopes/" + phase + "/t_s";
   plots::Plot p;
-  p.title = std::string(fine ? "Fine" : "Coarse") + " " + a.symbol + " (" + a.about + "): Monte Carlo 3\u03C3 over " +
-            int_span(d, "/runs/succeeded").text + " runs";
+  p.title = std::string(fine ? "Fine" : "Coarse") + " " + a.symbol + " (" + a.about +
+            "): Monte Carlo 3\u03C3 over " + int_span(d, "/runs/succeeded").text + " runs";
   p.x_label = kTimeLabel;
   p.y_label = std::string(a.symbol) + " 3\u03C3 (arcsec)";
   p.log_y = true;
@@ -92,8 +97,8 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
   p.series.push_back(line("Monte Carlo 3\u03C3", t, three_sigma, a.color));
   if (fine && d.has(env + "/filter_sigma_mean"))
     p.series.push_back(line("filter 3\u03C3 (3 \u00D7 mean of the filter's \u03C3)", t,
-                            scaled(xy(d, t_ptr, env + "/filter_sigma_mean").second, 3.0), kFilterColor,
-                            plots::Style::kDashed));
+                            scaled(xy(d, t_ptr, env + "/filter_sigma_mean").second, 3.0),
+                            kFilterColor, plots::Style::kDashed));
   p.hlines = claim_lines(d, phase, a.key);
   if (!fine) {
     const std::string floor_key = a.key == std::string("beta")
@@ -115,13 +120,15 @@ plots::Plot histogram_plot(const JsonReader& d, const std::string& phase, const 
   const std::vector<double> v = d.numbers_or_nan("/per_run/" + phase + "_" + a.key + "_arcsec");
   std::size_t n = 0;
   for (double x : v) n += std::isfinite(x) ? 1 : 0;
-  const int bins = std::clamp(static_cast<int>(std::ceil(2.0 * std::cbrt(static_cast<double>(n)))), 5, 60);
+  const int bins =
+      std::clamp(static_cast<int>(std::ceil(2.0 * std::cbrt(static_cast<double>(n)))), 5, 60);
   double w = 0.0;
   plots::Series h = plots::histogram(v, bins, &w);
   h.title = "runs per bin";
   h.color = a.color;
   plots::Plot p;
-  p.title = "Final " + phase + " " + a.symbol + " error at t = " + format_number(d.number_or_nan("/phases/" + phase + "/t_s")) +
+  p.title = "Final " + phase + " " + a.symbol +
+            " error at t = " + format_number(d.number_or_nan("/phases/" + phase + "/t_s")) +
             " s, " + std::to_string(n) + " runs";
   p.x_label = std::string(a.symbol) + " error (arcsec)";
   p.y_label = "runs per bin";
@@ -138,7 +145,8 @@ plots::Plot histogram_plot(const JsonReader& d, const std::string& phase, const 
       const double x = lo + (hi - lo) * k / 200.0;
       const double z = (x - mean) / sd;
       g.x.push_back(x);
-      g.y.push_back(static_cast<double>(n) * w * std::exp(-0.5 * z * z) / (sd * std::sqrt(2.0 * std::numbers::pi)));
+      g.y.push_back(static_cast<double>(n) * w * std::exp(-0.5 * z * z) /
+                    (sd * std::sqrt(2.0 * std::numbers::pi)));
     }
     p.series.push_back(std::move(g));
   }
@@ -149,7 +157,8 @@ plots::Plot histogram_plot(const JsonReader& d, const std::string& phase, const 
 /// filter's 3σ.
 plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
   plots::Plot p;
-  p.title = "Fine: " + b.title + " " + b.symbol + " estimation error (truth \u2212 estimate), 3\u03C3";
+  p.title =
+      "Fine: " + b.title + " " + b.symbol + " estimation error (truth \u2212 estimate), 3\u03C3";
   p.x_label = kTimeLabel;
   p.y_label = b.symbol + " error 3\u03C3 (" + b.unit_label + ")";
   p.log_y = true;
@@ -159,10 +168,12 @@ plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
     const std::string env = "/envelopes/fine/" + b.summary_key(c);
     auto [t, three_sigma] = xy(d, "/envelopes/fine/t_s", env + "/three_sigma");
     if (d.has(env + "/filter_sigma_mean"))
-      p.series.push_back(line(c + ": filter 3\u03C3", t,
-                              scaled(xy(d, "/envelopes/fine/t_s", env + "/filter_sigma_mean").second, 3.0), color,
-                              plots::Style::kDashed));
-    p.series.push_back(line(c + ": Monte Carlo 3\u03C3", std::move(t), std::move(three_sigma), color));
+      p.series.push_back(
+          line(c + ": filter 3\u03C3", t,
+               scaled(xy(d, "/envelopes/fine/t_s", env + "/filter_sigma_mean").second, 3.0), color,
+               plots::Style::kDashed));
+    p.series.push_back(
+        line(c + ": Monte Carlo 3\u03C3", std::move(t), std::move(three_sigma), color));
   }
   return p;
 }
@@ -195,17 +206,19 @@ plots::Plot nees_plot(const JsonReader& d) {
 
 }  // namespace
 
-std::pair<std::vector<double>, std::vector<double>> xy(const JsonReader& d, const std::string& x_ptr,
+std::pair<std::vector<double>, std::vector<double>> xy(const JsonReader& d,
+                                                       const std::string& x_ptr,
                                                        const std::string& y_ptr) {
   auto x = d.numbers_or_nan(x_ptr);
   auto y = d.numbers_or_nan(y_ptr);
   if (x.size() != y.size())
-    d.fail(y_ptr, "has " + std::to_string(y.size()) + " entries, " + x_ptr + " has " + std::to_string(x.size()));
+    d.fail(y_ptr, "has " + std::to_string(y.size()) + " entries, " + x_ptr + " has " +
+                      std::to_string(x.size()));
   return {std::move(x), std::move(y)};
 }
 
-plots::Series line(std::string title, std::vector<double> x, std::vector<double> y, const std::string& color,
-                   plots::Style style) {
+plots::Series line(std::string title, std::vector<double> x, std::vector<double> y,
+                   const std::string& color, plots::Style style) {
   plots::Series s;
   s.title = std::move(title);
   s.x = std::move(x);
@@ -227,14 +240,16 @@ std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout)
     }
   for (const std::string phase : {"coarse", "fine"})
     for (const Angle& a : kAngles)
-      t.push_back({"envelope_" + phase + "_" + a.key, is_fine(phase) ? fb::kEnvelopesFine : fb::kEnvelopesCoarse,
+      t.push_back({"envelope_" + phase + "_" + a.key,
+                   is_fine(phase) ? fb::kEnvelopesFine : fb::kEnvelopesCoarse,
                    [phase, a](const JsonReader& d) { return envelope_plot(d, phase, a); }});
   for (const std::string phase : {"coarse", "fine"})
     for (const Angle& a : kAngles)
       t.push_back({"hist_" + phase + "_" + a.key, fb::kHistograms,
                    [phase, a](const JsonReader& d) { return histogram_plot(d, phase, a); }});
   for (const StateBlock& b : estimated_blocks(layout))
-    t.push_back({"envelope_fine_" + b.id, fb::kStates, [b](const JsonReader& d) { return state_plot(d, b); }});
+    t.push_back({"envelope_fine_" + b.id, fb::kStates,
+                 [b](const JsonReader& d) { return state_plot(d, b); }});
   t.push_back({"nees_fine", fb::kNees, [](const JsonReader& d) { return nees_plot(d); }});
   return t;
 }

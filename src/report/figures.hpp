@@ -53,9 +53,10 @@ inline constexpr const char* kFilterColor = "#111111";
 inline constexpr const char* kFloorColor = "#7f7f7f";
 inline constexpr const char* kTimeLabel = "time since start of alignment (s)";
 /// x and y arrays of equal length (null entries NaN), or an InputError naming both.
-std::pair<std::vector<double>, std::vector<double>> xy(const JsonReader& d, const std::string& x_ptr,
+std::pair<std::vector<double>, std::vector<double>> xy(const JsonReader& d,
+                                                       const std::string& x_ptr,
                                                        const std::string& y_ptr);
-plots::Series line(std::string title, std::vector<double> x, std::vector<double> y, const std::string& color,
-                   plots::Style style = plots::Style::kLine);
+plots::Series line(std::string title, std::vector<double> x, std::vector<double> y,
+                   const std::string& color, plots::Style style = plots::Style::kLine);
 
 }  // namespace platalign::report

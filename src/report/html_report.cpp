@@ -16,10 +16,10 @@ namespace fs = std::filesystem;
 
 JsonReader load_case_report(const fs::path& file) {
   JsonReader d = load_report_json(file);
-  for (const char* key : {"/tool", "/case", "/seed", "/runs", "/failed_runs", "/performance", "/phases/coarse",
-                          "/phases/fine", "/coarse_solver_comparison", "/envelopes/coarse", "/envelopes/fine",
-                          "/verdicts", "/paper_table2", "/predictions", "/sample_run", "/per_run",
-                          "/assumptions"})
+  for (const char* key :
+       {"/tool", "/case", "/seed", "/runs", "/failed_runs", "/performance", "/phases/coarse",
+        "/phases/fine", "/coarse_solver_comparison", "/envelopes/coarse", "/envelopes/fine",
+        "/verdicts", "/paper_table2", "/predictions", "/sample_run", "/per_run", "/assumptions"})
     (void)d.at(key);
   (void)d.size("/verdicts");
   return d;

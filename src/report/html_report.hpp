@@ -34,9 +34,9 @@ struct ReportOptions {
 };
 
 struct ReportOutcome {
-  int claims = 0;         ///< verdicts in the report(s)
-  int failed = 0;         ///< verdict "fail"
-  int indeterminate = 0;  ///< verdict "indeterminate"
+  int claims = 0;                            ///< verdicts in the report(s)
+  int failed = 0;                            ///< verdict "fail"
+  int indeterminate = 0;                     ///< verdict "indeterminate"
   std::vector<std::filesystem::path> files;  ///< written, in order
 };
 
@@ -57,7 +57,6 @@ std::filesystem::path resolve_report_file(const std::filesystem::path& report);
 /// Several reports in one table and one envelope plot (fine β and level 3σ vs time):
 /// out_dir/compare.html, out_dir/compare.md, out_dir/plots/compare_fine_envelopes.svg.
 ReportOutcome write_comparison(const std::vector<std::filesystem::path>& reports,
-                               const std::filesystem::path& out_dir,
-                               const ReportOptions& opt = {});
+                               const std::filesystem::path& out_dir, const ReportOptions& opt = {});
 
 }  // namespace platalign

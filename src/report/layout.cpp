@@ -38,8 +38,9 @@ std::vector<StateBlock> state_layout(const JsonReader& d) {
     for (std::size_t k = 0; k < d.size(p + "/components"); ++k)
       b.components.push_back(checked_id(d, json_child(p + "/components", k)));
     if (d.has(p + "/size") && d.integer(p + "/size") != static_cast<long long>(b.components.size()))
-      d.fail(p + "/size", "is " + std::to_string(d.integer(p + "/size")) + ", but /components has " +
-                              std::to_string(b.components.size()) + " entries");
+      d.fail(p + "/size", "is " + std::to_string(d.integer(p + "/size")) +
+                              ", but /components has " + std::to_string(b.components.size()) +
+                              " entries");
     out.push_back(std::move(b));
   }
   return out;

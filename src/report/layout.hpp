@@ -28,11 +28,11 @@ inline constexpr Angle kAngles[] = {{"alpha", "\u03B1", "about N, level", "#1f77
 /// /envelopes/fine/B_error_c_U (an envelope with filter_sigma_mean). The attitude block
 /// is reported as the angles α, β, γ instead.
 struct StateBlock {
-  std::string id;          ///< "drift"; [A-Za-z0-9_] (it names keys and plot files)
-  std::string title;       ///< "gyro drift"
-  std::string symbol;      ///< "D_F"
-  std::string unit;        ///< key suffix: "deg_per_h"
-  std::string unit_label;  ///< printed: "deg/h"
+  std::string id;                       ///< "drift"; [A-Za-z0-9_] (it names keys and plot files)
+  std::string title;                    ///< "gyro drift"
+  std::string symbol;                   ///< "D_F"
+  std::string unit;                     ///< key suffix: "deg_per_h"
+  std::string unit_label;               ///< printed: "deg/h"
   std::vector<std::string> components;  ///< "x", "y", "z"
   bool attitude = false;
 

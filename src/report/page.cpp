@@ -16,12 +16,23 @@ std::string html_escape(const std::string& s) {
   out.reserve(s.size());
   for (char ch : s) {
     switch (ch) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += ch;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += ch;
     }
   }
   return out;
@@ -30,10 +41,14 @@ std::string html_escape(const std::string& s) {
 std::string md_escape(const std::string& s) {
   std::string out;
   for (char ch : s) {
-    if (ch == '|') out += "\\|";
-    else if (ch == '\n') out += ' ';
-    else if (ch == '*' || ch == '_' || ch == '`' || ch == '<') out += std::string("\\") + ch;
-    else out += ch;
+    if (ch == '|')
+      out += "\\|";
+    else if (ch == '\n')
+      out += ' ';
+    else if (ch == '*' || ch == '_' || ch == '`' || ch == '<')
+      out += std::string("\\") + ch;
+    else
+      out += ch;
   }
   return out;
 }
@@ -92,12 +107,14 @@ figcaption { font-size: 0.85em; color: #333; max-width: 720px; }
 
 /// gnuplot's SVG inlined into the page: no XML prolog, ids prefixed (several plots in
 /// one page must not share ids), the title set.
-std::string inline_svg(const std::string& svg, const std::string& prefix, const std::string& title) {
+std::string inline_svg(const std::string& svg, const std::string& prefix,
+                       const std::string& title) {
   const auto start = svg.find("<svg");
   if (start == std::string::npos) return "";
   std::string s = svg.substr(start);
   const std::string gp_title = "<title>Gnuplot</title>";
-  if (auto t = s.find(gp_title); t != std::string::npos) s.replace(t, gp_title.size(), "<title>" + html_escape(title) + "</title>");
+  if (auto t = s.find(gp_title); t != std::string::npos)
+    s.replace(t, gp_title.size(), "<title>" + html_escape(title) + "</title>");
   std::string out;
   out.reserve(s.size() + 1024);
   // gnuplot repeats some group ids (gnuplot_plot_N) within one file: those get a suffix.
@@ -138,9 +155,11 @@ std::string inline_svg(const std::string& svg, const std::string& prefix, const 
 std::string render_html(const Page& page, const fs::path& plot_dir, bool with_plots) {
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n"
-    << "<meta charset=\"utf-8\"/>\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"/>\n"
+    << "<meta charset=\"utf-8\"/>\n<meta name=\"viewport\" content=\"width=device-width, "
+       "initial-scale=1\"/>\n"
     << "<meta name=\"generator\" content=\"platalign " << html_escape(kVersion) << "\"/>\n"
-    << "<title>" << html_escape(page.title) << "</title>\n<style>" << kCss << "</style>\n</head>\n<body>\n"
+    << "<title>" << html_escape(page.title) << "</title>\n<style>" << kCss
+    << "</style>\n</head>\n<body>\n"
     << "<h1>" << html_escape(page.title) << "</h1>\n";
   o << "<nav><ol>\n";
   for (const Block& b : page.blocks)
@@ -152,7 +171,8 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
     switch (b.kind) {
       case Block::Kind::kHeading:
         if (open_section) o << "</section>\n";
-        o << "<section id=\"" << html_escape(b.id) << "\">\n<h2>" << html_escape(b.text) << "</h2>\n";
+        o << "<section id=\"" << html_escape(b.id) << "\">\n<h2>" << html_escape(b.text)
+          << "</h2>\n";
         open_section = true;
         break;
       case Block::Kind::kPara:
@@ -160,7 +180,8 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
           << render_spans_html(b.spans) << "</p>\n";
         break;
       case Block::Kind::kTable: {
-        o << "<table" << (b.cls.empty() ? "" : " class=\"" + html_escape(b.cls) + "\"") << ">\n<thead><tr>";
+        o << "<table" << (b.cls.empty() ? "" : " class=\"" + html_escape(b.cls) + "\"")
+          << ">\n<thead><tr>";
         for (const std::string& h : b.table.head) o << "<th>" << html_escape(h) << "</th>";
         o << "</tr></thead>\n<tbody>\n";
         for (const auto& row : b.table.rows) {
@@ -187,10 +208,12 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
             s << in.rdbuf();
             svg = inline_svg(s.str(), f.plot + "-", f.caption);
           }
-          if (svg.empty()) o << "<p class=\"note\">(plot not generated: --no-plots)</p>\n";
-          else o << svg << "\n";
-          o << "<figcaption>" << html_escape(f.caption) << " <span class=\"note\">(plots/" << html_escape(f.plot)
-            << ".svg)</span></figcaption>\n</figure>\n";
+          if (svg.empty())
+            o << "<p class=\"note\">(plot not generated: --no-plots)</p>\n";
+          else
+            o << svg << "\n";
+          o << "<figcaption>" << html_escape(f.caption) << " <span class=\"note\">(plots/"
+            << html_escape(f.plot) << ".svg)</span></figcaption>\n</figure>\n";
         }
         o << "</div>\n";
         break;
@@ -211,7 +234,8 @@ std::string render_markdown(const Page& page, bool with_plots) {
   o << "# " << md_escape(page.title) << "\n\n";
   int n = 0;
   for (const Block& b : page.blocks)
-    if (b.kind == Block::Kind::kHeading) o << ++n << ". [" << md_escape(b.text) << "](#" << b.id << ")\n";
+    if (b.kind == Block::Kind::kHeading)
+      o << ++n << ". [" << md_escape(b.text) << "](#" << b.id << ")\n";
   o << "\n";
   for (const Block& b : page.blocks) {
     switch (b.kind) {
@@ -237,8 +261,10 @@ std::string render_markdown(const Page& page, bool with_plots) {
       }
       case Block::Kind::kFigures:
         for (const FigureRef& f : b.figures) {
-          if (with_plots) o << "![" << md_escape(f.caption) << "](plots/" << f.plot << ".svg)\n\n";
-          else o << "*(plot " << f.plot << " not generated: --no-plots)*\n\n";
+          if (with_plots)
+            o << "![" << md_escape(f.caption) << "](plots/" << f.plot << ".svg)\n\n";
+          else
+            o << "*(plot " << f.plot << " not generated: --no-plots)*\n\n";
           o << "*" << md_escape(f.caption) << "*\n\n";
         }
         break;
@@ -250,6 +276,5 @@ std::string render_markdown(const Page& page, bool with_plots) {
   o << "---\nGenerated by platalign " << kVersion << ".\n";
   return o.str();
 }
-
 
 }  // namespace platalign::report

@@ -15,7 +15,8 @@ namespace platalign::report {
 /// JSON pointer (times `scale`), from report number `report` in a comparison.
 struct Span {
   Span() = default;
-  Span(std::string t, std::string k = "") : text(std::move(t)), key(std::move(k)) {}  // NOLINT: implicit from text
+  Span(std::string t, std::string k = "")
+      : text(std::move(t)), key(std::move(k)) {}  // NOLINT: implicit from text
   std::string text;
   std::string key;
   double scale = 1.0;
@@ -69,7 +70,9 @@ struct Page {
     b.cls = cls;
     blocks.push_back(std::move(b));
   }
-  void para(const std::string& text, const std::string& cls = "") { para(std::vector<Span>{{text}}, cls); }
+  void para(const std::string& text, const std::string& cls = "") {
+    para(std::vector<Span>{{text}}, cls);
+  }
   void table(Table t, const std::string& cls = "") {
     Block b;
     b.kind = Block::Kind::kTable;
@@ -90,7 +93,6 @@ struct Page {
     blocks.push_back(std::move(b));
   }
 };
-
 
 std::string html_escape(const std::string& s);
 std::string md_escape(const std::string& s);

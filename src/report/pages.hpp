@@ -20,6 +20,7 @@ Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& o
 Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::string>& labels,
                   ReportOutcome& outcome);
 /// The comparison's one plot: fine β and level 3σ vs time per case.
-plots::Plot compare_plot(const std::vector<JsonReader>& docs, const std::vector<std::string>& labels);
+plots::Plot compare_plot(const std::vector<JsonReader>& docs,
+                         const std::vector<std::string>& labels);
 
 }  // namespace platalign::report

@@ -28,9 +28,12 @@ namespace {
 std::string quoted(const std::string& s) {
   std::string out = "'";
   for (char ch : s) {
-    if (ch == '\'') out += "''";
-    else if (ch == '\n') out += ' ';
-    else out += ch;
+    if (ch == '\'')
+      out += "''";
+    else if (ch == '\n')
+      out += ' ';
+    else
+      out += ch;
   }
   return out + "'";
 }
@@ -73,17 +76,32 @@ std::string style_clause(Style style, const std::string& color, double width) {
   c << std::setprecision(3);
   const std::string lc = " lc rgb " + quoted(color);
   switch (style) {
-    case Style::kLine: c << "with lines lw " << width << lc; break;
-    case Style::kDashed: c << "with lines dt 2 lw " << width << lc; break;
-    case Style::kDotted: c << "with lines dt 3 lw " << width << lc; break;
-    case Style::kPoints: c << "with points pt 7 ps 0.5" << lc; break;
-    case Style::kBoxes: c << "with boxes fs solid 0.55 border lc rgb '#404040'" << " fc rgb " << quoted(color); break;
-    case Style::kBand: c << "with filledcurves fs transparent solid 0.18 noborder" << lc; break;
+    case Style::kLine:
+      c << "with lines lw " << width << lc;
+      break;
+    case Style::kDashed:
+      c << "with lines dt 2 lw " << width << lc;
+      break;
+    case Style::kDotted:
+      c << "with lines dt 3 lw " << width << lc;
+      break;
+    case Style::kPoints:
+      c << "with points pt 7 ps 0.5" << lc;
+      break;
+    case Style::kBoxes:
+      c << "with boxes fs solid 0.55 border lc rgb '#404040'"
+        << " fc rgb " << quoted(color);
+      break;
+    case Style::kBand:
+      c << "with filledcurves fs transparent solid 0.18 noborder" << lc;
+      break;
   }
   return c.str();
 }
 
-std::string title_clause(const std::string& t) { return t.empty() ? "notitle" : "title " + quoted(t); }
+std::string title_clause(const std::string& t) {
+  return t.empty() ? "notitle" : "title " + quoted(t);
+}
 
 /// The gnuplot commands for one plot; its data files are written into dir.
 std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir) {
@@ -106,8 +124,8 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
     const fs::path data = dir / ("plot" + std::to_string(index) + "_" + std::to_string(k) + ".dat");
     write_series_data(s, p.log_y, data);
     const std::string cols = s.style == Style::kBand ? "1:2:3" : "1:2";
-    clauses.push_back(quoted(data.string()) + " using " + cols + " " + style_clause(s.style, s.color, s.width) +
-                      " " + title_clause(s.title));
+    clauses.push_back(quoted(data.string()) + " using " + cols + " " +
+                      style_clause(s.style, s.color, s.width) + " " + title_clause(s.title));
   }
   if (clauses.empty()) {
     // gnuplot refuses a plot without a single defined point; say so on the canvas.
@@ -117,7 +135,8 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
   }
   // A little room above and below the data so a bound equal to the data range's end
   // (often a round number on a tic) does not vanish into the border.
-  const bool boxes = std::any_of(p.series.begin(), p.series.end(), [](const Series& s) { return s.style == Style::kBoxes; });
+  const bool boxes = std::any_of(p.series.begin(), p.series.end(),
+                                 [](const Series& s) { return s.style == Style::kBoxes; });
   if (std::isfinite(p.y_min) && std::isfinite(p.y_max) && p.y_max > p.y_min)
     g << "set yrange [" << p.y_min << ":" << p.y_max << "]\n";
   else if (boxes)
@@ -153,7 +172,8 @@ int run_gnuplot(const std::string& exe, const fs::path& script, const fs::path& 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   std::string script_arg = script.string();
   std::vector<char*> argv{const_cast<char*>(exe.c_str()), script_arg.data(), nullptr};
@@ -177,7 +197,8 @@ struct ScratchDir {
   fs::path path;
   explicit ScratchDir(const fs::path& parent) {
     static std::atomic<unsigned> counter{0};
-    path = parent / (".gnuplot-tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    path =
+        parent / (".gnuplot-tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     fs::remove_all(path);
     fs::create_directories(path);
   }
@@ -221,8 +242,8 @@ void render(const std::vector<Plot>& plots, const fs::path& out_dir) {
   const int status = run_gnuplot(exe, script_file, log_file);
   if (status != 0)
     throw PlotError("gnuplot ('" + exe + "') failed with exit status " + std::to_string(status) +
-                    " rendering " + std::to_string(plots.size()) + " plots into " + out_dir.string() +
-                    ":\n" + read_tail(log_file, 1500));
+                    " rendering " + std::to_string(plots.size()) + " plots into " +
+                    out_dir.string() + ":\n" + read_tail(log_file, 1500));
   for (const Plot& p : plots) {
     const fs::path svg = scratch.path / (p.name + ".svg");
     std::error_code ec;
@@ -230,7 +251,8 @@ void render(const std::vector<Plot>& plots, const fs::path& out_dir) {
       throw PlotError("gnuplot wrote no " + p.name + ".svg:\n" + read_tail(log_file, 1500));
   }
   // Only now replace the previous plots, each by an atomic rename.
-  for (const Plot& p : plots) fs::rename(scratch.path / (p.name + ".svg"), out_dir / (p.name + ".svg"));
+  for (const Plot& p : plots)
+    fs::rename(scratch.path / (p.name + ".svg"), out_dir / (p.name + ".svg"));
 }
 
 Series histogram(const std::vector<double>& values, int bins, double* bin_width) {

@@ -33,9 +33,9 @@ enum class Style {
 
 /// One curve. Non-finite values are gaps; on a log axis so are values <= 0.
 struct Series {
-  std::string title;          ///< legend entry; empty: no entry
-  std::vector<double> x, y;   ///< same length
-  std::vector<double> y_hi;   ///< kBand only: the upper edge
+  std::string title;         ///< legend entry; empty: no entry
+  std::vector<double> x, y;  ///< same length
+  std::vector<double> y_hi;  ///< kBand only: the upper edge
   Style style = Style::kLine;
   std::string color = "#1f77b4";  ///< #rrggbb
   double width = 1.5;             ///< line width (gnuplot lw)
@@ -50,12 +50,12 @@ struct HLine {
 };
 
 struct Plot {
-  std::string name;     ///< file stem: <name>.svg; [A-Za-z0-9_-] only
+  std::string name;  ///< file stem: <name>.svg; [A-Za-z0-9_-] only
   std::string title;
   std::string x_label;  ///< with unit, e.g. "time since start of alignment (s)"
   std::string y_label;  ///< with unit
   bool log_y = false;
-  double box_width = 0.0;  ///< kBoxes bar width in x units; 0: gnuplot's choice
+  double box_width = 0.0;                  ///< kBoxes bar width in x units; 0: gnuplot's choice
   std::string key_position = "top right";  ///< gnuplot `set key` placement
   /// Fixed y range (axis units); NaN: autoscale. Curves outside are clipped.
   double y_min = std::numeric_limits<double>::quiet_NaN();

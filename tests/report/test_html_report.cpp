@@ -1,18 +1,18 @@
-// Unit tests of src/report/ (html_report.hpp, figures.hpp, layout.hpp, plots.hpp): a small Monte Carlo run in-process,
-// its report.json rendered to index.html / report.md / plots/*.svg and checked against
-// the document: well-formed markup, every section and plot present, every printed number
-// equal to its report.json value to the printed precision, failures visible, bad input
+// Unit tests of src/report/ (html_report.hpp, figures.hpp, layout.hpp, plots.hpp): a small Monte
+// Carlo run in-process, its report.json rendered to index.html / report.md / plots/*.svg and
+// checked against the document: well-formed markup, every section and plot present, every printed
+// number equal to its report.json value to the printed precision, failures visible, bad input
 // rejected with the file and key path and without touching the outputs.
 #define BOOST_TEST_MODULE html_report
-#include <boost/test/unit_test.hpp>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <boost/test/unit_test.hpp>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -20,14 +20,13 @@
 #include <optional>
 #include <sstream>
 #include <string>
-#include <cstring>
 #include <vector>
 
 #include "case.hpp"
-#include "report/html_report.hpp"
 #include "montecarlo.hpp"
-#include "report/plots.hpp"
 #include "report.hpp"
+#include "report/html_report.hpp"
+#include "report/plots.hpp"
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
 #include "support/xml_check.hpp"
@@ -73,21 +72,34 @@ Case short_case(const std::string& name, const json& claims) {
               {"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}}},
               {"monte_carlo", {{"seed", 4242u}, {"runs", 20}}},
               {"claims", claims},
-              {"assumptions", json::array({{{"parameter", "test"}, {"value", "a & b"}, {"reason", "x < y"}}})}};
+              {"assumptions",
+               json::array({{{"parameter", "test"}, {"value", "a & b"}, {"reason", "x < y"}}})}};
   return parse_case(doc, name + ".json");
 }
 
 json passing_claims() {
-  return json::array({{{"id", "coarse_level"}, {"phase", "coarse"}, {"quantity", "level"}, {"bound_arcsec", 1e4},
-                       {"by_time_s", 10.0}, {"source", "test: a loose coarse bound"}},
-                      {{"id", "fine_azimuth"}, {"phase", "fine"}, {"quantity", "azimuth"}, {"bound_arcsec", 1e4},
-                       {"by_time_s", 60.0}, {"source", "test: a loose fine bound"}}});
+  return json::array({{{"id", "coarse_level"},
+                       {"phase", "coarse"},
+                       {"quantity", "level"},
+                       {"bound_arcsec", 1e4},
+                       {"by_time_s", 10.0},
+                       {"source", "test: a loose coarse bound"}},
+                      {{"id", "fine_azimuth"},
+                       {"phase", "fine"},
+                       {"quantity", "azimuth"},
+                       {"bound_arcsec", 1e4},
+                       {"by_time_s", 60.0},
+                       {"source", "test: a loose fine bound"}}});
 }
 
 json failing_claims() {
   json c = passing_claims();
-  c.push_back({{"id", "tiny_fine_level"}, {"phase", "fine"}, {"quantity", "level"}, {"bound_arcsec", 1e-6},
-               {"by_time_s", 60.0}, {"source", "test: a bound nobody meets"}});
+  c.push_back({{"id", "tiny_fine_level"},
+               {"phase", "fine"},
+               {"quantity", "level"},
+               {"bound_arcsec", 1e-6},
+               {"by_time_s", 60.0},
+               {"source", "test: a bound nobody meets"}});
   return c;
 }
 
@@ -141,7 +153,8 @@ const Node* find_by_attr(const Node& root, const std::string& attr, const std::s
 
 /// Every data-key element's text against the report value at that pointer. Returns the
 /// set of keys seen.
-std::map<std::string, std::string> check_keyed_values(const Node& root, const std::vector<const json*>& docs) {
+std::map<std::string, std::string> check_keyed_values(const Node& root,
+                                                      const std::vector<const json*>& docs) {
   std::map<std::string, std::string> seen;
   root.visit([&](const Node& n) {
     const std::string key = n.attr("data-key");
@@ -196,7 +209,8 @@ BOOST_AUTO_TEST_CASE(every_file_and_plot_is_written) {
       BOOST_TEST(XmlParser(text).parse().tag == "svg");
     }
     // No scratch directory left behind.
-    for (const auto& e : fs::directory_iterator(dir / "plots")) BOOST_TEST(e.path().extension() == ".svg", e.path());
+    for (const auto& e : fs::directory_iterator(dir / "plots"))
+      BOOST_TEST(e.path().extension() == ".svg", e.path());
   }
   BOOST_TEST(r.pass_outcome.files.size() == report_plot_names().size() + 2);
 }
@@ -220,15 +234,18 @@ BOOST_AUTO_TEST_CASE(html_is_well_formed_self_contained_and_complete) {
   root.visit([&](const Node& n) {
     if (!n.attr("id").empty()) ++ids[n.attr("id")];
   });
-  for (const auto& [id, count] : ids) BOOST_TEST(count == 1, "id " << id << " used " << count << " times");
+  for (const auto& [id, count] : ids)
+    BOOST_TEST(count == 1, "id " << id << " used " << count << " times");
 
-  for (const char* section : {"verdicts", "table2", "solvers", "predictions", "figs", "envelopes", "histograms",
-                              "states", "nees", "run", "assumptions", "case"}) {
+  for (const char* section : {"verdicts", "table2", "solvers", "predictions", "figs", "envelopes",
+                              "histograms", "states", "nees", "run", "assumptions", "case"}) {
     const Node* s = find_by_attr(root, "id", section);
     BOOST_TEST_REQUIRE(s != nullptr, "section " << section);
     BOOST_TEST(s->tag == "section");
     bool has_content = false;
-    s->visit([&](const Node& n) { has_content |= n.tag == "table" || n.tag == "svg" || n.tag == "pre"; });
+    s->visit([&](const Node& n) {
+      has_content |= n.tag == "table" || n.tag == "svg" || n.tag == "pre";
+    });
     BOOST_TEST(has_content, "section " << section << " is empty");
   }
   for (const std::string& name : report_plot_names()) {
@@ -256,27 +273,38 @@ BOOST_AUTO_TEST_CASE(printed_numbers_equal_the_report) {
     const Node root = XmlParser(read(*which / "index.html")).parse();
     const auto seen = check_keyed_values(root, {&doc});
     BOOST_TEST(seen.size() > 150u);
-    std::vector<std::string> required = {"/seed", "/runs/requested", "/runs/failed", "/performance/wall_s",
-                                         "/performance/runs_per_s", "/performance/peak_rss_mb",
-                                         "/performance/cvode/steps", "/phases/fine/nees/mean",
-                                         "/phases/fine/nees/band95/0", "/predictions/coarse_level_three_sigma_bias_floor_arcsec",
-                                         "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec",
-                                         "/phases/fine/filter_sigma_beta_arcsec_rms"};
+    std::vector<std::string> required = {
+        "/seed",
+        "/runs/requested",
+        "/runs/failed",
+        "/performance/wall_s",
+        "/performance/runs_per_s",
+        "/performance/peak_rss_mb",
+        "/performance/cvode/steps",
+        "/phases/fine/nees/mean",
+        "/phases/fine/nees/band95/0",
+        "/predictions/coarse_level_three_sigma_bias_floor_arcsec",
+        "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec",
+        "/phases/fine/filter_sigma_beta_arcsec_rms"};
     for (const char* phase : {"coarse", "fine"})
       for (const char* a : {"alpha", "beta", "gamma"}) {
         required.push_back(std::string("/phases/") + phase + "/" + a + "_arcsec/three_sigma");
-        required.push_back(std::string("/phases/") + phase + "/" + a + "_arcsec/three_sigma_ci95/1");
+        required.push_back(std::string("/phases/") + phase + "/" + a +
+                           "_arcsec/three_sigma_ci95/1");
         required.push_back(std::string("/phases/") + phase + "/" + a + "_arcsec/mean");
         required.push_back(std::string("/paper_table2/") + phase + "/" + a + "/three_sigma");
       }
     for (const char* s : {"paper", "triad", "optimal"})
       for (const char* a : {"alpha", "beta", "gamma"})
-        required.push_back(std::string("/coarse_solver_comparison/") + s + "/" + a + "_arcsec/three_sigma");
+        required.push_back(std::string("/coarse_solver_comparison/") + s + "/" + a +
+                           "_arcsec/three_sigma");
     for (std::size_t i = 0; i < doc["verdicts"].size(); ++i)
-      for (const char* k : {"three_sigma_arcsec", "three_sigma_ci95_arcsec/0", "three_sigma_ci95_arcsec/1",
-                            "margin_arcsec", "bound_arcsec", "time_to_bound_s", "verdict"})
+      for (const char* k :
+           {"three_sigma_arcsec", "three_sigma_ci95_arcsec/0", "three_sigma_ci95_arcsec/1",
+            "margin_arcsec", "bound_arcsec", "time_to_bound_s", "verdict"})
         required.push_back("/verdicts/" + std::to_string(i) + "/" + k);
-    for (std::size_t i = 0; i < doc["assumptions"].size(); ++i) required.push_back("/assumptions/" + std::to_string(i) + "/reason");
+    for (std::size_t i = 0; i < doc["assumptions"].size(); ++i)
+      required.push_back("/assumptions/" + std::to_string(i) + "/reason");
     for (const auto& k : required) BOOST_TEST(seen.count(k) == 1u, "not printed: " << k);
   }
 }
@@ -292,8 +320,9 @@ BOOST_AUTO_TEST_CASE(verdicts_are_marked_and_failures_shown) {
     for (const auto& v : doc["verdicts"]) {
       const Node* cell = find_by_attr(root, "data-claim", v["id"].get<std::string>());
       BOOST_TEST_REQUIRE(cell != nullptr, "no verdict cell for " << v["id"]);
-      BOOST_TEST(cell->attr("class").find("v-" + v["verdict"].get<std::string>()) != std::string::npos,
-                 v["id"] << ": class '" << cell->attr("class") << "'");
+      BOOST_TEST(
+          cell->attr("class").find("v-" + v["verdict"].get<std::string>()) != std::string::npos,
+          v["id"] << ": class '" << cell->attr("class") << "'");
     }
   }
   BOOST_TEST(r.fail_json["verdicts"][2]["verdict"] == "fail");
@@ -313,12 +342,14 @@ BOOST_AUTO_TEST_CASE(verdicts_are_marked_and_failures_shown) {
 BOOST_AUTO_TEST_CASE(markdown_twin_has_every_section_and_plot) {
   const Reports& r = reports();
   const std::string md = read(r.pass_dir / "report.md");
-  for (const char* h : {"## Verdicts", "## Table 2", "## Coarse solver comparison", "## Analytic predictions",
-                        "## Filter consistency (NEES)", "## Assumptions ledger", "## Case echo", "```json"})
+  for (const char* h :
+       {"## Verdicts", "## Table 2", "## Coarse solver comparison", "## Analytic predictions",
+        "## Filter consistency (NEES)", "## Assumptions ledger", "## Case echo", "```json"})
     BOOST_TEST(md.find(h) != std::string::npos, h);
   for (const std::string& name : report_plot_names())
     BOOST_TEST(md.find("](plots/" + name + ".svg)") != std::string::npos, name);
-  BOOST_TEST(md.find(format_number(r.pass_json["phases"]["fine"]["beta_arcsec"]["three_sigma"].get<double>())) !=
+  BOOST_TEST(md.find(format_number(
+                 r.pass_json["phases"]["fine"]["beta_arcsec"]["three_sigma"].get<double>())) !=
              std::string::npos);
 }
 
@@ -336,7 +367,8 @@ BOOST_AUTO_TEST_CASE(comparison_of_two_cases) {
   for (const char* rep : {"0:", "1:"})
     for (const char* phase : {"coarse", "fine"})
       for (const char* a : {"alpha", "beta", "gamma"})
-        BOOST_TEST(seen.count(std::string(rep) + "/phases/" + phase + "/" + a + "_arcsec/three_sigma") == 1u);
+        BOOST_TEST(seen.count(std::string(rep) + "/phases/" + phase + "/" + a +
+                              "_arcsec/three_sigma") == 1u);
   const Node* tiny = find_by_attr(root, "data-claim", "tiny_fine_level");
   BOOST_TEST_REQUIRE(tiny != nullptr);
   BOOST_TEST(tiny->attr("class") == "verdict v-fail");
@@ -368,7 +400,8 @@ void expect_input_error(const fs::path& dir, const std::vector<std::string>& fra
     const std::string msg = e.what();
     BOOST_TEST_MESSAGE("rejected: " << msg);
     BOOST_TEST(msg.find((dir / "report.json").string()) != std::string::npos, msg);
-    for (const auto& f : fragments) BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' not in: " << msg);
+    for (const auto& f : fragments)
+      BOOST_TEST(msg.find(f) != std::string::npos, "'" << f << "' not in: " << msg);
   }
   BOOST_TEST(!fs::exists(dir / "index.html"));
   BOOST_TEST(!fs::exists(dir / "report.md"));
@@ -387,17 +420,25 @@ BOOST_AUTO_TEST_CASE(missing_malformed_and_wrong_reports_are_rejected) {
 
   expect_input_error(edited_report("schema", [](json& d) { d["schema"] = "platalign-report/0"; }),
                      {"/schema", "platalign-report/1"});
-  expect_input_error(edited_report("nokey", [](json& d) { d["phases"]["fine"]["beta_arcsec"].erase("three_sigma"); }),
-                     {"/phases/fine/beta_arcsec/three_sigma", "missing"});
-  expect_input_error(edited_report("notop", [](json& d) { d.erase("envelopes"); }), {"/envelopes", "missing"});
-  expect_input_error(edited_report("type", [](json& d) { d["verdicts"][1]["bound_arcsec"] = "ten"; }),
-                     {"/verdicts/1/bound_arcsec", "expected a number"});
-  expect_input_error(edited_report("length", [](json& d) { d["envelopes"]["fine"]["t_s"].erase(0); }),
-                     {"/envelopes/fine/t_s"});
-  expect_input_error(edited_report("verdict", [](json& d) { d["verdicts"][0]["verdict"] = "maybe"; }),
-                     {"/verdicts/0/verdict", "maybe"});
-  for (const char* s : {"missing", "malformed", "schema", "nokey", "notop", "type", "length", "verdict"})
-    fs::remove_all(fs::temp_directory_path() / ("platalign_html_" + std::string(s) + "_" + std::to_string(::getpid())));
+  expect_input_error(
+      edited_report("nokey",
+                    [](json& d) { d["phases"]["fine"]["beta_arcsec"].erase("three_sigma"); }),
+      {"/phases/fine/beta_arcsec/three_sigma", "missing"});
+  expect_input_error(edited_report("notop", [](json& d) { d.erase("envelopes"); }),
+                     {"/envelopes", "missing"});
+  expect_input_error(
+      edited_report("type", [](json& d) { d["verdicts"][1]["bound_arcsec"] = "ten"; }),
+      {"/verdicts/1/bound_arcsec", "expected a number"});
+  expect_input_error(
+      edited_report("length", [](json& d) { d["envelopes"]["fine"]["t_s"].erase(0); }),
+      {"/envelopes/fine/t_s"});
+  expect_input_error(
+      edited_report("verdict", [](json& d) { d["verdicts"][0]["verdict"] = "maybe"; }),
+      {"/verdicts/0/verdict", "maybe"});
+  for (const char* s :
+       {"missing", "malformed", "schema", "nokey", "notop", "type", "length", "verdict"})
+    fs::remove_all(fs::temp_directory_path() /
+                   ("platalign_html_" + std::string(s) + "_" + std::to_string(::getpid())));
 }
 
 BOOST_AUTO_TEST_CASE(missing_gnuplot_is_a_clear_error_and_leaves_the_old_page) {
@@ -414,8 +455,10 @@ BOOST_AUTO_TEST_CASE(missing_gnuplot_is_a_clear_error_and_leaves_the_old_page) {
     BOOST_TEST_MESSAGE("rejected: " << e.what());
     BOOST_TEST(std::string(e.what()).find("gnuplot not found") != std::string::npos, e.what());
   }
-  if (saved) ::setenv("PLATALIGN_GNUPLOT", saved->c_str(), 1);
-  else ::unsetenv("PLATALIGN_GNUPLOT");
+  if (saved)
+    ::setenv("PLATALIGN_GNUPLOT", saved->c_str(), 1);
+  else
+    ::unsetenv("PLATALIGN_GNUPLOT");
   BOOST_TEST(read(dir / "index.html") == sentinel);
   BOOST_TEST(!fs::exists(dir / "report.md"));
   // --no-plots needs no gnuplot and still gives a complete, well-formed page.
@@ -423,8 +466,10 @@ BOOST_AUTO_TEST_CASE(missing_gnuplot_is_a_clear_error_and_leaves_the_old_page) {
   ReportOptions opt;
   opt.plots = false;
   BOOST_CHECK_NO_THROW(write_html_report(dir, opt));
-  if (saved) ::setenv("PLATALIGN_GNUPLOT", saved->c_str(), 1);
-  else ::unsetenv("PLATALIGN_GNUPLOT");
+  if (saved)
+    ::setenv("PLATALIGN_GNUPLOT", saved->c_str(), 1);
+  else
+    ::unsetenv("PLATALIGN_GNUPLOT");
   BOOST_TEST(XmlParser(read(dir / "index.html")).parse().tag == "html");
   fs::remove_all(dir);
 }
@@ -441,7 +486,7 @@ BOOST_AUTO_TEST_CASE(gnuplot_failure_carries_its_message) {
   bad.name = "bad";
   bad.key_position = "nowhere_valid_zzz";  // gnuplot rejects the `set key` command
   BOOST_CHECK_THROW(plots::render({p, bad}, dir), plots::PlotError);
-  BOOST_TEST(!fs::exists(dir / "ok.svg"));  // all or nothing
+  BOOST_TEST(!fs::exists(dir / "ok.svg"));                                   // all or nothing
   BOOST_CHECK_THROW(plots::render({plots::Plot{}}, dir), plots::PlotError);  // empty name
   plots::render({p}, dir);
   BOOST_TEST(fs::file_size(dir / "ok.svg") > 0u);
@@ -468,10 +513,11 @@ BOOST_AUTO_TEST_CASE(cli_exit_codes) {
   BOOST_TEST(cli_status("report " + fail.string() + " --strict --no-plots") == 1);
   BOOST_TEST(cli_status("report " + fail.string() + " --no-plots") == 0);
   const fs::path out = fresh_dir("cli_compare");
-  BOOST_TEST(cli_status("compare " + pass.string() + " " + missing.string() + " --out " + out.string()) == 2);
+  BOOST_TEST(cli_status("compare " + pass.string() + " " + missing.string() + " --out " +
+                        out.string()) == 2);
   BOOST_TEST(!fs::exists(out / "compare.html"));
-  BOOST_TEST(cli_status("compare " + pass.string() + " " + fail.string() + " --out " + out.string() +
-                     " --no-plots") == 0);
+  BOOST_TEST(cli_status("compare " + pass.string() + " " + fail.string() + " --out " +
+                        out.string() + " --no-plots") == 0);
   BOOST_TEST(cli_status("report --no-such-option " + pass.string()) == 2);
   BOOST_TEST(cli_status("--help") == 0);
   BOOST_TEST(cli_status("report --help") == 0);
@@ -503,7 +549,8 @@ BOOST_AUTO_TEST_CASE(state_blocks_and_solvers_come_from_the_document) {
         d["phases"]["fine"][std::string("filter_sigma_tsf_") + c + "_ppm_" + stat] =
             d["phases"]["fine"][std::string("filter_sigma_drift_") + c + "_deg_per_h_" + stat];
     }
-    d["coarse_solvers"] = json::parse(R"([{"id":"optimal","title":"optimal fit"},{"id":"paper","title":"the paper method"}])");
+    d["coarse_solvers"] = json::parse(
+        R"([{"id":"optimal","title":"optimal fit"},{"id":"paper","title":"the paper method"}])");
   });
   const JsonReader doc = load_case_report(dir / "report.json");
   const std::vector<std::string> names = report_plot_names(doc);
@@ -519,8 +566,10 @@ BOOST_AUTO_TEST_CASE(state_blocks_and_solvers_come_from_the_document) {
   BOOST_TEST(seen.count("/phases/fine/filter_sigma_tsf_x_ppm_rms") == 1u);
   BOOST_TEST(seen.count("/phases/fine/tsf_error_z_ppm/three_sigma") == 0u);
   BOOST_TEST(find_by_attr(root, "id", "fig-envelope_fine_tsf") != nullptr);
-  BOOST_TEST(html.find("Gyro drift D_F, accelerometer bias K_a0 and torquer scale factor K_T estimation") !=
-             std::string::npos);
+  BOOST_TEST(
+      html.find(
+          "Gyro drift D_F, accelerometer bias K_a0 and torquer scale factor K_T estimation") !=
+      std::string::npos);
   BOOST_TEST(html.find("the paper method: 3\u03C3") != std::string::npos);
   BOOST_TEST(html.find("TRIAD: 3\u03C3") == std::string::npos);
   BOOST_TEST(html.find("optimal fit (the case&#39;s)") != std::string::npos);
@@ -529,11 +578,14 @@ BOOST_AUTO_TEST_CASE(state_blocks_and_solvers_come_from_the_document) {
   fs::remove_all(dir);
 
   // A malformed layout entry is bad input naming its key.
-  expect_input_error(edited_report("badlayout", [](json& d) {
-                       d["state_layout"] = json::array({{{"id", "drift"}, {"title", "gyro drift"}}});
-                     }),
-                     {"/state_layout/0/symbol", "missing"});
-  fs::remove_all(fs::temp_directory_path() / ("platalign_html_badlayout_" + std::to_string(::getpid())));
+  expect_input_error(
+      edited_report("badlayout",
+                    [](json& d) {
+                      d["state_layout"] = json::array({{{"id", "drift"}, {"title", "gyro drift"}}});
+                    }),
+      {"/state_layout/0/symbol", "missing"});
+  fs::remove_all(fs::temp_directory_path() /
+                 ("platalign_html_badlayout_" + std::to_string(::getpid())));
 }
 
 BOOST_AUTO_TEST_CASE(default_plot_names_are_todays) {

@@ -1,8 +1,7 @@
 #pragma once
 /// Shared test support: cases built from JSON with the defaults.
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "case.hpp"
 
@@ -10,25 +9,28 @@ namespace platalign::test {
 
 /// A case at Changsha with the given overrides merged onto the defaults.
 inline Case make_case(nlohmann::json overrides) {
-  nlohmann::json doc = {{"name", "test"},
-                        {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}, {"height_m", 50.0}}}};
+  nlohmann::json doc = {
+      {"name", "test"},
+      {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}, {"height_m", 50.0}}}};
   doc.merge_patch(overrides);
   return parse_case(doc, "test");
 }
 
 /// The default (paper) physics over a short run: 10 s coarse + (total - 10) s fine, no claims.
 inline Case short_case(double total_duration_s) {
-  return make_case({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", total_duration_s}}},
-                    {"claims", nlohmann::json::array()}});
+  return make_case(
+      {{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", total_duration_s}}},
+       {"claims", nlohmann::json::array()}});
 }
 
 /// Every sensor error and noise off; still platform; 10 s coarse + 50 s fine.
 inline nlohmann::json errors_off() {
-  return {{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}}},
-          {"claims", nlohmann::json::array()},
-          {"accelerometer", {{"bias_ug", {{"enabled", false}}}, {"noise", {{"enabled", false}}}}},
-          {"gyro", {{"drift_bias_deg_per_h", {{"enabled", false}}}, {"noise", {{"enabled", false}}}}},
-          {"schedule", {{"coarse", {{"preset", "static"}}}, {"fine", {{"preset", "static"}}}}}};
+  return {
+      {"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}}},
+      {"claims", nlohmann::json::array()},
+      {"accelerometer", {{"bias_ug", {{"enabled", false}}}, {"noise", {{"enabled", false}}}}},
+      {"gyro", {{"drift_bias_deg_per_h", {{"enabled", false}}}, {"noise", {{"enabled", false}}}}},
+      {"schedule", {{"coarse", {{"preset", "static"}}}, {"fine", {{"preset", "static"}}}}}};
 }
 
 /// A case document with every sensor error term and noise switched off (still platform,
