@@ -104,13 +104,6 @@ struct FineSpec {
   int feedback_sign = 1;
 };
 
-struct TimingSpec {
-  double torque_period_s = 0.1;     ///< s
-  double filter_period_s = 1.0;     ///< s
-  double coarse_duration_s = 10.0;  ///< s
-  double total_duration_s = 480.0;  ///< s
-};
-
 /// Initial attitude dispersion: C_p_n(0) = R_U(azimuth) R_E(pitch) R_N(roll),
 /// each angle uniform in [center - half_range, center + half_range].
 struct InitialAttitudeSpec {

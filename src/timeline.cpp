@@ -2,8 +2,6 @@
 
 #include <cmath>
 
-#include "case.hpp"
-
 namespace platalign {
 
 Timeline Timeline::of(const TimingSpec& timing, double coarse_history_step_s) {

@@ -9,7 +9,13 @@
 
 namespace platalign {
 
-struct TimingSpec;
+/// The case's timing (the `timing` section): what the grids are built from.
+struct TimingSpec {
+  double torque_period_s = 0.1;     ///< s
+  double filter_period_s = 1.0;     ///< s
+  double coarse_duration_s = 10.0;  ///< s
+  double total_duration_s = 480.0;  ///< s
+};
 
 struct Timeline {
   double torque_period_s = 0.1;  ///< T, s
