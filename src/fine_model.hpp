@@ -8,14 +8,14 @@
 /// and Z = f_meas - C_n_c f_n = [g_c x] phi + K_a0 with g_c = C_n_c f_n (Eq 19).
 ///
 /// Adding a state block: append it to kStateLayout, give it its rows in
-/// period_phi()/period_noise(), its columns in the measurement models and its P0 in
-/// initial_covariance(). Storage, statistics, report, HTML, CSV and trace iterate the
-/// layout and need no change.
+/// period_phi()/period_noise()/FilterTransition, its columns in the measurement models
+/// and its P0 in initial_covariance(); the scoring names its true value
+/// (scoring.cpp, true_state()). Storage, statistics, report, HTML, CSV and trace
+/// iterate the layout and need no change.
 #include <array>
 
 #include "case.hpp"
 #include "rotation.hpp"
-#include "sensors.hpp"
 #include "units.hpp"
 
 namespace platalign {
@@ -31,22 +31,13 @@ struct StateBlock {
   const char* unit_label;  ///< printed unit
   double unit_si;          ///< one report unit in SI
   bool attitude;           ///< the attitude block: reported as alpha, beta, gamma in n axes
-  /// The block's true value in a run, for scoring only (the filter never calls it);
-  /// null for the attitude block, whose error is formed from the attitudes.
-  void (*truth)(const SensorErrors& e, double* out);
 };
 
 /// Eq 20: X = [phi, D_F, K_a0].
 inline constexpr std::array<StateBlock, 3> kStateLayout = {{
-    {"phi", "phi", "attitude error", 0, 3, "arcsec", "\u2033", units::arcsec, true, nullptr},
-    {"drift", "D_F", "gyro drift", 3, 3, "deg_per_h", "deg/h", units::deg_per_h, false,
-     [](const SensorErrors& e, double* out) {
-       for (int i = 0; i < 3; ++i) out[i] = e.k_g0(i);
-     }},
-    {"bias", "K_a0", "accelerometer bias", 6, 3, "ug", "\u00B5g", units::micro_g, false,
-     [](const SensorErrors& e, double* out) {
-       for (int i = 0; i < 3; ++i) out[i] = e.K_a0(i);
-     }},
+    {"phi", "phi", "attitude error", 0, 3, "arcsec", "\u2033", units::arcsec, true},
+    {"drift", "D_F", "gyro drift", 3, 3, "deg_per_h", "deg/h", units::deg_per_h, false},
+    {"bias", "K_a0", "accelerometer bias", 6, 3, "ug", "\u00B5g", units::micro_g, false},
 }};
 
 inline constexpr int kStates = [] {

@@ -2,8 +2,16 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace platalign {
+
+void true_state(const StateBlock& block, const SensorErrors& e, double* out) {
+  const std::string id = block.id;
+  const Vec3* v = id == "drift" ? &e.k_g0 : id == "bias" ? &e.K_a0 : nullptr;
+  if (!v) throw std::logic_error(std::string("scoring: no true value for state block ") + block.id);
+  for (int i = 0; i < 3; ++i) out[i] = (*v)(i);
+}
 
 void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseResult& coarse,
                   RunScore& out) {
@@ -50,7 +58,7 @@ std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& 
             log_so3(ep.C_c_i.transpose() * (C_e_n_site * C_i_e(ep.t_s)).transpose() * C_p_n_true);
       } else {
         double truth[kStates];
-        b.truth(draws.errors, truth);
+        true_state(b, draws.errors, truth);
         for (int i = 0; i < b.size; ++i) s.error(b.offset + i) = truth[i] - ep.x(b.offset + i);
       }
     }

@@ -32,6 +32,11 @@ struct RunScore {
   std::vector<FineEpochScore> fine;  ///< one per filter epoch
 };
 
+/// The true value of a non-attitude state block in a run (what its estimate is scored
+/// against), written to out[0..size). Throws std::logic_error for a block it does not
+/// know: a new block must say here what it estimates.
+void true_state(const StateBlock& block, const SensorErrors& errors, double* out);
+
 /// The attitude beyond which the filter's small-angle model is broken (rad).
 inline constexpr double kSmallAngleLimitRad = 0.1;
 

@@ -33,6 +33,11 @@ endforeach()
 if(PLATALIGN_CROSSCHECK)
   include(${CMAKE_CURRENT_SOURCE_DIR}/crosscheck.cmake)
 endif()
+# The layers of src/ (io <- core <- report; estimators blind to the truth), on the
+# sources' include lines.
+add_test(NAME test_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}/src
+                                    -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+set_tests_properties(test_layering PROPERTIES LABELS unit)
 platalign_add_test(test_acceptance acceptance)
 if(TARGET test_cli)
   add_dependencies(test_cli platalign)  # it runs the executable

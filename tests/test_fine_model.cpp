@@ -38,8 +38,8 @@ M expm(const M& A) {
 
 }  // namespace
 
-// The layout is contiguous, covers the state, names each block once, and every
-// non-attitude block can be scored against the truth.
+// The layout is contiguous, covers the state, names each block once, has one
+// attitude block.
 BOOST_AUTO_TEST_CASE(state_layout_is_consistent) {
   int next = 0, attitude = 0;
   std::set<std::string> ids;
@@ -51,19 +51,9 @@ BOOST_AUTO_TEST_CASE(state_layout_is_consistent) {
     BOOST_TEST(ids.insert(b.id).second, "block id " << b.id << " used twice");
     next += b.size;
     attitude += b.attitude ? 1 : 0;
-    BOOST_TEST((b.attitude ? b.truth == nullptr : b.truth != nullptr), b.id);
   }
   BOOST_TEST(next == kStates);
   BOOST_TEST(attitude == 1);
-  // The truth accessors read the sensor errors they are named after.
-  SensorErrors e;
-  e.k_g0 = Vec3(1, 2, 3);
-  e.K_a0 = Vec3(4, 5, 6);
-  double v[3];
-  kStateLayout[1].truth(e, v);
-  BOOST_TEST(v[2] == 3.0);
-  kStateLayout[2].truth(e, v);
-  BOOST_TEST(v[0] == 4.0);
 }
 
 // The discretisation equals the matrix exponential of Eq 20's system.

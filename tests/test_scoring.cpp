@@ -80,3 +80,21 @@ BOOST_AUTO_TEST_CASE(every_solver_scored) {
   BOOST_REQUIRE(clean.ok);
   for (const Vec3& e : clean.score.coarse_abg_by_solver) BOOST_TEST(e.norm() < 1e-3 * u::arcsec);
 }
+
+// Every non-attitude block of the layout has a true value to be scored against, read
+// from the sensor errors it is named after.
+BOOST_AUTO_TEST_CASE(every_state_block_has_a_true_value) {
+  SensorErrors e;
+  e.k_g0 = Vec3(1, 2, 3);
+  e.K_a0 = Vec3(4, 5, 6);
+  double v[kStates];
+  for (const StateBlock& b : kStateLayout)
+    if (!b.attitude) BOOST_CHECK_NO_THROW(true_state(b, e, v));
+  true_state(kStateLayout[1], e, v);
+  BOOST_TEST(v[2] == 3.0);
+  true_state(kStateLayout[2], e, v);
+  BOOST_TEST(v[0] == 4.0);
+  const StateBlock unknown{
+      "torquer_scale", "dK_G", "torquer scale factor", 9, 3, "ppm", "ppm", 1e-6, false};
+  BOOST_CHECK_THROW(true_state(unknown, e, v), std::logic_error);
+}

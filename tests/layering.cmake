@@ -1,0 +1,36 @@
+# The layers of src/, checked on the sources' own #include lines (ctest: test_layering):
+#  * io/ includes only io/;
+#  * report/ includes only io/, report/ and version.hpp (it reads report.json, never the
+#    simulator);
+#  * the estimators (coarse, fine, fine_model) include nothing of the simulator's truth:
+#    not truth.hpp, sensors.hpp, rng.hpp, cvode.hpp, scoring.hpp, alignment.hpp.
+# Run as: cmake -DSRC=<repo>/src -P layering.cmake  (exit status 1 and the offending lines)
+if(NOT DEFINED SRC)
+  message(FATAL_ERROR "layering.cmake: SRC not set")
+endif()
+set(violations "")
+function(check_files glob allowed_regex)
+  file(GLOB files ${SRC}/${glob})
+  if(NOT files)
+    message(FATAL_ERROR "layering.cmake: no file matches ${glob}: the layer moved; update this check")
+  endif()
+  foreach(f ${files})
+    file(STRINGS ${f} lines REGEX "^#include \"")
+    foreach(l ${lines})
+      string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" inc "${l}")
+      if(NOT inc MATCHES "${allowed_regex}")
+        file(RELATIVE_PATH rel ${SRC} ${f})
+        set(violations "${violations}\n  src/${rel}: #include \"${inc}\"" PARENT_SCOPE)
+      endif()
+    endforeach()
+  endforeach()
+endfunction()
+check_files("io/*.[ch]pp" "^io/")
+check_files("report/*.[ch]pp" "^(io/|report/|version\\.hpp$)")
+foreach(est coarse fine fine_model)
+  check_files("${est}.[ch]pp" "^(case|coarse|earth|fine|fine_model|measurements|quadrature|rotation|timeline|units)\\.hpp$")
+endforeach()
+if(violations)
+  message(FATAL_ERROR "layering: includes across a layer boundary:${violations}")
+endif()
+message(STATUS "layering: io/, report/ and the estimators include only their own layers")
