@@ -135,10 +135,17 @@ void solver_section(Page& page, const JsonReader& d) {
 void predictions_section(Page& page, const JsonReader& d) {
   page.heading("predictions", "Analytic predictions vs measurements");
   const std::string case_solver = d.text("/coarse_solver_comparison/case_solver");
+  // Beside the case's solver, every solver that uses all samples of the window: the
+  // floors bind them, the two-epoch noise term does not.
+  std::vector<CoarseSolverRef> all_sample;
+  for (const CoarseSolverRef& s : coarse_solvers(d))
+    if (!s.two_epoch) all_sample.push_back(s);
   Table t;
   t.head = {"quantity", "prediction (\u2033)",
-            "measured 3\u03C3, case solver (" + case_solver + ") [95 %] (\u2033)",
-            "measured 3\u03C3, optimal solver [95 %] (\u2033)", "measured / predicted"};
+            "measured 3\u03C3, case solver (" + case_solver + ") [95 %] (\u2033)"};
+  for (const CoarseSolverRef& s : all_sample)
+    t.head.push_back("measured 3\u03C3, " + s.id + " solver [95 %] (\u2033)");
+  t.head.push_back("measured / predicted");
   struct Row {
     const char* label;
     const char* prediction;
@@ -157,10 +164,12 @@ void predictions_section(Page& page, const JsonReader& d) {
     if (!d.has(pred)) continue;  // older reports
     const std::string measured = std::string("/phases/coarse/") + r.angle + "_arcsec";
     const double ratio = d.number_or_nan(measured + "/three_sigma") / d.number_or_nan(pred);
-    t.rows.push_back({cell(r.label), cell({num_span(d, pred)}), three_sigma_cell(d, measured),
-                      three_sigma_cell(d, std::string("/coarse_solver_comparison/optimal/") +
-                                              r.angle + "_arcsec"),
-                      cell(format_number(ratio, 3))});
+    std::vector<Cell> row{cell(r.label), cell({num_span(d, pred)}), three_sigma_cell(d, measured)};
+    for (const CoarseSolverRef& s : all_sample)
+      row.push_back(
+          three_sigma_cell(d, "/coarse_solver_comparison/" + s.id + "/" + r.angle + "_arcsec"));
+    row.push_back(cell(format_number(ratio, 3)));
+    t.rows.push_back(std::move(row));
   }
   page.table(std::move(t));
   if (d.has("/predictions/explanation"))

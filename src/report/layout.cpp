@@ -55,11 +55,14 @@ std::vector<StateBlock> estimated_blocks(const std::vector<StateBlock>& layout) 
 
 std::vector<CoarseSolverRef> coarse_solvers(const JsonReader& d) {
   if (!d.has("/coarse_solvers"))
-    return {{"paper", "paper Eq 14\u201315"}, {"triad", "TRIAD"}, {"optimal", "optimal fit"}};
+    return {{"paper", "paper Eq 14\u201315", true},
+            {"triad", "TRIAD", true},
+            {"optimal", "optimal fit", false}};
   std::vector<CoarseSolverRef> out;
   for (std::size_t i = 0; i < d.size("/coarse_solvers"); ++i) {
     const std::string p = json_child("/coarse_solvers", i);
-    out.push_back({checked_id(d, p + "/id"), d.text(p + "/title")});
+    out.push_back({checked_id(d, p + "/id"), d.text(p + "/title"),
+                   d.has(p + "/two_epoch") && d.boolean(p + "/two_epoch")});
   }
   return out;
 }

@@ -51,8 +51,9 @@ std::vector<StateBlock> estimated_blocks(const std::vector<StateBlock>& layout);
 
 /// One coarse solver of /coarse_solver_comparison (an entry of /coarse_solvers).
 struct CoarseSolverRef {
-  std::string id;     ///< key under /coarse_solver_comparison
-  std::string title;  ///< printed
+  std::string id;          ///< key under /coarse_solver_comparison
+  std::string title;       ///< printed
+  bool two_epoch = false;  ///< uses two epochs of the window, not all its samples
 };
 /// /coarse_solvers, or today's paper, triad, optimal when the report has none.
 std::vector<CoarseSolverRef> coarse_solvers(const JsonReader& d);
