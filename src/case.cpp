@@ -3,6 +3,7 @@
 #include <cmath>
 #include <set>
 
+#include "case_ranges.hpp"
 #include "coarse.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
@@ -143,37 +144,13 @@ void merge_into(json& base, const json& user, const std::string& path, const std
 
 // Typed reads of the merged document, through the one JSON reader. The defaults mark a
 // required field with null, so here null and absent both read "missing required field";
-// numbers must be finite; ranges are checked with the value printed.
+// numbers must be finite and inside their row of case_ranges.cpp (ranged_number).
 
 const json& required(const JsonReader& r, const std::string& path) {
   if (!r.has(path) || r.at(path).is_null()) r.fail(path, "missing required field");
   return r.at(path);
 }
-double number(const JsonReader& r, const std::string& path) {
-  (void)required(r, path);
-  return r.finite_number(path);
-}
 std::string fmt(double v) { return format_number(v, 10); }
-double positive(const JsonReader& r, const std::string& path) {
-  const double v = number(r, path);
-  if (!(v > 0.0)) r.fail(path, "must be > 0, got " + fmt(v));
-  return v;
-}
-double non_negative(const JsonReader& r, const std::string& path) {
-  const double v = number(r, path);
-  if (v < 0.0) r.fail(path, "must be >= 0, got " + fmt(v));
-  return v;
-}
-double in_range(const JsonReader& r, const std::string& path, double lo, double hi) {
-  const double v = number(r, path);
-  if (v < lo || v > hi)
-    r.fail(path, "must be in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
-  return v;
-}
-long long integer(const JsonReader& r, const std::string& path) {
-  (void)required(r, path);
-  return r.integer(path);
-}
 bool boolean(const JsonReader& r, const std::string& path) {
   (void)required(r, path);
   return r.boolean(path);
@@ -187,24 +164,22 @@ std::string choice(const JsonReader& r, const std::string& path,
   (void)required(r, path);
   return r.choice(path, options);
 }
+/// A vector field, each component checked against the range of the field (case_ranges).
 template <int N>
-Eigen::Matrix<double, N, 1> vec(const JsonReader& r, const std::string& path, double scale,
-                                bool non_neg) {
+Eigen::Matrix<double, N, 1> vec(const JsonReader& r, const std::string& path, double scale) {
   const json& j = required(r, path);
   Eigen::Matrix<double, N, 1> v;
   if (!j.is_array() || j.size() != N) r.fail(path, "expected " + std::to_string(N) + " numbers");
-  for (int i = 0; i < N; ++i) {
-    const std::string p = json_child(path, static_cast<std::size_t>(i));
-    v(i) = (non_neg ? non_negative(r, p) : number(r, p)) * scale;
-  }
+  for (int i = 0; i < N; ++i)
+    v(i) = ranged_number(r, json_child(path, static_cast<std::size_t>(i)), path) * scale;
   return v;
 }
 template <int N>
 RandomTerm<N> term(const JsonReader& r, const std::string& path, double scale) {
   RandomTerm<N> t;
   t.enabled = boolean(r, path + "/enabled");
-  t.mean = vec<N>(r, path + "/mean", scale, false);
-  t.sigma = vec<N>(r, path + "/sigma", scale, true);
+  t.mean = vec<N>(r, path + "/mean", scale);
+  t.sigma = vec<N>(r, path + "/sigma", scale);
   return t;
 }
 
@@ -212,6 +187,18 @@ RandomTerm<N> term(const JsonReader& r, const std::string& path, double scale) {
 bool is_multiple(double x, double unit) {
   const double r = x / unit;
   return std::abs(r - std::round(r)) < 1e-9 * std::max(1.0, r) && std::round(r) >= 1.0;
+}
+
+/// A case name names its output folder: one path component that stays inside the
+/// output root, whatever the shell or file system.
+bool is_safe_name(const std::string& name) {
+  if (name.empty() || name.size() > 100 || name == "." || name == ".." || name[0] == '-')
+    return false;
+  for (const char ch : name)
+    if (!((ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
+          ch == '.' || ch == '_' || ch == '-'))
+      return false;
+  return true;
 }
 
 Vec3 parse_axis(const JsonReader& r, const json& j, const std::string& path) {
@@ -228,8 +215,15 @@ Vec3 parse_axis(const JsonReader& r, const json& j, const std::string& path) {
     if (!j[i].is_number()) r.fail(path + "/" + std::to_string(i), "expected a number");
     a(i) = j[i].get<double>();
   }
-  if (!(a.norm() > 0.0)) r.fail(path, "axis must be non-zero");
-  return a.normalized();
+  if (!a.allFinite()) r.fail(path, "axis components must be finite");
+  const double n = a.norm();
+  // A direction of any magnitude: one that would overflow or underflow the norm
+  // (|a| >= 1e150 or <= 1e-150) is first scaled by its largest component.
+  if (n > 1e-150 && n < 1e150) return a / n;
+  const double m = a.cwiseAbs().maxCoeff();
+  if (!(m > 0.0)) r.fail(path, "axis must be non-zero");
+  const Vec3 s = a / m;
+  return s / s.norm();
 }
 
 void check_keys(const JsonReader& r, const json& obj, const std::string& path,
@@ -239,15 +233,16 @@ void check_keys(const JsonReader& r, const json& obj, const std::string& path,
     if (!allowed.count(it.key())) r.fail(path + "/" + it.key(), "unknown key");
 }
 
-double get_positive(const JsonReader& r, const json& obj, const std::string& path,
-                    const char* key) {
+/// The number obj[key] (at path/key), checked against the range of `field` (case_ranges).
+double get_ranged(const JsonReader& r, const json& obj, const std::string& path, const char* key,
+                  const char* field) {
   if (!obj.contains(key)) r.fail(path + "/" + key, "missing required field");
   const json& j = obj.at(key);
   if (!j.is_number()) r.fail(path + "/" + key, "expected a number");
-  const double v = j.get<double>();
-  if (!(v > 0.0) || !std::isfinite(v)) r.fail(path + "/" + key, "must be > 0, got " + fmt(v));
-  return v;
+  return check_range(r, path + "/" + key, j.get<double>(), field);
 }
+constexpr const char* kRateField = "/schedule/*/rate_deg_per_s";
+constexpr const char* kSegmentRateField = "/schedule/*/segments/*/rate_deg_per_s";
 
 Schedule parse_schedule(const JsonReader& r, const std::string& path, double torque_period_s) {
   const json& j = r.at(path);
@@ -267,14 +262,14 @@ Schedule parse_schedule(const JsonReader& r, const std::string& path, double tor
     check_keys(r, j, path, {"preset", "axis", "rate_deg_per_s"});
     if (!j.contains("axis")) r.fail(path + "/axis", "missing required field");
     const Vec3 axis = parse_axis(r, j.at("axis"), path + "/axis");
-    const double rate = get_positive(r, j, path, "rate_deg_per_s") * units::deg_per_s;
+    const double rate = get_ranged(r, j, path, "rate_deg_per_s", kRateField) * units::deg_per_s;
     s.segments.push_back({torque_period_s, rate * axis});
   } else if (s.preset == "multi_axis") {
     check_keys(r, j, path, {"preset", "axes", "rate_deg_per_s", "segment_s"});
     if (!j.contains("axes") || !j.at("axes").is_array() || j.at("axes").empty())
       r.fail(path + "/axes", "expected a non-empty list of axes");
-    const double rate = get_positive(r, j, path, "rate_deg_per_s") * units::deg_per_s;
-    const double seg = get_positive(r, j, path, "segment_s");
+    const double rate = get_ranged(r, j, path, "rate_deg_per_s", kRateField) * units::deg_per_s;
+    const double seg = get_ranged(r, j, path, "segment_s", "/schedule/*/segment_s");
     check_duration(seg, path + "/segment_s");
     for (std::size_t i = 0; i < j.at("axes").size(); ++i)
       s.segments.push_back(
@@ -292,22 +287,25 @@ Schedule parse_schedule(const JsonReader& r, const std::string& path, double tor
       const json& sj = j.at("segments")[i];
       check_keys(r, sj, sp, {"duration_s", "rate_deg_per_s", "axis"});
       Segment seg;
-      seg.duration_s = get_positive(r, sj, sp, "duration_s");
+      seg.duration_s = get_ranged(r, sj, sp, "duration_s", "/schedule/*/segments/*/duration_s");
       check_duration(seg.duration_s, sp + "/duration_s");
       if (!sj.contains("rate_deg_per_s")) r.fail(sp + "/rate_deg_per_s", "missing required field");
       const json& rj = sj.at("rate_deg_per_s");
       if (sj.contains("axis")) {
         if (!rj.is_number())
           r.fail(sp + "/rate_deg_per_s", "expected a number when an axis is given");
-        seg.w_cmd_p =
-            rj.get<double>() * units::deg_per_s * parse_axis(r, sj.at("axis"), sp + "/axis");
+        const double rate =
+            check_range(r, sp + "/rate_deg_per_s", rj.get<double>(), kSegmentRateField);
+        seg.w_cmd_p = rate * units::deg_per_s * parse_axis(r, sj.at("axis"), sp + "/axis");
       } else {
         if (!rj.is_array() || rj.size() != 3)
           r.fail(sp + "/rate_deg_per_s", "expected 3 numbers (or a number with an axis)");
         for (int k = 0; k < 3; ++k) {
           if (!rj[k].is_number())
             r.fail(sp + "/rate_deg_per_s/" + std::to_string(k), "expected a number");
-          seg.w_cmd_p(k) = rj[k].get<double>() * units::deg_per_s;
+          const std::string kp = sp + "/rate_deg_per_s/" + std::to_string(k);
+          seg.w_cmd_p(k) =
+              check_range(r, kp, rj[k].get<double>(), kSegmentRateField) * units::deg_per_s;
         }
       }
       s.segments.push_back(seg);
@@ -365,27 +363,27 @@ void parse_site(const JsonReader& r, Case& c) {
   namespace u = units;
   // Site. The inertial coarse alignment needs the gravity direction to move in i:
   // at a pole it stays on the earth axis (docs/conventions.md, Eq 14 degenerates).
-  const double lat_deg = in_range(r, "/site/latitude_deg", -90.0, 90.0);
+  const double lat_deg = ranged_number(r, "/site/latitude_deg");
   if (std::abs(lat_deg) >= 89.9)
     r.fail("/site/latitude_deg",
            "|latitude| must be < 89.9 deg: at a pole the gravity direction does not move in "
            "the inertial frame and the coarse alignment (Eq 14-15) is singular");
   c.site.latitude_rad = lat_deg * u::deg;
-  c.site.longitude_rad = in_range(r, "/site/longitude_deg", -180.0, 360.0) * u::deg;
-  c.site.height_m = in_range(r, "/site/height_m", -1000.0, 50000.0);
+  c.site.longitude_rad = ranged_number(r, "/site/longitude_deg") * u::deg;
+  c.site.height_m = ranged_number(r, "/site/height_m");
   const std::string gm = choice(r, "/gravity/model", {"wgs84_somigliana", "constant"});
   c.gravity.kind =
       gm == "constant" ? GravityModel::Kind::kConstant : GravityModel::Kind::kWgs84Somigliana;
-  c.gravity.constant_mps2 = positive(r, "/gravity/constant_mps2");
+  c.gravity.constant_mps2 = ranged_number(r, "/gravity/constant_mps2");
 }
 
 TimingSpec parse_timing(const JsonReader& r) {
   TimingSpec t;
   // Timing.
-  t.torque_period_s = positive(r, "/timing/torque_period_s");
-  t.filter_period_s = positive(r, "/timing/filter_period_s");
-  t.coarse_duration_s = positive(r, "/timing/coarse_duration_s");
-  t.total_duration_s = positive(r, "/timing/total_duration_s");
+  t.torque_period_s = ranged_number(r, "/timing/torque_period_s");
+  t.filter_period_s = ranged_number(r, "/timing/filter_period_s");
+  t.coarse_duration_s = ranged_number(r, "/timing/coarse_duration_s");
+  t.total_duration_s = ranged_number(r, "/timing/total_duration_s");
   if (!is_multiple(t.filter_period_s, t.torque_period_s))
     r.fail("/timing/filter_period_s", "must be a multiple of the torque period");
   if (!is_multiple(t.coarse_duration_s, t.torque_period_s))
@@ -404,13 +402,11 @@ InitialAttitudeSpec parse_initial_attitude(const JsonReader& r) {
   namespace u = units;
   InitialAttitudeSpec ia;
   // Initial attitude.
-  ia.roll_center_rad = in_range(r, "/initial_attitude/roll_deg", -180.0, 180.0) * u::deg;
-  ia.pitch_center_rad = in_range(r, "/initial_attitude/pitch_deg", -90.0, 90.0) * u::deg;
-  ia.azimuth_center_rad = in_range(r, "/initial_attitude/azimuth_deg", -180.0, 360.0) * u::deg;
-  ia.level_half_range_rad =
-      in_range(r, "/initial_attitude/level_half_range_deg", 0.0, 90.0) * u::deg;
-  ia.azimuth_half_range_rad =
-      in_range(r, "/initial_attitude/azimuth_half_range_deg", 0.0, 180.0) * u::deg;
+  ia.roll_center_rad = ranged_number(r, "/initial_attitude/roll_deg") * u::deg;
+  ia.pitch_center_rad = ranged_number(r, "/initial_attitude/pitch_deg") * u::deg;
+  ia.azimuth_center_rad = ranged_number(r, "/initial_attitude/azimuth_deg") * u::deg;
+  ia.level_half_range_rad = ranged_number(r, "/initial_attitude/level_half_range_deg") * u::deg;
+  ia.azimuth_half_range_rad = ranged_number(r, "/initial_attitude/azimuth_half_range_deg") * u::deg;
   return ia;
 }
 
@@ -423,7 +419,7 @@ AccelerometerSpec parse_accelerometer(const JsonReader& r) {
   a.asymmetry = term<3>(r, "/accelerometer/asymmetry_ppm", u::ppm);
   a.misalignment = term<6>(r, "/accelerometer/misalignment_arcsec", u::arcsec);
   a.noise_enabled = boolean(r, "/accelerometer/noise/enabled");
-  a.noise_sigma_mps2 = non_negative(r, "/accelerometer/noise/sigma_ug") * u::micro_g;
+  a.noise_sigma_mps2 = ranged_number(r, "/accelerometer/noise/sigma_ug") * u::micro_g;
   a.sample = choice(r, "/accelerometer/sample", {"instantaneous", "period_mean"}) == "instantaneous"
                  ? SampleKind::kInstantaneous
                  : SampleKind::kPeriodMean;
@@ -438,7 +434,7 @@ GyroSpec parse_gyro(const JsonReader& r) {
   g.g_sensitive = term<9>(r, "/gyro/g_sensitive_deg_per_h_per_g", u::deg_per_h_per_g);
   g.cross_terms = term<9>(r, "/gyro/cross_terms_deg_per_h_per_g2", u::deg_per_h_per_g2);
   g.noise_enabled = boolean(r, "/gyro/noise/enabled");
-  g.noise_sigma_rad_per_s = non_negative(r, "/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
+  g.noise_sigma_rad_per_s = ranged_number(r, "/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
   g.torquer_misalignment = term<6>(r, "/gyro/torquer_misalignment_arcsec", u::arcsec);
   g.torquer_scale_factor = term<3>(r, "/gyro/torquer_scale_factor_ppm", u::ppm);
   return g;
@@ -453,7 +449,10 @@ CoarseSpec parse_coarse(const JsonReader& r, const TimingSpec& t, const Site& si
     const json& e = r.at(key);
     double v = -1.0;
     if (!e.is_null()) {
-      v = in_range(r, key, t.torque_period_s, t.coarse_duration_s);
+      v = ranged_number(r, key);
+      if (v < t.torque_period_s || v > t.coarse_duration_s)
+        r.fail(key, "must be in [" + fmt(t.torque_period_s) + ", " + fmt(t.coarse_duration_s) +
+                        "] s (the coarse window), got " + fmt(v));
       if (!is_multiple(v, t.torque_period_s))
         r.fail(key, "must be a multiple of the torque period");
     }
@@ -461,10 +460,9 @@ CoarseSpec parse_coarse(const JsonReader& r, const TimingSpec& t, const Site& si
   }
   if (cs.epoch_a_s > 0 && cs.epoch_b_s > 0 && !(cs.epoch_b_s > cs.epoch_a_s))
     r.fail("/coarse/epoch_b_s", "must be later than /coarse/epoch_a_s");
-  cs.stride = static_cast<int>(integer(r, "/coarse/stride"));
-  if (cs.stride < 1) r.fail("/coarse/stride", "must be >= 1");
-  cs.min_separation_rad = positive(r, "/coarse/min_separation_arcsec") * u::arcsec;
-  cs.history_step_s = positive(r, "/coarse/history_step_s");
+  cs.stride = static_cast<int>(ranged_integer(r, "/coarse/stride"));
+  cs.min_separation_rad = ranged_number(r, "/coarse/min_separation_arcsec") * u::arcsec;
+  cs.history_step_s = ranged_number(r, "/coarse/history_step_s");
   if (!is_multiple(cs.history_step_s, t.torque_period_s))
     r.fail("/coarse/history_step_s", "must be a multiple of the torque period");
   // The gravity direction turns by about Omega_ie * window * cos(L) over the window.
@@ -480,19 +478,19 @@ FineSpec parse_fine(const JsonReader& r) {
   namespace u = units;
   FineSpec f;
   // Fine.
-  f.P0_level_sigma_rad = positive(r, "/fine/P0/level_sigma_arcsec") * u::arcsec;
-  f.P0_azimuth_sigma_rad = positive(r, "/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
-  f.P0_drift_sigma_rad_per_s = vec<3>(r, "/fine/P0/drift_sigma_deg_per_h", u::deg_per_h, true);
-  f.P0_acc_bias_sigma_mps2 = vec<3>(r, "/fine/P0/acc_bias_sigma_ug", u::micro_g, true);
+  f.P0_level_sigma_rad = ranged_number(r, "/fine/P0/level_sigma_arcsec") * u::arcsec;
+  f.P0_azimuth_sigma_rad = ranged_number(r, "/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
+  f.P0_drift_sigma_rad_per_s = vec<3>(r, "/fine/P0/drift_sigma_deg_per_h", u::deg_per_h);
+  f.P0_acc_bias_sigma_mps2 = vec<3>(r, "/fine/P0/acc_bias_sigma_ug", u::micro_g);
   f.Q_gyro_noise_sigma_rad_per_s =
-      non_negative(r, "/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
+      ranged_number(r, "/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
   f.Q_drift_rw_psd =
-      non_negative(r, "/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
+      ranged_number(r, "/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
   f.Q_acc_bias_rw_psd =
-      non_negative(r, "/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
-  f.R_sigma_mps2 = positive(r, "/fine/R/sigma_ug") * u::micro_g;
+      ranged_number(r, "/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
+  f.R_sigma_mps2 = ranged_number(r, "/fine/R/sigma_ug") * u::micro_g;
   f.feedback_drift = boolean(r, "/fine/feedback_drift");
-  f.feedback_sign = static_cast<int>(integer(r, "/fine/feedback_sign"));
+  f.feedback_sign = static_cast<int>(ranged_integer(r, "/fine/feedback_sign"));
   if (f.feedback_sign != 1 && f.feedback_sign != -1)
     r.fail("/fine/feedback_sign", "must be 1 or -1");
   return f;
@@ -504,10 +502,9 @@ TruthSpec parse_truth(const JsonReader& r) {
   tr.integrator = choice(r, "/truth/integrator", {"factored", "direct"}) == "factored"
                       ? TruthIntegrator::kFactored
                       : TruthIntegrator::kDirect;
-  tr.rtol = in_range(r, "/truth/rtol", 1e-15, 1e-3);
-  tr.atol_rad = in_range(r, "/truth/atol_rad", 1e-20, 1e-3);
-  tr.max_steps = integer(r, "/truth/max_steps");
-  if (tr.max_steps < 1) r.fail("/truth/max_steps", "must be >= 1");
+  tr.rtol = ranged_number(r, "/truth/rtol");
+  tr.atol_rad = ranged_number(r, "/truth/atol_rad");
+  tr.max_steps = ranged_integer(r, "/truth/max_steps");
   return tr;
 }
 
@@ -515,9 +512,7 @@ MonteCarloSpec parse_monte_carlo(const JsonReader& r) {
   MonteCarloSpec mc;
   // Monte Carlo.
   mc.seed = r.uint64("/monte_carlo/seed");
-  const long runs = integer(r, "/monte_carlo/runs");
-  if (runs < 1 || runs > 10000000) r.fail("/monte_carlo/runs", "must be in [1, 1e7]");
-  mc.runs = static_cast<int>(runs);
+  mc.runs = static_cast<int>(ranged_integer(r, "/monte_carlo/runs"));
   return mc;
 }
 
@@ -534,8 +529,8 @@ std::vector<Claim> parse_claims(const JsonReader& r, const TimingSpec& t) {
     cl.id = text(r, p + "/id");
     cl.phase = choice(r, p + "/phase", {"coarse", "fine"});
     cl.quantity = choice(r, p + "/quantity", {"level", "azimuth"});
-    cl.bound_rad = positive(r, p + "/bound_arcsec") * u::arcsec;
-    cl.by_time_s = positive(r, p + "/by_time_s");
+    cl.bound_rad = ranged_number(r, p + "/bound_arcsec", "/claims/*/bound_arcsec") * u::arcsec;
+    cl.by_time_s = ranged_number(r, p + "/by_time_s", "/claims/*/by_time_s");
     if (claims[i].contains("source")) cl.source = text(r, p + "/source");
     if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
       r.fail(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
@@ -573,8 +568,10 @@ Case parse_case(const json& doc, const std::string& origin) {
     r.fail("/schema",
            "unsupported schema \"" + text(r, "/schema") + "\" (expected platalign-case/1)");
   c.name = text(r, "/name");
-  if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
-    r.fail("/name", "must be a non-empty name without spaces or slashes");
+  if (!is_safe_name(c.name))
+    r.fail("/name",
+           "must be one safe path component (it names the output folder): 1 to 100 "
+           "characters of A-Z a-z 0-9 . _ -, not starting with '-', not \".\" or \"..\"");
   c.description = text(r, "/description");
   parse_site(r, c);
   c.timing = parse_timing(r);

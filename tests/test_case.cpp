@@ -4,11 +4,13 @@
 
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "case.hpp"
+#include "case_ranges.hpp"
 #include "units.hpp"
 
 using namespace platalign;
@@ -359,4 +361,156 @@ BOOST_AUTO_TEST_CASE(segments_schedule_and_static_coarse) {
   s.repeat = true;
   BOOST_TEST((s.command_at(1.5 + 0.25) - Vec3(1.0, -2.0, 0.5) * d).norm() <= 1e-15);
   BOOST_TEST((s.command_at(3.0 + 1.25) - Vec3(0, 0, 4.0 * d)).norm() <= 1e-15);
+}
+
+// ---------------------------------------------------------------------------------
+// Plausible ranges (src/case_ranges.cpp): one table, enforced by the loader, documented.
+// ---------------------------------------------------------------------------------
+
+namespace {
+
+/// A document that puts `v` at the field of `row` and the concrete key path it will be
+/// reported under (a `*` row instantiated in the fine schedule or the first claim).
+std::pair<json, std::string> doc_with(const FieldRange& row, const json& v) {
+  const std::string f = row.field;
+  json d = minimal();
+  const json fine_claim = {{"id", "c"},
+                           {"phase", "fine"},
+                           {"quantity", "level"},
+                           {"bound_arcsec", 5.0},
+                           {"by_time_s", 480.0}};
+  if (f == "/schedule/*/rate_deg_per_s") {
+    d["schedule"]["fine"] = {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", v}};
+    return {d, "/schedule/fine/rate_deg_per_s"};
+  }
+  if (f == "/schedule/*/segment_s") {
+    d["schedule"]["fine"] = {{"preset", "multi_axis"},
+                             {"axes", json::array({"x", "y"})},
+                             {"rate_deg_per_s", 6.0},
+                             {"segment_s", v}};
+    return {d, "/schedule/fine/segment_s"};
+  }
+  if (f == "/schedule/*/segments/*/duration_s") {
+    d["schedule"]["fine"] = {
+        {"preset", "segments"},
+        {"segments", json::array({{{"duration_s", v}, {"rate_deg_per_s", 1.0}, {"axis", "x"}}})}};
+    return {d, "/schedule/fine/segments/0/duration_s"};
+  }
+  if (f == "/schedule/*/segments/*/rate_deg_per_s") {
+    d["schedule"]["coarse"] = {
+        {"preset", "segments"},
+        {"segments",
+         json::array({{{"duration_s", 1.0}, {"rate_deg_per_s", json::array({0.0, v, 0.0})}}})}};
+    return {d, "/schedule/coarse/segments/0/rate_deg_per_s/1"};
+  }
+  if (f.rfind("/claims/*/", 0) == 0) {
+    json claim = fine_claim;
+    claim[f.substr(10)] = v;
+    d["claims"] = json::array({claim});
+    return {d, "/claims/0/" + f.substr(10)};
+  }
+  BOOST_REQUIRE_MESSAGE(f.find('*') == std::string::npos, "no instance for " << f);
+  d[json::json_pointer(f)] = v;  // a vector field takes the number broadcast
+  return {d, f};
+}
+
+json number_of(const FieldRange& row, double v) {
+  return row.integer ? json(static_cast<long long>(v)) : json(v);
+}
+
+}  // namespace
+
+// Every row of the table is enforced, just outside either bound, with the key path and
+// the range in the message: no field can drift from its documented range.
+BOOST_AUTO_TEST_CASE(every_field_range_of_the_table_is_enforced) {
+  BOOST_TEST(case_ranges().size() >= 50u);
+  for (const FieldRange& row : case_ranges()) {
+    const double above = row.hi + std::max(1.0, std::abs(row.hi));
+    const double below = row.lo_open ? row.lo : row.lo - std::max(1.0, std::abs(row.lo));
+    for (const double v : {above, below}) {
+      const auto [doc, path] = doc_with(row, number_of(row, v));
+      expect_rejected(doc, {path, "must be in " + row.interval()});
+    }
+  }
+}
+
+// The issue's values: absurd rates and errors are bad input, segments rates included.
+BOOST_AUTO_TEST_CASE(absurd_rates_and_errors_are_bad_input) {
+  expect_rejected(
+      with({{"schedule",
+             {{"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 1e6}}}}}}),
+      {"/schedule/fine/rate_deg_per_s", "must be in (0, 1000] deg/s"});
+  expect_rejected(
+      with({{"schedule",
+             {{"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 1e200}}}}}}),
+      {"/schedule/fine/rate_deg_per_s"});
+  for (const json& rate : {json(1e6), json(-1e6)})
+    expect_rejected(
+        with({{"schedule",
+               {{"fine",
+                 {{"preset", "segments"},
+                  {"segments",
+                   json::array(
+                       {{{"duration_s", 1.0}, {"rate_deg_per_s", rate}, {"axis", "z"}}})}}}}}}),
+        {"/schedule/fine/segments/0/rate_deg_per_s", "deg/s"});
+  expect_rejected(
+      with({{"schedule",
+             {{"fine",
+               {{"preset", "segments"},
+                {"segments", json::array({{{"duration_s", 1.0},
+                                           {"rate_deg_per_s", json::array({1e6, 0, 0})}}})}}}}}}),
+      {"/schedule/fine/segments/0/rate_deg_per_s/0"});
+  expect_rejected(with({{"gyro", {{"drift_bias_deg_per_h", {{"mean", 1e9}}}}}}),
+                  {"/gyro/drift_bias_deg_per_h/mean/0", "deg/h"});
+  expect_rejected(with({{"accelerometer", {{"misalignment_arcsec", {{"sigma", 1e7}}}}}}),
+                  {"/accelerometer/misalignment_arcsec/sigma/0"});
+  expect_rejected(with({{"truth", {{"max_steps", 0}}}}), {"/truth/max_steps"});
+  // A dynamic rule still follows the table's range.
+  expect_rejected(with({{"coarse", {{"epoch_a_s", 20.0}}}}),
+                  {"/coarse/epoch_a_s", "coarse window"});
+}
+
+// An axis is a direction of any magnitude: one whose norm overflows or underflows is
+// normalised through its largest component, never silently "no rotation".
+BOOST_AUTO_TEST_CASE(axis_of_any_magnitude_is_a_direction) {
+  auto fine_axis = [](const json& axis) {
+    return with({{"schedule",
+                  {{"fine", {{"preset", "single_axis"}, {"axis", axis}, {"rate_deg_per_s", 6}}}}}});
+  };
+  const double w = 6.0 * units::deg_per_s;
+  const Case big = parse_case(fine_axis(json::array({1e308, 1e308, 1e308})), "big");
+  const Vec3 wb = big.commands.back();
+  BOOST_TEST((wb - Vec3::Constant(w / std::sqrt(3.0))).norm() <= 1e-15 * w, wb.transpose());
+  const Case tiny = parse_case(fine_axis(json::array({1e-320, 0, 0})), "tiny");
+  BOOST_TEST((tiny.commands.back() - Vec3(w, 0, 0)).norm() <= 1e-15 * w);
+  const Case neg = parse_case(fine_axis(json::array({0, -1e200, 0})), "neg");
+  BOOST_TEST((neg.commands.back() - Vec3(0, -w, 0)).norm() <= 1e-15 * w);
+  expect_rejected(fine_axis(json::array({0.0, 0.0, 0.0})), {"/schedule/fine/axis", "non-zero"});
+  expect_rejected(fine_axis(json::array({-0.0, 0.0, 0.0})), {"/schedule/fine/axis", "non-zero"});
+}
+
+// The name becomes a folder under the output root: one safe path component only.
+BOOST_AUTO_TEST_CASE(name_is_a_single_safe_path_component) {
+  for (const char* bad : {"..", ".", "", "-rf", "a/b", "a\\b", "/abs", "a b", "x\ty", "x\ny",
+                          "caf\xc3\xa9", "a:b", "a*b"})
+    expect_rejected(with({{"name", bad}}), {"/name", "path component"});
+  expect_rejected(with({{"name", std::string(101, 'a')}}), {"/name"});
+  for (const char* good : {"paper_baseline", "a.b-c_1", "..a", "x.", "A9", "z-"})
+    BOOST_TEST(parse_case(with({{"name", good}}), "n").name == good);
+}
+
+// docs/case-ranges.md is the table's own rendering; regenerate with PLATALIGN_WRITE_DOCS=1.
+BOOST_AUTO_TEST_CASE(case_ranges_doc_is_current) {
+  const fs::path doc = fs::path(PLATALIGN_SOURCE_DIR) / "docs" / "case-ranges.md";
+  const std::string expected = case_ranges_markdown();
+  if (std::getenv("PLATALIGN_WRITE_DOCS")) std::ofstream(doc, std::ios::binary) << expected;
+  std::ifstream in(doc, std::ios::binary);
+  BOOST_REQUIRE_MESSAGE(in, doc << " is missing: run PLATALIGN_WRITE_DOCS=1 test_case");
+  const std::string actual((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  BOOST_TEST(actual == expected,
+             doc << " is not current: run PLATALIGN_WRITE_DOCS=1 build/tests/test_case");
+  // Every row is in it with its unit and reason.
+  for (const FieldRange& row : case_ranges())
+    BOOST_TEST(actual.find(std::string("`") + row.field + "` | " + row.interval()) !=
+               std::string::npos);
 }

@@ -1,0 +1,219 @@
+#include "case_ranges.hpp"
+
+#include <array>
+#include <stdexcept>
+
+#include "io/format.hpp"
+#include "io/json_reader.hpp"
+
+namespace platalign {
+
+namespace {
+
+constexpr bool kOpen = true;     // lo excluded
+constexpr bool kClosed = false;  // lo included
+constexpr bool kInt = true;
+constexpr bool kReal = false;
+
+// Bounds are generous for any real platform: a value outside is a typo or a unit
+// mistake, never a sensor. Errors are bounded by the coarsest MEMS grade with margin;
+// rates by what a torquer can command; times by one day of alignment.
+const std::array kRanges = std::to_array<FieldRange>({
+    {"/site/latitude_deg", -90, 90, kClosed, kReal, "deg", "geodetic latitude",
+     "latitude within ±89.9: at a pole the coarse alignment (Eq 14-15) is singular"},
+    {"/site/longitude_deg", -180, 360, kClosed, kReal, "deg", "either convention, east positive",
+     ""},
+    {"/site/height_m", -1000, 50000, kClosed, kReal, "m",
+     "Dead Sea shore to balloon altitude; the gravity model is a near-surface one", ""},
+    {"/gravity/constant_mps2", 9.7, 9.9, kClosed, kReal, "m/s^2",
+     "surface gravity on the earth is 9.78 to 9.83 m/s^2; the constant model stands in for it", ""},
+    {"/timing/torque_period_s", 1e-4, 10, kClosed, kReal, "s",
+     "a 10 kHz torque loop is faster than any platform's; beyond 10 s the platform is not held",
+     ""},
+    {"/timing/filter_period_s", 1e-4, 600, kClosed, kReal, "s",
+     "a Kalman update at least every 10 minutes", "a multiple of the torque period"},
+    {"/timing/coarse_duration_s", 0, 86400, kOpen, kReal, "s",
+     "an alignment takes minutes; one day bounds any plausible one",
+     "a multiple of the torque period; long enough for /coarse/min_separation_arcsec"},
+    {"/timing/total_duration_s", 0, 86400, kOpen, kReal, "s",
+     "an alignment takes minutes; one day bounds any plausible one",
+     "longer than the coarse window; the fine phase a multiple of the filter period; at "
+     "most 1e7 torque periods"},
+    {"/initial_attitude/roll_deg", -180, 180, kClosed, kReal, "deg", "an Euler angle", ""},
+    {"/initial_attitude/pitch_deg", -90, 90, kClosed, kReal, "deg", "an Euler angle", ""},
+    {"/initial_attitude/azimuth_deg", -180, 360, kClosed, kReal, "deg",
+     "an Euler angle, either convention", ""},
+    {"/initial_attitude/level_half_range_deg", 0, 90, kClosed, kReal, "deg",
+     "a dispersion of roll and pitch", ""},
+    {"/initial_attitude/azimuth_half_range_deg", 0, 180, kClosed, kReal, "deg",
+     "180 deg: azimuth unknown", ""},
+    {"/accelerometer/bias_ug/mean", -1e5, 1e5, kClosed, kReal, "ug",
+     "0.1 g: the coarsest MEMS accelerometer has tens of mg", ""},
+    {"/accelerometer/bias_ug/sigma", 0, 1e5, kClosed, kReal, "ug",
+     "0.1 g: the coarsest MEMS accelerometer has tens of mg", ""},
+    {"/accelerometer/scale_factor_ppm/mean", -1e5, 1e5, kClosed, kReal, "ppm",
+     "10 %: a worse scale factor is a broken sensor", ""},
+    {"/accelerometer/scale_factor_ppm/sigma", 0, 1e5, kClosed, kReal, "ppm",
+     "10 %: a worse scale factor is a broken sensor", ""},
+    {"/accelerometer/asymmetry_ppm/mean", -1e5, 1e5, kClosed, kReal, "ppm",
+     "10 %: a worse asymmetry is a broken sensor", ""},
+    {"/accelerometer/asymmetry_ppm/sigma", 0, 1e5, kClosed, kReal, "ppm",
+     "10 %: a worse asymmetry is a broken sensor", ""},
+    {"/accelerometer/misalignment_arcsec/mean", -3600, 3600, kClosed, kReal, "arcsec",
+     "1 deg: the model I + E is first order in small angles; mountings are arcsec to arcmin", ""},
+    {"/accelerometer/misalignment_arcsec/sigma", 0, 3600, kClosed, kReal, "arcsec",
+     "1 deg: the model I + E is first order in small angles; mountings are arcsec to arcmin", ""},
+    {"/accelerometer/noise/sigma_ug", 0, 1e5, kClosed, kReal, "ug",
+     "0.1 g per sample: above the noise of any accelerometer", ""},
+    {"/gyro/drift_bias_deg_per_h/mean", -3600, 3600, kClosed, kReal, "deg/h",
+     "1 deg/s: above the bias of consumer MEMS gyros (hundreds of deg/h)", ""},
+    {"/gyro/drift_bias_deg_per_h/sigma", 0, 3600, kClosed, kReal, "deg/h",
+     "1 deg/s: above the bias of consumer MEMS gyros (hundreds of deg/h)", ""},
+    {"/gyro/g_sensitive_deg_per_h_per_g/mean", -3600, 3600, kClosed, kReal, "deg/h/g",
+     "1 deg/s per g: above the g-sensitivity of MEMS gyros (about 0.1 deg/s/g)", ""},
+    {"/gyro/g_sensitive_deg_per_h_per_g/sigma", 0, 3600, kClosed, kReal, "deg/h/g",
+     "1 deg/s per g: above the g-sensitivity of MEMS gyros (about 0.1 deg/s/g)", ""},
+    {"/gyro/cross_terms_deg_per_h_per_g2/mean", -3600, 3600, kClosed, kReal, "deg/h/g^2",
+     "1 deg/s per g^2: g^2-sensitivity is below the g-sensitivity of any gyro", ""},
+    {"/gyro/cross_terms_deg_per_h_per_g2/sigma", 0, 3600, kClosed, kReal, "deg/h/g^2",
+     "1 deg/s per g^2: g^2-sensitivity is below the g-sensitivity of any gyro", ""},
+    {"/gyro/noise/sigma_deg_per_h", 0, 3600, kClosed, kReal, "deg/h",
+     "1 deg/s held per torque period: above the noise of any rate gyro", ""},
+    {"/gyro/torquer_misalignment_arcsec/mean", -3600, 3600, kClosed, kReal, "arcsec",
+     "1 deg: the model I + E is first order in small angles", ""},
+    {"/gyro/torquer_misalignment_arcsec/sigma", 0, 3600, kClosed, kReal, "arcsec",
+     "1 deg: the model I + E is first order in small angles", ""},
+    {"/gyro/torquer_scale_factor_ppm/mean", -1e5, 1e5, kClosed, kReal, "ppm",
+     "10 %: a worse torquer scale factor is a broken loop", ""},
+    {"/gyro/torquer_scale_factor_ppm/sigma", 0, 1e5, kClosed, kReal, "ppm",
+     "10 %: a worse torquer scale factor is a broken loop", ""},
+    {"/schedule/*/rate_deg_per_s", 0, 1000, kOpen, kReal, "deg/s",
+     "well above any platform torquer (tens of deg/s); single_axis and multi_axis", ""},
+    {"/schedule/*/segment_s", 0, 86400, kOpen, kReal, "s", "one day bounds any alignment",
+     "a multiple of the torque period"},
+    {"/schedule/*/segments/*/duration_s", 0, 86400, kOpen, kReal, "s",
+     "one day bounds any alignment", "a multiple of the torque period"},
+    {"/schedule/*/segments/*/rate_deg_per_s", -1000, 1000, kClosed, kReal, "deg/s",
+     "well above any platform torquer (tens of deg/s); each component, or the rate along "
+     "the axis",
+     ""},
+    {"/coarse/epoch_a_s", 0, 86400, kOpen, kReal, "s", "a time in the coarse window",
+     "null, or a multiple of the torque period in [torque period, coarse duration]"},
+    {"/coarse/epoch_b_s", 0, 86400, kOpen, kReal, "s", "a time in the coarse window",
+     "null, or a multiple of the torque period in [torque period, coarse duration], "
+     "later than epoch_a_s"},
+    {"/coarse/stride", 1, 1e7, kClosed, kInt, "1", "a window has at most 1e7 samples", ""},
+    {"/coarse/min_separation_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "180 deg, the largest angle between two directions", ""},
+    {"/coarse/history_step_s", 0, 86400, kOpen, kReal, "s", "one day bounds any alignment",
+     "a multiple of the torque period"},
+    {"/fine/P0/level_sigma_arcsec", 0, 36000, kOpen, kReal, "arcsec",
+     "10 deg: the filter's attitude error model is small-angle", ""},
+    {"/fine/P0/azimuth_sigma_arcsec", 0, 36000, kOpen, kReal, "arcsec",
+     "10 deg: the filter's attitude error model is small-angle", ""},
+    {"/fine/P0/drift_sigma_deg_per_h", 0, 3600, kClosed, kReal, "deg/h",
+     "as /gyro/drift_bias_deg_per_h", ""},
+    {"/fine/P0/acc_bias_sigma_ug", 0, 1e5, kClosed, kReal, "ug", "as /accelerometer/bias_ug", ""},
+    {"/fine/Q/gyro_noise_sigma_deg_per_h", 0, 3600, kClosed, kReal, "deg/h",
+     "as /gyro/noise/sigma_deg_per_h", ""},
+    {"/fine/Q/drift_rw_psd_deg2_per_h2_per_s", 0, 3600, kClosed, kReal, "(deg/h)^2/s",
+     "the drift walks by 3600 deg/h in an hour", ""},
+    {"/fine/Q/acc_bias_rw_psd_ug2_per_s", 0, 1e6, kClosed, kReal, "ug^2/s",
+     "the bias walks by 6e4 ug in an hour", ""},
+    {"/fine/R/sigma_ug", 0, 1e5, kOpen, kReal, "ug", "as /accelerometer/noise/sigma_ug", ""},
+    {"/fine/feedback_sign", -1, 1, kClosed, kInt, "1", "a sign (diagnostic)", "1 or -1"},
+    {"/truth/rtol", 1e-15, 1e-3, kClosed, kReal, "1",
+     "below 1e-15 is below double precision; above 1e-3 the truth is no reference", ""},
+    {"/truth/atol_rad", 1e-20, 1e-3, kClosed, kReal, "rad",
+     "the error allowed on the attitude residual; 1e-3 rad is 200 arcsec", ""},
+    {"/truth/max_steps", 1, 1e9, kClosed, kInt, "steps",
+     "the total step budget of one run's truth integration, all solves together (about "
+     "10 per torque period for the direct integrator); 1e9 steps are hours of CPU",
+     ""},
+    {"/monte_carlo/runs", 1, 1e7, kClosed, kInt, "runs", "a statistic needs no more",
+     "the Monte Carlo's estimated memory must fit the limit (below)"},
+    {"/claims/*/bound_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "180 deg, the largest attitude error", ""},
+    {"/claims/*/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the run",
+     "at most the total duration; a coarse claim inside the coarse window"},
+});
+
+}  // namespace
+
+std::string FieldRange::interval() const {
+  return std::string(lo_open ? "(" : "[") + format_number(lo, 10) + ", " + format_number(hi, 10) +
+         "]";
+}
+
+std::span<const FieldRange> case_ranges() { return kRanges; }
+
+const FieldRange& case_range(std::string_view field) {
+  for (const FieldRange& r : kRanges)
+    if (field == r.field) return r;
+  throw std::logic_error("no range for case field " + std::string(field) +
+                         " (src/case_ranges.cpp)");
+}
+
+double check_range(const JsonReader& r, const std::string& path, double v, std::string_view field) {
+  const FieldRange& row = case_range(field.empty() ? std::string_view(path) : field);
+  if (!row.contains(v))
+    r.fail(path, "must be in " + row.interval() + " " + row.unit + ", got " + format_number(v, 10) +
+                     " (" + row.reason + ")");
+  return v;
+}
+
+namespace {
+void require(const JsonReader& r, const std::string& path) {
+  if (!r.has(path) || r.at(path).is_null()) r.fail(path, "missing required field");
+}
+}  // namespace
+
+double ranged_number(const JsonReader& r, const std::string& path, std::string_view field) {
+  require(r, path);
+  return check_range(r, path, r.finite_number(path), field);
+}
+
+long long ranged_integer(const JsonReader& r, const std::string& path, std::string_view field) {
+  require(r, path);
+  const long long v = r.integer(path);
+  (void)check_range(r, path, static_cast<double>(v), field);
+  return v;
+}
+
+std::string case_ranges_markdown() {
+  std::string md =
+      "# Case field ranges\n\n"
+      "Generated from the table in `src/case_ranges.cpp`, which the loader checks every\n"
+      "number of a case file against; `tests/test_case.cpp` fails when this file is not\n"
+      "current (regenerate: `PLATALIGN_WRITE_DOCS=1 build/tests/test_case`). A value\n"
+      "outside its range is bad input: `platalign` exits 2 naming the file and key path,\n"
+      "before any work. Units are the file's (the key's suffix); `*` is any phase or list\n"
+      "index; for a vector field the range applies to each component. `(0, x]` excludes 0.\n\n"
+      "| field | range | unit | reason | further rules |\n"
+      "|---|---|---|---|---|\n";
+  for (const FieldRange& r : kRanges)
+    md += std::string("| `") + r.field + "` | " + r.interval() + (r.integer ? " integer" : "") +
+          " | " + r.unit + " | " + r.reason + " | " + r.rule + " |\n";
+  md +=
+      "\n## Rules that are not intervals\n\n"
+      "- `/name`: one safe path component, it names the output folder: 1 to 100 characters\n"
+      "  of `A-Z a-z 0-9 . _ -`, not starting with `-`, not `.` or `..`.\n"
+      "- `/monte_carlo/seed`: an integer in [0, 2^64 - 1].\n"
+      "- Axes (`/schedule/*/axis`, `/schedule/*/axes/*`, `/schedule/*/segments/*/axis`):\n"
+      "  `\"x\"`, `\"y\"`, `\"z\"` or 3 finite numbers, not all zero; any magnitude (they are\n"
+      "  scaled by their largest component before normalising, so `[1e308, 1e308, 1e308]` is\n"
+      "  the diagonal and `[1e-320, 0, 0]` is x).\n"
+      "- Memory: `run` (and `bench`) estimate the memory the Monte Carlo keeps for its runs\n"
+      "  (`monte_carlo_memory_bytes()`, src/montecarlo.hpp) and refuse, exit 2 naming\n"
+      "  `/monte_carlo/runs` or `--runs`, when it exceeds the limit: the machine's physical\n"
+      "  memory, or `PLATALIGN_MAX_MEMORY_MB` (MiB) when set.\n"
+      "- Work: the truth integration of one run may take at most `/truth/max_steps` CVODE\n"
+      "  steps in all (`truth_step_budget()`, src/truth.hpp: every solve of the run together,\n"
+      "  so also any one call); a run that needs more fails with the reason \"step budget\n"
+      "  exhausted\" and is counted as a failed run. The default, 100000, is 0.5 s of CPU;\n"
+      "  the direct integrator takes about 10 steps per torque period, so a direct run of\n"
+      "  more than about 10000 periods needs a larger value.\n";
+  return md;
+}
+
+}  // namespace platalign
