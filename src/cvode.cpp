@@ -4,6 +4,7 @@
 #include <nvector/nvector_serial.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <algorithm>
 #include <cstring>
 
 namespace platalign {
@@ -45,7 +46,7 @@ struct CvodeCallbacks {
 };
 
 Cvode::Cvode(OdeSystem& system, int n, double rtol, double atol, long max_steps)
-    : system_(system), n_(n) {
+    : system_(system), n_(n), max_steps_(max_steps) {
   y_ = N_VNew_Serial(n_, context_);
   if (!y_) throw CvodeError("N_VNew_Serial failed");
   std::memset(N_VGetArrayPointer(nv(y_)), 0, sizeof(double) * n_);
@@ -104,15 +105,49 @@ void Cvode::set_stop_time(double t_stop) {
   check(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
 }
 
+void Cvode::set_step_budget(long total_steps) { step_budget_ = total_steps; }
+
+long Cvode::steps_taken() const {
+  long steps = 0;
+  check(CVodeGetNumSteps(mem_, &steps), "CVodeGetNumSteps");
+  return accumulated_.steps + steps;
+}
+
+void Cvode::budget_exhausted(const std::string& detail) const {
+  double t = 0.0;
+  CVodeGetCurrentTime(mem_, &t);
+  throw CvodeError("step budget exhausted: " + std::to_string(step_budget_) +
+                   " CVODE steps in all, reached at t = " + std::to_string(t) + " s" + detail);
+}
+
 double Cvode::step(double t_toward) {
+  if (step_budget_ >= 0 && steps_taken() >= step_budget_) budget_exhausted("");
   double t = 0.0;
   check(CVode(mem_, t_toward, nv(y_), &t, CV_ONE_STEP), "CVode(CV_ONE_STEP)");
   return t;
 }
 
 double Cvode::advance(double t_out, double* y_out) {
+  // A call may take max_steps steps, and no more than the budget has left.
+  long limit = max_steps_;
+  if (step_budget_ >= 0) {
+    long left = step_budget_ - steps_taken();
+    if (left <= 0) {
+      // Spent: only an output the last step already passed (interpolated, no step) is
+      // still allowed.
+      double t_n = 0.0;
+      check(CVodeGetCurrentTime(mem_, &t_n), "CVodeGetCurrentTime");
+      if (t_n < t_out) budget_exhausted("");
+      left = 1;
+    }
+    limit = std::min(limit, left);
+    check(CVodeSetMaxNumSteps(mem_, limit), "CVodeSetMaxNumSteps");
+  }
   double t = 0.0;
-  check(CVode(mem_, t_out, nv(y_), &t, CV_NORMAL), "CVode(CV_NORMAL)");
+  const int flag = CVode(mem_, t_out, nv(y_), &t, CV_NORMAL);
+  if (flag == CV_TOO_MUCH_WORK && limit < max_steps_)
+    budget_exhausted(" (CVODE stopped at CV_TOO_MUCH_WORK)");
+  check(flag, "CVode(CV_NORMAL)");
   std::memcpy(y_out, N_VGetArrayPointer(nv(y_)), sizeof(double) * n_);
   return t;
 }

@@ -50,8 +50,12 @@ class Cvode {
   double advance(double t_out, double* y_out);
   /// Dense output y(t) for t in the last step (CVodeGetDky, order of the method).
   void dense(double t, double* y_out);
-  /// Statistics of the current solve (since the last reset).
+  /// Statistics of every solve since construction (summed over resets).
   CvodeStats stats() const;
+  /// Bound the steps of every solve together (since construction) to `total_steps`:
+  /// step() and advance() throw CvodeError "step budget exhausted" rather than exceed
+  /// it. Each call stays bounded by max_steps as well. Default: no total bound.
+  void set_step_budget(long total_steps);
 
  private:
   void check(int flag, const char* call) const;
@@ -67,6 +71,10 @@ class Cvode {
   mutable std::string last_message_;
   std::string rhs_exception_;  // what an exception in OdeSystem::rhs said
   long solves_ = 0;
+  long max_steps_ = 0;
+  long step_budget_ = -1;  // < 0: none
+  long steps_taken() const;
+  [[noreturn]] void budget_exhausted(const std::string& detail) const;
   CvodeStats accumulated_;  // statistics of the solves before the last reset
   CvodeStats current() const;
 };

@@ -6,6 +6,8 @@
 
 namespace platalign {
 
+long truth_step_budget(const TruthSpec& t) { return t.max_steps; }
+
 Mat3 initial_attitude(double roll_rad, double pitch_rad, double azimuth_rad) {
   // n axes: 0 = N, 1 = U, 2 = E.
   return axis_rotation(1, azimuth_rad) * axis_rotation(2, pitch_rad) * axis_rotation(0, roll_rad);
@@ -228,6 +230,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
       Ub[k] = (Ub[k - 1] * quat_from_rotvec(tc.u[k - 1] * tc.T)).normalized();
     FactoredSystem sys(tc, Ub, C_p_i0);
     Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
+    cv.set_step_budget(truth_step_budget(c.truth));
     const double y0[3] = {0.0, 0.0, 0.0};
     cv.reset(0.0, y0);
     cv.set_stop_time(T_end);
@@ -255,6 +258,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
   } else {
     DirectSystem sys(tc);
     Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
+    cv.set_step_budget(truth_step_budget(c.truth));
     Quat q = Quat(C_p_i0).normalized();
     const double y0[3] = {0.0, 0.0, 0.0};
     double rho[3];

@@ -59,7 +59,14 @@ struct Trajectory {
   int periods() const { return meas.periods(); }
 };
 
-/// Integrate the truth for the case's whole run (coarse + fine).
+/// The total work bound of one run's truth integration: the CVODE steps of all its solves
+/// together (factored: its one solve; direct: the sum over its per-period solves) may not
+/// exceed truth.max_steps, nor may any one call. A run that needs more fails with
+/// CvodeError "step budget exhausted" (a failed run, alignment.cpp).
+long truth_step_budget(const TruthSpec& t);
+
+/// Integrate the truth for the case's whole run (coarse + fine). Throws CvodeError when
+/// the integration fails or exceeds truth_step_budget().
 Trajectory simulate_truth(const Case& c, const RunDraws& draws);
 /// The same into `out`, reusing its buffers.
 void simulate_truth(const Case& c, const RunDraws& draws, Trajectory& out);

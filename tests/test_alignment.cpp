@@ -1,9 +1,14 @@
 #define BOOST_TEST_MODULE alignment
 // Unit tests of src/alignment.hpp: one run assembled from its stages.
 #include <boost/test/unit_test.hpp>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <future>
 
 #include "alignment.hpp"
 #include "support/cases.hpp"
+#include "units.hpp"
 
 using namespace platalign;
 
@@ -41,4 +46,69 @@ BOOST_AUTO_TEST_CASE(stage_failures_are_recorded) {
   const RunResult d = run_alignment(f, 1, 0);
   BOOST_TEST(!d.ok);
   BOOST_TEST(d.failure.find("fine filter diverged") == 0u);
+}
+
+namespace {
+/// run_alignment under a watchdog: a run that does not return within `limit_s` fails the
+/// test and ends the process (the old code looped for minutes on these inputs).
+RunResult run_within(const Case& c, double limit_s, double* elapsed_s) {
+  auto task = std::async(std::launch::async, [&c] { return run_alignment(c, 1, 0); });
+  const auto t0 = std::chrono::steady_clock::now();
+  if (task.wait_for(std::chrono::duration<double>(limit_s)) != std::future_status::ready) {
+    std::fprintf(stderr, "run_alignment did not return within %g s\n", limit_s);
+    std::_Exit(1);
+  }
+  *elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return task.get();
+}
+}  // namespace
+
+// A commanded rate no loader would accept (1e200 deg/s, set behind the loader's back)
+// made the factored truth step for minutes: the run's total step budget
+// (truth_step_budget = truth.max_steps) now fails it, with the reason, in well under a
+// few seconds. Both integrators.
+BOOST_AUTO_TEST_CASE(a_huge_rate_exhausts_the_step_budget_fast) {
+  for (const TruthIntegrator integ : {TruthIntegrator::kFactored, TruthIntegrator::kDirect}) {
+    Case c =
+        test::make_case(nlohmann::json::object());  // the paper's 480-s case, default max_steps
+    c.truth.integrator = integ;
+    for (int k = c.coarse_periods() + 1; k <= c.torque_periods(); ++k)
+      c.commands[k - 1] = Vec3(0.0, 1e200 * units::deg_per_s, 0.0);
+    double elapsed = 0.0;
+    const RunResult r = run_within(c, 60.0, &elapsed);
+    BOOST_TEST_MESSAGE("huge rate: failed in " << elapsed << " s: " << r.failure);
+    BOOST_TEST(!r.ok);
+    BOOST_TEST(r.failure.find("truth integration") == 0u, r.failure);
+    BOOST_TEST(elapsed < 10.0);
+    BOOST_TEST(r.sim.truth.cvode.steps <= truth_step_budget(c.truth));
+  }
+}
+
+// The budget counts every solve of the run together: the direct integrator's 4800
+// per-period solves take about 47000 steps, each call far below max_steps.
+BOOST_AUTO_TEST_CASE(the_step_budget_counts_every_solve_of_the_run) {
+  Case c = test::make_case(nlohmann::json::object());
+  c.truth.integrator = TruthIntegrator::kDirect;
+  const RunResult ok = run_alignment(c, 1, 0);
+  BOOST_REQUIRE(ok.ok);
+  const long steps = ok.sim.truth.cvode.steps;
+  BOOST_TEST(steps > 10000);
+  c.truth.max_steps = steps - 1;  // every call fits, the run does not
+  const RunResult over = run_alignment(c, 1, 0);
+  BOOST_TEST(!over.ok);
+  BOOST_TEST(over.failure.find("step budget exhausted") != std::string::npos, over.failure);
+  c.truth.max_steps = steps;  // exactly enough: bit-identical to the unbounded run
+  const RunResult exact = run_alignment(c, 1, 0);
+  BOOST_REQUIRE(exact.ok);
+  BOOST_TEST((exact.score.fine.back().error - ok.score.fine.back().error).norm() == 0.0);
+  // The factored integrator's one solve is bounded too (CV_ONE_STEP ignores mxstep).
+  Case f = test::make_case(
+      {{"gyro", {{"g_sensitive_deg_per_h_per_g", {{"enabled", true}, {"sigma", 0.002}}}}}});
+  const RunResult fo = run_alignment(f, 1, 0);
+  BOOST_REQUIRE(fo.ok);
+  BOOST_TEST(fo.sim.truth.cvode.steps > 10);
+  f.truth.max_steps = fo.sim.truth.cvode.steps / 2;
+  const RunResult fb = run_alignment(f, 1, 0);
+  BOOST_TEST(!fb.ok);
+  BOOST_TEST(fb.failure.find("step budget exhausted") != std::string::npos, fb.failure);
 }
