@@ -40,6 +40,7 @@ add_library(platalign_core
   alignment.cpp
   stats.cpp
   montecarlo.cpp
+  montecarlo_memory.cpp
   verdict.cpp
   claims.cpp
   predictions.cpp

@@ -76,4 +76,26 @@ struct McData {
 
 McData run_monte_carlo(const Case& c, const McOptions& opt);
 
+// Memory of a Monte Carlo (montecarlo_memory.cpp). Today McData grows with the number of
+// runs, so a run count that cannot fit is refused before any work; the check is this one
+// function, to be relaxed when the engine's memory no longer grows with runs.
+
+/// Bytes of McData's per-run vectors for `runs` runs of `fine_epochs` fine epochs and
+/// `coarse_epochs` coarse history epochs (ok, failure, coarse_abg, coarse_abg_by_solver,
+/// fine_final, fine_series, coarse_series). Exact: tests/test_montecarlo.cpp checks it
+/// against the vectors run_monte_carlo() fills.
+std::uint64_t mc_data_bytes(std::uint64_t runs, std::uint64_t fine_epochs,
+                            std::uint64_t coarse_epochs);
+/// The estimated peak memory of a Monte Carlo of `runs` runs of `c` that grows with runs:
+/// mc_data_bytes() plus the per-run CVODE statistics, the report's per-run arrays (as
+/// JSON values and as text) and the statistics' per-run columns.
+std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs);
+/// The limit the estimate must fit: PLATALIGN_MAX_MEMORY_MB (MiB) when set, else the
+/// machine's physical memory (sysconf). Throws CaseError for a malformed variable.
+std::uint64_t monte_carlo_memory_limit();
+/// Throws CaseError "<where>: <runs> runs need an estimated ... " when the estimate
+/// exceeds the limit. `where` names the source of the run count, e.g.
+/// "cases/x.json: /monte_carlo/runs" or "--runs".
+void check_monte_carlo_memory(const Case& c, std::uint64_t runs, const std::string& where);
+
 }  // namespace platalign

@@ -5,6 +5,7 @@
 
 #include <boost/test/unit_test.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -206,4 +207,73 @@ BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {
   while (std::getline(csv, line)) (line.rfind("coarse", 0) == 0 ? coarse : fine)++;
   BOOST_TEST(coarse == 20);  // every 0.5 s of the 10 s window
   BOOST_TEST(fine == 30);    // every 1 s of the 30 s fine phase
+}
+
+// Issue 10 class 1: absurd physical values are bad input before any work (exit 2, key
+// path, nothing written), the issue's 1e6 deg/s and unchecked segments rates included.
+BOOST_AUTO_TEST_CASE(absurd_physical_values_are_bad_input) {
+  json j = short_case();
+  j["schedule"]["fine"] = {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 1e6}};
+  expect_rejected(j, "/schedule/fine/rate_deg_per_s");
+  j = short_case();
+  j["schedule"]["fine"] = {
+      {"preset", "segments"},
+      {"segments", json::array({{{"duration_s", 1.0}, {"rate_deg_per_s", {0, 1e200, 0}}}})}};
+  expect_rejected(j, "/schedule/fine/segments/0/rate_deg_per_s/1");
+  j = short_case();
+  j["accelerometer"] = {{"bias_ug", {{"mean", 1e12}}}};
+  expect_rejected(j, "/accelerometer/bias_ug/mean/0");
+  j = short_case();
+  j["truth"] = {{"rtol", 0.5}};
+  expect_rejected(j, "/truth/rtol");
+}
+
+// Class 9: a name that would resolve outside the output root is bad input; with no --out
+// nothing appears in the working directory (the old code wrote ./report.json for "..").
+BOOST_AUTO_TEST_CASE(case_names_are_single_safe_path_components) {
+  for (const char* bad : {"..", ".", "a/b", "-x", "x y"}) {
+    json j = short_case();
+    j["name"] = bad;
+    expect_rejected(j, "/name");
+  }
+  TempDir d;
+  json j = short_case();
+  j["name"] = "..";
+  const std::string file = d.write("dotdot.json", j.dump());
+  const CliResult r = run_cli("run " + file + " --quiet --no-html");
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find(file + ": /name: ") != std::string::npos, r.output);
+  BOOST_TEST(!fs::exists("report.json"), "wrote report.json into the working directory");
+  BOOST_TEST(!fs::exists("reports/../report.json"));
+}
+
+// Class 7: a run count whose Monte Carlo cannot fit in memory is refused before any work,
+// with the estimate, naming /monte_carlo/runs or --runs (the old code ran 1e7 runs and
+// died of bad_alloc afterwards).
+BOOST_AUTO_TEST_CASE(monte_carlo_memory_is_checked_before_any_work) {
+  TempDir d;
+  json j = short_case();
+  j["timing"]["total_duration_s"] = 480.0;  // 470 fine epochs: about 36 kB per run
+  const std::string ok = d.write("ok.json", j.dump());
+  j["monte_carlo"]["runs"] = 10000000;  // about 360 GB
+  const std::string file = d.write("huge.json", j.dump());
+  const fs::path out = d.path / "out";
+  const CliResult r = run_cli("run " + file + " --out " + out.string() + " --quiet");
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find(file + ": /monte_carlo/runs: 10000000 runs need an estimated ") !=
+                 std::string::npos,
+             r.output);
+  BOOST_TEST(!fs::exists(out));
+  const CliResult o = run_cli("run " + ok + " --runs 10000000 --out " + out.string() + " --quiet");
+  BOOST_TEST(o.status == 2, o.output);
+  BOOST_TEST(o.output.find("--runs: 10000000 runs need an estimated ") != std::string::npos,
+             o.output);
+  BOOST_TEST(!fs::exists(out));
+  // The documented override of the limit.
+  ::setenv("PLATALIGN_MAX_MEMORY_MB", "1", 1);
+  const CliResult s = run_cli("run " + ok + " --runs 100 --out " + out.string() + " --quiet");
+  ::unsetenv("PLATALIGN_MAX_MEMORY_MB");
+  BOOST_TEST(s.status == 2, s.output);
+  BOOST_TEST(s.output.find("PLATALIGN_MAX_MEMORY_MB") != std::string::npos, s.output);
+  BOOST_TEST(!fs::exists(out));
 }

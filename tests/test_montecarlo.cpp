@@ -1,5 +1,6 @@
 #define BOOST_TEST_MODULE montecarlo
 #include <boost/test/unit_test.hpp>
+#include <cstdlib>
 #include <cstring>
 
 #include "montecarlo.hpp"
@@ -95,4 +96,69 @@ BOOST_AUTO_TEST_CASE(diverged_filter_is_recorded) {
   const McData m = run_monte_carlo(c, o);
   BOOST_TEST(m.failed() == 2);
   BOOST_TEST(m.failure[0].find("diverged") != std::string::npos);
+}
+
+namespace {
+template <typename T>
+std::uint64_t bytes_of(const std::vector<T>& v) {
+  return v.size() * sizeof(T);
+}
+/// Restores an environment variable when it goes out of scope.
+struct ScopedEnv {
+  std::string name;
+  explicit ScopedEnv(const std::string& n, const char* value) : name(n) {
+    if (value)
+      ::setenv(name.c_str(), value, 1);
+    else
+      ::unsetenv(name.c_str());
+  }
+  ~ScopedEnv() { ::unsetenv(name.c_str()); }
+};
+}  // namespace
+
+// The memory formula is the vectors run_monte_carlo() fills, byte for byte.
+BOOST_AUTO_TEST_CASE(memory_formula_is_the_vectors_sizes) {
+  const Case c = short_baseline();
+  for (int runs : {1, 3, 7}) {
+    McOptions o;
+    o.runs = runs;
+    o.threads = 1;
+    const McData d = run_monte_carlo(c, o);
+    std::uint64_t actual = bytes_of(d.ok) + bytes_of(d.failure) + bytes_of(d.coarse_abg) +
+                           bytes_of(d.fine_final) + bytes_of(d.fine_series) +
+                           bytes_of(d.coarse_series);
+    for (const auto& s : d.coarse_abg_by_solver) actual += bytes_of(s);
+    BOOST_TEST(mc_data_bytes(runs, d.fine_epochs, d.coarse_epochs) == actual);
+    BOOST_TEST(monte_carlo_memory_bytes(c, runs) > actual);  // plus what grows around it
+    BOOST_TEST(monte_carlo_memory_bytes(c, runs) < 2 * actual);
+  }
+}
+
+// 1e7 runs of the paper's 480-s case need hundreds of GB: refused before any work, with
+// the estimate and the source of the run count in the message.
+BOOST_AUTO_TEST_CASE(a_monte_carlo_that_cannot_fit_is_refused) {
+  ScopedEnv unset("PLATALIGN_MAX_MEMORY_MB", nullptr);
+  const Case c = test::make_case(nlohmann::json::object());
+  const std::uint64_t need = monte_carlo_memory_bytes(c, 10000000);
+  BOOST_TEST(need > 300ull << 30);  // 470 epochs x 19 floats x 1e7 runs alone: 332 GiB
+  BOOST_TEST(monte_carlo_memory_limit() > 0u);
+  try {
+    check_monte_carlo_memory(c, 10000000, "c.json: /monte_carlo/runs");
+    BOOST_ERROR("1e7 runs accepted with a limit of " << monte_carlo_memory_limit());
+  } catch (const CaseError& e) {
+    const std::string m = e.what();
+    BOOST_TEST(m.rfind("c.json: /monte_carlo/runs: 10000000 runs need an estimated ", 0) == 0, m);
+    BOOST_TEST(m.find("GiB") != std::string::npos, m);
+  }
+  check_monte_carlo_memory(c, 1000, "c.json: /monte_carlo/runs");  // the baseline fits
+  {
+    ScopedEnv small("PLATALIGN_MAX_MEMORY_MB", "8");
+    BOOST_TEST(monte_carlo_memory_limit() == 8u << 20);
+    BOOST_CHECK_THROW(check_monte_carlo_memory(c, 1000, "--runs"), CaseError);
+    check_monte_carlo_memory(c, 10, "--runs");
+  }
+  for (const char* bad : {"", "abc", "0", "-5", "12x"}) {
+    ScopedEnv b("PLATALIGN_MAX_MEMORY_MB", bad);
+    BOOST_CHECK_THROW(monte_carlo_memory_limit(), CaseError);
+  }
 }

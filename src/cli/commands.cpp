@@ -43,6 +43,14 @@ Case load_with_overrides(const std::string& file, long long seed, int runs) {
   return c;
 }
 
+/// Refuse, before any work, a Monte Carlo whose memory cannot fit, naming where its run
+/// count came from: the case file, or --runs when it differs from the file's.
+void check_memory(const Case& c, const std::string& case_file) {
+  const bool from_file = c.echo.at("monte_carlo").at("runs") == c.monte_carlo.runs;
+  check_monte_carlo_memory(c, static_cast<std::uint64_t>(c.monte_carlo.runs),
+                           from_file ? case_file + ": /monte_carlo/runs" : "--runs");
+}
+
 std::string fmt(double v, int sig = 4) { return format_number(v, sig); }
 
 bool any_claim_failed(const JsonReader& report) {
@@ -55,6 +63,7 @@ bool any_claim_failed(const JsonReader& report) {
 
 int cmd_run(const RunArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
+  check_memory(c, a.case_file);
   McOptions opt;
   opt.runs = c.monte_carlo.runs;
   opt.seed = c.monte_carlo.seed;
@@ -204,6 +213,7 @@ int cmd_bench_truth(const std::string& case_file) {
 int cmd_bench(const BenchArgs& a) {
   const Case c = load_case(a.case_file);
   if (a.runs < 1) throw CaseError("--runs: must be >= 1");
+  check_monte_carlo_memory(c, static_cast<std::uint64_t>(a.runs), "--runs");
   std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), a.runs);
   const McBench b = bench_monte_carlo(c, a.runs, {1, 2});
   for (const McBenchRow& r : b.rows)
