@@ -516,7 +516,7 @@ MonteCarloSpec parse_monte_carlo(const JsonReader& r) {
   return mc;
 }
 
-std::vector<Claim> parse_claims(const JsonReader& r, const TimingSpec& t) {
+std::vector<Claim> parse_claims(const JsonReader& r, const TimingSpec& t, const Timeline& tl) {
   namespace u = units;
   std::vector<Claim> out;
   // Claims.
@@ -534,6 +534,12 @@ std::vector<Claim> parse_claims(const JsonReader& r, const TimingSpec& t) {
     if (claims[i].contains("source")) cl.source = text(r, p + "/source");
     if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
       r.fail(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
+    // A claim is judged at the last epoch of its phase at or before by_time_s: one must exist.
+    const double first = cl.phase == "coarse" ? tl.t(tl.history_step) : tl.fine_epoch_time(1);
+    if (cl.by_time_s < first - 1e-9 &&
+        !(cl.phase == "coarse" && cl.by_time_s >= t.coarse_duration_s - 1e-9))
+      r.fail(p + "/by_time_s", "before the first " + cl.phase + " epoch (" + fmt(first) +
+                                   " s): there is nothing to judge the claim on");
     if (cl.by_time_s > t.total_duration_s + 1e-9)
       r.fail(p + "/by_time_s",
              "beyond the end of the run (a shorter case must set its own /claims)");
@@ -584,7 +590,7 @@ Case parse_case(const json& doc, const std::string& origin) {
   c.fine = parse_fine(r);
   c.truth = parse_truth(r);
   c.monte_carlo = parse_monte_carlo(r);
-  c.claims = parse_claims(r, c.timing);
+  c.claims = parse_claims(r, c.timing, c.timeline());
   c.assumptions = parse_ledger(r);
   c.commands.resize(c.torque_periods());
   for (int k = 1; k <= c.torque_periods(); ++k) c.commands[k - 1] = c.command_for_period(k);

@@ -11,6 +11,7 @@
 
 #include "case.hpp"
 #include "case_ranges.hpp"
+#include "support/cases.hpp"
 #include "units.hpp"
 
 using namespace platalign;
@@ -513,4 +514,34 @@ BOOST_AUTO_TEST_CASE(case_ranges_doc_is_current) {
   for (const FieldRange& row : case_ranges())
     BOOST_TEST(actual.find(std::string("`") + row.field + "` | " + row.interval()) !=
                std::string::npos);
+}
+
+// A claim is judged at the last epoch of its phase at or before its time: a time before
+// the phase's first epoch is bad input naming the claim's key, not an internal error.
+BOOST_AUTO_TEST_CASE(claim_before_the_first_epoch_is_bad_input) {
+  for (const char* phase : {"coarse", "fine"}) {
+    nlohmann::json o = {{"claims",
+                         {{{"id", "early"},
+                           {"phase", phase},
+                           {"quantity", "level"},
+                           {"bound_arcsec", 5.0},
+                           {"by_time_s", std::string(phase) == "coarse" ? 0.2 : 10.5}}}}};
+    BOOST_CHECK_EXCEPTION(test::make_case(o), CaseError, [](const CaseError& e) {
+      return std::string(e.what()).find("/claims/0/by_time_s: before the first") !=
+             std::string::npos;
+    });
+  }
+  // The first epochs themselves are fine: 0.5 s (history step) and 11 s (coarse + 1 s).
+  BOOST_CHECK_NO_THROW(test::make_case({{"claims",
+                                         {{{"id", "a"},
+                                           {"phase", "coarse"},
+                                           {"quantity", "level"},
+                                           {"bound_arcsec", 5.0},
+                                           {"by_time_s", 0.5}}}}}));
+  BOOST_CHECK_NO_THROW(test::make_case({{"claims",
+                                         {{{"id", "a"},
+                                           {"phase", "fine"},
+                                           {"quantity", "level"},
+                                           {"bound_arcsec", 5.0},
+                                           {"by_time_s", 11.0}}}}}));
 }
