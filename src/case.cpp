@@ -19,6 +19,9 @@ namespace {
 // Values are the paper's (§4.1, Table 1) where it states them; every other value is
 // an assumption and is listed in the ledger of cases/paper_baseline.json.
 // `null` marks a required field (name, site latitude and longitude).
+// /monte_carlo/failed_run_allowance: the fraction of runs, in [0, 1], that may fail
+// (CVODE failure, degenerate coarse geometry, filter divergence) while a claim can still
+// pass; 0: a claim passes only when every run succeeded (src/verdict.hpp).
 // ---------------------------------------------------------------------------------
 const char* const kDefaultsText = R"JSON(
 {
@@ -64,7 +67,7 @@ const char* const kDefaultsText = R"JSON(
     "feedback_sign": 1
   },
   "truth": {"integrator": "factored", "rtol": 1e-12, "atol_rad": 1e-14, "max_steps": 100000},
-  "monte_carlo": {"seed": 1, "runs": 1000},
+  "monte_carlo": {"seed": 1, "runs": 1000, "failed_run_allowance": 0.0},
   "claims": [
     {"id": "coarse_level", "phase": "coarse", "quantity": "level", "bound_arcsec": 10.0,
      "by_time_s": 10.0, "source": "§4.2: after the coarse alignment the level error is less than 10\""},
@@ -518,6 +521,7 @@ MonteCarloSpec parse_monte_carlo(const JsonReader& r) {
   const long runs = integer(r, "/monte_carlo/runs");
   if (runs < 1 || runs > 10000000) r.fail("/monte_carlo/runs", "must be in [1, 1e7]");
   mc.runs = static_cast<int>(runs);
+  mc.failed_run_allowance = in_range(r, "/monte_carlo/failed_run_allowance", 0.0, 1.0);
   return mc;
 }
 

@@ -135,6 +135,8 @@ struct Claim {
 struct MonteCarloSpec {
   std::uint64_t seed = 1;
   int runs = 1000;
+  /// Fraction of failed runs, in [0, 1], with which a claim may still pass (verdict.hpp).
+  double failed_run_allowance = 0.0;
 };
 
 struct Case {

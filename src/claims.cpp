@@ -80,15 +80,21 @@ std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d) {
   const PhaseEnvelopes coarse = coarse_envelopes(d);
   const PhaseEnvelopes fine = fine_envelopes(d);
   const double t_coarse_end = c.timeline().coarse_end_s();
+  // Every claim's statistics leave out the same failed runs (store() masks a failed
+  // run's coarse values too): each verdict counts them.
+  RunFailures failures;
+  failures.runs = d.runs;
+  failures.failed = d.failed();
+  failures.allowance = c.monte_carlo.failed_run_allowance;
   std::vector<ClaimResult> out;
   for (const auto& cl : c.claims) {
     if (cl.phase == "coarse") {
       const PhaseEnvelopes ce = cl.by_time_s >= c.timing.coarse_duration_s - 1e-9
                                     ? coarse_with_final(d, coarse, t_coarse_end)
                                     : coarse;
-      out.push_back(evaluate_claim(cl, ce.alpha, ce.beta, ce.gamma));
+      out.push_back(evaluate_claim(cl, ce.alpha, ce.beta, ce.gamma, failures));
     } else {
-      out.push_back(evaluate_claim(cl, fine.alpha, fine.beta, fine.gamma));
+      out.push_back(evaluate_claim(cl, fine.alpha, fine.beta, fine.gamma, failures));
     }
   }
   return out;

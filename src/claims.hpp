@@ -24,7 +24,8 @@ std::vector<double> fine_series_mean(const McData& d, int k);
 
 /// All verdicts of the case's claims. Coarse claims are judged on the final coarse
 /// solution (double precision, the window end) when by_time_s reaches it, on the
-/// history otherwise; fine claims on the fine envelopes.
+/// history otherwise; fine claims on the fine envelopes. Every verdict counts the failed
+/// runs against /monte_carlo/failed_run_allowance (verdict.hpp `judge`).
 std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d);
 
 }  // namespace platalign

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "io/format.hpp"
+
 namespace platalign {
 
 const char* to_string(Verdict v) {
@@ -37,8 +39,47 @@ std::optional<double> time_to_bound(const Envelope& env, double bound, double un
   return first;
 }
 
+namespace {
+
+std::string percent(double fraction) { return format_number(100.0 * fraction) + " %"; }
+
+/// "F of N runs failed (p %)".
+std::string failed_runs_text(const RunFailures& f) {
+  return std::to_string(f.failed) + " of " + std::to_string(f.runs) + " runs failed (" +
+         percent(f.fraction()) + ")";
+}
+
+const char* statistical_reason(Verdict v, bool judged) {
+  if (!judged) return "no 3\u03C3 to judge on: fewer than two successful runs";
+  switch (v) {
+    case Verdict::kPass:
+      return "the whole 95 % interval of 3\u03C3 is below the bound";
+    case Verdict::kFail:
+      return "the whole 95 % interval of 3\u03C3 is above the bound";
+    case Verdict::kIndeterminate:
+      break;
+  }
+  return "the bound lies inside the 95 % interval of 3\u03C3";
+}
+
+}  // namespace
+
+Judgement judge(Verdict statistical, const std::string& statistical_reason,
+                const RunFailures& failures) {
+  if (!failures.within_allowance())
+    return {Verdict::kFail, failed_runs_text(failures) + ", above the allowance of " +
+                                percent(failures.allowance) +
+                                ": a failed run is an alignment that met no bound (the "
+                                "successful runs alone: " +
+                                statistical_reason + ")"};
+  if (failures.failed > 0)
+    return {statistical, statistical_reason + "; " + failed_runs_text(failures) +
+                             ", within the allowance of " + percent(failures.allowance)};
+  return {statistical, statistical_reason};
+}
+
 ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Envelope& beta,
-                           const Envelope& gamma) {
+                           const Envelope& gamma, const RunFailures& failures) {
   ClaimResult r;
   r.claim = claim;
   const Envelope& ref = beta;
@@ -60,7 +101,13 @@ ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Enve
   r.ci_lo_rad = s->three_sigma_ci_lo;
   r.ci_hi_rad = s->three_sigma_ci_hi;
   r.margin_rad = claim.bound_rad - s->three_sigma;
-  r.verdict = classify(claim.bound_rad, r.ci_lo_rad, r.ci_hi_rad);
+  r.statistical_verdict = classify(claim.bound_rad, r.ci_lo_rad, r.ci_hi_rad);
+  r.failures = failures;
+  const Judgement judged =
+      judge(r.statistical_verdict,
+            statistical_reason(r.statistical_verdict, r.ci_lo_rad <= r.ci_hi_rad), failures);
+  r.verdict = judged.verdict;
+  r.reason = judged.reason;
   if (claim.quantity == "azimuth") {
     r.time_to_bound_s = time_to_bound(beta, claim.bound_rad, claim.by_time_s);
   } else {

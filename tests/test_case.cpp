@@ -360,3 +360,15 @@ BOOST_AUTO_TEST_CASE(segments_schedule_and_static_coarse) {
   BOOST_TEST((s.command_at(1.5 + 0.25) - Vec3(1.0, -2.0, 0.5) * d).norm() <= 1e-15);
   BOOST_TEST((s.command_at(3.0 + 1.25) - Vec3(0, 0, 4.0 * d)).norm() <= 1e-15);
 }
+
+BOOST_AUTO_TEST_CASE(failed_run_allowance_is_a_fraction_default_zero) {
+  BOOST_TEST(parse_case(with(json::object()), "doc.json").monte_carlo.failed_run_allowance == 0.0);
+  BOOST_TEST(parse_case(with({{"monte_carlo", {{"failed_run_allowance", 0.05}}}}), "doc.json")
+                 .monte_carlo.failed_run_allowance == 0.05);
+  BOOST_TEST(parse_case(with({{"monte_carlo", {{"failed_run_allowance", 1}}}}), "doc.json")
+                 .monte_carlo.failed_run_allowance == 1.0);
+  expect_rejected(with({{"monte_carlo", {{"failed_run_allowance", -0.01}}}}),
+                  {"/monte_carlo/failed_run_allowance", "[0, 1]"});
+  expect_rejected(with({{"monte_carlo", {{"failed_run_allowance", 1.5}}}}),
+                  {"/monte_carlo/failed_run_allowance", "[0, 1]"});
+}

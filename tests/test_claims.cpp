@@ -128,3 +128,32 @@ BOOST_AUTO_TEST_CASE(verdicts_and_time_to_bound) {
   BOOST_TEST(*a.time_to_bound_s == std::ceil(30.0 * k / 1.1), boost::test_tools::tolerance(1e-9));
   BOOST_TEST(std::string(to_string(a.verdict)) == to_string(Verdict::kPass));
 }
+
+// The statistics drop the failed runs; the verdicts must not: a claim the successful runs
+// pass fails when more runs failed than /monte_carlo/failed_run_allowance allows.
+BOOST_AUTO_TEST_CASE(failed_runs_count_against_every_claim) {
+  Case c = claims_case();
+  c.claims[3].bound_rad = 1.1 * u::arcsec;  // passes on the synthetic data
+  McData d = synthetic(c, 400);
+  for (int r = 0; r < 10; ++r) {  // five + and five - runs: the survivors' sigma is unchanged
+    d.ok[r] = 0;
+    d.failure[r] = "fine filter diverged: test";
+    for (int e = 0; e < d.fine_epochs; ++e)
+      for (int k = 0; k < FineSeries::kWidth; ++k)
+        d.fine_series[(static_cast<std::size_t>(r) * d.fine_epochs + e) * FineSeries::kWidth + k] =
+            NAN;
+    d.coarse_abg[r] = Vec3::Constant(std::nan(""));
+  }
+  const ClaimResult strict = evaluate_claims(c, d)[3];
+  BOOST_TEST(std::string(to_string(strict.statistical_verdict)) == "pass");
+  BOOST_TEST(std::string(to_string(strict.verdict)) == "fail");
+  BOOST_TEST(strict.failures.failed == 10);
+  BOOST_TEST(strict.failures.runs == 400);
+  BOOST_TEST(strict.reason.find("10 of 400 runs failed") != std::string::npos, strict.reason);
+  for (const ClaimResult& v : evaluate_claims(c, d))
+    BOOST_TEST(std::string(to_string(v.verdict)) == "fail", v.claim.id);
+  c.monte_carlo.failed_run_allowance = 10.0 / 400.0;
+  BOOST_TEST(std::string(to_string(evaluate_claims(c, d)[3].verdict)) == "pass");
+  c.monte_carlo.failed_run_allowance = 0.02;
+  BOOST_TEST(std::string(to_string(evaluate_claims(c, d)[3].verdict)) == "fail");
+}
