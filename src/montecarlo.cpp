@@ -83,7 +83,6 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   d.fine_final.assign(R * FineSeries::kWidth, 0.0);
   d.fine_series.assign(R * d.fine_epochs * FineSeries::kWidth, 0.0f);
   d.coarse_series.assign(R * d.coarse_epochs * 3, 0.0f);
-  d.kept_run = opt.keep_run;
 
   int threads =
       opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
@@ -107,9 +106,14 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
       }
       cvode_per_run[run] = r.sim.truth.cvode;
       store(d, r, run);
-      if (run == opt.keep_run) {
+      if (r.ok) {
+        // The lowest successful index wins, whichever thread finishes first; runs are
+        // handed out in order, so this copies a handful of runs at most.
         std::lock_guard<std::mutex> lock(merge);
-        d.kept = r;
+        if (d.kept_run < 0 || run < d.kept_run) {
+          d.kept = r;
+          d.kept_run = run;
+        }
       }
       const int n = ++done;
       if (opt.progress && (n % 10 == 0 || n == opt.runs)) {

@@ -16,7 +16,6 @@ struct McOptions {
   int threads = 0;  ///< 0: all hardware threads
   std::uint64_t seed = 1;
   bool progress = false;  ///< progress bar on stderr
-  int keep_run = 0;       ///< the run kept in full (Figs 3-8 of the report)
 };
 
 /// The per-epoch fine series of one run, laid out from kStateLayout: alpha, beta, gamma;
@@ -55,8 +54,10 @@ struct McData {
   std::vector<float> fine_series;    ///< runs * E * FineSeries::kWidth
   std::vector<float> coarse_series;  ///< runs * J * 3 (alpha, beta, gamma)
   CvodeStats cvode;                  ///< summed over all runs
-  RunResult kept;                    ///< the run `keep_run` in full
-  int kept_run = 0;                  ///< its index
+  /// The first successful run in run order, in full (Figs 3-8 of the report): the same
+  /// run at any thread count.
+  RunResult kept;
+  int kept_run = -1;  ///< its index; -1: no run succeeded
   double wall_s = 0.0;
   int threads = 1;
 

@@ -257,6 +257,11 @@ json verdicts_json(const Case& c, const McData& d) {
          {"three_sigma_ci95_arcsec", {num(v.ci_lo_rad / arcsec), num(v.ci_hi_rad / arcsec)}},
          {"margin_arcsec", num(v.margin_rad / arcsec)},
          {"verdict", to_string(v.verdict)},
+         {"statistical_verdict", to_string(v.statistical_verdict)},
+         {"reason", v.reason},
+         {"failed_runs", v.failures.failed},
+         {"failed_fraction", v.failures.fraction()},
+         {"failed_run_allowance", v.failures.allowance},
          {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
   }
   return verdicts;
@@ -273,14 +278,16 @@ json predictions_json(const Case& c) {
       {"explanation", kCoarsePredictionsExplanation}};
 }
 
-/// The kept run, for Figs 3-8.
+/// The kept run (the first successful one), for Figs 3-8; when no run succeeded, `run`
+/// is null and `failure` says so.
 json sample_run_json(const McData& d) {
   const RunResult& k = d.kept;
-  json s = {{"run", d.kept_run}, {"ok", k.ok}};
-  if (!k.ok) {
-    s["failure"] = k.failure;
-    return s;
-  }
+  if (d.kept_run < 0 || !k.ok)
+    return {{"run", nullptr},
+            {"ok", false},
+            {"failure", "none of the " + std::to_string(d.runs) + " runs succeeded" +
+                            (d.runs > 0 ? " (run 0: " + d.failure[0] + ")" : "")}};
+  json s = {{"run", d.kept_run}, {"ok", true}};
   json ch = {{"t_s", k.coarse.history_t_s}};
   json fh = json::object();
   std::vector<double> ft;
@@ -323,7 +330,11 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
       {"name", c.name}, {"file", ctx.case_file}, {"description", c.description}, {"echo", c.echo}};
   j["assumptions"] = c.assumptions;
   j["seed"] = opt.seed;
-  j["runs"] = {{"requested", d.runs}, {"succeeded", d.runs - d.failed()}, {"failed", d.failed()}};
+  j["runs"] = {{"requested", d.runs},
+               {"succeeded", d.runs - d.failed()},
+               {"failed", d.failed()},
+               {"failed_fraction", d.runs > 0 ? static_cast<double>(d.failed()) / d.runs : 0.0},
+               {"failed_run_allowance", c.monte_carlo.failed_run_allowance}};
   json failed = json::array();
   for (int r = 0; r < d.runs; ++r)
     if (!d.ok[r]) failed.push_back({{"run", r}, {"reason", d.failure[r]}});

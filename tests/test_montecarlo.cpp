@@ -96,3 +96,85 @@ BOOST_AUTO_TEST_CASE(diverged_filter_is_recorded) {
   BOOST_TEST(m.failed() == 2);
   BOOST_TEST(m.failure[0].find("diverged") != std::string::npos);
 }
+
+namespace {
+
+/// Flipped feedback diverges each run at a time set by its draws. The first fine-phase
+/// length (and seed) at which run 0 has diverged but a later run has not: a Monte Carlo
+/// whose run 0 fails and whose other runs partly succeed, deterministically.
+Case run_0_fails_others_do_not(int runs) {
+  for (std::uint64_t seed = 1; seed <= 20; ++seed)
+    for (double total = 11.0; total <= 120.0; total += 1.0) {
+      Case c = test::short_case(total);
+      c.fine.feedback_sign = -1;
+      c.monte_carlo.seed = seed;
+      McOptions o;
+      o.runs = runs;
+      o.seed = seed;
+      o.threads = 1;
+      const McData d = run_monte_carlo(c, o);
+      if (!d.ok[0] && d.failed() < runs) return c;
+      if (!d.ok[0]) break;  // every run has diverged: a longer phase will not help
+    }
+  throw std::runtime_error("no case found whose run 0 fails and some other run succeeds");
+}
+
+}  // namespace
+
+// The sample run (Figs 3-8) is the first successful run in run order, the same at every
+// thread count; it used to be run 0 even when run 0 had failed.
+BOOST_AUTO_TEST_CASE(sample_run_is_the_first_successful_run) {
+  const int runs = 8;
+  const Case c = run_0_fails_others_do_not(runs);
+  McOptions o;
+  o.runs = runs;
+  o.seed = c.monte_carlo.seed;
+  o.threads = 1;
+  const McData one = run_monte_carlo(c, o);
+  int first_ok = -1;
+  for (int r = 0; r < runs && first_ok < 0; ++r)
+    if (one.ok[r]) first_ok = r;
+  BOOST_REQUIRE(first_ok > 0);
+  BOOST_TEST(one.kept_run == first_ok);
+  BOOST_TEST(one.kept.ok);
+  BOOST_TEST(one.kept.run_index == static_cast<std::uint64_t>(first_ok));
+  for (int threads : {2, 3, 8}) {
+    o.threads = threads;
+    const McData d = run_monte_carlo(c, o);
+    BOOST_TEST(d.kept_run == first_ok, threads << " threads");
+    BOOST_REQUIRE(d.kept.score.fine.size() == one.kept.score.fine.size());
+    BOOST_TEST((d.kept.score.fine.back().abg - one.kept.score.fine.back().abg).norm() == 0.0);
+  }
+  const json r = build_report(c, one, o, {});
+  BOOST_TEST(r["sample_run"]["run"].get<int>() == first_ok);
+  BOOST_TEST(r["sample_run"]["ok"].get<bool>());
+  BOOST_TEST(r["sample_run"]["fine"]["t_s"].size() == one.kept.score.fine.size());
+  BOOST_TEST(r["sample_run"]["coarse"].contains("alpha_arcsec"));
+}
+
+BOOST_AUTO_TEST_CASE(no_successful_run_means_no_sample_run) {
+  Case c = short_baseline();
+  c.fine.feedback_sign = -1;
+  McOptions o;
+  o.runs = 3;
+  o.threads = 2;
+  const McData m = run_monte_carlo(c, o);
+  BOOST_REQUIRE(m.failed() == 3);
+  BOOST_TEST(m.kept_run == -1);
+  const json s = build_report(c, m, o, {})["sample_run"];
+  BOOST_TEST(s["run"].is_null());
+  BOOST_TEST(!s["ok"].get<bool>());
+  BOOST_TEST(s["failure"].get<std::string>().find("none of the 3 runs succeeded") !=
+             std::string::npos);
+  BOOST_TEST(!s.contains("coarse"));
+}
+
+BOOST_AUTO_TEST_CASE(without_failures_the_sample_run_is_run_0) {
+  McOptions o;
+  o.runs = 4;
+  o.threads = 2;
+  const McData m = run_monte_carlo(short_baseline(), o);
+  BOOST_REQUIRE(m.failed() == 0);
+  BOOST_TEST(m.kept_run == 0);
+  BOOST_TEST(m.kept.run_index == 0u);
+}
