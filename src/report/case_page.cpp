@@ -12,8 +12,62 @@ namespace platalign::report {
 
 namespace {
 
+/// A fraction at `ptr` printed as a percentage (data-scale 100).
+Span percent_span(const JsonReader& d, const std::string& ptr) {
+  Span s = num_span(d, ptr);
+  s.scale = 100.0;
+  s.text = format_number(100.0 * d.number_or_nan(ptr));
+  return s;
+}
+
+/// The failed runs, first: the statistics leave them out, the verdicts count them.
+void failed_runs_headline(Page& page, const JsonReader& d) {
+  if (d.integer("/runs/failed") == 0) {
+    page.para({text_span("All "), int_span(d, "/runs/requested"), text_span(" runs succeeded.")},
+              "summary");
+    return;
+  }
+  Span warn{"\u26A0"};
+  warn.hidden = true;
+  warn.md_text = "\u26A0\uFE0F";
+  Span count = int_span(d, "/runs/failed");
+  count.cls = "badge v-fail";
+  std::vector<Span> s{warn,
+                      text_span(" "),
+                      count,
+                      text_span(" of "),
+                      int_span(d, "/runs/requested"),
+                      text_span(" runs failed")};
+  if (d.has("/runs/failed_fraction")) {
+    s.insert(s.end(), {text_span(" ("), percent_span(d, "/runs/failed_fraction"), text_span(" %")});
+    if (d.has("/runs/failed_run_allowance"))
+      s.insert(s.end(), {text_span("; allowed: "), percent_span(d, "/runs/failed_run_allowance"),
+                         text_span(" %")});
+    s.push_back(text_span(")"));
+  }
+  s.push_back(
+      text_span(". The statistics below are over the successful runs only; a claim passes only "
+                "when the failed runs are within the allowance (/monte_carlo/failed_run_allowance)."
+                " Each failure is listed under Run."));
+  page.para(s, "summary");
+}
+
+/// The reason of every verdict the failed runs bear on.
+void failure_reasons(Page& page, const JsonReader& d) {
+  for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
+    const std::string v = json_child("/verdicts", i);
+    if (!d.has(v + "/reason") || !d.has(v + "/failed_runs") || d.integer(v + "/failed_runs") == 0)
+      continue;
+    page.para(
+        {text_span("Claim "), str_span(d, v + "/id"), text_span(": "), str_span(d, v + "/verdict"),
+         text_span(" \u2014 "), str_span(d, v + "/reason"), text_span(".")},
+        "summary");
+  }
+}
+
 void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   page.heading("verdicts", "Verdicts");
+  failed_runs_headline(page, d);
   Table t;
   t.head = {"claim",
             "source",
@@ -59,11 +113,13 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   }
   page.para(summary, "summary");
   page.table(std::move(t), "verdicts");
+  failure_reasons(page, d);
   page.para(
       "A claim passes when the whole 95 % interval of our 3\u03C3 lies below the bound, fails when "
       "it lies "
-      "wholly above, and is indeterminate otherwise. Level = the larger of \u03B1 and \u03B3; "
-      "azimuth = \u03B2. "
+      "wholly above, and is indeterminate otherwise; it fails whatever its 3\u03C3 when more runs "
+      "failed than the case allows (a failed run is an alignment that met no bound). Level = the "
+      "larger of \u03B1 and \u03B3; azimuth = \u03B2. "
       "Time to bound: the first epoch after which 3\u03C3 stays below the bound.",
       "note");
 }
@@ -224,11 +280,22 @@ std::string states_heading(const std::vector<StateBlock>& blocks) {
 
 void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
   namespace fb = figure_block;
-  page.heading("figs", "Figs 3\u20138: one run (run " + int_span(d, "/sample_run/run").text + ")");
+  const bool kept = sample_run_kept(d);
+  page.heading("figs", "Figs 3\u20138: one run (" +
+                           (kept ? "run " + int_span(d, "/sample_run/run").text
+                                 : std::string("no successful run")) +
+                           ")");
+  if (!kept) {
+    std::vector<Span> why{text_span("No sample run to draw: ")};
+    if (d.has("/sample_run/failure")) why.push_back(str_span(d, "/sample_run/failure"));
+    why.push_back(text_span(". The figures below are empty."));
+    page.para(why, "summary");
+  }
   page.para(
       "The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine), drawn as \u03B1, \u03B2, \u03B3: "
       "the errors of the kept "
-      "run about N, U (azimuth), E. The paper's \u00A74.2 calls its \u03C6_z the azimuth, so its "
+      "run (the first successful one) about N, U (azimuth), E. The paper's \u00A74.2 calls its "
+      "\u03C6_z the azimuth, so its "
       "figure order may "
       "differ; here Fig 3/4/5 (6/7/8) = \u03B1/\u03B2/\u03B3. Fine plots carry the filter's "
       "\u00B13\u03C3 "

@@ -46,10 +46,13 @@ plots::Plot sample_run_plot(const JsonReader& d, const std::string& phase, const
                             int fig) {
   const std::string base = "/sample_run/" + phase;
   plots::Plot p;
+  const bool kept = sample_run_kept(d);
   p.title = "Fig " + std::to_string(fig) + ": " + phase + " alignment error " + a.symbol + " (" +
-            a.about + "), run " + int_span(d, "/sample_run/run").text;
+            a.about + "), " +
+            (kept ? "run " + int_span(d, "/sample_run/run").text : "no run succeeded");
   p.x_label = kTimeLabel;
   p.y_label = std::string(a.symbol) + " error (arcsec)";
+  if (!kept) return p;  // drawn as "no data"
   auto [t, y] = xy(d, base + "/t_s", base + "/" + a.key + "_arcsec");
   p.series.push_back(
       line(std::string(a.symbol) + " (estimate vs truth: log(C_est C_true\u1D40))", t, y, a.color));
@@ -205,6 +208,11 @@ plots::Plot nees_plot(const JsonReader& d) {
 }
 
 }  // namespace
+
+bool sample_run_kept(const JsonReader& d) {
+  // Reports before the first-successful-run rule kept run 0 even when it failed.
+  return d.boolean("/sample_run/ok");
+}
 
 std::pair<std::vector<double>, std::vector<double>> xy(const JsonReader& d,
                                                        const std::string& x_ptr,

@@ -52,6 +52,10 @@ inline constexpr const char* kBoundColor = "#d62728";
 inline constexpr const char* kFilterColor = "#111111";
 inline constexpr const char* kFloorColor = "#7f7f7f";
 inline constexpr const char* kTimeLabel = "time since start of alignment (s)";
+/// Does the report hold a sample run (/sample_run/ok)? False when no run succeeded (or, in
+/// an older report, when run 0 failed): its figures are empty and the page says why.
+bool sample_run_kept(const JsonReader& d);
+
 /// x and y arrays of equal length (null entries NaN), or an InputError naming both.
 std::pair<std::vector<double>, std::vector<double>> xy(const JsonReader& d,
                                                        const std::string& x_ptr,

@@ -26,6 +26,7 @@
 #include "montecarlo.hpp"
 #include "report.hpp"
 #include "report/html_report.hpp"
+#include "report/page.hpp"
 #include "report/plots.hpp"
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
@@ -596,4 +597,77 @@ BOOST_AUTO_TEST_CASE(default_plot_names_are_todays) {
   BOOST_TEST(names[18] == "envelope_fine_drift");
   BOOST_TEST(names[19] == "envelope_fine_bias");
   BOOST_TEST(names.back() == "nees_fine");
+}
+
+// ---------------------------------------------------------------------------------------
+// Failed runs: counted in the headline, and a report whose run 0 failed still renders.
+
+// What the tool wrote when run 0 failed: a sample run without its series. It used to stop
+// the page with "/sample_run/coarse: missing" (exit 2 of `run` and `report`).
+BOOST_AUTO_TEST_CASE(a_report_whose_sample_run_failed_renders) {
+  const fs::path dir = edited_report("run0failed", [](json& d) {
+    d["sample_run"] = {{"run", 0}, {"ok", false}, {"failure", "fine filter diverged: test"}};
+  });
+  ReportOutcome o;
+  BOOST_REQUIRE_NO_THROW(o = write_html_report(dir));
+  for (const std::string& name : report_plot_names())
+    BOOST_TEST(fs::exists(dir / "plots" / (name + ".svg")), name);
+  const std::string html = read(dir / "index.html");
+  const Node root = XmlParser(html).parse();
+  BOOST_TEST(find_by_attr(root, "id", "fig-fig3_coarse_alpha") != nullptr);
+  BOOST_TEST(html.find("No sample run to draw") != std::string::npos);
+  BOOST_TEST(html.find("fine filter diverged: test") != std::string::npos);
+  BOOST_TEST(read(dir / "report.md").find("No sample run to draw") != std::string::npos);
+  fs::remove_all(dir);
+}
+
+namespace {
+
+/// The short case with the filter's feedback sign flipped: every run diverges.
+Case diverging_case() {
+  Case c = short_case("short_diverged", passing_claims());
+  c.fine.feedback_sign = -1;
+  return c;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(failed_runs_are_in_the_headline_with_each_reason) {
+  const fs::path dir = fresh_dir("diverged");
+  const json doc = write_report_json(diverging_case(), dir);
+  BOOST_REQUIRE(doc["runs"]["failed"].get<int>() > 0);
+  ReportOutcome o;
+  BOOST_REQUIRE_NO_THROW(o = write_html_report(dir));
+  BOOST_TEST(o.failed == 2);  // both loose claims: more failed runs than the allowance (0)
+  const std::string html = read(dir / "index.html");
+  const Node root = XmlParser(html).parse();
+  const auto seen = check_keyed_values(root, {&doc});
+  for (const char* k : {"/runs/failed", "/runs/failed_fraction", "/runs/failed_run_allowance",
+                        "/verdicts/0/reason", "/verdicts/1/reason"})
+    BOOST_TEST(seen.count(k) == 1u, "not printed once: " << k);
+  // The count comes first in the verdicts section, marked as a failure.
+  const Node* verdicts = find_by_attr(root, "id", "verdicts");
+  BOOST_REQUIRE(verdicts != nullptr);
+  const Node* count = find_by_attr(*verdicts, "data-key", "/runs/failed");
+  BOOST_REQUIRE(count != nullptr);
+  BOOST_TEST(count->attr("class").find("v-fail") != std::string::npos);
+  BOOST_TEST(verdicts->all_text().find("runs failed") != std::string::npos);
+  const std::string md = read(dir / "report.md");
+  const std::string n = std::to_string(doc["runs"]["failed"].get<int>());
+  BOOST_TEST(md.find(n + " of " + std::to_string(doc["runs"]["requested"].get<int>()) +
+                     " runs failed") != std::string::npos);
+  BOOST_TEST(md.find(report::md_escape(doc["verdicts"][0]["reason"].get<std::string>())) !=
+             std::string::npos);
+  fs::remove_all(dir);
+}
+
+BOOST_AUTO_TEST_CASE(no_failed_run_says_so) {
+  const Node root = XmlParser(read(reports().pass_dir / "index.html")).parse();
+  const Node* verdicts = find_by_attr(root, "id", "verdicts");
+  BOOST_REQUIRE(verdicts != nullptr);
+  BOOST_TEST(verdicts->all_text().find(" runs succeeded.") != std::string::npos);
+  BOOST_TEST(find_by_attr(*verdicts, "data-key", "/runs/requested") != nullptr);
+  BOOST_TEST(read(reports().pass_dir / "report.md").find("All 20 runs succeeded.") !=
+             std::string::npos);
+  BOOST_TEST(reports().pass_json["sample_run"]["run"] == 0);
 }
