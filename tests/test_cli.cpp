@@ -207,3 +207,80 @@ BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {
   BOOST_TEST(coarse == 20);  // every 0.5 s of the 10 s window
   BOOST_TEST(fine == 30);    // every 1 s of the 30 s fine phase
 }
+
+// Failed runs are not invisible: with every run diverged (flipped feedback) the claim
+// cannot pass, so `run --strict` and `check` exit 1 and say how many runs failed; the
+// report the tool wrote (run 0 failed, no sample run) renders.
+BOOST_AUTO_TEST_CASE(failed_runs_fail_the_claims_and_the_report_still_renders) {
+  TempDir d;
+  json diverging = short_case();
+  diverging["fine"] = {{"feedback_sign", -1}};
+  const std::string file = d.write("diverging.json", diverging.dump());
+  const fs::path out = d.path / "rep";
+  const CliResult strict =
+      run_cli("run " + file + " --out " + out.string() + " --quiet --no-html --strict");
+  BOOST_TEST(strict.status == 1, strict.output);
+  const std::string report = (out / "report.json").string();
+  BOOST_REQUIRE(fs::exists(report));
+  const json j = json::parse(std::ifstream(report));
+  BOOST_TEST(j["runs"]["failed"].get<int>() == 8);
+  BOOST_TEST(j["verdicts"][0]["verdict"] == "fail");
+  const CliResult check = run_cli("check " + report);
+  BOOST_TEST(check.status == 1, check.output);
+  BOOST_TEST(check.output.find("8 failed") != std::string::npos, check.output);
+  BOOST_TEST(check.output.find("1 claim(s) failed") != std::string::npos, check.output);
+  BOOST_TEST(check.output.find("8 of 8 runs failed") != std::string::npos, check.output);
+  // `report DIR` renders it (it used to stop at /sample_run/coarse: missing, exit 2).
+  const CliResult rep = run_cli("report " + out.string() + " --no-plots");
+  BOOST_TEST(rep.status == 0, rep.output);
+  BOOST_TEST(fs::exists(out / "index.html"));
+  BOOST_TEST(run_cli("report " + out.string() + " --no-plots --strict").status == 1);
+  // The whole `run`, HTML and plots included, completes; --strict exits 1.
+  const CliResult full =
+      run_cli("run " + file + " --out " + (d.path / "full").string() + " --quiet --strict");
+  BOOST_TEST(full.status == 1, full.output);
+  BOOST_TEST(fs::exists(d.path / "full" / "index.html"));
+  // Allowing every run to fail: nothing is left to judge on, indeterminate, exit 0.
+  diverging["monte_carlo"]["failed_run_allowance"] = 1.0;
+  const std::string allowed = d.write("allowed.json", diverging.dump());
+  const fs::path out3 = d.path / "allowed";
+  BOOST_TEST(run_cli("run " + allowed + " --out " + out3.string() + " --quiet --no-html --strict")
+                 .status == 0);
+  const json j3 = json::parse(std::ifstream(out3 / "report.json"));
+  BOOST_TEST(j3["verdicts"][0]["verdict"] == "indeterminate");
+}
+
+// A check of a report written before the allowance existed: its passes over failed runs
+// do not stand.
+BOOST_AUTO_TEST_CASE(check_does_not_pass_an_old_report_with_failed_runs) {
+  TempDir d;
+  const json old = json::parse(
+      R"({"schema":"platalign-report/1","case":{"name":"x"},"seed":1,
+      "runs":{"requested":100,"succeeded":55,"failed":45},
+      "verdicts":[{"verdict":"pass","id":"a","phase":"fine","quantity":"level",
+      "three_sigma_arcsec":1,"three_sigma_ci95_arcsec":[1,2],"bound_arcsec":5,"by_time_s":4,
+      "margin_arcsec":1,"time_to_bound_s":null}]})");
+  const CliResult r = run_cli("check " + d.write("old.json", old.dump()));
+  BOOST_TEST(r.status == 1, r.output);
+  BOOST_TEST(r.output.find("45 failed") != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("predates the failed-run allowance") != std::string::npos, r.output);
+}
+
+BOOST_AUTO_TEST_CASE(failed_run_allowance_is_a_fraction) {
+  for (const json& bad : {json(-0.1), json(1.5), json("0.1")}) {
+    json j = short_case();
+    j["monte_carlo"]["failed_run_allowance"] = bad;
+    expect_rejected(j, "/monte_carlo/failed_run_allowance");
+  }
+}
+
+// `bench` on a case whose runs all fail: NaN results compared bit for bit are identical,
+// not a false alarm (exit 0, "yes").
+BOOST_AUTO_TEST_CASE(bench_with_failed_runs_reports_identical) {
+  TempDir d;
+  json diverging = short_case();
+  diverging["fine"] = {{"feedback_sign", -1}};
+  const CliResult r = run_cli("bench " + d.write("diverging.json", diverging.dump()) + " --runs 4");
+  BOOST_TEST(r.status == 0, r.output);
+  BOOST_TEST(r.output.find("identical across thread counts: yes") != std::string::npos, r.output);
+}

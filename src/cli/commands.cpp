@@ -123,6 +123,32 @@ int cmd_run_one(const RunOneArgs& a) {
   return r.ok ? kExitOk : kExitInternal;
 }
 
+namespace {
+
+/// "runs: N requested, F failed (p %; allowed a %)" and the NEES consistency, when the
+/// report has them.
+std::string runs_and_consistency(const JsonReader& rep, long long requested) {
+  std::string out = "  runs: " + std::to_string(requested) + " requested";
+  if (rep.has("/runs/failed")) {
+    out += ", " + std::to_string(rep.integer("/runs/failed")) + " failed";
+    if (rep.has("/runs/failed_fraction"))
+      out += " (" + fmt(100.0 * rep.number("/runs/failed_fraction")) + " %";
+    if (rep.has("/runs/failed_run_allowance"))
+      out += "; allowed " + fmt(100.0 * rep.number("/runs/failed_run_allowance")) + " %";
+    if (rep.has("/runs/failed_fraction")) out += ")";
+  }
+  out += "\n";
+  const std::string nees = "/phases/fine/nees";
+  if (rep.has(nees + "/consistent"))
+    out += "  fine NEES: mean " + fmt(rep.number_or_nan(nees + "/mean")) + ", 95 % band [" +
+           fmt(rep.number_or_nan(nees + "/band95/0")) + ", " +
+           fmt(rep.number_or_nan(nees + "/band95/1")) +
+           "], consistent: " + (rep.boolean(nees + "/consistent") ? "yes" : "NO") + "\n";
+  return out;
+}
+
+}  // namespace
+
 int cmd_check(const std::string& report_file) {
   const JsonReader rep = load_report_json(report_file);
   // Everything is read, in document order, before anything is printed: a bad field is
@@ -132,6 +158,10 @@ int cmd_check(const std::string& report_file) {
   const std::uint64_t seed = rep.uint64("/seed");
   std::string out = report_file + " (" + name + ", " + std::to_string(requested) + " runs, seed " +
                     std::to_string(seed) + ")\n";
+  out += runs_and_consistency(rep, requested);
+  // A report written before the failed-run allowance existed judged its claims on the
+  // successful runs alone: with failed runs, none of its passes stands (allowance 0).
+  const long long failed_runs = rep.has("/runs/failed") ? rep.integer("/runs/failed") : 0;
   int failed = 0;
   for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
@@ -146,7 +176,12 @@ int cmd_check(const std::string& report_file) {
     const double by = rep.number(v + "/by_time_s");
     const double margin = rep.number_or_nan(v + "/margin_arcsec");
     const double ttb = rep.number_or_nan(v + "/time_to_bound_s");
-    if (verdict == "fail") ++failed;
+    std::string reason = rep.has(v + "/reason") ? rep.text(v + "/reason") : "";
+    const bool unjudged = failed_runs > 0 && !rep.has(v + "/failed_run_allowance");
+    if (unjudged)
+      reason = std::to_string(failed_runs) +
+               " run(s) failed and the report predates the failed-run allowance: not passed";
+    if (verdict == "fail" || unjudged) ++failed;
     char line[512];
     std::snprintf(line, sizeof line,
                   "  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" "
@@ -156,9 +191,13 @@ int cmd_check(const std::string& report_file) {
                   fmt(bound).c_str(), by, fmt(margin).c_str(),
                   std::isnan(ttb) ? "never" : (fmt(ttb) + " s").c_str());
     out += line;
+    if (!reason.empty() && (verdict != "pass" || failed_runs > 0))
+      out += "           " + reason + "\n";
   }
   std::fputs(out.c_str(), stdout);
-  std::printf("%d claim(s) failed\n", failed);
+  std::printf(
+      "%d claim(s) failed%s\n", failed,
+      failed_runs > 0 ? ("; " + std::to_string(failed_runs) + " run(s) failed").c_str() : "");
   return failed ? kExitVerdictFailed : kExitOk;
 }
 
