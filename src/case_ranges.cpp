@@ -132,6 +132,8 @@ const std::array kRanges = std::to_array<FieldRange>({
      ""},
     {"/monte_carlo/runs", 1, 1e7, kClosed, kInt, "runs", "a statistic needs no more",
      "the Monte Carlo's estimated memory must fit the limit (below)"},
+    {"/monte_carlo/failed_run_allowance", 0, 1, kClosed, kReal, "fraction of runs",
+     "a fraction; 0 = no failed run is tolerated", "more failed runs than this fail every claim"},
     {"/claims/*/bound_arcsec", 0, 648000, kOpen, kReal, "arcsec",
      "180 deg, the largest attitude error", ""},
     {"/claims/*/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the run",

@@ -545,3 +545,15 @@ BOOST_AUTO_TEST_CASE(claim_before_the_first_epoch_is_bad_input) {
                                            {"bound_arcsec", 5.0},
                                            {"by_time_s", 11.0}}}}}));
 }
+
+BOOST_AUTO_TEST_CASE(failed_run_allowance_is_a_fraction_default_zero) {
+  BOOST_TEST(parse_case(with(json::object()), "doc.json").monte_carlo.failed_run_allowance == 0.0);
+  BOOST_TEST(parse_case(with({{"monte_carlo", {{"failed_run_allowance", 0.05}}}}), "doc.json")
+                 .monte_carlo.failed_run_allowance == 0.05);
+  BOOST_TEST(parse_case(with({{"monte_carlo", {{"failed_run_allowance", 1}}}}), "doc.json")
+                 .monte_carlo.failed_run_allowance == 1.0);
+  expect_rejected(with({{"monte_carlo", {{"failed_run_allowance", -0.01}}}}),
+                  {"/monte_carlo/failed_run_allowance", "[0, 1]"});
+  expect_rejected(with({{"monte_carlo", {{"failed_run_allowance", 1.5}}}}),
+                  {"/monte_carlo/failed_run_allowance", "[0, 1]"});
+}
