@@ -17,6 +17,7 @@ add_library(platalign_io
   io/json_reader.cpp
   io/format.cpp
   io/files.cpp
+  io/publish.cpp
   io/report_schema.cpp
 )
 target_include_directories(platalign_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -7,10 +7,13 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "io/publish.hpp"
+
 namespace platalign {
 
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
+  throw_if_interrupted();
   const fs::path target(path);
   if (target.has_parent_path()) fs::create_directories(target.parent_path());
   const fs::path tmp = target.string() + ".tmp." + std::to_string(::getpid());
@@ -25,7 +28,13 @@ void write_file_atomic(const std::string& path, const std::string& text) {
       throw std::runtime_error("write failed: " + tmp.string());
     }
   }
-  fs::rename(tmp, target);
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);  // no report.json.tmp.PID left behind
+    throw fs::filesystem_error("cannot rename", tmp, target, ec);
+  }
 }
 
 double peak_rss_mb() {

@@ -7,7 +7,9 @@ namespace platalign {
 
 /// Write text to path atomically: a temporary file in the same directory, flushed,
 /// then renamed over the target (an interrupted run leaves no half file). Parent
-/// directories are created.
+/// directories are created. The temporary is removed on every failure (no
+/// `NAME.tmp.PID` left behind); throws Interrupted (io/publish.hpp), writing nothing, once
+/// SIGINT/SIGTERM was received.
 void write_file_atomic(const std::string& path, const std::string& text);
 
 /// Peak resident set size of this process (MB), from /proc/self/status (VmHWM).
