@@ -4,9 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <mutex>
+#include <stdexcept>
+#include <system_error>
 #include <thread>
+
+#include "io/publish.hpp"  // interrupt_signal
 
 namespace platalign {
 
@@ -85,6 +90,10 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   d.coarse_series.assign(R * d.coarse_epochs * 3, 0.0f);
   d.kept_run = opt.keep_run;
 
+  if (opt.threads < 0 || opt.threads > kMaxMonteCarloThreads)
+    throw std::invalid_argument("Monte Carlo threads must be in [0, " +
+                                std::to_string(kMaxMonteCarloThreads) + "], got " +
+                                std::to_string(opt.threads));
   int threads =
       opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min(threads, opt.runs));
@@ -93,9 +102,12 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   std::atomic<int> done{0};
   std::mutex merge;
   std::vector<CvodeStats> cvode_per_run(R);
-  auto worker = [&]() {
+  std::atomic<bool> stop{false};  // a thread could not start, a worker failed, or a signal
+  std::exception_ptr failure;     // the first exception of a worker, rethrown after join
+  auto work = [&]() {
     RunResult r;  // this thread's workspace: its buffers are reused run after run
     for (;;) {
+      if (stop.load() || interrupt_signal() != 0) return;
       const int run = next.fetch_add(1);
       if (run >= opt.runs) return;
       try {
@@ -119,10 +131,29 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
       }
     }
   };
+  auto worker = [&]() {
+    try {
+      work();
+    } catch (...) {  // never std::terminate: the first one is rethrown after the join
+      std::lock_guard<std::mutex> lock(merge);
+      if (!failure) failure = std::current_exception();
+      stop = true;
+    }
+  };
   std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  try {
+    for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  } catch (const std::system_error& e) {
+    stop = true;
+    for (auto& t : pool) t.join();
+    throw std::runtime_error("cannot start Monte Carlo worker thread " +
+                             std::to_string(pool.size() + 2) + " of " + std::to_string(threads) +
+                             ": " + e.what() + " (try a smaller --threads)");
+  }
   worker();
   for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  throw_if_interrupted();
   for (const auto& s : cvode_per_run) d.cvode += s;  // in run order
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return d;

@@ -11,9 +11,12 @@
 
 namespace platalign {
 
+/// The most worker threads a Monte Carlo accepts (`--threads`).
+inline constexpr int kMaxMonteCarloThreads = 256;
+
 struct McOptions {
   int runs = 1000;
-  int threads = 0;  ///< 0: all hardware threads
+  int threads = 0;  ///< 0: all hardware threads; at most kMaxMonteCarloThreads
   std::uint64_t seed = 1;
   bool progress = false;  ///< progress bar on stderr
   int keep_run = 0;       ///< the run kept in full (Figs 3-8 of the report)
@@ -74,6 +77,10 @@ struct McData {
   int failed() const;
 };
 
+/// Throws std::invalid_argument for threads outside [0, kMaxMonteCarloThreads],
+/// std::runtime_error if a worker thread cannot be created (the ones started are joined
+/// first), Interrupted (io/publish.hpp) once SIGINT/SIGTERM was received (the workers
+/// stop after their current run).
 McData run_monte_carlo(const Case& c, const McOptions& opt);
 
 }  // namespace platalign
