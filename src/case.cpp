@@ -516,7 +516,8 @@ MonteCarloSpec parse_monte_carlo(const JsonReader& r) {
   // Monte Carlo.
   mc.seed = r.uint64("/monte_carlo/seed");
   const long runs = integer(r, "/monte_carlo/runs");
-  if (runs < 1 || runs > 10000000) r.fail("/monte_carlo/runs", "must be in [1, 1e7]");
+  if (runs < kMinMonteCarloRuns || runs > kMaxMonteCarloRuns)
+    r.fail("/monte_carlo/runs", "must be in [1, 1e7]");
   mc.runs = static_cast<int>(runs);
   return mc;
 }

@@ -132,9 +132,13 @@ struct Claim {
   std::string source;      ///< where the paper says it
 };
 
+/// The range of /monte_carlo/runs (and of the `--runs` that replaces it).
+inline constexpr int kMinMonteCarloRuns = 1;
+inline constexpr int kMaxMonteCarloRuns = 10000000;
+
 struct MonteCarloSpec {
-  std::uint64_t seed = 1;
-  int runs = 1000;
+  std::uint64_t seed = 1;  ///< any of 0 ... 2^64-1
+  int runs = 1000;         ///< kMinMonteCarloRuns ... kMaxMonteCarloRuns
 };
 
 struct Case {

@@ -1,16 +1,25 @@
 #define BOOST_TEST_MODULE cli
 // The `platalign` executable end to end: exit codes (0 ok, 1 verdict failed, 2 bad input,
 // 3 internal error), one message naming the file and key path, no half-written output.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <boost/test/unit_test.hpp>
+#include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
+
+extern char** environ;
 
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
@@ -206,4 +215,320 @@ BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {
   while (std::getline(csv, line)) (line.rfind("coarse", 0) == 0 ? coarse : fine)++;
   BOOST_TEST(coarse == 20);  // every 0.5 s of the 10 s window
   BOOST_TEST(fine == 30);    // every 1 s of the 30 s fine phase
+}
+
+// ---------------------------------------------------------------------------------------
+// Integer flags: the full documented range, and nothing else (issue 10, class 6).
+
+namespace {
+
+const char* const k2_63 = "9223372036854775808";
+const char* const k2_64_minus_1 = "18446744073709551615";
+const char* const k2_64 = "18446744073709551616";
+
+/// `args` must be refused: exit 2, a message naming `flag`, nothing written to `out`.
+void expect_flag_rejected(const std::string& args, const std::string& flag, const fs::path& out) {
+  const CliResult r = run_cli(args + " --out " + out.string());
+  BOOST_TEST(r.status == 2, "exit status " << r.status << " for " << args << ": " << r.output);
+  BOOST_TEST(r.output.find("platalign: error: " + flag + ": ") != std::string::npos,
+             "message does not name " << flag << ": " << r.output);
+  BOOST_TEST(!fs::exists(out), "output written for " << args);
+}
+
+json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  return json::parse(in);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(integer_flags_reject_everything_outside_their_range) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "out";
+  for (const std::string bad : {"-1", "-2", k2_64, "12abc", "''", "1e3", "+5", "0x10", "' 5'"}) {
+    expect_flag_rejected("run-one " + file + " --seed " + bad, "--seed", out);
+    expect_flag_rejected("run " + file + " --quiet --seed " + bad, "--seed", out);
+    expect_flag_rejected("run-one " + file + " --run " + bad, "--run", out);
+    expect_flag_rejected("export-trace " + file + " --run " + bad, "--run", out);
+    expect_flag_rejected("run " + file + " --quiet --threads " + bad, "--threads", out);
+  }
+  for (const std::string bad :
+       {"-1", "-2", "0", k2_63, k2_64_minus_1, k2_64, "12abc", "''", "1e3", "10000001"})
+    expect_flag_rejected("run " + file + " --quiet --runs " + bad, "--runs", out);
+  expect_flag_rejected("run " + file + " --quiet --threads 257", "--threads", out);
+  const CliResult b = run_cli("bench " + file + " --runs -1");
+  BOOST_TEST(b.status == 2, b.output);
+  BOOST_TEST(b.output.find("--runs") != std::string::npos, b.output);
+}
+
+BOOST_AUTO_TEST_CASE(integer_flags_accept_their_whole_range_unchanged) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  for (const std::string seed : {"0", k2_63, k2_64_minus_1}) {
+    const fs::path one = d.path / ("one" + seed);
+    const CliResult r = run_cli("run-one " + file + " --seed " + seed + " --run " + k2_64_minus_1 +
+                                " --out " + one.string());
+    BOOST_TEST(r.status == 0, r.output);
+    const json j = read_json(one / "run.json");
+    BOOST_TEST(j["seed"].get<std::uint64_t>() == std::stoull(seed));
+    BOOST_TEST(j["run_index"].get<std::uint64_t>() == std::stoull(k2_64_minus_1));
+    const fs::path rep = d.path / ("rep" + seed);
+    const CliResult m = run_cli("run " + file + " --quiet --no-html --runs 1 --threads 1 --seed " +
+                                seed + " --out " + rep.string());
+    BOOST_TEST(m.status == 0, m.output);
+    const json report = read_json(rep / "report.json");
+    BOOST_TEST(report["seed"].get<std::uint64_t>() == std::stoull(seed));
+    BOOST_TEST(report["runs"]["requested"].get<int>() == 1);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Worker threads: bounded, and a thread that cannot be created is an error (class 4).
+
+BOOST_AUTO_TEST_CASE(a_thread_that_cannot_be_created_is_an_error_not_an_abort) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "out";
+  // 256 threads of 8 MB stacks do not fit in 1 GB of address space.
+  const CliResult r = platalign::test::run_shell(
+      "ulimit -s 8192; ulimit -v 1000000; " + platalign::test::cli_path() + " run " + file +
+      " --quiet --no-html --runs 2000 --threads 256 --out " + out.string());
+  BOOST_TEST(r.status == 3, "exit status " << r.status << ": " << r.output);
+  BOOST_TEST(r.output.find("cannot start Monte Carlo worker thread") != std::string::npos,
+             r.output);
+  BOOST_TEST(r.output.find("terminate") == std::string::npos, r.output);
+  BOOST_TEST(!fs::exists(out));
+  for (const auto& e : fs::directory_iterator(d.path))
+    BOOST_TEST(e.path().filename() == "case.json", "left behind: " << e.path());
+}
+
+// ---------------------------------------------------------------------------------------
+// Outputs published as one unit: never mixed with an earlier run's, no scratch left, an
+// unwritable location refused before the work, SIGINT/SIGTERM clean (class 8).
+
+namespace {
+
+std::string slurp(const fs::path& file) {
+  std::ifstream in(file);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// The outputs of an "earlier run" in dir, the scratch of a killed process, and a file of
+/// the user's.
+void write_old_outputs(const fs::path& dir) {
+  fs::create_directories(dir / "plots" / ".gnuplot-tmp-4242-0");
+  for (const char* f : {"report.json", "index.html", "report.md", "plots/old_plot.svg",
+                        "plots/.gnuplot-tmp-4242-0/plot0_0.dat", "report.json.tmp.4242"})
+    std::ofstream(dir / f) << "OLD\n";
+  std::ofstream(dir / "notes.txt") << "mine\n";
+}
+
+/// Scratch or staging left anywhere under root (root's own siblings included).
+std::vector<std::string> scratch_under(const fs::path& root) {
+  std::vector<std::string> found;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    const std::string name = e.path().filename().string();
+    const auto tmp = name.rfind(".tmp.");
+    if (name.find(".gnuplot-tmp-") != std::string::npos ||
+        name.find(".platalign-") != std::string::npos ||
+        (tmp != std::string::npos && tmp + 5 < name.size() &&
+         name.find_first_not_of("0123456789", tmp + 5) == std::string::npos))
+      found.push_back(e.path().string());
+  }
+  return found;
+}
+
+void expect_no_scratch(const fs::path& root) {
+  for (const auto& f : scratch_under(root)) BOOST_ERROR("scratch left behind: " << f);
+}
+
+CliResult run_shell_gnuplot_missing(const std::string& args) {
+  return platalign::test::run_shell("PLATALIGN_GNUPLOT=/nonexistent/gnuplot " +
+                                    platalign::test::cli_path() + " " + args);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(run_no_html_leaves_no_page_of_an_earlier_run) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "out";
+  write_old_outputs(out);
+  const CliResult r = run_cli("run " + file + " --quiet --no-html --out " + out.string());
+  BOOST_TEST(r.status == 0, r.output);
+  BOOST_TEST(read_json(out / "report.json")["case"]["name"] == "cli_short");
+  for (const char* stale : {"index.html", "report.md", "plots"})
+    BOOST_TEST(!fs::exists(out / stale), stale << " of the earlier run beside the new report.json");
+  BOOST_TEST(slurp(out / "notes.txt") == "mine\n");  // not ours: kept
+  expect_no_scratch(d.path);
+}
+
+BOOST_AUTO_TEST_CASE(run_replaces_every_page_and_plot_of_an_earlier_run) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "out";
+  write_old_outputs(out);
+  const CliResult r = run_cli("run " + file + " --quiet --out " + out.string());
+  BOOST_TEST(r.status == 0, r.output);
+  BOOST_TEST(slurp(out / "index.html").find("cli_short") != std::string::npos);
+  BOOST_TEST(slurp(out / "report.md") != "OLD\n");
+  BOOST_TEST(!fs::exists(out / "plots" / "old_plot.svg"));
+  BOOST_TEST(fs::exists(out / "plots" / "nees_fine.svg"));
+  BOOST_TEST(slurp(out / "notes.txt") == "mine\n");
+  expect_no_scratch(d.path);
+}
+
+BOOST_AUTO_TEST_CASE(failed_pages_publish_report_json_alone_and_no_scratch) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "out";
+  write_old_outputs(out);
+  const CliResult r = run_shell_gnuplot_missing("run " + file + " --quiet --out " + out.string());
+  BOOST_TEST(r.status == 3, r.output);
+  BOOST_TEST(r.output.find("gnuplot not found") != std::string::npos, r.output);
+  BOOST_TEST(read_json(out / "report.json")["case"]["name"] == "cli_short");  // results kept
+  for (const char* stale : {"index.html", "report.md", "plots"})
+    BOOST_TEST(!fs::exists(out / stale), stale << " left beside a report.json it does not show");
+  expect_no_scratch(d.path);
+  // `report DIR` failing the same way changes nothing.
+  const CliResult ok = run_cli("report " + out.string());
+  BOOST_TEST(ok.status == 0, ok.output);
+  const std::string page = slurp(out / "index.html");
+  const CliResult rep = run_shell_gnuplot_missing("report " + out.string());
+  BOOST_TEST(rep.status == 3, rep.output);
+  BOOST_TEST(slurp(out / "index.html") == page);
+  BOOST_TEST(fs::exists(out / "plots" / "nees_fine.svg"));
+  BOOST_TEST(fs::exists(out / "report.json"));
+  expect_no_scratch(d.path);
+  // --no-plots: the pages say so, and no plot of the earlier pages stays beside them.
+  const CliResult np = run_cli("report " + out.string() + " --no-plots");
+  BOOST_TEST(np.status == 0, np.output);
+  BOOST_TEST(!fs::exists(out / "plots"));
+  BOOST_TEST(read_json(out / "report.json")["case"]["name"] == "cli_short");
+  expect_no_scratch(d.path);
+}
+
+BOOST_AUTO_TEST_CASE(run_one_publishes_run_json_and_history_csv_together) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "one";
+  // An earlier history.csv, and a folder where run.json goes: the old code wrote the new
+  // history.csv, then failed on run.json, leaving the csv of one run without its record.
+  fs::create_directories(out / "run.json" / "x");
+  std::ofstream(out / "history.csv") << "OLD\n";
+  const CliResult r = run_cli("run-one " + file + " --out " + out.string());
+  if (r.status == 0) {
+    BOOST_TEST(fs::is_regular_file(out / "run.json"));
+    BOOST_TEST(read_json(out / "run.json")["ok"].get<bool>());
+    BOOST_TEST(slurp(out / "history.csv") != "OLD\n");
+  } else {  // neither changed
+    BOOST_TEST(fs::is_directory(out / "run.json"), r.output);
+    BOOST_TEST(slurp(out / "history.csv") == "OLD\n", r.output);
+  }
+  expect_no_scratch(d.path);
+}
+
+BOOST_AUTO_TEST_CASE(an_unwritable_output_location_is_refused_before_the_work) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const std::string blocker = d.write("a_file", "x");
+  for (const std::string& out : {blocker + "/sub", blocker}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const CliResult r = run_cli("run " + file + " --runs 3000 --out " + out);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    BOOST_TEST(r.status == 2,
+               "exit status " << r.status << " for --out " << out << ": " << r.output);
+    BOOST_TEST(r.output.find(out) != std::string::npos, "location not named: " << r.output);
+    BOOST_TEST(r.output.find("runs/s") == std::string::npos, "the Monte Carlo ran: " << r.output);
+    BOOST_TEST(s < 5.0);
+    const CliResult one = run_cli("run-one " + file + " --out " + out);
+    BOOST_TEST(one.status == 2, one.output);
+    const CliResult ex = run_cli("export-trace " + file + " --out " + out + "/trace.json");
+    BOOST_TEST(ex.status == 2, ex.output);
+  }
+  const CliResult rep = run_cli("report " + blocker);
+  BOOST_TEST(rep.status == 2, rep.output);
+  BOOST_TEST(slurp(blocker) == "x");
+  expect_no_scratch(d.path);
+}
+
+namespace {
+
+/// `platalign run` of many runs in a child; once its new output folder exists (the Monte
+/// Carlo is under way), send `signal`. Returns the child's wait status.
+int interrupted_run(const std::string& case_file, const fs::path& out, int signal) {
+  const std::string cli = platalign::test::cli_path();
+  const std::string log = out.string() + ".log";
+  std::vector<std::string> args = {cli,     "run",   case_file,    "--quiet",   "--runs",
+                                   "20000", "--out", out.string(), "--threads", "2"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  BOOST_REQUIRE(posix_spawn(&pid, cli.c_str(), &actions, nullptr, argv.data(), environ) == 0);
+  posix_spawn_file_actions_destroy(&actions);
+  std::string prefix = ".";  // appended: GCC 12 warns falsely on `"." + ...` (-Wrestrict)
+  prefix += out.filename().string();
+  prefix += ".platalign-new-";
+  const auto started = [&] {
+    for (const auto& e : fs::directory_iterator(out.parent_path()))
+      if (e.path().filename().string().rfind(prefix, 0) == 0) return true;
+    return false;
+  };
+  int status = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  bool signalled = false;
+  while (::waitpid(pid, &status, WNOHANG) == 0) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!signalled && started()) {
+      ::kill(pid, signal);
+      signalled = true;
+    }
+    if (s > 60.0) {  // bounded: a child that neither starts nor stops fails the test
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      BOOST_ERROR("platalign run did not " << (signalled ? "stop" : "start") << " in 60 s");
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(signalled ? 20 : 2));
+  }
+  BOOST_TEST(signalled, "no new output folder appeared: " << slurp(log));
+  BOOST_TEST_MESSAGE("child said: " << slurp(log));
+  fs::remove(log);
+  return status;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(sigint_and_sigterm_stop_cleanly_with_nothing_published) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const fs::path out = d.path / ("out" + std::to_string(sig));
+    write_old_outputs(out);
+    const int status = interrupted_run(file, out, sig);
+    BOOST_TEST(WIFEXITED(status), "killed by signal " << WTERMSIG(status) << " instead of exiting");
+    if (WIFEXITED(status)) BOOST_TEST(WEXITSTATUS(status) == 128 + sig);
+    for (const char* f : {"report.json", "index.html", "report.md", "plots/old_plot.svg"})
+      BOOST_TEST(slurp(out / f) == "OLD\n", f << " of the earlier run changed");
+    BOOST_TEST(slurp(out / "notes.txt") == "mine\n");
+    // The earlier run's scratch is the only scratch: none of the interrupted run's.
+    fs::remove_all(out / "plots" / ".gnuplot-tmp-4242-0");
+    fs::remove(out / "report.json.tmp.4242");
+    expect_no_scratch(d.path);
+    // A folder that did not exist before stays absent.
+    const fs::path fresh = d.path / ("fresh" + std::to_string(sig));
+    const int s2 = interrupted_run(file, fresh, sig);
+    BOOST_TEST((WIFEXITED(s2) && WEXITSTATUS(s2) == 128 + sig));
+    BOOST_TEST(!fs::exists(fresh));
+    expect_no_scratch(d.path);
+  }
 }

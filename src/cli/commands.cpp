@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -16,6 +17,7 @@
 #include "bench.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
+#include "io/publish.hpp"
 #include "io/report_schema.hpp"
 #include "montecarlo.hpp"
 #include "report.hpp"
@@ -33,13 +35,12 @@ namespace u = units;
 
 namespace {
 
-Case load_with_overrides(const std::string& file, long long seed, int runs) {
+/// The case with the command line's values (already range-checked by the flag parser).
+Case load_with_overrides(const std::string& file, std::optional<std::uint64_t> seed,
+                         std::optional<int> runs) {
   Case c = load_case(file);
-  if (seed >= 0) c.monte_carlo.seed = static_cast<std::uint64_t>(seed);
-  if (runs != -1) {
-    if (runs < 1) throw CaseError("--runs: must be >= 1, got " + std::to_string(runs));
-    c.monte_carlo.runs = runs;
-  }
+  if (seed) c.monte_carlo.seed = *seed;
+  if (runs) c.monte_carlo.runs = *runs;
   return c;
 }
 
@@ -51,14 +52,66 @@ bool any_claim_failed(const JsonReader& report) {
   return false;
 }
 
+void print_run_summary(const Case& c, const McData& d, const ReportContext& ctx,
+                       const JsonReader& rep) {
+  std::printf("%s: %d runs (%d failed) in %.2f s (%.0f runs/s, %d threads), peak RSS %.1f MB\n",
+              c.name.c_str(), d.runs, d.failed(), d.wall_s, d.runs / d.wall_s, d.threads,
+              ctx.peak_rss_mb);
+  for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
+    const std::string v = json_child("/verdicts", i);
+    std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n",
+                rep.text(v + "/id").c_str(),
+                fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
+                fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
+                fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
+                fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.text(v + "/verdict").c_str());
+  }
+}
+
+void print_pages_outcome(const std::string& dir, const ReportOutcome& o, bool plots) {
+  std::printf("%s: %d claim(s): %d pass, %d fail, %d indeterminate\n", dir.c_str(), o.claims,
+              o.claims - o.failed - o.indeterminate, o.failed, o.indeterminate);
+  std::printf(
+      "wrote %s/index.html, %s/report.md%s\n", dir.c_str(), dir.c_str(),
+      plots ? (" and " + std::to_string(o.files.size() - 2) + " plots in " + dir + "/plots").c_str()
+            : "");
+}
+
+/// The pages of pub.dir()/report.json built beside it. If they cannot be (gnuplot
+/// missing...), report.json is published alone -- the Monte Carlo is not lost, and no
+/// page of an earlier run stays beside it -- and the error goes on.
+ReportOutcome build_pages_or_publish_report_alone(Publication& pub) {
+  try {
+    return build_html_report(pub.dir());
+  } catch (const Interrupted&) {
+    throw;  // nothing published
+  } catch (...) {
+    for (const auto& p : case_page_outputs()) pub.drop(p);
+    try {
+      pub.commit();
+      std::fprintf(stderr, "platalign: wrote %s/report.json only; its pages were not written\n",
+                   pub.target().c_str());
+    } catch (...) {  // interrupted or the rename failed: the first error is the one to tell
+    }
+    throw;
+  }
+}
+
 }  // namespace
 
 int cmd_run(const RunArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
+  const std::string dir = a.out_dir.empty() ? "reports/" + c.name : a.out_dir;
+  // The new outputs are built in a sibling of DIR, created now: an unwritable location is
+  // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
+  // published together at the end, or none is.
+  std::vector<fs::path> outputs = case_page_outputs();
+  outputs.push_back("report.json");
+  Publication pub(dir, outputs);
   McOptions opt;
   opt.runs = c.monte_carlo.runs;
   opt.seed = c.monte_carlo.seed;
-  opt.threads = a.threads;
+  opt.threads = a.threads.value_or(0);
   opt.progress = !a.quiet && ::isatty(STDERR_FILENO);
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu\n", kVersion, c.name.c_str(),
@@ -69,44 +122,31 @@ int cmd_run(const RunArgs& a) {
   ctx.peak_rss_mb = peak_rss_mb();
   const json report = build_report(c, d, opt, ctx);
   const JsonReader rep(report, "report.json");
-  const std::string dir = a.out_dir.empty() ? "reports/" + c.name : a.out_dir;
-  write_file_atomic(dir + "/report.json", report.dump(1) + "\n");
+  write_file_atomic((pub.dir() / "report.json").string(), report.dump(1) + "\n");
+  std::optional<ReportOutcome> pages;
+  if (a.html) pages = build_pages_or_publish_report_alone(pub);
+  pub.commit();
   if (!a.quiet) {
-    std::printf("%s: %d runs (%d failed) in %.2f s (%.0f runs/s, %d threads), peak RSS %.1f MB\n",
-                c.name.c_str(), d.runs, d.failed(), d.wall_s, d.runs / d.wall_s, d.threads,
-                ctx.peak_rss_mb);
-    for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
-      const std::string v = json_child("/verdicts", i);
-      std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n",
-                  rep.text(v + "/id").c_str(),
-                  fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
-                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
-                  fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
-                  fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.text(v + "/verdict").c_str());
-    }
+    print_run_summary(c, d, ctx, rep);
     std::printf("wrote %s/report.json\n", dir.c_str());
+    if (pages) print_pages_outcome(dir, *pages, true);
   }
-  if (!a.html) return a.strict && any_claim_failed(rep) ? kExitVerdictFailed : kExitOk;
-  ReportArgs rep_args;
-  rep_args.dir = dir;
-  rep_args.strict = a.strict;
-  if (a.quiet) {
-    const ReportOutcome o = write_html_report(dir);
-    return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
-  }
-  return cmd_report(rep_args);
+  return a.strict && any_claim_failed(rep) ? kExitVerdictFailed : kExitOk;
 }
 
 int cmd_run_one(const RunOneArgs& a) {
-  const Case c = load_with_overrides(a.case_file, a.seed, -1);
-  if (a.run_index < 0) throw CaseError("--run: must be >= 0");
-  const RunResult r = run_alignment(c, c.monte_carlo.seed, static_cast<std::uint64_t>(a.run_index));
+  const Case c = load_with_overrides(a.case_file, a.seed, std::nullopt);
+  const std::uint64_t index = a.run_index.value_or(0);
   const std::string dir =
-      a.out_dir.empty() ? "out/" + c.name + "-run" + std::to_string(a.run_index) : a.out_dir;
+      a.out_dir.empty() ? "out/" + c.name + "-run" + std::to_string(index) : a.out_dir;
+  Publication pub(dir, {"run.json", "history.csv"});  // both or neither
+  const RunResult r = run_alignment(c, c.monte_carlo.seed, index);
   const json j = build_run_json(c, r);
-  write_file_atomic(dir + "/history.csv", build_history_csv(r));
-  write_file_atomic(dir + "/run.json", j.dump(1) + "\n");
-  std::printf("%s run %lld: %s\n", c.name.c_str(), a.run_index, r.ok ? "ok" : r.failure.c_str());
+  write_file_atomic((pub.dir() / "history.csv").string(), build_history_csv(r));
+  write_file_atomic((pub.dir() / "run.json").string(), j.dump(1) + "\n");
+  pub.commit();
+  std::printf("%s run %llu: %s\n", c.name.c_str(), static_cast<unsigned long long>(index),
+              r.ok ? "ok" : r.failure.c_str());
   if (j.contains("coarse")) {
     const Vec3& e = r.score.coarse_abg;
     std::printf("  coarse at %g s: alpha %s\" beta %s\" gamma %s\"\n", c.timing.coarse_duration_s,
@@ -166,13 +206,7 @@ int cmd_report(const ReportArgs& a) {
   ReportOptions opt;
   opt.plots = a.plots;
   const ReportOutcome o = write_html_report(a.dir, opt);
-  std::printf("%s: %d claim(s): %d pass, %d fail, %d indeterminate\n", a.dir.c_str(), o.claims,
-              o.claims - o.failed - o.indeterminate, o.failed, o.indeterminate);
-  std::printf(
-      "wrote %s/index.html, %s/report.md%s\n", a.dir.c_str(), a.dir.c_str(),
-      a.plots
-          ? (" and " + std::to_string(o.files.size() - 2) + " plots in " + a.dir + "/plots").c_str()
-          : "");
+  print_pages_outcome(a.dir, o, a.plots);
   return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
 }
 
@@ -203,9 +237,10 @@ int cmd_bench_truth(const std::string& case_file) {
 
 int cmd_bench(const BenchArgs& a) {
   const Case c = load_case(a.case_file);
-  if (a.runs < 1) throw CaseError("--runs: must be >= 1");
-  std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), a.runs);
-  const McBench b = bench_monte_carlo(c, a.runs, {1, 2});
+  const int runs = a.runs.value_or(1000);
+  if (!a.out_file.empty()) check_file_writable(a.out_file);  // before the work
+  std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), runs);
+  const McBench b = bench_monte_carlo(c, runs, {1, 2});
   for (const McBenchRow& r : b.rows)
     std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n",
                 r.threads, r.wall_s, r.runs_per_s, r.speedup, r.cvode_steps);
@@ -217,9 +252,9 @@ int cmd_bench(const BenchArgs& a) {
 }
 
 int cmd_export_trace(const ExportArgs& a) {
-  const Case c = load_with_overrides(a.case_file, a.seed, -1);
-  if (a.run_index < 0) throw CaseError("--run: must be >= 0");
-  const RunResult r = run_alignment(c, c.monte_carlo.seed, static_cast<std::uint64_t>(a.run_index));
+  const Case c = load_with_overrides(a.case_file, a.seed, std::nullopt);
+  check_file_writable(a.out_file);
+  const RunResult r = run_alignment(c, c.monte_carlo.seed, a.run_index.value_or(0));
   if (!r.ok) {
     std::fprintf(stderr, "platalign: run failed: %s\n", r.failure.c_str());
     return kExitInternal;

@@ -1,8 +1,10 @@
 #pragma once
 /// \file commands.hpp
 /// The subcommands of the `platalign` executable. Exit codes (README "Exit codes"):
-/// 0 ok, 1 a verdict failed (`check`), 2 bad input, 3 internal error.
+/// 0 ok, 1 a verdict failed (`check`), 2 bad input, 3 internal error, 128 + signal when
+/// interrupted by SIGINT (130) or SIGTERM (143).
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,10 +17,10 @@ inline constexpr int kExitInternal = 3;
 
 struct RunArgs {
   std::string case_file;
-  int runs = -1;        ///< -1: the case's monte_carlo.runs
-  int threads = 0;      ///< 0: all cores
-  long long seed = -1;  ///< -1: the case's monte_carlo.seed
-  std::string out_dir;  ///< default reports/<case name>
+  std::optional<int> runs;            ///< empty: the case's monte_carlo.runs
+  std::optional<int> threads;         ///< empty or 0: all cores
+  std::optional<std::uint64_t> seed;  ///< empty: the case's monte_carlo.seed
+  std::string out_dir;                ///< default reports/<case name>
   bool quiet = false;
   bool html = true;     ///< also write index.html / report.md / plots
   bool strict = false;  ///< exit 1 if a claim fails
@@ -27,8 +29,8 @@ int cmd_run(const RunArgs& a);
 
 struct RunOneArgs {
   std::string case_file;
-  long long seed = -1;
-  long long run_index = 0;
+  std::optional<std::uint64_t> seed;       ///< empty: the case's monte_carlo.seed
+  std::optional<std::uint64_t> run_index;  ///< empty: 0
   std::string out_dir;
 };
 int cmd_run_one(const RunOneArgs& a);
@@ -54,16 +56,16 @@ int cmd_compare(const CompareArgs& a);
 
 struct BenchArgs {
   std::string case_file;
-  int runs = 1000;
-  std::string out_file;  ///< optional JSON with the measured figures
+  std::optional<int> runs;  ///< empty: 1000
+  std::string out_file;     ///< optional JSON with the measured figures
 };
 int cmd_bench_truth(const std::string& case_file);
 int cmd_bench(const BenchArgs& a);
 
 struct ExportArgs {
   std::string case_file;
-  long long seed = -1;
-  long long run_index = 0;
+  std::optional<std::uint64_t> seed;       ///< empty: the case's monte_carlo.seed
+  std::optional<std::uint64_t> run_index;  ///< empty: 0
   std::string out_file;
 };
 int cmd_export_trace(const ExportArgs& a);

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -11,6 +12,9 @@
 #include "case.hpp"
 #include "commands.hpp"
 #include "cvode.hpp"
+#include "flags.hpp"
+#include "io/publish.hpp"
+#include "montecarlo.hpp"
 #include "report/html_report.hpp"
 #include "report/plots.hpp"
 #include "version.hpp"
@@ -18,6 +22,11 @@
 namespace {
 
 using namespace platalign::cli;
+using platalign::kMaxMonteCarloRuns;
+using platalign::kMinMonteCarloRuns;
+
+/// Seeds and run indices: the full range of the case file's /monte_carlo/seed.
+constexpr std::uint64_t kMaxSeed = std::numeric_limits<std::uint64_t>::max();
 
 /// One subcommand: its CLI11 declaration and what runs it once parsed. Its arguments
 /// live in a shared_ptr owned by the action, so each declaration is one function.
@@ -35,11 +44,12 @@ Command add_run(CLI::App& app) {
   sub->add_option("case", run->case_file, "case file (cases/*.json)")
       ->required()
       ->check(CLI::ExistingFile);
-  sub->add_option("--runs", run->runs,
-                  "number of Monte Carlo runs, >= 1 [default: the case's monte_carlo.runs]");
-  sub->add_option("--threads", run->threads, "worker threads, 0 = all cores [default: 0]");
-  sub->add_option("--seed", run->seed,
-                  "Monte Carlo seed, >= 0 [default: the case's monte_carlo.seed]");
+  add_integer_flag(sub, "--runs", run->runs, kMinMonteCarloRuns, kMaxMonteCarloRuns,
+                   "number of Monte Carlo runs [default: the case's monte_carlo.runs], in");
+  add_integer_flag(sub, "--threads", run->threads, 0, platalign::kMaxMonteCarloThreads,
+                   "worker threads, 0 = all cores [default: 0], in");
+  add_integer_flag(sub, "--seed", run->seed, 0, kMaxSeed,
+                   "Monte Carlo seed [default: the case's monte_carlo.seed], in");
   sub->add_option("--out", run->out_dir, "output directory [default: reports/<case name>]")
       ->type_name("DIR");
   sub->add_flag("--quiet", run->quiet, "no progress or summary [default: off]");
@@ -58,9 +68,10 @@ Command add_run_one(CLI::App& app) {
   auto* sub = app.add_subcommand(
       "run-one", "one alignment run: DIR/run.json and DIR/history.csv (Figs 3-8 data)");
   sub->add_option("case", one->case_file, "case file")->required()->check(CLI::ExistingFile);
-  sub->add_option("--seed", one->seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
-  sub->add_option("--run", one->run_index,
-                  "run index within the seed's Monte Carlo, >= 0 [default: 0]");
+  add_integer_flag(sub, "--seed", one->seed, 0, kMaxSeed,
+                   "seed [default: the case's monte_carlo.seed], in");
+  add_integer_flag(sub, "--run", one->run_index, 0, kMaxSeed,
+                   "run index within the seed's Monte Carlo [default: 0], in");
   sub->add_option("--out", one->out_dir, "output directory [default: out/<case>-run<index>]");
 
   return {sub, [=] { return cmd_run_one(*one); }};
@@ -114,7 +125,8 @@ Command add_bench(CLI::App& app) {
   auto* sub =
       app.add_subcommand("bench", "Monte Carlo wall time, runs/s, 1 vs 2 threads, peak RSS");
   sub->add_option("case", bench->case_file, "case file")->required()->check(CLI::ExistingFile);
-  sub->add_option("--runs", bench->runs, "number of runs, >= 1 [default: 1000]");
+  add_integer_flag(sub, "--runs", bench->runs, kMinMonteCarloRuns, kMaxMonteCarloRuns,
+                   "number of runs [default: 1000], in");
   sub->add_option("--out", bench->out_file,
                   "also write the figures to this JSON file [default: none]");
 
@@ -127,8 +139,9 @@ Command add_export_trace(CLI::App& app) {
   auto* sub = app.add_subcommand(
       "export-trace", "one run's alignment inputs, truth and C++ results (docs/algorithm.md §7)");
   sub->add_option("case", ex->case_file, "case file")->required()->check(CLI::ExistingFile);
-  sub->add_option("--seed", ex->seed, "seed, >= 0 [default: the case's monte_carlo.seed]");
-  sub->add_option("--run", ex->run_index, "run index, >= 0 [default: 0]");
+  add_integer_flag(sub, "--seed", ex->seed, 0, kMaxSeed,
+                   "seed [default: the case's monte_carlo.seed], in");
+  add_integer_flag(sub, "--run", ex->run_index, 0, kMaxSeed, "run index [default: 0], in");
   sub->add_option("--out", ex->out_file, "trace file (JSON) [required]")->required();
 
   return {sub, [=] { return cmd_export_trace(*ex); }};
@@ -154,6 +167,12 @@ Command add_bench_truth(CLI::App& app) {
   return {sub, [=] { return cmd_bench_truth(*file); }};
 }
 
+/// A failure that a signal caused (gnuplot killed by the same Ctrl-C, a write cut short).
+int interrupted(int signal) {
+  std::fprintf(stderr, "platalign: %s\n", platalign::Interrupted(signal).what());
+  return 128 + signal;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -170,8 +189,15 @@ int main(int argc, char** argv) {
       "  2  bad input: unreadable or invalid case/report file (the message names the file and key "
       "path),\n"
       "     bad command line\n"
+      "     (a flag out of its range [shown in --help], an output folder that cannot be "
+      "written:\n"
+      "     checked before any work)\n"
       "  3  internal error (a failed run in run-one/export-trace, gnuplot missing or failing, "
-      "I/O)\n"
+      "I/O,\n"
+      "     a worker thread that cannot be created)\n"
+      "  130/143  interrupted by SIGINT/SIGTERM: scratch removed, nothing (new) published\n"
+      "Outputs are published as one unit (built in a hidden sibling folder, then swapped in):\n"
+      "a folder holds the old outputs or the new ones, never a mix.\n"
       "Environment: PLATALIGN_GNUPLOT  gnuplot executable for the plots [default: gnuplot on "
       "PATH]");
   app.set_version_flag("--version", std::string("platalign ") + platalign::kVersion,
@@ -183,8 +209,12 @@ int main(int argc, char** argv) {
       add_run(app),     add_run_one(app),     add_check(app), add_report(app),
       add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app)};
 
+  platalign::install_interrupt_handlers();
   try {
     app.parse(argc, argv);
+  } catch (const platalign::InputError& e) {  // an integer flag out of its range
+    std::fprintf(stderr, "platalign: error: %s\n", e.what());
+    return kExitBadInput;
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -199,13 +229,18 @@ int main(int argc, char** argv) {
   try {
     for (const Command& c : commands)
       if (c.sub->parsed()) return c.run();
+  } catch (const platalign::Interrupted& e) {
+    std::fprintf(stderr, "platalign: %s\n", e.what());
+    return 128 + e.signal();
   } catch (const platalign::InputError& e) {  // a case, a report, a flag value
     std::fprintf(stderr, "platalign: error: %s\n", e.what());
     return kExitBadInput;
   } catch (const platalign::plots::PlotError& e) {
+    if (const int sig = platalign::interrupt_signal()) return interrupted(sig);
     std::fprintf(stderr, "platalign: error: plots: %s\n", e.what());
     return kExitInternal;
   } catch (const std::exception& e) {
+    if (const int sig = platalign::interrupt_signal()) return interrupted(sig);
     std::fprintf(stderr, "platalign: internal error: %s\n", e.what());
     return kExitInternal;
   }

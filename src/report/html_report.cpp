@@ -3,6 +3,7 @@
 #include <map>
 
 #include "io/files.hpp"
+#include "io/publish.hpp"
 #include "io/report_schema.hpp"
 #include "report/figures.hpp"
 #include "report/layout.hpp"
@@ -49,8 +50,10 @@ std::vector<std::string> report_plot_names(const JsonReader& report) {
   return names_of(report::case_figure_table(report::state_layout(report)));
 }
 
-ReportOutcome write_html_report(const fs::path& dir, const ReportOptions& opt) {
-  const JsonReader d = load_case_report(dir / "report.json");
+namespace {
+
+/// The pages and plots of report d, written into dir (a folder being built).
+ReportOutcome build_pages(const JsonReader& d, const fs::path& dir, const ReportOptions& opt) {
   // Everything is built from the document before anything is written: a bad key stops
   // the command with nothing changed.
   const CaseFigures figures = report::build_case_figures(d);
@@ -70,6 +73,28 @@ ReportOutcome write_html_report(const fs::path& dir, const ReportOptions& opt) {
   return outcome;
 }
 
+/// The outcome with its files named as published.
+ReportOutcome as_published(ReportOutcome o, const Publication& pub) {
+  for (auto& f : o.files) f = pub.published(f);
+  return o;
+}
+
+}  // namespace
+
+std::vector<fs::path> case_page_outputs() { return {"index.html", "report.md", "plots"}; }
+
+ReportOutcome build_html_report(const fs::path& dir, const ReportOptions& opt) {
+  return build_pages(load_case_report(dir / "report.json"), dir, opt);
+}
+
+ReportOutcome write_html_report(const fs::path& dir, const ReportOptions& opt) {
+  const JsonReader d = load_case_report(dir / "report.json");
+  Publication pub(dir, case_page_outputs());  // carries report.json (and the rest) over
+  const ReportOutcome outcome = build_pages(d, pub.dir(), opt);
+  pub.commit();
+  return as_published(outcome, pub);
+}
+
 ReportOutcome write_comparison(const std::vector<fs::path>& reports, const fs::path& out_dir,
                                const ReportOptions& opt) {
   if (reports.empty()) throw ReportInputError("compare: no reports given");
@@ -85,17 +110,21 @@ ReportOutcome write_comparison(const std::vector<fs::path>& reports, const fs::p
   ReportOutcome outcome;
   const report::Page page = report::compare_page(docs, labels, outcome);
   const plots::Plot plot = report::compare_plot(docs, labels);
-  const fs::path plot_dir = out_dir / "plots";
+  // Only the comparison's own files: OUT may also hold a case report.
+  Publication pub(out_dir,
+                  {"compare.html", "compare.md", fs::path("plots") / (plot.name + ".svg")});
+  const fs::path plot_dir = pub.dir() / "plots";
   if (opt.plots) {
     plots::render({plot}, plot_dir);
     outcome.files.push_back(plot_dir / (plot.name + ".svg"));
   }
   const std::string html = report::render_html(page, plot_dir, opt.plots);
-  write_file_atomic((out_dir / "compare.md").string(), report::render_markdown(page, opt.plots));
-  outcome.files.push_back(out_dir / "compare.md");
-  write_file_atomic((out_dir / "compare.html").string(), html);
-  outcome.files.push_back(out_dir / "compare.html");
-  return outcome;
+  write_file_atomic((pub.dir() / "compare.md").string(), report::render_markdown(page, opt.plots));
+  outcome.files.push_back(pub.dir() / "compare.md");
+  write_file_atomic((pub.dir() / "compare.html").string(), html);
+  outcome.files.push_back(pub.dir() / "compare.html");
+  pub.commit();
+  return as_published(outcome, pub);
 }
 
 }  // namespace platalign

@@ -46,16 +46,27 @@ struct ReportOutcome {
 std::vector<std::string> report_plot_names();
 std::vector<std::string> report_plot_names(const JsonReader& report);
 
-/// Read DIR/report.json; write DIR/plots/*.svg, then DIR/report.md, then DIR/index.html
-/// (each atomically: nothing is written unless the document is valid and every plot
-/// rendered). Throws ReportInputError (bad input) or plots::PlotError (gnuplot).
+/// Read DIR/report.json; publish DIR/plots/*.svg, DIR/report.md and DIR/index.html as
+/// one unit beside it (io/publish.hpp: built in a sibling folder, then swapped in; the
+/// rest of DIR, report.json included, is kept). Nothing changes unless the document is
+/// valid and every plot rendered; with opt.plots false, old plots are removed. Throws
+/// ReportInputError (bad input), plots::PlotError (gnuplot), OutputError (DIR not
+/// writable), Interrupted (SIGINT/SIGTERM).
 ReportOutcome write_html_report(const std::filesystem::path& dir, const ReportOptions& opt = {});
+
+/// The outputs write_html_report() owns, relative to DIR: index.html, report.md, plots.
+std::vector<std::filesystem::path> case_page_outputs();
+
+/// The pages and plots of DIR/report.json written straight into DIR, a folder being
+/// built by a Publication (`run` builds report.json and its pages in one).
+ReportOutcome build_html_report(const std::filesystem::path& dir, const ReportOptions& opt = {});
 
 /// `report` may name a report.json or a directory holding one.
 std::filesystem::path resolve_report_file(const std::filesystem::path& report);
 
 /// Several reports in one table and one envelope plot (fine β and level 3σ vs time):
-/// out_dir/compare.html, out_dir/compare.md, out_dir/plots/compare_fine_envelopes.svg.
+/// out_dir/compare.html, out_dir/compare.md, out_dir/plots/compare_fine_envelopes.svg,
+/// published as one unit (the rest of out_dir is kept).
 ReportOutcome write_comparison(const std::vector<std::filesystem::path>& reports,
                                const std::filesystem::path& out_dir, const ReportOptions& opt = {});
 

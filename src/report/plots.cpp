@@ -16,6 +16,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include "io/publish.hpp"
+
 extern char** environ;
 
 namespace platalign::plots {
@@ -240,6 +242,7 @@ void render(const std::vector<Plot>& plots, const fs::path& out_dir) {
   }
   const std::string exe = gnuplot_executable();
   const int status = run_gnuplot(exe, script_file, log_file);
+  throw_if_interrupted();  // a Ctrl-C reaches gnuplot too: say so, not "gnuplot failed"
   if (status != 0)
     throw PlotError("gnuplot ('" + exe + "') failed with exit status " + std::to_string(status) +
                     " rendering " + std::to_string(plots.size()) + " plots into " +

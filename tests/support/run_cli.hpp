@@ -18,11 +18,11 @@ struct CliResult {
   std::string output;  ///< stdout + stderr, interleaved as written
 };
 
-/// `platalign <args>` through the shell (args are pasted as they are), stdout and stderr
-/// captured together.
-inline CliResult run_cli(const std::string& args) {
+/// A shell command line (e.g. `ulimit -v N; <cli_path()> ...`), stdout and stderr captured
+/// together.
+inline CliResult run_shell(const std::string& command) {
   CliResult r;
-  const std::string cmd = cli_path() + " " + args + " 2>&1";
+  const std::string cmd = "{ " + command + " ; } 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) throw std::runtime_error("cannot start: " + cmd);
   char buf[4096];
@@ -31,6 +31,10 @@ inline CliResult run_cli(const std::string& args) {
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
 }
+
+/// `platalign <args>` through the shell (args are pasted as they are), stdout and stderr
+/// captured together.
+inline CliResult run_cli(const std::string& args) { return run_shell(cli_path() + " " + args); }
 
 /// The exit status of `platalign <args>` alone, its output discarded.
 inline int cli_status(const std::string& args) { return run_cli(args).status; }
