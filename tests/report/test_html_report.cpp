@@ -498,6 +498,36 @@ BOOST_AUTO_TEST_CASE(gnuplot_failure_carries_its_message) {
 
 using test::cli_status;
 
+// A comparison published into a folder that already holds a case report: only its own
+// files are replaced (the case's pages and plots stay); --no-plots removes its old plot;
+// no scratch of a killed process survives (issue 10, class 8).
+BOOST_AUTO_TEST_CASE(comparison_is_published_as_a_unit_beside_other_files) {
+  const Reports& r = reports();
+  const fs::path out = edited_report("compare_unit", [](json&) {});
+  ReportOptions no_plots;
+  no_plots.plots = false;
+  (void)write_html_report(out, no_plots);
+  const std::string case_page = read(out / "index.html");
+  fs::create_directories(out / "plots" / ".gnuplot-tmp-4242-0");
+  for (const char* f : {"plots/compare_fine_envelopes.svg", "plots/fig3_coarse_alpha.svg",
+                        "compare.html.tmp.4242", "compare.md"})
+    std::ofstream(out / f) << "OLD";
+  const ReportOutcome o = write_comparison({r.pass_dir, r.fail_dir}, out, no_plots);
+  BOOST_TEST(o.failed == 1);
+  for (const auto& f : o.files) BOOST_TEST(fs::exists(f), f);  // named as published
+  BOOST_TEST(read(out / "compare.md") != "OLD");
+  BOOST_TEST(!fs::exists(out / "plots" / "compare_fine_envelopes.svg"));  // not redrawn
+  BOOST_TEST(read(out / "plots" / "fig3_coarse_alpha.svg") == "OLD");     // not its own
+  BOOST_TEST(read(out / "index.html") == case_page);
+  BOOST_TEST(fs::exists(out / "report.json"));
+  BOOST_TEST(!fs::exists(out / "compare.html.tmp.4242"));
+  BOOST_TEST(!fs::exists(out / "plots" / ".gnuplot-tmp-4242-0"));
+  const std::string sibling = "." + out.filename().string() + ".platalign-";
+  for (const auto& e : fs::directory_iterator(out.parent_path()))
+    BOOST_TEST(e.path().filename().string().rfind(sibling, 0) != 0, e.path());
+  fs::remove_all(out);
+}
+
 BOOST_AUTO_TEST_CASE(cli_exit_codes) {
   if (!fs::exists(fs::path(PLATALIGN_BINARY_DIR) / "src" / "platalign")) {
     BOOST_TEST_MESSAGE("platalign executable not built; skipped");
