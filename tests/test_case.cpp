@@ -435,7 +435,7 @@ BOOST_AUTO_TEST_CASE(every_field_range_of_the_table_is_enforced) {
   }
 }
 
-// The values: absurd rates and errors are bad input, segments rates included.
+// Absurd rates and errors are bad input (1e6 deg/s, 1e200 segments rates, huge biases).
 BOOST_AUTO_TEST_CASE(absurd_rates_and_errors_are_bad_input) {
   expect_rejected(
       with({{"schedule",

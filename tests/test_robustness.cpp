@@ -9,7 +9,6 @@
 //   * on exit 2 nothing is written; on 0/1 report.json is;
 //   * it finishes within a bound (kTimeout).
 #include <boost/test/unit_test.hpp>
-
 #include <chrono>
 #include <filesystem>
 #include <functional>
@@ -47,8 +46,9 @@ std::string dump_with_huge(const json& doc) {
   return t;
 }
 
-void add(std::vector<Mutant>& out, const json& root, const std::string& ptr, const std::string& what,
-         const std::function<void(json&)>& change, bool local_type_error = false) {
+void add(std::vector<Mutant>& out, const json& root, const std::string& ptr,
+         const std::string& what, const std::function<void(json&)>& change,
+         bool local_type_error = false) {
   json doc = root;
   json& node = doc.at(json::json_pointer(ptr));
   change(node);
@@ -59,8 +59,10 @@ void add_deletion(std::vector<Mutant>& out, const json& root, const std::string&
   json doc = root;
   const json::json_pointer p(ptr);
   json& parent = doc.at(p.parent_pointer());
-  if (parent.is_object()) parent.erase(p.back());
-  else parent.erase(static_cast<std::size_t>(std::stoul(p.back())));
+  if (parent.is_object())
+    parent.erase(p.back());
+  else
+    parent.erase(static_cast<std::size_t>(std::stoul(p.back())));
   out.push_back({ptr, "deleted", dump_with_huge(doc), false});
 }
 
@@ -69,25 +71,34 @@ void mutate(std::vector<Mutant>& out, const json& root, const json& node, const 
   if (!ptr.empty()) add_deletion(out, root, ptr);
   if (node.is_object()) {
     if (!ptr.empty()) {
-      add(out, root, ptr, "object -> array", [](json& n) { n = json::array(); }, true);
-      add(out, root, ptr, "object -> string", [](json& n) { n = "x"; }, true);
+      add(
+          out, root, ptr, "object -> array", [](json& n) { n = json::array(); }, true);
+      add(
+          out, root, ptr, "object -> string", [](json& n) { n = "x"; }, true);
     }
-    for (auto it = node.begin(); it != node.end(); ++it) mutate(out, root, it.value(), ptr + "/" + it.key());
+    for (auto it = node.begin(); it != node.end(); ++it)
+      mutate(out, root, it.value(), ptr + "/" + it.key());
     if (!ptr.empty()) add(out, root, ptr, "unknown key", [](json& n) { n["no_such_key"] = 1; });
     return;
   }
   if (node.is_array()) {
-    add(out, root, ptr, "array -> string", [](json& n) { n = "x"; }, true);
-    if (!node.empty()) add(out, root, ptr, "one element fewer", [](json& n) { n.erase(n.size() - 1); });
-    add(out, root, ptr, "one element more", [](json& n) { n.push_back(n.empty() ? json(1) : n.back()); });
+    add(
+        out, root, ptr, "array -> string", [](json& n) { n = "x"; }, true);
+    if (!node.empty())
+      add(out, root, ptr, "one element fewer", [](json& n) { n.erase(n.size() - 1); });
+    add(out, root, ptr, "one element more",
+        [](json& n) { n.push_back(n.empty() ? json(1) : n.back()); });
     add(out, root, ptr, "empty", [](json& n) { n = json::array(); });
-    for (std::size_t i = 0; i < node.size(); ++i) mutate(out, root, node[i], ptr + "/" + std::to_string(i));
+    for (std::size_t i = 0; i < node.size(); ++i)
+      mutate(out, root, node[i], ptr + "/" + std::to_string(i));
     return;
   }
   if (node.is_number()) {
     const double v = node.get<double>();
-    add(out, root, ptr, "number -> string", [](json& n) { n = "12"; }, true);
-    add(out, root, ptr, "number -> bool", [](json& n) { n = true; }, true);
+    add(
+        out, root, ptr, "number -> string", [](json& n) { n = "12"; }, true);
+    add(
+        out, root, ptr, "number -> bool", [](json& n) { n = true; }, true);
     add(out, root, ptr, "number -> null", [](json& n) { n = nullptr; });
     add(out, root, ptr, "1e400", [](json& n) { n = json::parse(kHuge); });
     add(out, root, ptr, "-1e400", [](json& n) { n = "__neg__"; });
@@ -95,20 +106,27 @@ void mutate(std::vector<Mutant>& out, const json& root, const json& node, const 
     add(out, root, ptr, "-1e300", [](json& n) { n = -1e300; });
     add(out, root, ptr, "1e-300", [](json& n) { n = 1e-300; });
     add(out, root, ptr, "zero", [](json& n) { n = n.is_number_integer() ? json(0) : json(0.0); });
-    add(out, root, ptr, "negated", [v](json& n) { n = n.is_number_integer() ? json(-n.get<long long>() - 1) : json(-v - 1.0); });
-    add(out, root, ptr, "x 1e6", [v](json& n) { n = n.is_number_integer() ? json(n.get<long long>() * 1000000 + 1) : json(v * 1e6 + 1.0); });
+    add(out, root, ptr, "negated", [v](json& n) {
+      n = n.is_number_integer() ? json(-n.get<long long>() - 1) : json(-v - 1.0);
+    });
+    add(out, root, ptr, "x 1e6", [v](json& n) {
+      n = n.is_number_integer() ? json(n.get<long long>() * 1000000 + 1) : json(v * 1e6 + 1.0);
+    });
     if (node.is_number_integer()) add(out, root, ptr, "integer -> 1.5", [](json& n) { n = 1.5; });
     return;
   }
   if (node.is_string()) {
-    add(out, root, ptr, "string -> number", [](json& n) { n = 5; }, true);
+    add(
+        out, root, ptr, "string -> number", [](json& n) { n = 5; }, true);
     add(out, root, ptr, "empty string", [](json& n) { n = ""; });
     add(out, root, ptr, "unknown value", [](json& n) { n = "zz_unknown/.."; });
     return;
   }
   if (node.is_boolean()) {
-    add(out, root, ptr, "bool -> number", [](json& n) { n = 1; }, true);
-    add(out, root, ptr, "bool -> string", [](json& n) { n = "true"; }, true);
+    add(
+        out, root, ptr, "bool -> number", [](json& n) { n = 1; }, true);
+    add(
+        out, root, ptr, "bool -> string", [](json& n) { n = "true"; }, true);
     return;
   }
   // null (a field left to its default, e.g. a two-epoch time): give it a value of each kind
@@ -132,7 +150,8 @@ std::vector<Mutant> mutants() {
 /// Does `output` name `pointer` or one of its ancestors (not the root)?
 bool names_key_or_parent(const std::string& output, std::string pointer) {
   while (!pointer.empty()) {
-    if (output.find(pointer + ":") != std::string::npos || output.find(pointer + " ") != std::string::npos)
+    if (output.find(pointer + ":") != std::string::npos ||
+        output.find(pointer + " ") != std::string::npos)
       return true;
     pointer = pointer.substr(0, pointer.rfind('/'));
   }
@@ -159,21 +178,25 @@ BOOST_AUTO_TEST_CASE(every_field_mutated) {
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     worst_s = std::max(worst_s, s);
     const std::string label = m.pointer + " (" + m.what + ")";
-    BOOST_TEST((r.status >= 0 && r.status <= 2), label << ": exit status " << r.status << ": " << r.output);
+    BOOST_TEST((r.status >= 0 && r.status <= 2),
+               label << ": exit status " << r.status << ": " << r.output);
     if (r.status >= 0 && r.status <= 2) ++by_status[r.status];
     if (r.status == 2) {
-      BOOST_TEST(r.output.find(file + ": /") != std::string::npos, label << ": file and key not named: " << r.output);
+      BOOST_TEST(r.output.find(file + ": /") != std::string::npos,
+                 label << ": file and key not named: " << r.output);
       if (m.local_type_error)
-        BOOST_TEST(names_key_or_parent(r.output, m.pointer), label << ": the key is not named: " << r.output);
+        BOOST_TEST(names_key_or_parent(r.output, m.pointer),
+                   label << ": the key is not named: " << r.output);
       BOOST_TEST(!fs::exists(out), label << ": exit 2 but " << out << " was written");
     } else if (r.status == 0 || r.status == 1) {
-      BOOST_TEST(fs::exists(out / "report.json"), label << ": exit " << r.status << " without report.json");
+      BOOST_TEST(fs::exists(out / "report.json"),
+                 label << ": exit " << r.status << " without report.json");
     }
     fs::remove_all(out);
     fs::remove(file);
   }
-  BOOST_TEST_MESSAGE("exit 0: " << by_status[0] << ", exit 1: " << by_status[1] << ", exit 2: " << by_status[2]
-                                << "; slowest mutant " << worst_s << " s");
+  BOOST_TEST_MESSAGE("exit 0: " << by_status[0] << ", exit 1: " << by_status[1] << ", exit 2: "
+                                << by_status[2] << "; slowest mutant " << worst_s << " s");
   BOOST_TEST(by_status[2] > 0);  // the suite rejects something: it can fail
   BOOST_TEST(by_status[0] > 0);  // and accepts something: the harness runs
 }
