@@ -39,6 +39,10 @@ endif()
 add_test(NAME test_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}/src
                                     -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 set_tests_properties(test_layering PROPERTIES LABELS unit)
+platalign_add_test(test_robustness robustness)
+if(TARGET test_robustness)
+  add_dependencies(test_robustness platalign)  # it runs the executable
+endif()
 platalign_add_test(test_acceptance acceptance)
 if(TARGET test_cli)
   add_dependencies(test_cli platalign)  # it runs the executable

@@ -36,6 +36,12 @@ inline CliResult run_shell(const std::string& command) {
 /// captured together.
 inline CliResult run_cli(const std::string& args) { return run_shell(cli_path() + " " + args); }
 
+/// run_cli under coreutils `timeout`: killed after `seconds` (status 124, or 137 if it
+/// ignored SIGTERM for 5 s more), so a hang is a failed assertion, not a stuck suite.
+inline CliResult run_cli_with_timeout(const std::string& args, int seconds) {
+  return run_shell("timeout -k 5 " + std::to_string(seconds) + " " + cli_path() + " " + args);
+}
+
 /// The exit status of `platalign <args>` alone, its output discarded.
 inline int cli_status(const std::string& args) { return run_cli(args).status; }
 
