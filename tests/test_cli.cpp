@@ -434,6 +434,13 @@ BOOST_AUTO_TEST_CASE(integer_flags_accept_their_whole_range_unchanged) {
 // Worker threads: bounded, and a thread that cannot be created is an error.
 
 BOOST_AUTO_TEST_CASE(a_thread_that_cannot_be_created_is_an_error_not_an_abort) {
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer reserves terabytes of shadow memory at start-up, so no sanitized
+  // process can run under `ulimit -v` at all; the Release build runs this test.
+  BOOST_TEST_MESSAGE(
+      "skipped under AddressSanitizer: it cannot start under an address-space limit");
+  return;
+#endif
   TempDir d;
   const std::string file = d.write("case.json", short_case().dump());
   const fs::path out = d.path / "out";
