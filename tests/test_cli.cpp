@@ -32,6 +32,7 @@ namespace {
 
 using platalign::test::CliResult;
 using platalign::test::run_cli;
+using platalign::test::slurp;
 using platalign::test::TempDir;
 
 json short_case() {
@@ -462,13 +463,6 @@ BOOST_AUTO_TEST_CASE(a_thread_that_cannot_be_created_is_an_error_not_an_abort) {
 // unwritable location refused before the work, SIGINT/SIGTERM clean.
 
 namespace {
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 /// The outputs of an "earlier run" in dir, the scratch of a killed process, and a file of
 /// the user's.

@@ -19,16 +19,10 @@ namespace fs = std::filesystem;
 using platalign::Interrupted;
 using platalign::OutputError;
 using platalign::Publication;
+using platalign::test::slurp;
 using platalign::test::TempDir;
 
 namespace {
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 void put(const fs::path& file, const std::string& text) {
   fs::create_directories(file.parent_path());

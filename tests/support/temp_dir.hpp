@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 namespace platalign::test {
@@ -46,5 +47,13 @@ struct TempDir {
     return (path / name).string();
   }
 };
+
+/// The whole content of a text file ("" if it cannot be read).
+inline std::string slurp(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 }  // namespace platalign::test
