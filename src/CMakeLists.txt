@@ -11,6 +11,20 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_table2.json PLATALIGN_PAPER_TAB
 configure_file(data/paper_table2.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/paper_table2.hpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/paper_table2.json)
 
+# The sensor grade presets (cases/grades/*.json, the value of /grade) are data files,
+# compiled in the same way so that the binary needs no data directory.
+file(GLOB PLATALIGN_GRADE_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cases/grades/*.json)
+list(SORT PLATALIGN_GRADE_FILES)
+set(PLATALIGN_GRADE_ENTRIES "")
+foreach(grade_file IN LISTS PLATALIGN_GRADE_FILES)
+  get_filename_component(grade_name ${grade_file} NAME_WE)
+  file(READ ${grade_file} grade_text)
+  string(APPEND PLATALIGN_GRADE_ENTRIES
+         "    {\"${grade_name}\", R\"PLATALIGN_JSON(${grade_text})PLATALIGN_JSON\"},\n")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${grade_file})
+endforeach()
+configure_file(data/grades.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/grades.hpp @ONLY)
+
 # The input/output floor shared by the simulator and the report layer: the one JSON
 # reader, the number formatter, atomic file writes. Depends on nlohmann_json only.
 add_library(platalign_io
@@ -45,6 +59,7 @@ add_library(platalign_core
   verdict.cpp
   claims.cpp
   predictions.cpp
+  tuning.cpp
   report.cpp
   run_record.cpp
   trace.cpp

@@ -5,8 +5,11 @@
 
 #include "case_ranges.hpp"
 #include "coarse.hpp"
+#include "grades.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
+#include "sensor_noise.hpp"
+#include "tuning.hpp"
 #include "units.hpp"
 
 namespace platalign {
@@ -20,6 +23,10 @@ namespace {
 // Values are the paper's (§4.1, Table 1) where it states them; every other value is
 // an assumption and is listed in the ledger of cases/paper_baseline.json.
 // `null` marks a required field (name, site latitude and longitude).
+// /grade: null, or a preset of cases/grades/ (compiled in) merged before the file.
+// Noise and dispersions come in alternative forms (kAlternativeForms): the defaults give
+// a sigma with its bandwidth and three_sigma; a file may give the other form instead.
+// /fine/P0, /Q, /R: "from_sensors" (tuning.hpp) or numbers, member by member.
 // /monte_carlo/failed_run_allowance: the fraction of runs, in [0, 1], that may fail
 // (CVODE failure, degenerate coarse geometry, filter divergence) while a claim can still
 // pass; 0: a claim passes only when every run succeeded (src/verdict.hpp).
@@ -29,6 +36,7 @@ const char* const kDefaultsText = R"JSON(
   "schema": "platalign-case/1",
   "name": null,
   "description": "",
+  "grade": null,
   "site": {"latitude_deg": null, "longitude_deg": null, "height_m": 0.0},
   "gravity": {"model": "wgs84_somigliana", "constant_mps2": 9.80665},
   "timing": {"torque_period_s": 0.1, "filter_period_s": 1.0,
@@ -36,18 +44,18 @@ const char* const kDefaultsText = R"JSON(
   "initial_attitude": {"roll_deg": 0.0, "pitch_deg": 0.0, "azimuth_deg": 0.0,
                        "level_half_range_deg": 5.0, "azimuth_half_range_deg": 90.0},
   "accelerometer": {
-    "bias_ug": {"enabled": true, "mean": [0, 0, 0], "sigma": [16.666666666666668, 16.666666666666668, 16.666666666666668]},
+    "bias_ug": {"enabled": true, "mean": [0, 0, 0], "three_sigma": [50, 50, 50]},
     "scale_factor_ppm": {"enabled": false, "mean": [0, 0, 0], "sigma": [0, 0, 0]},
     "asymmetry_ppm": {"enabled": false, "mean": [0, 0, 0], "sigma": [0, 0, 0]},
     "misalignment_arcsec": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0]},
-    "noise": {"enabled": true, "sigma_ug": 0.1},
+    "noise": {"enabled": true, "sigma_ug": 0.1, "bandwidth_hz": 10.0},
     "sample": "instantaneous"
   },
   "gyro": {
-    "drift_bias_deg_per_h": {"enabled": true, "mean": [0, 0, 0], "sigma": [0.0033333333333333335, 0.0033333333333333335, 0.0033333333333333335]},
+    "drift_bias_deg_per_h": {"enabled": true, "mean": [0, 0, 0], "three_sigma": [0.01, 0.01, 0.01]},
     "g_sensitive_deg_per_h_per_g": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0, 0, 0, 0]},
     "cross_terms_deg_per_h_per_g2": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0, 0, 0, 0]},
-    "noise": {"enabled": true, "sigma_deg_per_h": 0.001},
+    "noise": {"enabled": true, "sigma_deg_per_h": 0.001, "bandwidth_hz": 10.0},
     "torquer_misalignment_arcsec": {"enabled": false, "mean": [0, 0, 0, 0, 0, 0], "sigma": [0, 0, 0, 0, 0, 0]},
     "torquer_scale_factor_ppm": {"enabled": false, "mean": [0, 0, 0], "sigma": [0, 0, 0]}
   },
@@ -58,12 +66,12 @@ const char* const kDefaultsText = R"JSON(
   "coarse": {"solver": "optimal", "epoch_a_s": null, "epoch_b_s": null, "stride": 1,
              "min_separation_arcsec": 2.0, "history_step_s": 0.5},
   "fine": {
-    "P0": {"level_sigma_arcsec": 10.0, "azimuth_sigma_arcsec": 100.0,
-           "drift_sigma_deg_per_h": [0.0033333333333333335, 0.0033333333333333335, 0.0033333333333333335],
-           "acc_bias_sigma_ug": [16.666666666666668, 16.666666666666668, 16.666666666666668]},
-    "Q": {"gyro_noise_sigma_deg_per_h": 0.001, "drift_rw_psd_deg2_per_h2_per_s": 0.0,
-          "acc_bias_rw_psd_ug2_per_s": 0.0},
-    "R": {"sigma_ug": 0.1},
+    "P0": {"level_sigma_arcsec": "from_sensors", "azimuth_sigma_arcsec": "from_sensors",
+           "drift_sigma_deg_per_h": "from_sensors", "acc_bias_sigma_ug": "from_sensors"},
+    "Q": {"gyro_noise_sigma_deg_per_h": "from_sensors",
+          "drift_rw_psd_deg2_per_h2_per_s": "from_sensors",
+          "acc_bias_rw_psd_ug2_per_s": "from_sensors"},
+    "R": {"sigma_ug": "from_sensors"},
     "feedback_drift": false,
     "feedback_sign": 1
   },
@@ -97,10 +105,100 @@ const std::set<std::string> kReplaceWhole = {"/schedule/coarse",  "/schedule/fin
 
 const char* type_name(const json& j) { return j.type_name(); }
 
+/// Objects whose keys come in alternative forms, exactly one per object. A file that
+/// gives any key of a form replaces the current form (the defaults' or a grade's) by that
+/// form's template before the merge, so the keys of two forms never mix: a sigma given
+/// without its bandwidth is missing its bandwidth, not given the default one.
+struct AlternativeForms {
+  const char* path;
+  std::vector<std::vector<std::string>> forms;
+};
+const std::vector<AlternativeForms>& alternative_forms() {
+  static const std::vector<AlternativeForms> k = [] {
+    std::vector<AlternativeForms> v;
+    for (const char* term : {"/accelerometer/bias_ug", "/accelerometer/scale_factor_ppm",
+                             "/accelerometer/asymmetry_ppm", "/accelerometer/misalignment_arcsec",
+                             "/gyro/drift_bias_deg_per_h", "/gyro/g_sensitive_deg_per_h_per_g",
+                             "/gyro/cross_terms_deg_per_h_per_g2",
+                             "/gyro/torquer_misalignment_arcsec", "/gyro/torquer_scale_factor_ppm"})
+      v.push_back({term, {{"sigma"}, {"three_sigma"}}});
+    v.push_back({"/accelerometer/noise", {{"vrw_ug_per_sqrt_hz"}, {"sigma_ug", "bandwidth_hz"}}});
+    v.push_back({"/gyro/noise", {{"arw_deg_per_sqrt_h"}, {"sigma_deg_per_h", "bandwidth_hz"}}});
+    return v;
+  }();
+  return k;
+}
+std::string describe_forms(const AlternativeForms& a) {
+  std::string out;
+  for (std::size_t i = 0; i < a.forms.size(); ++i) {
+    if (i) out += " or ";
+    for (std::size_t k = 0; k < a.forms[i].size(); ++k) out += (k ? " with " : "") + a.forms[i][k];
+  }
+  return out;
+}
+/// Switch base (the object at `path`) to the form the user's object gives, if any.
+void choose_form(json& base, const json& user, const std::string& path, const std::string& origin) {
+  for (const AlternativeForms& a : alternative_forms()) {
+    if (path != a.path) continue;
+    int chosen = -1;
+    for (std::size_t f = 0; f < a.forms.size(); ++f)
+      for (const std::string& key : a.forms[f])
+        if (user.contains(key)) {
+          if (chosen >= 0 && chosen != static_cast<int>(f))
+            fail(origin, path + "/" + key, "give exactly one of " + describe_forms(a));
+          chosen = static_cast<int>(f);
+        }
+    if (chosen < 0) return;
+    // A dispersion keeps its length; a noise key of the chosen form is required (null).
+    std::size_t length = 0;
+    for (const auto& form : a.forms)
+      for (const std::string& key : form)
+        if (base.contains(key)) {
+          if (base[key].is_array()) length = base[key].size();
+          base.erase(key);
+        }
+    for (const std::string& key : a.forms[static_cast<std::size_t>(chosen)])
+      base[key] = length > 0 ? json(std::vector<double>(length, 0.0)) : json();
+    return;
+  }
+}
+
+/// The filter tuning values that may be "from_sensors" (tuning.hpp), with their length
+/// (1: a number; 3: a vector, one number broadcast).
+const std::set<std::string> kTuningObjects = {"/fine/P0", "/fine/Q", "/fine/R"};
+const std::set<std::string> kTuningVectors = {"/fine/P0/drift_sigma_deg_per_h",
+                                              "/fine/P0/acc_bias_sigma_ug"};
+constexpr const char* kFromSensors = "from_sensors";
+bool is_from_sensors(const json& j) {
+  return j.is_string() && j.get<std::string>() == kFromSensors;
+}
+
+/// A tuning leaf: "from_sensors", a number, or (a vector) 3 numbers or one broadcast.
+void merge_tuning_leaf(json& slot, const json& value, const std::string& key_path,
+                       const std::string& origin) {
+  const bool vector = kTuningVectors.count(key_path) > 0;
+  if (is_from_sensors(value)) {
+    slot = value;
+  } else if (value.is_number()) {
+    slot = vector ? json::array({value, value, value}) : value;
+  } else if (vector && value.is_array() && value.size() == 3) {
+    for (std::size_t i = 0; i < 3; ++i)
+      if (!value[i].is_number())
+        fail(origin, key_path + "/" + std::to_string(i), "expected a number");
+    slot = value;
+  } else {
+    fail(origin, key_path,
+         std::string("expected \"from_sensors\" or ") +
+             (vector ? "a number or an array of 3 numbers" : "a number") + ", got " +
+             type_name(value));
+  }
+}
+
 /// Merge `user` onto `base` (both objects) with type checks; unknown keys rejected.
 void merge_into(json& base, const json& user, const std::string& path, const std::string& origin) {
   if (!user.is_object())
     fail(origin, path, std::string("expected an object, got ") + type_name(user));
+  choose_form(base, user, path, origin);
   for (auto it = user.begin(); it != user.end(); ++it) {
     const std::string key_path = path + "/" + it.key();
     if (!base.contains(it.key())) fail(origin, key_path, "unknown key");
@@ -108,6 +206,14 @@ void merge_into(json& base, const json& user, const std::string& path, const std
     const json& value = it.value();
     if (kReplaceWhole.count(key_path)) {
       slot = value;
+      continue;
+    }
+    if (kTuningObjects.count(key_path) && is_from_sensors(value)) {
+      for (auto& member : slot) member = kFromSensors;  // "P0": "from_sensors": every member
+      continue;
+    }
+    if (kTuningObjects.count(path)) {
+      merge_tuning_leaf(slot, value, key_path, origin);
       continue;
     }
     if (slot.is_object()) {
@@ -168,22 +274,37 @@ std::string choice(const JsonReader& r, const std::string& path,
   return r.choice(path, options);
 }
 /// A vector field, each component checked against the range of the field (case_ranges).
+/// `divisor` turns a file value into the quantity (3 for a three_sigma), before `scale`.
 template <int N>
-Eigen::Matrix<double, N, 1> vec(const JsonReader& r, const std::string& path, double scale) {
+Eigen::Matrix<double, N, 1> vec(const JsonReader& r, const std::string& path, double scale,
+                                double divisor = 1.0) {
   const json& j = required(r, path);
   Eigen::Matrix<double, N, 1> v;
   if (!j.is_array() || j.size() != N) r.fail(path, "expected " + std::to_string(N) + " numbers");
   for (int i = 0; i < N; ++i)
-    v(i) = ranged_number(r, json_child(path, static_cast<std::size_t>(i)), path) * scale;
+    v(i) = ranged_number(r, json_child(path, static_cast<std::size_t>(i)), path) / divisor * scale;
   return v;
 }
+/// A dispersion: mean and either sigma (1-sigma) or three_sigma (choose_form keeps one).
 template <int N>
 RandomTerm<N> term(const JsonReader& r, const std::string& path, double scale) {
   RandomTerm<N> t;
   t.enabled = boolean(r, path + "/enabled");
   t.mean = vec<N>(r, path + "/mean", scale);
-  t.sigma = vec<N>(r, path + "/sigma", scale);
+  t.given_as_three_sigma = r.has(path + "/three_sigma");
+  t.sigma = t.given_as_three_sigma ? vec<N>(r, path + "/three_sigma", scale, 3.0)
+                                   : vec<N>(r, path + "/sigma", scale);
   return t;
+}
+
+/// The bandwidth a noise sigma is quoted in (Hz); required with the sigma form.
+double bandwidth(const JsonReader& r, const std::string& noise_path, const char* density_key) {
+  const std::string path = noise_path + "/bandwidth_hz";
+  if (!r.has(path) || r.at(path).is_null())
+    r.fail(path, std::string("missing: a noise sigma needs the noise bandwidth it is quoted in "
+                             "(or give the density ") +
+                     density_key + " instead)");
+  return ranged_number(r, path);
 }
 
 /// Is x an integer multiple of unit (to 1e-9 relative)?
@@ -356,6 +477,28 @@ const json& case_defaults() {
 const char* to_string(SampleKind s) {
   return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
 }
+const char* to_string(NoiseForm f) {
+  return f == NoiseForm::kDensity ? "density" : "sigma_bandwidth";
+}
+
+std::vector<std::string> grade_names() {
+  std::vector<std::string> names;
+  for (const GradeFile& g : kGradeFiles) names.emplace_back(g.name);
+  return names;
+}
+
+const json& grade_document(const std::string& name, const std::string& origin) {
+  static const std::vector<std::pair<std::string, json>> grades = [] {
+    std::vector<std::pair<std::string, json>> v;
+    for (const GradeFile& g : kGradeFiles) v.emplace_back(std::string(g.name), json::parse(g.json));
+    return v;
+  }();
+  for (const auto& [n, doc] : grades)
+    if (n == name) return doc;
+  std::string known;
+  for (const auto& [n, doc] : grades) known += (known.empty() ? "" : ", ") + n;
+  fail(origin, "/grade", "unknown grade \"" + name + "\" (expected one of " + known + ")");
+}
 
 namespace {
 
@@ -413,7 +556,7 @@ InitialAttitudeSpec parse_initial_attitude(const JsonReader& r) {
   return ia;
 }
 
-AccelerometerSpec parse_accelerometer(const JsonReader& r) {
+AccelerometerSpec parse_accelerometer(const JsonReader& r, const TimingSpec& t) {
   namespace u = units;
   AccelerometerSpec a;
   // Accelerometer (Eq 8-9).
@@ -422,14 +565,27 @@ AccelerometerSpec parse_accelerometer(const JsonReader& r) {
   a.asymmetry = term<3>(r, "/accelerometer/asymmetry_ppm", u::ppm);
   a.misalignment = term<6>(r, "/accelerometer/misalignment_arcsec", u::arcsec);
   a.noise_enabled = boolean(r, "/accelerometer/noise/enabled");
-  a.noise_sigma_mps2 = ranged_number(r, "/accelerometer/noise/sigma_ug") * u::micro_g;
+  // Noise: a VRW, or a per-sample sigma with its bandwidth (sensor_noise.hpp).
+  const double T = t.torque_period_s;
+  if (r.has("/accelerometer/noise/vrw_ug_per_sqrt_hz")) {
+    a.noise_form = NoiseForm::kDensity;
+    a.noise_vrw =
+        ranged_number(r, "/accelerometer/noise/vrw_ug_per_sqrt_hz") * u::micro_g_per_sqrt_hz;
+    a.noise_bandwidth_hz = 1.0 / T;
+    a.noise_sigma_mps2 = noise::sample_sigma_from_vrw(a.noise_vrw, T);
+  } else {
+    a.noise_form = NoiseForm::kSigmaBandwidth;
+    a.noise_sigma_mps2 = ranged_number(r, "/accelerometer/noise/sigma_ug") * u::micro_g;
+    a.noise_bandwidth_hz = bandwidth(r, "/accelerometer/noise", "vrw_ug_per_sqrt_hz");
+    a.noise_vrw = noise::vrw_from_sample_sigma(a.noise_sigma_mps2, a.noise_bandwidth_hz);
+  }
   a.sample = choice(r, "/accelerometer/sample", {"instantaneous", "period_mean"}) == "instantaneous"
                  ? SampleKind::kInstantaneous
                  : SampleKind::kPeriodMean;
   return a;
 }
 
-GyroSpec parse_gyro(const JsonReader& r) {
+GyroSpec parse_gyro(const JsonReader& r, const TimingSpec& t) {
   namespace u = units;
   GyroSpec g;
   // Gyro (Eq 17) and torquer (Eq 16).
@@ -437,7 +593,21 @@ GyroSpec parse_gyro(const JsonReader& r) {
   g.g_sensitive = term<9>(r, "/gyro/g_sensitive_deg_per_h_per_g", u::deg_per_h_per_g);
   g.cross_terms = term<9>(r, "/gyro/cross_terms_deg_per_h_per_g2", u::deg_per_h_per_g2);
   g.noise_enabled = boolean(r, "/gyro/noise/enabled");
-  g.noise_sigma_rad_per_s = ranged_number(r, "/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
+  // Noise: an ARW, or a rate sigma with its bandwidth, held per torque period (sensor_noise.hpp).
+  const double T = t.torque_period_s;
+  if (r.has("/gyro/noise/arw_deg_per_sqrt_h")) {
+    g.noise_form = NoiseForm::kDensity;
+    g.noise_arw = ranged_number(r, "/gyro/noise/arw_deg_per_sqrt_h") * u::deg_per_sqrt_h;
+    g.noise_bandwidth_hz = 1.0 / T;
+    g.noise_sigma_rad_per_s = noise::held_rate_sigma_from_arw(g.noise_arw, T);
+  } else {
+    g.noise_form = NoiseForm::kSigmaBandwidth;
+    const double sigma = ranged_number(r, "/gyro/noise/sigma_deg_per_h") * u::deg_per_h;
+    g.noise_bandwidth_hz = bandwidth(r, "/gyro/noise", "arw_deg_per_sqrt_h");
+    g.noise_arw = noise::arw_from_rate_sigma(sigma, g.noise_bandwidth_hz);
+    g.noise_sigma_rad_per_s =
+        noise::held_rate_sigma_from_rate_sigma(sigma, g.noise_bandwidth_hz, T);
+  }
   g.torquer_misalignment = term<6>(r, "/gyro/torquer_misalignment_arcsec", u::arcsec);
   g.torquer_scale_factor = term<3>(r, "/gyro/torquer_scale_factor_ppm", u::ppm);
   return g;
@@ -478,20 +648,9 @@ CoarseSpec parse_coarse(const JsonReader& r, const TimingSpec& t, const Site& si
 }
 
 FineSpec parse_fine(const JsonReader& r) {
-  namespace u = units;
   FineSpec f;
   // Fine.
-  f.P0_level_sigma_rad = ranged_number(r, "/fine/P0/level_sigma_arcsec") * u::arcsec;
-  f.P0_azimuth_sigma_rad = ranged_number(r, "/fine/P0/azimuth_sigma_arcsec") * u::arcsec;
-  f.P0_drift_sigma_rad_per_s = vec<3>(r, "/fine/P0/drift_sigma_deg_per_h", u::deg_per_h);
-  f.P0_acc_bias_sigma_mps2 = vec<3>(r, "/fine/P0/acc_bias_sigma_ug", u::micro_g);
-  f.Q_gyro_noise_sigma_rad_per_s =
-      ranged_number(r, "/fine/Q/gyro_noise_sigma_deg_per_h") * u::deg_per_h;
-  f.Q_drift_rw_psd =
-      ranged_number(r, "/fine/Q/drift_rw_psd_deg2_per_h2_per_s") * u::deg_per_h * u::deg_per_h;
-  f.Q_acc_bias_rw_psd =
-      ranged_number(r, "/fine/Q/acc_bias_rw_psd_ug2_per_s") * u::micro_g * u::micro_g;
-  f.R_sigma_mps2 = ranged_number(r, "/fine/R/sigma_ug") * u::micro_g;
+  // P0, Q, R: resolve_tuning() (tuning.cpp), once the sensors and the coarse spec are known.
   f.feedback_drift = boolean(r, "/fine/feedback_drift");
   f.feedback_sign = static_cast<int>(ranged_integer(r, "/fine/feedback_sign"));
   if (f.feedback_sign != 1 && f.feedback_sign != -1)
@@ -569,6 +728,15 @@ json parse_ledger(const JsonReader& r) {
 
 Case parse_case(const json& doc, const std::string& origin) {
   json merged = case_defaults();
+  // A grade preset first (its sensor sections), then the file, term by term.
+  if (doc.is_object() && doc.contains("grade") && !doc.at("grade").is_null()) {
+    const json& g = doc.at("grade");
+    if (!g.is_string()) fail(origin, "/grade", "expected a grade name (a string) or null");
+    const std::string name = g.get<std::string>();
+    const json& grade = grade_document(name, origin);
+    merge_into(merged, {{"accelerometer", grade.at("accelerometer")}, {"gyro", grade.at("gyro")}},
+               "", "grade " + name + " (cases/grades/" + name + ".json)");
+  }
   merge_into(merged, doc, "", origin);
   const JsonReader r(merged, origin);
   Case c;
@@ -583,15 +751,17 @@ Case parse_case(const json& doc, const std::string& origin) {
            "must be one safe path component (it names the output folder): 1 to 100 "
            "characters of A-Z a-z 0-9 . _ -, not starting with '-', not \".\" or \"..\"");
   c.description = text(r, "/description");
+  if (!r.at("/grade").is_null()) c.grade = r.text("/grade");
   parse_site(r, c);
   c.timing = parse_timing(r);
   c.initial_attitude = parse_initial_attitude(r);
-  c.accelerometer = parse_accelerometer(r);
-  c.gyro = parse_gyro(r);
+  c.accelerometer = parse_accelerometer(r, c.timing);
+  c.gyro = parse_gyro(r, c.timing);
   c.coarse_schedule = parse_schedule(r, "/schedule/coarse", c.timing.torque_period_s);
   c.fine_schedule = parse_schedule(r, "/schedule/fine", c.timing.torque_period_s);
   c.coarse = parse_coarse(r, c.timing, c.site);
   c.fine = parse_fine(r);
+  resolve_tuning(r, c);
   c.truth = parse_truth(r);
   c.monte_carlo = parse_monte_carlo(r);
   c.claims = parse_claims(r, c.timing, c.timeline());

@@ -28,6 +28,13 @@ struct RandomTerm {
   bool enabled = false;
   Eigen::Matrix<double, N, 1> mean = Eigen::Matrix<double, N, 1>::Zero();   ///< SI
   Eigen::Matrix<double, N, 1> sigma = Eigen::Matrix<double, N, 1>::Zero();  ///< SI
+  bool given_as_three_sigma = false;  ///< the file gave `three_sigma` (= 3 sigma) instead
+};
+
+/// How a white-noise term was given in the case file (sensor_noise.hpp has the formulas).
+enum class NoiseForm {
+  kDensity,         ///< ARW (gyro) or VRW (accelerometer)
+  kSigmaBandwidth,  ///< an rms sigma with the noise bandwidth it is quoted in
 };
 
 /// How an accelerometer sample is formed over one torque period.
@@ -41,7 +48,10 @@ struct AccelerometerSpec {
   RandomTerm<3> asymmetry;     ///< diag K_a1*, dimensionless
   RandomTerm<6> misalignment;  ///< C_p_sa off-diagonals, rad
   bool noise_enabled = true;
-  double noise_sigma_mps2 = 0.0;  ///< m/s^2, 1 sigma per sample
+  double noise_sigma_mps2 = 0.0;  ///< m/s^2, 1 sigma per sample (what the truth draws)
+  NoiseForm noise_form = NoiseForm::kSigmaBandwidth;
+  double noise_vrw = 0.0;           ///< (m/s^2)/sqrt(Hz), the same noise as a density
+  double noise_bandwidth_hz = 0.0;  ///< Hz, as given (kSigmaBandwidth), else 1/T
   SampleKind sample = SampleKind::kInstantaneous;
 };
 
@@ -54,6 +64,9 @@ struct GyroSpec {
       cross_terms;  ///< k_g3 (row-major 3x3: gyro axis x [fx fy, fx fz, fy fz]), (rad/s)/(m/s^2)^2
   bool noise_enabled = true;
   double noise_sigma_rad_per_s = 0.0;  ///< rad/s, 1 sigma, held over each torque period
+  NoiseForm noise_form = NoiseForm::kSigmaBandwidth;
+  double noise_arw = 0.0;              ///< rad/sqrt(s), the same noise as an angle random walk
+  double noise_bandwidth_hz = 0.0;     ///< Hz, as given (kSigmaBandwidth), else 1/T
   RandomTerm<6> torquer_misalignment;  ///< C_sg_p = I + E (same layout as accelerometer), rad
   RandomTerm<3> torquer_scale_factor;  ///< diag Delta K_G, dimensionless
 };
@@ -143,6 +156,18 @@ struct MonteCarloSpec {
   double failed_run_allowance = 0.0;
 };
 
+/// One value of the filter tuning (/fine/P0, /Q, /R): the one used, where it came from,
+/// and what the case's own sensor model and coarse solver say it should be (tuning.hpp).
+struct TuningEntry {
+  std::string key;            ///< JSON pointer of the value, e.g. /fine/P0/azimuth_sigma_arcsec
+  std::string unit;           ///< the key's file unit
+  double used = 0.0;          ///< in the file unit
+  double truth_model = 0.0;   ///< what "from_sensors" gives, in the file unit
+  bool from_sensors = false;  ///< true: `used` is `truth_model`
+  std::string basis;          ///< where truth_model comes from, in words
+  std::string warning;        ///< non-empty: explicit value and truth model disagree
+};
+
 struct Case {
   std::string name;
   std::string description;
@@ -159,6 +184,8 @@ struct Case {
   TruthSpec truth;
   MonteCarloSpec monte_carlo;
   std::vector<Claim> claims;
+  std::string grade;                ///< /grade: a preset of cases/grades/, or empty
+  std::vector<TuningEntry> tuning;  ///< every P0, Q, R value (filled by parse_case)
   nlohmann::json assumptions = nlohmann::json::array();  ///< the ledger, echoed verbatim
   nlohmann::json echo;  ///< merged document (file + defaults), in the file's units
 
@@ -179,9 +206,15 @@ const nlohmann::json& case_defaults();
 /// Parse a case document. `origin` names the file in messages. Throws CaseError.
 Case parse_case(const nlohmann::json& doc, const std::string& origin);
 
+/// The sensor grade presets (cases/grades/*.json, compiled in), by name.
+std::vector<std::string> grade_names();
+/// A grade's document; an unknown name is bad input at /grade of `origin`.
+const nlohmann::json& grade_document(const std::string& name, const std::string& origin);
+
 /// Read and parse a case file. Throws CaseError (unreadable, malformed, invalid).
 Case load_case(const std::string& path);
 
 const char* to_string(SampleKind s);
+const char* to_string(NoiseForm f);
 
 }  // namespace platalign

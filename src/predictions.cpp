@@ -1,6 +1,9 @@
 #include "predictions.hpp"
 
 #include <cmath>
+#include <vector>
+
+#include "coarse.hpp"
 
 namespace platalign {
 
@@ -10,16 +13,22 @@ const char* const kCoarsePredictionsExplanation =
     "bias term nabla_E tan L / g of the textbook gyrocompass limit does not appear: "
     "an inertially fixed bias shifts both gravity samples alike (see README). Two-epoch "
     "solvers add the samples' noise across the arc: 3 sqrt(2) sigma_a / (g Omega_ie cos L dt), "
-    "in quadrature with the drift term.";
+    "in quadrature with the drift term. The optimal fit averages the noise over all its "
+    "samples: 3 sigma_a / (g Omega_ie cos L sqrt(sum (t_k - t_mean)^2)). The chosen solver's "
+    "1-sigma values are the attitude P0 of a filter tuned from_sensors.";
 
 CoarsePredictions predict_coarse(const Case& c) {
   const double g = c.gravity.magnitude(c.site);
   const auto& ab = c.accelerometer.bias;
   const auto& db = c.gyro.drift_bias;
   // Horizontal bias 1-sigma: with a uniform azimuth, any n-axis component of an
-  // isotropic p-axis bias has the per-axis sigma (mean over axes if not isotropic).
-  const double sb = ab.enabled ? ab.sigma.mean() : 0.0;
-  const double sd = db.enabled ? db.sigma.mean() : 0.0;
+  // isotropic p-axis bias has the per-axis sigma (the rms over axes, a mean counted as a
+  // dispersion across runs, if not isotropic).
+  auto rms = [](const Vec3& mean, const Vec3& sigma) {
+    return std::sqrt((mean.cwiseAbs2() + sigma.cwiseAbs2()).mean());
+  };
+  const double sb = ab.enabled ? rms(ab.mean, ab.sigma) : 0.0;
+  const double sd = db.enabled ? rms(db.mean, db.sigma) : 0.0;
   const double coslat = std::cos(c.site.latitude_rad);
   // Two-epoch solvers: the arc between the epochs, along E, has length g Omega cos L dt;
   // the noise across it (N) of the two samples turns the azimuth.
@@ -32,6 +41,23 @@ CoarsePredictions predict_coarse(const Case& c) {
   p.azimuth_drift_floor_rad = 3.0 * sd / (kOmegaIe * coslat);
   p.azimuth_two_epoch_noise_rad = 3.0 * std::sqrt(2.0) * sa / (g * kOmegaIe * coslat * (tb - ta));
   p.azimuth_two_epoch_rad = std::hypot(p.azimuth_drift_floor_rad, p.azimuth_two_epoch_noise_rad);
+  // The optimal fit's samples: every stride-th of the window, and its last (coarse.cpp).
+  const int K = c.coarse_periods();
+  const double t0 = c.accelerometer.sample == SampleKind::kPeriodMean ? 0.5 * T : 0.0;
+  std::vector<double> t;
+  for (int i = 0; i < K; i += c.coarse.stride) t.push_back((i + 1) * T - t0);
+  if (t.back() != K * T - t0) t.push_back(K * T - t0);
+  double t_mean = 0.0;
+  for (double x : t) t_mean += x / static_cast<double>(t.size());
+  double spread = 0.0;
+  for (double x : t) spread += (x - t_mean) * (x - t_mean);
+  p.azimuth_optimal_noise_rad = 3.0 * sa / (g * kOmegaIe * coslat * std::sqrt(spread));
+  p.azimuth_optimal_rad = std::hypot(p.azimuth_drift_floor_rad, p.azimuth_optimal_noise_rad);
+  const int solver = coarse_solver_index(c.coarse.solver);
+  const bool two_epoch = solver < 0 || coarse_solvers()[solver].two_epoch;
+  p.level_noise_rad = 3.0 * sa / (g * std::sqrt(two_epoch ? 2.0 : static_cast<double>(t.size())));
+  p.level_sigma_rad = std::hypot(p.level_bias_floor_rad, p.level_noise_rad) / 3.0;
+  p.azimuth_sigma_rad = (two_epoch ? p.azimuth_two_epoch_rad : p.azimuth_optimal_rad) / 3.0;
   return p;
 }
 

@@ -13,6 +13,7 @@
 #include "claims.hpp"
 #include "paper_table2.hpp"
 #include "predictions.hpp"
+#include "tuning.hpp"
 #include "units.hpp"
 #include "version.hpp"
 
@@ -275,6 +276,12 @@ json predictions_json(const Case& c) {
       {"coarse_azimuth_three_sigma_drift_floor_arcsec", p.azimuth_drift_floor_rad / arcsec},
       {"coarse_azimuth_three_sigma_two_epoch_noise_arcsec", p.azimuth_two_epoch_noise_rad / arcsec},
       {"coarse_azimuth_three_sigma_two_epoch_arcsec", p.azimuth_two_epoch_rad / arcsec},
+      {"coarse_azimuth_three_sigma_optimal_noise_arcsec", p.azimuth_optimal_noise_rad / arcsec},
+      {"coarse_azimuth_three_sigma_optimal_arcsec", p.azimuth_optimal_rad / arcsec},
+      {"coarse_level_three_sigma_noise_arcsec", p.level_noise_rad / arcsec},
+      {"solver", c.coarse.solver},
+      {"coarse_level_sigma_arcsec", p.level_sigma_rad / arcsec},
+      {"coarse_azimuth_sigma_arcsec", p.azimuth_sigma_rad / arcsec},
       {"explanation", kCoarsePredictionsExplanation}};
 }
 
@@ -307,6 +314,96 @@ json sample_run_json(const McData& d) {
   s["coarse"] = ch;
   s["fine"] = fh;
   return s;
+}
+
+/// One dispersion in data-sheet units: mean, 1 sigma and 3 sigma in the key's unit.
+template <int N>
+json dispersion_json(const char* key, const char* name, const char* unit, double unit_si,
+                     const RandomTerm<N>& t) {
+  std::vector<double> mean, sigma, three;
+  for (int i = 0; i < N; ++i) {
+    mean.push_back(t.mean(i) / unit_si);
+    sigma.push_back(t.sigma(i) / unit_si);
+    three.push_back(3.0 * t.sigma(i) / unit_si);
+  }
+  return {{"key", key},           {"name", name},
+          {"enabled", t.enabled}, {"unit", unit},
+          {"mean", mean},         {"sigma", sigma},
+          {"three_sigma", three}, {"given_as", t.given_as_three_sigma ? "three_sigma" : "sigma"}};
+}
+
+/// Every sensor term of the case in data-sheet units (docs/conventions.md, "Sensor noise
+/// in data-sheet units"): the dispersions, and each noise both as a density and as the
+/// sigma the truth model draws.
+json sensors_json(const Case& c) {
+  namespace u = units;
+  const AccelerometerSpec& a = c.accelerometer;
+  const GyroSpec& g = c.gyro;
+  json terms = json::array({
+      dispersion_json("/accelerometer/bias_ug", "accelerometer bias K_a0", "ug", u::micro_g,
+                      a.bias),
+      dispersion_json("/accelerometer/scale_factor_ppm", "accelerometer scale factor K_a1", "ppm",
+                      u::ppm, a.scale_factor),
+      dispersion_json("/accelerometer/asymmetry_ppm", "accelerometer scale asymmetry K_a1*", "ppm",
+                      u::ppm, a.asymmetry),
+      dispersion_json("/accelerometer/misalignment_arcsec", "accelerometer misalignment C_p_sa",
+                      "arcsec", u::arcsec, a.misalignment),
+      dispersion_json("/gyro/drift_bias_deg_per_h", "gyro drift bias k_g0", "deg/h", u::deg_per_h,
+                      g.drift_bias),
+      dispersion_json("/gyro/g_sensitive_deg_per_h_per_g", "gyro g-sensitive drift k_g1", "deg/h/g",
+                      u::deg_per_h_per_g, g.g_sensitive),
+      dispersion_json("/gyro/cross_terms_deg_per_h_per_g2", "gyro g^2 cross terms k_g3",
+                      "deg/h/g^2", u::deg_per_h_per_g2, g.cross_terms),
+      dispersion_json("/gyro/torquer_misalignment_arcsec", "torquer misalignment C_sg_p", "arcsec",
+                      u::arcsec, g.torquer_misalignment),
+      dispersion_json("/gyro/torquer_scale_factor_ppm", "torquer scale factor Delta K_G", "ppm",
+                      u::ppm, g.torquer_scale_factor),
+  });
+  const double T = c.timing.torque_period_s;
+  json gyro_noise = {{"enabled", g.noise_enabled},
+                     {"given_as", g.noise_form == NoiseForm::kDensity ? "arw" : "sigma_bandwidth"},
+                     {"arw_deg_per_sqrt_h", g.noise_arw / u::deg_per_sqrt_h},
+                     {"density_deg_per_h_per_sqrt_hz", g.noise_arw / u::deg_per_h_per_sqrt_hz},
+                     {"bandwidth_hz", g.noise_bandwidth_hz},
+                     {"sigma_in_bandwidth_deg_per_h",
+                      g.noise_arw * std::sqrt(g.noise_bandwidth_hz) / u::deg_per_h},
+                     {"held_sigma_deg_per_h", g.noise_sigma_rad_per_s / u::deg_per_h},
+                     {"torque_period_s", T}};
+  json acc_noise = {{"enabled", a.noise_enabled},
+                    {"given_as", a.noise_form == NoiseForm::kDensity ? "vrw" : "sigma_bandwidth"},
+                    {"vrw_ug_per_sqrt_hz", a.noise_vrw / u::micro_g_per_sqrt_hz},
+                    {"bandwidth_hz", a.noise_bandwidth_hz},
+                    {"sample_sigma_ug", a.noise_sigma_mps2 / u::micro_g},
+                    {"sample", to_string(a.sample)},
+                    {"sample_period_s", T}};
+  json grade = nullptr, sources = json::array();
+  if (!c.grade.empty()) {
+    grade = c.grade;
+    sources = grade_document(c.grade, c.name).value("sources", json::array());
+  }
+  return {{"grade", grade},
+          {"grade_sources", sources},
+          {"terms", terms},
+          {"gyro_noise", gyro_noise},
+          {"accelerometer_noise", acc_noise}};
+}
+
+/// The filter tuning: every P0, Q, R value used, its source and the truth model's value,
+/// and the warnings (tuning.hpp).
+json tuning_json(const Case& c) {
+  json entries = json::array();
+  for (const TuningEntry& e : c.tuning)
+    entries.push_back({{"key", e.key},
+                       {"unit", e.unit},
+                       {"used", e.used},
+                       {"truth_model", e.truth_model},
+                       {"source", e.from_sensors ? "from_sensors" : "explicit"},
+                       {"basis", e.basis},
+                       {"warning", e.warning}});
+  return {{"warning_factor", kTuningWarningFactor},
+          {"entries", entries},
+          {"unmodelled_terms", unmodelled_terms(c)},
+          {"warnings", tuning_warnings(c)}};
 }
 
 }  // namespace
@@ -349,6 +446,8 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["verdicts"] = verdicts_json(c, d);
   j["paper_table2"] = paper_table2();
   j["predictions"] = predictions_json(c);
+  j["sensors"] = sensors_json(c);
+  j["tuning"] = tuning_json(c);
   j["sample_run"] = sample_run_json(d);
   return j;
 }

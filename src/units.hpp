@@ -18,5 +18,11 @@ inline constexpr double micro_g = 1e-6 * g0;                       ///< 1 µg in
 inline constexpr double ppm = 1e-6;                                ///< dimensionless
 inline constexpr double deg_per_h_per_g = deg_per_h / g0;          ///< (deg/h)/g in (rad/s)/(m/s^2)
 inline constexpr double deg_per_h_per_g2 = deg_per_h / (g0 * g0);  ///< (deg/h)/g^2
+/// Noise densities. 1 deg/sqrt(h) = (pi/180) rad / sqrt(3600 s) in rad/sqrt(s); a density
+/// per sqrt(Hz) is one per 1/sqrt(s), so 1 µg/sqrt(Hz) = 1 µg sqrt(s) in m/s^2 sqrt(s) and
+/// 1 (deg/h)/sqrt(Hz) = 1/60 deg/sqrt(h).
+inline constexpr double deg_per_sqrt_h = deg / 60.0;        ///< rad/sqrt(s)
+inline constexpr double deg_per_h_per_sqrt_hz = deg_per_h;  ///< rad/s sqrt(s) = rad/sqrt(s)
+inline constexpr double micro_g_per_sqrt_hz = micro_g;      ///< m/s^2 sqrt(s)
 
 }  // namespace platalign::units

@@ -99,10 +99,11 @@ BOOST_AUTO_TEST_CASE(minimal_case_gets_defaults_in_SI) {
   BOOST_TEST(rel_close(c.gyro.noise_sigma_rad_per_s, 0.001 * deg_per_h, 1e-15));
   BOOST_TEST(!c.gyro.g_sensitive.enabled);
   BOOST_TEST(!c.gyro.cross_terms.enabled);
-  // Fine: P0, R.
-  BOOST_TEST(rel_close(c.fine.P0_level_sigma_rad, 10.0 * u::pi / 180.0 / 3600.0, 1e-15));
-  BOOST_TEST(rel_close(c.fine.P0_azimuth_sigma_rad, 100.0 * u::pi / 180.0 / 3600.0, 1e-15));
+  // Fine: P0, Q, R from the sensors (tests/test_tuning.cpp has the derivation).
+  for (const TuningEntry& e : c.tuning) BOOST_TEST(e.from_sensors, e.key);
+  BOOST_TEST(c.tuning.size() == 12u);
   BOOST_TEST(rel_close(c.fine.R_sigma_mps2, 0.1 * ug));
+  BOOST_TEST(rel_close(c.fine.Q_gyro_noise_sigma_rad_per_s, 0.001 * deg_per_h, 1e-15));
   BOOST_TEST(c.fine.feedback_sign == 1);
   // Coarse, truth, Monte Carlo.
   BOOST_TEST(c.coarse.solver == "optimal");
@@ -411,6 +412,11 @@ std::pair<json, std::string> doc_with(const FieldRange& row, const json& v) {
     return {d, "/claims/0/" + f.substr(10)};
   }
   BOOST_REQUIRE_MESSAGE(f.find('*') == std::string::npos, "no instance for " << f);
+  // A noise sigma comes with its bandwidth (one form of the noise object).
+  if (f == "/accelerometer/noise/sigma_ug" || f == "/accelerometer/noise/bandwidth_hz")
+    d["accelerometer"]["noise"] = {{"sigma_ug", 0.1}, {"bandwidth_hz", 10.0}};
+  if (f == "/gyro/noise/sigma_deg_per_h" || f == "/gyro/noise/bandwidth_hz")
+    d["gyro"]["noise"] = {{"sigma_deg_per_h", 0.001}, {"bandwidth_hz", 10.0}};
   d[json::json_pointer(f)] = v;  // a vector field takes the number broadcast
   return {d, f};
 }

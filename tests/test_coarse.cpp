@@ -167,7 +167,7 @@ BOOST_AUTO_TEST_CASE(other_solvers_static_limits) {
   // its azimuth scatter must be clearly smaller (statistics over 40 runs; the expected
   // ratio is ~sqrt(12/100)/sqrt(2)*... ~ 0.25-0.35, we demand < 0.6).
   json on = test::errors_off();
-  on["accelerometer"]["noise"] = {{"enabled", true}, {"sigma_ug", 0.1}};
+  on["accelerometer"]["noise"] = {{"enabled", true}, {"sigma_ug", 0.1}, {"bandwidth_hz", 10.0}};
   double ss[3] = {0, 0, 0}, sa[3] = {0, 0, 0};
   const char* names[3] = {"paper", "triad", "optimal"};
   for (int s = 0; s < 3; ++s) {
@@ -259,7 +259,7 @@ BOOST_AUTO_TEST_CASE(eq15_consistent_order) {
 // The coarse history starts NaN (too early to separate) and ends at the final answer.
 BOOST_AUTO_TEST_CASE(history_ends_at_final_solution) {
   json o = test::errors_off();
-  o["accelerometer"]["noise"] = {{"enabled", true}, {"sigma_ug", 0.1}};
+  o["accelerometer"]["noise"] = {{"enabled", true}, {"sigma_ug", 0.1}, {"bandwidth_hz", 10.0}};
   const Case c = test::make_case(o);
   const Trajectory tr = simulate_truth(c, draw_run(c, 1, 0));
   const CoarseResult r = coarse_align(CoarseSetup::of(c), tr.meas);

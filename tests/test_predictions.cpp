@@ -38,7 +38,7 @@ BOOST_AUTO_TEST_CASE(disabled_terms_and_epochs) {
   BOOST_TEST(p.azimuth_drift_floor_rad == 0.0);
   BOOST_TEST(p.azimuth_two_epoch_noise_rad == 0.0);
   nlohmann::json n = o;
-  n["accelerometer"]["noise"] = {{"enabled", true}, {"sigma_ug", 1.0}};
+  n["accelerometer"]["noise"] = {{"enabled", true}, {"sigma_ug", 1.0}, {"bandwidth_hz", 10.0}};
   const Case cn = test::make_case(n);
   const double g = cn.gravity.magnitude(cn.site);
   BOOST_TEST(predict_coarse(cn).azimuth_two_epoch_noise_rad ==

@@ -169,12 +169,12 @@ BOOST_AUTO_TEST_CASE(switched_off_term_is_zero_even_with_mean) {
         {"scale_factor_ppm", {{"enabled", false}, {"mean", mean3}, {"sigma", 5.0}}},
         {"asymmetry_ppm", {{"enabled", false}, {"mean", mean3}, {"sigma", 5.0}}},
         {"misalignment_arcsec", {{"enabled", false}, {"mean", 3.0}, {"sigma", 5.0}}},
-        {"noise", {{"enabled", false}, {"sigma_ug", 1.0}}}}},
+        {"noise", {{"enabled", false}, {"sigma_ug", 1.0}, {"bandwidth_hz", 10.0}}}}},
       {"gyro",
        {{"drift_bias_deg_per_h", {{"enabled", false}, {"mean", mean3}, {"sigma", 1.0}}},
         {"g_sensitive_deg_per_h_per_g", {{"enabled", false}, {"mean", 1.0}, {"sigma", 1.0}}},
         {"cross_terms_deg_per_h_per_g2", {{"enabled", false}, {"mean", 1.0}, {"sigma", 1.0}}},
-        {"noise", {{"enabled", false}, {"sigma_deg_per_h", 1.0}}},
+        {"noise", {{"enabled", false}, {"sigma_deg_per_h", 1.0}, {"bandwidth_hz", 10.0}}},
         {"torquer_misalignment_arcsec", {{"enabled", false}, {"mean", 1.0}, {"sigma", 1.0}}},
         {"torquer_scale_factor_ppm", {{"enabled", false}, {"mean", 1.0}, {"sigma", 1.0}}}}}};
   const SensorErrors e = draw(make_case(patch));
@@ -191,9 +191,11 @@ BOOST_AUTO_TEST_CASE(switched_off_term_is_zero_even_with_mean) {
   BOOST_TEST(e.dK_G.norm() == 0.0);
   BOOST_TEST(!e.has_f_dependent_drift());
   // Noise switches report their sigma when on.
-  const SensorErrors en =
-      draw(make_case({{"accelerometer", {{"noise", {{"enabled", true}, {"sigma_ug", 0.5}}}}},
-                      {"gyro", {{"noise", {{"enabled", true}, {"sigma_deg_per_h", 0.002}}}}}}));
+  const SensorErrors en = draw(make_case(
+      {{"accelerometer",
+        {{"noise", {{"enabled", true}, {"sigma_ug", 0.5}, {"bandwidth_hz", 10.0}}}}},
+       {"gyro",
+        {{"noise", {{"enabled", true}, {"sigma_deg_per_h", 0.002}, {"bandwidth_hz", 10.0}}}}}}));
   BOOST_TEST(std::abs(en.sigma_a_mps2 - 0.5 * units::micro_g) <= 1e-15 * en.sigma_a_mps2);
   BOOST_TEST(std::abs(en.sigma_g_rad_per_s - 0.002 * units::deg_per_h) <=
              1e-15 * en.sigma_g_rad_per_s);

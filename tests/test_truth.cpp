@@ -123,12 +123,12 @@ json all_errors_on() {
             {"scale_factor_ppm", on(0.0, 50.0)},
             {"asymmetry_ppm", on(0.0, 20.0)},
             {"misalignment_arcsec", on(0.0, 10.0)},
-            {"noise", {{"enabled", true}, {"sigma_ug", 0.1}}}}},
+            {"noise", {{"enabled", true}, {"sigma_ug", 0.1}, {"bandwidth_hz", 10.0}}}}},
           {"gyro",
            {{"drift_bias_deg_per_h", on(0.0, 0.01 / 3)},
             {"g_sensitive_deg_per_h_per_g", on(0.0, 0.01)},
             {"cross_terms_deg_per_h_per_g2", on(0.0, 0.01)},
-            {"noise", {{"enabled", true}, {"sigma_deg_per_h", 0.001}}},
+            {"noise", {{"enabled", true}, {"sigma_deg_per_h", 0.001}, {"bandwidth_hz", 10.0}}},
             {"torquer_misalignment_arcsec", on(0.0, 10.0)},
             {"torquer_scale_factor_ppm", on(0.0, 100.0)}}}};
 }

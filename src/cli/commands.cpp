@@ -74,6 +74,11 @@ void print_run_summary(const Case& c, const McData& d, const ReportContext& ctx,
                 fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
                 fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.text(v + "/verdict").c_str());
   }
+  // The filter tuning that disagrees with the case's own sensor model (tuning.hpp).
+  if (rep.has("/tuning/warnings"))
+    for (std::size_t i = 0; i < rep.size("/tuning/warnings"); ++i)
+      std::printf("  warning, filter tuning: %s\n",
+                  rep.text(json_child("/tuning/warnings", i)).c_str());
 }
 
 void print_pages_outcome(const std::string& dir, const ReportOutcome& o, bool plots) {

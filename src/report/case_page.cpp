@@ -386,6 +386,111 @@ void run_section(Page& page, const JsonReader& d) {
   page.table(std::move(f));
 }
 
+/// The numbers of the array at `ptr`: one when all are equal, else all of them.
+std::vector<Span> vector_spans(const JsonReader& d, const std::string& ptr) {
+  const std::size_t n = d.size(ptr);
+  bool same = true;
+  for (std::size_t i = 1; i < n; ++i)
+    same = same && d.number(json_child(ptr, i)) == d.number(json_child(ptr, 0));
+  std::vector<Span> out;
+  for (std::size_t i = 0; i < (same ? std::min<std::size_t>(n, 1) : n); ++i) {
+    if (i) out.push_back(text_span(", "));
+    out.push_back(num_span(d, json_child(ptr, i)));
+  }
+  return out;
+}
+
+/// Every sensor term in data-sheet units, and the grade it came from.
+void sensors_section(Page& page, const JsonReader& d) {
+  if (!d.has("/sensors")) return;
+  page.heading("sensors", "Sensors, in data-sheet units");
+  if (d.has("/sensors/grade") && !d.at("/sensors/grade").is_null()) {
+    std::vector<Span> g{
+        text_span("Grade preset "), str_span(d, "/sensors/grade"),
+        text_span(" (cases/grades/), overridden term by term by the case. Sources: ")};
+    for (std::size_t i = 0; i < d.size("/sensors/grade_sources"); ++i) {
+      if (i) g.push_back(text_span("; "));
+      g.push_back(str_span(d, json_child("/sensors/grade_sources", i)));
+    }
+    g.push_back(text_span("."));
+    page.para(g, "note");
+  }
+  Table t;
+  t.head = {"term", "key", "on", "mean", "1\u03C3", "3\u03C3", "unit", "given as"};
+  for (std::size_t i = 0; i < d.size("/sensors/terms"); ++i) {
+    const std::string p = json_child("/sensors/terms", i);
+    t.rows.push_back({cell({str_span(d, p + "/name")}), cell({str_span(d, p + "/key")}),
+                      cell(d.boolean(p + "/enabled") ? "on" : "off"),
+                      cell(vector_spans(d, p + "/mean")), cell(vector_spans(d, p + "/sigma")),
+                      cell(vector_spans(d, p + "/three_sigma")), cell({str_span(d, p + "/unit")}),
+                      cell({str_span(d, p + "/given_as")})});
+  }
+  page.table(std::move(t));
+  Table n;
+  n.head = {"noise",           "on",      "density", "bandwidth (Hz)", "\u03C3 in that bandwidth",
+            "the truth draws", "given as"};
+  const std::string g = "/sensors/gyro_noise", a = "/sensors/accelerometer_noise";
+  n.rows.push_back(
+      {cell("gyro: angle random walk"), cell(d.boolean(g + "/enabled") ? "on" : "off"),
+       cell({num_span(d, g + "/arw_deg_per_sqrt_h"), text_span(" \u00B0/\u221Ah = "),
+             num_span(d, g + "/density_deg_per_h_per_sqrt_hz"), text_span(" (\u00B0/h)/\u221AHz")}),
+       cell({num_span(d, g + "/bandwidth_hz")}),
+       cell({num_span(d, g + "/sigma_in_bandwidth_deg_per_h"), text_span(" \u00B0/h")}),
+       cell({num_span(d, g + "/held_sigma_deg_per_h"), text_span(" \u00B0/h held over each "),
+             num_span(d, g + "/torque_period_s"), text_span(" s torque period")}),
+       cell({str_span(d, g + "/given_as")})});
+  n.rows.push_back({cell("accelerometer: velocity random walk"),
+                    cell(d.boolean(a + "/enabled") ? "on" : "off"),
+                    cell({num_span(d, a + "/vrw_ug_per_sqrt_hz"), text_span(" \u00B5g/\u221AHz")}),
+                    cell({num_span(d, a + "/bandwidth_hz")}),
+                    cell({num_span(d, a + "/sample_sigma_ug"), text_span(" \u00B5g")}),
+                    cell({num_span(d, a + "/sample_sigma_ug"), text_span(" \u00B5g per "),
+                          str_span(d, a + "/sample"), text_span(" sample")}),
+                    cell({str_span(d, a + "/given_as")})});
+  page.table(std::move(n));
+  page.para(
+      "Densities in the data-sheet convention \u03C3 = N\u221AB (docs/conventions.md, \"Sensor "
+      "noise in data-sheet units\"): a gyro's rate noise is held over each torque period, "
+      "\u03C3_T = N/\u221AT; an accelerometer's per-sample \u03C3 is used as given, or N/\u221AT "
+      "from a VRW.",
+      "note");
+}
+
+/// The tuning warnings, where a reader of the verdicts sees them.
+void tuning_warnings_headline(Page& page, const JsonReader& d) {
+  if (!d.has("/tuning/warnings") || d.size("/tuning/warnings") == 0) return;
+  for (std::size_t i = 0; i < d.size("/tuning/warnings"); ++i) {
+    Span warn{"\u26A0"};
+    warn.hidden = true;
+    warn.md_text = "\u26A0\uFE0F";
+    page.para({warn, text_span(" Filter tuning: "), str_span(d, json_child("/tuning/warnings", i))},
+              "summary");
+  }
+}
+
+/// Every P0, Q, R value the filter used, against what the case's sensors say.
+void tuning_section(Page& page, const JsonReader& d) {
+  if (!d.has("/tuning")) return;
+  page.heading("tuning", "Filter tuning");
+  page.para({text_span("Each value is explicit in the case or from_sensors (derived from the "
+                       "sensor model above and the coarse solver's prediction). An explicit value "
+                       "more than a factor "),
+             num_span(d, "/tuning/warning_factor"),
+             text_span(" (in \u03C3) from the truth model's is a warning.")},
+            "note");
+  Table t;
+  t.head = {"key", "used", "truth model", "unit", "source", "truth model from", "warning"};
+  for (std::size_t i = 0; i < d.size("/tuning/entries"); ++i) {
+    const std::string p = json_child("/tuning/entries", i);
+    const bool warn = !d.text(p + "/warning").empty();
+    t.rows.push_back({cell({str_span(d, p + "/key")}), cell({num_span(d, p + "/used")}),
+                      cell({num_span(d, p + "/truth_model")}), cell({str_span(d, p + "/unit")}),
+                      cell({str_span(d, p + "/source")}), cell({str_span(d, p + "/basis")}),
+                      cell({text_span(warn ? "\u26A0 disagrees" : "")}, warn ? "v-fail" : "")});
+  }
+  page.table(std::move(t));
+}
+
 void assumptions_section(Page& page, const JsonReader& d) {
   page.heading("assumptions", "Assumptions ledger");
   const std::size_t n = d.size("/assumptions");
@@ -423,9 +528,12 @@ Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& o
              text_span(" of "), int_span(d, "/runs/requested"), text_span(" runs succeeded.")},
             "note");
   verdict_section(page, d, outcome);
+  tuning_warnings_headline(page, d);
   table2_section(page, d);
   solver_section(page, d);
   predictions_section(page, d);
+  sensors_section(page, d);
+  tuning_section(page, d);
   filter_honesty_table(page, d);
   plots_section(page, d, figures);
   nees_section(page, d, figures);

@@ -7,11 +7,24 @@
 
 namespace platalign::test {
 
-/// A case at Changsha with the given overrides merged onto the defaults.
+/// The paper's explicit filter tuning (P0 10" / 100" and Table 1, Q and R at the paper's
+/// noise levels): the tuning the tests of the filter were written against. The default,
+/// "from_sensors", is tested in test_tuning.cpp.
+inline nlohmann::json paper_tuning() {
+  return nlohmann::json::parse(R"({"P0": {"level_sigma_arcsec": 10.0, "azimuth_sigma_arcsec": 100.0,
+      "drift_sigma_deg_per_h": 0.0033333333333333335, "acc_bias_sigma_ug": 16.666666666666668},
+    "Q": {"gyro_noise_sigma_deg_per_h": 0.001, "drift_rw_psd_deg2_per_h2_per_s": 0.0,
+      "acc_bias_rw_psd_ug2_per_s": 0.0},
+    "R": {"sigma_ug": 0.1}})");
+}
+
+/// A case at Changsha with the paper's filter tuning and the given overrides merged onto
+/// the defaults.
 inline Case make_case(nlohmann::json overrides) {
   nlohmann::json doc = {
       {"name", "test"},
-      {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}, {"height_m", 50.0}}}};
+      {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}, {"height_m", 50.0}}},
+      {"fine", paper_tuning()}};
   doc.merge_patch(overrides);
   return parse_case(doc, "test");
 }
@@ -44,6 +57,7 @@ inline nlohmann::json all_error_terms_off(const std::string& name) {
       "cross_terms_deg_per_h_per_g2":{"enabled":false},"noise":{"enabled":false},
       "torquer_misalignment_arcsec":{"enabled":false},"torquer_scale_factor_ppm":{"enabled":false}}})");
   d["name"] = name;
+  d["fine"] = paper_tuning();
   return d;
 }
 
