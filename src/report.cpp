@@ -278,6 +278,8 @@ json predictions_json(const Case& c) {
       {"coarse_azimuth_three_sigma_two_epoch_arcsec", p.azimuth_two_epoch_rad / arcsec},
       {"coarse_azimuth_three_sigma_optimal_noise_arcsec", p.azimuth_optimal_noise_rad / arcsec},
       {"coarse_azimuth_three_sigma_optimal_arcsec", p.azimuth_optimal_rad / arcsec},
+      {"coarse_azimuth_three_sigma_arw_two_epoch_arcsec", p.azimuth_arw_two_epoch_rad / arcsec},
+      {"coarse_azimuth_three_sigma_arw_optimal_arcsec", p.azimuth_arw_optimal_rad / arcsec},
       {"coarse_level_three_sigma_noise_arcsec", p.level_noise_rad / arcsec},
       {"solver", c.coarse.solver},
       {"coarse_level_sigma_arcsec", p.level_sigma_rad / arcsec},

@@ -23,7 +23,7 @@ class Resolver {
   /// `key` (a scalar) or component `i` of the vector `key`; `derived_si` what the sensor
   /// model gives; `unit_si` one file unit in SI. Returns the value used, SI.
   double value(const std::string& key, int i, const char* unit, double unit_si, double derived_si,
-               const std::string& basis) {
+               const std::string& basis, bool comparable = true) {
     const std::string path = i < 0 ? key : json_child(key, static_cast<std::size_t>(i));
     const nlohmann::json& j = r_.at(key);
     const nlohmann::json& v = i < 0 || !j.is_array() ? j : j.at(static_cast<std::size_t>(i));
@@ -46,7 +46,7 @@ class Resolver {
                           ", above the range of the key (" + fmt(range.hi) + ")");
     } else {
       e.used = i < 0 ? ranged_number(r_, path) : ranged_number(r_, path, key);
-      e.warning = disagreement(e);
+      if (comparable) e.warning = disagreement(e);
     }
     c_.tuning.push_back(e);
     return e.used * unit_si;
@@ -91,10 +91,18 @@ void resolve_tuning(const JsonReader& r, Case& c) {
   const std::string at = " at " + fmt(c.site.latitude_rad / u::deg) + " deg latitude";
   Resolver res(r, c);
   FineSpec& f = c.fine;
-  f.P0_level_sigma_rad =
-      res.value("/fine/P0/level_sigma_arcsec", -1, "arcsec", u::arcsec, p.level_sigma_rad,
-                "the " + c.coarse.solver + " coarse solution's level 1-sigma" + at +
-                    ": horizontal bias / g and the samples' noise");
+  // The paper solver's nearest rotation of N M^-1 adds a level error about N that the
+  // first-order prediction does not contain (68" against 10.3" 3-sigma in the baseline,
+  // where TRIAD and optimal give 10.4"): its level is not compared.
+  const bool level_predicted = c.coarse.solver != "paper";
+  f.P0_level_sigma_rad = res.value(
+      "/fine/P0/level_sigma_arcsec", -1, "arcsec", u::arcsec, p.level_sigma_rad,
+      "the " + c.coarse.solver + " coarse solution's level 1-sigma" + at +
+          ": horizontal bias / g and the samples' noise" +
+          (level_predicted ? ""
+                           : " (first order only: the paper solver's nearest rotation adds a "
+                             "level error about N that this does not contain; not compared)"),
+      level_predicted);
   f.P0_azimuth_sigma_rad =
       res.value("/fine/P0/azimuth_sigma_arcsec", -1, "arcsec", u::arcsec, p.azimuth_sigma_rad,
                 "the " + c.coarse.solver + " coarse solution's azimuth 1-sigma" + at +
@@ -107,16 +115,16 @@ void resolve_tuning(const JsonReader& r, Case& c) {
     f.P0_acc_bias_sigma_mps2(i) =
         res.value("/fine/P0/acc_bias_sigma_ug", i, "ug", u::micro_g, rms(c.accelerometer.bias, i),
                   "the accelerometer bias, rms of mean and sigma");
-  f.Q_gyro_noise_sigma_rad_per_s = res.value(
-      "/fine/Q/gyro_noise_sigma_deg_per_h", -1, "deg/h", u::deg_per_h,
-      c.gyro.noise_enabled ? c.gyro.noise_sigma_rad_per_s : 0.0,
-      "the gyro rate noise held over each torque period, ARW / sqrt(torque period)");
+  f.Q_gyro_noise_sigma_rad_per_s =
+      res.value("/fine/Q/gyro_noise_sigma_deg_per_h", -1, "deg/h", u::deg_per_h,
+                c.gyro.noise_enabled ? c.gyro.noise_sigma_rad_per_s : 0.0,
+                "the gyro rate noise held over each torque period, ARW / sqrt(torque period)");
   f.Q_drift_rw_psd = res.value("/fine/Q/drift_rw_psd_deg2_per_h2_per_s", -1, "(deg/h)^2/s",
                                u::deg_per_h * u::deg_per_h, 0.0,
                                "a drift random walk; the truth's drift is constant in a run");
-  f.Q_acc_bias_rw_psd = res.value("/fine/Q/acc_bias_rw_psd_ug2_per_s", -1, "ug^2/s",
-                                  u::micro_g * u::micro_g, 0.0,
-                                  "a bias random walk; the truth's bias is constant in a run");
+  f.Q_acc_bias_rw_psd =
+      res.value("/fine/Q/acc_bias_rw_psd_ug2_per_s", -1, "ug^2/s", u::micro_g * u::micro_g, 0.0,
+                "a bias random walk; the truth's bias is constant in a run");
   f.R_sigma_mps2 = res.value("/fine/R/sigma_ug", -1, "ug", u::micro_g,
                              c.accelerometer.noise_enabled ? c.accelerometer.noise_sigma_mps2 : 0.0,
                              "the accelerometer noise per sample");

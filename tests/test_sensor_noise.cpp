@@ -71,9 +71,9 @@ BOOST_AUTO_TEST_CASE(forms_are_inverse) {
   const double T = 0.1, B = 40.0, sigma = 0.3 * u::deg_per_h;
   const double N = noise::arw_from_rate_sigma(sigma, B);
   BOOST_TEST(N == sigma / std::sqrt(B), tt::tolerance(1e-15));
-  BOOST_TEST(noise::held_rate_sigma_from_rate_sigma(sigma, B, T) ==
-                 noise::held_rate_sigma_from_arw(N, T),
-             tt::tolerance(1e-14));
+  BOOST_TEST(
+      noise::held_rate_sigma_from_rate_sigma(sigma, B, T) == noise::held_rate_sigma_from_arw(N, T),
+      tt::tolerance(1e-14));
   BOOST_TEST(noise::arw_from_held_rate_sigma(noise::held_rate_sigma_from_arw(N, T), T) == N,
              tt::tolerance(1e-15));
   BOOST_TEST(noise::held_rate_sigma_from_rate_sigma(sigma, 10.0, 0.1) == sigma);  // exact
@@ -84,15 +84,21 @@ BOOST_AUTO_TEST_CASE(forms_are_inverse) {
 
 // The case keys go through the conversions, and the report-side density is kept.
 BOOST_AUTO_TEST_CASE(case_keys_of_both_forms) {
-  const Case a = with({{"gyro", {{"noise", {{"enabled", true}, {"arw_deg_per_sqrt_h", 0.002}}}}},
-                       {"accelerometer", {{"noise", {{"enabled", true}, {"vrw_ug_per_sqrt_hz", 10.0}}}}}});
+  const Case a =
+      with({{"gyro", {{"noise", {{"enabled", true}, {"arw_deg_per_sqrt_h", 0.002}}}}},
+            {"accelerometer", {{"noise", {{"enabled", true}, {"vrw_ug_per_sqrt_hz", 10.0}}}}}});
   BOOST_TEST((a.gyro.noise_form == NoiseForm::kDensity));
-  BOOST_TEST(a.gyro.noise_sigma_rad_per_s / u::deg_per_h == 0.12 * std::sqrt(10.0), tt::tolerance(1e-14));
+  BOOST_TEST(a.gyro.noise_sigma_rad_per_s / u::deg_per_h == 0.12 * std::sqrt(10.0),
+             tt::tolerance(1e-14));
   BOOST_TEST(a.gyro.noise_arw / u::deg_per_sqrt_h == 0.002, tt::tolerance(1e-15));
-  BOOST_TEST(a.accelerometer.noise_sigma_mps2 / u::micro_g == 10.0 * std::sqrt(10.0), tt::tolerance(1e-14));
-  const Case b = with({{"timing", {{"torque_period_s", 0.01}, {"coarse_duration_s", 10.0}}},
-                       {"gyro", {{"noise", {{"enabled", true}, {"sigma_deg_per_h", 1.0}, {"bandwidth_hz", 400.0}}}}},
-                       {"accelerometer", {{"noise", {{"enabled", true}, {"sigma_ug", 2.0}, {"bandwidth_hz", 25.0}}}}}});
+  BOOST_TEST(a.accelerometer.noise_sigma_mps2 / u::micro_g == 10.0 * std::sqrt(10.0),
+             tt::tolerance(1e-14));
+  const Case b =
+      with({{"timing", {{"torque_period_s", 0.01}, {"coarse_duration_s", 10.0}}},
+            {"gyro",
+             {{"noise", {{"enabled", true}, {"sigma_deg_per_h", 1.0}, {"bandwidth_hz", 400.0}}}}},
+            {"accelerometer",
+             {{"noise", {{"enabled", true}, {"sigma_ug", 2.0}, {"bandwidth_hz", 25.0}}}}}});
   // sigma / sqrt(B T) = 1 / sqrt(4) deg/h held per 0.01 s; ARW = 1/sqrt(400) (deg/h)/sqrt(Hz).
   BOOST_TEST(b.gyro.noise_sigma_rad_per_s / u::deg_per_h == 0.5, tt::tolerance(1e-14));
   BOOST_TEST(b.gyro.noise_arw / u::deg_per_h_per_sqrt_hz == 0.05, tt::tolerance(1e-14));
@@ -102,32 +108,39 @@ BOOST_AUTO_TEST_CASE(case_keys_of_both_forms) {
 
 // three_sigma is 3 sigma, bit for bit the 1-sigma it stands for (Table 1's 50 ug, 0.01 deg/h).
 BOOST_AUTO_TEST_CASE(three_sigma_is_three_sigma) {
-  const Case a = with({{"accelerometer", {{"bias_ug", {{"enabled", true}, {"three_sigma", 50.0}}}}},
-                       {"gyro", {{"drift_bias_deg_per_h", {{"enabled", true}, {"three_sigma", 0.01}}}}}});
-  const Case b = with({{"accelerometer", {{"bias_ug", {{"enabled", true}, {"sigma", 16.666666666666668}}}}},
-                       {"gyro", {{"drift_bias_deg_per_h", {{"enabled", true}, {"sigma", 0.0033333333333333335}}}}}});
+  const Case a =
+      with({{"accelerometer", {{"bias_ug", {{"enabled", true}, {"three_sigma", 50.0}}}}},
+            {"gyro", {{"drift_bias_deg_per_h", {{"enabled", true}, {"three_sigma", 0.01}}}}}});
+  const Case b =
+      with({{"accelerometer", {{"bias_ug", {{"enabled", true}, {"sigma", 16.666666666666668}}}}},
+            {"gyro",
+             {{"drift_bias_deg_per_h", {{"enabled", true}, {"sigma", 0.0033333333333333335}}}}}});
   BOOST_TEST(a.accelerometer.bias.sigma == b.accelerometer.bias.sigma);
   BOOST_TEST(a.gyro.drift_bias.sigma == b.gyro.drift_bias.sigma);
   BOOST_TEST(a.accelerometer.bias.given_as_three_sigma);
   BOOST_TEST(!b.accelerometer.bias.given_as_three_sigma);
-  const Case v = with({{"gyro", {{"torquer_scale_factor_ppm", {{"enabled", true}, {"three_sigma", {3.0, 6.0, 9.0}}}}}}});
+  const Case v = with(
+      {{"gyro",
+        {{"torquer_scale_factor_ppm", {{"enabled", true}, {"three_sigma", {3.0, 6.0, 9.0}}}}}}});
   BOOST_TEST(v.gyro.torquer_scale_factor.sigma(2) / u::ppm == 3.0, tt::tolerance(1e-15));
 }
 
 // Exactly one form per object, and a sigma needs its bandwidth: bad input names the key.
 BOOST_AUTO_TEST_CASE(one_form_exactly) {
-  const std::string both = error_of({{"accelerometer", {{"bias_ug", {{"sigma", 1.0}, {"three_sigma", 3.0}}}}}});
+  const std::string both =
+      error_of({{"accelerometer", {{"bias_ug", {{"sigma", 1.0}, {"three_sigma", 3.0}}}}}});
   BOOST_TEST(both.find("/accelerometer/bias_ug/") != std::string::npos, both);
   BOOST_TEST(both.find("exactly one of") != std::string::npos, both);
-  const std::string mixed = error_of({{"gyro", {{"noise", {{"arw_deg_per_sqrt_h", 0.01}, {"sigma_deg_per_h", 1.0}}}}}});
+  const std::string mixed =
+      error_of({{"gyro", {{"noise", {{"arw_deg_per_sqrt_h", 0.01}, {"sigma_deg_per_h", 1.0}}}}}});
   BOOST_TEST(mixed.find("/gyro/noise/") != std::string::npos, mixed);
   const std::string no_bw = error_of({{"gyro", {{"noise", {{"sigma_deg_per_h", 1.0}}}}}});
   BOOST_TEST(no_bw.find("/gyro/noise/bandwidth_hz") != std::string::npos, no_bw);
   BOOST_TEST(no_bw.find("arw_deg_per_sqrt_h") != std::string::npos, no_bw);
   const std::string acc_bw = error_of({{"accelerometer", {{"noise", {{"sigma_ug", 1.0}}}}}});
   BOOST_TEST(acc_bw.find("/accelerometer/noise/bandwidth_hz") != std::string::npos, acc_bw);
-  BOOST_TEST(error_of({{"gyro", {{"noise", {{"arw_deg_per_sqrt_h", -1.0}}}}}}).find("/gyro/noise/arw_deg_per_sqrt_h") !=
-             std::string::npos);
+  BOOST_TEST(error_of({{"gyro", {{"noise", {{"arw_deg_per_sqrt_h", -1.0}}}}}})
+                 .find("/gyro/noise/arw_deg_per_sqrt_h") != std::string::npos);
   BOOST_TEST(error_of({{"gyro", {{"noise", {{"sigma_deg_per_h", 1.0}, {"bandwidth_hz", 0.0}}}}}})
                  .find("/gyro/noise/bandwidth_hz") != std::string::npos);
 }
@@ -137,9 +150,10 @@ BOOST_AUTO_TEST_CASE(one_form_exactly) {
 // many runs has variance N^2 t. 400 runs x 3 axes, chi-square test at 99.9 % confidence.
 BOOST_AUTO_TEST_CASE(truth_angle_random_walk_has_the_given_arw) {
   const double arw_deg_per_sqrt_h = 1.0;
-  const Case c = with({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}}},
-                       {"schedule", {{"fine", {{"preset", "static"}}}}},
-                       {"gyro", {{"noise", {{"enabled", true}, {"arw_deg_per_sqrt_h", arw_deg_per_sqrt_h}}}}}});
+  const Case c = with(
+      {{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}}},
+       {"schedule", {{"fine", {{"preset", "static"}}}}},
+       {"gyro", {{"noise", {{"enabled", true}, {"arw_deg_per_sqrt_h", arw_deg_per_sqrt_h}}}}}});
   const int runs = 400;
   double sum2 = 0.0;
   int n = 0;
@@ -163,8 +177,9 @@ BOOST_AUTO_TEST_CASE(truth_angle_random_walk_has_the_given_arw) {
 // The accelerometer's per-sample noise has the sigma a VRW gives: N / sqrt(T).
 BOOST_AUTO_TEST_CASE(truth_sample_noise_has_the_given_vrw) {
   const double vrw = 20.0;  // ug/sqrt(Hz)
-  const Case c = with({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}}},
-                       {"accelerometer", {{"noise", {{"enabled", true}, {"vrw_ug_per_sqrt_hz", vrw}}}}}});
+  const Case c =
+      with({{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}}},
+            {"accelerometer", {{"noise", {{"enabled", true}, {"vrw_ug_per_sqrt_hz", vrw}}}}}});
   double sum2 = 0.0;
   int n = 0;
   for (int r = 0; r < 20; ++r) {

@@ -56,14 +56,23 @@ BOOST_AUTO_TEST_CASE(from_sensors_is_the_sensor_model) {
   // The optimal solver at 45 deg: level = bias floor (50 ug 3 sigma / g) and the noise of
   // 100 samples, azimuth = drift floor (0.01 deg/h 3 sigma / (Omega cos L)) and the fit's noise.
   const double g = c.gravity.magnitude(c.site);
-  const double level_3s = std::hypot(50.0 * u::micro_g / g, 3.0 * 0.1 * u::micro_g / (g * 10.0));
+  // The gyro noise's random walk (N = 0.001 deg/h sqrt(0.1 s)) tilts the platform by
+  // N sqrt(L / 3) against the window's mean over L = 10 s.
+  const double N = 0.001 * u::deg_per_h * std::sqrt(0.1);
+  const double level_3s =
+      std::hypot(50.0 * u::micro_g / g,
+                 std::hypot(3.0 * 0.1 * u::micro_g / (g * 10.0), 3.0 * N * std::sqrt(10.0 / 3.0)));
   BOOST_TEST(c.fine.P0_level_sigma_rad == level_3s / 3.0, tt::tolerance(1e-12));
   const double drift_3s = 0.01 * u::deg_per_h / (kOmegaIe * std::cos(45.0 * u::deg));
   BOOST_TEST(c.fine.P0_azimuth_sigma_rad >= drift_3s / 3.0);
-  BOOST_TEST(c.fine.P0_azimuth_sigma_rad == std::hypot(drift_3s, p.azimuth_optimal_noise_rad) / 3.0,
-             tt::tolerance(1e-12));
+  BOOST_TEST(
+      c.fine.P0_azimuth_sigma_rad ==
+          std::hypot(std::hypot(drift_3s, p.azimuth_optimal_noise_rad), p.azimuth_arw_optimal_rad) /
+              3.0,
+      tt::tolerance(1e-12));
   for (int i = 0; i < 3; ++i) {
-    BOOST_TEST(c.fine.P0_drift_sigma_rad_per_s(i) / u::deg_per_h == 0.01 / 3.0, tt::tolerance(1e-14));
+    BOOST_TEST(c.fine.P0_drift_sigma_rad_per_s(i) / u::deg_per_h == 0.01 / 3.0,
+               tt::tolerance(1e-14));
     BOOST_TEST(c.fine.P0_acc_bias_sigma_mps2(i) / u::micro_g == 50.0 / 3.0, tt::tolerance(1e-14));
   }
   BOOST_TEST(c.fine.Q_gyro_noise_sigma_rad_per_s == c.gyro.noise_sigma_rad_per_s);
@@ -85,16 +94,21 @@ BOOST_AUTO_TEST_CASE(attitude_P0_follows_the_solver) {
   const CoarsePredictions p = predict_coarse(c);
   BOOST_TEST(c.fine.P0_azimuth_sigma_rad == p.azimuth_two_epoch_rad / 3.0, tt::tolerance(1e-14));
   const double g = c.gravity.magnitude(c.site);
-  BOOST_TEST(p.level_noise_rad == 3.0 * 0.1 * u::micro_g / (g * std::sqrt(2.0)), tt::tolerance(1e-12));
+  const double N = 0.001 * u::deg_per_h * std::sqrt(0.1);
+  BOOST_TEST(p.level_noise_rad == std::hypot(3.0 * 0.1 * u::micro_g / (g * std::sqrt(2.0)),
+                                             3.0 * N * std::sqrt(10.0 / 3.0)),
+             tt::tolerance(1e-12));
   // The site enters through cos L: 60 deg doubles the equator's drift floor.
   const Case e = at_site(0.0, {{"coarse", {{"solver", "paper"}}}});
-  BOOST_TEST(predict_coarse(c).azimuth_drift_floor_rad / predict_coarse(e).azimuth_drift_floor_rad == 2.0,
-             tt::tolerance(1e-12));
+  BOOST_TEST(
+      predict_coarse(c).azimuth_drift_floor_rad / predict_coarse(e).azimuth_drift_floor_rad == 2.0,
+      tt::tolerance(1e-12));
 }
 
 // A mean counts like a dispersion (rms over runs): mean 30, sigma 40 -> 50.
 BOOST_AUTO_TEST_CASE(a_mean_counts_in_P0) {
-  const Case c = at_site(30.0, {{"accelerometer", {{"bias_ug", {{"mean", 30.0}, {"sigma", 40.0}}}}}});
+  const Case c =
+      at_site(30.0, {{"accelerometer", {{"bias_ug", {{"mean", 30.0}, {"sigma", 40.0}}}}}});
   BOOST_TEST(c.fine.P0_acc_bias_sigma_mps2(1) / u::micro_g == 50.0, tt::tolerance(1e-14));
 }
 
@@ -151,7 +165,8 @@ BOOST_AUTO_TEST_CASE(bad_tuning_names_the_key) {
   BOOST_TEST(r.find("from_sensors") != std::string::npos, r);
   const std::string s = error_of(30.0, {{"fine", {{"R", {{"sigma_ug", "from_sensor"}}}}}});
   BOOST_TEST(s.find("/fine/R/sigma_ug") != std::string::npos, s);
-  const std::string v = error_of(30.0, {{"fine", {{"P0", {{"drift_sigma_deg_per_h", {1.0, 2.0}}}}}}});
+  const std::string v =
+      error_of(30.0, {{"fine", {{"P0", {{"drift_sigma_deg_per_h", {1.0, 2.0}}}}}}});
   BOOST_TEST(v.find("/fine/P0/drift_sigma_deg_per_h") != std::string::npos, v);
   const std::string neg = error_of(30.0, {{"fine", {{"P0", {{"azimuth_sigma_arcsec", -1.0}}}}}});
   BOOST_TEST(neg.find("/fine/P0/azimuth_sigma_arcsec") != std::string::npos, neg);
@@ -159,8 +174,33 @@ BOOST_AUTO_TEST_CASE(bad_tuning_names_the_key) {
 
 // A truth-model term the filter's state does not model is said, by key.
 BOOST_AUTO_TEST_CASE(unmodelled_terms_are_said) {
-  const Case c = at_site(30.0, {{"gyro", {{"torquer_scale_factor_ppm", {{"enabled", true}, {"sigma", 10.0}}}}}});
+  const Case c = at_site(
+      30.0, {{"gyro", {{"torquer_scale_factor_ppm", {{"enabled", true}, {"sigma", 10.0}}}}}});
   const std::vector<std::string> w = tuning_warnings(c);
   BOOST_TEST_REQUIRE(w.size() == 1u);
   BOOST_TEST(w[0].find("/gyro/torquer_scale_factor_ppm") != std::string::npos, w[0]);
+}
+
+// Consistency without hand tuning: three site/grade cases shipped in cases/ (the paper's
+// sensors at 60 deg N, a navigation grade at 30 and 60 deg N), each with the default
+// from_sensors tuning, give a final-epoch NEES inside its 95 % band (chi-square of
+// runs x 9 degrees of freedom, src/stats.hpp), with no failed run. 500 runs each.
+BOOST_AUTO_TEST_CASE(from_sensors_is_consistent_on_site_grade_cases) {
+  for (const char* name : {"paper_sensors_60N", "navigation_30N", "navigation_60N"}) {
+    const Case c = load_case(std::string(PLATALIGN_SOURCE_DIR) + "/cases/" + name + ".json");
+    for (const TuningEntry& e : c.tuning) BOOST_TEST(e.from_sensors, name << " " << e.key);
+    McOptions opt;
+    opt.runs = 500;
+    opt.seed = c.monte_carlo.seed;
+    const McData d = run_monte_carlo(c, opt);
+    BOOST_TEST(d.failed() == 0, name);
+    std::vector<double> nees;
+    for (int r = 0; r < d.runs; ++r) nees.push_back(d.final_fine(r, FineSeries::kNees));
+    const Summary s = summarize(nees);
+    double lo = 0.0, hi = 0.0;
+    chi2_mean_band95(kStates, s.n, &lo, &hi);
+    BOOST_TEST_MESSAGE(name << ": final NEES " << s.mean << " in [" << lo << ", " << hi << "]");
+    BOOST_TEST(s.mean >= lo, name << ": NEES " << s.mean << " below " << lo);
+    BOOST_TEST(s.mean <= hi, name << ": NEES " << s.mean << " above " << hi);
+  }
 }
