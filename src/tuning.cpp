@@ -42,8 +42,9 @@ class Resolver {
         r_.fail(path, "from_sensors gives 0 here (" + basis +
                           " is zero in this case's sensor model): give a value");
       if (derived_si > 0.0 && !(derived_si / unit_si <= range.hi))
-        r_.fail(path, "from_sensors gives " + fmt(derived_si / unit_si) + " " + unit +
-                          ", above the range of the key (" + fmt(range.hi) + ")");
+        r_.fail(path, "from_sensors gives " + fmt(derived_si / unit_si) + " " + unit + " (" +
+                          basis + "), above the range of the key (" + fmt(range.hi) + " " + unit +
+                          ": " + range.reason + "); give a value to run anyway");
     } else {
       e.used = i < 0 ? ranged_number(r_, path) : ranged_number(r_, path, key);
       if (comparable) e.warning = disagreement(e);

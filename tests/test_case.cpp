@@ -563,3 +563,55 @@ BOOST_AUTO_TEST_CASE(failed_run_allowance_is_a_fraction_default_zero) {
   expect_rejected(with({{"monte_carlo", {{"failed_run_allowance", 1.5}}}}),
                   {"/monte_carlo/failed_run_allowance", "[0, 1]"});
 }
+
+// Grade presets: every file of cases/grades/ is compiled in, names its sources, and
+// makes a valid case; the case overrides a grade term by term; an unknown grade is bad
+// input at /grade naming the known ones.
+BOOST_AUTO_TEST_CASE(grade_presets) {
+  std::size_t files = 0;
+  for (const auto& f : fs::directory_iterator(fs::path(PLATALIGN_SOURCE_DIR) / "cases" / "grades"))
+    if (f.path().extension() == ".json") ++files;
+  BOOST_TEST(grade_names().size() == files);
+  for (const std::string& name : grade_names()) {
+    const json& g = grade_document(name, "test");
+    BOOST_TEST(g.at("schema") == "platalign-grade/1");
+    BOOST_TEST(g.at("grade") == name);
+    BOOST_TEST(!g.at("sources").empty(), name);
+    BOOST_TEST(!g.at("description").get<std::string>().empty(), name);
+    // The file on disk is the one compiled in.
+    std::ifstream in(fs::path(PLATALIGN_SOURCE_DIR) / "cases" / "grades" / (name + ".json"));
+    BOOST_TEST(json::parse(in) == g, name);
+    // (A tactical drift at this site leaves a coarse azimuth beyond the filter's
+    // small-angle range, which from_sensors refuses: test_tuning.cpp.)
+    const Case c = parse_case(
+        with({{"grade", name}, {"fine", {{"P0", {{"azimuth_sigma_arcsec", 100.0}}}}}}), "doc.json");
+    BOOST_TEST(c.grade == name);
+  }
+  namespace u = units;
+  // navigation: ARW 0.002 deg/sqrt(h), drift 0.005 deg/h; override the drift only.
+  const Case nav = parse_case(with({{"grade", "navigation"}}), "doc.json");
+  BOOST_TEST(rel_close(nav.gyro.noise_arw, 0.002 * u::deg_per_sqrt_h));
+  BOOST_TEST(rel_close(nav.gyro.drift_bias.sigma(0), 0.005 * u::deg_per_h));
+  const Case over =
+      parse_case(with({{"grade", "navigation"},
+                       {"gyro", {{"drift_bias_deg_per_h", {{"three_sigma", 0.03}}}}}}),
+                 "doc.json");
+  BOOST_TEST(rel_close(over.gyro.drift_bias.sigma(2), 0.01 * u::deg_per_h, 1e-15));
+  BOOST_TEST(over.gyro.noise_arw == nav.gyro.noise_arw);
+  BOOST_TEST(over.accelerometer.noise_vrw == nav.accelerometer.noise_vrw);
+  // A term the grade lists switched off, switched on by the case, keeps the grade's sigma.
+  const Case on = parse_case(with({{"grade", "navigation"},
+                                   {"accelerometer", {{"scale_factor_ppm", {{"enabled", true}}}}}}),
+                             "doc.json");
+  BOOST_TEST(on.accelerometer.scale_factor.enabled);
+  BOOST_TEST(rel_close(on.accelerometer.scale_factor.sigma(0), 50.0 * u::ppm));
+  // The paper grade is the defaults' sensors, bit for bit.
+  const Case paper = parse_case(with({{"grade", "paper"}}), "doc.json");
+  const Case plain = parse_case(minimal(), "doc.json");
+  BOOST_TEST(paper.gyro.noise_sigma_rad_per_s == plain.gyro.noise_sigma_rad_per_s);
+  BOOST_TEST(paper.accelerometer.noise_sigma_mps2 == plain.accelerometer.noise_sigma_mps2);
+  BOOST_TEST(paper.accelerometer.bias.sigma == plain.accelerometer.bias.sigma);
+  BOOST_TEST(paper.gyro.drift_bias.sigma == plain.gyro.drift_bias.sigma);
+  expect_rejected(with({{"grade", "strategic-ish"}}), {"/grade", "unknown grade", "navigation"});
+  expect_rejected(with({{"grade", 3}}), {"/grade"});
+}

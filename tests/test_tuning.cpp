@@ -168,6 +168,11 @@ BOOST_AUTO_TEST_CASE(bad_tuning_names_the_key) {
   const std::string v =
       error_of(30.0, {{"fine", {{"P0", {{"drift_sigma_deg_per_h", {1.0, 2.0}}}}}}});
   BOOST_TEST(v.find("/fine/P0/drift_sigma_deg_per_h") != std::string::npos, v);
+  // A tactical drift (1 deg/h) leaves a coarse azimuth of degrees: beyond the filter's
+  // small-angle range, said with the derived value.
+  const std::string tac = error_of(30.0, {{"grade", "tactical"}});
+  BOOST_TEST(tac.find("/fine/P0/azimuth_sigma_arcsec") != std::string::npos, tac);
+  BOOST_TEST(tac.find("small-angle") != std::string::npos, tac);
   const std::string neg = error_of(30.0, {{"fine", {{"P0", {{"azimuth_sigma_arcsec", -1.0}}}}}});
   BOOST_TEST(neg.find("/fine/P0/azimuth_sigma_arcsec") != std::string::npos, neg);
 }
