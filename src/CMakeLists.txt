@@ -27,6 +27,7 @@ target_compile_features(platalign_io PUBLIC cxx_std_20)
 add_library(platalign_core
   case.cpp
   case_ranges.cpp
+  case_reference.cpp
   timeline.cpp
   cvode.cpp
   earth.cpp

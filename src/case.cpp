@@ -353,6 +353,10 @@ const json& case_defaults() {
   return defaults;
 }
 
+const char* case_defaults_text() { return kDefaultsText; }
+
+const std::set<std::string>& case_replaced_whole_keys() { return kReplaceWhole; }
+
 const char* to_string(SampleKind s) {
   return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
 }

@@ -7,6 +7,7 @@
 /// keeps the merged document as the echo written into every report.
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -175,6 +176,11 @@ struct Case {
 
 /// The built-in defaults in file form (units in key names).
 const nlohmann::json& case_defaults();
+/// The same as written in src/case.cpp (kDefaultsText, key order and layout kept).
+const char* case_defaults_text();
+/// The keys a case file replaces as a whole instead of merging key by key (polymorphic
+/// or list-valued: the schedule phases, /claims, /assumptions, the nullable epochs).
+const std::set<std::string>& case_replaced_whole_keys();
 
 /// Parse a case document. `origin` names the file in messages. Throws CaseError.
 Case parse_case(const nlohmann::json& doc, const std::string& origin);

@@ -182,40 +182,4 @@ long long ranged_integer(const JsonReader& r, const std::string& path, std::stri
   return v;
 }
 
-std::string case_ranges_markdown() {
-  std::string md =
-      "# Case field ranges\n\n"
-      "Generated from the table in `src/case_ranges.cpp`, which the loader checks every\n"
-      "number of a case file against; `tests/test_case.cpp` fails when this file is not\n"
-      "current (regenerate: `PLATALIGN_WRITE_DOCS=1 build/tests/test_case`). A value\n"
-      "outside its range is bad input: `platalign` exits 2 naming the file and key path,\n"
-      "before any work. Units are the file's (the key's suffix); `*` is any phase or list\n"
-      "index; for a vector field the range applies to each component. `(0, x]` excludes 0.\n\n"
-      "| field | range | unit | reason | further rules |\n"
-      "|---|---|---|---|---|\n";
-  for (const FieldRange& r : kRanges)
-    md += std::string("| `") + r.field + "` | " + r.interval() + (r.integer ? " integer" : "") +
-          " | " + r.unit + " | " + r.reason + " | " + r.rule + " |\n";
-  md +=
-      "\n## Rules that are not intervals\n\n"
-      "- `/name`: one safe path component, it names the output folder: 1 to 100 characters\n"
-      "  of `A-Z a-z 0-9 . _ -`, not starting with `-`, not `.` or `..`.\n"
-      "- `/monte_carlo/seed`: an integer in [0, 2^64 - 1].\n"
-      "- Axes (`/schedule/*/axis`, `/schedule/*/axes/*`, `/schedule/*/segments/*/axis`):\n"
-      "  `\"x\"`, `\"y\"`, `\"z\"` or 3 finite numbers, not all zero; any magnitude (they are\n"
-      "  scaled by their largest component before normalising, so `[1e308, 1e308, 1e308]` is\n"
-      "  the diagonal and `[1e-320, 0, 0]` is x).\n"
-      "- Memory: `run` (and `bench`) estimate the memory the Monte Carlo keeps for its runs\n"
-      "  (`monte_carlo_memory_bytes()`, src/montecarlo.hpp) and refuse, exit 2 naming\n"
-      "  `/monte_carlo/runs` or `--runs`, when it exceeds the limit: the machine's physical\n"
-      "  memory, or `PLATALIGN_MAX_MEMORY_MB` (MiB) when set.\n"
-      "- Work: the truth integration of one run may take at most `/truth/max_steps` CVODE\n"
-      "  steps in all (`truth_step_budget()`, src/truth.hpp: every solve of the run together,\n"
-      "  so also any one call); a run that needs more fails with the reason \"step budget\n"
-      "  exhausted\" and is counted as a failed run. The default, 100000, is 0.5 s of CPU;\n"
-      "  the direct integrator takes about 10 steps per torque period, so a direct run of\n"
-      "  more than about 10000 periods needs a larger value.\n";
-  return md;
-}
-
 }  // namespace platalign

@@ -2,9 +2,10 @@
 /// \file case_ranges.hpp
 /// The plausible range of every physical field of a case file, in the file's units, with
 /// the reason a navigation engineer would give for it. One table: the loader (case.cpp)
-/// checks every number against its row, and docs/case-ranges.md is generated from it
-/// (case_ranges_markdown(); tests/test_case.cpp proves the file is current). A value
-/// outside its row is bad input (exit 2) before any work starts.
+/// checks every number against its row, and the case reference (case_reference.hpp:
+/// `platalign schema`, docs/case-reference.md, docs/case.schema.json) prints it; every row
+/// belongs to a key of that reference (tests/test_case_reference.cpp). A value outside its
+/// row is bad input (exit 2) before any work starts.
 #include <span>
 #include <string>
 #include <string_view>
@@ -44,9 +45,5 @@ double ranged_number(const JsonReader& r, const std::string& path, std::string_v
 long long ranged_integer(const JsonReader& r, const std::string& path, std::string_view field = {});
 /// Check a value already read (from `path`) against the row of `field`; returns it.
 double check_range(const JsonReader& r, const std::string& path, double v, std::string_view field);
-
-/// docs/case-ranges.md: the table with units and reasons, and the rules that are not
-/// intervals (axes, names, seeds, memory).
-std::string case_ranges_markdown();
 
 }  // namespace platalign

@@ -27,7 +27,7 @@ endfunction()
 platalign_add_test(test_json_reader unit SOURCE io/test_json_reader.cpp LIBS platalign_io)
 platalign_add_test(test_publish unit SOURCE io/test_publish.cpp LIBS platalign_io)
 platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
-foreach(module rotation earth rng case timeline sensors truth cvode coarse fine_model fine scoring alignment stats
+foreach(module rotation earth rng case case_reference timeline sensors truth cvode coarse fine_model fine scoring alignment stats
                montecarlo verdict claims predictions report run_record trace bench cli)
   platalign_add_test(test_${module} unit)
 endforeach()

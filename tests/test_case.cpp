@@ -500,22 +500,6 @@ BOOST_AUTO_TEST_CASE(name_is_a_single_safe_path_component) {
     BOOST_TEST(parse_case(with({{"name", good}}), "n").name == good);
 }
 
-// docs/case-ranges.md is the table's own rendering; regenerate with PLATALIGN_WRITE_DOCS=1.
-BOOST_AUTO_TEST_CASE(case_ranges_doc_is_current) {
-  const fs::path doc = fs::path(PLATALIGN_SOURCE_DIR) / "docs" / "case-ranges.md";
-  const std::string expected = case_ranges_markdown();
-  if (std::getenv("PLATALIGN_WRITE_DOCS")) std::ofstream(doc, std::ios::binary) << expected;
-  std::ifstream in(doc, std::ios::binary);
-  BOOST_REQUIRE_MESSAGE(in, doc << " is missing: run PLATALIGN_WRITE_DOCS=1 test_case");
-  const std::string actual((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  BOOST_TEST(actual == expected,
-             doc << " is not current: run PLATALIGN_WRITE_DOCS=1 build/tests/test_case");
-  // Every row is in it with its unit and reason.
-  for (const FieldRange& row : case_ranges())
-    BOOST_TEST(actual.find(std::string("`") + row.field + "` | " + row.interval()) !=
-               std::string::npos);
-}
-
 // A claim is judged at the last epoch of its phase at or before its time: a time before
 // the phase's first epoch is bad input naming the claim's key, not an internal error.
 BOOST_AUTO_TEST_CASE(claim_before_the_first_epoch_is_bad_input) {
