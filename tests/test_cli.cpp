@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -22,6 +23,7 @@
 
 extern char** environ;
 
+#include "case_reference.hpp"
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
 
@@ -75,6 +77,44 @@ BOOST_AUTO_TEST_CASE(version_and_help) {
   BOOST_TEST(none.status == 2);  // a subcommand is required
   const CliResult bad = run_cli("run --no-such-option x");
   BOOST_TEST(bad.status == 2);
+}
+
+// `platalign schema` prints every case key, then its type, unit, range and default on
+// one line and its meaning; --markdown and --json-schema print the committed files.
+BOOST_AUTO_TEST_CASE(schema_prints_every_case_key) {
+  const CliResult t = run_cli("schema");
+  BOOST_TEST(t.status == 0, t.output);
+  std::istringstream lines(t.output);
+  std::map<std::string, std::string> facts;  // key -> the line after it
+  for (std::string line, previous; std::getline(lines, line); previous = line)
+    if (!previous.empty() && previous[0] == '/') facts[previous] = line;
+  BOOST_TEST(facts.size() == platalign::case_keys().size());
+  for (const platalign::CaseKey& row : platalign::case_keys()) {
+    BOOST_TEST_REQUIRE(facts.count(row.key) == 1u, row.key << " not printed");
+    BOOST_TEST(facts[row.key].find(platalign::case_key_type_text(row)) != std::string::npos,
+               row.key << ": " << facts[row.key]);
+  }
+  BOOST_TEST(facts["/site/latitude_deg"] == "    number | unit deg | range [-90, 90] | required");
+  BOOST_TEST(facts["/schedule/*/segment_s"] ==
+             "    number | unit s | range (0, 86400] | required | preset multi_axis");
+  BOOST_TEST(facts["/fine/R/sigma_ug"] == "    number | unit ug | range (0, 100000] | default 0.1");
+  BOOST_TEST(t.output.find("\n/schedule/*/segment_s\n") != std::string::npos);
+
+  const fs::path docs = fs::path(PLATALIGN_SOURCE_DIR) / "docs";
+  const CliResult md = run_cli("schema --markdown");
+  BOOST_TEST(md.status == 0);
+  BOOST_TEST(md.output == slurp(docs / "case-reference.md"));
+  const CliResult js = run_cli("schema --json-schema");
+  BOOST_TEST(js.status == 0);
+  BOOST_TEST(js.output == slurp(docs / "case.schema.json"));
+  BOOST_TEST(json::parse(js.output).at("$schema") ==
+             "https://json-schema.org/draft/2020-12/schema");
+
+  BOOST_TEST(run_cli("schema --markdown --json-schema").status == 2);  // one form at a time
+  BOOST_TEST(run_cli("schema cases/paper_baseline.json").status == 2);
+  // Output that cannot be written is an I/O error, not a silent success.
+  BOOST_TEST(
+      platalign::test::run_shell(platalign::test::cli_path() + " schema > /dev/full").status == 3);
 }
 
 BOOST_AUTO_TEST_CASE(bad_cases_are_rejected_with_the_key_path) {

@@ -15,6 +15,7 @@
 
 #include "alignment.hpp"
 #include "bench.hpp"
+#include "case_reference.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
 #include "io/publish.hpp"
@@ -313,6 +314,16 @@ int cmd_export_trace(const ExportArgs& a) {
   write_file_atomic(a.out_file, build_trace(c, r).dump() + "\n");
   std::printf("wrote %s (%d samples, %zu filter epochs)\n", a.out_file.c_str(), r.sim.periods(),
               r.fine.epochs.size());
+  return kExitOk;
+}
+
+int cmd_schema(const SchemaArgs& a) {
+  const std::string text = a.json_schema ? case_json_schema_text()
+                           : a.markdown  ? case_reference_markdown()
+                                         : case_reference_text();
+  // A full disk or a closed pipe is an I/O failure, not a silent success.
+  if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() || std::fflush(stdout) != 0)
+    throw std::runtime_error("cannot write the case reference to standard output");
   return kExitOk;
 }
 

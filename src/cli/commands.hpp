@@ -70,4 +70,11 @@ struct ExportArgs {
 };
 int cmd_export_trace(const ExportArgs& a);
 
+struct SchemaArgs {
+  bool json_schema = false;  ///< print docs/case.schema.json
+  bool markdown = false;     ///< print docs/case-reference.md
+};
+/// Every case key (type, unit, range, default, meaning) on stdout (case_reference.hpp).
+int cmd_schema(const SchemaArgs& a);
+
 }  // namespace platalign::cli

@@ -167,6 +167,23 @@ Command add_bench_truth(CLI::App& app) {
   return {sub, [=] { return cmd_bench_truth(*file); }};
 }
 
+/// `schema`: the reference of every case key.
+Command add_schema(CLI::App& app) {
+  auto args = std::make_shared<SchemaArgs>();
+  auto* sub = app.add_subcommand(
+      "schema",
+      "every case key with its type, unit, range, default and meaning (docs/case-reference.md)");
+  auto* json_schema =
+      sub->add_flag("--json-schema", args->json_schema,
+                    "print the JSON Schema of a case file instead (docs/case.schema.json)");
+  auto* markdown =
+      sub->add_flag("--markdown", args->markdown,
+                    "print the reference as Markdown instead (docs/case-reference.md)");
+  json_schema->excludes(markdown);
+
+  return {sub, [=] { return cmd_schema(*args); }};
+}
+
 /// A failure that a signal caused (gnuplot killed by the same Ctrl-C, a write cut short).
 int interrupted(int signal) {
   std::fprintf(stderr, "platalign: %s\n", platalign::Interrupted(signal).what());
@@ -206,8 +223,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   const std::vector<Command> commands = {
-      add_run(app),     add_run_one(app),     add_check(app), add_report(app),
-      add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app)};
+      add_run(app),    add_run_one(app),      add_check(app),
+      add_report(app), add_compare(app),      add_bench_truth(app),
+      add_bench(app),  add_export_trace(app), add_schema(app)};
 
   platalign::install_interrupt_handlers();
   try {
