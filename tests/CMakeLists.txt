@@ -31,6 +31,18 @@ foreach(module rotation earth rng case case_reference timeline sensors truth cvo
                montecarlo verdict claims predictions report run_record trace bench cli)
   platalign_add_test(test_${module} unit)
 endforeach()
+# docs/case.schema.json checked by an independent JSON Schema implementation
+# (python3-jsonschema for Debian's python3, installed by scripts/setup); the test skips
+# (exit 77, with a message) where the module is missing.
+find_program(PLATALIGN_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(PLATALIGN_SYSTEM_PYTHON3)
+  add_test(NAME test_case_schema_jsonschema
+           COMMAND ${PLATALIGN_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/case_schema_check.py
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_case_schema_jsonschema PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+else()
+  message(STATUS "no /usr/bin/python3: test_case_schema_jsonschema is not registered")
+endif()
 if(PLATALIGN_CROSSCHECK)
   include(${CMAKE_CURRENT_SOURCE_DIR}/crosscheck.cmake)
 endif()
