@@ -731,5 +731,6 @@ BOOST_AUTO_TEST_CASE(schema_and_loader_agree_on_every_key) {
                  std::string::npos);
     }
   }
+  BOOST_TEST_MESSAGE(mutants << " mutants rejected by both the loader and the schema");
   BOOST_TEST(mutants >= 300);
 }
