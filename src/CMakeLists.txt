@@ -1,8 +1,8 @@
-# version.hpp: `git describe` of the tree being built, refreshed at every build.
+# version.hpp: the semantic version and the git revision built, refreshed at every build.
 set(PLATALIGN_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp)
 add_custom_target(platalign_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PLATALIGN_VERSION_HEADER}
-          -DFALLBACK=v${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+          -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
   BYPRODUCTS ${PLATALIGN_VERSION_HEADER}
   COMMENT "platalign version header")
 

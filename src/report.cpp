@@ -319,7 +319,10 @@ json paper_table2() {
 json build_report(const Case& c, const McData& d, const McOptions& opt, const ReportContext& ctx) {
   json j;
   j["schema"] = kReportSchema;
-  j["tool"] = {{"name", "platalign"}, {"version", kVersion}};
+  j["tool"] = {{"name", "platalign"},
+               {"version", kVersion},
+               {"semantic_version", kProjectVersion},
+               {"git_revision", kGitRevision}};
   j["generated_utc"] = utc_now();
   j["units"] = {{"angles", "arcsec"},
                 {"drift", "deg/h"},

@@ -29,7 +29,10 @@ json scaled3(const Vec3& v, double unit) {
 json build_run_json(const Case& c, const RunResult& r) {
   json j;
   j["schema"] = kRunSchema;
-  j["tool"] = {{"name", "platalign"}, {"version", kVersion}};
+  j["tool"] = {{"name", "platalign"},
+               {"version", kVersion},
+               {"semantic_version", kProjectVersion},
+               {"git_revision", kGitRevision}};
   j["case"] = c.echo;
   j["seed"] = r.seed;
   j["run_index"] = r.run_index;

@@ -15,6 +15,8 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -24,6 +26,7 @@ extern char** environ;
 
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
+#include "version.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -67,7 +70,14 @@ void expect_rejected(const json& doc, const std::string& key_path) {
 BOOST_AUTO_TEST_CASE(version_and_help) {
   const CliResult v = run_cli("--version");
   BOOST_TEST(v.status == 0);
-  BOOST_TEST(v.output.find("platalign") != std::string::npos);
+  // The semantic version of CMakeLists.txt project() and the git revision built.
+  BOOST_TEST(v.output == "platalign " + std::string(platalign::kProjectVersion) + " (git " +
+                             platalign::kGitRevision + ")\n");
+  BOOST_TEST(
+      std::regex_match(
+          v.output,
+          std::regex(R"(platalign \d+\.\d+\.\d+ \(git ([0-9a-f]{7,}(-dirty)?|unknown)\)\n)")),
+      v.output);
   const CliResult h = run_cli("run --help");
   BOOST_TEST(h.status == 0);
   BOOST_TEST(h.output.find("--runs") != std::string::npos);

@@ -200,8 +200,10 @@ int main(int argc, char** argv) {
       "a folder holds the old outputs or the new ones, never a mix.\n"
       "Environment: PLATALIGN_GNUPLOT  gnuplot executable for the plots [default: gnuplot on "
       "PATH]");
-  app.set_version_flag("--version", std::string("platalign ") + platalign::kVersion,
-                       "print the version (git describe of the build) and exit");
+  app.set_version_flag(
+      "--version", std::string("platalign ") + platalign::kVersion,
+      "print the version and the git revision of the build, e.g. platalign 1.0.0 (git "
+      "0e0a027), and exit");
   app.set_help_all_flag("--help-all", "print the help of every subcommand and exit");
   app.require_subcommand(1);
 
