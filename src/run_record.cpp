@@ -1,6 +1,8 @@
 #include "run_record.hpp"
 
+#include <cmath>
 #include <iomanip>
+#include <ostream>
 #include <sstream>
 
 #include "units.hpp"
@@ -18,6 +20,17 @@ json abg_json(const Vec3& v) {
   return json{{"alpha_arcsec", v(0) / units::arcsec},
               {"beta_arcsec", v(1) / units::arcsec},
               {"gamma_arcsec", v(2) / units::arcsec}};
+}
+
+/// One CSV cell: every value a number that numpy.loadtxt and Octave csvread read (NaN
+/// as `nan`, never glibc's `-nan`; infinities as `inf`/`-inf`).
+struct Cell {
+  double v;
+};
+std::ostream& operator<<(std::ostream& o, Cell c) {
+  if (std::isnan(c.v)) return o << "nan";
+  if (std::isinf(c.v)) return o << (c.v > 0 ? "inf" : "-inf");
+  return o << c.v;
 }
 
 json scaled3(const Vec3& v, double unit) {
@@ -67,7 +80,7 @@ json build_run_json(const Case& c, const RunResult& r) {
 }
 
 std::vector<std::string> history_columns() {
-  std::vector<std::string> cols = {"phase", "t_s"};
+  std::vector<std::string> cols = {"phase_id", "t_s"};
   for (const char* a : kAbg) cols.push_back(std::string(a) + "_arcsec");
   for (const StateBlock& b : kStateLayout)
     for (int i = 0; i < b.size; ++i)
@@ -93,26 +106,26 @@ std::string build_history_csv(const RunResult& r) {
   csv << "\n";
   for (std::size_t i = 0; i < r.score.coarse_history_abg.size(); ++i) {
     const Vec3& e = r.score.coarse_history_abg[i];
-    csv << "coarse," << r.coarse.history_t_s[i];
-    for (int k = 0; k < 3; ++k) csv << "," << e(k) / units::arcsec;
+    csv << kHistoryPhaseCoarse << "," << Cell{r.coarse.history_t_s[i]};
+    for (int k = 0; k < 3; ++k) csv << "," << Cell{e(k) / units::arcsec};
     for (std::size_t k = 5; k < cols.size(); ++k) csv << ",nan";
     csv << "\n";
   }
   for (std::size_t e = 0; e < r.score.fine.size(); ++e) {
     const FineEpoch& ep = r.fine.epochs[e];
     const FineEpochScore& s = r.score.fine[e];
-    csv << "fine," << ep.t_s;
-    for (int k = 0; k < 3; ++k) csv << "," << s.abg(k) / units::arcsec;
+    csv << kHistoryPhaseFine << "," << Cell{ep.t_s};
+    for (int k = 0; k < 3; ++k) csv << "," << Cell{s.abg(k) / units::arcsec};
     for (const StateBlock& b : kStateLayout)
-      for (int i = 0; i < b.size; ++i) csv << "," << ep.x(b.offset + i) / b.unit_si;
-    for (int k = 0; k < 3; ++k) csv << "," << s.abg_sigma(k) / units::arcsec;
-    for (const StateBlock& b : kStateLayout)
-      if (!b.attitude)
-        for (int i = 0; i < b.size; ++i) csv << "," << s.sigma(b.offset + i) / b.unit_si;
+      for (int i = 0; i < b.size; ++i) csv << "," << Cell{ep.x(b.offset + i) / b.unit_si};
+    for (int k = 0; k < 3; ++k) csv << "," << Cell{s.abg_sigma(k) / units::arcsec};
     for (const StateBlock& b : kStateLayout)
       if (!b.attitude)
-        for (int i = 0; i < b.size; ++i) csv << "," << s.error(b.offset + i) / b.unit_si;
-    csv << "," << s.nees << "\n";
+        for (int i = 0; i < b.size; ++i) csv << "," << Cell{s.sigma(b.offset + i) / b.unit_si};
+    for (const StateBlock& b : kStateLayout)
+      if (!b.attitude)
+        for (int i = 0; i < b.size; ++i) csv << "," << Cell{s.error(b.offset + i) / b.unit_si};
+    csv << "," << Cell{s.nees} << "\n";
   }
   return csv.str();
 }

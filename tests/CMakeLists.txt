@@ -39,6 +39,8 @@ endif()
 add_test(NAME test_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}/src
                                     -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 set_tests_properties(test_layering PROPERTIES LABELS unit)
+# history.csv loads with numpy.loadtxt and Octave csvread (skipped, saying why, without them).
+include(${CMAKE_CURRENT_SOURCE_DIR}/history_csv.cmake)
 platalign_add_test(test_robustness robustness)
 if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable

@@ -222,11 +222,13 @@ BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {
   std::ifstream csv(out / "history.csv");
   std::string header, line;
   std::getline(csv, header);
-  BOOST_TEST(header.rfind("phase,t_s,alpha_arcsec,beta_arcsec,gamma_arcsec", 0) == 0);
-  int coarse = 0, fine = 0;
-  while (std::getline(csv, line)) (line.rfind("coarse", 0) == 0 ? coarse : fine)++;
+  BOOST_TEST(header.rfind("phase_id,t_s,alpha_arcsec,beta_arcsec,gamma_arcsec", 0) == 0);
+  int coarse = 0, fine = 0, other = 0;  // phase_id 0 = coarse, 1 = fine
+  while (std::getline(csv, line))
+    (line.rfind("0,", 0) == 0 ? coarse : line.rfind("1,", 0) == 0 ? fine : other)++;
   BOOST_TEST(coarse == 20);  // every 0.5 s of the 10 s window
   BOOST_TEST(fine == 30);    // every 1 s of the 30 s fine phase
+  BOOST_TEST(other == 0);
 }
 
 // Absurd physical values are bad input before any work (exit 2, key

@@ -29,7 +29,7 @@ BOOST_AUTO_TEST_CASE(history_columns_follow_the_layout) {
   int others = 0;
   for (const StateBlock& b : kStateLayout) others += b.attitude ? 0 : b.size;
   BOOST_TEST(cols.size() == static_cast<std::size_t>(2 + 3 + kStates + 3 + 2 * others + 1));
-  BOOST_TEST(cols[0] == "phase");
+  BOOST_TEST(cols[0] == "phase_id");
   BOOST_TEST(cols[5] == "phi_hat_x_arcsec");
   BOOST_TEST(cols.back() == "nees");
   const RunResult r = short_run();
@@ -40,12 +40,21 @@ BOOST_AUTO_TEST_CASE(history_columns_follow_the_layout) {
   BOOST_TEST(split(line) == cols);
   int rows = 0;
   std::vector<std::string> last;
+  const int coarse_rows = static_cast<int>(r.score.coarse_history_abg.size());
   while (std::getline(csv, line)) {
     last = split(line);
     BOOST_TEST(last.size() == cols.size());
+    // Every cell a number (nan for the filter columns of a coarse row), phase_id coded.
+    for (const std::string& cell : last) {
+      std::size_t used = 0;
+      const double v = std::stod(cell, &used);
+      BOOST_TEST(used == cell.size(), "not a number: '" << cell << "' in " << line);
+      BOOST_TEST((std::isnan(v) ? cell == "nan" : true), "NaN written as '" << cell << "'");
+    }
+    BOOST_TEST(last[0] == (rows < coarse_rows ? "0" : "1"), line);
     ++rows;
   }
-  BOOST_TEST(rows == static_cast<int>(r.score.coarse_history_abg.size() + r.score.fine.size()));
+  BOOST_TEST(rows == coarse_rows + static_cast<int>(r.score.fine.size()));
   const FineEpochScore& s = r.score.fine.back();
   BOOST_TEST(std::stod(last[3]) == s.abg(1) / u::arcsec, boost::test_tools::tolerance(1e-9));
   BOOST_TEST(std::stod(last.back()) == s.nees, boost::test_tools::tolerance(1e-9));
