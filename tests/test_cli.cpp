@@ -267,6 +267,7 @@ BOOST_AUTO_TEST_CASE(case_names_are_single_safe_path_components) {
   BOOST_TEST(r.output.find(file + ": /name: ") != std::string::npos, r.output);
   BOOST_TEST(!fs::exists("report.json"), "wrote report.json into the working directory");
   BOOST_TEST(!fs::exists("reports/../report.json"));
+  BOOST_TEST(!fs::exists("platalign-out/../report.json"));
 }
 
 // Class 7: a run count whose Monte Carlo cannot fit in memory is refused before any work,
@@ -612,6 +613,151 @@ BOOST_AUTO_TEST_CASE(an_unwritable_output_location_is_refused_before_the_work) {
   const CliResult rep = run_cli("report " + blocker);
   BOOST_TEST(rep.status == 2, rep.output);
   BOOST_TEST(slurp(blocker) == "x");
+  expect_no_scratch(d.path);
+}
+
+// ---------------------------------------------------------------------------------------
+// Where outputs go by default, and the committed validation record.
+
+namespace {
+
+/// Every entry under dir (relative path: content; folders as "path/"), sorted.
+std::string tree(const fs::path& dir) {
+  std::set<std::string> entries;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string rel = e.path().lexically_relative(dir).string();
+    entries.insert(e.is_directory() ? rel + "/" : rel + ": " + slurp(e.path()));
+  }
+  std::string s;
+  for (const auto& n : entries) s += n + "\n";
+  return s;
+}
+
+/// Names in dir (not recursive), sorted, each followed by a space.
+std::string listing_of(const fs::path& dir) {
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+  std::string s;
+  for (const auto& n : names) s += n + " ";
+  return s;
+}
+
+/// `platalign <args>` with `dir` as the working directory.
+CliResult run_cli_in(const fs::path& dir, const std::string& args) {
+  return platalign::test::run_shell("cd " + dir.string() + " && " + platalign::test::cli_path() +
+                                    " " + args);
+}
+
+}  // namespace
+
+// Without --out every command writes under platalign-out/ in the working directory, and
+// nothing into reports/ (the committed record); --help says so.
+BOOST_AUTO_TEST_CASE(default_output_folders_share_the_platalign_out_root) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  fs::create_directories(d.path / "work");
+  const fs::path work = d.path / "work";
+  const CliResult run = run_cli_in(work, "run " + file + " --quiet --no-html");
+  BOOST_TEST(run.status == 0, run.output);
+  BOOST_TEST(read_json(work / "platalign-out" / "cli_short" / "report.json")["case"]["name"] ==
+             "cli_short");
+  const CliResult one = run_cli_in(work, "run-one " + file + " --run 2");
+  BOOST_TEST(one.status == 0, one.output);
+  BOOST_TEST(one.output.find("wrote platalign-out/cli_short-run2/run.json") != std::string::npos,
+             one.output);
+  BOOST_TEST(read_json(work / "platalign-out" / "cli_short-run2" / "run.json")["run_index"] == 2);
+  BOOST_TEST(fs::is_regular_file(work / "platalign-out" / "cli_short-run2" / "history.csv"));
+  const CliResult cmp = run_cli_in(work, "compare platalign-out/cli_short --no-plots");
+  BOOST_TEST(cmp.status == 0, cmp.output);
+  BOOST_TEST(fs::is_regular_file(work / "platalign-out" / "compare" / "compare.html"));
+  BOOST_TEST(listing_of(work) == "platalign-out ");
+  BOOST_TEST(listing_of(work / "platalign-out") == "cli_short cli_short-run2 compare ");
+  for (const char* cmd : {"run", "run-one", "compare"}) {
+    const CliResult h = run_cli(std::string(cmd) + " --help");
+    BOOST_TEST(h.output.find("platalign-out/") != std::string::npos, cmd << ": " << h.output);
+    BOOST_TEST(h.output.find("default: reports/") == std::string::npos, cmd << ": " << h.output);
+  }
+  BOOST_TEST(run_cli("--help").output.find("platalign-out/") != std::string::npos);
+}
+
+// A folder holding VALIDATION_RECORD is not written into without --force: exit 2, one
+// message naming the folder, nothing changed in it or beside it, before any work.
+BOOST_AUTO_TEST_CASE(a_validation_record_is_not_overwritten_without_force) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path rec = d.path / "rec";
+  BOOST_REQUIRE(run_cli("run " + file + " --quiet --out " + rec.string()).status == 0);
+  std::ofstream(rec / "VALIDATION_RECORD") << "stamp\n";
+  std::ofstream(rec / "benchmark.json") << "{}\n";
+  const fs::path other = d.path / "other";
+  BOOST_REQUIRE(run_cli("run " + file + " --quiet --no-html --out " + other.string()).status == 0);
+  const std::string before = tree(d.path);
+  const std::string r = rec.string();
+  for (const std::string& args :
+       {"run " + file + " --quiet --out " + r, "run " + file + " --quiet --record --out " + r,
+        "run-one " + file + " --out " + r, "report " + r, "report " + r + " --record",
+        "compare " + other.string() + " --out " + r,
+        "bench " + file + " --runs 2 --out " + r + "/benchmark.json",
+        "export-trace " + file + " --out " + r + "/trace.json"}) {
+    const CliResult c = run_cli(args);
+    BOOST_TEST(c.status == 2, args << ": exit " << c.status << ": " << c.output);
+    BOOST_TEST(
+        c.output.find("platalign: error: output folder " + r +
+                      " is a committed validation record (it holds " + r +
+                      "/VALIDATION_RECORD): not overwritten; pass --force") != std::string::npos,
+        args << ": " << c.output);
+    BOOST_TEST(c.output.find("runs/s") == std::string::npos, args << ": the work ran");
+    BOOST_TEST(tree(d.path) == before, args << " changed something");
+  }
+}
+
+BOOST_AUTO_TEST_CASE(force_writes_a_validation_record_and_record_stamps_it) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path rec = d.path / "rec";
+  write_old_outputs(rec);
+  std::ofstream(rec / "VALIDATION_RECORD") << "stamp\n";
+  // --force: written, and the stamp kept (the folder stays protected).
+  const CliResult f = run_cli("run " + file + " --quiet --no-html --force --out " + rec.string());
+  BOOST_TEST(f.status == 0, f.output);
+  BOOST_TEST(read_json(rec / "report.json")["case"]["name"] == "cli_short");
+  BOOST_TEST(slurp(rec / "VALIDATION_RECORD") == "stamp\n");
+  BOOST_TEST(slurp(rec / "notes.txt") == "mine\n");
+  expect_no_scratch(d.path);
+  // --record --force: the stamp rewritten, naming what it is, the version and the command.
+  const std::string args = "run " + file + " --quiet --record --force --out " + rec.string();
+  const CliResult s = run_cli(args);
+  BOOST_TEST(s.status == 0, s.output);
+  const std::string stamp = slurp(rec / "VALIDATION_RECORD");
+  BOOST_TEST(stamp.rfind("VALIDATION_RECORD\n", 0) == 0, stamp);
+  BOOST_TEST(stamp.find("committed validation record") != std::string::npos, stamp);
+  BOOST_TEST(stamp.find("unless the command is given --force") != std::string::npos, stamp);
+  BOOST_TEST(stamp.find("written by: platalign " + std::string(platalign::kVersion) +
+                        ", command: platalign " + args + "\n") != std::string::npos,
+             stamp);
+  const json report = read_json(rec / "report.json");
+  BOOST_TEST(report["tool"]["version"] == platalign::kVersion);
+  expect_no_scratch(d.path);
+  BOOST_TEST(run_cli("run " + file + " --quiet --out " + rec.string()).status == 2);
+  // `report DIR --record --force` and `compare --record` stamp their folders too.
+  const CliResult rp = run_cli("report " + rec.string() + " --no-plots --record --force");
+  BOOST_TEST(rp.status == 0, rp.output);
+  BOOST_TEST(slurp(rec / "VALIDATION_RECORD").find("command: platalign report ") !=
+             std::string::npos);
+  const fs::path cmp = d.path / "cmp";
+  const CliResult c =
+      run_cli("compare " + rec.string() + " --no-plots --record --out " + cmp.string());
+  BOOST_TEST(c.status == 0, c.output);
+  BOOST_TEST(slurp(cmp / "VALIDATION_RECORD").find("command: platalign compare ") !=
+             std::string::npos);
+  BOOST_TEST(run_cli("compare " + rec.string() + " --no-plots --out " + cmp.string()).status == 2);
+  BOOST_TEST(
+      run_cli("compare " + rec.string() + " --no-plots --force --out " + cmp.string()).status == 0);
+  // bench and export-trace write their file into a record with --force.
+  const CliResult b =
+      run_cli("bench " + file + " --runs 2 --force --out " + rec.string() + "/benchmark.json");
+  BOOST_TEST(b.status == 0, b.output);
+  BOOST_TEST(read_json(rec / "benchmark.json")["tool_version"] == platalign::kVersion);
   expect_no_scratch(d.path);
 }
 

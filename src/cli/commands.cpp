@@ -54,6 +54,27 @@ void check_memory(const Case& c, const std::string& case_file) {
 
 std::string fmt(double v, int sig = 4) { return format_number(v, sig); }
 
+std::string& command_line() {
+  static std::string line;
+  return line;
+}
+
+/// How the command publishes into a validation record; with --record, the stamp names
+/// this version and the command line.
+PublishOptions publish_options(const RecordFlags& f) {
+  PublishOptions p;
+  p.force = f.force;
+  if (f.record)
+    p.record = validation_record_text("platalign " + std::string(kVersion) +
+                                      ", command: " + command_line());
+  return p;
+}
+
+/// A default output folder: `leaf` under kDefaultOutputRoot.
+std::string default_out(const std::string& leaf) {
+  return std::string(kDefaultOutputRoot) + "/" + leaf;
+}
+
 bool any_claim_failed(const JsonReader& report) {
   for (std::size_t i = 0; i < report.size("/verdicts"); ++i)
     if (report.text(json_child("/verdicts", i) + "/verdict") == "fail") return true;
@@ -107,16 +128,35 @@ ReportOutcome build_pages_or_publish_report_alone(Publication& pub) {
 
 }  // namespace
 
+void set_command_line(int argc, const char* const* argv) {
+  std::string line = "platalign";
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const bool plain = !arg.empty() && arg.find_first_not_of(
+                                           "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                           "0123456789._-/=:+,@%") == std::string::npos;
+    line += " ";
+    if (plain) {
+      line += arg;
+    } else {  // single-quoted for a POSIX shell
+      line += "'";
+      for (const char ch : arg) line += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+      line += "'";
+    }
+  }
+  command_line() = line;
+}
+
 int cmd_run(const RunArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
   check_memory(c, a.case_file);
-  const std::string dir = a.out_dir.empty() ? "reports/" + c.name : a.out_dir;
+  const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
   // The new outputs are built in a sibling of DIR, created now: an unwritable location is
   // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
   // published together at the end, or none is.
   std::vector<fs::path> outputs = case_page_outputs();
   outputs.push_back("report.json");
-  Publication pub(dir, outputs);
+  Publication pub(dir, outputs, publish_options(a.record));
   McOptions opt;
   opt.runs = c.monte_carlo.runs;
   opt.seed = c.monte_carlo.seed;
@@ -147,8 +187,10 @@ int cmd_run_one(const RunOneArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, std::nullopt);
   const std::uint64_t index = a.run_index.value_or(0);
   const std::string dir =
-      a.out_dir.empty() ? "out/" + c.name + "-run" + std::to_string(index) : a.out_dir;
-  Publication pub(dir, {"run.json", "history.csv"});  // both or neither
+      a.out_dir.empty() ? default_out(c.name + "-run" + std::to_string(index)) : a.out_dir;
+  PublishOptions publish;
+  publish.force = a.force;
+  Publication pub(dir, {"run.json", "history.csv"}, publish);  // both or neither
   const RunResult r = run_alignment(c, c.monte_carlo.seed, index);
   const json j = build_run_json(c, r);
   write_file_atomic((pub.dir() / "history.csv").string(), build_history_csv(r));
@@ -253,6 +295,7 @@ int cmd_check(const std::string& report_file) {
 int cmd_report(const ReportArgs& a) {
   ReportOptions opt;
   opt.plots = a.plots;
+  opt.publish = publish_options(a.record);
   const ReportOutcome o = write_html_report(a.dir, opt);
   print_pages_outcome(a.dir, o, a.plots);
   return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
@@ -260,12 +303,14 @@ int cmd_report(const ReportArgs& a) {
 
 int cmd_compare(const CompareArgs& a) {
   std::vector<fs::path> reports(a.reports.begin(), a.reports.end());
+  const std::string dir = a.out_dir.empty() ? default_out("compare") : a.out_dir;
   ReportOptions opt;
   opt.plots = a.plots;
-  const ReportOutcome o = write_comparison(reports, a.out_dir, opt);
+  opt.publish = publish_options(a.record);
+  const ReportOutcome o = write_comparison(reports, dir, opt);
   std::printf("%zu case(s), %d claim(s): %d fail, %d indeterminate\n", reports.size(), o.claims,
               o.failed, o.indeterminate);
-  std::printf("wrote %s/compare.html and %s/compare.md\n", a.out_dir.c_str(), a.out_dir.c_str());
+  std::printf("wrote %s/compare.html and %s/compare.md\n", dir.c_str(), dir.c_str());
   return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
 }
 
@@ -287,7 +332,7 @@ int cmd_bench(const BenchArgs& a) {
   const Case c = load_case(a.case_file);
   const int runs = a.runs.value_or(1000);
   check_monte_carlo_memory(c, static_cast<std::uint64_t>(runs), "--runs");
-  if (!a.out_file.empty()) check_file_writable(a.out_file);  // before the work
+  if (!a.out_file.empty()) check_file_writable(a.out_file, a.force);  // before the work
   std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), runs);
   const McBench b = bench_monte_carlo(c, runs, {1, 2});
   for (const McBenchRow& r : b.rows)
@@ -302,7 +347,7 @@ int cmd_bench(const BenchArgs& a) {
 
 int cmd_export_trace(const ExportArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, std::nullopt);
-  check_file_writable(a.out_file);
+  check_file_writable(a.out_file, a.force);
   const RunResult r = run_alignment(c, c.monte_carlo.seed, a.run_index.value_or(0));
   if (!r.ok) {
     std::fprintf(stderr, "platalign: run failed: %s\n", r.failure.c_str());

@@ -15,15 +15,34 @@ inline constexpr int kExitVerdictFailed = 1;
 inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitInternal = 3;
 
+/// The one root of every default output folder, relative to the working directory:
+/// `run` -> platalign-out/<case name>, `run-one` -> platalign-out/<case>-run<index>,
+/// `compare` -> platalign-out/compare. The committed validation record in reports/ is
+/// written only when --out names it.
+inline constexpr const char* kDefaultOutputRoot = "platalign-out";
+
+/// The command line as given (for the VALIDATION_RECORD a --record writes); main()
+/// calls it first.
+void set_command_line(int argc, const char* const* argv);
+
+/// --force / --record of a command that publishes a folder (io/publish.hpp): write into a
+/// committed validation record (a folder holding VALIDATION_RECORD) / stamp the folder
+/// as one.
+struct RecordFlags {
+  bool force = false;
+  bool record = false;
+};
+
 struct RunArgs {
   std::string case_file;
   std::optional<int> runs;            ///< empty: the case's monte_carlo.runs
   std::optional<int> threads;         ///< empty or 0: all cores
   std::optional<std::uint64_t> seed;  ///< empty: the case's monte_carlo.seed
-  std::string out_dir;                ///< default reports/<case name>
+  std::string out_dir;                ///< default platalign-out/<case name>
   bool quiet = false;
   bool html = true;     ///< also write index.html / report.md / plots
   bool strict = false;  ///< exit 1 if a claim fails
+  RecordFlags record;
 };
 int cmd_run(const RunArgs& a);
 
@@ -31,7 +50,8 @@ struct RunOneArgs {
   std::string case_file;
   std::optional<std::uint64_t> seed;       ///< empty: the case's monte_carlo.seed
   std::optional<std::uint64_t> run_index;  ///< empty: 0
-  std::string out_dir;
+  std::string out_dir;                     ///< default platalign-out/<case>-run<index>
+  bool force = false;                      ///< write into a validation record
 };
 int cmd_run_one(const RunOneArgs& a);
 
@@ -41,15 +61,17 @@ struct ReportArgs {
   std::string dir;      ///< holds report.json
   bool plots = true;    ///< false: --no-plots
   bool strict = false;  ///< exit 1 if a claim fails
+  RecordFlags record;
 };
 /// DIR/index.html, DIR/report.md, DIR/plots/*.svg from DIR/report.json.
 int cmd_report(const ReportArgs& a);
 
 struct CompareArgs {
   std::vector<std::string> reports;  ///< report.json files or directories
-  std::string out_dir = "reports/compare";
+  std::string out_dir;               ///< default platalign-out/compare
   bool plots = true;
   bool strict = false;
+  RecordFlags record;
 };
 /// OUT/compare.html, OUT/compare.md, OUT/plots/compare_fine_envelopes.svg.
 int cmd_compare(const CompareArgs& a);
@@ -58,6 +80,7 @@ struct BenchArgs {
   std::string case_file;
   std::optional<int> runs;  ///< empty: 1000
   std::string out_file;     ///< optional JSON with the measured figures
+  bool force = false;       ///< write it into a validation record
 };
 int cmd_bench_truth(const std::string& case_file);
 int cmd_bench(const BenchArgs& a);
@@ -67,6 +90,7 @@ struct ExportArgs {
   std::optional<std::uint64_t> seed;       ///< empty: the case's monte_carlo.seed
   std::optional<std::uint64_t> run_index;  ///< empty: 0
   std::string out_file;
+  bool force = false;  ///< write it into a validation record
 };
 int cmd_export_trace(const ExportArgs& a);
 

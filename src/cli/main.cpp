@@ -28,6 +28,23 @@ using platalign::kMinMonteCarloRuns;
 /// Seeds and run indices: the full range of the case file's /monte_carlo/seed.
 constexpr std::uint64_t kMaxSeed = std::numeric_limits<std::uint64_t>::max();
 
+/// --force: write into a committed validation record (a folder holding VALIDATION_RECORD).
+void add_force_flag(CLI::App* sub, bool& force, const char* what) {
+  sub->add_flag("--force", force,
+                std::string("write ") + what +
+                    " even into a folder holding VALIDATION_RECORD (a committed validation "
+                    "record) [default: refuse, exit 2, nothing written]");
+}
+
+/// --force and --record of a command that publishes a folder.
+void add_record_flags(CLI::App* sub, RecordFlags& f) {
+  add_force_flag(sub, f.force, "the outputs");
+  sub->add_flag("--record", f.record,
+                "stamp the folder as a committed validation record: also write "
+                "VALIDATION_RECORD (this version and command line); writing into it again "
+                "needs --force [default: off]");
+}
+
 /// One subcommand: its CLI11 declaration and what runs it once parsed. Its arguments
 /// live in a shared_ptr owned by the action, so each declaration is one function.
 struct Command {
@@ -50,7 +67,9 @@ Command add_run(CLI::App& app) {
                    "worker threads, 0 = all cores [default: 0], in");
   add_integer_flag(sub, "--seed", run->seed, 0, kMaxSeed,
                    "Monte Carlo seed [default: the case's monte_carlo.seed], in");
-  sub->add_option("--out", run->out_dir, "output directory [default: reports/<case name>]")
+  sub->add_option("--out", run->out_dir,
+                  "output directory [default: platalign-out/<case name>, in the working "
+                  "directory]")
       ->type_name("DIR");
   sub->add_flag("--quiet", run->quiet, "no progress or summary [default: off]");
   sub->add_flag_callback(
@@ -58,6 +77,7 @@ Command add_run(CLI::App& app) {
       "write only report.json, not index.html, report.md and plots/ [default: write them]");
   sub->add_flag("--strict", run->strict,
                 "exit 1 if any claim fails [default: exit 0 once written]");
+  add_record_flags(sub, run->record);
 
   return {sub, [=] { return cmd_run(*run); }};
 }
@@ -72,7 +92,11 @@ Command add_run_one(CLI::App& app) {
                    "seed [default: the case's monte_carlo.seed], in");
   add_integer_flag(sub, "--run", one->run_index, 0, kMaxSeed,
                    "run index within the seed's Monte Carlo [default: 0], in");
-  sub->add_option("--out", one->out_dir, "output directory [default: out/<case>-run<index>]");
+  sub->add_option("--out", one->out_dir,
+                  "output directory [default: platalign-out/<case name>-run<index>, in the "
+                  "working directory]")
+      ->type_name("DIR");
+  add_force_flag(sub, one->force, "run.json and history.csv");
 
   return {sub, [=] { return cmd_run_one(*one); }};
 }
@@ -94,6 +118,7 @@ Command add_report(CLI::App& app) {
       "skip gnuplot; the pages say the plots were not generated [default: plot]");
   sub->add_flag("--strict", rep->strict,
                 "exit 1 if any claim fails [default: exit 0 once written]");
+  add_record_flags(sub, rep->record);
 
   return {sub, [=] { return cmd_report(*rep); }};
 }
@@ -109,12 +134,14 @@ Command add_compare(CLI::App& app) {
                   "report.json files, or directories holding one (one or more)")
       ->required()
       ->type_name("REPORT");
-  sub->add_option("--out", cmp->out_dir, "output directory [default: reports/compare]")
+  sub->add_option("--out", cmp->out_dir,
+                  "output directory [default: platalign-out/compare, in the working directory]")
       ->type_name("OUT");
   sub->add_flag_callback(
       "--no-plots", [cmp] { cmp->plots = false; }, "skip gnuplot [default: plot]");
   sub->add_flag("--strict", cmp->strict,
                 "exit 1 if any claim of any case fails [default: exit 0 once written]");
+  add_record_flags(sub, cmp->record);
 
   return {sub, [=] { return cmd_compare(*cmp); }};
 }
@@ -129,6 +156,7 @@ Command add_bench(CLI::App& app) {
                    "number of runs [default: 1000], in");
   sub->add_option("--out", bench->out_file,
                   "also write the figures to this JSON file [default: none]");
+  add_force_flag(sub, bench->force, "the JSON file");
 
   return {sub, [=] { return cmd_bench(*bench); }};
 }
@@ -143,6 +171,7 @@ Command add_export_trace(CLI::App& app) {
                    "seed [default: the case's monte_carlo.seed], in");
   add_integer_flag(sub, "--run", ex->run_index, 0, kMaxSeed, "run index [default: 0], in");
   sub->add_option("--out", ex->out_file, "trace file (JSON) [required]")->required();
+  add_force_flag(sub, ex->force, "the trace");
 
   return {sub, [=] { return cmd_export_trace(*ex); }};
 }
@@ -190,14 +219,18 @@ int main(int argc, char** argv) {
       "path),\n"
       "     bad command line\n"
       "     (a flag out of its range [shown in --help], an output folder that cannot be "
-      "written:\n"
-      "     checked before any work)\n"
+      "written\n"
+      "     or holds VALIDATION_RECORD and no --force: checked before any work)\n"
       "  3  internal error (a failed run in run-one/export-trace, gnuplot missing or failing, "
       "I/O,\n"
       "     a worker thread that cannot be created)\n"
       "  130/143  interrupted by SIGINT/SIGTERM: scratch removed, nothing (new) published\n"
       "Outputs are published as one unit (built in a hidden sibling folder, then swapped in):\n"
-      "a folder holds the old outputs or the new ones, never a mix.\n"
+      "a folder holds the old outputs or the new ones, never a mix. Default output folders are\n"
+      "under platalign-out/ in the working directory (run: platalign-out/<case name>, run-one:\n"
+      "platalign-out/<case name>-run<index>, compare: platalign-out/compare); the committed\n"
+      "validation record in reports/ is written only when --out names it, and a folder holding\n"
+      "VALIDATION_RECORD (written by --record) is not written into without --force.\n"
       "Environment: PLATALIGN_GNUPLOT  gnuplot executable for the plots [default: gnuplot on "
       "PATH]");
   app.set_version_flag(
@@ -211,6 +244,7 @@ int main(int argc, char** argv) {
       add_run(app),     add_run_one(app),     add_check(app), add_report(app),
       add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app)};
 
+  set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
   try {
     app.parse(argc, argv);

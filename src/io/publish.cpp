@@ -9,6 +9,8 @@
 #include <cstring>
 #include <system_error>
 
+#include "io/files.hpp"
+
 namespace platalign {
 
 namespace fs = std::filesystem;
@@ -159,8 +161,33 @@ void throw_if_interrupted() {
   if (const int s = interrupt_signal()) throw Interrupted(s);
 }
 
-void check_file_writable(const fs::path& file) {
+std::string validation_record_text(const std::string& written_by) {
+  return std::string(kValidationRecordFile) +
+         "\n\n"
+         "This folder is a committed validation record of platalign: its outputs are kept under\n"
+         "version control as the reference the tests and readers compare against.\n"
+         "platalign refuses to write into a folder holding this file (run, run-one, report,\n"
+         "compare, bench --out, export-trace --out) unless the command is given --force;\n"
+         "with --force --record it regenerates the record and rewrites this file.\n\n"
+         "written by: " +
+         written_by + "\n";
+}
+
+void check_not_protected(const fs::path& folder, bool force, const std::string& shown) {
+  if (force) return;
   std::error_code ec;
+  const fs::path stamp = folder / kValidationRecordFile;
+  if (!fs::exists(fs::symlink_status(stamp, ec))) return;
+  throw ProtectedOutputError("output folder " + shown +
+                             " is a committed validation record (it holds " +
+                             (fs::path(shown) / kValidationRecordFile).string() +
+                             "): not overwritten; pass --force to write into it");
+}
+
+void check_file_writable(const fs::path& file, bool force) {
+  std::error_code ec;
+  const fs::path folder = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  check_not_protected(folder, force, folder.string());
   if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
   if (ec) throw OutputError("cannot create the folder of " + file.string() + ": " + ec.message());
   if (fs::is_directory(file, ec)) throw OutputError(file.string() + ": is a folder");
@@ -171,8 +198,11 @@ void check_file_writable(const fs::path& file) {
   fs::remove(probe, ec);
 }
 
-Publication::Publication(const fs::path& target, std::vector<fs::path> owned)
+Publication::Publication(const fs::path& target, std::vector<fs::path> owned,
+                         const PublishOptions& opt)
     : target_(resolve_target(target)), owned_(std::move(owned)) {
+  check_not_protected(target_, opt.force, target.string());  // before anything is written
+  if (!opt.record.empty()) owned_.push_back(kValidationRecordFile);
   std::error_code ec;
   fs::create_directories(target_.parent_path(), ec);
   if (ec) throw OutputError("cannot create output folder " + target.string() + ": " + ec.message());
@@ -189,6 +219,8 @@ Publication::Publication(const fs::path& target, std::vector<fs::path> owned)
       fs::permissions(staging_, st.permissions(), ec);
       carry_over(target_, staging_, {}, owned_);
     }
+    if (!opt.record.empty())
+      write_file_atomic((staging_ / kValidationRecordFile).string(), opt.record);
   } catch (const fs::filesystem_error& e) {
     fs::remove_all(staging_, ec);
     throw OutputError("cannot read output folder " + target.string() + ": " + e.what());

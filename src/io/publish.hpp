@@ -21,6 +21,12 @@
 ///    removed by the next publication of the same target (its process is gone).
 /// The sibling is created (and the target checked) when the Publication is constructed,
 /// so an unwritable output location is reported before any work.
+///
+/// A folder holding a `VALIDATION_RECORD` file is a committed validation record (e.g.
+/// reports/paper_baseline): publishing into it is refused (ProtectedOutputError, before
+/// anything is written) unless PublishOptions::force. With PublishOptions::record the
+/// publication writes (or rewrites) that file itself; without it an existing one is kept,
+/// so a folder once stamped stays protected.
 #include <csignal>
 #include <filesystem>
 #include <stdexcept>
@@ -59,17 +65,50 @@ class OutputError : public InputError {
   using InputError::InputError;
 };
 
+/// The output folder is a committed validation record (it holds VALIDATION_RECORD) and
+/// the command was not told --force. Bad input: CLI exit 2, nothing written.
+class ProtectedOutputError : public OutputError {
+ public:
+  using OutputError::OutputError;
+};
+
+/// The stamp file that marks a folder as a committed validation record.
+inline constexpr const char* kValidationRecordFile = "VALIDATION_RECORD";
+
+/// How a command may publish into a validation record.
+struct PublishOptions {
+  bool force = false;  ///< publish even into a folder holding VALIDATION_RECORD (--force)
+  /// Non-empty: write this text as the folder's VALIDATION_RECORD (--record); see
+  /// validation_record_text().
+  std::string record;
+};
+
+/// The text of a VALIDATION_RECORD: what the file is, `written_by` (the tool version and
+/// the command line that wrote the folder), and that platalign refuses to overwrite the
+/// folder without --force. No date: regenerating the record with the same version and
+/// command gives the same file.
+std::string validation_record_text(const std::string& written_by);
+
+/// Throws ProtectedOutputError when `folder` holds VALIDATION_RECORD and `force` is
+/// false. `shown` is the folder as the user named it (for the message).
+void check_not_protected(const std::filesystem::path& folder, bool force, const std::string& shown);
+
 /// The single output file `file` can be written: its parent folders are created and a
-/// probe file beside it is created and removed. Throws OutputError. For commands whose
-/// one output file (written by write_file_atomic) comes after long work.
-void check_file_writable(const std::filesystem::path& file);
+/// probe file beside it is created and removed. Throws OutputError; ProtectedOutputError
+/// (before anything is created) when its folder is a validation record and `force` is
+/// false. For commands whose one output file (written by write_file_atomic) comes after
+/// long work.
+void check_file_writable(const std::filesystem::path& file, bool force = false);
 
 class Publication {
  public:
   /// Prepare to publish `target` (created with its parents if missing). `owned`: the
   /// paths, relative to target, that this command writes (files or whole folders).
-  /// Throws OutputError when the location cannot be written.
-  Publication(const std::filesystem::path& target, std::vector<std::filesystem::path> owned);
+  /// Throws OutputError when the location cannot be written, ProtectedOutputError (with
+  /// nothing created or removed) when it is a validation record and !opt.force. With
+  /// opt.record, VALIDATION_RECORD is one of the owned outputs, written into dir() now.
+  Publication(const std::filesystem::path& target, std::vector<std::filesystem::path> owned,
+              const PublishOptions& opt = {});
   ~Publication();
   Publication(const Publication&) = delete;
   Publication& operator=(const Publication&) = delete;

@@ -89,7 +89,7 @@ ReportOutcome build_html_report(const fs::path& dir, const ReportOptions& opt) {
 
 ReportOutcome write_html_report(const fs::path& dir, const ReportOptions& opt) {
   const JsonReader d = load_case_report(dir / "report.json");
-  Publication pub(dir, case_page_outputs());  // carries report.json (and the rest) over
+  Publication pub(dir, case_page_outputs(), opt.publish);  // carries report.json (and the rest)
   const ReportOutcome outcome = build_pages(d, pub.dir(), opt);
   pub.commit();
   return as_published(outcome, pub);
@@ -111,8 +111,8 @@ ReportOutcome write_comparison(const std::vector<fs::path>& reports, const fs::p
   const report::Page page = report::compare_page(docs, labels, outcome);
   const plots::Plot plot = report::compare_plot(docs, labels);
   // Only the comparison's own files: OUT may also hold a case report.
-  Publication pub(out_dir,
-                  {"compare.html", "compare.md", fs::path("plots") / (plot.name + ".svg")});
+  Publication pub(out_dir, {"compare.html", "compare.md", fs::path("plots") / (plot.name + ".svg")},
+                  opt.publish);
   const fs::path plot_dir = pub.dir() / "plots";
   if (opt.plots) {
     plots::render({plot}, plot_dir);

@@ -17,6 +17,7 @@
 
 #include "io/format.hpp"  // format_number: every printed number
 #include "io/json_reader.hpp"
+#include "io/publish.hpp"  // PublishOptions
 
 namespace platalign {
 
@@ -31,6 +32,8 @@ JsonReader load_case_report(const std::filesystem::path& file);
 
 struct ReportOptions {
   bool plots = true;  ///< false: no gnuplot; the figures say they were not generated
+  /// --force / --record: into a validation record (io/publish.hpp)
+  PublishOptions publish;
 };
 
 struct ReportOutcome {
@@ -51,7 +54,8 @@ std::vector<std::string> report_plot_names(const JsonReader& report);
 /// rest of DIR, report.json included, is kept). Nothing changes unless the document is
 /// valid and every plot rendered; with opt.plots false, old plots are removed. Throws
 /// ReportInputError (bad input), plots::PlotError (gnuplot), OutputError (DIR not
-/// writable), Interrupted (SIGINT/SIGTERM).
+/// writable; ProtectedOutputError: DIR is a validation record and not opt.publish.force),
+/// Interrupted (SIGINT/SIGTERM).
 ReportOutcome write_html_report(const std::filesystem::path& dir, const ReportOptions& opt = {});
 
 /// The outputs write_html_report() owns, relative to DIR: index.html, report.md, plots.

@@ -125,6 +125,93 @@ BOOST_AUTO_TEST_CASE(write_file_atomic_leaves_no_temporary_when_the_rename_fails
   BOOST_TEST(listing(d.path) == "report.json ");
 }
 
+namespace {
+
+/// Every file under dir (relative path: content), folders as "path/".
+std::string tree(const fs::path& dir) {
+  std::set<std::string> entries;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string rel = e.path().lexically_relative(dir).string();
+    entries.insert(e.is_directory() ? rel + "/" : rel + ": " + slurp(e.path()));
+  }
+  std::string s;
+  for (const auto& n : entries) s += n + "\n";
+  return s;
+}
+
+}  // namespace
+
+// A folder holding VALIDATION_RECORD is refused before anything is created or removed
+// (not even a sibling, nor a stale one swept), with a message naming it and --force.
+BOOST_AUTO_TEST_CASE(a_validation_record_is_refused_without_force) {
+  TempDir d;
+  const fs::path target = d.path / "rec";
+  put(target / platalign::kValidationRecordFile, "stamp");
+  put(target / "a.txt", "OLD");
+  put(target / "plots" / "p.svg", "OLD");
+  put(d.path / ".rec.platalign-new-999999999-0" / "x", "stale");
+  const std::string before = tree(d.path);
+  try {
+    Publication pub(target, {"a.txt", "plots"});
+    BOOST_ERROR("published into a validation record");
+  } catch (const platalign::ProtectedOutputError& e) {
+    const std::string m = e.what();
+    BOOST_TEST(m.find(target.string()) != std::string::npos, m);
+    BOOST_TEST(m.find("VALIDATION_RECORD") != std::string::npos, m);
+    BOOST_TEST(m.find("--force") != std::string::npos, m);
+  }
+  BOOST_CHECK_THROW(Publication(target, {"a.txt"}, {false, "record"}),
+                    platalign::ProtectedOutputError);  // --record alone is no licence
+  BOOST_CHECK_THROW(platalign::check_file_writable(target / "benchmark.json"),
+                    platalign::ProtectedOutputError);
+  BOOST_TEST(tree(d.path) == before);
+  // Bad input (CLI exit 2), like every other output location that must not be written.
+  BOOST_CHECK_THROW(Publication(target, {"a.txt"}), platalign::InputError);
+  BOOST_TEST(tree(d.path) == before);
+}
+
+BOOST_AUTO_TEST_CASE(force_publishes_and_keeps_the_stamp_record_rewrites_it) {
+  TempDir d;
+  const fs::path target = d.path / "rec";
+  put(target / platalign::kValidationRecordFile, "stamp");
+  put(target / "a.txt", "OLD");
+  {
+    Publication pub(target, {"a.txt"}, {true, ""});
+    put(pub.dir() / "a.txt", "new");
+    pub.commit();
+  }
+  BOOST_TEST(slurp(target / "a.txt") == "new");
+  BOOST_TEST(slurp(target / platalign::kValidationRecordFile) == "stamp");  // still protected
+  BOOST_CHECK_THROW(Publication(target, {"a.txt"}), platalign::ProtectedOutputError);
+  BOOST_CHECK_NO_THROW(platalign::check_file_writable(target / "benchmark.json", true));
+  const std::string text =
+      platalign::validation_record_text("platalign 9.9.9 (git abc), command: x");
+  {
+    Publication pub(target, {"a.txt"}, {true, text});
+    BOOST_TEST(slurp(target / platalign::kValidationRecordFile) == "stamp");  // until commit
+    pub.commit();
+  }
+  BOOST_TEST(slurp(target / platalign::kValidationRecordFile) == text);
+  BOOST_TEST(!fs::exists(target / "a.txt"));  // owned, not written this time
+  // A fresh folder stamped by --record (no --force needed), and then protected.
+  const fs::path fresh = d.path / "fresh";
+  {
+    Publication pub(fresh, {"a.txt"}, {false, text});
+    pub.commit();
+  }
+  BOOST_TEST(slurp(fresh / platalign::kValidationRecordFile) == text);
+  BOOST_CHECK_THROW(Publication(fresh, {"a.txt"}), platalign::ProtectedOutputError);
+  BOOST_TEST(listing(d.path) == "fresh rec ");
+}
+
+BOOST_AUTO_TEST_CASE(the_stamp_says_what_it_is_and_who_wrote_it) {
+  const std::string t = platalign::validation_record_text("platalign 9.9.9 (git abc), command: y");
+  BOOST_TEST(t.rfind("VALIDATION_RECORD\n", 0) == 0, t);
+  BOOST_TEST(t.find("committed validation record") != std::string::npos, t);
+  BOOST_TEST(t.find("--force") != std::string::npos, t);
+  BOOST_TEST(t.find("written by: platalign 9.9.9 (git abc), command: y\n") != std::string::npos, t);
+}
+
 // Last: the interrupt flag stays set for the rest of the process.
 BOOST_AUTO_TEST_CASE(an_interrupt_publishes_nothing) {
   TempDir d;
