@@ -42,6 +42,7 @@ add_library(platalign_core
   stats.cpp
   montecarlo.cpp
   montecarlo_memory.cpp
+  progress.cpp
   verdict.cpp
   claims.cpp
   predictions.cpp

@@ -98,7 +98,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   threads = std::max(1, std::min(threads, opt.runs));
   d.threads = threads;
   std::atomic<int> next{0};
-  std::atomic<int> done{0};
+  int done = 0;  // runs finished, guarded by merge
   std::mutex merge;
   std::vector<CvodeStats> cvode_per_run(R);
   std::atomic<bool> stop{false};  // a thread could not start, a worker failed, or a signal
@@ -127,11 +127,9 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
           d.kept_run = run;
         }
       }
-      const int n = ++done;
-      if (opt.progress && (n % 10 == 0 || n == opt.runs)) {
+      if (opt.progress) {  // counted under the lock: the calls see 1, 2, ... in order
         std::lock_guard<std::mutex> lock(merge);
-        std::fprintf(stderr, "\r  %d/%d runs (%3.0f%%)", n, opt.runs, 100.0 * n / opt.runs);
-        if (n == opt.runs) std::fprintf(stderr, "\n");
+        opt.progress(++done);
       }
     }
   };

@@ -4,6 +4,7 @@
 /// writes its scores into slot r, and the statistics are computed afterwards in run
 /// order: bit-identical for any thread count and any run order.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,9 @@ struct McOptions {
   int runs = 1000;
   int threads = 0;  ///< 0: all hardware threads; at most kMaxMonteCarloThreads
   std::uint64_t seed = 1;
-  bool progress = false;  ///< progress bar on stderr
+  /// Called after every finished run with the number finished so far (1 ... runs),
+  /// one call at a time (e.g. Progress::update, progress.hpp); empty: none.
+  std::function<void(int done)> progress;
 };
 
 /// The per-epoch fine series of one run, laid out from kStateLayout: alpha, beta, gamma;

@@ -28,7 +28,7 @@ platalign_add_test(test_json_reader unit SOURCE io/test_json_reader.cpp LIBS pla
 platalign_add_test(test_publish unit SOURCE io/test_publish.cpp LIBS platalign_io)
 platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
 foreach(module rotation earth rng case timeline sensors truth cvode coarse fine_model fine scoring alignment stats
-               montecarlo verdict claims predictions report run_record trace bench cli)
+               montecarlo progress verdict claims predictions report run_record trace bench cli)
   platalign_add_test(test_${module} unit)
 endforeach()
 if(PLATALIGN_CROSSCHECK)

@@ -9,6 +9,7 @@
 
 #include <boost/test/unit_test.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -759,6 +760,52 @@ BOOST_AUTO_TEST_CASE(force_writes_a_validation_record_and_record_stamps_it) {
   BOOST_TEST(b.status == 0, b.output);
   BOOST_TEST(read_json(rec / "benchmark.json")["tool_version"] == platalign::kVersion);
   expect_no_scratch(d.path);
+}
+
+// Progress on stderr when it is not a terminal: whole lines with the run counts, the
+// rate and the ETA, about one per 10 % (not one per run); --quiet: nothing on stderr.
+BOOST_AUTO_TEST_CASE(progress_lines_carry_counts_rate_and_eta_quiet_silences_them) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path err = d.path / "stderr.txt", out = d.path / "stdout.txt";
+  const auto run = [&](const std::string& flags) {
+    return platalign::test::run_shell(platalign::test::cli_path() + " run " + file +
+                                      " --no-html --out " + (d.path / "rep").string() + " " +
+                                      flags + " 2>" + err.string() + " >" + out.string())
+        .status;
+  };
+  BOOST_TEST(run("--runs 200") == 0, slurp(err));
+  const std::string text = slurp(err);
+  BOOST_TEST_MESSAGE("stderr:\n" << text);
+  const std::regex progress(
+      R"(  (\d+)/200 runs \((\d+) %\) in [0-9.e+-]+ (s|min \d+ s), ([0-9.e+]+) runs/s, ETA ([0-9.e+-]+ s|\d+ min \d+ s))");
+  std::istringstream lines(text);
+  std::string line;
+  int progress_lines = 0, last_done = 0;
+  while (std::getline(lines, line)) {
+    std::smatch m;
+    if (!std::regex_match(line, m, progress)) {
+      BOOST_TEST(line.rfind("platalign ", 0) == 0, "unexpected stderr line: " << line);
+      continue;
+    }
+    const int done = std::stoi(m[1]);
+    BOOST_TEST(done > last_done, line);
+    BOOST_TEST(std::abs(std::stoi(m[2]) - 100.0 * done / 200) <= 0.5, line);
+    BOOST_TEST(std::stod(m[4]) > 0.0, line);
+    last_done = done;
+    ++progress_lines;
+  }
+  BOOST_TEST(last_done == 200);
+  BOOST_TEST(text.find("200/200 runs (100 %)") != std::string::npos);
+  BOOST_TEST(text.find("ETA 0 s") != std::string::npos);
+  BOOST_TEST(text.find('\r') == std::string::npos, "terminal updates in a file");
+  BOOST_TEST(progress_lines >= 2);
+  BOOST_TEST(progress_lines <= 12, "a flood: " << progress_lines << " progress lines");
+  BOOST_TEST(slurp(out).find("runs/s") != std::string::npos);  // the summary, on stdout
+  BOOST_TEST(slurp(out).find("ETA") == std::string::npos);
+  BOOST_TEST(run("--runs 200 --quiet") == 0);
+  BOOST_TEST(slurp(err).empty(), "stderr with --quiet: " << slurp(err));
+  BOOST_TEST(slurp(out).empty(), "stdout with --quiet: " << slurp(out));
 }
 
 namespace {

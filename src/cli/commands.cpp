@@ -20,6 +20,7 @@
 #include "io/publish.hpp"
 #include "io/report_schema.hpp"
 #include "montecarlo.hpp"
+#include "progress.hpp"
 #include "report.hpp"
 #include "report/html_report.hpp"
 #include "run_record.hpp"
@@ -161,11 +162,16 @@ int cmd_run(const RunArgs& a) {
   opt.runs = c.monte_carlo.runs;
   opt.seed = c.monte_carlo.seed;
   opt.threads = a.threads.value_or(0);
-  opt.progress = !a.quiet && ::isatty(STDERR_FILENO);
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu\n", kVersion, c.name.c_str(),
                  opt.runs, static_cast<unsigned long long>(opt.seed));
+  std::optional<Progress> progress;
+  if (!a.quiet) {
+    progress.emplace(opt.runs, ::isatty(STDERR_FILENO) != 0);
+    opt.progress = [&progress](int done) { progress->update(done); };
+  }
   const McData d = run_monte_carlo(c, opt);
+  progress.reset();
   ReportContext ctx;
   ctx.case_file = a.case_file;
   ctx.peak_rss_mb = peak_rss_mb();

@@ -71,7 +71,8 @@ Command add_run(CLI::App& app) {
                   "output directory [default: platalign-out/<case name>, in the working "
                   "directory]")
       ->type_name("DIR");
-  sub->add_flag("--quiet", run->quiet, "no progress or summary [default: off]");
+  sub->add_flag("--quiet", run->quiet,
+                "no progress (runs done, runs/s, ETA on stderr) or summary [default: off]");
   sub->add_flag_callback(
       "--no-html", [run] { run->html = false; },
       "write only report.json, not index.html, report.md and plots/ [default: write them]");
