@@ -12,6 +12,7 @@ option(PLATALIGN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSaniti
 option(PLATALIGN_CROSSCHECK "Register the GNU Octave cross-check tests (label crosscheck; needs octave-cli)" ON)
 
 include(CTest)
+include(GNUInstallDirs)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial)
@@ -36,6 +37,15 @@ if(PLATALIGN_SANITIZE)
 endif()
 
 add_subdirectory(src)
+
+# `cmake --install build --prefix P`: P/bin/platalign (src/CMakeLists.txt), every case file
+# (cases/**/*.json, the grades included) in P/share/platalign/cases, and README.md,
+# LICENSE and docs/ in P/share/doc/platalign (tests/install.cmake checks the tree).
+install(DIRECTORY cases/ DESTINATION ${CMAKE_INSTALL_DATADIR}/platalign/cases
+        FILES_MATCHING PATTERN "*.json")
+install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()

@@ -81,3 +81,4 @@ add_dependencies(platalign_report platalign_version)
 
 add_executable(platalign cli/main.cpp cli/commands.cpp)
 target_link_libraries(platalign PRIVATE platalign_core platalign_report platalign_warnings CLI11::CLI11)
+install(TARGETS platalign RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

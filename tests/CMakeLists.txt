@@ -41,6 +41,12 @@ add_test(NAME test_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
 set_tests_properties(test_layering PROPERTIES LABELS unit)
 # history.csv loads with numpy.loadtxt and Octave csvread (skipped, saying why, without them).
 include(${CMAKE_CURRENT_SOURCE_DIR}/history_csv.cmake)
+# `cmake --install` into a scratch prefix: the binary, the cases, the docs, LICENSE.
+add_test(NAME test_install COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}
+                                   -DSRC=${PROJECT_SOURCE_DIR}
+                                   -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install-test
+                                   -P ${CMAKE_CURRENT_SOURCE_DIR}/install.cmake)
+set_tests_properties(test_install PROPERTIES LABELS unit TIMEOUT 120)
 platalign_add_test(test_robustness robustness)
 if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable
