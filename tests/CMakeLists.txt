@@ -29,7 +29,7 @@ platalign_add_test(test_publish unit SOURCE io/test_publish.cpp LIBS platalign_i
 platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
 foreach(module rotation earth rng case case_reference timeline sensors sensor_noise tuning truth cvode
                coarse fine_model fine scoring alignment stats
-               montecarlo verdict claims predictions report run_record trace bench cli)
+               montecarlo progress verdict claims predictions report run_record trace bench cli)
   platalign_add_test(test_${module} unit)
 endforeach()
 # docs/case.schema.json checked by an independent JSON Schema implementation
@@ -52,6 +52,14 @@ endif()
 add_test(NAME test_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}/src
                                     -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 set_tests_properties(test_layering PROPERTIES LABELS unit)
+# history.csv loads with numpy.loadtxt and Octave csvread (skipped, saying why, without them).
+include(${CMAKE_CURRENT_SOURCE_DIR}/history_csv.cmake)
+# `cmake --install` into a scratch prefix: the binary, the cases, the docs, LICENSE.
+add_test(NAME test_install COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}
+                                   -DSRC=${PROJECT_SOURCE_DIR}
+                                   -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install-test
+                                   -P ${CMAKE_CURRENT_SOURCE_DIR}/install.cmake)
+set_tests_properties(test_install PROPERTIES LABELS unit TIMEOUT 120)
 platalign_add_test(test_robustness robustness)
 if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable

@@ -9,6 +9,7 @@
 
 #include <boost/test/unit_test.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +17,8 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -26,6 +29,7 @@ extern char** environ;
 #include "case_reference.hpp"
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
+#include "version.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -69,7 +73,14 @@ void expect_rejected(const json& doc, const std::string& key_path) {
 BOOST_AUTO_TEST_CASE(version_and_help) {
   const CliResult v = run_cli("--version");
   BOOST_TEST(v.status == 0);
-  BOOST_TEST(v.output.find("platalign") != std::string::npos);
+  // The semantic version of CMakeLists.txt project() and the git revision built.
+  BOOST_TEST(v.output == "platalign " + std::string(platalign::kProjectVersion) + " (git " +
+                             platalign::kGitRevision + ")\n");
+  BOOST_TEST(
+      std::regex_match(
+          v.output,
+          std::regex(R"(platalign \d+\.\d+\.\d+ \(git ([0-9a-f]{7,}(-dirty)?|unknown)\)\n)")),
+      v.output);
   const CliResult h = run_cli("run --help");
   BOOST_TEST(h.status == 0);
   BOOST_TEST(h.output.find("--runs") != std::string::npos);
@@ -252,11 +263,13 @@ BOOST_AUTO_TEST_CASE(run_one_writes_run_json_and_history_csv) {
   std::ifstream csv(out / "history.csv");
   std::string header, line;
   std::getline(csv, header);
-  BOOST_TEST(header.rfind("phase,t_s,alpha_arcsec,beta_arcsec,gamma_arcsec", 0) == 0);
-  int coarse = 0, fine = 0;
-  while (std::getline(csv, line)) (line.rfind("coarse", 0) == 0 ? coarse : fine)++;
+  BOOST_TEST(header.rfind("phase_id,t_s,alpha_arcsec,beta_arcsec,gamma_arcsec", 0) == 0);
+  int coarse = 0, fine = 0, other = 0;  // phase_id 0 = coarse, 1 = fine
+  while (std::getline(csv, line))
+    (line.rfind("0,", 0) == 0 ? coarse : line.rfind("1,", 0) == 0 ? fine : other)++;
   BOOST_TEST(coarse == 20);  // every 0.5 s of the 10 s window
   BOOST_TEST(fine == 30);    // every 1 s of the 30 s fine phase
+  BOOST_TEST(other == 0);
 }
 
 // Absurd physical values are bad input before any work (exit 2, key
@@ -295,6 +308,7 @@ BOOST_AUTO_TEST_CASE(case_names_are_single_safe_path_components) {
   BOOST_TEST(r.output.find(file + ": /name: ") != std::string::npos, r.output);
   BOOST_TEST(!fs::exists("report.json"), "wrote report.json into the working directory");
   BOOST_TEST(!fs::exists("reports/../report.json"));
+  BOOST_TEST(!fs::exists("platalign-out/../report.json"));
 }
 
 // Class 7: a run count whose Monte Carlo cannot fit in memory is refused before any work,
@@ -641,6 +655,197 @@ BOOST_AUTO_TEST_CASE(an_unwritable_output_location_is_refused_before_the_work) {
   BOOST_TEST(rep.status == 2, rep.output);
   BOOST_TEST(slurp(blocker) == "x");
   expect_no_scratch(d.path);
+}
+
+// ---------------------------------------------------------------------------------------
+// Where outputs go by default, and the committed validation record.
+
+namespace {
+
+/// Every entry under dir (relative path: content; folders as "path/"), sorted.
+std::string tree(const fs::path& dir) {
+  std::set<std::string> entries;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string rel = e.path().lexically_relative(dir).string();
+    entries.insert(e.is_directory() ? rel + "/" : rel + ": " + slurp(e.path()));
+  }
+  std::string s;
+  for (const auto& n : entries) s += n + "\n";
+  return s;
+}
+
+/// Names in dir (not recursive), sorted, each followed by a space.
+std::string listing_of(const fs::path& dir) {
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+  std::string s;
+  for (const auto& n : names) s += n + " ";
+  return s;
+}
+
+/// `platalign <args>` with `dir` as the working directory.
+CliResult run_cli_in(const fs::path& dir, const std::string& args) {
+  return platalign::test::run_shell("cd " + dir.string() + " && " + platalign::test::cli_path() +
+                                    " " + args);
+}
+
+}  // namespace
+
+// Without --out every command writes under platalign-out/ in the working directory, and
+// nothing into reports/ (the committed record); --help says so.
+BOOST_AUTO_TEST_CASE(default_output_folders_share_the_platalign_out_root) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  fs::create_directories(d.path / "work");
+  const fs::path work = d.path / "work";
+  const CliResult run = run_cli_in(work, "run " + file + " --quiet --no-html");
+  BOOST_TEST(run.status == 0, run.output);
+  BOOST_TEST(read_json(work / "platalign-out" / "cli_short" / "report.json")["case"]["name"] ==
+             "cli_short");
+  const CliResult one = run_cli_in(work, "run-one " + file + " --run 2");
+  BOOST_TEST(one.status == 0, one.output);
+  BOOST_TEST(one.output.find("wrote platalign-out/cli_short-run2/run.json") != std::string::npos,
+             one.output);
+  BOOST_TEST(read_json(work / "platalign-out" / "cli_short-run2" / "run.json")["run_index"] == 2);
+  BOOST_TEST(fs::is_regular_file(work / "platalign-out" / "cli_short-run2" / "history.csv"));
+  const CliResult cmp = run_cli_in(work, "compare platalign-out/cli_short --no-plots");
+  BOOST_TEST(cmp.status == 0, cmp.output);
+  BOOST_TEST(fs::is_regular_file(work / "platalign-out" / "compare" / "compare.html"));
+  BOOST_TEST(listing_of(work) == "platalign-out ");
+  BOOST_TEST(listing_of(work / "platalign-out") == "cli_short cli_short-run2 compare ");
+  for (const char* cmd : {"run", "run-one", "compare"}) {
+    const CliResult h = run_cli(std::string(cmd) + " --help");
+    BOOST_TEST(h.output.find("platalign-out/") != std::string::npos, cmd << ": " << h.output);
+    BOOST_TEST(h.output.find("default: reports/") == std::string::npos, cmd << ": " << h.output);
+  }
+  BOOST_TEST(run_cli("--help").output.find("platalign-out/") != std::string::npos);
+}
+
+// A folder holding VALIDATION_RECORD is not written into without --force: exit 2, one
+// message naming the folder, nothing changed in it or beside it, before any work.
+BOOST_AUTO_TEST_CASE(a_validation_record_is_not_overwritten_without_force) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path rec = d.path / "rec";
+  BOOST_REQUIRE(run_cli("run " + file + " --quiet --out " + rec.string()).status == 0);
+  std::ofstream(rec / "VALIDATION_RECORD") << "stamp\n";
+  std::ofstream(rec / "benchmark.json") << "{}\n";
+  const fs::path other = d.path / "other";
+  BOOST_REQUIRE(run_cli("run " + file + " --quiet --no-html --out " + other.string()).status == 0);
+  const std::string before = tree(d.path);
+  const std::string r = rec.string();
+  for (const std::string& args :
+       {"run " + file + " --quiet --out " + r, "run " + file + " --quiet --record --out " + r,
+        "run-one " + file + " --out " + r, "report " + r, "report " + r + " --record",
+        "compare " + other.string() + " --out " + r,
+        "bench " + file + " --runs 2 --out " + r + "/benchmark.json",
+        "export-trace " + file + " --out " + r + "/trace.json"}) {
+    const CliResult c = run_cli(args);
+    BOOST_TEST(c.status == 2, args << ": exit " << c.status << ": " << c.output);
+    BOOST_TEST(
+        c.output.find("platalign: error: output folder " + r +
+                      " is a committed validation record (it holds " + r +
+                      "/VALIDATION_RECORD): not overwritten; pass --force") != std::string::npos,
+        args << ": " << c.output);
+    BOOST_TEST(c.output.find("runs/s") == std::string::npos, args << ": the work ran");
+    BOOST_TEST(tree(d.path) == before, args << " changed something");
+  }
+}
+
+BOOST_AUTO_TEST_CASE(force_writes_a_validation_record_and_record_stamps_it) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path rec = d.path / "rec";
+  write_old_outputs(rec);
+  std::ofstream(rec / "VALIDATION_RECORD") << "stamp\n";
+  // --force: written, and the stamp kept (the folder stays protected).
+  const CliResult f = run_cli("run " + file + " --quiet --no-html --force --out " + rec.string());
+  BOOST_TEST(f.status == 0, f.output);
+  BOOST_TEST(read_json(rec / "report.json")["case"]["name"] == "cli_short");
+  BOOST_TEST(slurp(rec / "VALIDATION_RECORD") == "stamp\n");
+  BOOST_TEST(slurp(rec / "notes.txt") == "mine\n");
+  expect_no_scratch(d.path);
+  // --record --force: the stamp rewritten, naming what it is, the version and the command.
+  const std::string args = "run " + file + " --quiet --record --force --out " + rec.string();
+  const CliResult s = run_cli(args);
+  BOOST_TEST(s.status == 0, s.output);
+  const std::string stamp = slurp(rec / "VALIDATION_RECORD");
+  BOOST_TEST(stamp.rfind("VALIDATION_RECORD\n", 0) == 0, stamp);
+  BOOST_TEST(stamp.find("committed validation record") != std::string::npos, stamp);
+  BOOST_TEST(stamp.find("unless the command is given --force") != std::string::npos, stamp);
+  BOOST_TEST(stamp.find("written by: platalign " + std::string(platalign::kVersion) +
+                        ", command: platalign " + args + "\n") != std::string::npos,
+             stamp);
+  const json report = read_json(rec / "report.json");
+  BOOST_TEST(report["tool"]["version"] == platalign::kVersion);
+  expect_no_scratch(d.path);
+  BOOST_TEST(run_cli("run " + file + " --quiet --out " + rec.string()).status == 2);
+  // `report DIR --record --force` and `compare --record` stamp their folders too.
+  const CliResult rp = run_cli("report " + rec.string() + " --no-plots --record --force");
+  BOOST_TEST(rp.status == 0, rp.output);
+  BOOST_TEST(slurp(rec / "VALIDATION_RECORD").find("command: platalign report ") !=
+             std::string::npos);
+  const fs::path cmp = d.path / "cmp";
+  const CliResult c =
+      run_cli("compare " + rec.string() + " --no-plots --record --out " + cmp.string());
+  BOOST_TEST(c.status == 0, c.output);
+  BOOST_TEST(slurp(cmp / "VALIDATION_RECORD").find("command: platalign compare ") !=
+             std::string::npos);
+  BOOST_TEST(run_cli("compare " + rec.string() + " --no-plots --out " + cmp.string()).status == 2);
+  BOOST_TEST(
+      run_cli("compare " + rec.string() + " --no-plots --force --out " + cmp.string()).status == 0);
+  // bench and export-trace write their file into a record with --force.
+  const CliResult b =
+      run_cli("bench " + file + " --runs 2 --force --out " + rec.string() + "/benchmark.json");
+  BOOST_TEST(b.status == 0, b.output);
+  BOOST_TEST(read_json(rec / "benchmark.json")["tool_version"] == platalign::kVersion);
+  expect_no_scratch(d.path);
+}
+
+// Progress on stderr when it is not a terminal: whole lines with the run counts, the
+// rate and the ETA, about one per 10 % (not one per run); --quiet: nothing on stderr.
+BOOST_AUTO_TEST_CASE(progress_lines_carry_counts_rate_and_eta_quiet_silences_them) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path err = d.path / "stderr.txt", out = d.path / "stdout.txt";
+  const auto run = [&](const std::string& flags) {
+    return platalign::test::run_shell(platalign::test::cli_path() + " run " + file +
+                                      " --no-html --out " + (d.path / "rep").string() + " " +
+                                      flags + " 2>" + err.string() + " >" + out.string())
+        .status;
+  };
+  BOOST_TEST(run("--runs 200") == 0, slurp(err));
+  const std::string text = slurp(err);
+  BOOST_TEST_MESSAGE("stderr:\n" << text);
+  const std::regex progress(
+      R"(  (\d+)/200 runs \((\d+) %\) in [0-9.e+-]+ (s|min \d+ s), ([0-9.e+]+) runs/s, ETA ([0-9.e+-]+ s|\d+ min \d+ s))");
+  std::istringstream lines(text);
+  std::string line;
+  int progress_lines = 0, last_done = 0;
+  while (std::getline(lines, line)) {
+    std::smatch m;
+    if (!std::regex_match(line, m, progress)) {
+      BOOST_TEST(line.rfind("platalign ", 0) == 0, "unexpected stderr line: " << line);
+      continue;
+    }
+    const int done = std::stoi(m[1]);
+    BOOST_TEST(done > last_done, line);
+    BOOST_TEST(std::abs(std::stoi(m[2]) - 100.0 * done / 200) <= 0.5, line);
+    BOOST_TEST(std::stod(m[4]) > 0.0, line);
+    last_done = done;
+    ++progress_lines;
+  }
+  BOOST_TEST(last_done == 200);
+  BOOST_TEST(text.find("200/200 runs (100 %)") != std::string::npos);
+  BOOST_TEST(text.find("ETA 0 s") != std::string::npos);
+  BOOST_TEST(text.find('\r') == std::string::npos, "terminal updates in a file");
+  BOOST_TEST(progress_lines >= 2);
+  BOOST_TEST(progress_lines <= 12, "a flood: " << progress_lines << " progress lines");
+  BOOST_TEST(slurp(out).find("runs/s") != std::string::npos);  // the summary, on stdout
+  BOOST_TEST(slurp(out).find("ETA") == std::string::npos);
+  BOOST_TEST(run("--runs 200 --quiet") == 0);
+  BOOST_TEST(slurp(err).empty(), "stderr with --quiet: " << slurp(err));
+  BOOST_TEST(slurp(out).empty(), "stdout with --quiet: " << slurp(out));
 }
 
 namespace {
