@@ -6,10 +6,14 @@ add_custom_target(platalign_version
   BYPRODUCTS ${PLATALIGN_VERSION_HEADER}
   COMMENT "platalign version header")
 
-# The paper's Table 2 is data (data/paper_table2.json), compiled in as a string.
+# The paper's Table 2 (data/paper_table2.json) and its claims (data/paper_claims.json)
+# are data, compiled in as strings.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_table2.json PLATALIGN_PAPER_TABLE2)
 configure_file(data/paper_table2.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/paper_table2.hpp @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/paper_table2.json)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/paper_claims.json PLATALIGN_PAPER_CLAIMS)
+configure_file(data/paper_claims.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/paper_claims.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/paper_table2.json
+                                                              data/paper_claims.json)
 
 # The input/output floor shared by the simulator and the report layer: the one JSON
 # reader, the number formatter, atomic file writes. Depends on nlohmann_json only.

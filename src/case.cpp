@@ -7,6 +7,7 @@
 #include "coarse.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
+#include "paper_claims.hpp"
 #include "units.hpp"
 
 namespace platalign {
@@ -23,6 +24,13 @@ namespace {
 // /monte_carlo/failed_run_allowance: the fraction of runs, in [0, 1], that may fail
 // (CVODE failure, degenerate coarse geometry, filter divergence) while a claim can still
 // pass; 0: a claim passes only when every run succeeded (src/verdict.hpp).
+// /reference, /requirements, /claims: the claims are the user's. Each non-null bound of
+// /requirements (3-sigma, arcsec) is one claim, judged at its phase's by_time_s (null: the
+// end of the phase -- the coarse window, the run). /claims (null) is the expert form, an
+// explicit list, never together with a requirement bound. With neither, a case with
+// "reference": "paper" is judged on the paper's claims (src/data/paper_claims.json), any
+// other has no claims ("no requirements given"). accept_inconsistent_filter: a fine verdict
+// on a filter whose NEES is outside its band stands instead of being indeterminate.
 // ---------------------------------------------------------------------------------
 const char* const kDefaultsText = R"JSON(
 {
@@ -69,16 +77,13 @@ const char* const kDefaultsText = R"JSON(
   },
   "truth": {"integrator": "factored", "rtol": 1e-12, "atol_rad": 1e-14, "max_steps": 100000},
   "monte_carlo": {"seed": 1, "runs": 1000, "failed_run_allowance": 0.0},
-  "claims": [
-    {"id": "coarse_level", "phase": "coarse", "quantity": "level", "bound_arcsec": 10.0,
-     "by_time_s": 10.0, "source": "§4.2: after the coarse alignment the level error is less than 10\""},
-    {"id": "coarse_azimuth", "phase": "coarse", "quantity": "azimuth", "bound_arcsec": 200.0,
-     "by_time_s": 10.0, "source": "§4.2: after the coarse alignment the azimuth error is less than 200\""},
-    {"id": "fine_level", "phase": "fine", "quantity": "level", "bound_arcsec": 5.0,
-     "by_time_s": 480.0, "source": "§4.2: after the accurate alignment the level error is less than 5\""},
-    {"id": "fine_azimuth", "phase": "fine", "quantity": "azimuth", "bound_arcsec": 20.0,
-     "by_time_s": 480.0, "source": "Abstract, §4.2, §5: azimuth error less than 20\" in eight minutes"}
-  ],
+  "reference": "none",
+  "requirements": {
+    "coarse": {"level_arcsec": null, "azimuth_arcsec": null, "by_time_s": null},
+    "fine": {"level_arcsec": null, "azimuth_arcsec": null, "by_time_s": null},
+    "accept_inconsistent_filter": false
+  },
+  "claims": null,
   "assumptions": []
 }
 )JSON";
@@ -357,6 +362,22 @@ const char* to_string(SampleKind s) {
   return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
 }
 
+const char* to_string(Reference r) { return r == Reference::kPaper ? "paper" : "none"; }
+
+const char* to_string(ClaimsFrom f) {
+  switch (f) {
+    case ClaimsFrom::kRequirements:
+      return "requirements";
+    case ClaimsFrom::kClaims:
+      return "claims";
+    case ClaimsFrom::kPaper:
+      return "paper";
+    case ClaimsFrom::kNone:
+      break;
+  }
+  return "none";
+}
+
 namespace {
 
 // One parser per section of the case; parse_case() calls them in file order, so the
@@ -520,36 +541,147 @@ MonteCarloSpec parse_monte_carlo(const JsonReader& r) {
   return mc;
 }
 
-std::vector<Claim> parse_claims(const JsonReader& r, const TimingSpec& t, const Timeline& tl) {
+/// The end of a claim's phase (s): the coarse window's end, or the end of the run. The
+/// time a claim is judged at when it gives none.
+double phase_end_s(const std::string& phase, const TimingSpec& t) {
+  return phase == "coarse" ? t.coarse_duration_s : t.total_duration_s;
+}
+
+/// Why a claim cannot be judged at its time, or "" when it can. A claim is judged at the
+/// last epoch of its phase at or before by_time_s: one must exist, inside its phase.
+std::string claim_time_problem(const Claim& cl, const TimingSpec& t, const Timeline& tl) {
+  if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
+    return "a coarse claim must fall inside the coarse window (" + fmt(t.coarse_duration_s) +
+           " s), got " + fmt(cl.by_time_s) + " s";
+  const double first = cl.phase == "coarse" ? tl.t(tl.history_step) : tl.fine_epoch_time(1);
+  if (cl.by_time_s < first - 1e-9 &&
+      !(cl.phase == "coarse" && cl.by_time_s >= t.coarse_duration_s - 1e-9))
+    return "before the first " + cl.phase + " epoch (" + fmt(first) +
+           " s): there is nothing to judge the claim on";
+  if (cl.by_time_s > t.total_duration_s + 1e-9)
+    return "beyond the end of the run (" + fmt(t.total_duration_s) + " s), got " +
+           fmt(cl.by_time_s) + " s";
+  return "";
+}
+
+/// One entry of a claims list at `p` (the case's /claims, or the paper's data file); a
+/// by_time_s absent or null is the end of the phase.
+Claim parse_claim_entry(const JsonReader& r, const std::string& p, const TimingSpec& t) {
   namespace u = units;
+  check_keys(r, r.at(p), p, {"id", "phase", "quantity", "bound_arcsec", "by_time_s", "source"});
+  Claim cl;
+  cl.id = text(r, p + "/id");
+  cl.phase = choice(r, p + "/phase", {"coarse", "fine"});
+  cl.quantity = choice(r, p + "/quantity", {"level", "azimuth"});
+  cl.bound_rad = ranged_number(r, p + "/bound_arcsec", "/claims/*/bound_arcsec") * u::arcsec;
+  const bool timed = r.has(p + "/by_time_s") && !r.at(p + "/by_time_s").is_null();
+  cl.by_time_s =
+      timed ? ranged_number(r, p + "/by_time_s", "/claims/*/by_time_s") : phase_end_s(cl.phase, t);
+  if (r.has(p + "/source")) cl.source = text(r, p + "/source");
+  return cl;
+}
+
+/// The case's explicit /claims list (the expert form).
+std::vector<Claim> parse_claim_list(const JsonReader& r, const TimingSpec& t, const Timeline& tl) {
   std::vector<Claim> out;
-  // Claims.
   const json& claims = r.at("/claims");
   if (!claims.is_array()) r.fail("/claims", "expected a list");
   for (std::size_t i = 0; i < claims.size(); ++i) {
     const std::string p = "/claims/" + std::to_string(i);
-    check_keys(r, claims[i], p, {"id", "phase", "quantity", "bound_arcsec", "by_time_s", "source"});
-    Claim cl;
-    cl.id = text(r, p + "/id");
-    cl.phase = choice(r, p + "/phase", {"coarse", "fine"});
-    cl.quantity = choice(r, p + "/quantity", {"level", "azimuth"});
-    cl.bound_rad = ranged_number(r, p + "/bound_arcsec", "/claims/*/bound_arcsec") * u::arcsec;
-    cl.by_time_s = ranged_number(r, p + "/by_time_s", "/claims/*/by_time_s");
-    if (claims[i].contains("source")) cl.source = text(r, p + "/source");
-    if (cl.phase == "coarse" && cl.by_time_s > t.coarse_duration_s + 1e-9)
-      r.fail(p + "/by_time_s", "a coarse claim must fall inside the coarse window");
-    // A claim is judged at the last epoch of its phase at or before by_time_s: one must exist.
-    const double first = cl.phase == "coarse" ? tl.t(tl.history_step) : tl.fine_epoch_time(1);
-    if (cl.by_time_s < first - 1e-9 &&
-        !(cl.phase == "coarse" && cl.by_time_s >= t.coarse_duration_s - 1e-9))
-      r.fail(p + "/by_time_s", "before the first " + cl.phase + " epoch (" + fmt(first) +
-                                   " s): there is nothing to judge the claim on");
-    if (cl.by_time_s > t.total_duration_s + 1e-9)
-      r.fail(p + "/by_time_s",
-             "beyond the end of the run (a shorter case must set its own /claims)");
-    out.push_back(cl);
+    Claim cl = parse_claim_entry(r, p, t);
+    const std::string problem = claim_time_problem(cl, t, tl);
+    if (!problem.empty()) r.fail(p + "/by_time_s", problem);
+    out.push_back(std::move(cl));
   }
   return out;
+}
+
+/// The user's requirement block: one claim per non-null bound (ids <phase>_<quantity>,
+/// source "requirements"), judged at the phase's by_time_s or, when it is null, at the end
+/// of the phase. `given` names the first bound given ("" when none).
+std::vector<Claim> parse_requirements(const JsonReader& r, const TimingSpec& t, const Timeline& tl,
+                                      RequirementsSpec* spec, std::string* given) {
+  namespace u = units;
+  std::vector<Claim> out;
+  for (const std::string phase : {"coarse", "fine"}) {
+    const std::string base = "/requirements/" + phase;
+    auto is_set = [&](const std::string& key) {
+      return r.has(base + "/" + key) && !r.at(base + "/" + key).is_null();
+    };
+    std::vector<std::pair<std::string, double>> bounds;
+    for (const std::string quantity : {"level", "azimuth"}) {
+      const std::string key = base + "/" + quantity + "_arcsec";
+      if (!is_set(quantity + "_arcsec")) continue;
+      bounds.push_back({quantity, ranged_number(r, key) * u::arcsec});
+      if (given->empty()) *given = key;
+    }
+    double by = phase_end_s(phase, t);
+    if (is_set("by_time_s")) {
+      by = ranged_number(r, base + "/by_time_s");
+      if (bounds.empty())
+        r.fail(base + "/by_time_s", "a time without a bound: give " + base + "/level_arcsec or " +
+                                        base + "/azimuth_arcsec, or leave the time null");
+    }
+    for (const auto& [quantity, bound] : bounds) {
+      Claim cl;
+      cl.id = phase + "_" + quantity;
+      cl.phase = phase;
+      cl.quantity = quantity;
+      cl.bound_rad = bound;
+      cl.by_time_s = by;
+      cl.source = "requirements";
+      const std::string problem = claim_time_problem(cl, t, tl);
+      if (!problem.empty()) r.fail(base + "/by_time_s", problem);
+      out.push_back(std::move(cl));
+    }
+  }
+  spec->accept_inconsistent_filter = boolean(r, "/requirements/accept_inconsistent_filter");
+  return out;
+}
+
+/// The paper's four claims (src/data/paper_claims.json, compiled in), for a case with
+/// "reference": "paper" that states none of its own. Their times are the paper's (10 s,
+/// 480 s): a case too short for them is bad input naming /reference.
+std::vector<Claim> paper_claims(const JsonReader& r, const TimingSpec& t, const Timeline& tl) {
+  static const json doc = json::parse(kPaperClaimsJson);
+  const JsonReader paper(doc, "src/data/paper_claims.json");
+  std::vector<Claim> out;
+  for (std::size_t i = 0; i < paper.size("/claims"); ++i) {
+    Claim cl = parse_claim_entry(paper, json_child("/claims", i), t);
+    const std::string problem = claim_time_problem(cl, t, tl);
+    if (!problem.empty())
+      r.fail("/reference", "the paper's claim " + cl.id + " is judged at " + fmt(cl.by_time_s) +
+                               " s: " + problem +
+                               "; a case of another length states its own /requirements");
+    out.push_back(std::move(cl));
+  }
+  return out;
+}
+
+/// The claims of the case: /requirements, or an explicit /claims list (never both), or
+/// for "reference": "paper" with neither the paper's claims; else none.
+void parse_claims(const JsonReader& r, Case& c) {
+  const Timeline tl = c.timeline();
+  c.reference =
+      choice(r, "/reference", {"none", "paper"}) == "paper" ? Reference::kPaper : Reference::kNone;
+  std::string given;
+  std::vector<Claim> required = parse_requirements(r, c.timing, tl, &c.requirements, &given);
+  if (!r.at("/claims").is_null()) {
+    if (!given.empty())
+      r.fail("/claims", "an explicit claims list and the requirement " + given +
+                            " cannot both be given: state the bounds in /requirements, or "
+                            "every claim in /claims");
+    c.claims = parse_claim_list(r, c.timing, tl);
+    c.claims_from = ClaimsFrom::kClaims;
+  } else if (!required.empty()) {
+    c.claims = std::move(required);
+    c.claims_from = ClaimsFrom::kRequirements;
+  } else if (c.reference == Reference::kPaper) {
+    c.claims = paper_claims(r, c.timing, tl);
+    c.claims_from = ClaimsFrom::kPaper;
+  } else {
+    c.claims_from = ClaimsFrom::kNone;
+  }
 }
 
 json parse_ledger(const JsonReader& r) {
@@ -594,7 +726,7 @@ Case parse_case(const json& doc, const std::string& origin) {
   c.fine = parse_fine(r);
   c.truth = parse_truth(r);
   c.monte_carlo = parse_monte_carlo(r);
-  c.claims = parse_claims(r, c.timing, c.timeline());
+  parse_claims(r, c);
   c.assumptions = parse_ledger(r);
   c.commands.resize(c.torque_periods());
   for (int k = 1; k <= c.torque_periods(); ++k) c.commands[k - 1] = c.command_for_period(k);

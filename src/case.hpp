@@ -121,15 +121,32 @@ struct TruthSpec {
   long max_steps = 100000;
 };
 
-/// A claim of the paper as data: the 3-sigma of `quantity` in `phase` must be below
-/// `bound_rad` by `by_time_s` (time since the start of alignment).
+/// A claim as data: the 3-sigma of `quantity` in `phase` must be below `bound_rad` by
+/// `by_time_s` (time since the start of alignment). Made from the user's /requirements,
+/// from an explicit /claims list, or -- for a case with "reference": "paper" and neither --
+/// the paper's four claims (src/data/paper_claims.json).
 struct Claim {
   std::string id;
   std::string phase;       ///< "coarse" or "fine"
   std::string quantity;    ///< "level" (max of alpha, gamma) or "azimuth" (beta)
   double bound_rad = 0.0;  ///< rad
-  double by_time_s = 0.0;  ///< s
-  std::string source;      ///< where the paper says it
+  double by_time_s = 0.0;  ///< s; resolved: a time not given is the end of the phase
+  std::string source;      ///< where the claim comes from ("requirements", the paper's text)
+};
+
+/// What a case is compared with: its own requirements only ("none"), or also the paper
+/// ("paper": the paper's claims when the case states none, and its Table 2 in the report).
+enum class Reference { kNone, kPaper };
+const char* to_string(Reference r);
+
+/// Where the case's claims come from.
+enum class ClaimsFrom { kNone, kRequirements, kClaims, kPaper };
+const char* to_string(ClaimsFrom f);
+
+/// How the verdicts treat the fine filter (verdict.hpp): a fine verdict on a filter whose
+/// NEES is outside its 95 % band is indeterminate unless the case accepts that.
+struct RequirementsSpec {
+  bool accept_inconsistent_filter = false;
 };
 
 /// The range of /monte_carlo/runs (and of the `--runs` that replaces it).
@@ -158,7 +175,10 @@ struct Case {
   FineSpec fine;
   TruthSpec truth;
   MonteCarloSpec monte_carlo;
-  std::vector<Claim> claims;
+  Reference reference = Reference::kNone;
+  RequirementsSpec requirements;
+  ClaimsFrom claims_from = ClaimsFrom::kNone;
+  std::vector<Claim> claims;                             ///< may be empty: "no requirements given"
   nlohmann::json assumptions = nlohmann::json::array();  ///< the ledger, echoed verbatim
   nlohmann::json echo;  ///< merged document (file + defaults), in the file's units
 

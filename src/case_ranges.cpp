@@ -134,10 +134,25 @@ const std::array kRanges = std::to_array<FieldRange>({
      "the Monte Carlo's estimated memory must fit the limit (below)"},
     {"/monte_carlo/failed_run_allowance", 0, 1, kClosed, kReal, "fraction of runs",
      "a fraction; 0 = no failed run is tolerated", "more failed runs than this fail every claim"},
+    {"/requirements/coarse/level_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no coarse level requirement"},
+    {"/requirements/coarse/azimuth_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no coarse azimuth requirement"},
+    {"/requirements/coarse/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the coarse window",
+     "null: the end of the coarse window; not after it, not before the first coarse history "
+     "epoch; only with a coarse bound"},
+    {"/requirements/fine/level_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no fine level requirement"},
+    {"/requirements/fine/azimuth_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no fine azimuth requirement"},
+    {"/requirements/fine/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the run",
+     "null: the end of the run; not before the first fine epoch nor after the run; only with "
+     "a fine bound"},
     {"/claims/*/bound_arcsec", 0, 648000, kOpen, kReal, "arcsec",
-     "180 deg, the largest attitude error", ""},
+     "180 deg, the largest attitude error", "/claims is the expert form: not with /requirements"},
     {"/claims/*/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the run",
-     "at most the total duration; a coarse claim inside the coarse window"},
+     "absent or null: the end of the phase; at most the total duration; a coarse claim inside "
+     "the coarse window"},
 });
 
 }  // namespace
@@ -201,6 +216,14 @@ std::string case_ranges_markdown() {
       "- `/name`: one safe path component, it names the output folder: 1 to 100 characters\n"
       "  of `A-Z a-z 0-9 . _ -`, not starting with `-`, not `.` or `..`.\n"
       "- `/monte_carlo/seed`: an integer in [0, 2^64 - 1].\n"
+      "- `/reference`: `\"none\"` (default) or `\"paper\"`. The claims are the case's own:\n"
+      "  each non-null bound of `/requirements` is one claim; an explicit `/claims` list is\n"
+      "  the expert form and may not be given together with a requirement bound; with\n"
+      "  neither, a `\"paper\"` case is judged on the paper's claims\n"
+      "  (`src/data/paper_claims.json`: 10 s and 480 s, so a shorter run is bad input naming\n"
+      "  `/reference`) and any other case has none (\"no requirements given\").\n"
+      "- `/requirements/accept_inconsistent_filter`: true or false (default false): whether a\n"
+      "  fine verdict stands on a filter whose NEES is outside its 95 % band.\n"
       "- Axes (`/schedule/*/axis`, `/schedule/*/axes/*`, `/schedule/*/segments/*/axis`):\n"
       "  `\"x\"`, `\"y\"`, `\"z\"` or 3 finite numbers, not all zero; any magnitude (they are\n"
       "  scaled by their largest component before normalising, so `[1e308, 1e308, 1e308]` is\n"

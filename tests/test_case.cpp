@@ -113,7 +113,11 @@ BOOST_AUTO_TEST_CASE(minimal_case_gets_defaults_in_SI) {
   BOOST_TEST(c.truth.atol_rad == 1e-14);
   BOOST_TEST(c.monte_carlo.seed == 1u);
   BOOST_TEST(c.monte_carlo.runs == 1000);
-  BOOST_TEST(c.claims.size() == 4u);
+  // No requirements, no reference: no claims (the paper's are not the default).
+  BOOST_TEST(c.claims.empty());
+  BOOST_TEST((c.reference == Reference::kNone));
+  BOOST_TEST((c.claims_from == ClaimsFrom::kNone));
+  BOOST_TEST(!c.requirements.accept_inconsistent_filter);
   // Echo keeps the merged document in file units.
   BOOST_TEST(c.echo.at("name") == "x");
   BOOST_TEST(c.echo.at("timing").at("torque_period_s") == 0.1);
@@ -178,8 +182,11 @@ BOOST_AUTO_TEST_CASE(rejections_name_the_key_path) {
                   {"/timing/filter_period_s", "multiple"});
   expect_rejected(with({{"timing", {{"total_duration_s", 480.5}}}}), {"/timing/total_duration_s"});
   expect_rejected(with({{"timing", {{"total_duration_s", 10.0}}}}), {"/timing/total_duration_s"});
-  // The default 480-s claim beyond a shorter run is named.
-  expect_rejected(with({{"timing", {{"total_duration_s", 100.0}}}}), {"/claims/2/by_time_s"});
+  // The paper's 480-s claim beyond a shorter paper-reference run is named under /reference.
+  expect_rejected(with({{"reference", "paper"}, {"timing", {{"total_duration_s", 100.0}}}}),
+                  {"/reference", "fine_level", "480 s", "beyond the end of the run (100 s)"});
+  expect_rejected(with({{"reference", "Paper"}}), {"/reference", "Paper"});
+  expect_rejected(with({{"reference", true}}), {"/reference", "expected a string"});
   expect_rejected(with({{"monte_carlo", {{"runs", 0}}}}), {"/monte_carlo/runs"});
   expect_rejected(with({{"monte_carlo", {{"runs", -1}}}}), {"/monte_carlo/runs"});
   expect_rejected(with({{"monte_carlo", {{"seed", -3}}}}), {"/monte_carlo/seed"});
@@ -556,4 +563,171 @@ BOOST_AUTO_TEST_CASE(failed_run_allowance_is_a_fraction_default_zero) {
                   {"/monte_carlo/failed_run_allowance", "[0, 1]"});
   expect_rejected(with({{"monte_carlo", {{"failed_run_allowance", 1.5}}}}),
                   {"/monte_carlo/failed_run_allowance", "[0, 1]"});
+}
+
+// ---------------------------------------------------------------------------------
+// Requirements are the user's: /requirements, /claims (expert form), /reference.
+// ---------------------------------------------------------------------------------
+
+namespace {
+
+/// The claim `id` of c (a test failure when there is none).
+const Claim& claim_of(const Case& c, const std::string& id) {
+  for (const Claim& cl : c.claims)
+    if (cl.id == id) return cl;
+  BOOST_FAIL("no claim " << id);
+  throw std::logic_error("unreachable");
+}
+
+}  // namespace
+
+// Each non-null bound is one claim; a time left null is the end of its phase: the coarse
+// window's end, the end of the run (3600 s here, not the paper's 480 s).
+BOOST_AUTO_TEST_CASE(requirements_make_the_claims_at_the_end_of_each_phase) {
+  const Case c =
+      parse_case(with({{"timing", {{"coarse_duration_s", 20.0}, {"total_duration_s", 3600.0}}},
+                       {"requirements",
+                        {{"coarse", {{"level_arcsec", 30.0}, {"azimuth_arcsec", 300.0}}},
+                         {"fine", {{"level_arcsec", 2.5}, {"azimuth_arcsec", 12.0}}}}}}),
+                 "r");
+  BOOST_TEST((c.claims_from == ClaimsFrom::kRequirements));
+  BOOST_REQUIRE(c.claims.size() == 4u);
+  const std::vector<std::string> ids = {"coarse_level", "coarse_azimuth", "fine_level",
+                                        "fine_azimuth"};
+  const std::vector<double> bounds = {30.0, 300.0, 2.5, 12.0};
+  for (std::size_t i = 0; i < 4; ++i) {
+    BOOST_TEST(c.claims[i].id == ids[i]);
+    BOOST_TEST(c.claims[i].source == "requirements");
+    BOOST_TEST(rel_close(c.claims[i].bound_rad, bounds[i] * units::pi / 180.0 / 3600.0, 1e-15));
+  }
+  BOOST_TEST(claim_of(c, "coarse_level").phase == "coarse");
+  BOOST_TEST(claim_of(c, "coarse_azimuth").quantity == "azimuth");
+  BOOST_TEST(claim_of(c, "coarse_level").by_time_s == 20.0);
+  BOOST_TEST(claim_of(c, "coarse_azimuth").by_time_s == 20.0);
+  BOOST_TEST(claim_of(c, "fine_level").by_time_s == 3600.0);
+  BOOST_TEST(claim_of(c, "fine_azimuth").by_time_s == 3600.0);
+  // Only the bounds given make claims; a time given is used.
+  const Case d = parse_case(with({{"timing", {{"total_duration_s", 3600.0}}},
+                                  {"requirements",
+                                   {{"coarse", {{"azimuth_arcsec", 300.0}, {"by_time_s", 5.0}}},
+                                    {"fine", {{"azimuth_arcsec", 20.0}, {"by_time_s", 600.0}}},
+                                    {"accept_inconsistent_filter", true}}}}),
+                            "r");
+  BOOST_REQUIRE(d.claims.size() == 2u);
+  BOOST_TEST(d.claims[0].id == "coarse_azimuth");
+  BOOST_TEST(d.claims[0].by_time_s == 5.0);
+  BOOST_TEST(d.claims[1].id == "fine_azimuth");
+  BOOST_TEST(d.claims[1].by_time_s == 600.0);
+  BOOST_TEST(d.requirements.accept_inconsistent_filter);
+  // The echo keeps what the user wrote (null times stay null).
+  BOOST_TEST(c.echo.at("requirements").at("fine").at("by_time_s").is_null());
+}
+
+BOOST_AUTO_TEST_CASE(requirements_are_checked_and_named) {
+  // A time without a bound claims nothing: bad input, not silently ignored.
+  expect_rejected(with({{"requirements", {{"fine", {{"by_time_s", 100.0}}}}}}),
+                  {"/requirements/fine/by_time_s", "without a bound"});
+  // Times outside their phase.
+  expect_rejected(
+      with({{"requirements", {{"coarse", {{"level_arcsec", 10.0}, {"by_time_s", 11.0}}}}}}),
+      {"/requirements/coarse/by_time_s", "inside the coarse window"});
+  expect_rejected(
+      with({{"requirements", {{"fine", {{"level_arcsec", 5.0}, {"by_time_s", 10.5}}}}}}),
+      {"/requirements/fine/by_time_s", "before the first fine epoch"});
+  expect_rejected(
+      with({{"requirements", {{"fine", {{"level_arcsec", 5.0}, {"by_time_s", 481.0}}}}}}),
+      {"/requirements/fine/by_time_s", "beyond the end of the run (480 s)"});
+  // Types and ranges.
+  expect_rejected(with({{"requirements", {{"fine", {{"level_arcsec", "5"}}}}}}),
+                  {"/requirements/fine/level_arcsec", "number"});
+  expect_rejected(with({{"requirements", {{"fine", {{"level_arcsec", 0.0}}}}}}),
+                  {"/requirements/fine/level_arcsec", "(0, 648000]"});
+  expect_rejected(with({{"requirements", {{"accept_inconsistent_filter", 1}}}}),
+                  {"/requirements/accept_inconsistent_filter"});
+  expect_rejected(with({{"requirements", {{"fine", {{"level", 5.0}}}}}}),
+                  {"/requirements/fine/level", "unknown key"});
+}
+
+// /claims is the expert form: never together with a requirement bound (the message names
+// both keys); its by_time_s is optional with the same end-of-phase default.
+BOOST_AUTO_TEST_CASE(explicit_claims_and_requirements_exclude_each_other) {
+  const json list = json::array(
+      {{{"id", "a"}, {"phase", "fine"}, {"quantity", "azimuth"}, {"bound_arcsec", 20.0}}});
+  expect_rejected(with({{"claims", list}, {"requirements", {{"fine", {{"level_arcsec", 5.0}}}}}}),
+                  {"/claims", "/requirements/fine/level_arcsec", "cannot both be given"});
+  expect_rejected(with({{"claims", json::array()},
+                        {"requirements", {{"coarse", {{"azimuth_arcsec", 200.0}}}}}}),
+                  {"/claims", "/requirements/coarse/azimuth_arcsec"});
+  const Case c = parse_case(with({{"timing", {{"total_duration_s", 1200.0}}},
+                                  {"claims", json::array({list[0],
+                                                          {{"id", "b"},
+                                                           {"phase", "coarse"},
+                                                           {"quantity", "level"},
+                                                           {"bound_arcsec", 10.0},
+                                                           {"by_time_s", nullptr}}})},
+                                  {"requirements", {{"accept_inconsistent_filter", true}}}}),
+                            "c");
+  BOOST_TEST((c.claims_from == ClaimsFrom::kClaims));
+  BOOST_REQUIRE(c.claims.size() == 2u);
+  BOOST_TEST(c.claims[0].by_time_s == 1200.0);  // the end of the run
+  BOOST_TEST(c.claims[1].by_time_s == 10.0);    // the end of the coarse window
+  BOOST_TEST(c.requirements.accept_inconsistent_filter);
+  // An explicit empty list: no claims, whatever the reference.
+  const Case none = parse_case(with({{"reference", "paper"}, {"claims", json::array()}}), "n");
+  BOOST_TEST(none.claims.empty());
+  BOOST_TEST((none.claims_from == ClaimsFrom::kClaims));
+}
+
+// The paper's claims belong to a case that says "reference": "paper" and states none of
+// its own; they are the data file's, compiled in (compared here with the file on disk).
+BOOST_AUTO_TEST_CASE(paper_reference_gives_the_papers_claims) {
+  std::ifstream in(fs::path(PLATALIGN_SOURCE_DIR) / "src" / "data" / "paper_claims.json");
+  BOOST_REQUIRE(in);
+  const json data = json::parse(in);
+  const Case c = parse_case(with({{"reference", "paper"}}), "p");
+  BOOST_TEST((c.reference == Reference::kPaper));
+  BOOST_TEST((c.claims_from == ClaimsFrom::kPaper));
+  BOOST_REQUIRE(c.claims.size() == data.at("claims").size());
+  BOOST_REQUIRE(c.claims.size() == 4u);
+  for (std::size_t i = 0; i < c.claims.size(); ++i) {
+    const json& d = data["claims"][i];
+    BOOST_TEST(c.claims[i].id == d["id"].get<std::string>());
+    BOOST_TEST(c.claims[i].phase == d["phase"].get<std::string>());
+    BOOST_TEST(c.claims[i].quantity == d["quantity"].get<std::string>());
+    BOOST_TEST(c.claims[i].source == d["source"].get<std::string>());
+    BOOST_TEST(c.claims[i].by_time_s == d["by_time_s"].get<double>());
+    BOOST_TEST(rel_close(c.claims[i].bound_rad,
+                         d["bound_arcsec"].get<double>() * units::pi / 180.0 / 3600.0, 1e-15));
+  }
+  // §4.2 and the abstract: 10", 200" by 10 s; 5", 20" by 480 s.
+  BOOST_TEST(claim_of(c, "coarse_level").bound_rad / units::arcsec == 10.0,
+             boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(claim_of(c, "coarse_azimuth").bound_rad / units::arcsec == 200.0,
+             boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(claim_of(c, "fine_level").bound_rad / units::arcsec == 5.0,
+             boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(claim_of(c, "fine_azimuth").bound_rad / units::arcsec == 20.0,
+             boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(claim_of(c, "coarse_level").by_time_s == 10.0);
+  BOOST_TEST(claim_of(c, "fine_azimuth").by_time_s == 480.0);
+  // The user's requirements win over the paper's claims.
+  const Case u = parse_case(
+      with({{"reference", "paper"}, {"requirements", {{"fine", {{"azimuth_arcsec", 30.0}}}}}}),
+      "u");
+  BOOST_REQUIRE(u.claims.size() == 1u);
+  BOOST_TEST(u.claims[0].source == "requirements");
+  BOOST_TEST((u.claims_from == ClaimsFrom::kRequirements));
+  // Without the reference the same case has no claims, and any length is fine.
+  BOOST_TEST(parse_case(with({{"timing", {{"total_duration_s", 100.0}}}}), "n").claims.empty());
+}
+
+// The shipped cases are the paper's experiment and its variants: they say so.
+BOOST_AUTO_TEST_CASE(shipped_cases_are_paper_references) {
+  for (const char* name : {"paper_baseline", "static_fine", "multi_axis", "full_error_model"}) {
+    const Case c = load_case(std::string(PLATALIGN_SOURCE_DIR) + "/cases/" + name + ".json");
+    BOOST_TEST((c.reference == Reference::kPaper), name);
+    BOOST_TEST((c.claims_from == ClaimsFrom::kPaper), name);
+    BOOST_TEST(c.claims.size() == 4u, name);
+    BOOST_TEST(!c.requirements.accept_inconsistent_filter, name);
+  }
 }
