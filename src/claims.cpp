@@ -46,6 +46,28 @@ std::vector<double> fine_series_mean(const McData& d, int k) {
   return m;
 }
 
+NeesSeries fine_nees(const McData& d) {
+  NeesSeries n;
+  n.t_s = d.fine_t_s;
+  n.dof = kStates;
+  for (int e = 0; e < d.fine_epochs; ++e) {
+    const bool last = e + 1 == d.fine_epochs;
+    double s = 0.0;
+    int k = 0;
+    for (int r = 0; r < d.runs; ++r) {
+      if (!d.ok[r]) continue;
+      const double v = last ? d.final_fine(r, FineSeries::kNees) : d.fine(r, e, FineSeries::kNees);
+      if (!std::isnan(v)) {  // as summarize(): an infinite NEES is an inconsistent one
+        s += v;
+        ++k;
+      }
+    }
+    n.mean.push_back(k ? s / k : std::nan(""));
+    n.runs.push_back(k);
+  }
+  return n;
+}
+
 PhaseEnvelopes fine_envelopes(const McData& d) {
   PhaseEnvelopes p;
   p.alpha = fine_series_envelope(d, FineSeries::kAbg + 0);
@@ -86,6 +108,8 @@ std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d) {
   failures.runs = d.runs;
   failures.failed = d.failed();
   failures.allowance = c.monte_carlo.failed_run_allowance;
+  const NeesSeries nees = fine_nees(d);
+  const ConsistencyRule fine_rule{&nees, c.requirements.accept_inconsistent_filter};
   std::vector<ClaimResult> out;
   for (const auto& cl : c.claims) {
     if (cl.phase == "coarse") {
@@ -94,7 +118,7 @@ std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d) {
                                     : coarse;
       out.push_back(evaluate_claim(cl, ce.alpha, ce.beta, ce.gamma, failures));
     } else {
-      out.push_back(evaluate_claim(cl, fine.alpha, fine.beta, fine.gamma, failures));
+      out.push_back(evaluate_claim(cl, fine.alpha, fine.beta, fine.gamma, failures, fine_rule));
     }
   }
   return out;

@@ -22,10 +22,16 @@ Envelope fine_series_envelope(const McData& d, int k);
 /// Mean over the successful runs of fine series component k at each epoch.
 std::vector<double> fine_series_mean(const McData& d, int k);
 
+/// The mean NEES over the successful runs at each fine epoch, with the runs behind it; the
+/// final epoch from the double-precision finals (the /phases/fine/nees of the report).
+NeesSeries fine_nees(const McData& d);
+
 /// All verdicts of the case's claims. Coarse claims are judged on the final coarse
 /// solution (double precision, the window end) when by_time_s reaches it, on the
 /// history otherwise; fine claims on the fine envelopes. Every verdict counts the failed
-/// runs against /monte_carlo/failed_run_allowance (verdict.hpp `judge`).
+/// runs against /monte_carlo/failed_run_allowance, and every fine verdict the filter's
+/// consistency at its evaluation epoch (fine_nees; verdict.hpp `judge`) unless
+/// /requirements/accept_inconsistent_filter. Coarse verdicts do not rest on the filter.
 std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d);
 
 }  // namespace platalign

@@ -1,5 +1,6 @@
 #include "verdict.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -62,24 +63,56 @@ const char* statistical_reason(Verdict v, bool judged) {
   return "the bound lies inside the 95 % interval of 3\u03C3";
 }
 
+std::string inconsistency_text(const FilterConsistency& c) {
+  if (!(c.runs > 0))
+    return "filter consistency unknown: no run has a NEES at " + format_number(c.at_s) + " s";
+  return "filter inconsistent: NEES " + format_number(c.nees_mean) + " outside [" +
+         format_number(c.band_lo) + ", " + format_number(c.band_hi) + "] (the 95 % band of the " +
+         "mean of " + std::to_string(c.runs) + " runs' NEES, " + std::to_string(c.dof) +
+         " states, at " + format_number(c.at_s) + " s)";
+}
+
 }  // namespace
 
+FilterConsistency consistency_at(const NeesSeries& nees, std::size_t j) {
+  FilterConsistency c;
+  c.at_s = nees.t_s.at(j);
+  c.nees_mean = nees.mean.at(j);
+  c.runs = nees.runs.at(j);
+  c.dof = nees.dof;
+  chi2_mean_band95(nees.dof, std::max(1, c.runs), &c.band_lo, &c.band_hi);
+  return c;
+}
+
 Judgement judge(Verdict statistical, const std::string& statistical_reason,
-                const RunFailures& failures) {
+                const RunFailures& failures, const std::optional<FilterConsistency>& consistency,
+                bool accept_inconsistent) {
+  const bool inconsistent = consistency && !consistency->consistent();
+  const std::string filter = inconsistent ? inconsistency_text(*consistency) : "";
   if (!failures.within_allowance())
     return {Verdict::kFail, failed_runs_text(failures) + ", above the allowance of " +
                                 percent(failures.allowance) +
                                 ": a failed run is an alignment that met no bound (the "
                                 "successful runs alone: " +
-                                statistical_reason + ")"};
-  if (failures.failed > 0)
-    return {statistical, statistical_reason + "; " + failed_runs_text(failures) +
-                             ", within the allowance of " + percent(failures.allowance)};
-  return {statistical, statistical_reason};
+                                statistical_reason + ")" + (inconsistent ? "; " + filter : "")};
+  const std::string runs = failures.failed > 0
+                               ? "; " + failed_runs_text(failures) + ", within the allowance of " +
+                                     percent(failures.allowance)
+                               : "";
+  if (inconsistent && !accept_inconsistent)
+    return {Verdict::kIndeterminate,
+            filter + ": a verdict does not stand on a filter whose covariance does not " +
+                "describe its errors (the statistical verdict, " + to_string(statistical) + ": " +
+                statistical_reason + ")" + runs};
+  if (inconsistent)
+    return {statistical, statistical_reason + "; " + filter +
+                             ", accepted by /requirements/accept_inconsistent_filter" + runs};
+  return {statistical, statistical_reason + runs};
 }
 
 ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Envelope& beta,
-                           const Envelope& gamma, const RunFailures& failures) {
+                           const Envelope& gamma, const RunFailures& failures,
+                           const ConsistencyRule& rule) {
   ClaimResult r;
   r.claim = claim;
   const Envelope& ref = beta;
@@ -103,9 +136,21 @@ ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Enve
   r.margin_rad = claim.bound_rad - s->three_sigma;
   r.statistical_verdict = classify(claim.bound_rad, r.ci_lo_rad, r.ci_hi_rad);
   r.failures = failures;
-  const Judgement judged =
-      judge(r.statistical_verdict,
-            statistical_reason(r.statistical_verdict, r.ci_lo_rad <= r.ci_hi_rad), failures);
+  r.accept_inconsistent = rule.accept_inconsistent;
+  if (rule.nees) {
+    // The NEES series has the envelopes' epochs: read it at the evaluation epoch.
+    const NeesSeries& n = *rule.nees;
+    std::size_t k = n.t_s.size();
+    for (std::size_t i = 0; i < n.t_s.size(); ++i)
+      if (std::abs(n.t_s[i] - r.evaluated_at_s) < 1e-9) k = i;
+    if (k == n.t_s.size())
+      throw std::runtime_error("claim " + claim.id + ": no NEES at its epoch " +
+                               format_number(r.evaluated_at_s) + " s");
+    r.consistency = consistency_at(n, k);
+  }
+  const Judgement judged = judge(
+      r.statistical_verdict, statistical_reason(r.statistical_verdict, r.ci_lo_rad <= r.ci_hi_rad),
+      failures, r.consistency, rule.accept_inconsistent);
   r.verdict = judged.verdict;
   r.reason = judged.reason;
   if (claim.quantity == "azimuth") {

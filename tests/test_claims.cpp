@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "claims.hpp"
+#include "io/format.hpp"
 #include "support/cases.hpp"
 #include "units.hpp"
 
@@ -44,8 +45,9 @@ Case claims_case() {
 /// Runs with values +a, -a alternating (sample std a sqrt(n/(n-1))). Fine alpha/gamma:
 /// a = 2" (3 sigma ~ 6" > 5": fail) except gamma = 1"; beta decays as 10"/t_e so its
 /// 3 sigma crosses 1" at a known epoch. Coarse history: alpha 1", beta 100"; the window
-/// end (coarse_abg) alpha 20".
-McData synthetic(const Case& c, int runs) {
+/// end (coarse_abg) alpha 20". The NEES is `nees` at every epoch, the dof (9) by default:
+/// a consistent filter.
+McData synthetic(const Case& c, int runs, double nees = 9.0) {
   const Timeline tl = c.timeline();
   McData d;
   d.runs = runs;
@@ -67,7 +69,9 @@ McData synthetic(const Case& c, int runs) {
       row[FineSeries::kAbg + 0] = static_cast<float>(s * 2.0 * u::arcsec);
       row[FineSeries::kAbg + 1] = static_cast<float>(s * 10.0 / d.fine_t_s[e] * u::arcsec);
       row[FineSeries::kAbg + 2] = static_cast<float>(s * 1.0 * u::arcsec);
+      row[FineSeries::kNees] = static_cast<float>(nees);
     }
+    d.fine_final[static_cast<std::size_t>(r) * FineSeries::kWidth + FineSeries::kNees] = nees;
     for (int j = 0; j < d.coarse_epochs; ++j) {
       float* row = &d.coarse_series[(static_cast<std::size_t>(r) * d.coarse_epochs + j) * 3];
       row[0] = static_cast<float>(s * u::arcsec);
@@ -156,4 +160,181 @@ BOOST_AUTO_TEST_CASE(failed_runs_count_against_every_claim) {
   BOOST_TEST(std::string(to_string(evaluate_claims(c, d)[3].verdict)) == "pass");
   c.monte_carlo.failed_run_allowance = 0.02;
   BOOST_TEST(std::string(to_string(evaluate_claims(c, d)[3].verdict)) == "fail");
+}
+
+// ---------------------------------------------------------------------------------
+// Consistency is part of the verdict: the fine NEES at the claim's epoch against its band.
+// ---------------------------------------------------------------------------------
+
+namespace {
+
+/// The NEES of epochs at or before `until_s` set to `nees` in every run (float series).
+void set_early_nees(McData& d, double until_s, double nees) {
+  for (int r = 0; r < d.runs; ++r)
+    for (int e = 0; e < d.fine_epochs; ++e)
+      if (d.fine_t_s[e] <= until_s + 1e-9)
+        d.fine_series[(static_cast<std::size_t>(r) * d.fine_epochs + e) * FineSeries::kWidth +
+                      FineSeries::kNees] = static_cast<float>(nees);
+}
+
+}  // namespace
+
+// A mean NEES of 20 over 400 runs of a 9-state filter (band about [8.6, 9.4]): every fine
+// verdict is indeterminate with the NEES in its reason, the statistical verdict kept;
+// coarse verdicts are untouched. Accepted, the statistical verdicts stand.
+BOOST_AUTO_TEST_CASE(an_inconsistent_filter_makes_every_fine_verdict_indeterminate) {
+  Case c = claims_case();
+  c.claims[3].bound_rad = 1.1 * u::arcsec;  // a pass on the synthetic data
+  const std::vector<ClaimResult> ok = evaluate_claims(c, synthetic(c, 400));
+  const std::vector<ClaimResult> bad = evaluate_claims(c, synthetic(c, 400, 20.0));
+  BOOST_REQUIRE(bad.size() == 4u);
+  double lo = 0, hi = 0;
+  chi2_mean_band95(kStates, 400, &lo, &hi);
+  BOOST_TEST_REQUIRE((lo < 9.0 && 9.0 < hi && hi < 20.0));
+  for (std::size_t i = 0; i < 4; ++i) {
+    BOOST_TEST(std::string(to_string(bad[i].statistical_verdict)) ==
+               to_string(ok[i].statistical_verdict));
+    if (bad[i].claim.phase == "coarse") {
+      BOOST_TEST(!bad[i].consistency.has_value());
+      BOOST_TEST(std::string(to_string(bad[i].verdict)) == to_string(ok[i].verdict));
+      BOOST_TEST(bad[i].reason == ok[i].reason);
+      continue;
+    }
+    BOOST_REQUIRE(bad[i].consistency.has_value());
+    BOOST_TEST(bad[i].consistency->nees_mean == 20.0);
+    BOOST_TEST(bad[i].consistency->runs == 400);
+    BOOST_TEST(bad[i].consistency->dof == 9);
+    BOOST_TEST(bad[i].consistency->band_lo == lo);
+    BOOST_TEST(bad[i].consistency->band_hi == hi);
+    BOOST_TEST(bad[i].consistency->at_s == 30.0);
+    BOOST_TEST(!bad[i].consistency->consistent());
+    BOOST_TEST(ok[i].consistency->consistent());
+    BOOST_TEST(std::string(to_string(bad[i].verdict)) == "indeterminate", bad[i].claim.id);
+    const std::string prefix = "filter inconsistent: NEES 20 outside [" + format_number(lo) + ", " +
+                               format_number(hi) + "]";
+    BOOST_TEST(bad[i].reason.rfind(prefix, 0) == 0u, bad[i].reason);
+  }
+  // Both a fail (fl) and a pass (fa) became indeterminate.
+  BOOST_TEST(std::string(to_string(ok[2].verdict)) == "fail");
+  BOOST_TEST(std::string(to_string(ok[3].verdict)) == "pass");
+  // Accepted: the statistical verdicts stand and the reason says the filter was accepted.
+  c.requirements.accept_inconsistent_filter = true;
+  const std::vector<ClaimResult> accepted = evaluate_claims(c, synthetic(c, 400, 20.0));
+  for (std::size_t i = 2; i < 4; ++i) {
+    BOOST_TEST(std::string(to_string(accepted[i].verdict)) == to_string(ok[i].verdict));
+    BOOST_TEST(accepted[i].accept_inconsistent);
+    BOOST_TEST(accepted[i].reason.find(ok[i].reason + "; filter inconsistent: NEES 20") == 0u,
+               accepted[i].reason);
+    BOOST_TEST(accepted[i].reason.find("accepted by /requirements/accept_inconsistent_filter") !=
+                   std::string::npos,
+               accepted[i].reason);
+  }
+}
+
+// The band is two-sided: a filter far too pessimistic (NEES 1 of 9) is inconsistent too.
+BOOST_AUTO_TEST_CASE(a_pessimistic_filter_is_inconsistent_too) {
+  const Case c = claims_case();
+  for (const ClaimResult& v : evaluate_claims(c, synthetic(c, 400, 1.0)))
+    if (v.claim.phase == "fine") BOOST_TEST(std::string(to_string(v.verdict)) == "indeterminate");
+}
+
+// Each fine claim is judged with the NEES at its own evaluation epoch: inconsistent up to
+// 20 s only, a claim by 15 s is indeterminate, one at the end of the run stands.
+BOOST_AUTO_TEST_CASE(consistency_is_read_at_the_claims_epoch) {
+  Case c = claims_case();
+  Claim early = c.claims[2];
+  early.id = "fl_early";
+  early.by_time_s = 15.0;
+  c.claims.push_back(early);
+  McData d = synthetic(c, 400);
+  set_early_nees(d, 20.0, 30.0);
+  const std::vector<ClaimResult> v = evaluate_claims(c, d);
+  BOOST_REQUIRE(v.size() == 5u);
+  BOOST_TEST(v[4].evaluated_at_s == 15.0);
+  BOOST_TEST(v[4].consistency->nees_mean == 30.0);
+  BOOST_TEST(std::string(to_string(v[4].verdict)) == "indeterminate");
+  BOOST_TEST(v[2].consistency->nees_mean == 9.0);  // at 30 s: the double finals
+  BOOST_TEST(std::string(to_string(v[2].verdict)) == "fail");
+}
+
+// Failed runs beyond the allowance still rule: fail, whatever the filter.
+BOOST_AUTO_TEST_CASE(failed_runs_rule_over_consistency) {
+  Case c = claims_case();
+  McData d = synthetic(c, 400, 20.0);
+  d.ok[0] = 0;
+  d.failure[0] = "fine filter diverged: test";
+  for (const ClaimResult& v : evaluate_claims(c, d)) {
+    BOOST_TEST(std::string(to_string(v.verdict)) == "fail", v.claim.id);
+    if (v.claim.phase == "fine") {
+      BOOST_TEST(v.consistency->runs == 399);  // the failed run is not in the mean
+      BOOST_TEST(v.reason.find("filter inconsistent") != std::string::npos, v.reason);
+    }
+  }
+}
+
+// Requirements without times: a 3600-s case judges its fine claims at 3600 s and its
+// coarse claims on the final coarse solution at the window's end.
+BOOST_AUTO_TEST_CASE(requirements_are_judged_at_the_end_of_each_phase) {
+  json o = test::errors_off();
+  o.erase("claims");
+  o["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 3600.0}};
+  o["requirements"] = {{"coarse", {{"level_arcsec", 100.0}}},
+                       {"fine", {{"level_arcsec", 5.0}, {"azimuth_arcsec", 1.0}}}};
+  const Case c = test::make_case(o);
+  const McData d = synthetic(c, 20);
+  const std::vector<ClaimResult> v = evaluate_claims(c, d);
+  BOOST_REQUIRE(v.size() == 3u);
+  BOOST_TEST(v[0].claim.id == "coarse_level");
+  BOOST_TEST(v[0].evaluated_at_s == 10.0);
+  // The final coarse solution (20" in every run), not the history (1"): 3 sigma 60".
+  const double k = std::sqrt(20.0 / 19.0);
+  BOOST_TEST(v[0].three_sigma_rad / u::arcsec == 60.0 * k, boost::test_tools::tolerance(1e-9));
+  for (std::size_t i = 1; i < 3; ++i) {
+    BOOST_TEST(v[i].evaluated_at_s == 3600.0);
+    BOOST_TEST(v[i].consistency->at_s == 3600.0);
+  }
+  // beta = 10"/t: at 3600 s its 3 sigma is 30"/3600 k (float series).
+  BOOST_TEST(v[2].three_sigma_rad / u::arcsec == 30.0 / 3600.0 * k,
+             boost::test_tools::tolerance(1e-5));
+}
+
+// A real Monte Carlo with a mistuned filter: P0 attitude of 0.1"/1" after a coarse
+// alignment good to tens of arcsec at 80 deg N. The filter believes itself far better than
+// it is (NEES in the thousands): the loose fine claim's pass is not a verdict, unless the
+// case accepts the filter.
+BOOST_AUTO_TEST_CASE(a_mistuned_filter_gives_indeterminate_fine_verdicts) {
+  json o = {{"site", {{"latitude_deg", 80.0}}},
+            {"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
+            {"fine",
+             {{"P0",
+               {{"level_sigma_arcsec", 0.1},
+                {"azimuth_sigma_arcsec", 1.0},
+                {"drift_sigma_deg_per_h", 0.01 / 3.0},
+                {"acc_bias_sigma_ug", 50.0 / 3.0}}},
+              {"Q", {{"gyro_noise_sigma_deg_per_h", 0.001}}},
+              {"R", {{"sigma_ug", 0.1}}}}},
+            {"requirements",
+             {{"coarse", {{"azimuth_arcsec", 1e5}}}, {"fine", {{"azimuth_arcsec", 1e4}}}}}};
+  McOptions opt;
+  opt.runs = 10;
+  opt.seed = 5;
+  for (const bool accept : {false, true}) {
+    o["requirements"]["accept_inconsistent_filter"] = accept;
+    const Case c = test::make_case(o);
+    const McData d = run_monte_carlo(c, opt);
+    BOOST_REQUIRE(d.failed() == 0);
+    const std::vector<ClaimResult> v = evaluate_claims(c, d);
+    BOOST_REQUIRE(v.size() == 2u);
+    BOOST_TEST(std::string(to_string(v[0].verdict)) == "pass");  // coarse: no filter
+    const ClaimResult& f = v[1];
+    BOOST_TEST(std::string(to_string(f.statistical_verdict)) == "pass");
+    BOOST_REQUIRE(f.consistency.has_value());
+    BOOST_TEST_MESSAGE("mistuned filter: NEES " << f.consistency->nees_mean << " band ["
+                                                << f.consistency->band_lo << ", "
+                                                << f.consistency->band_hi << "]");
+    BOOST_TEST(f.consistency->nees_mean > 100.0 * f.consistency->band_hi);
+    BOOST_TEST(f.consistency->runs == 10);
+    BOOST_TEST(std::string(to_string(f.verdict)) == (accept ? "pass" : "indeterminate"));
+    BOOST_TEST(f.reason.find("filter inconsistent: NEES ") != std::string::npos, f.reason);
+  }
 }

@@ -122,3 +122,108 @@ BOOST_AUTO_TEST_CASE(evaluate_claim_carries_the_failures_and_the_reason) {
   BOOST_TEST(all.verdict == Verdict::kFail);
   BOOST_TEST(all.reason.find("no 3") != std::string::npos, all.reason);
 }
+
+// ---------------------------------------------------------------------------------
+// The filter's consistency in the verdict (judge, consistency_at).
+// ---------------------------------------------------------------------------------
+
+namespace {
+/// A mean NEES over 1000 runs of a 9-state filter, with the numbers as the band.
+FilterConsistency nees(double mean, double lo = 8.53, double hi = 9.49) {
+  FilterConsistency c;
+  c.at_s = 480.0;
+  c.nees_mean = mean;
+  c.runs = 1000;
+  c.dof = 9;
+  c.band_lo = lo;
+  c.band_hi = hi;
+  return c;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_consistent_filter_changes_nothing) {
+  for (const Verdict v : {Verdict::kPass, Verdict::kFail, Verdict::kIndeterminate})
+    for (const RunFailures& f : {kNone, RunFailures{1000, 2, 0.01}, RunFailures{1000, 2, 0.0}}) {
+      const Judgement plain = judge(v, "why", f);
+      const Judgement with = judge(v, "why", f, nees(9.0));
+      BOOST_TEST(with.verdict == plain.verdict);
+      BOOST_TEST(with.reason == plain.reason);
+    }
+  // The band's ends are inside it.
+  BOOST_TEST(nees(8.53).consistent());
+  BOOST_TEST(nees(9.49).consistent());
+  BOOST_TEST(!nees(9.4900001).consistent());
+  BOOST_TEST(!nees(std::nan("")).consistent());
+}
+
+BOOST_AUTO_TEST_CASE(an_inconsistent_filter_makes_the_verdict_indeterminate) {
+  for (const Verdict v : {Verdict::kPass, Verdict::kFail, Verdict::kIndeterminate}) {
+    const Judgement j = judge(v, "the statistics", kNone, nees(13.4));
+    BOOST_TEST(j.verdict == Verdict::kIndeterminate);
+    BOOST_TEST(j.reason.rfind("filter inconsistent: NEES 13.4 outside [8.53, 9.49]", 0) == 0u,
+               j.reason);
+    BOOST_TEST(
+        j.reason.find(std::string("statistical verdict, ") + to_string(v)) != std::string::npos,
+        j.reason);
+    BOOST_TEST(j.reason.find("the statistics") != std::string::npos, j.reason);
+  }
+  // Below the band too (an over-cautious filter), and with failed runs within the allowance.
+  const Judgement low = judge(Verdict::kPass, "s", RunFailures{1000, 3, 0.01}, nees(7592.0 / 1e3));
+  BOOST_TEST(low.verdict == Verdict::kIndeterminate);
+  BOOST_TEST(low.reason.find("3 of 1000 runs failed") != std::string::npos, low.reason);
+  // No NEES at all: the consistency is unknown, no verdict stands on it.
+  const Judgement unknown = judge(Verdict::kPass, "s", kNone, nees(std::nan("")));
+  BOOST_TEST(unknown.verdict == Verdict::kIndeterminate);
+}
+
+BOOST_AUTO_TEST_CASE(an_accepted_inconsistent_filter_keeps_the_verdict) {
+  for (const Verdict v : {Verdict::kPass, Verdict::kFail}) {
+    const Judgement j = judge(v, "the statistics", kNone, nees(7592.0), true);
+    BOOST_TEST(j.verdict == v);
+    BOOST_TEST(j.reason.rfind("the statistics; filter inconsistent: NEES 7592 outside", 0) == 0u,
+               j.reason);
+    BOOST_TEST(
+        j.reason.find("accepted by /requirements/accept_inconsistent_filter") != std::string::npos,
+        j.reason);
+  }
+  // Accepting changes nothing for a consistent filter.
+  BOOST_TEST(judge(Verdict::kPass, "s", kNone, nees(9.0), true).reason == "s");
+}
+
+BOOST_AUTO_TEST_CASE(failed_runs_rule_over_the_filter) {
+  const Judgement j = judge(Verdict::kPass, "s", RunFailures{1000, 2, 0.0}, nees(13.4));
+  BOOST_TEST(j.verdict == Verdict::kFail);
+  BOOST_TEST(j.reason.find("2 of 1000 runs failed") == 0u, j.reason);
+  BOOST_TEST(j.reason.find("filter inconsistent: NEES 13.4") != std::string::npos, j.reason);
+}
+
+// evaluate_claim reads the NEES series at the claim's evaluation epoch; the band is the
+// chi-square band of the mean of that epoch's runs.
+BOOST_AUTO_TEST_CASE(evaluate_claim_reads_the_nees_at_its_epoch) {
+  const std::vector<double> t = {1, 2, 3};
+  const Envelope a = envelope(t, {9, 6, 4});
+  const Envelope b = envelope(t, {30, 25, 18});
+  NeesSeries n;
+  n.t_s = t;
+  n.mean = {9.0, 40.0, 9.1};
+  n.runs = {1000, 1000, 999};
+  n.dof = 9;
+  const ClaimResult at2 = evaluate_claim(claim("azimuth", 30.0, 2.5), a, b, a, kNone, {&n, false});
+  BOOST_REQUIRE(at2.consistency.has_value());
+  BOOST_TEST(at2.consistency->at_s == 2.0);
+  BOOST_TEST(at2.consistency->nees_mean == 40.0);
+  BOOST_TEST(at2.statistical_verdict == Verdict::kPass);
+  BOOST_TEST(at2.verdict == Verdict::kIndeterminate);
+  const ClaimResult at3 = evaluate_claim(claim("azimuth", 30.0, 3.0), a, b, a, kNone, {&n, false});
+  BOOST_TEST(at3.consistency->nees_mean == 9.1);
+  BOOST_TEST(at3.consistency->runs == 999);
+  double lo = 0, hi = 0;
+  chi2_mean_band95(9, 999, &lo, &hi);
+  BOOST_TEST(at3.consistency->band_lo == lo);
+  BOOST_TEST(at3.consistency->band_hi == hi);
+  BOOST_TEST(at3.verdict == Verdict::kPass);
+  // The same claim accepted at 2 s stands; without a series (a coarse claim) none is read.
+  BOOST_TEST(evaluate_claim(claim("azimuth", 30.0, 2.5), a, b, a, kNone, {&n, true}).verdict ==
+             Verdict::kPass);
+  BOOST_TEST(!evaluate_claim(claim("azimuth", 30.0, 2.5), a, b, a, kNone).consistency.has_value());
+}
