@@ -240,6 +240,19 @@ json envelopes_json(const McData& d) {
   return {{"coarse", env_c}, {"fine", env_f}};
 }
 
+/// The filter consistency a fine verdict rests on; null for a coarse one.
+json consistency_json(const ClaimResult& v) {
+  if (!v.consistency) return nullptr;
+  const FilterConsistency& f = *v.consistency;
+  return {{"at_s", f.at_s},
+          {"nees_mean", num(f.nees_mean)},
+          {"nees_runs", f.runs},
+          {"nees_dof", f.dof},
+          {"nees_band95", {f.band_lo, f.band_hi}},
+          {"consistent", f.consistent()},
+          {"accept_inconsistent_filter", v.accept_inconsistent}};
+}
+
 json verdicts_json(const Case& c, const McData& d) {
   const double arcsec = units::arcsec;
   json verdicts = json::array();
@@ -262,6 +275,7 @@ json verdicts_json(const Case& c, const McData& d) {
          {"failed_runs", v.failures.failed},
          {"failed_fraction", v.failures.fraction()},
          {"failed_run_allowance", v.failures.allowance},
+         {"consistency", consistency_json(v)},
          {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
   }
   return verdicts;
@@ -328,6 +342,9 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
                 {"nees", "dimensionless"}};
   j["case"] = {
       {"name", c.name}, {"file", ctx.case_file}, {"description", c.description}, {"echo", c.echo}};
+  j["reference"] = to_string(c.reference);
+  j["requirements"] = {{"claims_from", to_string(c.claims_from)},
+                       {"accept_inconsistent_filter", c.requirements.accept_inconsistent_filter}};
   j["assumptions"] = c.assumptions;
   j["seed"] = opt.seed;
   j["runs"] = {{"requested", d.runs},
@@ -347,7 +364,8 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["per_run"] = per_run_json(d);
   j["envelopes"] = envelopes_json(d);
   j["verdicts"] = verdicts_json(c, d);
-  j["paper_table2"] = paper_table2();
+  // The paper's numbers only beside a case that says it is the paper's experiment.
+  if (c.reference == Reference::kPaper) j["paper_table2"] = paper_table2();
   j["predictions"] = predictions_json(c);
   j["sample_run"] = sample_run_json(d);
   return j;

@@ -21,7 +21,8 @@ struct ReportContext {
 nlohmann::json build_report(const Case& c, const McData& d, const McOptions& opt,
                             const ReportContext& ctx);
 
-/// The paper's Table 2 (arcsec), for the side-by-side comparison: the data file
+/// The paper's Table 2 (arcsec), for the side-by-side comparison in the report of a case
+/// with "reference": "paper" (no other report has it): the data file
 /// src/data/paper_table2.json, compiled in.
 nlohmann::json paper_table2();
 

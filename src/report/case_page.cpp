@@ -20,6 +20,17 @@ Span percent_span(const JsonReader& d, const std::string& ptr) {
   return s;
 }
 
+/// Does the case compare itself with the paper ("reference": "paper")? Only then does the
+/// page show the paper's numbers (an older report without /reference does not).
+bool paper_reference(const JsonReader& d) {
+  return d.has("/reference") && d.text("/reference") == "paper";
+}
+
+/// Did the verdict at v rest on a filter whose NEES is outside its band?
+bool on_inconsistent_filter(const JsonReader& d, const std::string& v) {
+  return d.has(v + "/consistency/consistent") && !d.boolean(v + "/consistency/consistent");
+}
+
 /// The failed runs, first: the statistics leave them out, the verdicts count them.
 void failed_runs_headline(Page& page, const JsonReader& d) {
   if (d.integer("/runs/failed") == 0) {
@@ -52,12 +63,12 @@ void failed_runs_headline(Page& page, const JsonReader& d) {
   page.para(s, "summary");
 }
 
-/// The reason of every verdict the failed runs bear on.
+/// The reason of every verdict the failed runs or the filter's inconsistency bear on.
 void failure_reasons(Page& page, const JsonReader& d) {
   for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
-    if (!d.has(v + "/reason") || !d.has(v + "/failed_runs") || d.integer(v + "/failed_runs") == 0)
-      continue;
+    const bool runs_failed = d.has(v + "/failed_runs") && d.integer(v + "/failed_runs") > 0;
+    if (!d.has(v + "/reason") || !(runs_failed || on_inconsistent_filter(d, v))) continue;
     page.para(
         {text_span("Claim "), str_span(d, v + "/id"), text_span(": "), str_span(d, v + "/verdict"),
          text_span(" \u2014 "), str_span(d, v + "/reason"), text_span(".")},
@@ -65,9 +76,28 @@ void failure_reasons(Page& page, const JsonReader& d) {
   }
 }
 
+/// The filter consistency a fine verdict rests on: its NEES and band; "—" for a coarse one.
+Cell consistency_cell(const JsonReader& d, const std::string& v) {
+  if (!d.has(v + "/consistency") || d.at(v + "/consistency").is_null())
+    return cell({text_span("\u2014")});
+  const std::string c = v + "/consistency";
+  const bool ok = d.boolean(c + "/consistent");
+  return cell({num_span(d, c + "/nees_mean"), text_span(ok ? " in [" : " outside ["),
+               num_span(d, c + "/nees_band95/0"), text_span(", "),
+               num_span(d, c + "/nees_band95/1"), text_span("]")},
+              ok ? "" : "v-fail");
+}
+
 void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   page.heading("verdicts", "Verdicts");
   failed_runs_headline(page, d);
+  if (d.size("/verdicts") == 0) {
+    page.para(
+        "No requirements given: the case states no bounds (/requirements), so nothing is "
+        "judged. The results below are the case's own statistics.",
+        "summary");
+    return;
+  }
   Table t;
   t.head = {"claim",
             "source",
@@ -81,6 +111,7 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
             "95 % interval of 3\u03C3 (\u2033)",
             "margin (\u2033)",
             "time to bound (s)",
+            "filter NEES [95 % band]",
             "verdict"};
   std::map<std::string, int> counts;
   for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
@@ -98,7 +129,8 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
          cell({num_span(d, v + "/three_sigma_arcsec")}),
          cell({text_span("["), num_span(d, v + "/three_sigma_ci95_arcsec/0"), text_span(", "),
                num_span(d, v + "/three_sigma_ci95_arcsec/1"), text_span("]")}),
-         cell({num_span(d, v + "/margin_arcsec")}), ttb, verdict_cell(d, v)});
+         cell({num_span(d, v + "/margin_arcsec")}), ttb, consistency_cell(d, v),
+         verdict_cell(d, v)});
   }
   outcome.claims += static_cast<int>(d.size("/verdicts"));
   outcome.failed += counts["fail"];
@@ -119,7 +151,10 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
       "it lies "
       "wholly above, and is indeterminate otherwise; it fails whatever its 3\u03C3 when more runs "
       "failed than the case allows (a failed run is an alignment that met no bound). Level = the "
-      "larger of \u03B1 and \u03B3; azimuth = \u03B2. "
+      "larger of \u03B1 and \u03B3; azimuth = \u03B2. A fine verdict is indeterminate when the "
+      "filter's mean NEES at its epoch lies outside its 95 % band (the filter's covariance does "
+      "not describe its errors), unless the case accepts that "
+      "(/requirements/accept_inconsistent_filter); coarse verdicts do not rest on the filter. "
       "Time to bound: the first epoch after which 3\u03C3 stays below the bound.",
       "note");
 }
@@ -158,19 +193,49 @@ void table2_section(Page& page, const JsonReader& d) {
   page.para(note, "note");
 }
 
+/// The case's own end-of-phase statistics, for a case that is not the paper's experiment:
+/// no paper column beside them.
+void results_section(Page& page, const JsonReader& d) {
+  page.heading("results", "Results");
+  Table t;
+  t.head = {"angle", "coarse mean (\u2033)", "coarse 3\u03C3 [95 %] (\u2033)", "fine mean (\u2033)",
+            "fine 3\u03C3 [95 %] (\u2033)"};
+  for (const Angle& a : kAngles) {
+    std::vector<Cell> row{cell(std::string(a.symbol) + " (" + a.about + ")")};
+    for (const char* phase : {"coarse", "fine"}) {
+      const std::string ours = std::string("/phases/") + phase + "/" + a.key + "_arcsec";
+      row.push_back(cell({num_span(d, ours + "/mean")}));
+      row.push_back(three_sigma_cell(d, ours));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  page.table(std::move(t));
+  page.para({text_span("Coarse at t = " + format_number(d.number_or_nan("/phases/coarse/t_s")) +
+                       " s (the end of the coarse window), fine at t = " +
+                       format_number(d.number_or_nan("/phases/fine/t_s")) +
+                       " s (the end of the run), over "),
+             int_span(d, "/runs/succeeded"),
+             text_span(" successful runs. The case does not compare itself with the paper "
+                       "(\"reference\": \"paper\" would add the paper's Table 2).")},
+            "note");
+}
+
 void solver_section(Page& page, const JsonReader& d) {
   page.heading("solvers", "Coarse solver comparison");
   const std::string case_solver = d.text("/coarse_solver_comparison/case_solver");
   const std::vector<CoarseSolverRef> solvers = coarse_solvers(d);
+  const bool paper = paper_reference(d);
   Table t;
-  t.head = {"angle", "paper Table 2 3\u03C3 (\u2033)"};
+  t.head = {"angle"};
+  if (paper) t.head.push_back("paper Table 2 3\u03C3 (\u2033)");
   for (const CoarseSolverRef& s : solvers)
     t.head.push_back(s.title + (case_solver == s.id ? " (the case's)" : "") +
                      ": 3\u03C3 [95 %] (\u2033)");
   for (const Angle& a : kAngles) {
-    std::vector<Cell> row{
-        cell(std::string(a.symbol) + " (" + a.about + ")"),
-        cell({num_span(d, std::string("/paper_table2/coarse/") + a.key + "/three_sigma", 6)})};
+    std::vector<Cell> row{cell(std::string(a.symbol) + " (" + a.about + ")")};
+    if (paper)
+      row.push_back(
+          cell({num_span(d, std::string("/paper_table2/coarse/") + a.key + "/three_sigma", 6)}));
     for (const CoarseSolverRef& s : solvers)
       row.push_back(
           three_sigma_cell(d, "/coarse_solver_comparison/" + s.id + "/" + a.key + "_arcsec"));
@@ -335,6 +400,11 @@ void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
              num_span(d, "/phases/fine/nees/band95/1"), text_span("]")}),
        cell({c}, consistent ? "verdict v-pass" : "verdict v-fail")});
   page.table(std::move(t));
+  page.para(
+      "The fine verdicts rest on this check, each at its own epoch (its NEES is in the "
+      "verdict table): outside the band a fine verdict is indeterminate unless the case sets "
+      "/requirements/accept_inconsistent_filter.",
+      "note");
   page.figures(figures.in(figure_block::kNees));
 }
 
@@ -423,7 +493,10 @@ Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& o
              text_span(" of "), int_span(d, "/runs/requested"), text_span(" runs succeeded.")},
             "note");
   verdict_section(page, d, outcome);
-  table2_section(page, d);
+  if (paper_reference(d))
+    table2_section(page, d);
+  else
+    results_section(page, d);
   solver_section(page, d);
   predictions_section(page, d);
   filter_honesty_table(page, d);

@@ -18,17 +18,23 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
 
   page.heading("cases", "Cases");
   Table c;
-  c.head = {"#", "case", "report", "runs (succeeded / requested)", "seed", "tool version"};
+  c.head = {"#",    "case",        "report", "reference", "runs (succeeded / requested)",
+            "seed", "tool version"};
   for (std::size_t i = 0; i < docs.size(); ++i) {
     const JsonReader& d = docs[i];
     const int r = static_cast<int>(i);
     c.rows.push_back({cell(std::to_string(i)), cell({str_span(d, "/case/name", r)}),
                       cell(d.origin()),
+                      d.has("/reference") ? cell({str_span(d, "/reference", r)}) : cell("none"),
                       cell({int_span(d, "/runs/succeeded", r), text_span(" / "),
                             int_span(d, "/runs/requested", r)}),
                       cell({int_span(d, "/seed", r)}), cell({str_span(d, "/tool/version", r)})});
   }
   page.table(std::move(c));
+  page.para(
+      "Each case is judged on its own requirements; none is compared with the paper's Table 2 "
+      "here (a case with \"reference\": \"paper\" shows it on its own page).",
+      "note");
 
   page.heading("three-sigma", "3\u03C3 at the end of each phase");
   Table s;
@@ -58,10 +64,18 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
   Table v;
   v.head = {"case"};
   for (const auto& id : claim_ids) v.head.push_back(id + " (3\u03C3 / bound, \u2033)");
+  if (claim_ids.empty()) v.head.push_back("verdicts");
   for (std::size_t i = 0; i < docs.size(); ++i) {
     const JsonReader& d = docs[i];
     const int r = static_cast<int>(i);
     std::vector<Cell> row{cell(labels[i])};
+    if (d.size("/verdicts") == 0) {
+      row.push_back(cell({text_span("no requirements given")}, "v-absent"));
+      for (std::size_t k = 1; k < claim_ids.size(); ++k)
+        row.push_back(cell({text_span("\u2014")}, "v-absent"));
+      v.rows.push_back(std::move(row));
+      continue;
+    }
     for (const auto& id : claim_ids) {
       std::string vptr;
       for (std::size_t k = 0; k < d.size("/verdicts"); ++k)

@@ -20,9 +20,11 @@ JsonReader load_case_report(const fs::path& file) {
   for (const char* key :
        {"/tool", "/case", "/seed", "/runs", "/failed_runs", "/performance", "/phases/coarse",
         "/phases/fine", "/coarse_solver_comparison", "/envelopes/coarse", "/envelopes/fine",
-        "/verdicts", "/paper_table2", "/predictions", "/sample_run", "/per_run", "/assumptions"})
+        "/verdicts", "/predictions", "/sample_run", "/per_run", "/assumptions"})
     (void)d.at(key);
   (void)d.size("/verdicts");
+  // The paper's Table 2 belongs to a case that says it is the paper's experiment.
+  if (d.has("/reference") && d.text("/reference") == "paper") (void)d.at("/paper_table2");
   return d;
 }
 

@@ -65,10 +65,12 @@ bool matches_printed(const std::string& printed, double v) {
 fs::path fresh_dir(const std::string& stem) { return test::fresh_dir("platalign_html_", stem); }
 
 /// The short case of the tests: 10 s coarse + 50 s fine, defaults otherwise, with the
-/// given claims.
-Case short_case(const std::string& name, const json& claims) {
+/// given claims (null: none), a reference to the paper by default (its Table 2 section).
+Case short_case(const std::string& name, const json& claims,
+                const std::string& reference = "paper") {
   json doc = {{"name", name},
               {"description", "10 s coarse + 50 s fine, defaults otherwise <&> \"quoted\""},
+              {"reference", reference},
               {"site", {{"latitude_deg", 28.2}, {"longitude_deg", 112.9}, {"height_m", 50.0}}},
               {"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}}},
               {"monte_carlo", {{"seed", 4242u}, {"runs", 20}}},
@@ -700,4 +702,123 @@ BOOST_AUTO_TEST_CASE(no_failed_run_says_so) {
   BOOST_TEST(read(reports().pass_dir / "report.md").find("All 20 runs succeeded.") !=
              std::string::npos);
   BOOST_TEST(reports().pass_json["sample_run"]["run"] == 0);
+}
+
+// ---------------------------------------------------------------------------------------
+// Requirements are the user's: the paper's numbers only for "reference": "paper"; a case
+// without requirements says so; a verdict on an inconsistent filter shows why.
+
+namespace {
+
+/// The short case without the paper and without requirements, and one whose filter is
+/// mistuned (P0 attitude 0.1"/1" after a coarse alignment good to tens of arcsec, 80 deg N:
+/// NEES in the thousands) with the loose claims, generated once.
+struct OwnReports {
+  fs::path none_dir, mistuned_dir;
+  json none_json, mistuned_json;
+  ReportOutcome none_outcome, mistuned_outcome;
+  OwnReports() {
+    none_dir = fresh_dir("none");
+    mistuned_dir = fresh_dir("mistuned");
+    none_json = write_report_json(short_case("short_none", nullptr, "none"), none_dir);
+    Case m = short_case("short_mistuned", passing_claims(), "none");
+    json doc = m.echo;
+    doc["site"]["latitude_deg"] = 80.0;
+    doc["fine"]["P0"]["level_sigma_arcsec"] = 0.1;
+    doc["fine"]["P0"]["azimuth_sigma_arcsec"] = 1.0;
+    m = parse_case(doc, "short_mistuned.json");
+    mistuned_json = write_report_json(m, mistuned_dir);
+    ReportOptions opt;
+    opt.plots = false;
+    none_outcome = write_html_report(none_dir, opt);
+    mistuned_outcome = write_html_report(mistuned_dir, opt);
+  }
+  ~OwnReports() {
+    std::error_code ec;
+    fs::remove_all(none_dir, ec);
+    fs::remove_all(mistuned_dir, ec);
+  }
+};
+
+const OwnReports& own_reports() {
+  static const OwnReports r;
+  return r;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(table2_only_for_a_paper_reference) {
+  // The paper case: its Table 2 section, the paper's column in the solver table.
+  const std::string paper_html = read(reports().pass_dir / "index.html");
+  const Node paper = XmlParser(paper_html).parse();
+  BOOST_TEST(find_by_attr(paper, "id", "table2") != nullptr);
+  BOOST_TEST(find_by_attr(paper, "id", "results") == nullptr);
+  BOOST_TEST(paper_html.find("paper Table 2 3\u03C3") != std::string::npos);
+  // Another case: no paper number anywhere, its own results table instead.
+  const OwnReports& r = own_reports();
+  BOOST_TEST(!r.none_json.contains("paper_table2"));
+  const std::string html = read(r.none_dir / "index.html");
+  const Node root = XmlParser(html).parse();
+  BOOST_TEST(find_by_attr(root, "id", "table2") == nullptr);
+  const Node* results = find_by_attr(root, "id", "results");
+  BOOST_REQUIRE(results != nullptr);
+  const auto seen = check_keyed_values(root, {&r.none_json});
+  for (const auto& [key, text] : seen) BOOST_TEST(key.find("paper_table2") == std::string::npos);
+  for (const char* phase : {"coarse", "fine"})
+    for (const char* a : {"alpha", "beta", "gamma"}) {
+      const std::string p = std::string("/phases/") + phase + "/" + a + "_arcsec";
+      BOOST_TEST(find_by_attr(*results, "data-key", p + "/mean") != nullptr, p);
+      BOOST_TEST(find_by_attr(*results, "data-key", p + "/three_sigma") != nullptr, p);
+      BOOST_TEST(find_by_attr(*results, "data-key", p + "/three_sigma_ci95/0") != nullptr, p);
+    }
+  BOOST_TEST(html.find("paper Table 2") == std::string::npos);
+  BOOST_TEST(html.find("Table 2: paper vs ours") == std::string::npos);
+  const std::string md = read(r.none_dir / "report.md");
+  BOOST_TEST(md.find("## Results") != std::string::npos);
+  BOOST_TEST(md.find("## Table 2") == std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(a_case_without_requirements_says_so) {
+  const OwnReports& r = own_reports();
+  BOOST_TEST(r.none_json["verdicts"].empty());
+  BOOST_TEST(r.none_outcome.claims == 0);
+  const Node root = XmlParser(read(r.none_dir / "index.html")).parse();
+  const Node* verdicts = find_by_attr(root, "id", "verdicts");
+  BOOST_REQUIRE(verdicts != nullptr);
+  BOOST_TEST(verdicts->all_text().find("No requirements given") != std::string::npos);
+  BOOST_TEST(read(r.none_dir / "report.md").find("No requirements given") != std::string::npos);
+  // Side by side with a case that has claims: its row says so too.
+  const fs::path out = fresh_dir("compare_none");
+  ReportOptions opt;
+  opt.plots = false;
+  (void)write_comparison({r.none_dir, reports().pass_dir}, out, opt);
+  const std::string cmp = read(out / "compare.md");
+  BOOST_TEST(cmp.find("no requirements given") != std::string::npos);
+  BOOST_TEST(cmp.find("| none |") != std::string::npos);  // the reference column
+  BOOST_TEST(cmp.find("| paper |") != std::string::npos);
+  fs::remove_all(out);
+}
+
+BOOST_AUTO_TEST_CASE(a_verdict_on_an_inconsistent_filter_shows_why) {
+  const OwnReports& r = own_reports();
+  const json& fine = r.mistuned_json["verdicts"][1];
+  BOOST_REQUIRE(fine["phase"] == "fine");
+  BOOST_TEST_MESSAGE("mistuned NEES " << fine["consistency"]);
+  BOOST_TEST(fine["consistency"]["consistent"] == false);
+  BOOST_TEST(fine["verdict"] == "indeterminate");
+  BOOST_TEST(fine["statistical_verdict"] == "pass");
+  BOOST_TEST(r.mistuned_outcome.indeterminate == 1);
+  const std::string html = read(r.mistuned_dir / "index.html");
+  const Node root = XmlParser(html).parse();
+  const auto seen = check_keyed_values(root, {&r.mistuned_json});
+  for (const char* k :
+       {"/verdicts/1/reason", "/verdicts/1/consistency/nees_mean",
+        "/verdicts/1/consistency/nees_band95/0", "/verdicts/1/consistency/nees_band95/1"})
+    BOOST_TEST(seen.count(k) == 1u, "not printed: " << k);
+  const Node* cell = find_by_attr(root, "data-claim", "fine_azimuth");
+  BOOST_REQUIRE(cell != nullptr);
+  BOOST_TEST(cell->attr("class") == "verdict v-indeterminate");
+  BOOST_TEST(html.find("filter inconsistent: NEES ") != std::string::npos);
+  BOOST_TEST(read(r.mistuned_dir / "report.md").find("filter inconsistent: NEES ") !=
+             std::string::npos);
 }
