@@ -680,3 +680,131 @@ BOOST_AUTO_TEST_CASE(sigint_and_sigterm_stop_cleanly_with_nothing_published) {
     expect_no_scratch(d.path);
   }
 }
+
+// ---------------------------------------------------------------------------------------
+// Requirements are the user's; consistency is part of the verdict.
+
+// /claims is the expert form: together with a requirement bound it is bad input naming
+// both keys, and nothing is written.
+BOOST_AUTO_TEST_CASE(claims_and_requirements_together_are_bad_input) {
+  json j = short_case();
+  j["requirements"] = {{"fine", {{"level_arcsec", 5.0}}}};
+  expect_rejected(j, "/claims");
+  TempDir d;
+  const std::string file = d.write("both.json", j.dump());
+  const CliResult r = run_cli("run " + file + " --out " + (d.path / "o").string() + " --quiet");
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find(file + ": /claims: ") != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("/requirements/fine/level_arcsec") != std::string::npos, r.output);
+}
+
+namespace {
+
+/// The short case at 80 deg N with its filter mistuned (P0 attitude 0.1"/1" after a coarse
+/// alignment good to tens of arcsec): NEES in the thousands. Requirements instead of
+/// /claims: a loose fine azimuth bound the errors meet.
+json mistuned_case(bool accept) {
+  json j = short_case();
+  j.erase("claims");
+  j["site"]["latitude_deg"] = 80.0;
+  j["fine"] = {{"P0",
+                {{"level_sigma_arcsec", 0.1},
+                 {"azimuth_sigma_arcsec", 1.0},
+                 {"drift_sigma_deg_per_h", 0.01 / 3.0},
+                 {"acc_bias_sigma_ug", 50.0 / 3.0}}},
+               {"Q", {{"gyro_noise_sigma_deg_per_h", 0.001}}},
+               {"R", {{"sigma_ug", 0.1}}}};
+  j["requirements"] = {{"fine", {{"azimuth_arcsec", 1e4}}}, {"accept_inconsistent_filter", accept}};
+  return j;
+}
+
+}  // namespace
+
+// `run` and `check` print the fine NEES with its band and the failed runs; a fine verdict
+// on the inconsistent filter is indeterminate with the NEES as its reason, which -- like
+// every indeterminate verdict -- does not make `check` or `run --strict` exit 1. Accepted,
+// the pass stands and says so.
+BOOST_AUTO_TEST_CASE(run_and_check_print_the_nees_and_the_failed_runs) {
+  TempDir d;
+  const std::string file = d.write("mistuned.json", mistuned_case(false).dump());
+  const fs::path out = d.path / "rep";
+  const CliResult run = run_cli("run " + file + " --out " + out.string() + " --no-html --strict");
+  BOOST_TEST(run.status == 0, run.output);
+  BOOST_TEST(run.output.find("runs: 8 requested, 0 failed") != std::string::npos, run.output);
+  BOOST_TEST(run.output.find("fine NEES at 40 s: mean ") != std::string::npos, run.output);
+  BOOST_TEST(run.output.find("consistent: NO") != std::string::npos, run.output);
+  BOOST_TEST(run.output.find("-> indeterminate (filter inconsistent)") != std::string::npos,
+             run.output);
+  const json rep = json::parse(std::ifstream(out / "report.json"));
+  const std::string band = "95 % band [";
+  const CliResult check = run_cli("check " + (out / "report.json").string());
+  BOOST_TEST(check.status == 0, check.output);
+  BOOST_TEST(check.output.find("0 failed") != std::string::npos, check.output);
+  BOOST_TEST(check.output.find(band) != std::string::npos, check.output);
+  BOOST_TEST(check.output.find("indeterminate fine_azimuth") != std::string::npos, check.output);
+  BOOST_TEST(
+      check.output.find(rep["verdicts"][0]["reason"].get<std::string>()) != std::string::npos,
+      check.output);
+  BOOST_TEST(
+      rep["verdicts"][0]["reason"].get<std::string>().rfind("filter inconsistent: NEES ", 0) == 0u);
+  BOOST_TEST(check.output.find("0 claim(s) failed, 1 indeterminate") != std::string::npos,
+             check.output);
+
+  const std::string accepted = d.write("accepted.json", mistuned_case(true).dump());
+  const fs::path out2 = d.path / "rep2";
+  const CliResult run2 =
+      run_cli("run " + accepted + " --out " + out2.string() + " --no-html --strict");
+  BOOST_TEST(run2.status == 0, run2.output);
+  BOOST_TEST(run2.output.find("-> pass (inconsistent filter accepted)") != std::string::npos,
+             run2.output);
+  const CliResult check2 = run_cli("check " + (out2 / "report.json").string());
+  BOOST_TEST(check2.status == 0, check2.output);
+  BOOST_TEST(check2.output.find("pass     fine_azimuth") != std::string::npos, check2.output);
+  BOOST_TEST(check2.output.find("accepted by /requirements/accept_inconsistent_filter") !=
+                 std::string::npos,
+             check2.output);
+  BOOST_TEST(check2.output.find("0 claim(s) failed, 0 indeterminate") != std::string::npos,
+             check2.output);
+}
+
+// A case with no requirements is valid: nothing is judged and both commands say so.
+BOOST_AUTO_TEST_CASE(no_requirements_given) {
+  TempDir d;
+  json j = short_case();
+  j.erase("claims");
+  const std::string file = d.write("none.json", j.dump());
+  const fs::path out = d.path / "rep";
+  const CliResult run = run_cli("run " + file + " --out " + out.string() + " --no-html --strict");
+  BOOST_TEST(run.status == 0, run.output);
+  BOOST_TEST(run.output.find("no requirements given") != std::string::npos, run.output);
+  const CliResult check = run_cli("check " + (out / "report.json").string());
+  BOOST_TEST(check.status == 0, check.output);
+  BOOST_TEST(check.output.find("no requirements given") != std::string::npos, check.output);
+  BOOST_TEST(check.output.find("fine NEES at 40 s") != std::string::npos, check.output);
+}
+
+// A report written before the consistency rule: a fine pass on a filter whose NEES is
+// outside its band does not stand (indeterminate, exit 0 as for any indeterminate verdict).
+BOOST_AUTO_TEST_CASE(check_does_not_pass_an_old_report_on_an_inconsistent_filter) {
+  TempDir d;
+  const json old = json::parse(
+      R"({"schema":"platalign-report/1","case":{"name":"x"},"seed":1,
+      "runs":{"requested":100,"succeeded":100,"failed":0,"failed_fraction":0,
+              "failed_run_allowance":0},
+      "phases":{"fine":{"t_s":480,"nees":{"mean":13.4,"dof":9,"band95":[8.53,9.49],
+                                          "consistent":false}}},
+      "verdicts":[{"verdict":"pass","id":"a","phase":"fine","quantity":"level",
+      "three_sigma_arcsec":1,"three_sigma_ci95_arcsec":[1,2],"bound_arcsec":5,"by_time_s":480,
+      "margin_arcsec":4,"time_to_bound_s":null,"failed_run_allowance":0,"failed_runs":0},
+      {"verdict":"pass","id":"b","phase":"coarse","quantity":"level",
+      "three_sigma_arcsec":1,"three_sigma_ci95_arcsec":[1,2],"bound_arcsec":5,"by_time_s":10,
+      "margin_arcsec":4,"time_to_bound_s":null,"failed_run_allowance":0,"failed_runs":0}]})");
+  const CliResult r = run_cli("check " + d.write("old.json", old.dump()));
+  BOOST_TEST(r.status == 0, r.output);
+  BOOST_TEST(r.output.find("indeterminate a ") != std::string::npos, r.output);
+  BOOST_TEST(
+      r.output.find("filter inconsistent: NEES 13.4 outside [8.53, 9.49]") != std::string::npos,
+      r.output);
+  BOOST_TEST(r.output.find("pass     b ") != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("0 claim(s) failed, 1 indeterminate") != std::string::npos, r.output);
+}

@@ -60,19 +60,62 @@ bool any_claim_failed(const JsonReader& report) {
   return false;
 }
 
+/// "runs: N requested, F failed (p %; allowed a %)" and the fine NEES with its band and
+/// what the verdicts make of it, when the report has them.
+std::string runs_and_consistency(const JsonReader& rep, long long requested) {
+  std::string out = "  runs: " + std::to_string(requested) + " requested";
+  if (rep.has("/runs/failed")) {
+    out += ", " + std::to_string(rep.integer("/runs/failed")) + " failed";
+    if (rep.has("/runs/failed_fraction"))
+      out += " (" + fmt(100.0 * rep.number("/runs/failed_fraction")) + " %";
+    if (rep.has("/runs/failed_run_allowance"))
+      out += "; allowed " + fmt(100.0 * rep.number("/runs/failed_run_allowance")) + " %";
+    if (rep.has("/runs/failed_fraction")) out += ")";
+  }
+  out += "\n";
+  const std::string nees = "/phases/fine/nees";
+  if (rep.has(nees + "/consistent")) {
+    const bool consistent = rep.boolean(nees + "/consistent");
+    const bool accepted = rep.has("/requirements/accept_inconsistent_filter") &&
+                          rep.boolean("/requirements/accept_inconsistent_filter");
+    out += "  fine NEES";
+    if (rep.has("/phases/fine/t_s")) out += " at " + fmt(rep.number("/phases/fine/t_s")) + " s";
+    out += ": mean " + fmt(rep.number_or_nan(nees + "/mean")) + ", 95 % band [" +
+           fmt(rep.number_or_nan(nees + "/band95/0")) + ", " +
+           fmt(rep.number_or_nan(nees + "/band95/1")) + "], consistent: " +
+           (consistent ? "yes"
+            : accepted ? "NO (accepted by /requirements/accept_inconsistent_filter)"
+                       : "NO: a fine verdict at this epoch is indeterminate") +
+           "\n";
+  }
+  return out;
+}
+
+/// Did the verdict at v rest on an inconsistent filter (its reason then says how)?
+bool on_inconsistent_filter(const JsonReader& rep, const std::string& v) {
+  return rep.has(v + "/consistency/consistent") && !rep.boolean(v + "/consistency/consistent");
+}
+
 void print_run_summary(const Case& c, const McData& d, const ReportContext& ctx,
                        const JsonReader& rep) {
   std::printf("%s: %d runs (%d failed) in %.2f s (%.0f runs/s, %d threads), peak RSS %.1f MB\n",
               c.name.c_str(), d.runs, d.failed(), d.wall_s, d.runs / d.wall_s, d.threads,
               ctx.peak_rss_mb);
+  std::fputs(runs_and_consistency(rep, d.runs).c_str(), stdout);
+  if (rep.size("/verdicts") == 0)
+    std::printf("  no requirements given: no verdicts (/requirements states none)\n");
   for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
-    std::printf("  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s\n",
-                rep.text(v + "/id").c_str(),
-                fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
-                fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
-                fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
-                fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.text(v + "/verdict").c_str());
+    std::printf(
+        "  %-16s 3sigma %10s\" (95%% CI %s..%s) bound %s\" -> %s%s\n", rep.text(v + "/id").c_str(),
+        fmt(rep.number_or_nan(v + "/three_sigma_arcsec")).c_str(),
+        fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/0")).c_str(),
+        fmt(rep.number_or_nan(v + "/three_sigma_ci95_arcsec/1")).c_str(),
+        fmt(rep.number(v + "/bound_arcsec")).c_str(), rep.text(v + "/verdict").c_str(),
+        on_inconsistent_filter(rep, v)
+            ? (rep.text(v + "/verdict") == "indeterminate" ? " (filter inconsistent)"
+                                                           : " (inconsistent filter accepted)")
+            : "");
   }
 }
 
@@ -172,32 +215,6 @@ int cmd_run_one(const RunOneArgs& a) {
   return r.ok ? kExitOk : kExitInternal;
 }
 
-namespace {
-
-/// "runs: N requested, F failed (p %; allowed a %)" and the NEES consistency, when the
-/// report has them.
-std::string runs_and_consistency(const JsonReader& rep, long long requested) {
-  std::string out = "  runs: " + std::to_string(requested) + " requested";
-  if (rep.has("/runs/failed")) {
-    out += ", " + std::to_string(rep.integer("/runs/failed")) + " failed";
-    if (rep.has("/runs/failed_fraction"))
-      out += " (" + fmt(100.0 * rep.number("/runs/failed_fraction")) + " %";
-    if (rep.has("/runs/failed_run_allowance"))
-      out += "; allowed " + fmt(100.0 * rep.number("/runs/failed_run_allowance")) + " %";
-    if (rep.has("/runs/failed_fraction")) out += ")";
-  }
-  out += "\n";
-  const std::string nees = "/phases/fine/nees";
-  if (rep.has(nees + "/consistent"))
-    out += "  fine NEES: mean " + fmt(rep.number_or_nan(nees + "/mean")) + ", 95 % band [" +
-           fmt(rep.number_or_nan(nees + "/band95/0")) + ", " +
-           fmt(rep.number_or_nan(nees + "/band95/1")) +
-           "], consistent: " + (rep.boolean(nees + "/consistent") ? "yes" : "NO") + "\n";
-  return out;
-}
-
-}  // namespace
-
 int cmd_check(const std::string& report_file) {
   const JsonReader rep = load_report_json(report_file);
   // Everything is read, in document order, before anything is printed: a bad field is
@@ -211,11 +228,17 @@ int cmd_check(const std::string& report_file) {
   // A report written before the failed-run allowance existed judged its claims on the
   // successful runs alone: with failed runs, none of its passes stands (allowance 0).
   const long long failed_runs = rep.has("/runs/failed") ? rep.integer("/runs/failed") : 0;
-  int failed = 0;
+  // A report written before the consistency rule judged its fine claims whatever the NEES:
+  // on an inconsistent filter none of its fine passes stands (indeterminate, as today's
+  // rule has it; a fail it recorded stays a fail).
+  const bool old_inconsistent = rep.has("/phases/fine/nees/consistent") &&
+                                !rep.boolean("/phases/fine/nees/consistent") &&
+                                !rep.has("/requirements/accept_inconsistent_filter");
+  int failed = 0, indeterminate = 0;
   for (std::size_t i = 0; i < rep.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
     const std::string id = rep.text(v + "/id");
-    const std::string verdict = rep.choice(v + "/verdict", {"pass", "fail", "indeterminate"});
+    std::string verdict = rep.choice(v + "/verdict", {"pass", "fail", "indeterminate"});
     const std::string phase = rep.text(v + "/phase");
     const std::string quantity = rep.text(v + "/quantity");
     const double three_sigma = rep.number_or_nan(v + "/three_sigma_arcsec");
@@ -230,7 +253,17 @@ int cmd_check(const std::string& report_file) {
     if (unjudged)
       reason = std::to_string(failed_runs) +
                " run(s) failed and the report predates the failed-run allowance: not passed";
+    const bool unjudged_filter = !unjudged && old_inconsistent && phase == "fine" &&
+                                 !rep.has(v + "/consistency") && verdict != "fail";
+    if (unjudged_filter) {
+      verdict = "indeterminate";
+      reason = "filter inconsistent: NEES " + fmt(rep.number_or_nan("/phases/fine/nees/mean")) +
+               " outside [" + fmt(rep.number_or_nan("/phases/fine/nees/band95/0")) + ", " +
+               fmt(rep.number_or_nan("/phases/fine/nees/band95/1")) +
+               "] and the report predates the consistency rule: not passed";
+    }
     if (verdict == "fail" || unjudged) ++failed;
+    if (verdict == "indeterminate" && !unjudged) ++indeterminate;
     char line[512];
     std::snprintf(line, sizeof line,
                   "  %-8s %-16s %-7s %-7s 3sigma %9s\" [%s, %s] bound %s\" by %gs margin %s\" "
@@ -240,12 +273,15 @@ int cmd_check(const std::string& report_file) {
                   fmt(bound).c_str(), by, fmt(margin).c_str(),
                   std::isnan(ttb) ? "never" : (fmt(ttb) + " s").c_str());
     out += line;
-    if (!reason.empty() && (verdict != "pass" || failed_runs > 0))
+    if (!reason.empty() && (verdict != "pass" || failed_runs > 0 || on_inconsistent_filter(rep, v)))
       out += "           " + reason + "\n";
   }
+  if (rep.size("/verdicts") == 0) out += "  no requirements given: no verdicts\n";
   std::fputs(out.c_str(), stdout);
+  // Exit 1 only for a failed claim; an indeterminate one (the bound inside the interval,
+  // or a fine verdict on an inconsistent filter) is printed with its reason, exit 0.
   std::printf(
-      "%d claim(s) failed%s\n", failed,
+      "%d claim(s) failed, %d indeterminate%s\n", failed, indeterminate,
       failed_runs > 0 ? ("; " + std::to_string(failed_runs) + " run(s) failed").c_str() : "");
   return failed ? kExitVerdictFailed : kExitOk;
 }
