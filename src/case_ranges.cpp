@@ -166,10 +166,25 @@ const std::array kRanges = std::to_array<FieldRange>({
      "the Monte Carlo's estimated memory must fit the limit (below)"},
     {"/monte_carlo/failed_run_allowance", 0, 1, kClosed, kReal, "fraction of runs",
      "a fraction; 0 = no failed run is tolerated", "more failed runs than this fail every claim"},
+    {"/requirements/coarse/level_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no coarse level requirement"},
+    {"/requirements/coarse/azimuth_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no coarse azimuth requirement"},
+    {"/requirements/coarse/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the coarse window",
+     "null: the end of the coarse window; not after it, not before the first coarse history "
+     "epoch; only with a coarse bound"},
+    {"/requirements/fine/level_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no fine level requirement"},
+    {"/requirements/fine/azimuth_arcsec", 0, 648000, kOpen, kReal, "arcsec",
+     "a 3-sigma bound; 180 deg, the largest attitude error", "null: no fine azimuth requirement"},
+    {"/requirements/fine/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the run",
+     "null: the end of the run; not before the first fine epoch nor after the run; only with "
+     "a fine bound"},
     {"/claims/*/bound_arcsec", 0, 648000, kOpen, kReal, "arcsec",
-     "180 deg, the largest attitude error", ""},
+     "180 deg, the largest attitude error", "/claims is the expert form: not with /requirements"},
     {"/claims/*/by_time_s", 0, 86400, kOpen, kReal, "s", "a time in the run",
-     "at most the total duration; a coarse claim inside the coarse window"},
+     "absent or null: the end of the phase; at most the total duration; a coarse claim inside "
+     "the coarse window"},
 });
 
 }  // namespace
