@@ -1053,3 +1053,30 @@ BOOST_AUTO_TEST_CASE(check_does_not_pass_an_old_report_on_an_inconsistent_filter
   BOOST_TEST(r.output.find("pass     b ") != std::string::npos, r.output);
   BOOST_TEST(r.output.find("0 claim(s) failed, 1 indeterminate") != std::string::npos, r.output);
 }
+
+// `expand` prints the case merged onto its grade and the defaults (valid JSON, the
+// grade's ARW in place, the case's own override kept) and the resolved tuning; a case
+// with a bad key is exit 2 naming it.
+BOOST_AUTO_TEST_CASE(expand_prints_the_merged_case) {
+  const TempDir dir("expand");
+  const std::string file = (dir.path / "c.json").string();
+  std::ofstream(file) << R"({"name": "e", "grade": "navigation", "site": {"latitude_deg": 45,
+    "longitude_deg": 7}, "gyro": {"drift_bias_deg_per_h": {"three_sigma": 0.03}},
+    "timing": {"coarse_duration_s": 60}})";
+  const CliResult out =
+      platalign::test::run_shell(platalign::test::cli_path() + " expand " + file + " 2>/dev/null");
+  BOOST_TEST(out.status == 0, out.output);
+  const nlohmann::json d = nlohmann::json::parse(out.output);
+  BOOST_TEST(d.at("grade") == "navigation");
+  BOOST_TEST(d.at("gyro").at("noise").at("arw_deg_per_sqrt_h") == 0.002);
+  BOOST_TEST(d.at("gyro").at("drift_bias_deg_per_h").at("three_sigma").at(1) == 0.03);
+  BOOST_TEST(!d.at("gyro").at("drift_bias_deg_per_h").contains("sigma"));
+  const CliResult all = run_cli("expand " + file);
+  BOOST_TEST(all.output.find("/fine/P0/azimuth_sigma_arcsec") != std::string::npos, all.output);
+  BOOST_TEST(all.output.find("from_sensors") != std::string::npos, all.output);
+  std::ofstream(file) << R"({"name": "e", "site": {"latitude_deg": 45, "longitude_deg": 7},
+    "gyro": {"noise": {"sigma_deg_per_h": 0.1}}})";
+  const CliResult bad = run_cli("expand " + file);
+  BOOST_TEST(bad.status == 2, bad.output);
+  BOOST_TEST(bad.output.find("/gyro/noise/bandwidth_hz") != std::string::npos, bad.output);
+}

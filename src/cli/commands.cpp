@@ -26,6 +26,7 @@
 #include "report/html_report.hpp"
 #include "run_record.hpp"
 #include "trace.hpp"
+#include "tuning.hpp"
 #include "units.hpp"
 #include "version.hpp"
 
@@ -406,6 +407,22 @@ int cmd_export_trace(const ExportArgs& a) {
   write_file_atomic(a.out_file, build_trace(c, r).dump() + "\n");
   std::printf("wrote %s (%d samples, %zu filter epochs)\n", a.out_file.c_str(), r.sim.periods(),
               r.fine.epochs.size());
+  return kExitOk;
+}
+
+int cmd_expand(const std::string& case_file) {
+  const Case c = load_case(case_file);
+  const std::string text = c.echo.dump(2) + "\n";
+  if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() || std::fflush(stdout) != 0)
+    throw std::runtime_error("cannot write the expanded case to standard output");
+  std::fprintf(stderr, "%s: filter tuning (%s)\n", c.name.c_str(),
+               c.grade.empty() ? "no grade preset" : ("grade " + c.grade).c_str());
+  for (const TuningEntry& e : c.tuning)
+    std::fprintf(
+        stderr, "  %-40s %12s %-12s %s\n", e.key.c_str(), fmt(e.used).c_str(), e.unit.c_str(),
+        e.from_sensors ? "from_sensors" : ("explicit; truth model " + fmt(e.truth_model)).c_str());
+  for (const std::string& w : tuning_warnings(c))
+    std::fprintf(stderr, "  warning, filter tuning: %s\n", w.c_str());
   return kExitOk;
 }
 

@@ -101,4 +101,8 @@ struct SchemaArgs {
 /// Every case key (type, unit, range, default, meaning) on stdout (case_reference.hpp).
 int cmd_schema(const SchemaArgs& a);
 
+/// `expand CASE`: the merged case document on stdout (JSON), the resolved filter tuning
+/// and its warnings on stderr. Bad input: exit 2.
+int cmd_expand(const std::string& case_file);
+
 }  // namespace platalign::cli

@@ -214,6 +214,18 @@ Command add_schema(CLI::App& app) {
   return {sub, [=] { return cmd_schema(*args); }};
 }
 
+/// `expand`: a case as the run sees it, grade and defaults merged in.
+Command add_expand(CLI::App& app) {
+  auto file = std::make_shared<std::string>();
+  auto* sub = app.add_subcommand(
+      "expand",
+      "print a case merged onto its grade preset and the defaults (every key, the file's units), "
+      "and the filter tuning it resolves to");
+  sub->add_option("case", *file, "case file")->required()->check(CLI::ExistingFile);
+
+  return {sub, [=] { return cmd_expand(*file); }};
+}
+
 /// A failure that a signal caused (gnuplot killed by the same Ctrl-C, a write cut short).
 int interrupted(int signal) {
   std::fprintf(stderr, "platalign: %s\n", platalign::Interrupted(signal).what());
@@ -259,9 +271,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   const std::vector<Command> commands = {
-      add_run(app),    add_run_one(app),      add_check(app),
-      add_report(app), add_compare(app),      add_bench_truth(app),
-      add_bench(app),  add_export_trace(app), add_schema(app)};
+      add_run(app),     add_run_one(app),     add_check(app), add_report(app),
+      add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app),
+      add_schema(app),  add_expand(app)};
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
