@@ -47,9 +47,7 @@ CoarsePredictions predict_coarse(const Case& c) {
   const double N = c.gyro.noise_enabled ? c.gyro.noise_sigma_rad_per_s * std::sqrt(T) : 0.0;
   const double earth = kOmegaIe * coslat;
   p.azimuth_arw_two_epoch_rad = 3.0 * N / (earth * std::sqrt(tb - ta));
-  p.azimuth_two_epoch_rad =
-      std::hypot(std::hypot(p.azimuth_drift_floor_rad, p.azimuth_two_epoch_noise_rad),
-                 p.azimuth_arw_two_epoch_rad);
+  p.azimuth_two_epoch_rad = std::hypot(p.azimuth_drift_floor_rad, p.azimuth_two_epoch_noise_rad);
   // The optimal fit's samples: every stride-th of the window, and its last (coarse.cpp).
   const int K = c.coarse_periods();
   const double t0 = c.accelerometer.sample == SampleKind::kPeriodMean ? 0.5 * T : 0.0;
@@ -71,9 +69,7 @@ CoarsePredictions predict_coarse(const Case& c) {
     walk += dt * tail * tail;
   }
   p.azimuth_arw_optimal_rad = 3.0 * N * std::sqrt(walk) / (spread * earth);
-  p.azimuth_optimal_rad =
-      std::hypot(std::hypot(p.azimuth_drift_floor_rad, p.azimuth_optimal_noise_rad),
-                 p.azimuth_arw_optimal_rad);
+  p.azimuth_optimal_rad = std::hypot(p.azimuth_drift_floor_rad, p.azimuth_optimal_noise_rad);
   const int solver = coarse_solver_index(c.coarse.solver);
   const bool two_epoch = solver < 0 || coarse_solvers()[solver].two_epoch;
   const double window = c.timing.coarse_duration_s;
@@ -81,7 +77,10 @@ CoarsePredictions predict_coarse(const Case& c) {
       std::hypot(3.0 * sa / (g * std::sqrt(two_epoch ? 2.0 : static_cast<double>(t.size()))),
                  3.0 * N * std::sqrt(window / 3.0));
   p.level_sigma_rad = std::hypot(p.level_bias_floor_rad, p.level_noise_rad) / 3.0;
-  p.azimuth_sigma_rad = (two_epoch ? p.azimuth_two_epoch_rad : p.azimuth_optimal_rad) / 3.0;
+  p.azimuth_sigma_rad =
+      (two_epoch ? std::hypot(p.azimuth_two_epoch_rad, p.azimuth_arw_two_epoch_rad)
+                 : std::hypot(p.azimuth_optimal_rad, p.azimuth_arw_optimal_rad)) /
+      3.0;
   return p;
 }
 

@@ -32,8 +32,13 @@ BOOST_AUTO_TEST_CASE(closed_forms_at_the_default_sensors) {
   const double arw =
       3.0 * 0.001 * u::deg_per_h * std::sqrt(0.1) / (kOmegaIe * std::cos(L) * std::sqrt(9.9));
   BOOST_TEST(p.azimuth_arw_two_epoch_rad == arw, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(p.azimuth_two_epoch_rad == std::hypot(noise, p.azimuth_drift_floor_rad),
+             boost::test_tools::tolerance(1e-12));
+  // The chosen (default: optimal) solver's full 1-sigma, the attitude P0 of from_sensors,
+  // adds its walk term to its budget.
+  BOOST_TEST(c.coarse.solver == "optimal");
   BOOST_TEST(
-      p.azimuth_two_epoch_rad == std::hypot(std::hypot(noise, p.azimuth_drift_floor_rad), arw),
+      3.0 * p.azimuth_sigma_rad == std::hypot(p.azimuth_optimal_rad, p.azimuth_arw_optimal_rad),
       boost::test_tools::tolerance(1e-12));
 }
 
@@ -99,7 +104,7 @@ BOOST_AUTO_TEST_CASE(optimal_noise_term_against_monte_carlo) {
                     {{"noise", {{"enabled", true}, {"sigma_ug", 1.0}, {"bandwidth_hz", 10.0}}}}}});
   const CoarsePredictions p = predict_coarse(c);
   BOOST_TEST(p.azimuth_optimal_noise_rad > 0.0);
-  BOOST_TEST(azimuth_matches(c, p.azimuth_optimal_rad, 400));
+  BOOST_TEST(azimuth_matches(c, 3.0 * p.azimuth_sigma_rad, 400));
 }
 
 // The gyro's angle random walk read as a drift: the least-squares slope of the walk
@@ -113,12 +118,12 @@ BOOST_AUTO_TEST_CASE(arw_terms_against_monte_carlo) {
   const double N = 0.01 * u::deg_per_sqrt_h, earth = kOmegaIe * std::cos(28.2 * u::deg);
   BOOST_TEST(p.azimuth_arw_optimal_rad == 3.0 * N * std::sqrt(6.0 / (5.0 * 10.0)) / earth,
              boost::test_tools::tolerance(0.02));
-  BOOST_TEST(azimuth_matches(c, p.azimuth_optimal_rad, 400));
+  BOOST_TEST(azimuth_matches(c, 3.0 * p.azimuth_sigma_rad, 400));
   nlohmann::json triad = arw;
   triad["coarse"] = {{"solver", "triad"}};
   const Case t = coarse_only(triad);
   const CoarsePredictions pt = predict_coarse(t);
   BOOST_TEST(pt.azimuth_arw_two_epoch_rad == 3.0 * N / (earth * std::sqrt(9.9)),
              boost::test_tools::tolerance(1e-12));
-  BOOST_TEST(azimuth_matches(t, pt.azimuth_two_epoch_rad, 400));
+  BOOST_TEST(azimuth_matches(t, 3.0 * pt.azimuth_sigma_rad, 400));
 }

@@ -92,7 +92,9 @@ BOOST_AUTO_TEST_CASE(from_sensors_is_the_sensor_model) {
 BOOST_AUTO_TEST_CASE(attitude_P0_follows_the_solver) {
   const Case c = at_site(60.0, {{"coarse", {{"solver", "paper"}}}});
   const CoarsePredictions p = predict_coarse(c);
-  BOOST_TEST(c.fine.P0_azimuth_sigma_rad == p.azimuth_two_epoch_rad / 3.0, tt::tolerance(1e-14));
+  BOOST_TEST(c.fine.P0_azimuth_sigma_rad ==
+                 std::hypot(p.azimuth_two_epoch_rad, p.azimuth_arw_two_epoch_rad) / 3.0,
+             tt::tolerance(1e-14));
   const double g = c.gravity.magnitude(c.site);
   const double N = 0.001 * u::deg_per_h * std::sqrt(0.1);
   BOOST_TEST(p.level_noise_rad == std::hypot(3.0 * 0.1 * u::micro_g / (g * std::sqrt(2.0)),
