@@ -483,6 +483,12 @@ const char* case_defaults_text() { return kDefaultsText; }
 
 const std::set<std::string>& case_replaced_whole_keys() { return kReplaceWhole; }
 
+std::vector<CaseAlternativeForms> case_alternative_forms() {
+  std::vector<CaseAlternativeForms> out;
+  for (const AlternativeForms& a : alternative_forms()) out.push_back({a.path, a.forms});
+  return out;
+}
+
 const char* to_string(SampleKind s) {
   return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
 }

@@ -229,6 +229,15 @@ const char* case_defaults_text();
 /// or list-valued: the schedule phases, /claims, /assumptions, the nullable epochs).
 const std::set<std::string>& case_replaced_whole_keys();
 
+/// An object whose keys come in alternative forms, exactly one per object (a file that
+/// gives a key of one form replaces the current form): its pointer and each form's keys.
+struct CaseAlternativeForms {
+  std::string path;
+  std::vector<std::vector<std::string>> forms;
+};
+/// Every such object, as the loader applies them (the error terms, the two noises).
+std::vector<CaseAlternativeForms> case_alternative_forms();
+
 /// Parse a case document. `origin` names the file in messages. Throws CaseError.
 Case parse_case(const nlohmann::json& doc, const std::string& origin);
 
