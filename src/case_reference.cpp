@@ -10,6 +10,7 @@
 #include "case_ranges.hpp"
 #include "coarse.hpp"
 #include "io/format.hpp"
+#include "tuning.hpp"
 
 namespace platalign {
 
@@ -20,15 +21,20 @@ namespace {
 
 using T = KeyType;
 
-/// The rows of one random error term {enabled, mean, sigma} (Eq 8, 9, 16, 17): `what`
-/// names it with its equation, `symbol` is the paper's letter, `layout` says what the
-/// components are, `note` (optional) what the paper gives for its sigma.
+/// The rows of one random error term {enabled, mean, sigma or three_sigma} (Eq 8, 9, 16,
+/// 17): `what` names it with its equation, `symbol` is the paper's letter, `layout` says
+/// what the components are, `note` (optional) what the paper gives for its dispersion,
+/// `example` a valid value of the dispersion form the defaults do not give.
 void add_term(std::vector<CaseKey>& rows, const std::string& key, int n, const std::string& what,
-              const std::string& symbol, const std::string& layout, const std::string& note = "") {
+              const std::string& symbol, const std::string& layout, const std::string& note = "",
+              const std::string& example = "0.0") {
+  const bool three = case_defaults().at(json::json_pointer(key)).contains("three_sigma");
   rows.push_back({.key = key,
                   .type = T::kObject,
                   .meaning = "The " + what + ", " + symbol + ", " + layout +
-                             ": drawn once per run as mean + sigma·N(0,1) per component."});
+                             ": drawn once per run as mean + σ·N(0,1) per component, the "
+                             "dispersion given as sigma (1σ) or three_sigma (3σ), exactly one.",
+                  .forms = {{"sigma"}, {"three_sigma"}}});
   rows.push_back({.key = key + "/enabled",
                   .type = T::kBoolean,
                   .meaning = "Switches " + symbol + " on; off, it is zero in every run."});
@@ -39,7 +45,18 @@ void add_term(std::vector<CaseKey>& rows, const std::string& key, int n, const s
   rows.push_back({.key = key + "/sigma",
                   .type = T::kVector,
                   .size = n,
-                  .meaning = "1σ of " + symbol + " over the runs, per component." +
+                  .example = three ? example : "",
+                  .meaning = "1σ of " + symbol +
+                             " over the runs, per component: the standard deviation of the "
+                             "per-run constant about its mean." +
+                             (note.empty() ? std::string() : " " + note)});
+  rows.push_back({.key = key + "/three_sigma",
+                  .type = T::kVector,
+                  .size = n,
+                  .example = three ? "" : example,
+                  .meaning = "3σ of " + symbol +
+                             " over the runs, per component: 3 × the 1σ dispersion, as data "
+                             "sheets quote it; the loader divides by 3." +
                              (note.empty() ? std::string() : " " + note)});
 }
 
@@ -65,16 +82,26 @@ std::vector<CaseKey> build_rows() {
                .type = T::kChoice,
                .choices = {"platalign-case/1"},
                .meaning = "The case file format; platalign-case/1 is the only one."});
-  r.push_back({.key = "/name",
-               .type = T::kString,
-               .required = true,
-               .pattern = "^(?!-)(?!\\.\\.?$)[A-Za-z0-9._-]{1,100}$",
-               .meaning = "The case's name; it names the output folder (reports/<name>), so it "
-                          "is one safe path component: 1 to 100 characters of A-Z a-z 0-9 . _ "
-                          "-, not starting with '-', not '.' or '..'."});
+  r.push_back(
+      {.key = "/name",
+       .type = T::kString,
+       .required = true,
+       .pattern = "^(?!-)(?!\\.\\.?$)[A-Za-z0-9._-]{1,100}$",
+       .meaning =
+           "The case's name; it names the output folder (platalign-out/<name> by default), so it "
+           "is one safe path component: 1 to 100 characters of A-Z a-z 0-9 . _ "
+           "-, not starting with '-', not '.' or '..'."});
   r.push_back({.key = "/description",
                .type = T::kString,
                .meaning = "Free text saying what the case shows; printed with the report."});
+  r.push_back({.key = "/grade",
+               .type = T::kChoice,
+               .choices = grade_names(),
+               .nullable = true,
+               .meaning = "A sensor grade preset (cases/grades/<grade>.json, compiled in, each "
+                          "naming its sources): its accelerometer and gyro sections are merged "
+                          "onto the defaults before the file, so the file overrides them term by "
+                          "term; null: none, the defaults' sensors (the paper's Table 1)."});
 
   // Site and gravity.
   r.push_back({.key = "/site",
@@ -154,7 +181,7 @@ std::vector<CaseKey> build_rows() {
                           "K_a1* |a| + noise with a = C_p_sa f_p (Eq 8–9); every term can be "
                           "switched off."});
   add_term(r, "/accelerometer/bias_ug", 3, "accelerometer bias (Eq 8)", "K_a0",
-           "per axis x, y, z of p", "Table 1: 50/3 µg (50 µg 3σ).");
+           "per axis x, y, z of p", "Table 1: 50 µg 3σ (50/3 µg 1σ).", "16.7");
   add_term(r, "/accelerometer/scale_factor_ppm", 3, "scale factor error (Eq 8, diagonal)", "K_a1",
            "per axis");
   add_term(r, "/accelerometer/asymmetry_ppm", 3, "scale factor asymmetry (Eq 8, diagonal)", "K_a1*",
@@ -162,15 +189,30 @@ std::vector<CaseKey> build_rows() {
   add_term(r, "/accelerometer/misalignment_arcsec", 6,
            "installation error of the accelerometer axes (Eq 9)", "E of C_p_sa = I + E",
            "the off-diagonals of E in the order xy, xz, yx, yz, zx, zy");
-  r.push_back(
-      {.key = "/accelerometer/noise", .meaning = "White noise on every accelerometer sample."});
+  r.push_back({.key = "/accelerometer/noise",
+               .meaning = "White noise on every accelerometer sample, in one of two data-sheet "
+                          "forms (docs/conventions.md, Sensor noise in data-sheet units): a "
+                          "velocity random walk, or a per-sample σ with the bandwidth it is "
+                          "quoted in.",
+               .forms = {{"vrw_ug_per_sqrt_hz"}, {"sigma_ug", "bandwidth_hz"}}});
   r.push_back({.key = "/accelerometer/noise/enabled",
                .type = T::kBoolean,
                .meaning = "Switches the sample noise on."});
+  r.push_back({.key = "/accelerometer/noise/vrw_ug_per_sqrt_hz",
+               .type = T::kNumber,
+               .example = "0.0316",
+               .meaning = "Velocity random walk N, the white-noise density of the specific force: "
+                          "each sample, the velocity increment over its torque period T divided "
+                          "by T, has σ = N/√T."});
   r.push_back({.key = "/accelerometer/noise/sigma_ug",
                .type = T::kNumber,
-               .meaning = "1σ of the noise of one sample, per axis (§4.1 gives 0.1 µg without a "
-                          "bandwidth; taken per sample)."});
+               .meaning = "1σ of the noise of one sample, per axis, the rms in the noise "
+                          "bandwidth bandwidth_hz (§4.1 gives 0.1 µg without a bandwidth; taken "
+                          "per sample)."});
+  r.push_back({.key = "/accelerometer/noise/bandwidth_hz",
+               .type = T::kNumber,
+               .meaning = "The noise-equivalent bandwidth B the σ is quoted in: the density is "
+                          "N = σ/√B (σ = N√B); the default 10 Hz is 1/T for the paper's 0.1 s."});
   r.push_back({.key = "/accelerometer/sample",
                .type = T::kChoice,
                .choices = {"instantaneous", "period_mean"},
@@ -183,21 +225,36 @@ std::vector<CaseKey> build_rows() {
                .meaning = "The gyro drift (Eq 17) and torquer errors (Eq 16) of the truth: the "
                           "platform turns at w_ip_p = (C_sg_p + ΔK_G) w_cmd + ε(f_p) + noise."});
   add_term(r, "/gyro/drift_bias_deg_per_h", 3, "gyro drift bias (Eq 17)", "k_g0", "per gyro axis",
-           "Table 1: 0.01/3 °/h (0.01 °/h 3σ).");
+           "Table 1: 0.01 °/h 3σ (0.01/3 °/h 1σ).", "0.0033");
   add_term(r, "/gyro/g_sensitive_deg_per_h_per_g", 9, "first-order specific-force drift (Eq 17)",
            "K_g1", "a 3×3 matrix row by row: gyro axis × specific-force axis");
   add_term(r, "/gyro/cross_terms_deg_per_h_per_g2", 9,
            "second-order cross-term drift (Eq 17; the paper's k_g3i, also called k_g2i)", "K_g3",
            "a 3×3 matrix row by row: gyro axis × [f_x f_y, f_x f_z, f_y f_z]");
   r.push_back({.key = "/gyro/noise",
-               .meaning = "White gyro rate noise, held constant over each torque period."});
+               .meaning = "White gyro rate noise, held constant over each torque period, in one "
+                          "of two data-sheet forms (docs/conventions.md, Sensor noise in "
+                          "data-sheet units): an angle random walk, or a rate σ with the "
+                          "bandwidth it is quoted in.",
+               .forms = {{"arw_deg_per_sqrt_h"}, {"sigma_deg_per_h", "bandwidth_hz"}}});
   r.push_back({.key = "/gyro/noise/enabled",
                .type = T::kBoolean,
                .meaning = "Switches the rate noise on."});
+  r.push_back({.key = "/gyro/noise/arw_deg_per_sqrt_h",
+               .type = T::kNumber,
+               .example = "5.27e-06",
+               .meaning = "Angle random walk N: the angle after t has variance N²t (IEEE Std "
+                          "952); held per torque period T as the rate σ = ARW/√T."});
   r.push_back({.key = "/gyro/noise/sigma_deg_per_h",
                .type = T::kNumber,
-               .meaning = "1σ of the rate noise, per axis, held over each torque period (§4.1: "
-                          "0.001 °/h, bandwidth unstated)."});
+               .meaning = "1σ of the rate noise, per axis, the rms in the noise bandwidth "
+                          "bandwidth_hz (§4.1: 0.001 °/h, bandwidth unstated); held per torque "
+                          "period T as σ/√(B T)."});
+  r.push_back({.key = "/gyro/noise/bandwidth_hz",
+               .type = T::kNumber,
+               .meaning = "The noise-equivalent bandwidth B the σ is quoted in: ARW = σ/√B (σ = "
+                          "N√B); the default 10 Hz is 1/T for the paper's 0.1 s, where the "
+                          "held σ is the σ given."});
   add_term(r, "/gyro/torquer_misalignment_arcsec", 6,
            "installation error of the torquer axes (Eq 16)", "E of C_sg_p = I + E",
            "the off-diagonals of E in the order xy, xz, yx, yz, zx, zy");
@@ -319,41 +376,57 @@ std::vector<CaseKey> build_rows() {
   r.push_back({.key = "/fine",
                .meaning = "The closed-loop 9-state EKF of the fine phase (Eq 18–21; states φ, "
                           "D_F, K_a0): its P0, Q, R and feedback."});
-  r.push_back({.key = "/fine/P0", .meaning = "The initial covariance P0 (diagonal, given as 1σ)."});
+  r.push_back({.key = "/fine/P0",
+               .meaning = "The initial covariance P0 (diagonal, given as 1σ); the string "
+                          "from_sensors stands for every member.",
+               .whole_from_sensors = true});
   r.push_back({.key = "/fine/P0/level_sigma_arcsec",
-               .type = T::kNumber,
+               .type = T::kTuning,
                .meaning = "1σ of the initial misalignment about N and E (n axes, rotated into c "
-                          "at the start of the fine phase)."});
+                          "at the start of the fine phase); from_sensors: the chosen coarse "
+                          "solver's analytic level 1σ at the site, √((∇/g)² + noise²)."});
   r.push_back({.key = "/fine/P0/azimuth_sigma_arcsec",
-               .type = T::kNumber,
-               .meaning = "1σ of the initial misalignment about U."});
+               .type = T::kTuning,
+               .meaning = "1σ of the initial misalignment about U; from_sensors: the chosen "
+                          "coarse solver's analytic azimuth 1σ at the site, the drift floor "
+                          "ε_E/(Ω_ie cos L) with the samples' noise across the arc."});
   r.push_back({.key = "/fine/P0/drift_sigma_deg_per_h",
-               .type = T::kVector,
+               .type = T::kTuningVector,
                .size = 3,
                .meaning = "1σ of the drift state D_F (Eq 20) per platform axis (Table 1: 0.01/3 "
-                          "°/h)."});
+                          "°/h); from_sensors: √(mean² + σ²) of /gyro/drift_bias_deg_per_h, 0 "
+                          "when it is off."});
   r.push_back({.key = "/fine/P0/acc_bias_sigma_ug",
-               .type = T::kVector,
+               .type = T::kTuningVector,
                .size = 3,
-               .meaning = "1σ of the accelerometer bias state K_a0 per axis (Table 1: 50/3 µg)."});
+               .meaning = "1σ of the accelerometer bias state K_a0 per axis (Table 1: 50/3 µg); "
+                          "from_sensors: √(mean² + σ²) of /accelerometer/bias_ug, 0 when it is "
+                          "off."});
   r.push_back({.key = "/fine/Q",
                .meaning = "The process noise of the filter (Eq 18, 20), discretised exactly over "
-                          "each period."});
+                          "each period; the string from_sensors stands for every member.",
+               .whole_from_sensors = true});
   r.push_back({.key = "/fine/Q/gyro_noise_sigma_deg_per_h",
-               .type = T::kNumber,
+               .type = T::kTuning,
                .meaning = "1σ of the gyro rate noise the filter assumes, held over each torque "
-                          "period as in the truth."});
+                          "period as in the truth; from_sensors: the truth's held rate σ, "
+                          "ARW/√T (0 when the noise is off)."});
   r.push_back({.key = "/fine/Q/drift_rw_psd_deg2_per_h2_per_s",
-               .type = T::kNumber,
+               .type = T::kTuning,
                .meaning = "PSD of a random walk of the drift state D_F (0: a constant, as in "
-                          "Eq 20)."});
+                          "Eq 20); from_sensors: 0, the truth's drift is constant in a run."});
   r.push_back({.key = "/fine/Q/acc_bias_rw_psd_ug2_per_s",
-               .type = T::kNumber,
-               .meaning = "PSD of a random walk of the bias state K_a0 (0: a constant)."});
-  r.push_back({.key = "/fine/R", .meaning = "The measurement noise of the filter (Eq 19)."});
+               .type = T::kTuning,
+               .meaning = "PSD of a random walk of the bias state K_a0 (0: a constant); "
+                          "from_sensors: 0, the truth's bias is constant in a run."});
+  r.push_back({.key = "/fine/R",
+               .meaning = "The measurement noise of the filter (Eq 19); the string from_sensors "
+                          "stands for every member.",
+               .whole_from_sensors = true});
   r.push_back({.key = "/fine/R/sigma_ug",
-               .type = T::kNumber,
-               .meaning = "1σ of the accelerometer measurement per axis: R = σ² I."});
+               .type = T::kTuning,
+               .meaning = "1σ of the accelerometer measurement per axis: R = σ² I; from_sensors: "
+                          "the accelerometer's per-sample σ (from the VRW, or the σ given)."});
   r.push_back({.key = "/fine/feedback_drift",
                .type = T::kBoolean,
                .meaning = "Also feed the drift estimate back into the computed frame's rate; "
@@ -400,14 +473,58 @@ std::vector<CaseKey> build_rows() {
                           "geometry, filter divergence) while a claim can still pass; 0: every "
                           "run must succeed."});
 
+  // Reference and requirements.
+  r.push_back({.key = "/reference",
+               .type = T::kChoice,
+               .choices = {"none", "paper"},
+               .meaning = "What the case is compared with: none, its own requirements only; "
+                          "paper, also the paper (its claims when the case states none, and its "
+                          "Table 2 in the report)."});
+  r.push_back({.key = "/requirements",
+               .meaning = "The user's requirements: each non-null bound is one claim on the "
+                          "Monte Carlo 3σ (ids <phase>_<quantity>), judged at its phase's "
+                          "by_time_s."});
+  for (const std::string phase : {"coarse", "fine"}) {
+    const std::string base = "/requirements/" + phase;
+    const std::string end =
+        phase == "coarse" ? "the end of the coarse window" : "the end of the run";
+    r.push_back(
+        {.key = base, .meaning = "The requirements on the " + phase + " attitude error (3σ)."});
+    r.push_back({.key = base + "/level_arcsec",
+                 .type = T::kNumber,
+                 .nullable = true,
+                 .meaning = "Bound on the 3σ of the larger of α and γ (about N and E) of the " +
+                            phase + " phase; null: no " + phase + " level requirement."});
+    r.push_back({.key = base + "/azimuth_arcsec",
+                 .type = T::kNumber,
+                 .nullable = true,
+                 .meaning = "Bound on the 3σ of β (about U) of the " + phase + " phase; null: no " +
+                            phase + " azimuth requirement."});
+    r.push_back({.key = base + "/by_time_s",
+                 .type = T::kNumber,
+                 .nullable = true,
+                 .meaning = "Time since t0 by which the " + phase +
+                            " bounds must hold, judged at the last epoch of the phase at or "
+                            "before it; null: " +
+                            end + ". Only with a bound."});
+  }
+  r.push_back({.key = "/requirements/accept_inconsistent_filter",
+               .type = T::kBoolean,
+               .meaning = "true: a fine verdict stands on a filter whose NEES is outside its 95 % "
+                          "band; false: such a verdict is indeterminate (the filter's own σ "
+                          "cannot be trusted)."});
+
   // Claims.
   r.push_back({.key = "/claims",
                .type = T::kList,
-               .meaning = "The paper's claims as data, each judged on the Monte Carlo 3σ (Table 2, "
-                          "§4.2); the default is the four sentences of §4.2 and the abstract."});
+               .nullable = true,
+               .meaning = "The expert form of the claims: an explicit list, each judged on the "
+                          "Monte Carlo 3σ (Table 2, §4.2), never together with a /requirements "
+                          "bound; null: the claims come from /requirements (or, for reference "
+                          "paper with none, the paper's four)."});
   r.push_back({.key = "/claims/*",
                .meaning = "One claim: the 3σ of quantity in phase must be below bound_arcsec by "
-                          "by_time_s."});
+                          "by_time_s (the end of the phase when it is not given)."});
   r.push_back({.key = "/claims/*/id",
                .type = T::kString,
                .required = true,
@@ -433,10 +550,10 @@ std::vector<CaseKey> build_rows() {
                .meaning = "The bound the 3σ must stay below."});
   r.push_back({.key = "/claims/*/by_time_s",
                .type = T::kNumber,
-               .required = true,
+               .nullable = true,
                .example = "480.0",
                .meaning = "Time since t0 by which the bound must hold; judged at the last epoch "
-                          "of the phase at or before it."});
+                          "of the phase at or before it; absent or null: the end of the phase."});
   r.push_back({.key = "/claims/*/source",
                .type = T::kString,
                .implicit_default = "\"\"",
@@ -568,6 +685,32 @@ std::vector<const CaseKey*> case_key_children(const CaseKey& row) {
   return out;
 }
 
+const CaseKey* case_key_form_owner(const CaseKey& row) {
+  if (tokens(row.key).size() < 2) return nullptr;
+  const CaseKey* owner = find_case_key(parent_of(row.key));
+  return owner && case_key_form(row) >= 0 ? owner : nullptr;
+}
+
+int case_key_form(const CaseKey& row) {
+  if (tokens(row.key).size() < 2) return -1;
+  const CaseKey* owner = find_case_key(parent_of(row.key));
+  if (!owner) return -1;
+  const std::string name(tokens(row.key).back());
+  for (std::size_t f = 0; f < owner->forms.size(); ++f)
+    if (std::find(owner->forms[f].begin(), owner->forms[f].end(), name) != owner->forms[f].end())
+      return static_cast<int>(f);
+  return -1;
+}
+
+std::string case_key_form_text(const std::vector<std::string>& form) {
+  return join(form, " with ");
+}
+
+bool case_key_other_form(const CaseKey& row) {
+  if (case_key_form(row) < 0 || case_key_in_replaced(row)) return false;
+  return !case_defaults().contains(json::json_pointer(row.key));
+}
+
 const FieldRange* case_key_range(const CaseKey& row) {
   for (const FieldRange& f : case_ranges())
     if (row.key == f.field) return &f;
@@ -620,25 +763,30 @@ std::string case_key_type_text(const CaseKey& row) {
     case T::kChoice: {
       std::vector<std::string> q;
       for (const std::string& c : row.choices) q.push_back(json(c).dump());
-      return "one of " + join(q, ", ");
+      return "one of " + join(q, ", ") + (row.nullable ? ", or null" : "");
     }
     case T::kVector:
       return n + " numbers, or one number for all";
     case T::kNumberOrVector:
       return "number or " + n + " numbers";
+    case T::kTuning:
+      return "number or \"from_sensors\"";
+    case T::kTuningVector:
+      return n + " numbers, one number for all, or \"from_sensors\"";
     case T::kAxis:
       return "axis: \"x\", \"y\", \"z\" or 3 numbers";
     case T::kObject:
-      return "object";
+      return row.whole_from_sensors ? "object or \"from_sensors\"" : "object";
     case T::kList: {
       const auto items = case_key_children(row);
       const std::string list = row.size == 1  ? std::string("non-empty list of ")
                                : row.size > 1 ? "list of at least " + n + " "
                                               : std::string("list of ");
-      if (items.empty()) return list + "values";
-      if (items[0]->type == T::kObject) return list + "objects";
-      if (items[0]->type == T::kAxis) return list + "axes";
-      return list + case_key_type_text(*items[0]);
+      const std::string null = row.nullable ? ", or null" : "";
+      if (items.empty()) return list + "values" + null;
+      if (items[0]->type == T::kObject) return list + "objects" + null;
+      if (items[0]->type == T::kAxis) return list + "axes" + null;
+      return list + case_key_type_text(*items[0]) + null;
     }
     case T::kAny:
       return "any JSON value";
@@ -660,6 +808,7 @@ std::string case_key_default_text(const CaseKey& row) {
     if (!row.implicit_default.empty()) return "absent: " + row.implicit_default;
     return "optional";
   }
+  if (case_key_other_form(row)) return "absent (alternative form)";
   const json d = case_key_default(row);
   if (row.required && d.is_null()) return "required";
   if (d.is_object() && !case_replaced_whole_keys().count(row.key)) return "";
@@ -674,6 +823,14 @@ std::string case_key_applies_text(const CaseKey& row) {
     parts.push_back((p.size() > 1 ? "presets " : "preset ") + join(p, ", "));
   if (const std::string l = case_key_list(row); !l.empty())
     parts.push_back(row.key == l + "/*" ? "each item of " + l : "in each item of " + l);
+  if (const CaseKey* owner = case_key_form_owner(row)) {
+    const int f = case_key_form(row);
+    std::vector<std::string> others;
+    for (std::size_t g = 0; g < owner->forms.size(); ++g)
+      if (static_cast<int>(g) != f) others.push_back(case_key_form_text(owner->forms[g]));
+    parts.push_back("form " + case_key_form_text(owner->forms[static_cast<std::size_t>(f)]) +
+                    " (instead of " + join(others, " or ") + ")");
+  }
   return join(parts, "; ");
 }
 
@@ -797,13 +954,52 @@ std::string case_reference_markdown() {
       ".\n"
       "  A case that sets `/schedule/fine` gives the whole schedule, one that sets `/claims`\n"
       "  the whole list.\n"
+      "- **Grade presets.** `/grade` (null, or one of ";
+  {
+    std::vector<std::string> q;
+    for (const std::string& g : grade_names()) q.push_back(code(g));
+    md += join(q, ", ");
+  }
+  md +=
+      ":\n"
+      "  `cases/grades/<grade>.json`, compiled in, each naming its sources) merges the\n"
+      "  grade's `accelerometer` and `gyro` sections onto the defaults before the file, so\n"
+      "  the file overrides the grade term by term (and a term's form, below).\n"
       "- **Required.** `/name`, `/site/latitude_deg` and `/site/longitude_deg` have no\n"
       "  default (null in the defaults); inside a schedule, a claim or a ledger entry the\n"
       "  keys marked required must be given.\n"
       "- **Vectors.** A key of N numbers takes an array of N numbers or one number for all of\n"
-      "  them (`\"mean\": 0.0`). An error term is `{\"enabled\", \"mean\", \"sigma\"}`, drawn once "
-      "per\n"
-      "  run as mean + sigma·N(0,1) per component.\n"
+      "  them (`\"mean\": 0.0`). An error term is `{\"enabled\", \"mean\", \"sigma\"}` or\n"
+      "  `{\"enabled\", \"mean\", \"three_sigma\"}`, drawn once per run as mean + σ·N(0,1) per\n"
+      "  component (three_sigma = 3σ, as data sheets quote a dispersion).\n"
+      "- **Alternative forms.** These objects take exactly one of their forms; a file that\n"
+      "  gives a key of one form replaces the current form (the defaults' or the grade's),\n"
+      "  and must then give every key of that form; keys of two forms together are bad input.\n"
+      "  A form's keys that the defaults do not give are marked *absent (alternative form)*.\n";
+  for (const CaseKey& row : rows()) {
+    if (row.forms.empty()) continue;
+    std::vector<std::string> f;
+    for (const auto& form : row.forms) {
+      std::vector<std::string> q;
+      for (const std::string& k : form) q.push_back(code(k));
+      f.push_back(join(q, " with "));
+    }
+    std::string given;
+    for (const auto& form : row.forms)
+      if (case_defaults().at(json::json_pointer(row.key)).contains(form.front()))
+        given = case_key_form_text(form);
+    md += "  - `" + row.key + "`: " + join(f, " or ") + " (defaults: " + given + ").\n";
+  }
+  md +=
+      "  The noise forms are a density (ARW in °/√h, VRW in µg/√Hz) or an rms σ in the\n"
+      "  noise-equivalent bandwidth B it is quoted in, σ = N √B (docs/conventions.md, Sensor\n"
+      "  noise in data-sheet units).\n"
+      "- **Filter tuning from the sensors.** Each member of `/fine/P0`, `/fine/Q`, `/fine/R`\n"
+      "  is `\"from_sensors\"` (the default) or a number (the two P0 vectors: a number or 3\n"
+      "  numbers); `\"P0\": \"from_sensors\"` sets every member of the object. from_sensors\n"
+      "  is derived from the case's own sensor model and, for the attitude P0, from the\n"
+      "  chosen coarse solver's analytic prediction at the site (docs/conventions.md, Filter\n"
+      "  tuning from the sensors).\n"
       "- **Units in key names.** A key's name ends in its unit (`drift_bias_deg_per_h`,\n"
       "  `sigma_ug`, `level_sigma_arcsec`, `_s`, `_m`, `_mps2`): `ug` is µg (1 µg =\n"
       "  9.80665e-6 m/s²), `^2` a square. The loader converts to SI once; everything inside\n"
@@ -863,6 +1059,33 @@ std::string case_reference_markdown() {
       "- `/name`: one safe path component, it names the output folder: 1 to 100 characters\n"
       "  of `A-Z a-z 0-9 . _ -`, not starting with `-`, not `.` or `..`.\n"
       "- `/monte_carlo/seed`: an integer in [0, 2^64 - 1].\n"
+      "- `/reference`: `\"none\"` (default) or `\"paper\"`. The claims are the case's own:\n"
+      "  each non-null bound of `/requirements` is one claim; an explicit `/claims` list is\n"
+      "  the expert form and may not be given together with a requirement bound; with\n"
+      "  neither, a `\"paper\"` case is judged on the paper's claims\n"
+      "  (`src/data/paper_claims.json`: 10 s and 480 s, so a shorter run is bad input naming\n"
+      "  `/reference`) and any other case has none (\"no requirements given\").\n"
+      "- `/requirements/*/by_time_s`: null is the end of the phase (the coarse window, the\n"
+      "  run); a time is given only with a bound of its phase, inside its phase and not\n"
+      "  before its first epoch. A claim's `by_time_s` absent or null is the end of its phase.\n"
+      "- `/requirements/accept_inconsistent_filter`: true or false (default false): whether a\n"
+      "  fine verdict stands on a filter whose NEES is outside its 95 % band.\n"
+      "- Alternative forms: exactly one form per object (a term's `sigma` or `three_sigma`,\n"
+      "  a noise's density or its σ); a noise σ needs its `bandwidth_hz`, never silently the\n"
+      "  default one: a file that gives `sigma_deg_per_h` or `sigma_ug` without `bandwidth_hz`\n"
+      "  is bad input naming the bandwidth.\n"
+      "- `\"from_sensors\"`: a derived value that is zero where the key's range excludes zero\n"
+      "  (`/fine/R/sigma_ug` with the accelerometer noise off, the attitude P0 with nothing to\n"
+      "  predict it), or above the key's range (a coarse azimuth beyond the filter's\n"
+      "  small-angle range), is bad input naming the key: give a value. An explicit value more\n"
+      "  than a factor ";
+  md += format_number(kTuningWarningFactor, 10);
+  md +=
+      " from the derived one in σ (`kTuningWarningFactor`, src/tuning.hpp), or\n"
+      "  zero against non-zero, is a warning on the console and in the report, not an error.\n"
+      "- Grade presets: `/grade` is merged before the file, term by term: a file's\n"
+      "  `\"noise\": {\"sigma_deg_per_h\": 0.01, \"bandwidth_hz\": 10}` replaces the grade's\n"
+      "  ARW, its `\"bias_ug\": {\"enabled\": false}` keeps the grade's dispersion.\n"
       "- Axes (`/schedule/*/axis`, `/schedule/*/axes/*`, `/schedule/*/segments/*/axis`):\n"
       "  `\"x\"`, `\"y\"`, `\"z\"` or 3 finite numbers, not all zero; any magnitude (they are\n"
       "  scaled by their largest component before normalising, so `[1e308, 1e308, 1e308]` is\n"
@@ -891,9 +1114,10 @@ std::string case_reference_markdown() {
       "\n## The JSON Schema in an editor\n\n"
       "[`case.schema.json`](case.schema.json) (JSON Schema draft 2020-12) gives an editor\n"
       "completion, the meaning of each key on hover, and marks unknown keys, wrong types,\n"
-      "values out of range and keys of the wrong schedule preset. It holds the key table\n"
-      "and the ranges, not the rules between keys (a multiple of the torque period, a claim\n"
-      "inside the run, `feedback_sign` 1 or -1): the loader stays the judge. A case file\n"
+      "values out of range, keys of the wrong schedule preset and keys of two alternative\n"
+      "forms together. It holds the key table and the ranges, not the rules between keys (a\n"
+      "multiple of the torque period, a claim inside the run, `feedback_sign` 1 or -1, a\n"
+      "from_sensors value the sensors cannot give): the loader stays the judge. A case file\n"
       "cannot name its schema with `\"$schema\"`, since the loader rejects unknown keys;\n"
       "associate it in the editor instead, e.g. in VS Code's `.vscode/settings.json`:\n\n"
       "```json\n"
@@ -947,6 +1171,9 @@ bool must_appear(const CaseKey& row) {
 
 ordered_json schema_of(const CaseKey& row);
 
+/// The string "from_sensors" (a tuning value derived from the case's sensors).
+ordered_json from_sensors_schema() { return {{"type", "string"}, {"enum", {"from_sensors"}}}; }
+
 /// The properties, required list and additionalProperties of an object with `children`.
 ordered_json closed_object(const std::vector<const CaseKey*>& children,
                            const std::string& preset = "") {
@@ -969,6 +1196,36 @@ ordered_json closed_object(const std::vector<const CaseKey*>& children,
   return s;
 }
 
+/// {"anyOf": [{"required": [k]}, ...]}: the object has one of `keys`.
+ordered_json any_of_keys(const std::vector<std::string>& keys) {
+  ordered_json any = ordered_json::array();
+  for (const std::string& k : keys) any.push_back({{"required", {k}}});
+  return {{"anyOf", any}};
+}
+
+/// The alternative forms of an object: no key of any form (the current form stays), or
+/// every key of one form and none of the others.
+ordered_json form_branches(const CaseKey& row) {
+  std::vector<std::string> all;
+  for (const auto& form : row.forms) all.insert(all.end(), form.begin(), form.end());
+  ordered_json branches = ordered_json::array();
+  ordered_json none;
+  none["title"] = "no key of a form: the current form stays (the defaults' or the grade's)";
+  none["not"] = any_of_keys(all);
+  branches.push_back(none);
+  for (const auto& form : row.forms) {
+    std::vector<std::string> others;
+    for (const std::string& k : all)
+      if (std::find(form.begin(), form.end(), k) == form.end()) others.push_back(k);
+    ordered_json b;
+    b["title"] = "form " + case_key_form_text(form);
+    b["required"] = form;
+    b["not"] = any_of_keys(others);
+    branches.push_back(b);
+  }
+  return branches;
+}
+
 ordered_json object_schema(const CaseKey& row) {
   const auto children = case_key_children(row);
   const auto discriminator =
@@ -977,7 +1234,11 @@ ordered_json object_schema(const CaseKey& row) {
           ? std::find_if(children.begin(), children.end(),
                          [](const CaseKey* c) { return tokens(c->key).back() == "preset"; })
           : children.end();
-  if (discriminator == children.end()) return closed_object(children);
+  if (discriminator == children.end()) {
+    ordered_json s = closed_object(children);
+    if (!row.forms.empty()) s["oneOf"] = form_branches(row);
+    return s;
+  }
   // Polymorphic by its preset: one closed branch per preset.
   ordered_json s;
   s["type"] = "object";
@@ -1023,9 +1284,24 @@ ordered_json schema_of(const CaseKey& row) {
       s = {{"type", "string"}};
       if (!row.pattern.empty()) s["pattern"] = row.pattern;
       break;
-    case T::kChoice:
-      s = {{"type", "string"}, {"enum", row.choices}};
+    case T::kChoice: {
+      ordered_json values = row.choices;
+      if (row.nullable) values.push_back(nullptr);
+      s = {{"type", row.nullable ? ordered_json{"string", "null"} : ordered_json("string")},
+           {"enum", values}};
       break;
+    }
+    case T::kTuning:
+      s["oneOf"] = {number_schema(row, false), from_sensors_schema()};
+      break;
+    case T::kTuningVector: {
+      const ordered_json one = number_schema(row, false);
+      s["oneOf"] = {
+          one,
+          {{"type", "array"}, {"items", one}, {"minItems", row.size}, {"maxItems", row.size}},
+          from_sensors_schema()};
+      break;
+    }
     case T::kVector:
     case T::kNumberOrVector: {
       const ordered_json one = number_schema(row, false);
@@ -1040,9 +1316,10 @@ ordered_json schema_of(const CaseKey& row) {
       break;
     case T::kObject:
       s = object_schema(row);
+      if (row.whole_from_sensors) s = {{"oneOf", {s, from_sensors_schema()}}};
       break;
     case T::kList: {
-      s = {{"type", "array"}};
+      s = {{"type", row.nullable ? ordered_json{"array", "null"} : ordered_json("array")}};
       if (row.size > 0) s["minItems"] = row.size;
       const auto items = case_key_children(row);
       if (!items.empty()) s["items"] = schema_of(*items[0]);

@@ -29,8 +29,10 @@ enum class KeyType {
   kChoice,          ///< one of `choices`
   kVector,          ///< `size` numbers, or one number for all of them
   kNumberOrVector,  ///< one number or `size` numbers; the meaning says what each form means
+  kTuning,          ///< a number, or "from_sensors" (derived from the case's sensors, tuning.hpp)
+  kTuningVector,    ///< `size` numbers, one number for all, or "from_sensors"
   kAxis,            ///< "x", "y", "z" or 3 numbers, not all zero (a direction)
-  kObject,          ///< an object; its keys are the rows `key + "/" + name`
+  kObject,          ///< an object; its keys are the rows `key + "/" + name` (see `forms`)
   kList,            ///< a list; its items are the row `key + "/*"`
   kAny,             ///< any JSON value
 };
@@ -60,6 +62,13 @@ struct CaseKey {
   std::string example{};
   std::string pattern{};  ///< kString: the ECMAScript regular expression it must match
   std::string meaning{};  ///< one or two sentences, with the paper's equation where one applies
+  /// kObject: alternative forms of its keys, each the names of one form's keys; exactly one
+  /// form per object (a file that gives a key of one form replaces the current form, all
+  /// keys of the chosen form must then be given). A key of a form may be absent from the
+  /// defaults; it then has an example. Empty: no forms.
+  std::vector<std::vector<std::string>> forms{};
+  /// kObject: the string "from_sensors" also stands for the whole object (every member).
+  bool whole_from_sensors = false;
 };
 
 /// Every row, in file order.
@@ -75,6 +84,15 @@ const CaseKey* find_case_key(std::string_view pointer);
 
 /// The rows directly below `row` (for a list: its item row).
 std::vector<const CaseKey*> case_key_children(const CaseKey& row);
+
+/// The object row whose `forms` name this key, nullptr if it belongs to no form.
+const CaseKey* case_key_form_owner(const CaseKey& row);
+/// The index of the key's form in its owner's `forms`, -1 if it belongs to none.
+int case_key_form(const CaseKey& row);
+/// A form as printed: "sigma_deg_per_h with bandwidth_hz".
+std::string case_key_form_text(const std::vector<std::string>& form);
+/// Is the key of a form absent from the defaults (the defaults give another form)?
+bool case_key_other_form(const CaseKey& row);
 
 /// The row's range (kRanges), nullptr if it has none.
 const FieldRange* case_key_range(const CaseKey& row);
@@ -100,9 +118,11 @@ nlohmann::json case_key_default(const CaseKey& row);
 std::string case_key_type_text(const CaseKey& row);
 /// The range as printed: "(0, 1000]", "[0, 2^64 - 1]", "" if none.
 std::string case_key_range_text(const CaseKey& row);
-/// The default as printed: "0.1", "[0, 0, 0]", "required", "absent: true", "".
+/// The default as printed: "0.1", "[0, 0, 0]", "required", "absent: true",
+/// "absent (alternative form)", "".
 std::string case_key_default_text(const CaseKey& row);
-/// Where it applies: "preset multi_axis", "each item of /claims", "" if always.
+/// Where it applies: "preset multi_axis", "each item of /claims", "form three_sigma
+/// (instead of sigma)", "" if always.
 std::string case_key_applies_text(const CaseKey& row);
 
 /// `platalign schema`: every key with type, unit, range, default and meaning.

@@ -61,8 +61,10 @@ std::string last_token(const std::string& p) { return p.substr(p.rfind('/') + 1)
 
 bool is_numeric(const CaseKey& row) {
   return row.type == T::kNumber || row.type == T::kInteger || row.type == T::kVector ||
-         row.type == T::kNumberOrVector;
+         row.type == T::kNumberOrVector || row.type == T::kTuning || row.type == T::kTuningVector;
 }
+
+bool is_from_sensors(const json& v) { return v.is_string() && v == "from_sensors"; }
 
 bool contains(const std::vector<std::string>& v, const std::string& x) {
   return std::find(v.begin(), v.end(), x) != v.end();
@@ -94,10 +96,14 @@ bool type_accepts(const CaseKey& row, const json& v) {
     case T::kVector:
     case T::kNumberOrVector:
       return v.is_number() || numbers(v, static_cast<std::size_t>(row.size));
+    case T::kTuning:
+      return v.is_number() || is_from_sensors(v);
+    case T::kTuningVector:
+      return v.is_number() || numbers(v, static_cast<std::size_t>(row.size)) || is_from_sensors(v);
     case T::kAxis:
       return (v.is_string() && (v == "x" || v == "y" || v == "z")) || numbers(v, 3);
     case T::kObject:
-      return v.is_object();
+      return v.is_object() || (row.whole_from_sensors && is_from_sensors(v));
     case T::kList:
       return v.is_array() && v.size() >= static_cast<std::size_t>(row.size);
     case T::kAny:
@@ -168,6 +174,11 @@ std::string preset_of(const CaseKey& row) {
 /// its value in the defaults with minimal() on top; a key inside takes its example, an
 /// object its required keys of `preset`, a list one item.
 json build(const CaseKey& row, const std::string& preset) {
+  if (case_key_other_form(row)) {
+    BOOST_REQUIRE_MESSAGE(!row.example.empty(),
+                          row.key << ": an alternative form needs an example");
+    return json::parse(row.example);
+  }
   if (!case_key_in_replaced(row) && !is_replaced(row.key)) {
     json merged = case_defaults();
     merged.merge_patch(minimal());
@@ -217,6 +228,12 @@ Sample sample(const CaseKey& row, const std::string& preset) {
     break;
   }
   s.doc[json::json_pointer(s.ptr)] = build(row, preset);
+  // A key of an alternative form comes with the other keys of its form.
+  if (const CaseKey* owner = case_key_form_owner(row))
+    for (const std::string& k : owner->forms.at(static_cast<std::size_t>(case_key_form(row))))
+      if (k != last_token(row.key))
+        s.doc[json::json_pointer(parent_of(s.ptr))][k] =
+            build(*find_case_key(owner->key + "/" + k), preset);
   if (const auto it = kCompanions.find(row.key); it != kCompanions.end())
     for (auto c = it->second.begin(); c != it->second.end(); ++c)
       s.doc[json::json_pointer(parent_of(s.ptr))][c.key()] = c.value();
@@ -246,7 +263,8 @@ void validate(const json& s, const json& v, const std::string& at,
   static const std::set<std::string> kKnown = {
       "$schema",  "title",    "description", "default",          "type",    "enum",
       "const",    "minimum",  "maximum",     "exclusiveMinimum", "pattern", "items",
-      "minItems", "maxItems", "properties",  "required",         "oneOf",   "additionalProperties"};
+      "minItems", "maxItems", "properties",  "required",         "oneOf",   "additionalProperties",
+      "anyOf",    "not"};
   for (auto it = s.begin(); it != s.end(); ++it)
     if (!kKnown.count(it.key()))
       throw std::logic_error("keyword " + it.key() + " unknown to the test's validator");
@@ -305,6 +323,20 @@ void validate(const json& s, const json& v, const std::string& at,
     }
     if (matched != 1) fail("matches " + std::to_string(matched) + " branches of oneOf");
   }
+  if (s.contains("anyOf")) {
+    bool any = false;
+    for (const json& branch : s.at("anyOf")) {
+      std::vector<std::string> e;
+      validate(branch, v, at, e);
+      any = any || e.empty();
+    }
+    if (!any) fail("matches no branch of anyOf");
+  }
+  if (s.contains("not")) {
+    std::vector<std::string> e;
+    validate(s.at("not"), v, at, e);
+    if (e.empty()) fail("matches a schema it must not");
+  }
 }
 
 /// The schema's errors for a document (empty: valid).
@@ -345,11 +377,18 @@ BOOST_AUTO_TEST_CASE(every_key_of_the_defaults_has_a_row_of_its_type) {
 BOOST_AUTO_TEST_CASE(every_row_is_a_key_of_the_defaults_or_of_a_preset_or_list_item) {
   const auto all = defaults_walk();
   for (const CaseKey& row : case_keys()) {
-    const bool outside = !case_key_presets(row).empty() || !case_key_list(row).empty();
+    const bool outside =
+        !case_key_presets(row).empty() || !case_key_list(row).empty() || case_key_other_form(row);
     const bool found = std::any_of(all.begin(), all.end(), [&](const auto& kv) {
       return key_pattern_matches(row.key, kv.first);
     });
     if (!outside) BOOST_TEST(found, row.key << " is not a key of the defaults (kDefaultsText)");
+    if (case_key_other_form(row)) {
+      BOOST_TEST(case_key_form(row) >= 0, row.key);
+      BOOST_TEST(!row.example.empty(), row.key << " (an alternative form) needs an example");
+      if (!row.example.empty())
+        BOOST_TEST(type_accepts(row, json::parse(row.example)), row.key << ": " << row.example);
+    }
     if (case_key_in_replaced(row) && row.type != T::kObject &&
         !(row.type == T::kList && case_key_children(row).at(0)->type == T::kObject) &&
         !(row.type == T::kChoice && last_token(row.key) == "preset")) {
@@ -379,7 +418,22 @@ BOOST_AUTO_TEST_CASE(rows_are_well_formed) {
     }
     if (row.type == T::kList) BOOST_TEST(case_key_children(row).size() == 1u, row.key);
     if (row.type == T::kChoice) BOOST_TEST(!row.choices.empty(), row.key);
-    if (row.type == T::kVector || row.type == T::kNumberOrVector) BOOST_TEST(row.size > 1, row.key);
+    if (row.type == T::kVector || row.type == T::kNumberOrVector || row.type == T::kTuningVector)
+      BOOST_TEST(row.size > 1, row.key);
+    if (row.whole_from_sensors) BOOST_TEST((row.type == T::kObject), row.key);
+    if (!row.forms.empty()) {
+      BOOST_TEST((row.type == T::kObject), row.key);
+      BOOST_TEST(row.forms.size() >= 2u, row.key << ": forms are alternatives");
+      std::set<std::string> seen;
+      for (const auto& form : row.forms) {
+        BOOST_TEST(!form.empty(), row.key);
+        for (const std::string& k : form) {
+          BOOST_TEST(seen.insert(k).second, row.key << ": " << k << " in two forms");
+          BOOST_TEST(find_case_key(row.key + "/" + k) != nullptr,
+                     row.key << ": form key " << k << " has no row");
+        }
+      }
+    }
     for (const std::string& p : row.presets)
       BOOST_TEST(contains(preset->choices, p), row.key << ": unknown preset " << p);
     if (!row.implicit_default.empty()) {
@@ -414,7 +468,10 @@ BOOST_AUTO_TEST_CASE(ranges_and_units_belong_to_numeric_keys) {
                                                       {"deg/h/g", "_deg_per_h_per_g"},
                                                       {"deg/h/g^2", "_deg_per_h_per_g2"},
                                                       {"(deg/h)^2/s", "_deg2_per_h2_per_s"},
-                                                      {"ug^2/s", "_ug2_per_s"}};
+                                                      {"ug^2/s", "_ug2_per_s"},
+                                                      {"Hz", "_hz"},
+                                                      {"ug/sqrt(Hz)", "_ug_per_sqrt_hz"},
+                                                      {"deg/sqrt(h)", "_deg_per_sqrt_h"}};
   const std::set<std::string> kDimensionless = {"1", "steps", "runs", "fraction of runs"};
   for (const CaseKey& row : case_keys()) {
     const FieldRange* f = case_key_range(row);
@@ -431,7 +488,8 @@ BOOST_AUTO_TEST_CASE(ranges_and_units_belong_to_numeric_keys) {
     BOOST_TEST_REQUIRE((it != kSuffix.end()),
                        row.key << ": unit " << unit << " has no key suffix in this test");
     std::string name = last_token(row.key);
-    if (name == "mean" || name == "sigma") name = last_token(parent_of(row.key));
+    if (name == "mean" || name == "sigma" || name == "three_sigma")
+      name = last_token(parent_of(row.key));
     BOOST_TEST((name.size() > it->second.size() &&
                 name.compare(name.size() - it->second.size(), std::string::npos, it->second) == 0),
                row.key << ": a key in " << unit << " ends in " << it->second);
@@ -628,6 +686,18 @@ BOOST_AUTO_TEST_CASE(the_test_validator_checks_the_keywords_it_meets) {
   BOOST_TEST(e.empty());
   validate({{"oneOf", {{{"type", "number"}}, {{"type", "integer"}}}}}, 2, "", e);  // both match
   BOOST_TEST(e.size() == 1u);
+  e.clear();
+  const json one_of_keys = {{"anyOf", {{{"required", {"a"}}}, {{"required", {"b"}}}}}};
+  validate(one_of_keys, {{"b", 1}}, "", e);
+  BOOST_TEST(e.empty());
+  validate(one_of_keys, {{"c", 1}}, "", e);  // neither
+  BOOST_TEST(e.size() == 1u);
+  e.clear();
+  validate({{"not", one_of_keys}}, {{"c", 1}}, "", e);
+  BOOST_TEST(e.empty());
+  validate({{"not", one_of_keys}}, {{"a", 1}}, "", e);  // has a, which it must not
+  BOOST_TEST(e.size() == 1u);
+  e.clear();
   BOOST_CHECK_THROW(validate({{"format", "uri"}}, "x", "", e), std::logic_error);
   BOOST_CHECK_THROW(validate({{"type", "vector"}}, 1, "", e), std::logic_error);
 }
@@ -673,7 +743,11 @@ BOOST_AUTO_TEST_CASE(schema_and_loader_agree_on_every_key) {
       case T::kNumber:
       case T::kVector:
       case T::kNumberOrVector:
-        wrong = {"x", true};
+        wrong = {"x", true, "from_sensors"};  // from_sensors is a tuning value only
+        break;
+      case T::kTuning:
+      case T::kTuningVector:
+        wrong = {"x", true, "from_sensor"};  // a string, but not "from_sensors"
         break;
       case T::kInteger:
       case T::kSeed:
@@ -690,6 +764,9 @@ BOOST_AUTO_TEST_CASE(schema_and_loader_agree_on_every_key) {
         wrong = {true, json::array({1, 0})};
         break;
       case T::kObject:
+        wrong = {1, "x"};
+        if (!row.whole_from_sensors) wrong.push_back("from_sensors");
+        break;
       case T::kList:
         wrong = {1, "x"};
         break;
@@ -699,7 +776,7 @@ BOOST_AUTO_TEST_CASE(schema_and_loader_agree_on_every_key) {
     if (!row.nullable && row.type != T::kAny) wrong.push_back(nullptr);
     for (const json& v : wrong) both_reject(with(v), "= " + v.dump());
     if (row.type == T::kList && row.size > 0) both_reject(with(json::array()), "= []");
-    if (row.type == T::kVector || row.type == T::kNumberOrVector)
+    if (row.type == T::kVector || row.type == T::kNumberOrVector || row.type == T::kTuningVector)
       both_reject(with(json(std::vector<double>(static_cast<std::size_t>(row.size) + 1, 0.0))),
                   "with one component too many");
     if (row.type == T::kSeed) both_reject(with(-1), "= -1");
@@ -733,4 +810,140 @@ BOOST_AUTO_TEST_CASE(schema_and_loader_agree_on_every_key) {
   }
   BOOST_TEST_MESSAGE(mutants << " mutants rejected by both the loader and the schema");
   BOOST_TEST(mutants >= 300);
+}
+
+// ---------------------------------------------------------------------------------
+// Alternative forms and from_sensors.
+// ---------------------------------------------------------------------------------
+
+// The table declares exactly the loader's alternative forms (case_alternative_forms()),
+// and the defaults give exactly one whole form of each object.
+BOOST_AUTO_TEST_CASE(forms_are_the_loaders_and_the_defaults_give_one_of_each) {
+  std::map<std::string, std::vector<std::vector<std::string>>> table, loader;
+  for (const CaseKey& row : case_keys())
+    if (!row.forms.empty()) table[row.key] = row.forms;
+  for (const CaseAlternativeForms& a : case_alternative_forms()) loader[a.path] = a.forms;
+  BOOST_TEST(table.size() == 11u);  // 9 error terms, 2 noises
+  BOOST_TEST((table == loader), "the table's forms differ from case_alternative_forms()");
+  for (const auto& [path, forms] : table) {
+    const json& obj = case_defaults().at(json::json_pointer(path));
+    int whole = 0;
+    for (const auto& form : forms) {
+      int given = 0;
+      for (const std::string& k : form) given += obj.contains(k) ? 1 : 0;
+      BOOST_TEST((given == 0 || given == static_cast<int>(form.size())), path);
+      whole += given > 0 ? 1 : 0;
+    }
+    BOOST_TEST(whole == 1, path << ": the defaults give " << whole << " forms");
+  }
+}
+
+// Each form is accepted by the loader and the schema (and is what the merged case then
+// holds); a key of a form without the rest of its form, and keys of two forms together,
+// are rejected by both; an object that gives no form key keeps the current one.
+BOOST_AUTO_TEST_CASE(each_form_is_accepted_and_mixing_forms_is_rejected) {
+  int checked = 0;
+  for (const CaseKey& owner : case_keys()) {
+    if (owner.forms.empty()) continue;
+    auto value_of = [&](const std::string& k) {
+      return build(*find_case_key(owner.key + "/" + k), "static");
+    };
+    auto doc_with = [&](const json& obj) {
+      json d = minimal();
+      d[json::json_pointer(owner.key)] = obj;
+      return d;
+    };
+    auto both_reject = [&](const json& d, const std::string& what, const std::string& names) {
+      const auto w = rejection(d);
+      BOOST_TEST((w && w->find(names) != std::string::npos),
+                 owner.key << " " << what << ": loader " << w.value_or("accepts"));
+      BOOST_TEST(!schema_errors(d).empty(), owner.key << " " << what << ": schema accepts");
+    };
+    // No form key: the defaults' form stays.
+    {
+      const json d = doc_with({{"enabled", true}});
+      BOOST_TEST(!rejection(d), owner.key << ": " << rejection(d).value_or(""));
+      BOOST_TEST(schema_errors(d).empty(), owner.key << ": " << joined(schema_errors(d)));
+    }
+    for (std::size_t f = 0; f < owner.forms.size(); ++f) {
+      json obj = {{"enabled", true}};
+      for (const std::string& k : owner.forms[f]) obj[k] = value_of(k);
+      const json d = doc_with(obj);
+      BOOST_TEST(!rejection(d), owner.key << " form " << f << ": " << rejection(d).value_or(""));
+      BOOST_TEST(schema_errors(d).empty(),
+                 owner.key << " form " << f << ": " << joined(schema_errors(d)));
+      if (!rejection(d)) {
+        const json echo = parse_case(d, "doc.json").echo.at(json::json_pointer(owner.key));
+        for (std::size_t g = 0; g < owner.forms.size(); ++g)
+          for (const std::string& k : owner.forms[g])
+            BOOST_TEST(echo.contains(k) == (g == f), owner.key << " form " << f << ": " << k);
+      }
+      ++checked;
+      // Part of a form: the rest is missing, named by the loader.
+      if (owner.forms[f].size() > 1)
+        for (const std::string& given : owner.forms[f]) {
+          json part = {{given, value_of(given)}};
+          for (const std::string& k : owner.forms[f])
+            if (k != given)
+              both_reject(doc_with(part), "with " + given + " alone", owner.key + "/" + k + ":");
+        }
+      // Two forms together.
+      for (std::size_t g = 0; g < owner.forms.size(); ++g) {
+        if (g == f) continue;
+        json mixed = obj;
+        mixed[owner.forms[g].front()] = value_of(owner.forms[g].front());
+        both_reject(doc_with(mixed), "with keys of two forms", "give exactly one of");
+      }
+    }
+  }
+  BOOST_TEST(checked == 22);
+}
+
+// Every tuning value and every tuning object takes "from_sensors", which the loader
+// resolves from the sensors (TuningEntry::from_sensors); a number is taken as given.
+BOOST_AUTO_TEST_CASE(from_sensors_is_accepted_where_the_table_says) {
+  int leaves = 0, objects = 0;
+  for (const CaseKey& row : case_keys()) {
+    if (row.type == T::kTuning || row.type == T::kTuningVector) {
+      BOOST_TEST(is_from_sensors(case_key_default(row)), row.key << ": the default");
+      json d = minimal();
+      d[json::json_pointer(row.key)] = "from_sensors";
+      BOOST_TEST(!rejection(d), row.key);
+      BOOST_TEST(schema_errors(d).empty(), row.key << ": " << joined(schema_errors(d)));
+      d[json::json_pointer(row.key)] = 0.5;
+      const Case c = parse_case(d, "doc.json");
+      int found = 0;
+      for (const TuningEntry& e : c.tuning)
+        if (e.key.rfind(row.key, 0) == 0) {
+          BOOST_TEST(!e.from_sensors, e.key);
+          BOOST_TEST(e.used == 0.5, e.key);
+          ++found;
+        }
+      BOOST_TEST(found == (row.type == T::kTuningVector ? row.size : 1), row.key);
+      ++leaves;
+    }
+    if (row.whole_from_sensors) {
+      json d = minimal();
+      d[json::json_pointer(parent_of(row.key))][last_token(row.key)] = "from_sensors";
+      BOOST_TEST(!rejection(d), row.key);
+      BOOST_TEST(schema_errors(d).empty(), row.key << ": " << joined(schema_errors(d)));
+      // Every member of the object, given first as a number, is from_sensors again.
+      json numbers = minimal();
+      for (const CaseKey* c : case_key_children(row)) numbers[json::json_pointer(c->key)] = 1.0;
+      for (const TuningEntry& e : parse_case(numbers, "doc.json").tuning)
+        if (e.key.rfind(row.key + "/", 0) == 0) BOOST_TEST(!e.from_sensors, e.key);
+      json again = numbers;
+      again[json::json_pointer(parent_of(row.key))][last_token(row.key)] = "from_sensors";
+      int members = 0;
+      for (const TuningEntry& e : parse_case(again, "doc.json").tuning)
+        if (e.key.rfind(row.key + "/", 0) == 0) {
+          BOOST_TEST(e.from_sensors, e.key);
+          ++members;
+        }
+      BOOST_TEST(members >= 1, row.key);
+      ++objects;
+    }
+  }
+  BOOST_TEST(leaves == 8);
+  BOOST_TEST(objects == 3);
 }
