@@ -70,6 +70,20 @@ def main(root):
         "a name with a slash": lambda d: d.update(name="a/b"),
         "a name '..'": lambda d: d.update(name=".."),
         "no name": lambda d: d.pop("name"),
+        "a bias with sigma and three_sigma": lambda d: d.update(
+            accelerometer={"bias_ug": {"sigma": 10.0, "three_sigma": 30.0}}),
+        "a gyro noise as ARW and as sigma": lambda d: d.update(
+            gyro={"noise": {"arw_deg_per_sqrt_h": 0.01, "sigma_deg_per_h": 0.01,
+                            "bandwidth_hz": 10.0}}),
+        "a gyro noise sigma without its bandwidth": lambda d: d.update(
+            gyro={"noise": {"sigma_deg_per_h": 0.01}}),
+        "an accelerometer noise bandwidth alone": lambda d: d.update(
+            accelerometer={"noise": {"bandwidth_hz": 10.0}}),
+        "an unknown grade": lambda d: d.update(grade="consumer"),
+        "a tuning value as another string": lambda d: d.update(
+            fine={"R": {"sigma_ug": "from_sensor"}}),
+        "from_sensors for a sensor key": lambda d: d["site"].update(height_m="from_sensors"),
+        "an unknown reference": lambda d: d.update(reference="textbook"),
     }
     for what, change in invalid.items():
         ok = validator.is_valid(mutant(change))
@@ -83,6 +97,18 @@ def main(root):
                   "segments": [{"duration_s": 60.0, "rate_deg_per_s": 6.0, "axis": "y"},
                                {"duration_s": 60.0, "rate_deg_per_s": [6.0, 0.0, 0.0]}]}),
         "a null epoch": lambda d: d["coarse"].update(epoch_a_s=None),
+        "a bias as three_sigma": lambda d: d.update(
+            accelerometer={"bias_ug": {"three_sigma": 50.0}}),
+        "a gyro noise as ARW": lambda d: d.update(gyro={"noise": {"arw_deg_per_sqrt_h": 0.001}}),
+        "an accelerometer noise as sigma with its bandwidth": lambda d: d.update(
+            accelerometer={"noise": {"sigma_ug": 0.1, "bandwidth_hz": 10.0}}),
+        "a noise switched off, its form kept": lambda d: d.update(gyro={"noise": {"enabled": False}}),
+        "a grade": lambda d: d.update(grade="navigation"),
+        "P0 from_sensors as a whole": lambda d: d.update(fine={"P0": "from_sensors"}),
+        "a tuning vector as 3 numbers": lambda d: d.update(
+            fine={"P0": {"drift_sigma_deg_per_h": [0.01, 0.01, 0.01]}}),
+        "a fine requirement with its time": lambda d: d.update(
+            requirements={"fine": {"level_arcsec": 5.0, "by_time_s": 480.0}}, claims=None),
     }
     for what, change in valid.items():
         errors = list(validator.iter_errors(mutant(change)))

@@ -108,7 +108,9 @@ BOOST_AUTO_TEST_CASE(schema_prints_every_case_key) {
   BOOST_TEST(facts["/site/latitude_deg"] == "    number | unit deg | range [-90, 90] | required");
   BOOST_TEST(facts["/schedule/*/segment_s"] ==
              "    number | unit s | range (0, 86400] | required | preset multi_axis");
-  BOOST_TEST(facts["/fine/R/sigma_ug"] == "    number | unit ug | range (0, 100000] | default 0.1");
+  BOOST_TEST(facts["/fine/R/sigma_ug"] ==
+             "    number or \"from_sensors\" | unit ug | range (0, 100000] | default "
+             "\"from_sensors\"");
   BOOST_TEST(t.output.find("\n/schedule/*/segment_s\n") != std::string::npos);
 
   const fs::path docs = fs::path(PLATALIGN_SOURCE_DIR) / "docs";
