@@ -918,7 +918,7 @@ std::string md_row(const CaseKey& row) {
   if (!def.empty() && def != "required" && def != "optional" && def.rfind("absent", 0) != 0 &&
       def.find("(see the defaults)") == std::string::npos)
     def = code(def);
-  if (!row.example.empty() && case_key_in_replaced(row))
+  if (!row.example.empty() && (case_key_in_replaced(row) || case_key_other_form(row)))
     def += (def.empty() ? "e.g. " : " (e.g. ") + code(row.example) + (def.empty() ? "" : ")");
   return "| `" + row.key + "` | " + cell(case_key_type_text(row)) + " | " +
          cell(case_key_unit(row)) + " | " + case_key_range_text(row) + " | " + cell(def) + " | " +
