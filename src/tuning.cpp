@@ -104,10 +104,11 @@ void resolve_tuning(const JsonReader& r, Case& c) {
                            : " (first order only: the paper solver's nearest rotation adds a "
                              "level error about N that this does not contain; not compared)"),
       level_predicted);
-  f.P0_azimuth_sigma_rad =
-      res.value("/fine/P0/azimuth_sigma_arcsec", -1, "arcsec", u::arcsec, p.azimuth_sigma_rad,
-                "the " + c.coarse.solver + " coarse solution's azimuth 1-sigma" + at +
-                    ": east drift / (Omega_ie cos L) and the samples' noise across the arc");
+  f.P0_azimuth_sigma_rad = res.value(
+      "/fine/P0/azimuth_sigma_arcsec", -1, "arcsec", u::arcsec, p.azimuth_sigma_rad,
+      "the " + c.coarse.solver + " coarse solution's azimuth 1-sigma" + at +
+          ": east drift / (Omega_ie cos L), the samples' noise and the gyro's random walk across "
+          "the arc");
   for (int i = 0; i < 3; ++i)
     f.P0_drift_sigma_rad_per_s(i) =
         res.value("/fine/P0/drift_sigma_deg_per_h", i, "deg/h", u::deg_per_h,
