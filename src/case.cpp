@@ -173,7 +173,6 @@ void choose_form(json& base, const json& user, const std::string& path, const st
 const std::set<std::string> kTuningObjects = {"/fine/P0", "/fine/Q", "/fine/R"};
 const std::set<std::string> kTuningVectors = {"/fine/P0/drift_sigma_deg_per_h",
                                               "/fine/P0/acc_bias_sigma_ug"};
-constexpr const char* kFromSensors = "from_sensors";
 bool is_from_sensors(const json& j) {
   return j.is_string() && j.get<std::string>() == kFromSensors;
 }

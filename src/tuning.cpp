@@ -11,7 +11,6 @@ namespace platalign {
 
 namespace {
 
-constexpr const char* kFromSensors = "from_sensors";
 
 std::string fmt(double v) { return format_number(v, 4); }
 

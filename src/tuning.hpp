@@ -14,6 +14,10 @@
 
 namespace platalign {
 
+/// The value of a /fine/P0, /Q or /R member (or of the whole object) that asks for it to
+/// be derived from the sensors.
+inline constexpr const char* kFromSensors = "from_sensors";
+
 /// An explicit sigma more than this factor above or below the truth model's is flagged.
 inline constexpr double kTuningWarningFactor = 2.0;
 
