@@ -11,7 +11,6 @@ namespace platalign {
 
 namespace {
 
-
 std::string fmt(double v) { return format_number(v, 4); }
 
 /// One tuning value: read the file's number, or take the derived one; compare.
