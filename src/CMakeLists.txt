@@ -59,6 +59,7 @@ add_library(platalign_core
   scoring.cpp
   alignment.cpp
   stats.cpp
+  mc_stats.cpp
   montecarlo.cpp
   montecarlo_memory.cpp
   progress.cpp

@@ -1,6 +1,14 @@
 #include "bench.hpp"
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <stdexcept>
 #include <cstring>
 #include <thread>
 
@@ -41,20 +49,18 @@ McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& threa
   McBench b;
   b.case_name = c.name;
   b.runs = runs;
-  std::vector<double> ref;
+  std::vector<Summary> ref;
   for (int threads : thread_counts) {
     McOptions opt;
     opt.runs = runs;
     opt.seed = c.monte_carlo.seed;
     opt.threads = threads;
+    opt.keep_per_run = false;
     const McData d = run_monte_carlo(c, opt);
-    if (ref.empty()) {
-      ref = d.fine_final;
-    } else {
-      b.identical_across_threads =
-          b.identical_across_threads && ref.size() == d.fine_final.size() &&
-          std::memcmp(ref.data(), d.fine_final.data(), ref.size() * sizeof(double)) == 0;
-    }
+    if (ref.empty())
+      ref = d.cells;
+    else
+      b.identical_across_threads = b.identical_across_threads && same_bits(ref, d.cells);
     McBenchRow row;
     row.threads = d.threads;
     row.wall_s = d.wall_s;
@@ -65,6 +71,49 @@ McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& threa
   }
   b.peak_rss_mb = peak_rss_mb();
   return b;
+}
+
+ProcessBenchRow bench_process(const std::string& exe, const std::string& label,
+                              const std::vector<std::string>& args, long long runs) {
+  ProcessBenchRow row;
+  row.label = label;
+  row.args = args;
+  row.runs = runs;
+  std::vector<std::string> argv_s = {exe};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("bench: cannot fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (null >= 0) {
+      ::dup2(null, STDOUT_FILENO);
+      ::dup2(null, STDERR_FILENO);
+    }
+    ::execv(exe.c_str(), argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  struct rusage ru {};
+  while (::wait4(pid, &status, 0, &ru) < 0)
+    if (errno != EINTR) throw std::runtime_error(std::string("bench: wait4: ") + std::strerror(errno));
+  row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  row.peak_rss_mb = static_cast<double>(ru.ru_maxrss) / 1024.0;  // KiB on Linux
+  row.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return row;
+}
+
+nlohmann::json ProcessBenchRow::to_json() const {
+  return {{"label", label},
+          {"args", args},
+          {"runs", runs},
+          {"wall_s", wall_s},
+          {"runs_per_s", wall_s > 0 ? static_cast<double>(runs) / wall_s : 0.0},
+          {"peak_rss_mb", peak_rss_mb},
+          {"exit_status", exit_status}};
 }
 
 nlohmann::json McBench::to_json() const {

@@ -41,4 +41,21 @@ struct McBench {
 /// The Monte Carlo of `runs` runs of the case on each of `thread_counts`.
 McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& thread_counts);
 
+/// One command of the scaling benchmark, run as a child process: its wall time and its
+/// peak resident memory as the kernel counts it (wait4 ru_maxrss), so every row has its
+/// own peak.
+struct ProcessBenchRow {
+  std::string label;              ///< e.g. "run 1000000"
+  std::vector<std::string> args;  ///< the platalign arguments
+  long long runs = 0;             ///< Monte Carlo runs in all (points x runs for a sweep)
+  double wall_s = 0.0;
+  double peak_rss_mb = 0.0;
+  int exit_status = -1;  ///< the child's exit status (128 + signal when killed)
+  nlohmann::json to_json() const;
+};
+/// Run `exe args...` (stdout and stderr to /dev/null) and measure it. Throws
+/// std::runtime_error when the child cannot be started.
+ProcessBenchRow bench_process(const std::string& exe, const std::string& label,
+                              const std::vector<std::string>& args, long long runs);
+
 }  // namespace platalign

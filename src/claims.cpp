@@ -7,13 +7,9 @@ namespace platalign {
 PhaseEnvelopes coarse_envelopes(const McData& d) {
   PhaseEnvelopes p;
   Envelope* e[3] = {&p.alpha, &p.beta, &p.gamma};
-  std::vector<double> col(d.runs);
   for (int k = 0; k < 3; ++k) {
     e[k]->t_s = d.coarse_t_s;
-    for (int j = 0; j < d.coarse_epochs; ++j) {
-      for (int r = 0; r < d.runs; ++r) col[r] = d.ok[r] ? d.coarse(r, j, k) : std::nan("");
-      e[k]->stats.push_back(summarize(col));
-    }
+    for (int j = 0; j < d.coarse_epochs; ++j) e[k]->stats.push_back(d.coarse(j, k));
   }
   return p;
 }
@@ -21,28 +17,13 @@ PhaseEnvelopes coarse_envelopes(const McData& d) {
 Envelope fine_series_envelope(const McData& d, int k) {
   Envelope env;
   env.t_s = d.fine_t_s;
-  std::vector<double> col(d.runs);
-  for (int e = 0; e < d.fine_epochs; ++e) {
-    for (int r = 0; r < d.runs; ++r) col[r] = d.fine(r, e, k);
-    env.stats.push_back(summarize(col));
-  }
+  for (int e = 0; e < d.fine_epochs; ++e) env.stats.push_back(d.fine(e, k));
   return env;
 }
 
 std::vector<double> fine_series_mean(const McData& d, int k) {
-  std::vector<double> m(d.fine_epochs, 0.0);
-  for (int e = 0; e < d.fine_epochs; ++e) {
-    double s = 0.0;
-    int n = 0;
-    for (int r = 0; r < d.runs; ++r) {
-      const double v = d.fine(r, e, k);
-      if (std::isfinite(v)) {
-        s += v;
-        ++n;
-      }
-    }
-    m[e] = n ? s / n : std::nan("");
-  }
+  std::vector<double> m(d.fine_epochs);
+  for (int e = 0; e < d.fine_epochs; ++e) m[e] = d.fine(e, k).mean;
   return m;
 }
 
@@ -51,19 +32,10 @@ NeesSeries fine_nees(const McData& d) {
   n.t_s = d.fine_t_s;
   n.dof = kStates;
   for (int e = 0; e < d.fine_epochs; ++e) {
-    const bool last = e + 1 == d.fine_epochs;
-    double s = 0.0;
-    int k = 0;
-    for (int r = 0; r < d.runs; ++r) {
-      if (!d.ok[r]) continue;
-      const double v = last ? d.final_fine(r, FineSeries::kNees) : d.fine(r, e, FineSeries::kNees);
-      if (!std::isnan(v)) {  // as summarize(): an infinite NEES is an inconsistent one
-        s += v;
-        ++k;
-      }
-    }
-    n.mean.push_back(k ? s / k : std::nan(""));
-    n.runs.push_back(k);
+    // Over the successful runs; an infinite NEES is an inconsistent one (mean infinite).
+    const Summary& s = d.fine(e, FineSeries::kNees);
+    n.mean.push_back(s.mean);
+    n.runs.push_back(s.n);
   }
   return n;
 }
@@ -84,13 +56,11 @@ PhaseEnvelopes coarse_with_final(const McData& d, const PhaseEnvelopes& history,
   PhaseEnvelopes ce = history;
   Envelope* e[3] = {&ce.alpha, &ce.beta, &ce.gamma};
   for (int k = 0; k < 3; ++k) {
-    std::vector<double> col;
-    for (int r = 0; r < d.runs; ++r) col.push_back(d.ok[r] ? d.coarse_abg[r](k) : std::nan(""));
     if (!e[k]->t_s.empty() && std::abs(e[k]->t_s.back() - t_end_s) < 1e-9) {
-      e[k]->stats.back() = summarize(col);
+      e[k]->stats.back() = d.coarse_final(k);
     } else {
       e[k]->t_s.push_back(t_end_s);
-      e[k]->stats.push_back(summarize(col));
+      e[k]->stats.push_back(d.coarse_final(k));
     }
   }
   return ce;
@@ -102,8 +72,7 @@ std::vector<ClaimResult> evaluate_claims(const Case& c, const McData& d) {
   const PhaseEnvelopes coarse = coarse_envelopes(d);
   const PhaseEnvelopes fine = fine_envelopes(d);
   const double t_coarse_end = c.timeline().coarse_end_s();
-  // Every claim's statistics leave out the same failed runs (store() masks a failed
-  // run's coarse values too): each verdict counts them.
+  // Every claim's statistics leave out the same failed runs: each verdict counts them.
   RunFailures failures;
   failures.runs = d.runs;
   failures.failed = d.failed();

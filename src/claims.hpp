@@ -22,8 +22,8 @@ Envelope fine_series_envelope(const McData& d, int k);
 /// Mean over the successful runs of fine series component k at each epoch.
 std::vector<double> fine_series_mean(const McData& d, int k);
 
-/// The mean NEES over the successful runs at each fine epoch, with the runs behind it; the
-/// final epoch from the double-precision finals (the /phases/fine/nees of the report).
+/// The mean NEES over the successful runs at each fine epoch, with the runs behind it (the
+/// last epoch is the report's /phases/fine/nees).
 NeesSeries fine_nees(const McData& d);
 
 /// All verdicts of the case's claims. Coarse claims are judged on the final coarse

@@ -15,12 +15,6 @@
 
 namespace platalign {
 
-int McData::failed() const {
-  int f = 0;
-  for (auto o : ok) f += o ? 0 : 1;
-  return f;
-}
-
 void FineSeries::fill(const FineEpochScore& s, double* row) {
   for (int k = 0; k < 3; ++k) {
     row[kAbg + k] = s.abg(k);
@@ -36,43 +30,57 @@ void FineSeries::fill(const FineEpochScore& s, double* row) {
   row[kNees] = s.nees;
 }
 
-namespace {
-
-void store(McData& d, const RunResult& r, int run) {
-  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-  constexpr int W = FineSeries::kWidth;
-  const std::size_t E = d.fine_epochs, J = d.coarse_epochs;
-  float* fs = &d.fine_series[static_cast<std::size_t>(run) * E * W];
-  float* cs = &d.coarse_series[static_cast<std::size_t>(run) * J * 3];
-  double* last = &d.fine_final[static_cast<std::size_t>(run) * W];
-  d.ok[run] = r.ok ? 1 : 0;
-  d.failure[run] = r.failure;
-  const auto& hist = r.score.coarse_history_abg;
-  for (std::size_t j = 0; j < J; ++j)
-    for (int k = 0; k < 3; ++k)
-      cs[j * 3 + k] = j < hist.size() ? static_cast<float>(hist[j](k)) : NAN;
-  if (!r.ok) {
-    std::fill(fs, fs + E * W, NAN);
-    std::fill(last, last + W, nan);
-    d.coarse_abg[run] = Vec3::Constant(nan);
-    for (auto& s : d.coarse_abg_by_solver) s[run] = Vec3::Constant(nan);
-    return;
-  }
-  d.coarse_abg[run] = r.score.coarse_abg;
-  for (std::size_t s = 0; s < d.coarse_abg_by_solver.size(); ++s)
-    d.coarse_abg_by_solver[s][run] = r.score.coarse_abg_by_solver[s];
-  double row[W];
-  for (std::size_t e = 0; e < E; ++e) {
-    FineSeries::fill(r.score.fine[e], row);
-    for (int k = 0; k < W; ++k) fs[e * W + k] = static_cast<float>(row[k]);
-  }
-  FineSeries::fill(r.score.fine.back(), last);
+StatsLayout stats_layout(const Case& c) {
+  const Timeline tl = c.timeline();
+  // Percentiles for alpha, beta, gamma and the state errors; means only for the filter's
+  // sigmas and the NEES.
+  std::vector<bool> quantiles(FineSeries::kWidth, false);
+  for (int k = 0; k < 3; ++k) quantiles[FineSeries::kAbg + k] = true;
+  for (const StateBlock& b : kStateLayout)
+    if (!b.attitude)
+      for (int i = 0; i < b.size; ++i) quantiles[FineSeries::error(b) + i] = true;
+  return StatsLayout::make(static_cast<int>(tl.fine_epoch_times().size()), quantiles,
+                           static_cast<int>(tl.coarse_history_times().size()),
+                           static_cast<int>(coarse_solvers().size()));
 }
 
-}  // namespace
+void fill_run_row(const StatsLayout& layout, const RunResult& r, RunRow& row) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  constexpr int W = FineSeries::kWidth;
+  row.ok = r.ok;
+  row.failure = r.failure;
+  row.cvode = r.sim.truth.cvode;
+  if (!r.ok) return;  // counted as failed; its values are in no statistic
+  const std::size_t E = layout.fine_epochs, J = layout.coarse_epochs;
+  row.fine.resize(E * W);
+  for (std::size_t e = 0; e < E; ++e)
+    if (e < r.score.fine.size())
+      FineSeries::fill(r.score.fine[e], &row.fine[e * W]);
+    else
+      std::fill(&row.fine[e * W], &row.fine[e * W] + W, nan);
+  const auto& hist = r.score.coarse_history_abg;
+  row.coarse.resize(J * 3);
+  for (std::size_t j = 0; j < J; ++j)
+    for (int k = 0; k < 3; ++k) row.coarse[j * 3 + k] = j < hist.size() ? hist[j](k) : nan;
+  for (int k = 0; k < 3; ++k) row.coarse_final[k] = r.score.coarse_abg(k);
+  row.by_solver.resize(static_cast<std::size_t>(layout.solvers) * 3);
+  for (int s = 0; s < layout.solvers; ++s)
+    for (int k = 0; k < 3; ++k)
+      row.by_solver[static_cast<std::size_t>(s * 3 + k)] =
+          static_cast<std::size_t>(s) < r.score.coarse_abg_by_solver.size()
+              ? r.score.coarse_abg_by_solver[s](k)
+              : nan;
+}
 
-McData run_monte_carlo(const Case& c, const McOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+/// Values per cell that fit the percentile memory.
+std::size_t exact_capacity(const StatsLayout& layout, std::size_t bytes) {
+  const std::size_t cells = std::max(1, layout.quantile_cells());
+  return bytes / (cells * sizeof(double));
+}
+
+McData start(const Case& c, const McOptions& opt) {
   const Timeline tl = c.timeline();
   McData d;
   d.runs = opt.runs;
@@ -80,57 +88,94 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   d.coarse_t_s = tl.coarse_history_times();
   d.fine_epochs = static_cast<int>(d.fine_t_s.size());
   d.coarse_epochs = static_cast<int>(d.coarse_t_s.size());
-  const std::size_t R = opt.runs;
-  d.ok.assign(R, 0);
-  d.failure.assign(R, "");
-  d.coarse_abg.assign(R, Vec3::Zero());
-  d.coarse_abg_by_solver.assign(coarse_solvers().size(), std::vector<Vec3>(R, Vec3::Zero()));
-  d.fine_final.assign(R * FineSeries::kWidth, 0.0);
-  d.fine_series.assign(R * d.fine_epochs * FineSeries::kWidth, 0.0f);
-  d.coarse_series.assign(R * d.coarse_epochs * 3, 0.0f);
+  d.layout = stats_layout(c);
+  d.percentile_capacity = exact_capacity(d.layout, opt.percentile_memory_bytes);
+  return d;
+}
 
+void finish(McData& d, const McPartial& p) {
+  d.cells = p.summaries();
+  d.failed_runs = static_cast<int>(p.failed());
+  d.failures = p.listed_failures();
+  d.per_run_kept = p.per_run_kept();
+  d.per_run = p.per_run();
+  d.percentiles_exact = p.percentiles_exact();
+  d.cvode = p.cvode();
+}
+
+int blocks_of(int runs) { return (runs + kStatsBlockRuns - 1) / kStatsBlockRuns; }
+
+}  // namespace
+
+McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows,
+                              const McOptions& opt) {
+  McOptions o = opt;
+  o.runs = static_cast<int>(rows.size());
+  McData d = start(c, o);
+  McPartial p(d.layout, d.percentile_capacity, o.keep_per_run, o.runs);
+  BlockStats b;
+  for (int blk = 0; blk < blocks_of(o.runs); ++blk) {
+    b.reset(d.layout, blk, o.keep_per_run);
+    for (int r = blk * kStatsBlockRuns; r < std::min(o.runs, (blk + 1) * kStatsBlockRuns); ++r)
+      b.add_run(d.layout, r, rows[static_cast<std::size_t>(r)], o.keep_per_run);
+    p.add(b);
+    d.stats_peak_bytes = std::max(d.stats_peak_bytes, p.bytes());
+  }
+  finish(d, p);
+  return d;
+}
+
+McData run_monte_carlo(const Case& c, const McOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  McData d = start(c, opt);
   if (opt.threads < 0 || opt.threads > kMaxMonteCarloThreads)
     throw std::invalid_argument("Monte Carlo threads must be in [0, " +
                                 std::to_string(kMaxMonteCarloThreads) + "], got " +
                                 std::to_string(opt.threads));
+  const int blocks = blocks_of(opt.runs);
   int threads =
       opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::max(1, std::min(threads, opt.runs));
+  threads = std::max(1, std::min(threads, blocks));
   d.threads = threads;
-  std::atomic<int> next{0};
-  int done = 0;  // runs finished, guarded by merge
+  McPartial partial(d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
+  std::atomic<int> next{0};  // the next block to hand out
+  int done = 0;              // runs finished, guarded by merge
   std::mutex merge;
-  std::vector<CvodeStats> cvode_per_run(R);
   std::atomic<bool> stop{false};  // a thread could not start, a worker failed, or a signal
   std::exception_ptr failure;     // the first exception of a worker, rethrown after join
   auto work = [&]() {
     RunResult r;  // this thread's workspace: its buffers are reused run after run
+    RunRow row;
+    BlockStats block;
     for (;;) {
       if (stop.load() || interrupt_signal() != 0) return;
-      const int run = next.fetch_add(1);
-      if (run >= opt.runs) return;
-      try {
-        run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r);
-      } catch (const std::exception& e) {
-        // Anything else escaping a run is recorded, never crashes the batch.
-        r.ok = false;
-        r.failure = std::string("internal error: ") + e.what();
-      }
-      cvode_per_run[run] = r.sim.truth.cvode;
-      store(d, r, run);
-      if (r.ok) {
-        // The lowest successful index wins, whichever thread finishes first; runs are
-        // handed out in order, so this copies a handful of runs at most.
+      const int b = next.fetch_add(1);
+      if (b >= blocks) return;
+      block.reset(d.layout, b, opt.keep_per_run);
+      const int end = std::min(opt.runs, (b + 1) * kStatsBlockRuns);
+      for (int run = b * kStatsBlockRuns; run < end; ++run) {
+        if (stop.load() || interrupt_signal() != 0) return;
+        try {
+          run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r);
+        } catch (const std::exception& e) {
+          // Anything else escaping a run is recorded, never crashes the batch.
+          r.ok = false;
+          r.failure = std::string("internal error: ") + e.what();
+        }
+        fill_run_row(d.layout, r, row);
+        block.add_run(d.layout, run, row, opt.keep_per_run);
         std::lock_guard<std::mutex> lock(merge);
-        if (d.kept_run < 0 || run < d.kept_run) {
+        // The lowest successful index wins, whichever thread finishes first; blocks are
+        // handed out in order, so this copies a handful of runs at most.
+        if (r.ok && (d.kept_run < 0 || run < d.kept_run)) {
           d.kept = r;
           d.kept_run = run;
         }
+        if (opt.progress) opt.progress(++done);  // under the lock: 1, 2, ... in order
       }
-      if (opt.progress) {  // counted under the lock: the calls see 1, 2, ... in order
-        std::lock_guard<std::mutex> lock(merge);
-        opt.progress(++done);
-      }
+      std::lock_guard<std::mutex> lock(merge);
+      partial.add(block);
+      d.stats_peak_bytes = std::max(d.stats_peak_bytes, partial.bytes());
     }
   };
   auto worker = [&]() {
@@ -156,7 +201,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   throw_if_interrupted();
-  for (const auto& s : cvode_per_run) d.cvode += s;  // in run order
+  finish(d, partial);
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return d;
 }

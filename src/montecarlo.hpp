@@ -1,16 +1,23 @@
 #pragma once
 /// \file montecarlo.hpp
-/// Monte Carlo engine. Run r draws everything from the streams of (seed, r) (rng.hpp),
-/// writes its scores into slot r, and the statistics are computed afterwards in run
-/// order: bit-identical for any thread count and any run order.
+/// Monte Carlo engine. Run r draws everything from the streams of (seed, r) (rng.hpp);
+/// workers take blocks of kStatsBlockRuns runs, accumulate them in run order and merge
+/// the blocks in the fixed tree of mc_stats.hpp: the statistics are bit-identical for any
+/// thread count and any completion order, and their memory does not grow with runs.
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "alignment.hpp"
+#include "mc_stats.hpp"
 
 namespace platalign {
+
+/// The memory of the exact percentile buffers by default: 48 MiB (the 1000-run baseline
+/// needs 35 MB and stays exact).
+inline constexpr std::size_t kDefaultPercentileMemoryBytes = 48u << 20;
 
 /// The most worker threads a Monte Carlo accepts (`--threads`).
 inline constexpr int kMaxMonteCarloThreads = 256;
@@ -22,6 +29,10 @@ struct McOptions {
   /// Called after every finished run with the number finished so far (1 ... runs),
   /// one call at a time (e.g. Progress::update, progress.hpp); empty: none.
   std::function<void(int done)> progress;
+  /// Keep every run's final alpha, beta, gamma (report `/per_run`, the histograms).
+  bool keep_per_run = true;
+  /// Memory for the exact percentile buffers (mc_stats.hpp); beyond it, the sketch.
+  std::size_t percentile_memory_bytes = kDefaultPercentileMemoryBytes;
 };
 
 /// The per-epoch fine series of one run, laid out from kStateLayout: alpha, beta, gamma;
@@ -42,24 +53,28 @@ struct FineSeries {
   static void fill(const FineEpochScore& s, double* row);
 };
 
-/// Per-run results, kept compactly (per-epoch series in float: 7 significant digits are
-/// ample for envelopes and keep 1000 runs x 470 epochs x 19 series near 36 MB).
+/// The finished statistics of a Monte Carlo (mc_stats.hpp): a Summary per cell of the
+/// layout, accumulated run by run and merged in a fixed tree, so nothing grows with the
+/// number of runs except the optional per-run finals and the failure list (at most
+/// kMaxListedFailures entries). Failed runs are counted and never in a statistic.
 struct McData {
   int runs = 0;
   int fine_epochs = 0;
   int coarse_epochs = 0;
-  std::vector<double> fine_t_s;      ///< [E], Timeline::fine_epoch_times()
-  std::vector<double> coarse_t_s;    ///< [J], Timeline::coarse_history_times()
-  std::vector<std::uint8_t> ok;      ///< [runs]
-  std::vector<std::string> failure;  ///< [runs], empty when ok
-  // End-of-phase values in double, SI; NaN for failed runs.
-  std::vector<Vec3> coarse_abg;                         ///< [run]
-  std::vector<std::vector<Vec3>> coarse_abg_by_solver;  ///< [solver][run], coarse_solvers() order
-  std::vector<double> fine_final;                       ///< [run * FineSeries::kWidth]
-  // Per-epoch series, [run][epoch][component] flattened.
-  std::vector<float> fine_series;    ///< runs * E * FineSeries::kWidth
-  std::vector<float> coarse_series;  ///< runs * J * 3 (alpha, beta, gamma)
-  CvodeStats cvode;                  ///< summed over all runs
+  std::vector<double> fine_t_s;    ///< [E], Timeline::fine_epoch_times()
+  std::vector<double> coarse_t_s;  ///< [J], Timeline::coarse_history_times()
+  StatsLayout layout;
+  std::vector<Summary> cells;  ///< layout order (StatsLayout)
+  int failed_runs = 0;
+  std::map<int, std::string> failures;  ///< the lowest kMaxListedFailures failed runs
+  /// The per-run finals (McPartial::kPerRunValues per run: coarse alpha, beta, gamma at the
+  /// window end, fine alpha, beta, gamma at the end; NaN for a failed run), when kept.
+  bool per_run_kept = false;
+  std::vector<double> per_run;
+  bool percentiles_exact = true;        ///< false: some cell's percentiles are the sketch's
+  std::size_t percentile_capacity = 0;  ///< values per cell kept exactly
+  std::size_t stats_peak_bytes = 0;     ///< the statistics' memory at its largest
+  CvodeStats cvode;                     ///< summed over all runs
   /// The first successful run in run order, in full (Figs 3-8 of the report): the same
   /// run at any thread count.
   RunResult kept;
@@ -67,19 +82,28 @@ struct McData {
   double wall_s = 0.0;
   int threads = 1;
 
-  float fine(int run, int epoch, int k) const {
-    return fine_series[(static_cast<std::size_t>(run) * fine_epochs + epoch) * FineSeries::kWidth +
-                       k];
+  /// Statistics of FineSeries component k at fine epoch e; of the last epoch (the end).
+  const Summary& fine(int epoch, int k) const { return cells[layout.fine_cell(epoch, k)]; }
+  const Summary& final_fine(int k) const { return fine(fine_epochs - 1, k); }
+  /// Coarse history epoch j, axis k (alpha, beta, gamma); the window-end solution; solver s.
+  const Summary& coarse(int epoch, int k) const { return cells[layout.coarse_cell(epoch, k)]; }
+  const Summary& coarse_final(int k) const { return cells[layout.coarse_final_cell(k)]; }
+  const Summary& solver(int s, int k) const { return cells[layout.solver_cell(s, k)]; }
+  double per_run_value(int run, int i) const {
+    return per_run[static_cast<std::size_t>(run) * McPartial::kPerRunValues + i];
   }
-  float coarse(int run, int epoch, int k) const {
-    return coarse_series[(static_cast<std::size_t>(run) * coarse_epochs + epoch) * 3 + k];
-  }
-  /// Component k (FineSeries offset) of run's final fine epoch.
-  double final_fine(int run, int k) const {
-    return fine_final[static_cast<std::size_t>(run) * FineSeries::kWidth + k];
-  }
-  int failed() const;
+  int failed() const { return failed_runs; }
 };
+
+/// The statistics layout of a case's Monte Carlo: its fine epochs and FineSeries
+/// components, coarse history epochs and solvers.
+StatsLayout stats_layout(const Case& c);
+/// One run as the statistics see it (FineSeries rows of every epoch, the coarse history).
+void fill_run_row(const StatsLayout& layout, const RunResult& r, RunRow& row);
+/// The statistics of given runs (rows[i] is run i), exactly as run_monte_carlo() would
+/// compute them from runs with these results: for tests and for tools that bring their
+/// own runs. No kept run.
+McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows, const McOptions& opt);
 
 /// Throws std::invalid_argument for threads outside [0, kMaxMonteCarloThreads],
 /// std::runtime_error if a worker thread cannot be created (the ones started are joined
@@ -87,26 +111,26 @@ struct McData {
 /// stop after their current run).
 McData run_monte_carlo(const Case& c, const McOptions& opt);
 
-// Memory of a Monte Carlo (montecarlo_memory.cpp). Today McData grows with the number of
-// runs, so a run count that cannot fit is refused before any work; the check is this one
-// function, to be relaxed when the engine's memory no longer grows with runs.
+// Memory of a Monte Carlo (montecarlo_memory.cpp). The statistics do not grow with runs;
+// what does is the optional per-run output (McOptions::keep_per_run: the per-run finals and
+// the report's /per_run arrays), so a run count whose estimate cannot fit is refused
+// before any work.
 
-/// Bytes of McData's per-run vectors for `runs` runs of `fine_epochs` fine epochs and
-/// `coarse_epochs` coarse history epochs (ok, failure, coarse_abg, coarse_abg_by_solver,
-/// fine_final, fine_series, coarse_series). Exact: tests/test_montecarlo.cpp checks it
-/// against the vectors run_monte_carlo() fills.
-std::uint64_t mc_data_bytes(std::uint64_t runs, std::uint64_t fine_epochs,
-                            std::uint64_t coarse_epochs);
-/// The estimated peak memory of a Monte Carlo of `runs` runs of `c` that grows with runs:
-/// mc_data_bytes() plus the per-run CVODE statistics, the report's per-run arrays (as
-/// JSON values and as text) and the statistics' per-run columns.
-std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs);
+/// The estimated peak memory of a Monte Carlo of `runs` runs of `c`: the statistics (the
+/// merge tree's pending nodes for every level and worker, the percentile buffers up to
+/// their capacity or the sketch's buckets) plus, when `keep_per_run`, the per-run values as
+/// doubles, as JSON values and as text. `threads` as McOptions::threads (0: all cores).
+std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs, bool keep_per_run,
+                                       int threads = 0);
 /// The limit the estimate must fit: PLATALIGN_MAX_MEMORY_MB (MiB) when set, else the
 /// machine's physical memory (sysconf). Throws CaseError for a malformed variable.
 std::uint64_t monte_carlo_memory_limit();
 /// Throws CaseError "<where>: <runs> runs need an estimated ... " when the estimate
 /// exceeds the limit. `where` names the source of the run count, e.g.
 /// "cases/x.json: /monte_carlo/runs" or "--runs".
-void check_monte_carlo_memory(const Case& c, std::uint64_t runs, const std::string& where);
+void check_monte_carlo_memory(const Case& c, std::uint64_t runs, bool keep_per_run,
+                              const std::string& where);
+/// Per-run output by default ("auto"): kept up to this many runs.
+inline constexpr int kPerRunAutoLimit = 100000;
 
 }  // namespace platalign

@@ -1,7 +1,9 @@
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <string>
+#include <thread>
 
 #include "io/format.hpp"
 #include "montecarlo.hpp"
@@ -10,11 +12,13 @@ namespace platalign {
 
 namespace {
 
-/// What else grows with runs, per run: the per-run CVODE statistics of the engine, the
-/// report's 7 per-run arrays (a JSON value of 16 bytes and about 28 bytes of indented
-/// text each) and a failed run's entry, and the statistics' copies of a per-run column
-/// (2 doubles). An estimate, rounded up.
-constexpr std::uint64_t kAroundBytesPerRun = sizeof(CvodeStats) + 7 * (16 + 28) + 64 + 16;
+/// Per kept run: its kPerRunValues doubles, and the report's per-run arrays (the run
+/// index and the values: a JSON value of 16 bytes and about 28 bytes of indented text
+/// each). An estimate, rounded up.
+constexpr std::uint64_t kPerRunBytes =
+    McPartial::kPerRunValues * sizeof(double) + (McPartial::kPerRunValues + 1) * (16 + 28);
+/// A listed failure: its map node and reason.
+constexpr std::uint64_t kFailureBytes = 160;
 
 std::string gib(std::uint64_t bytes) {
   return format_number(static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0), 3) + " GiB";
@@ -22,23 +26,31 @@ std::string gib(std::uint64_t bytes) {
 
 }  // namespace
 
-std::uint64_t mc_data_bytes(std::uint64_t runs, std::uint64_t fine_epochs,
-                            std::uint64_t coarse_epochs) {
-  constexpr std::uint64_t W = FineSeries::kWidth;
-  const std::uint64_t solvers = coarse_solvers().size();
-  const std::uint64_t per_run = sizeof(std::uint8_t)                  // ok
-                                + sizeof(std::string)                 // failure
-                                + (1 + solvers) * sizeof(Vec3)        // coarse_abg, by solver
-                                + W * sizeof(double)                  // fine_final
-                                + fine_epochs * W * sizeof(float)     // fine_series
-                                + coarse_epochs * 3 * sizeof(float);  // coarse_series
-  return runs * per_run;
-}
-
-std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs) {
-  const Timeline tl = c.timeline();
-  return mc_data_bytes(runs, tl.fine_epoch_times().size(), tl.coarse_history_times().size()) +
-         runs * kAroundBytesPerRun;
+std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs, bool keep_per_run,
+                                       int threads) {
+  const StatsLayout layout = stats_layout(c);
+  const std::uint64_t blocks = (runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
+  std::uint64_t levels = 1;
+  while ((1ull << levels) < blocks) ++levels;
+  const std::uint64_t cells = static_cast<std::uint64_t>(layout.cells());
+  const std::uint64_t qcells = static_cast<std::uint64_t>(layout.quantile_cells());
+  // Pending tree nodes: one per level, and blocks in hand or finished out of order, two
+  // per worker, each a Moments per cell; each worker's percentile buffers for one block.
+  const std::uint64_t hw = std::max(1u, std::thread::hardware_concurrency());
+  const std::uint64_t workers =
+      std::max<std::uint64_t>(1, std::min<std::uint64_t>(blocks, threads > 0 ? threads : hw));
+  const std::uint64_t tree = (levels + 2 * workers) * cells * sizeof(Moments) +
+                             workers * qcells * (kStatsBlockRuns * sizeof(double) + 32);
+  // Percentiles: exact buffers up to their capacity, then the sketch (at most
+  // kSketchMaxBuckets 4-byte counts per cell); a cell frees its buffer as it switches, so
+  // the larger of the two, plus one cell's buffer.
+  const std::uint64_t capacity =
+      kDefaultPercentileMemoryBytes / (std::max<std::uint64_t>(1, qcells) * sizeof(double));
+  const std::uint64_t exact = qcells * std::min(runs, capacity) * sizeof(double);
+  const std::uint64_t sketch = runs > capacity ? qcells * kSketchMaxBuckets * 4 : 0;
+  const std::uint64_t percentiles = std::max(exact, sketch) + capacity * sizeof(double);
+  const std::uint64_t failures = std::min<std::uint64_t>(runs, kMaxListedFailures) * kFailureBytes;
+  return tree + percentiles + failures + (keep_per_run ? runs * kPerRunBytes : 0);
 }
 
 std::uint64_t monte_carlo_memory_limit() {
@@ -57,15 +69,17 @@ std::uint64_t monte_carlo_memory_limit() {
   return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page);
 }
 
-void check_monte_carlo_memory(const Case& c, std::uint64_t runs, const std::string& where) {
-  const std::uint64_t need = monte_carlo_memory_bytes(c, runs);
+void check_monte_carlo_memory(const Case& c, std::uint64_t runs, bool keep_per_run,
+                              const std::string& where) {
+  const std::uint64_t need = monte_carlo_memory_bytes(c, runs, keep_per_run);
   const std::uint64_t limit = monte_carlo_memory_limit();
   if (need <= limit) return;
   throw CaseError(where + ": " + std::to_string(runs) + " runs need an estimated " + gib(need) +
                   " of memory for the Monte Carlo, above the limit of " + gib(limit) +
                   (std::getenv("PLATALIGN_MAX_MEMORY_MB") ? " (PLATALIGN_MAX_MEMORY_MB)"
                                                           : " (physical memory)") +
-                  "; use fewer runs or set PLATALIGN_MAX_MEMORY_MB");
+                  (keep_per_run ? "; use fewer runs, --per-run no, or set PLATALIGN_MAX_MEMORY_MB"
+                                : "; use fewer runs or set PLATALIGN_MAX_MEMORY_MB"));
 }
 
 }  // namespace platalign

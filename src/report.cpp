@@ -60,19 +60,6 @@ json envelope_json(const Envelope& e, double unit) {
   return j;
 }
 
-/// Root mean square over the finite values: the filter's average predicted variance, to
-/// compare with the Monte Carlo variance.
-double rms(const std::vector<double>& v) {
-  double s = 0.0;
-  int n = 0;
-  for (double x : v)
-    if (std::isfinite(x)) {
-      s += x * x;
-      ++n;
-    }
-  return n ? std::sqrt(s / n) : std::nan("");
-}
-
 json scaled(const std::vector<double>& v, double unit) {
   json a = json::array();
   for (double x : v) a.push_back(num(x / unit));
@@ -95,19 +82,6 @@ std::string error_key(const StateBlock& b, int i) {
 /// "filter_sigma_<block>_<axis>_<unit>", the stem of its filter 1-sigma keys.
 std::string sigma_key(const StateBlock& b, int i) {
   return std::string("filter_sigma_") + b.id + "_" + kAxisNames[i] + "_" + b.unit;
-}
-
-/// Column k of per-run Vec3 values, NaN for failed runs.
-std::vector<double> masked(const McData& d, const std::vector<Vec3>& v, int k) {
-  std::vector<double> col(v.size());
-  for (std::size_t r = 0; r < v.size(); ++r) col[r] = d.ok[r] ? v[r](k) : std::nan("");
-  return col;
-}
-/// Final fine component k (a FineSeries offset) of every run, NaN for failed runs.
-std::vector<double> final_column(const McData& d, int k) {
-  std::vector<double> col(d.runs);
-  for (int r = 0; r < d.runs; ++r) col[r] = d.ok[r] ? d.final_fine(r, k) : std::nan("");
-  return col;
 }
 
 json state_layout_json() {
@@ -157,23 +131,22 @@ json phases_json(const Case& c, const McData& d) {
   json fine = {{"t_s", c.timing.total_duration_s}};
   for (int k = 0; k < 3; ++k) {
     const std::string a = kAbg[k];
-    coarse[a + "_arcsec"] = summary_json(summarize(masked(d, d.coarse_abg, k)), u::arcsec);
-    fine[a + "_arcsec"] = summary_json(summarize(final_column(d, FineSeries::kAbg + k)), u::arcsec);
-    const std::vector<double> sig = final_column(d, FineSeries::kAbgSigma + k);
-    fine["filter_sigma_" + a + "_arcsec_mean"] = num(summarize(sig).mean / u::arcsec);
-    fine["filter_sigma_" + a + "_arcsec_rms"] = num(rms(sig) / u::arcsec);
+    coarse[a + "_arcsec"] = summary_json(d.coarse_final(k), u::arcsec);
+    fine[a + "_arcsec"] = summary_json(d.final_fine(FineSeries::kAbg + k), u::arcsec);
+    const Summary& sig = d.final_fine(FineSeries::kAbgSigma + k);
+    fine["filter_sigma_" + a + "_arcsec_mean"] = num(sig.mean / u::arcsec);
+    fine["filter_sigma_" + a + "_arcsec_rms"] = num(sig.rms / u::arcsec);
   }
   for (const StateBlock& b : kStateLayout) {
     if (b.attitude) continue;
     for (int i = 0; i < b.size; ++i) {
-      fine[error_key(b, i)] =
-          summary_json(summarize(final_column(d, FineSeries::error(b) + i)), b.unit_si);
-      const std::vector<double> sig = final_column(d, FineSeries::sigma(b) + i);
-      fine[sigma_key(b, i) + "_mean"] = num(summarize(sig).mean / b.unit_si);
-      fine[sigma_key(b, i) + "_rms"] = num(rms(sig) / b.unit_si);
+      fine[error_key(b, i)] = summary_json(d.final_fine(FineSeries::error(b) + i), b.unit_si);
+      const Summary& sig = d.final_fine(FineSeries::sigma(b) + i);
+      fine[sigma_key(b, i) + "_mean"] = num(sig.mean / b.unit_si);
+      fine[sigma_key(b, i) + "_rms"] = num(sig.rms / b.unit_si);
     }
   }
-  const Summary ns = summarize(final_column(d, FineSeries::kNees));
+  const Summary& ns = d.final_fine(FineSeries::kNees);
   double lo = 0, hi = 0;
   chi2_mean_band95(kStates, std::max(1, ns.n), &lo, &hi);
   fine["nees"] = {{"mean", num(ns.mean)},
@@ -191,23 +164,42 @@ json solver_comparison_json(const Case& c, const McData& d) {
     json js;
     for (int k = 0; k < 3; ++k)
       js[std::string(kAbg[k]) + "_arcsec"] =
-          summary_json(summarize(masked(d, d.coarse_abg_by_solver[s], k)), units::arcsec);
+          summary_json(d.solver(static_cast<int>(s), k), units::arcsec);
     cmp[solvers[s].id] = js;
   }
   return cmp;
 }
 
-/// Per-run final errors (arcsec), for histograms; null for failed runs.
+/// Per-run final errors (arcsec), for histograms; null for failed runs. Only when the
+/// Monte Carlo kept them (McOptions::keep_per_run).
 json per_run_json(const McData& d) {
   json pr = {{"run", json::array()}};
   for (int r = 0; r < d.runs; ++r) pr["run"].push_back(r);
   for (int k = 0; k < 3; ++k) {
-    pr["coarse_" + std::string(kAbg[k]) + "_arcsec"] =
-        scaled(masked(d, d.coarse_abg, k), units::arcsec);
-    pr["fine_" + std::string(kAbg[k]) + "_arcsec"] =
-        scaled(final_column(d, FineSeries::kAbg + k), units::arcsec);
+    json c = json::array(), f = json::array();
+    for (int r = 0; r < d.runs; ++r) {
+      c.push_back(num(d.per_run_value(r, k) / units::arcsec));
+      f.push_back(num(d.per_run_value(r, 3 + k) / units::arcsec));
+    }
+    pr["coarse_" + std::string(kAbg[k]) + "_arcsec"] = std::move(c);
+    pr["fine_" + std::string(kAbg[k]) + "_arcsec"] = std::move(f);
   }
   return pr;
+}
+
+/// How the statistics were kept (mc_stats.hpp): exact or sketched percentiles, the per-run
+/// output.
+json statistics_json(const McData& d) {
+  return {{"moments", "Welford within blocks of " + std::to_string(kStatsBlockRuns) +
+                          " runs, Chan's merge over a fixed binary tree of blocks"},
+          {"block_runs", kStatsBlockRuns},
+          {"percentiles", d.percentiles_exact ? "exact" : "sketch"},
+          {"percentile_exact_capacity", d.percentile_capacity},
+          {"sketch_relative_accuracy", kSketchRelativeAccuracy},
+          {"sketch_max_buckets", kSketchMaxBuckets},
+          {"per_run_kept", d.per_run_kept},
+          {"listed_failures_max", kMaxListedFailures},
+          {"memory_mb", static_cast<double>(d.stats_peak_bytes) / 1e6}};
 }
 
 /// Per-epoch envelopes of both phases.
@@ -306,10 +298,13 @@ json predictions_json(const Case& c) {
 json sample_run_json(const McData& d) {
   const RunResult& k = d.kept;
   if (d.kept_run < 0 || !k.ok)
-    return {{"run", nullptr},
-            {"ok", false},
-            {"failure", "none of the " + std::to_string(d.runs) + " runs succeeded" +
-                            (d.runs > 0 ? " (run 0: " + d.failure[0] + ")" : "")}};
+    return {
+        {"run", nullptr},
+        {"ok", false},
+        {"failure", "none of the " + std::to_string(d.runs) + " runs succeeded" +
+                        (d.failures.empty() ? std::string()
+                                            : " (run " + std::to_string(d.failures.begin()->first) +
+                                                  ": " + d.failures.begin()->second + ")")}};
   json s = {{"run", d.kept_run}, {"ok", true}};
   json ch = {{"t_s", k.coarse.history_t_s}};
   json fh = json::object();
@@ -455,15 +450,15 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
                {"failed_fraction", d.runs > 0 ? static_cast<double>(d.failed()) / d.runs : 0.0},
                {"failed_run_allowance", c.monte_carlo.failed_run_allowance}};
   json failed = json::array();
-  for (int r = 0; r < d.runs; ++r)
-    if (!d.ok[r]) failed.push_back({{"run", r}, {"reason", d.failure[r]}});
-  j["failed_runs"] = failed;
+  for (const auto& [run, reason] : d.failures) failed.push_back({{"run", run}, {"reason", reason}});
+  j["failed_runs"] = failed;  // the lowest kMaxListedFailures; /runs/failed counts them all
   j["performance"] = performance_json(c, d, ctx);
   j["state_layout"] = state_layout_json();
   j["coarse_solvers"] = solvers_json();
   j["phases"] = phases_json(c, d);
   j["coarse_solver_comparison"] = solver_comparison_json(c, d);
-  j["per_run"] = per_run_json(d);
+  if (d.per_run_kept) j["per_run"] = per_run_json(d);
+  j["statistics"] = statistics_json(d);
   j["envelopes"] = envelopes_json(d);
   j["verdicts"] = verdicts_json(c, d);
   // The paper's numbers only beside a case that says it is the paper's experiment.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <boost/math/distributions/chi_squared.hpp>
 #include <cmath>
+#include <cstring>
 
 namespace platalign {
 
@@ -35,6 +36,25 @@ void chi2_mean_band95(int dof, int n, double* lo, double* hi) {
   *hi = boost::math::quantile(chi, 0.975) / n;
 }
 
+namespace {
+bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+}  // namespace
+
+bool same_bits(const Summary& a, const Summary& b) {
+  return a.n == b.n && same(a.mean, b.mean) && same(a.std, b.std) &&
+         same(a.three_sigma, b.three_sigma) && same(a.three_sigma_ci_lo, b.three_sigma_ci_lo) &&
+         same(a.three_sigma_ci_hi, b.three_sigma_ci_hi) && same(a.max_abs, b.max_abs) &&
+         same(a.rms, b.rms) && same(a.p50_abs, b.p50_abs) && same(a.p95_abs, b.p95_abs) &&
+         same(a.p99_abs, b.p99_abs);
+}
+
+bool same_bits(const std::vector<Summary>& a, const std::vector<Summary>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (!same_bits(a[i], b[i])) return false;
+  return true;
+}
+
 Summary summarize(const std::vector<double>& x) {
   Summary s;
   std::vector<double> v;
@@ -44,7 +64,7 @@ Summary summarize(const std::vector<double>& x) {
   s.n = static_cast<int>(v.size());
   if (v.empty()) {
     s.mean = s.std = s.three_sigma = s.max_abs = s.p50_abs = s.p95_abs = s.p99_abs = std::nan("");
-    s.three_sigma_ci_lo = s.three_sigma_ci_hi = std::nan("");
+    s.three_sigma_ci_lo = s.three_sigma_ci_hi = s.rms = std::nan("");
     return s;
   }
   // Two-pass mean and variance, summed in index order.
@@ -54,6 +74,9 @@ Summary summarize(const std::vector<double>& x) {
   double ss = 0.0;
   for (double e : v) ss += (e - s.mean) * (e - s.mean);
   s.std = s.n > 1 ? std::sqrt(ss / (s.n - 1)) : 0.0;
+  double sq = 0.0;
+  for (double e : v) sq += e * e;
+  s.rms = std::sqrt(sq / s.n);
   s.three_sigma = 3.0 * s.std;
   double lo, hi;
   sigma_ci95(s.n, &lo, &hi);

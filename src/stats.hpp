@@ -15,8 +15,13 @@ struct Summary {
   double three_sigma_ci_lo = 0.0;  ///< 95 % interval on 3 sigma (chi-square, n - 1 dof)
   double three_sigma_ci_hi = 0.0;
   double max_abs = 0.0;
+  double rms = 0.0;                                    ///< root mean square sqrt(sum x^2 / n)
   double p50_abs = 0.0, p95_abs = 0.0, p99_abs = 0.0;  ///< percentiles of |x|
 };
+
+/// Every field of a and b the same bit for bit (NaN equal to the same NaN).
+bool same_bits(const Summary& a, const Summary& b);
+bool same_bits(const std::vector<Summary>& a, const std::vector<Summary>& b);
 
 /// Summary of a sample (NaNs ignored). Percentiles: linear interpolation between
 /// order statistics (type 7 of Hyndman & Fan).

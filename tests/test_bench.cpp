@@ -9,7 +9,8 @@
 using namespace platalign;
 
 BOOST_AUTO_TEST_CASE(monte_carlo_rows_and_reproducibility) {
-  const McBench b = bench_monte_carlo(test::short_case(30.0), 6, {1, 2});
+  // 40 runs: three blocks of kStatsBlockRuns, so two threads share them.
+  const McBench b = bench_monte_carlo(test::short_case(30.0), 40, {1, 2});
   BOOST_REQUIRE(b.rows.size() == 2u);
   BOOST_TEST(b.rows[0].threads == 1);
   BOOST_TEST(b.rows[1].threads == 2);

@@ -45,41 +45,48 @@ Case claims_case() {
 /// Runs with values +a, -a alternating (sample std a sqrt(n/(n-1))). Fine alpha/gamma:
 /// a = 2" (3 sigma ~ 6" > 5": fail) except gamma = 1"; beta decays as 10"/t_e so its
 /// 3 sigma crosses 1" at a known epoch. Coarse history: alpha 1", beta 100"; the window
-/// end (coarse_abg) alpha 20". The NEES is `nees` at every epoch, the dof (9) by default:
+/// end (coarse_final) alpha 20". The NEES is `nees` at every epoch, the dof (9) by default:
 /// a consistent filter.
-McData synthetic(const Case& c, int runs, double nees = 9.0) {
-  const Timeline tl = c.timeline();
-  McData d;
-  d.runs = runs;
-  d.fine_t_s = tl.fine_epoch_times();
-  d.coarse_t_s = tl.coarse_history_times();
-  d.fine_epochs = static_cast<int>(d.fine_t_s.size());
-  d.coarse_epochs = static_cast<int>(d.coarse_t_s.size());
-  d.ok.assign(runs, 1);
-  d.failure.assign(runs, "");
-  d.fine_series.assign(static_cast<std::size_t>(runs) * d.fine_epochs * FineSeries::kWidth, 0.0f);
-  d.coarse_series.assign(static_cast<std::size_t>(runs) * d.coarse_epochs * 3, 0.0f);
-  d.fine_final.assign(static_cast<std::size_t>(runs) * FineSeries::kWidth, 0.0);
-  d.coarse_abg.assign(runs, Vec3::Zero());
+std::vector<RunRow> synthetic_rows(const Case& c, int runs, double nees = 9.0) {
+  const StatsLayout l = stats_layout(c);
+  const std::vector<double> t = c.timeline().fine_epoch_times();
+  constexpr int W = FineSeries::kWidth;
+  std::vector<RunRow> rows(static_cast<std::size_t>(runs));
   for (int r = 0; r < runs; ++r) {
+    RunRow& row = rows[static_cast<std::size_t>(r)];
     const double s = r % 2 ? -1.0 : 1.0;
-    for (int e = 0; e < d.fine_epochs; ++e) {
-      float* row =
-          &d.fine_series[(static_cast<std::size_t>(r) * d.fine_epochs + e) * FineSeries::kWidth];
-      row[FineSeries::kAbg + 0] = static_cast<float>(s * 2.0 * u::arcsec);
-      row[FineSeries::kAbg + 1] = static_cast<float>(s * 10.0 / d.fine_t_s[e] * u::arcsec);
-      row[FineSeries::kAbg + 2] = static_cast<float>(s * 1.0 * u::arcsec);
-      row[FineSeries::kNees] = static_cast<float>(nees);
+    row.ok = true;
+    row.fine.assign(static_cast<std::size_t>(l.fine_epochs) * W, 0.0);
+    for (int e = 0; e < l.fine_epochs; ++e) {
+      double* v = &row.fine[static_cast<std::size_t>(e) * W];
+      v[FineSeries::kAbg + 0] = s * 2.0 * u::arcsec;
+      v[FineSeries::kAbg + 1] = s * 10.0 / t[static_cast<std::size_t>(e)] * u::arcsec;
+      v[FineSeries::kAbg + 2] = s * 1.0 * u::arcsec;
+      v[FineSeries::kNees] = nees;
     }
-    d.fine_final[static_cast<std::size_t>(r) * FineSeries::kWidth + FineSeries::kNees] = nees;
-    for (int j = 0; j < d.coarse_epochs; ++j) {
-      float* row = &d.coarse_series[(static_cast<std::size_t>(r) * d.coarse_epochs + j) * 3];
-      row[0] = static_cast<float>(s * u::arcsec);
-      row[1] = static_cast<float>(s * 100.0 * u::arcsec);
+    row.coarse.assign(static_cast<std::size_t>(l.coarse_epochs) * 3, 0.0);
+    for (int j = 0; j < l.coarse_epochs; ++j) {
+      row.coarse[static_cast<std::size_t>(j) * 3 + 0] = s * u::arcsec;
+      row.coarse[static_cast<std::size_t>(j) * 3 + 1] = s * 100.0 * u::arcsec;
     }
-    d.coarse_abg[r] = Vec3(s * 20.0 * u::arcsec, 0.0, 0.0);
+    row.coarse_final[0] = s * 20.0 * u::arcsec;
+    row.by_solver.assign(static_cast<std::size_t>(l.solvers) * 3, 0.0);
   }
-  return d;
+  return rows;
+}
+
+McData stats(const Case& c, const std::vector<RunRow>& rows) {
+  return monte_carlo_statistics(c, rows, McOptions{});
+}
+
+McData synthetic(const Case& c, int runs, double nees = 9.0) {
+  return stats(c, synthetic_rows(c, runs, nees));
+}
+
+/// Run r failed (its values in no statistic).
+void fail(std::vector<RunRow>& rows, int r) {
+  rows[static_cast<std::size_t>(r)].ok = false;
+  rows[static_cast<std::size_t>(r)].failure = "fine filter diverged: test";
 }
 
 }  // namespace
@@ -91,18 +98,19 @@ BOOST_AUTO_TEST_CASE(envelopes_have_the_closed_form_sigma) {
   const PhaseEnvelopes f = fine_envelopes(d);
   const double k = std::sqrt(static_cast<double>(n) / (n - 1));
   BOOST_TEST(f.alpha.stats.back().three_sigma / u::arcsec == 6.0 * k,
-             boost::test_tools::tolerance(1e-6));
+             boost::test_tools::tolerance(1e-12));
   BOOST_TEST(f.gamma.stats.front().three_sigma / u::arcsec == 3.0 * k,
-             boost::test_tools::tolerance(1e-6));
-  BOOST_TEST(f.beta.stats.back().mean == 0.0);
+             boost::test_tools::tolerance(1e-12));
+  // +v and -v alternating: mean 0 but for the streaming update's rounding.
+  BOOST_TEST(std::abs(f.beta.stats.back().mean) <= 1e-12 * f.beta.stats.back().std);
   const PhaseEnvelopes co = coarse_envelopes(d);
   BOOST_TEST(co.beta.stats.size() == 20u);
   BOOST_TEST(co.beta.stats[3].three_sigma / u::arcsec == 300.0 * k,
-             boost::test_tools::tolerance(1e-6));
+             boost::test_tools::tolerance(1e-12));
   // A failed run is left out of the coarse envelope.
-  McData g = d;
-  g.ok[0] = 0;
-  BOOST_TEST(coarse_envelopes(g).alpha.stats[0].n == n - 1);
+  std::vector<RunRow> g = synthetic_rows(c, n);
+  fail(g, 0);
+  BOOST_TEST(coarse_envelopes(stats(c, g)).alpha.stats[0].n == n - 1);
 }
 
 BOOST_AUTO_TEST_CASE(verdicts_and_time_to_bound) {
@@ -138,16 +146,9 @@ BOOST_AUTO_TEST_CASE(verdicts_and_time_to_bound) {
 BOOST_AUTO_TEST_CASE(failed_runs_count_against_every_claim) {
   Case c = claims_case();
   c.claims[3].bound_rad = 1.1 * u::arcsec;  // passes on the synthetic data
-  McData d = synthetic(c, 400);
-  for (int r = 0; r < 10; ++r) {  // five + and five - runs: the survivors' sigma is unchanged
-    d.ok[r] = 0;
-    d.failure[r] = "fine filter diverged: test";
-    for (int e = 0; e < d.fine_epochs; ++e)
-      for (int k = 0; k < FineSeries::kWidth; ++k)
-        d.fine_series[(static_cast<std::size_t>(r) * d.fine_epochs + e) * FineSeries::kWidth + k] =
-            NAN;
-    d.coarse_abg[r] = Vec3::Constant(std::nan(""));
-  }
+  std::vector<RunRow> rows = synthetic_rows(c, 400);
+  for (int r = 0; r < 10; ++r) fail(rows, r);  // five + and five -: the survivors' sigma stays
+  const McData d = stats(c, rows);
   const ClaimResult strict = evaluate_claims(c, d)[3];
   BOOST_TEST(std::string(to_string(strict.statistical_verdict)) == "pass");
   BOOST_TEST(std::string(to_string(strict.verdict)) == "fail");
@@ -168,13 +169,12 @@ BOOST_AUTO_TEST_CASE(failed_runs_count_against_every_claim) {
 
 namespace {
 
-/// The NEES of epochs at or before `until_s` set to `nees` in every run (float series).
-void set_early_nees(McData& d, double until_s, double nees) {
-  for (int r = 0; r < d.runs; ++r)
-    for (int e = 0; e < d.fine_epochs; ++e)
-      if (d.fine_t_s[e] <= until_s + 1e-9)
-        d.fine_series[(static_cast<std::size_t>(r) * d.fine_epochs + e) * FineSeries::kWidth +
-                      FineSeries::kNees] = static_cast<float>(nees);
+/// The NEES of epochs at or before `until_s` set to `nees` in every run.
+void set_early_nees(const Case& c, std::vector<RunRow>& rows, double until_s, double nees) {
+  const std::vector<double> t = c.timeline().fine_epoch_times();
+  for (RunRow& row : rows)
+    for (std::size_t e = 0; e < t.size(); ++e)
+      if (t[e] <= until_s + 1e-9) row.fine[e * FineSeries::kWidth + FineSeries::kNees] = nees;
 }
 
 }  // namespace
@@ -246,24 +246,23 @@ BOOST_AUTO_TEST_CASE(consistency_is_read_at_the_claims_epoch) {
   early.id = "fl_early";
   early.by_time_s = 15.0;
   c.claims.push_back(early);
-  McData d = synthetic(c, 400);
-  set_early_nees(d, 20.0, 30.0);
-  const std::vector<ClaimResult> v = evaluate_claims(c, d);
+  std::vector<RunRow> rows = synthetic_rows(c, 400);
+  set_early_nees(c, rows, 20.0, 30.0);
+  const std::vector<ClaimResult> v = evaluate_claims(c, stats(c, rows));
   BOOST_REQUIRE(v.size() == 5u);
   BOOST_TEST(v[4].evaluated_at_s == 15.0);
   BOOST_TEST(v[4].consistency->nees_mean == 30.0);
   BOOST_TEST(std::string(to_string(v[4].verdict)) == "indeterminate");
-  BOOST_TEST(v[2].consistency->nees_mean == 9.0);  // at 30 s: the double finals
+  BOOST_TEST(v[2].consistency->nees_mean == 9.0);  // at 30 s
   BOOST_TEST(std::string(to_string(v[2].verdict)) == "fail");
 }
 
 // Failed runs beyond the allowance still rule: fail, whatever the filter.
 BOOST_AUTO_TEST_CASE(failed_runs_rule_over_consistency) {
   Case c = claims_case();
-  McData d = synthetic(c, 400, 20.0);
-  d.ok[0] = 0;
-  d.failure[0] = "fine filter diverged: test";
-  for (const ClaimResult& v : evaluate_claims(c, d)) {
+  std::vector<RunRow> rows = synthetic_rows(c, 400, 20.0);
+  fail(rows, 0);
+  for (const ClaimResult& v : evaluate_claims(c, stats(c, rows))) {
     BOOST_TEST(std::string(to_string(v.verdict)) == "fail", v.claim.id);
     if (v.claim.phase == "fine") {
       BOOST_TEST(v.consistency->runs == 399);  // the failed run is not in the mean
@@ -293,9 +292,9 @@ BOOST_AUTO_TEST_CASE(requirements_are_judged_at_the_end_of_each_phase) {
     BOOST_TEST(v[i].evaluated_at_s == 3600.0);
     BOOST_TEST(v[i].consistency->at_s == 3600.0);
   }
-  // beta = 10"/t: at 3600 s its 3 sigma is 30"/3600 k (float series).
+  // beta = 10"/t: at 3600 s its 3 sigma is 30"/3600 k.
   BOOST_TEST(v[2].three_sigma_rad / u::arcsec == 30.0 / 3600.0 * k,
-             boost::test_tools::tolerance(1e-5));
+             boost::test_tools::tolerance(1e-12));
 }
 
 // A real Monte Carlo with a mistuned filter: P0 attitude of 0.1"/1" after a coarse

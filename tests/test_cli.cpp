@@ -314,23 +314,26 @@ BOOST_AUTO_TEST_CASE(case_names_are_single_safe_path_components) {
 }
 
 // Class 7: a run count whose Monte Carlo cannot fit in memory is refused before any work,
-// with the estimate, naming /monte_carlo/runs or --runs (the old code ran 1e7 runs and
-// died of bad_alloc afterwards).
+// with the estimate, naming /monte_carlo/runs or --runs. The statistics stream; what grows
+// is the per-run output (--per-run yes: about 360 bytes a run).
 BOOST_AUTO_TEST_CASE(monte_carlo_memory_is_checked_before_any_work) {
   TempDir d;
   json j = short_case();
-  j["timing"]["total_duration_s"] = 480.0;  // 470 fine epochs: about 36 kB per run
+  j["timing"]["total_duration_s"] = 480.0;
   const std::string ok = d.write("ok.json", j.dump());
-  j["monte_carlo"]["runs"] = 10000000;  // about 360 GB
+  j["monte_carlo"]["runs"] = 10000000;  // per-run output of about 3.6 GB
   const std::string file = d.write("huge.json", j.dump());
   const fs::path out = d.path / "out";
-  const CliResult r = run_cli("run " + file + " --out " + out.string() + " --quiet");
+  ::setenv("PLATALIGN_MAX_MEMORY_MB", "1024", 1);
+  const CliResult r = run_cli("run " + file + " --per-run yes --out " + out.string() + " --quiet");
   BOOST_TEST(r.status == 2, r.output);
   BOOST_TEST(r.output.find(file + ": /monte_carlo/runs: 10000000 runs need an estimated ") !=
                  std::string::npos,
              r.output);
   BOOST_TEST(!fs::exists(out));
-  const CliResult o = run_cli("run " + ok + " --runs 10000000 --out " + out.string() + " --quiet");
+  const CliResult o =
+      run_cli("run " + ok + " --runs 10000000 --per-run yes --out " + out.string() + " --quiet");
+  ::unsetenv("PLATALIGN_MAX_MEMORY_MB");
   BOOST_TEST(o.status == 2, o.output);
   BOOST_TEST(o.output.find("--runs: 10000000 runs need an estimated ") != std::string::npos,
              o.output);

@@ -26,19 +26,17 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
 BOOST_AUTO_TEST_CASE(bit_identical_across_threads_and_reruns) {
   const Case c = short_baseline();
   McOptions o;
-  o.runs = 24;
+  o.runs = 5 * kStatsBlockRuns - 3;  // five blocks, the last one short
   o.seed = 77;
   o.threads = 1;
   const McData a = run_monte_carlo(c, o);
   o.threads = 2;
   const McData b = run_monte_carlo(c, o);
-  o.threads = 5;  // more threads than cores: another interleaving of the runs
+  o.threads = 5;  // more threads than cores: another interleaving of the blocks
   const McData d = run_monte_carlo(c, o);
   for (const McData* x : {&b, &d}) {
-    BOOST_TEST(same_bits(a.fine_series, x->fine_series));
-    BOOST_TEST(same_bits(a.coarse_series, x->coarse_series));
-    BOOST_TEST(same_bits(a.fine_final, x->fine_final));
-    BOOST_TEST(same_bits(a.coarse_abg, x->coarse_abg));
+    BOOST_TEST(same_bits(a.cells, x->cells));
+    BOOST_TEST(same_bits(a.per_run, x->per_run));
   }
   // The statistics built from them, too (report minus timing fields).
   auto stats = [&](const McData& m) {
@@ -49,7 +47,8 @@ BOOST_AUTO_TEST_CASE(bit_identical_across_threads_and_reruns) {
   // A different seed gives different numbers (the test can fail).
   o.seed = 78;
   const McData e = run_monte_carlo(c, o);
-  BOOST_TEST(!same_bits(a.fine_final, e.fine_final));
+  BOOST_TEST(!same_bits(a.cells, e.cells));
+  BOOST_TEST(!same_bits(a.per_run, e.per_run));
 }
 
 // Run r of a Monte Carlo is the same as run_alignment(seed, r) alone: streams depend on
@@ -63,9 +62,11 @@ BOOST_AUTO_TEST_CASE(run_depends_only_on_seed_and_index) {
   const McData m = run_monte_carlo(c, o);
   const RunResult r4 = run_alignment(c, 5, 4);
   BOOST_REQUIRE(r4.ok);
-  BOOST_TEST((Vec3(m.final_fine(4, FineSeries::kAbg), m.final_fine(4, FineSeries::kAbg + 1),
-                   m.final_fine(4, FineSeries::kAbg + 2)) -
+  BOOST_TEST((Vec3(m.per_run_value(4, 3), m.per_run_value(4, 4), m.per_run_value(4, 5)) -
               r4.score.fine.back().abg)
+                 .norm() == 0.0);
+  BOOST_TEST((Vec3(m.per_run_value(4, 0), m.per_run_value(4, 1), m.per_run_value(4, 2)) -
+              r4.score.coarse_abg)
                  .norm() == 0.0);
 }
 
@@ -80,7 +81,8 @@ BOOST_AUTO_TEST_CASE(failed_runs_are_recorded_not_fatal) {
   o.threads = 2;
   const McData m = run_monte_carlo(c, o);
   BOOST_TEST(m.failed() == 3);
-  BOOST_TEST(m.failure[0].find("CV_TOO_MUCH_WORK") != std::string::npos);
+  BOOST_REQUIRE(m.failures.size() == 3u);
+  BOOST_TEST(m.failures.at(0).find("CV_TOO_MUCH_WORK") != std::string::npos);
   const json r = build_report(c, m, o, {});
   BOOST_TEST(r["runs"]["failed"].get<int>() == 3);
   BOOST_TEST(r["failed_runs"].size() == 3u);
@@ -95,14 +97,10 @@ BOOST_AUTO_TEST_CASE(diverged_filter_is_recorded) {
   o.runs = 2;
   const McData m = run_monte_carlo(c, o);
   BOOST_TEST(m.failed() == 2);
-  BOOST_TEST(m.failure[0].find("diverged") != std::string::npos);
+  BOOST_TEST(m.failures.at(0).find("diverged") != std::string::npos);
 }
 
 namespace {
-template <typename T>
-std::uint64_t bytes_of(const std::vector<T>& v) {
-  return v.size() * sizeof(T);
-}
 /// Restores an environment variable when it goes out of scope.
 struct ScopedEnv {
   std::string name;
@@ -116,46 +114,55 @@ struct ScopedEnv {
 };
 }  // namespace
 
-// The memory formula is the vectors run_monte_carlo() fills, byte for byte.
-BOOST_AUTO_TEST_CASE(memory_formula_is_the_vectors_sizes) {
+// The memory estimate bounds what the statistics hold, and does not grow with the runs
+// unless the per-run output is kept.
+BOOST_AUTO_TEST_CASE(memory_estimate_bounds_the_statistics) {
   const Case c = short_baseline();
-  for (int runs : {1, 3, 7}) {
+  for (int runs : {1, 3, 40}) {
     McOptions o;
     o.runs = runs;
-    o.threads = 1;
+    o.threads = 2;
     const McData d = run_monte_carlo(c, o);
-    std::uint64_t actual = bytes_of(d.ok) + bytes_of(d.failure) + bytes_of(d.coarse_abg) +
-                           bytes_of(d.fine_final) + bytes_of(d.fine_series) +
-                           bytes_of(d.coarse_series);
-    for (const auto& s : d.coarse_abg_by_solver) actual += bytes_of(s);
-    BOOST_TEST(mc_data_bytes(runs, d.fine_epochs, d.coarse_epochs) == actual);
-    BOOST_TEST(monte_carlo_memory_bytes(c, runs) > actual);  // plus what grows around it
-    BOOST_TEST(monte_carlo_memory_bytes(c, runs) < 2 * actual);
+    BOOST_TEST(d.stats_peak_bytes > 0u);
+    BOOST_TEST(monte_carlo_memory_bytes(c, runs, true) >= d.stats_peak_bytes, runs << " runs");
   }
+  const Case base = test::make_case(nlohmann::json::object());
+  const std::uint64_t at_1e4 = monte_carlo_memory_bytes(base, 10000, false);
+  const std::uint64_t at_1e7 = monte_carlo_memory_bytes(base, 10000000, false);
+  BOOST_TEST_MESSAGE("baseline statistics: " << at_1e4 / 1e6 << " MB at 1e4 runs, " << at_1e7 / 1e6
+                                             << " MB at 1e7 runs");
+  BOOST_TEST(at_1e7 < 100e6);          // the bound on the peak RSS at 1e6 runs
+  BOOST_TEST(at_1e7 < at_1e4 + 50e6);  // the sketch replaces the buffers; a few tree levels
+  // Per-run output grows: at least its doubles per run.
+  BOOST_TEST(monte_carlo_memory_bytes(base, 10000000, true) >
+             at_1e7 + 10000000ull * McPartial::kPerRunValues * sizeof(double));
 }
 
-// 1e7 runs of the paper's 480-s case need hundreds of GB: refused before any work, with
-// the estimate and the source of the run count in the message.
+// A run count whose per-run output cannot fit is refused before any work, with the
+// estimate and the source of the run count in the message.
 BOOST_AUTO_TEST_CASE(a_monte_carlo_that_cannot_fit_is_refused) {
   ScopedEnv unset("PLATALIGN_MAX_MEMORY_MB", nullptr);
   const Case c = test::make_case(nlohmann::json::object());
-  const std::uint64_t need = monte_carlo_memory_bytes(c, 10000000);
-  BOOST_TEST(need > 300ull << 30);  // 470 epochs x 19 floats x 1e7 runs alone: 332 GiB
   BOOST_TEST(monte_carlo_memory_limit() > 0u);
-  try {
-    check_monte_carlo_memory(c, 10000000, "c.json: /monte_carlo/runs");
-    BOOST_ERROR("1e7 runs accepted with a limit of " << monte_carlo_memory_limit());
-  } catch (const CaseError& e) {
-    const std::string m = e.what();
-    BOOST_TEST(m.rfind("c.json: /monte_carlo/runs: 10000000 runs need an estimated ", 0) == 0, m);
-    BOOST_TEST(m.find("GiB") != std::string::npos, m);
+  {
+    ScopedEnv small("PLATALIGN_MAX_MEMORY_MB", "1024");
+    try {
+      check_monte_carlo_memory(c, 10000000, true, "c.json: /monte_carlo/runs");
+      BOOST_ERROR("1e7 runs with per-run output accepted with a limit of 1 GiB");
+    } catch (const CaseError& e) {
+      const std::string m = e.what();
+      BOOST_TEST(m.rfind("c.json: /monte_carlo/runs: 10000000 runs need an estimated ", 0) == 0, m);
+      BOOST_TEST(m.find("GiB") != std::string::npos, m);
+      BOOST_TEST(m.find("--per-run no") != std::string::npos, m);
+    }
+    check_monte_carlo_memory(c, 10000000, false, "c.json: /monte_carlo/runs");  // streams
   }
-  check_monte_carlo_memory(c, 1000, "c.json: /monte_carlo/runs");  // the baseline fits
+  check_monte_carlo_memory(c, 1000, true, "c.json: /monte_carlo/runs");  // the baseline fits
   {
     ScopedEnv small("PLATALIGN_MAX_MEMORY_MB", "8");
     BOOST_TEST(monte_carlo_memory_limit() == 8u << 20);
-    BOOST_CHECK_THROW(check_monte_carlo_memory(c, 1000, "--runs"), CaseError);
-    check_monte_carlo_memory(c, 10, "--runs");
+    BOOST_CHECK_THROW(check_monte_carlo_memory(c, 1000, false, "--runs"), CaseError);
+    check_monte_carlo_memory(c, 10, false, "--runs");
   }
   for (const char* bad : {"", "abc", "0", "-5", "12x"}) {
     ScopedEnv b("PLATALIGN_MAX_MEMORY_MB", bad);
@@ -179,8 +186,9 @@ Case run_0_fails_others_do_not(int runs) {
       o.seed = seed;
       o.threads = 1;
       const McData d = run_monte_carlo(c, o);
-      if (!d.ok[0] && d.failed() < runs) return c;
-      if (!d.ok[0]) break;  // every run has diverged: a longer phase will not help
+      const bool run0_failed = d.failures.count(0) > 0;
+      if (run0_failed && d.failed() < runs) return c;
+      if (run0_failed) break;  // every run has diverged: a longer phase will not help
     }
   throw std::runtime_error("no case found whose run 0 fails and some other run succeeds");
 }
@@ -199,7 +207,7 @@ BOOST_AUTO_TEST_CASE(sample_run_is_the_first_successful_run) {
   const McData one = run_monte_carlo(c, o);
   int first_ok = -1;
   for (int r = 0; r < runs && first_ok < 0; ++r)
-    if (one.ok[r]) first_ok = r;
+    if (!one.failures.count(r)) first_ok = r;
   BOOST_REQUIRE(first_ok > 0);
   BOOST_TEST(one.kept_run == first_ok);
   BOOST_TEST(one.kept.ok);

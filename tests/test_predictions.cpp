@@ -70,11 +70,7 @@ bool azimuth_matches(const Case& c, double three_sigma_rad, int runs) {
   opt.runs = runs;
   opt.seed = 5;
   const McData d = run_monte_carlo(c, opt);
-  std::vector<double> beta;
-  for (int r = 0; r < d.runs; ++r)
-    if (d.ok[static_cast<std::size_t>(r)])
-      beta.push_back(d.coarse_abg[static_cast<std::size_t>(r)](1));
-  const Summary s = summarize(beta);
+  const Summary& s = d.coarse_final(1);
   const double expected = three_sigma_rad / 3.0;
   const boost::math::chi_squared chi(s.n - 1);
   const double stat = (s.n - 1) * s.std * s.std / (expected * expected);

@@ -201,9 +201,7 @@ BOOST_AUTO_TEST_CASE(from_sensors_is_consistent_on_site_grade_cases) {
     opt.seed = c.monte_carlo.seed;
     const McData d = run_monte_carlo(c, opt);
     BOOST_TEST(d.failed() == 0, name);
-    std::vector<double> nees;
-    for (int r = 0; r < d.runs; ++r) nees.push_back(d.final_fine(r, FineSeries::kNees));
-    const Summary s = summarize(nees);
+    const Summary& s = d.final_fine(FineSeries::kNees);
     double lo = 0.0, hi = 0.0;
     chi2_mean_band95(kStates, s.n, &lo, &hi);
     BOOST_TEST_MESSAGE(name << ": final NEES " << s.mean << " in [" << lo << ", " << hi << "]");

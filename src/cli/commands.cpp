@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -49,10 +50,15 @@ Case load_with_overrides(const std::string& file, std::optional<std::uint64_t> s
 
 /// Refuse, before any work, a Monte Carlo whose memory cannot fit, naming where its run
 /// count came from: the case file, or --runs when it differs from the file's.
-void check_memory(const Case& c, const std::string& case_file) {
+void check_memory(const Case& c, const std::string& case_file, bool keep_per_run) {
   const bool from_file = c.echo.at("monte_carlo").at("runs") == c.monte_carlo.runs;
-  check_monte_carlo_memory(c, static_cast<std::uint64_t>(c.monte_carlo.runs),
+  check_monte_carlo_memory(c, static_cast<std::uint64_t>(c.monte_carlo.runs), keep_per_run,
                            from_file ? case_file + ": /monte_carlo/runs" : "--runs");
+}
+
+/// --per-run: auto keeps the per-run finals up to kPerRunAutoLimit runs.
+bool keep_per_run(const std::string& flag, int runs) {
+  return flag == "yes" || (flag == "auto" && runs <= kPerRunAutoLimit);
 }
 
 std::string fmt(double v, int sig = 4) { return format_number(v, sig); }
@@ -200,7 +206,8 @@ void set_command_line(int argc, const char* const* argv) {
 
 int cmd_run(const RunArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
-  check_memory(c, a.case_file);
+  const bool per_run = keep_per_run(a.per_run, c.monte_carlo.runs);
+  check_memory(c, a.case_file, per_run);
   const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
   // The new outputs are built in a sibling of DIR, created now: an unwritable location is
   // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
@@ -212,6 +219,7 @@ int cmd_run(const RunArgs& a) {
   opt.runs = c.monte_carlo.runs;
   opt.seed = c.monte_carlo.seed;
   opt.threads = a.threads.value_or(0);
+  opt.keep_per_run = per_run;
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu\n", kVersion, c.name.c_str(),
                  opt.runs, static_cast<unsigned long long>(opt.seed));
@@ -380,7 +388,7 @@ int cmd_bench_truth(const std::string& case_file) {
 int cmd_bench(const BenchArgs& a) {
   const Case c = load_case(a.case_file);
   const int runs = a.runs.value_or(1000);
-  check_monte_carlo_memory(c, static_cast<std::uint64_t>(runs), "--runs");
+  check_monte_carlo_memory(c, static_cast<std::uint64_t>(runs), false, "--runs");
   if (!a.out_file.empty()) check_file_writable(a.out_file, a.force);  // before the work
   std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), runs);
   const McBench b = bench_monte_carlo(c, runs, {1, 2});
@@ -390,8 +398,36 @@ int cmd_bench(const BenchArgs& a) {
   std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", b.peak_rss_mb,
               b.identical_across_threads ? "yes" : "NO");
   std::printf("  targets: <= 2 s wall for 1000 runs on 2 cores, <= 100 MB peak RSS\n");
-  if (!a.out_file.empty()) write_file_atomic(a.out_file, b.to_json().dump(1) + "\n");
-  return b.identical_across_threads ? kExitOk : kExitInternal;
+  json out = b.to_json();
+  bool children_ok = true;
+  if (!a.scaling.empty()) {
+    // Each run count in its own process: its peak RSS is its own. The outputs go to a
+    // scratch folder, removed afterwards.
+    char tmpl[] = "/tmp/platalign-bench-XXXXXX";
+    const char* scratch = ::mkdtemp(tmpl);
+    if (!scratch) throw std::runtime_error("bench: cannot create a scratch folder in /tmp");
+    const std::string exe = fs::read_symlink("/proc/self/exe").string();
+    json rows = json::array();
+    std::printf("run as a child process (statistics streaming, --per-run no):\n");
+    for (int n : a.scaling) {
+      const std::string dir = std::string(scratch) + "/run-" + std::to_string(n);
+      const ProcessBenchRow r = bench_process(
+          exe, "run " + std::to_string(n),
+          {"run", a.case_file, "--runs", std::to_string(n), "--no-html", "--per-run", "no",
+           "--quiet", "--out", dir},
+          n);
+      std::printf("  %9d runs: wall %8.1f s, %6.0f runs/s, peak RSS %6.1f MB%s\n", n, r.wall_s,
+                  n / r.wall_s, r.peak_rss_mb,
+                  r.exit_status ? (" (exit " + std::to_string(r.exit_status) + ")").c_str() : "");
+      children_ok = children_ok && r.exit_status == 0;
+      rows.push_back(r.to_json());
+    }
+    fs::remove_all(scratch);
+    out["scaling"] = rows;
+    out["scaling_target_peak_rss_mb"] = 100.0;
+  }
+  if (!a.out_file.empty()) write_file_atomic(a.out_file, out.dump(1) + "\n");
+  return b.identical_across_threads && children_ok ? kExitOk : kExitInternal;
 }
 
 int cmd_export_trace(const ExportArgs& a) {

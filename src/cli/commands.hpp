@@ -40,8 +40,9 @@ struct RunArgs {
   std::optional<std::uint64_t> seed;  ///< empty: the case's monte_carlo.seed
   std::string out_dir;                ///< default platalign-out/<case name>
   bool quiet = false;
-  bool html = true;     ///< also write index.html / report.md / plots
-  bool strict = false;  ///< exit 1 if a claim fails
+  bool html = true;              ///< also write index.html / report.md / plots
+  bool strict = false;           ///< exit 1 if a claim fails
+  std::string per_run = "auto";  ///< keep per-run finals: auto (<= kPerRunAutoLimit runs), yes, no
   RecordFlags record;
 };
 int cmd_run(const RunArgs& a);
@@ -81,6 +82,7 @@ struct BenchArgs {
   std::optional<int> runs;  ///< empty: 1000
   std::string out_file;     ///< optional JSON with the measured figures
   bool force = false;       ///< write it into a validation record
+  std::vector<int> scaling;  ///< run counts of `run` measured as child processes
 };
 int cmd_bench_truth(const std::string& case_file);
 int cmd_bench(const BenchArgs& a);

@@ -78,6 +78,11 @@ Command add_run(CLI::App& app) {
       "write only report.json, not index.html, report.md and plots/ [default: write them]");
   sub->add_flag("--strict", run->strict,
                 "exit 1 if any claim fails [default: exit 0 once written]");
+  sub->add_option("--per-run", run->per_run,
+                  "keep every run's final errors (report /per_run, the histograms): auto = up "
+                  "to " +
+                      std::to_string(platalign::kPerRunAutoLimit) + " runs [default: auto]")
+      ->check(CLI::IsMember({"auto", "yes", "no"}));
   add_record_flags(sub, run->record);
 
   return {sub, [=] { return cmd_run(*run); }};
@@ -157,6 +162,11 @@ Command add_bench(CLI::App& app) {
                    "number of runs [default: 1000], in");
   sub->add_option("--out", bench->out_file,
                   "also write the figures to this JSON file [default: none]");
+  sub->add_option("--scaling", bench->scaling,
+                  "also time `run CASE --runs N --no-html --per-run no` as a child process for "
+                  "each N (wall time, its own peak RSS), e.g. 10000,100000,1000000 [default: none]")
+      ->delimiter(',')
+      ->check(CLI::Range(platalign::kMinMonteCarloRuns, platalign::kMaxMonteCarloRuns));
   add_force_flag(sub, bench->force, "the JSON file");
 
   return {sub, [=] { return cmd_bench(*bench); }};

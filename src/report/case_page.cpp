@@ -377,7 +377,13 @@ void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) 
   page.figures(figures.in(fb::kEnvelopesCoarse));
   page.figures(figures.in(fb::kEnvelopesFine));
   page.heading("histograms", "Final errors over the runs");
-  page.figures(figures.in(fb::kHistograms));
+  if (d.has("/per_run"))
+    page.figures(figures.in(fb::kHistograms));
+  else
+    page.para(
+        "The per-run values were not kept (a large run count, or `run --per-run no`): the "
+        "statistics stream over the runs; `run --per-run yes` keeps them for these histograms.",
+        "note");
   page.heading("states", states_heading(estimated_blocks(state_layout(d))));
   page.para(
       "Solid: Monte Carlo 3\u03C3 of truth \u2212 estimate; dashed: the filter's 3\u03C3 (3 \u00D7 "

@@ -236,7 +236,7 @@ plots::Series line(std::string title, std::vector<double> x, std::vector<double>
   return s;
 }
 
-std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout) {
+std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout, bool per_run) {
   namespace fb = figure_block;
   std::vector<FigureSpec> t;
   int fig = 3;  // the paper's Figs 3-5 (coarse) and 6-8 (fine)
@@ -253,8 +253,9 @@ std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout)
                    [phase, a](const JsonReader& d) { return envelope_plot(d, phase, a); }});
   for (const std::string phase : {"coarse", "fine"})
     for (const Angle& a : kAngles)
-      t.push_back({"hist_" + phase + "_" + a.key, fb::kHistograms,
-                   [phase, a](const JsonReader& d) { return histogram_plot(d, phase, a); }});
+      if (per_run)
+        t.push_back({"hist_" + phase + "_" + a.key, fb::kHistograms,
+                     [phase, a](const JsonReader& d) { return histogram_plot(d, phase, a); }});
   for (const StateBlock& b : estimated_blocks(layout))
     t.push_back({"envelope_fine_" + b.id, fb::kStates,
                  [b](const JsonReader& d) { return state_plot(d, b); }});
@@ -271,7 +272,7 @@ std::vector<FigureRef> CaseFigures::in(const std::string& block) const {
 
 CaseFigures build_case_figures(const JsonReader& d) {
   CaseFigures f;
-  f.specs = case_figure_table(state_layout(d));
+  f.specs = case_figure_table(state_layout(d), d.has("/per_run"));
   for (const FigureSpec& s : f.specs) {
     plots::Plot p = s.build(d);
     p.name = s.name;

@@ -34,8 +34,10 @@ struct FigureSpec {
   std::function<plots::Plot(const JsonReader&)> build;
 };
 
-/// The case report's figures, in page order, for a filter of the given state layout.
-std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout);
+/// The case report's figures, in page order, for a filter of the given state layout; the
+/// histograms only for a report with per-run values (`/per_run`).
+std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout,
+                                          bool per_run = true);
 
 /// The table for one report, with every plot built (same order).
 struct CaseFigures {

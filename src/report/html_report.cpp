@@ -20,7 +20,7 @@ JsonReader load_case_report(const fs::path& file) {
   for (const char* key :
        {"/tool", "/case", "/seed", "/runs", "/failed_runs", "/performance", "/phases/coarse",
         "/phases/fine", "/coarse_solver_comparison", "/envelopes/coarse", "/envelopes/fine",
-        "/verdicts", "/predictions", "/sample_run", "/per_run", "/assumptions"})
+        "/verdicts", "/predictions", "/sample_run", "/assumptions"})
     (void)d.at(key);
   (void)d.size("/verdicts");
   // The paper's Table 2 belongs to a case that says it is the paper's experiment.
@@ -49,7 +49,7 @@ std::vector<std::string> report_plot_names() {
 }
 
 std::vector<std::string> report_plot_names(const JsonReader& report) {
-  return names_of(report::case_figure_table(report::state_layout(report)));
+  return names_of(report::case_figure_table(report::state_layout(report), report.has("/per_run")));
 }
 
 namespace {

@@ -1,0 +1,377 @@
+#include "mc_stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace platalign {
+
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+/// gamma = (1 + alpha) / (1 - alpha): bucket k holds |x| in (gamma^(k-1), gamma^k].
+const double kSketchGamma = (1.0 + kSketchRelativeAccuracy) / (1.0 - kSketchRelativeAccuracy);
+const double kSketchLogGamma = std::log(kSketchGamma);
+
+int sketch_key(double abs_x) { return static_cast<int>(std::ceil(std::log(abs_x) / kSketchLogGamma)); }
+/// The value that represents bucket k: within a factor 1 +- alpha of all it holds.
+double sketch_value(int key) { return 2.0 * std::pow(kSketchGamma, key) / (kSketchGamma + 1.0); }
+
+}  // namespace
+
+// --- Moments -----------------------------------------------------------------------
+
+void Moments::add(double x) {
+  if (std::isnan(x)) return;
+  ++n;
+  const double a = std::abs(x);
+  if (a > max_abs) max_abs = a;
+  if (std::isinf(x)) {
+    (x > 0 ? pos_inf : neg_inf) += 1;
+    return;
+  }
+  const std::int64_t nf = n - pos_inf - neg_inf;
+  const double d = x - mean;
+  mean += d / static_cast<double>(nf);
+  m2 += d * (x - mean);
+}
+
+void Moments::merge(const Moments& o) {
+  const std::int64_t na = n - pos_inf - neg_inf, nb = o.n - o.pos_inf - o.neg_inf;
+  if (nb > 0) {
+    if (na == 0) {
+      mean = o.mean;
+      m2 = o.m2;
+    } else {
+      const double nt = static_cast<double>(na + nb);
+      const double d = o.mean - mean;
+      mean += d * (static_cast<double>(nb) / nt);
+      m2 += o.m2 + d * d * (static_cast<double>(na) * static_cast<double>(nb) / nt);
+    }
+  }
+  n += o.n;
+  pos_inf += o.pos_inf;
+  neg_inf += o.neg_inf;
+  max_abs = std::max(max_abs, o.max_abs);
+}
+
+Summary summary_of(const Moments& m, const AbsQuantiles* q) {
+  Summary s;
+  s.n = static_cast<int>(m.n);
+  if (m.n == 0) {
+    s.mean = s.std = s.three_sigma = s.max_abs = s.p50_abs = s.p95_abs = s.p99_abs = kNan;
+    s.three_sigma_ci_lo = s.three_sigma_ci_hi = s.rms = kNan;
+    return s;
+  }
+  const bool inf = m.pos_inf + m.neg_inf > 0;
+  if (inf) {
+    s.mean = m.pos_inf && m.neg_inf ? kNan : (m.pos_inf ? 1.0 : -1.0) * HUGE_VAL;
+    s.std = s.n > 1 ? kNan : 0.0;
+    s.rms = HUGE_VAL;
+  } else {
+    s.mean = m.mean;
+    s.std = s.n > 1 ? std::sqrt(m.m2 / (s.n - 1)) : 0.0;
+    s.rms = std::sqrt((m.m2 + static_cast<double>(m.n) * m.mean * m.mean) / static_cast<double>(m.n));
+  }
+  s.three_sigma = 3.0 * s.std;
+  double lo, hi;
+  sigma_ci95(s.n, &lo, &hi);
+  s.three_sigma_ci_lo = s.three_sigma * lo;
+  s.three_sigma_ci_hi = s.three_sigma * hi;
+  s.max_abs = m.max_abs;
+  if (q && q->count() > 0) {
+    s.p50_abs = q->percentile(0.50);
+    s.p95_abs = q->percentile(0.95);
+    s.p99_abs = q->percentile(0.99);
+  } else {
+    s.p50_abs = s.p95_abs = s.p99_abs = kNan;
+  }
+  return s;
+}
+
+// --- AbsQuantiles --------------------------------------------------------------------
+
+std::int64_t AbsQuantiles::count() const {
+  return sketch_ ? n_ : static_cast<std::int64_t>(exact_.size());
+}
+
+void AbsQuantiles::clear() {
+  exact_.clear();  // keeps the buffer for the next block
+  sketch_ = false;
+  zeros_ = infs_ = n_ = 0;
+  lo_key_ = 0;
+  buckets_.clear();
+}
+
+std::size_t AbsQuantiles::bytes() const {
+  return exact_.capacity() * sizeof(double) + buckets_.capacity() * sizeof(std::uint32_t);
+}
+
+void AbsQuantiles::sketch_add(double a, std::uint64_t count) {
+  n_ += static_cast<std::int64_t>(count);
+  if (a == 0.0) {
+    zeros_ += static_cast<std::int64_t>(count);
+    return;
+  }
+  if (std::isinf(a)) {
+    infs_ += static_cast<std::int64_t>(count);
+    return;
+  }
+  sketch_add_key(sketch_key(a), count);
+}
+
+void AbsQuantiles::sketch_add_key(int k, std::uint64_t count) {
+  if (buckets_.empty()) {
+    lo_key_ = k;
+    buckets_.assign(1, 0);
+  }
+  const int size = static_cast<int>(buckets_.size());
+  const int hi_key = lo_key_ + size - 1;
+  if (k > hi_key) {
+    buckets_.resize(static_cast<std::size_t>(k - lo_key_ + 1), 0);
+    const int excess = static_cast<int>(buckets_.size()) - kSketchMaxBuckets;
+    if (excess > 0) {  // collapse the lowest buckets into the new lowest one
+      std::uint64_t low = 0;
+      for (int i = 0; i <= excess; ++i) low += buckets_[i];
+      buckets_.erase(buckets_.begin(), buckets_.begin() + excess);
+      buckets_[0] = static_cast<std::uint32_t>(low);
+      lo_key_ += excess;
+    }
+  } else if (k < lo_key_) {
+    // Room below while the range is short of kSketchMaxBuckets; the rest collapses.
+    const int new_lo = std::max(k, hi_key - kSketchMaxBuckets + 1);
+    if (new_lo < lo_key_) {
+      buckets_.insert(buckets_.begin(), static_cast<std::size_t>(lo_key_ - new_lo), 0);
+      lo_key_ = new_lo;
+    }
+    k = std::max(k, lo_key_);
+  }
+  buckets_[static_cast<std::size_t>(k - lo_key_)] += static_cast<std::uint32_t>(count);
+}
+
+void AbsQuantiles::to_sketch() {
+  if (sketch_) return;
+  sketch_ = true;
+  std::vector<double> values;
+  values.swap(exact_);  // frees the buffer
+  for (double a : values) sketch_add(a, 1);
+}
+
+void AbsQuantiles::merge(const AbsQuantiles& o, std::size_t capacity) {
+  if (!sketch_ && !o.sketch_ && exact_.size() + o.exact_.size() <= capacity) {
+    exact_.insert(exact_.end(), o.exact_.begin(), o.exact_.end());
+    return;
+  }
+  to_sketch();
+  if (!o.sketch_) {
+    for (double a : o.exact_) sketch_add(a, 1);
+    return;
+  }
+  n_ += o.zeros_ + o.infs_;
+  zeros_ += o.zeros_;
+  infs_ += o.infs_;
+  for (std::size_t i = 0; i < o.buckets_.size(); ++i)
+    if (o.buckets_[i]) {
+      n_ += o.buckets_[i];
+      sketch_add_key(o.lo_key_ + static_cast<int>(i), o.buckets_[i]);
+    }
+}
+
+double AbsQuantiles::sketch_order_statistic(std::int64_t i) const {
+  if (i < zeros_) return 0.0;
+  i -= zeros_;
+  for (std::size_t b = 0; b < buckets_.size(); ++b) {
+    if (i < static_cast<std::int64_t>(buckets_[b])) return sketch_value(lo_key_ + static_cast<int>(b));
+    i -= buckets_[b];
+  }
+  return HUGE_VAL;
+}
+
+double AbsQuantiles::percentile(double p) const {
+  if (!sketch_) {
+    std::vector<double> s = exact_;
+    std::sort(s.begin(), s.end());
+    return percentile_sorted(s, p);
+  }
+  if (n_ == 0) return kNan;
+  const double h = (static_cast<double>(n_) - 1.0) * p;
+  const auto lo = static_cast<std::int64_t>(std::floor(h));
+  const std::int64_t hi = std::min(lo + 1, n_ - 1);
+  const double a = sketch_order_statistic(lo), b = sketch_order_statistic(hi);
+  return a + (h - static_cast<double>(lo)) * (b - a);
+}
+
+// --- StatsLayout ---------------------------------------------------------------------
+
+StatsLayout StatsLayout::make(int fine_epochs, const std::vector<bool>& fine_quantiles,
+                              int coarse_epochs, int solvers) {
+  StatsLayout l;
+  l.fine_epochs = fine_epochs;
+  l.coarse_epochs = coarse_epochs;
+  l.solvers = solvers;
+  l.fine_width_ = static_cast<int>(fine_quantiles.size());
+  l.quantile_index_.assign(static_cast<std::size_t>(l.cells()), -1);
+  for (int e = 0; e < fine_epochs; ++e)
+    for (int k = 0; k < l.fine_width_; ++k)
+      if (fine_quantiles[k]) l.quantile_index_[l.fine_cell(e, k)] = l.quantile_cells_++;
+  for (int c = l.coarse_cell(0, 0); c < l.cells(); ++c) l.quantile_index_[c] = l.quantile_cells_++;
+  return l;
+}
+
+int StatsLayout::fine_cell(int epoch, int k) const { return epoch * fine_width_ + k; }
+int StatsLayout::coarse_cell(int epoch, int k) const {
+  return fine_epochs * fine_width_ + epoch * 3 + k;
+}
+int StatsLayout::coarse_final_cell(int k) const { return coarse_cell(coarse_epochs, k); }
+int StatsLayout::solver_cell(int s, int k) const { return coarse_final_cell(3) + s * 3 + k; }
+int StatsLayout::cells() const { return solver_cell(solvers, 0); }
+
+// --- BlockStats ----------------------------------------------------------------------
+
+void BlockStats::reset(const StatsLayout& layout, int b, bool keep_per_run) {
+  block = b;
+  runs = failed = 0;
+  moments.assign(static_cast<std::size_t>(layout.cells()), Moments{});
+  quantiles.resize(static_cast<std::size_t>(layout.quantile_cells()));
+  for (auto& q : quantiles) q.clear();
+  failures.clear();
+  per_run.assign(keep_per_run ? kStatsBlockRuns * McPartial::kPerRunValues : 0, kNan);
+  cvode = CvodeStats{};
+}
+
+void BlockStats::add_run(const StatsLayout& layout, int run, const RunRow& row, bool keep_per_run) {
+  const int in_block = run - block * kStatsBlockRuns;
+  if (in_block != runs) throw std::logic_error("BlockStats: runs must be added in order");
+  ++runs;
+  cvode += row.cvode;
+  if (!row.ok) {  // a failed run is counted, never in a statistic
+    ++failed;
+    failures.emplace_back(run, row.failure);
+    return;
+  }
+  auto add = [&](int cell, double x) {
+    if (std::isnan(x)) return;
+    moments[static_cast<std::size_t>(cell)].add(x);
+    const int q = layout.quantile_cell(cell);
+    if (q >= 0) quantiles[static_cast<std::size_t>(q)].append(std::abs(x));
+  };
+  const int W = layout.fine_width();
+  for (int e = 0; e < layout.fine_epochs; ++e)
+    for (int k = 0; k < W; ++k) add(layout.fine_cell(e, k), row.fine[static_cast<std::size_t>(e * W + k)]);
+  for (int j = 0; j < layout.coarse_epochs; ++j)
+    for (int k = 0; k < 3; ++k) add(layout.coarse_cell(j, k), row.coarse[static_cast<std::size_t>(j * 3 + k)]);
+  for (int k = 0; k < 3; ++k) add(layout.coarse_final_cell(k), row.coarse_final[k]);
+  for (int s = 0; s < layout.solvers; ++s)
+    for (int k = 0; k < 3; ++k) add(layout.solver_cell(s, k), row.by_solver[static_cast<std::size_t>(s * 3 + k)]);
+  if (keep_per_run) {
+    double* v = &per_run[static_cast<std::size_t>(in_block * McPartial::kPerRunValues)];
+    const int last = layout.fine_epochs - 1;
+    for (int k = 0; k < 3; ++k) {
+      v[k] = row.coarse_final[k];
+      v[3 + k] = last >= 0 ? row.fine[static_cast<std::size_t>(last * W + k)] : kNan;
+    }
+  }
+}
+
+// --- McPartial -----------------------------------------------------------------------
+
+McPartial::McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool keep_per_run,
+                     int runs)
+    : layout_(layout),
+      exact_capacity_(exact_capacity),
+      keep_per_run_(keep_per_run),
+      runs_(runs),
+      quantiles_(static_cast<std::size_t>(layout.quantile_cells())) {
+  if (keep_per_run_) per_run_.assign(static_cast<std::size_t>(runs) * kPerRunValues, kNan);
+}
+
+void McPartial::insert(int level, std::int64_t index, Node node) {
+  for (;;) {
+    const auto sib = nodes_.find({level, index ^ 1});
+    if (sib == nodes_.end()) {
+      nodes_.emplace(std::make_pair(level, index), std::move(node));
+      return;
+    }
+    // The left child (even index) is the earlier runs, whichever finished first.
+    Node left = (index & 1) ? std::move(sib->second) : std::move(node);
+    const Node& right = (index & 1) ? node : sib->second;
+    for (std::size_t c = 0; c < left.cells.size(); ++c) left.cells[c].merge(right.cells[c]);
+    nodes_.erase(sib);
+    node = std::move(left);
+    ++level;
+    index >>= 1;
+  }
+}
+
+void McPartial::add(BlockStats& b) {
+  runs_done_ += b.runs;
+  failed_ += b.failed;
+  cvode_ += b.cvode;
+  for (auto& f : b.failures) {
+    if (static_cast<int>(failures_.size()) >= kMaxListedFailures &&
+        f.first > failures_.rbegin()->first)
+      continue;
+    failures_.emplace(f.first, std::move(f.second));
+    if (static_cast<int>(failures_.size()) > kMaxListedFailures) failures_.erase(std::prev(failures_.end()));
+  }
+  for (std::size_t q = 0; q < quantiles_.size(); ++q) quantiles_[q].merge(b.quantiles[q], exact_capacity_);
+  if (keep_per_run_)
+    for (int i = 0; i < b.runs; ++i)
+      for (int k = 0; k < kPerRunValues; ++k)
+        per_run_[static_cast<std::size_t>((b.block * kStatsBlockRuns + i) * kPerRunValues + k)] =
+            b.per_run[static_cast<std::size_t>(i * kPerRunValues + k)];
+  Node node;
+  node.cells = std::move(b.moments);
+  insert(0, b.block, std::move(node));
+}
+
+void McPartial::merge(McPartial&& o) {
+  runs_done_ += o.runs_done_;
+  failed_ += o.failed_;
+  cvode_ += o.cvode_;
+  for (auto& f : o.failures_) failures_.emplace(f.first, std::move(f.second));
+  while (static_cast<int>(failures_.size()) > kMaxListedFailures) failures_.erase(std::prev(failures_.end()));
+  for (std::size_t q = 0; q < quantiles_.size(); ++q) quantiles_[q].merge(o.quantiles_[q], exact_capacity_);
+  if (keep_per_run_)
+    for (std::size_t i = 0; i < per_run_.size(); ++i)
+      if (!std::isnan(o.per_run_[i])) per_run_[i] = o.per_run_[i];
+  for (auto& [key, node] : o.nodes_) insert(key.first, key.second, std::move(node));
+  o.nodes_.clear();
+}
+
+std::vector<Summary> McPartial::summaries() const {
+  if (runs_done_ != runs_)
+    throw std::logic_error("McPartial: " + std::to_string(runs_done_) + " of " +
+                           std::to_string(runs_) + " runs merged");
+  // The nodes left are the binary decomposition of the block range, earliest first.
+  std::vector<std::pair<std::int64_t, const Node*>> order;
+  for (const auto& [key, node] : nodes_) order.emplace_back(key.second << key.first, &node);
+  std::sort(order.begin(), order.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Moments> total(static_cast<std::size_t>(layout_.cells()));
+  for (const auto& [start, node] : order)
+    for (std::size_t c = 0; c < total.size(); ++c) total[c].merge(node->cells[c]);
+  std::vector<Summary> out(total.size());
+  for (std::size_t c = 0; c < total.size(); ++c) {
+    const int q = layout_.quantile_cell(static_cast<int>(c));
+    out[c] = summary_of(total[c], q >= 0 ? &quantiles_[static_cast<std::size_t>(q)] : nullptr);
+  }
+  return out;
+}
+
+bool McPartial::percentiles_exact() const {
+  for (const auto& q : quantiles_)
+    if (!q.is_exact()) return false;
+  return true;
+}
+
+std::size_t McPartial::bytes() const {
+  std::size_t b = per_run_.capacity() * sizeof(double);
+  for (const auto& [key, node] : nodes_) b += node.cells.capacity() * sizeof(Moments);
+  for (const auto& q : quantiles_) b += q.bytes() + sizeof(AbsQuantiles);
+  return b;
+}
+
+}  // namespace platalign

@@ -1,0 +1,182 @@
+#pragma once
+/// \file mc_stats.hpp
+/// Streaming, mergeable Monte Carlo statistics: what a Monte Carlo keeps instead of every
+/// run's history (docs/algorithm.md, "Streaming statistics").
+///
+/// * Moments (count, mean, M2, max |x|) by Welford's update within a block of
+///   kStatsBlockRuns consecutive runs, and by Chan's pairwise merge between blocks. The
+///   blocks are merged as the nodes of one fixed binary tree over the block index (node
+///   (l, i) = merge(node (l-1, 2i), node (l-1, 2i+1))): the result does not depend on the
+///   order in which blocks finish, on the thread count, or on how the blocks are split
+///   into shards.
+/// * Percentiles of |x|: exact (type 7) from per-cell buffers while every cell holds at
+///   most `exact_capacity` values (a memory parameter, McOptions::percentile_memory_bytes);
+///   beyond, a log-bucket quantile sketch of relative accuracy kSketchRelativeAccuracy
+///   with at most kSketchMaxBuckets buckets per cell (the lowest ones collapse). Both are
+///   functions of the multiset of values only: order-independent as well.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cvode.hpp"
+#include "stats.hpp"
+
+namespace platalign {
+
+/// Runs per block: the unit of work and of the merge tree. A constant, so the tree (and
+/// therefore every rounding) is the same for any thread count.
+inline constexpr int kStatsBlockRuns = 16;
+/// The percentile sketch: relative accuracy alpha (an estimated percentile of |x| lies
+/// within a factor 1 +- alpha of the exact one), buckets per cell.
+inline constexpr double kSketchRelativeAccuracy = 0.005;
+inline constexpr int kSketchMaxBuckets = 2048;
+/// Failed runs listed by index and reason in the report (the lowest indices); all are
+/// counted.
+inline constexpr int kMaxListedFailures = 1000;
+
+/// Count, mean, sum of squared deviations and max |x| of a stream of values; NaNs are
+/// skipped, infinities counted (then mean = the infinity, or NaN for both signs; std NaN),
+/// as summarize() treats them.
+struct Moments {
+  std::int64_t n = 0;  ///< non-NaN values, infinities included
+  std::int64_t pos_inf = 0, neg_inf = 0;
+  double mean = 0.0;  ///< of the finite values
+  double m2 = 0.0;    ///< sum of squared deviations of the finite values
+  double max_abs = 0.0;
+  void add(double x);
+  /// this <- this (+) right, Chan et al.'s update; `this` is the earlier runs.
+  void merge(const Moments& right);
+};
+
+/// Percentiles of |x|: exact while the count stays within a capacity, a sketch beyond.
+class AbsQuantiles {
+ public:
+  /// Append |x| (x not NaN) without a capacity check: the per-block buffers.
+  void append(double abs_x) { exact_.push_back(abs_x); }
+  /// Add another cell's values; beyond `capacity` values in all, switch to the sketch.
+  void merge(const AbsQuantiles& o, std::size_t capacity);
+  std::int64_t count() const;
+  bool is_exact() const { return !sketch_; }
+  /// Percentile p in [0, 1] of |x| (type 7 between order statistics; NaN when empty).
+  double percentile(double p) const;
+  void clear();
+  /// Bytes held (buffers and buckets).
+  std::size_t bytes() const;
+
+ private:
+  void to_sketch();
+  void sketch_add(double abs_x, std::uint64_t count);  ///< counts it in n_
+  void sketch_add_key(int key, std::uint64_t count);   ///< does not
+  double sketch_order_statistic(std::int64_t i) const;
+  std::vector<double> exact_;
+  bool sketch_ = false;
+  std::int64_t zeros_ = 0, infs_ = 0, n_ = 0;  ///< sketch: exact zeros, infinities, all
+  int lo_key_ = 0;                             ///< key of buckets_[0] (the collapsed one)
+  std::vector<std::uint32_t> buckets_;
+};
+
+/// Summary (stats.hpp) of a cell from its moments and, if any, its percentiles (else the
+/// percentile fields are NaN).
+Summary summary_of(const Moments& m, const AbsQuantiles* q);
+
+/// One run as the statistics see it: the fine series of every epoch (FineSeries rows,
+/// montecarlo.hpp), the coarse history, the window-end solution and every solver's.
+struct RunRow {
+  bool ok = false;
+  std::string failure;        ///< when !ok
+  std::vector<double> fine;   ///< [epoch * FineSeries::kWidth + k]
+  std::vector<double> coarse; ///< [history epoch * 3 + k], NaN where none
+  double coarse_final[3] = {0, 0, 0};
+  std::vector<double> by_solver;  ///< [solver * 3 + k]
+  CvodeStats cvode;
+};
+
+/// Where every statistic lives: one cell per (fine epoch, FineSeries component), per
+/// (coarse history epoch, axis), per window-end axis and per (solver, axis). Percentiles
+/// are kept for the cells of alpha, beta, gamma and the state errors, not for the
+/// filter's sigmas or the NEES (only their means are reported).
+struct StatsLayout {
+  int fine_epochs = 0, coarse_epochs = 0, solvers = 0;
+  int fine_cell(int epoch, int k) const;
+  int coarse_cell(int epoch, int k) const;
+  int coarse_final_cell(int k) const;
+  int solver_cell(int s, int k) const;
+  int cells() const;
+    /// Index into the percentile cells, -1 for a cell without percentiles.
+  int quantile_cell(int cell) const { return quantile_index_[cell]; }
+  int quantile_cells() const { return quantile_cells_; }
+  int fine_width() const { return fine_width_; }
+  /// `fine_quantiles[k]`: whether FineSeries component k keeps percentiles.
+  static StatsLayout make(int fine_epochs, const std::vector<bool>& fine_quantiles,
+                          int coarse_epochs, int solvers);
+
+ private:
+  std::vector<int> quantile_index_;
+  int quantile_cells_ = 0;
+  int fine_width_ = 0;
+};
+
+/// The statistics of one block of consecutive runs, accumulated by one worker in run
+/// order (the leaves of the merge tree).
+struct BlockStats {
+  int block = -1;
+  int runs = 0, failed = 0;
+  std::vector<Moments> moments;        ///< [cell]
+  std::vector<AbsQuantiles> quantiles;  ///< [quantile cell]
+  std::vector<std::pair<int, std::string>> failures;
+  std::vector<double> per_run;  ///< [run in block * McPartial::kPerRunValues + i], if kept
+  CvodeStats cvode;
+  /// Start block `b` afresh (buffers kept for reuse).
+  void reset(const StatsLayout& layout, int b, bool keep_per_run);
+  /// Add run `run` (the next one of the block, in order).
+  void add_run(const StatsLayout& layout, int run, const RunRow& row, bool keep_per_run);
+};
+
+/// The statistics of a set of runs so far: a partial result that merges with others.
+class McPartial {
+ public:
+  McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool keep_per_run, int runs);
+  /// Add a finished block (its percentile buffers are moved out). One call at a time.
+  void add(BlockStats& block);
+  /// Merge another partial over disjoint blocks (any order: the tree fixes the result).
+  void merge(McPartial&& other);
+
+  // The finished statistics (the merge tree folded; every block must be present).
+  std::int64_t runs_done() const { return runs_done_; }
+  std::int64_t failed() const { return failed_; }
+  const std::map<int, std::string>& listed_failures() const { return failures_; }
+  const CvodeStats& cvode() const { return cvode_; }
+  /// The cell summaries, layout order; call once all blocks are in.
+  std::vector<Summary> summaries() const;
+  const std::vector<double>& per_run() const { return per_run_; }
+  bool per_run_kept() const { return keep_per_run_; }
+  bool percentiles_exact() const;
+  std::size_t exact_capacity() const { return exact_capacity_; }
+  /// Bytes held by the statistics (moments nodes, percentile state, per-run values).
+  std::size_t bytes() const;
+
+  /// Per-run values kept when keep_per_run: coarse alpha, beta, gamma, fine alpha, beta,
+  /// gamma at the end, NaN for failed runs ([run * kPerRunValues + i]).
+  static constexpr int kPerRunValues = 6;
+
+ private:
+  struct Node {
+    std::vector<Moments> cells;
+  };
+  void insert(int level, std::int64_t index, Node node);
+  StatsLayout layout_;
+  std::size_t exact_capacity_;
+  bool keep_per_run_;
+  int runs_;
+  std::map<std::pair<int, std::int64_t>, Node> nodes_;  ///< pending tree nodes (level, index)
+  std::vector<AbsQuantiles> quantiles_;
+  std::map<int, std::string> failures_;  ///< the lowest kMaxListedFailures failed runs
+  std::int64_t failed_ = 0, runs_done_ = 0;
+  CvodeStats cvode_;
+  std::vector<double> per_run_;
+};
+
+}  // namespace platalign

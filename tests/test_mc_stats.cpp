@@ -1,0 +1,303 @@
+#define BOOST_TEST_MODULE mc_stats
+// Unit tests of src/mc_stats.hpp: the streaming moments against the two-pass statistics,
+// the percentile sketch against exact order statistics (its stated relative accuracy),
+// and mergeability: shards of a Monte Carlo, merged in any order, equal the unsplit one
+// bit for bit.
+#include <algorithm>
+#include <boost/test/unit_test.hpp>
+#include <cmath>
+#include <random>
+
+#include "mc_stats.hpp"
+#include "montecarlo.hpp"
+#include "support/cases.hpp"
+
+using namespace platalign;
+
+namespace {
+
+std::vector<double> normals(int n, unsigned seed, double mean = 0.0, double sigma = 1.0) {
+  std::mt19937_64 g(seed);
+  std::normal_distribution<double> d(mean, sigma);
+  std::vector<double> v(static_cast<std::size_t>(n));
+  for (double& x : v) x = d(g);
+  return v;
+}
+
+Moments moments_of(const std::vector<double>& v) {
+  Moments m;
+  for (double x : v) m.add(x);
+  return m;
+}
+
+AbsQuantiles quantiles_of(const std::vector<double>& v, std::size_t capacity) {
+  AbsQuantiles q, one;
+  for (double x : v) {
+    one.clear();
+    one.append(std::abs(x));
+    q.merge(one, capacity);
+  }
+  return q;
+}
+
+bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+// Welford's update and the two-pass statistics agree to rounding; exact percentiles are
+// the same order statistics bit for bit.
+BOOST_AUTO_TEST_CASE(moments_match_the_two_pass_statistics) {
+  const std::vector<double> v = normals(1000, 1, 3.0, 0.5);
+  const AbsQuantiles q = quantiles_of(v, 1000);
+  BOOST_REQUIRE(q.is_exact());
+  const Summary a = summary_of(moments_of(v), &q);
+  const Summary b = summarize(v);
+  BOOST_TEST(a.n == b.n);
+  BOOST_TEST(a.mean == b.mean, boost::test_tools::tolerance(1e-14));
+  BOOST_TEST(a.std == b.std, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(a.rms == b.rms, boost::test_tools::tolerance(1e-13));
+  BOOST_TEST(a.three_sigma_ci_hi == b.three_sigma_ci_hi, boost::test_tools::tolerance(1e-12));
+  BOOST_TEST(a.max_abs == b.max_abs);
+  BOOST_TEST(a.p50_abs == b.p50_abs);
+  BOOST_TEST(a.p95_abs == b.p95_abs);
+  BOOST_TEST(a.p99_abs == b.p99_abs);
+}
+
+// Chan's merge of two parts equals the pooled moments, and an offset of 1e9 sigma does not
+// cost the variance its digits (the reason for the centred update: sum x^2 - n mean^2 would
+// lose all of them). Reference: the same values shifted by the offset, exactly (Sterbenz),
+// whose statistics have no cancellation. Welford's error is about eps x mean/sigma = 1e-7.
+BOOST_AUTO_TEST_CASE(chan_merge_is_the_pooled_moments) {
+  const double offset = 1e6;
+  std::vector<double> v = normals(2001, 2, offset, 1e-3);
+  std::vector<double> shifted(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) shifted[i] = v[i] - offset;
+  Moments left = moments_of({v.begin(), v.begin() + 700});
+  left.merge(moments_of({v.begin() + 700, v.end()}));
+  const Summary s = summarize(shifted);
+  BOOST_TEST(left.n == 2001);
+  BOOST_TEST(std::abs(left.mean - offset - s.mean) <= 1e-6 * s.std);  // a few ulp of 1e6
+  BOOST_TEST(std::sqrt(left.m2 / 2000.0) == s.std, boost::test_tools::tolerance(1e-6));
+  // Two ordinary halves: the pooled moments to rounding.
+  const std::vector<double> w = normals(2001, 3);
+  Moments a = moments_of({w.begin(), w.begin() + 1000});
+  a.merge(moments_of({w.begin() + 1000, w.end()}));
+  BOOST_TEST(a.mean == summarize(w).mean, boost::test_tools::tolerance(1e-13));
+  BOOST_TEST(std::sqrt(a.m2 / 2000.0) == summarize(w).std, boost::test_tools::tolerance(1e-14));
+  // An empty side is the identity.
+  Moments e;
+  e.merge(left);
+  BOOST_TEST(same(e.mean, left.mean));
+  BOOST_TEST(same(e.m2, left.m2));
+}
+
+// NaNs are skipped, infinities counted, as summarize() does.
+BOOST_AUTO_TEST_CASE(nan_and_infinity_as_summarize) {
+  const std::vector<double> pos = {1.0, std::nan(""), HUGE_VAL, 2.0};
+  const Summary a = summary_of(moments_of(pos), nullptr);
+  const Summary b = summarize(pos);
+  BOOST_TEST(a.n == 3);
+  BOOST_TEST(b.n == 3);
+  BOOST_TEST(std::isinf(a.mean));
+  BOOST_TEST(a.mean > 0);
+  BOOST_TEST(std::isnan(a.std));
+  BOOST_TEST(std::isnan(b.std));
+  BOOST_TEST(a.max_abs == HUGE_VAL);
+  BOOST_TEST(std::isnan(summary_of(moments_of({HUGE_VAL, -HUGE_VAL}), nullptr).mean));
+  BOOST_TEST(std::isnan(summary_of(Moments{}, nullptr).mean));  // no value: NaN, as summarize
+}
+
+// Beyond its capacity the sketch estimates every percentile of |x| within its stated
+// relative accuracy of the exact (type 7) value.
+BOOST_AUTO_TEST_CASE(sketch_has_its_stated_relative_accuracy) {
+  for (const unsigned seed : {3u, 4u}) {
+    std::vector<double> v = normals(200000, seed);
+    // A heavy right tail too: |x|^3 spans more decades.
+    if (seed == 4u)
+      for (double& x : v) x = x * x * x;
+    const AbsQuantiles q = quantiles_of(v, 1000);
+    BOOST_REQUIRE(!q.is_exact());
+    BOOST_TEST(q.count() == 200000);
+    std::vector<double> a(v.size());
+    std::transform(v.begin(), v.end(), a.begin(), [](double x) { return std::abs(x); });
+    std::sort(a.begin(), a.end());
+    for (const double p : {0.01, 0.25, 0.5, 0.95, 0.99, 0.999}) {
+      const double exact = percentile_sorted(a, p);
+      const double est = q.percentile(p);
+      BOOST_TEST(std::abs(est / exact - 1.0) <= kSketchRelativeAccuracy + 1e-12,
+                 "p" << p << ": sketch " << est << " exact " << exact);
+    }
+  }
+}
+
+// The sketch is a function of the multiset of values: any split, any merge order, the
+// same bits; also when the range exceeds the bucket limit and the lowest buckets collapse.
+BOOST_AUTO_TEST_CASE(sketch_is_order_independent) {
+  std::vector<double> v = normals(5000, 5);
+  for (std::size_t i = 0; i < v.size(); i += 7) v[i] *= 1e-25;  // 25 decades: collapsing
+  v[10] = 0.0;
+  std::vector<double> w = v;
+  std::mt19937_64 g(9);
+  std::shuffle(w.begin(), w.end(), g);
+  const AbsQuantiles a = quantiles_of(v, 100);
+  // w in three parts merged as (2 + 0) + 1, each part built with its own capacity path.
+  const std::size_t n = w.size();
+  AbsQuantiles p0 = quantiles_of({w.begin(), w.begin() + 50}, 100);  // still exact
+  AbsQuantiles p1 = quantiles_of({w.begin() + 50, w.begin() + n / 2}, 100);
+  AbsQuantiles p2 = quantiles_of({w.begin() + n / 2, w.end()}, 100);
+  BOOST_REQUIRE(p0.is_exact());
+  p2.merge(p0, 100);
+  p2.merge(p1, 100);
+  for (const double p : {0.0, 0.1, 0.5, 0.95, 0.99, 1.0})
+    BOOST_TEST(same(a.percentile(p), p2.percentile(p)), "p" << p);
+  BOOST_TEST(a.count() == p2.count());
+  // The collapsed lowest bucket holds the tiny values; the upper percentiles are unharmed.
+  std::vector<double> s(v.size());
+  std::transform(v.begin(), v.end(), s.begin(), [](double x) { return std::abs(x); });
+  std::sort(s.begin(), s.end());
+  BOOST_TEST(std::abs(a.percentile(0.95) / percentile_sorted(s, 0.95) - 1.0) <=
+             kSketchRelativeAccuracy + 1e-12);
+}
+
+// Exact up to the capacity, the sketch from one value beyond it.
+BOOST_AUTO_TEST_CASE(exact_within_capacity) {
+  const std::vector<double> v = normals(100, 6);
+  BOOST_TEST(quantiles_of(v, 100).is_exact());
+  BOOST_TEST(!quantiles_of(normals(101, 6), 100).is_exact());
+  AbsQuantiles empty;
+  BOOST_TEST(std::isnan(empty.percentile(0.5)));
+}
+
+namespace {
+
+/// A layout of 6 fine epochs x W components, 4 coarse epochs, 2 solvers and random rows
+/// (some values NaN, some runs failed).
+struct Synthetic {
+  StatsLayout layout;
+  std::vector<RunRow> rows;
+};
+
+Synthetic synthetic(int runs) {
+  Synthetic s;
+  std::vector<bool> q(FineSeries::kWidth, false);
+  for (int k = 0; k < FineSeries::kWidth; k += 2) q[static_cast<std::size_t>(k)] = true;
+  s.layout = StatsLayout::make(6, q, 4, 2);
+  std::mt19937_64 g(11);
+  std::normal_distribution<double> d(0.0, 1.0);
+  for (int r = 0; r < runs; ++r) {
+    RunRow row;
+    row.ok = r % 17 != 3;
+    row.failure = row.ok ? "" : "test failure " + std::to_string(r);
+    row.cvode.steps = r;
+    row.fine.resize(static_cast<std::size_t>(6 * FineSeries::kWidth));
+    for (double& x : row.fine) x = d(g) * 1e-5;
+    row.fine[5] = r % 5 == 0 ? std::nan("") : row.fine[5];
+    row.coarse.resize(12);
+    for (double& x : row.coarse) x = d(g) + 3.0;
+    for (double& x : row.coarse_final) x = d(g);
+    row.by_solver.resize(6);
+    for (double& x : row.by_solver) x = d(g) * 1e3;
+    s.rows.push_back(std::move(row));
+  }
+  return s;
+}
+
+/// The partial of blocks [from, to), added in the given order.
+McPartial partial(const Synthetic& s, int from, int to, bool reverse, std::size_t capacity) {
+  const int runs = static_cast<int>(s.rows.size());
+  McPartial p(s.layout, capacity, true, runs);
+  std::vector<int> order;
+  for (int b = from; b < to; ++b) order.push_back(b);
+  if (reverse) std::reverse(order.begin(), order.end());
+  BlockStats bs;
+  for (int b : order) {
+    bs.reset(s.layout, b, true);
+    for (int r = b * kStatsBlockRuns; r < std::min(runs, (b + 1) * kStatsBlockRuns); ++r)
+      bs.add_run(s.layout, r, s.rows[static_cast<std::size_t>(r)], true);
+    p.add(bs);
+  }
+  return p;
+}
+
+}  // namespace
+
+// Mergeability: a Monte Carlo split into shards (any block ranges), each accumulated on
+// its own and merged in any order, equals the unsplit one bit for bit — moments,
+// percentiles (exact and sketched), failures, per-run values, CVODE statistics.
+BOOST_AUTO_TEST_CASE(shards_merge_to_the_unsplit_result) {
+  const int runs = 13 * kStatsBlockRuns - 5;  // 13 blocks, the last one short
+  const Synthetic s = synthetic(runs);
+  for (const std::size_t capacity : {std::size_t{100000}, std::size_t{40}}) {
+    const McPartial whole = partial(s, 0, 13, false, capacity);
+    const std::vector<Summary> ref = whole.summaries();
+    BOOST_TEST(whole.percentiles_exact() == (capacity > 1000));
+    BOOST_TEST(same_bits(ref, partial(s, 0, 13, true, capacity).summaries()));
+    McPartial a = partial(s, 0, 5, false, capacity);
+    McPartial b = partial(s, 5, 6, false, capacity);
+    McPartial c = partial(s, 6, 13, true, capacity);
+    BOOST_CHECK_THROW(c.summaries(), std::logic_error);  // a shard alone is not the result
+    c.merge(std::move(a));
+    c.merge(std::move(b));
+    BOOST_TEST(same_bits(ref, c.summaries()), "capacity " << capacity);
+    BOOST_TEST(c.failed() == whole.failed());
+    BOOST_TEST(c.listed_failures() == whole.listed_failures());
+    BOOST_TEST(c.cvode().steps == whole.cvode().steps);
+    BOOST_TEST(std::equal(c.per_run().begin(), c.per_run().end(), whole.per_run().begin(), same));
+  }
+  // The failed runs are counted, listed, and in no statistic.
+  const McPartial whole = partial(s, 0, 13, false, 100000);
+  int failed = 0;
+  for (const RunRow& r : s.rows) failed += r.ok ? 0 : 1;
+  BOOST_TEST(whole.failed() == failed);
+  BOOST_TEST(static_cast<int>(whole.listed_failures().size()) == failed);
+  BOOST_TEST(whole.summaries()[static_cast<std::size_t>(s.layout.coarse_final_cell(0))].n ==
+             runs - failed);
+}
+
+// The engine's statistics are those of its runs, accumulated by monte_carlo_statistics()
+// from run_alignment() of every run: the threads change nothing.
+BOOST_AUTO_TEST_CASE(engine_equals_the_statistics_of_its_runs) {
+  const Case c = test::short_case(30.0);
+  const StatsLayout l = stats_layout(c);
+  const int runs = 3 * kStatsBlockRuns + 1;
+  std::vector<RunRow> rows(static_cast<std::size_t>(runs));
+  for (int r = 0; r < runs; ++r)
+    fill_run_row(l, run_alignment(c, 21, static_cast<std::uint64_t>(r)), rows[static_cast<std::size_t>(r)]);
+  McOptions o;
+  o.runs = runs;
+  o.seed = 21;
+  const McData ref = monte_carlo_statistics(c, rows, o);
+  for (const int threads : {1, 2, 3}) {
+    o.threads = threads;
+    const McData d = run_monte_carlo(c, o);
+    BOOST_TEST(same_bits(ref.cells, d.cells), threads << " threads");
+    BOOST_TEST(d.percentiles_exact);
+  }
+}
+
+// With too little percentile memory the engine sketches: the moments are unchanged bit
+// for bit, the percentiles within the sketch's accuracy, and the report says so.
+BOOST_AUTO_TEST_CASE(engine_sketches_beyond_its_percentile_memory) {
+  const Case c = test::short_case(30.0);
+  McOptions o;
+  o.runs = 2 * kStatsBlockRuns + 7;
+  o.seed = 4;
+  const McData exact = run_monte_carlo(c, o);
+  o.percentile_memory_bytes = 1;  // capacity 0: every cell sketched
+  const McData sk = run_monte_carlo(c, o);
+  BOOST_TEST(exact.percentiles_exact);
+  BOOST_TEST(!sk.percentiles_exact);
+  BOOST_REQUIRE(exact.cells.size() == sk.cells.size());
+  int compared = 0;
+  for (std::size_t i = 0; i < sk.cells.size(); ++i) {
+    const Summary &a = exact.cells[i], &b = sk.cells[i];
+    BOOST_TEST(same(a.mean, b.mean));
+    BOOST_TEST(same(a.std, b.std));
+    BOOST_TEST(same(a.max_abs, b.max_abs));
+    if (std::isnan(a.p95_abs) || a.p95_abs == 0.0) continue;
+    ++compared;
+    BOOST_TEST(std::abs(b.p95_abs / a.p95_abs - 1.0) <= kSketchRelativeAccuracy + 1e-12);
+    BOOST_TEST(std::abs(b.p50_abs / a.p50_abs - 1.0) <= kSketchRelativeAccuracy + 1e-12);
+  }
+  BOOST_TEST(compared > 100);
+}
