@@ -9,7 +9,6 @@
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
-#include <cstring>
 #include <thread>
 
 #include "io/files.hpp"
@@ -99,7 +98,8 @@ ProcessBenchRow bench_process(const std::string& exe, const std::string& label,
   int status = 0;
   struct rusage ru {};
   while (::wait4(pid, &status, 0, &ru) < 0)
-    if (errno != EINTR) throw std::runtime_error(std::string("bench: wait4: ") + std::strerror(errno));
+    if (errno != EINTR)
+      throw std::runtime_error(std::string("bench: wait4: ") + std::strerror(errno));
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   row.peak_rss_mb = static_cast<double>(ru.ru_maxrss) / 1024.0;  // KiB on Linux
   row.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);

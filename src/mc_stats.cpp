@@ -15,7 +15,9 @@ constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 const double kSketchGamma = (1.0 + kSketchRelativeAccuracy) / (1.0 - kSketchRelativeAccuracy);
 const double kSketchLogGamma = std::log(kSketchGamma);
 
-int sketch_key(double abs_x) { return static_cast<int>(std::ceil(std::log(abs_x) / kSketchLogGamma)); }
+int sketch_key(double abs_x) {
+  return static_cast<int>(std::ceil(std::log(abs_x) / kSketchLogGamma));
+}
 /// The value that represents bucket k: within a factor 1 +- alpha of all it holds.
 double sketch_value(int key) { return 2.0 * std::pow(kSketchGamma, key) / (kSketchGamma + 1.0); }
 
@@ -73,7 +75,8 @@ Summary summary_of(const Moments& m, const AbsQuantiles* q) {
   } else {
     s.mean = m.mean;
     s.std = s.n > 1 ? std::sqrt(m.m2 / (s.n - 1)) : 0.0;
-    s.rms = std::sqrt((m.m2 + static_cast<double>(m.n) * m.mean * m.mean) / static_cast<double>(m.n));
+    s.rms =
+        std::sqrt((m.m2 + static_cast<double>(m.n) * m.mean * m.mean) / static_cast<double>(m.n));
   }
   s.three_sigma = 3.0 * s.std;
   double lo, hi;
@@ -183,7 +186,8 @@ double AbsQuantiles::sketch_order_statistic(std::int64_t i) const {
   if (i < zeros_) return 0.0;
   i -= zeros_;
   for (std::size_t b = 0; b < buckets_.size(); ++b) {
-    if (i < static_cast<std::int64_t>(buckets_[b])) return sketch_value(lo_key_ + static_cast<int>(b));
+    if (i < static_cast<std::int64_t>(buckets_[b]))
+      return sketch_value(lo_key_ + static_cast<int>(b));
     i -= buckets_[b];
   }
   return HUGE_VAL;
@@ -232,8 +236,9 @@ int StatsLayout::cells() const { return solver_cell(solvers, 0); }
 
 void BlockStats::reset(const StatsLayout& layout, int b, bool keep_per_run) {
   block = b;
-  runs = failed = 0;
-  moments.assign(static_cast<std::size_t>(layout.cells()), Moments{});
+  runs = failed = ok_runs = 0;
+  values.resize(static_cast<std::size_t>(layout.cells()) * kStatsBlockRuns);
+  moments.clear();
   quantiles.resize(static_cast<std::size_t>(layout.quantile_cells()));
   for (auto& q : quantiles) q.clear();
   failures.clear();
@@ -251,27 +256,57 @@ void BlockStats::add_run(const StatsLayout& layout, int run, const RunRow& row, 
     failures.emplace_back(run, row.failure);
     return;
   }
-  auto add = [&](int cell, double x) {
-    if (std::isnan(x)) return;
-    moments[static_cast<std::size_t>(cell)].add(x);
-    const int q = layout.quantile_cell(cell);
-    if (q >= 0) quantiles[static_cast<std::size_t>(q)].append(std::abs(x));
-  };
+  double* v = &values[static_cast<std::size_t>(ok_runs++) * layout.cells()];
   const int W = layout.fine_width();
-  for (int e = 0; e < layout.fine_epochs; ++e)
-    for (int k = 0; k < W; ++k) add(layout.fine_cell(e, k), row.fine[static_cast<std::size_t>(e * W + k)]);
-  for (int j = 0; j < layout.coarse_epochs; ++j)
-    for (int k = 0; k < 3; ++k) add(layout.coarse_cell(j, k), row.coarse[static_cast<std::size_t>(j * 3 + k)]);
-  for (int k = 0; k < 3; ++k) add(layout.coarse_final_cell(k), row.coarse_final[k]);
-  for (int s = 0; s < layout.solvers; ++s)
-    for (int k = 0; k < 3; ++k) add(layout.solver_cell(s, k), row.by_solver[static_cast<std::size_t>(s * 3 + k)]);
+  const std::size_t fine = static_cast<std::size_t>(layout.fine_epochs) * W;
+  std::copy(row.fine.begin(), row.fine.begin() + static_cast<std::ptrdiff_t>(fine), v);
+  std::copy(row.coarse.begin(), row.coarse.begin() + layout.coarse_epochs * 3,
+            v + layout.coarse_cell(0, 0));
+  for (int k = 0; k < 3; ++k) v[layout.coarse_final_cell(k)] = row.coarse_final[k];
+  std::copy(row.by_solver.begin(), row.by_solver.begin() + layout.solvers * 3,
+            v + layout.solver_cell(0, 0));
   if (keep_per_run) {
-    double* v = &per_run[static_cast<std::size_t>(in_block * McPartial::kPerRunValues)];
+    double* p = &per_run[static_cast<std::size_t>(in_block * McPartial::kPerRunValues)];
     const int last = layout.fine_epochs - 1;
     for (int k = 0; k < 3; ++k) {
-      v[k] = row.coarse_final[k];
-      v[3 + k] = last >= 0 ? row.fine[static_cast<std::size_t>(last * W + k)] : kNan;
+      p[k] = row.coarse_final[k];
+      p[3 + k] = last >= 0 ? row.fine[static_cast<std::size_t>(last * W + k)] : kNan;
     }
+  }
+}
+
+void BlockStats::summarise(const StatsLayout& layout) {
+  const std::size_t cells = static_cast<std::size_t>(layout.cells());
+  moments.assign(cells, Moments{});
+  for (std::size_t c = 0; c < cells; ++c) {
+    // Two passes over the block's successful runs, in run order.
+    Moments& m = moments[c];
+    double sum = 0.0;
+    for (int r = 0; r < ok_runs; ++r) {
+      const double x = values[r * cells + c];
+      if (std::isnan(x)) continue;
+      ++m.n;
+      const double a = std::abs(x);
+      if (a > m.max_abs) m.max_abs = a;
+      if (std::isinf(x))
+        (x > 0 ? m.pos_inf : m.neg_inf) += 1;
+      else
+        sum += x;
+    }
+    const std::int64_t nf = m.n - m.pos_inf - m.neg_inf;
+    if (nf > 0) {
+      m.mean = sum / static_cast<double>(nf);
+      for (int r = 0; r < ok_runs; ++r) {
+        const double x = values[r * cells + c];
+        if (std::isfinite(x)) m.m2 += (x - m.mean) * (x - m.mean);
+      }
+    }
+    const int q = layout.quantile_cell(static_cast<int>(c));
+    if (q >= 0)
+      for (int r = 0; r < ok_runs; ++r) {
+        const double x = values[r * cells + c];
+        if (!std::isnan(x)) quantiles[static_cast<std::size_t>(q)].append(std::abs(x));
+      }
   }
 }
 
@@ -306,6 +341,7 @@ void McPartial::insert(int level, std::int64_t index, Node node) {
 }
 
 void McPartial::add(BlockStats& b) {
+  if (b.moments.empty()) b.summarise(layout_);
   runs_done_ += b.runs;
   failed_ += b.failed;
   cvode_ += b.cvode;
@@ -314,9 +350,11 @@ void McPartial::add(BlockStats& b) {
         f.first > failures_.rbegin()->first)
       continue;
     failures_.emplace(f.first, std::move(f.second));
-    if (static_cast<int>(failures_.size()) > kMaxListedFailures) failures_.erase(std::prev(failures_.end()));
+    if (static_cast<int>(failures_.size()) > kMaxListedFailures)
+      failures_.erase(std::prev(failures_.end()));
   }
-  for (std::size_t q = 0; q < quantiles_.size(); ++q) quantiles_[q].merge(b.quantiles[q], exact_capacity_);
+  for (std::size_t q = 0; q < quantiles_.size(); ++q)
+    quantiles_[q].merge(b.quantiles[q], exact_capacity_);
   if (keep_per_run_)
     for (int i = 0; i < b.runs; ++i)
       for (int k = 0; k < kPerRunValues; ++k)
@@ -332,8 +370,10 @@ void McPartial::merge(McPartial&& o) {
   failed_ += o.failed_;
   cvode_ += o.cvode_;
   for (auto& f : o.failures_) failures_.emplace(f.first, std::move(f.second));
-  while (static_cast<int>(failures_.size()) > kMaxListedFailures) failures_.erase(std::prev(failures_.end()));
-  for (std::size_t q = 0; q < quantiles_.size(); ++q) quantiles_[q].merge(o.quantiles_[q], exact_capacity_);
+  while (static_cast<int>(failures_.size()) > kMaxListedFailures)
+    failures_.erase(std::prev(failures_.end()));
+  for (std::size_t q = 0; q < quantiles_.size(); ++q)
+    quantiles_[q].merge(o.quantiles_[q], exact_capacity_);
   if (keep_per_run_)
     for (std::size_t i = 0; i < per_run_.size(); ++i)
       if (!std::isnan(o.per_run_[i])) per_run_[i] = o.per_run_[i];

@@ -3,8 +3,8 @@
 /// Streaming, mergeable Monte Carlo statistics: what a Monte Carlo keeps instead of every
 /// run's history (docs/algorithm.md, "Streaming statistics").
 ///
-/// * Moments (count, mean, M2, max |x|) by Welford's update within a block of
-///   kStatsBlockRuns consecutive runs, and by Chan's pairwise merge between blocks. The
+/// * Moments (count, mean, M2, max |x|) by two passes over a block of kStatsBlockRuns
+///   consecutive runs, and by Chan's pairwise merge between blocks. The
 ///   blocks are merged as the nodes of one fixed binary tree over the block index (node
 ///   (l, i) = merge(node (l-1, 2i), node (l-1, 2i+1))): the result does not depend on the
 ///   order in which blocks finish, on the thread count, or on how the blocks are split
@@ -86,9 +86,9 @@ Summary summary_of(const Moments& m, const AbsQuantiles* q);
 /// montecarlo.hpp), the coarse history, the window-end solution and every solver's.
 struct RunRow {
   bool ok = false;
-  std::string failure;        ///< when !ok
-  std::vector<double> fine;   ///< [epoch * FineSeries::kWidth + k]
-  std::vector<double> coarse; ///< [history epoch * 3 + k], NaN where none
+  std::string failure;         ///< when !ok
+  std::vector<double> fine;    ///< [epoch * FineSeries::kWidth + k]
+  std::vector<double> coarse;  ///< [history epoch * 3 + k], NaN where none
   double coarse_final[3] = {0, 0, 0};
   std::vector<double> by_solver;  ///< [solver * 3 + k]
   CvodeStats cvode;
@@ -105,7 +105,7 @@ struct StatsLayout {
   int coarse_final_cell(int k) const;
   int solver_cell(int s, int k) const;
   int cells() const;
-    /// Index into the percentile cells, -1 for a cell without percentiles.
+  /// Index into the percentile cells, -1 for a cell without percentiles.
   int quantile_cell(int cell) const { return quantile_index_[cell]; }
   int quantile_cells() const { return quantile_cells_; }
   int fine_width() const { return fine_width_; }
@@ -119,13 +119,16 @@ struct StatsLayout {
   int fine_width_ = 0;
 };
 
-/// The statistics of one block of consecutive runs, accumulated by one worker in run
-/// order (the leaves of the merge tree).
+/// The statistics of one block of consecutive runs, accumulated by one worker: the runs'
+/// values are buffered (at most kStatsBlockRuns rows) and summarised by two passes per
+/// cell when the block is added (the leaves of the merge tree).
 struct BlockStats {
   int block = -1;
   int runs = 0, failed = 0;
-  std::vector<Moments> moments;        ///< [cell]
-  std::vector<AbsQuantiles> quantiles;  ///< [quantile cell]
+  std::vector<double> values;  ///< [successful run in block * cells + cell]
+  int ok_runs = 0;
+  std::vector<Moments> moments;         ///< [cell], filled by summarise()
+  std::vector<AbsQuantiles> quantiles;  ///< [quantile cell], filled by summarise()
   std::vector<std::pair<int, std::string>> failures;
   std::vector<double> per_run;  ///< [run in block * McPartial::kPerRunValues + i], if kept
   CvodeStats cvode;
@@ -133,6 +136,8 @@ struct BlockStats {
   void reset(const StatsLayout& layout, int b, bool keep_per_run);
   /// Add run `run` (the next one of the block, in order).
   void add_run(const StatsLayout& layout, int run, const RunRow& row, bool keep_per_run);
+  /// The moments and percentile buffers of the block's cells (McPartial::add calls it).
+  void summarise(const StatsLayout& layout);
 };
 
 /// The statistics of a set of runs so far: a partial result that merges with others.

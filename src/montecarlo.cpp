@@ -173,6 +173,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
         }
         if (opt.progress) opt.progress(++done);  // under the lock: 1, 2, ... in order
       }
+      block.summarise(d.layout);  // outside the lock
       std::lock_guard<std::mutex> lock(merge);
       partial.add(block);
       d.stats_peak_bytes = std::max(d.stats_peak_bytes, partial.bytes());

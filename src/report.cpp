@@ -190,7 +190,7 @@ json per_run_json(const McData& d) {
 /// How the statistics were kept (mc_stats.hpp): exact or sketched percentiles, the per-run
 /// output.
 json statistics_json(const McData& d) {
-  return {{"moments", "Welford within blocks of " + std::to_string(kStatsBlockRuns) +
+  return {{"moments", "two passes within blocks of " + std::to_string(kStatsBlockRuns) +
                           " runs, Chan's merge over a fixed binary tree of blocks"},
           {"block_runs", kStatsBlockRuns},
           {"percentiles", d.percentiles_exact ? "exact" : "sketch"},

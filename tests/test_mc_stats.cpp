@@ -262,7 +262,8 @@ BOOST_AUTO_TEST_CASE(engine_equals_the_statistics_of_its_runs) {
   const int runs = 3 * kStatsBlockRuns + 1;
   std::vector<RunRow> rows(static_cast<std::size_t>(runs));
   for (int r = 0; r < runs; ++r)
-    fill_run_row(l, run_alignment(c, 21, static_cast<std::uint64_t>(r)), rows[static_cast<std::size_t>(r)]);
+    fill_run_row(l, run_alignment(c, 21, static_cast<std::uint64_t>(r)),
+                 rows[static_cast<std::size_t>(r)]);
   McOptions o;
   o.runs = runs;
   o.seed = 21;

@@ -411,11 +411,11 @@ int cmd_bench(const BenchArgs& a) {
     std::printf("run as a child process (statistics streaming, --per-run no):\n");
     for (int n : a.scaling) {
       const std::string dir = std::string(scratch) + "/run-" + std::to_string(n);
-      const ProcessBenchRow r = bench_process(
-          exe, "run " + std::to_string(n),
-          {"run", a.case_file, "--runs", std::to_string(n), "--no-html", "--per-run", "no",
-           "--quiet", "--out", dir},
-          n);
+      const ProcessBenchRow r =
+          bench_process(exe, "run " + std::to_string(n),
+                        {"run", a.case_file, "--runs", std::to_string(n), "--no-html", "--per-run",
+                         "no", "--quiet", "--out", dir},
+                        n);
       std::printf("  %9d runs: wall %8.1f s, %6.0f runs/s, peak RSS %6.1f MB%s\n", n, r.wall_s,
                   n / r.wall_s, r.peak_rss_mb,
                   r.exit_status ? (" (exit " + std::to_string(r.exit_status) + ")").c_str() : "");

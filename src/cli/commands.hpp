@@ -79,9 +79,9 @@ int cmd_compare(const CompareArgs& a);
 
 struct BenchArgs {
   std::string case_file;
-  std::optional<int> runs;  ///< empty: 1000
-  std::string out_file;     ///< optional JSON with the measured figures
-  bool force = false;       ///< write it into a validation record
+  std::optional<int> runs;   ///< empty: 1000
+  std::string out_file;      ///< optional JSON with the measured figures
+  bool force = false;        ///< write it into a validation record
   std::vector<int> scaling;  ///< run counts of `run` measured as child processes
 };
 int cmd_bench_truth(const std::string& case_file);
