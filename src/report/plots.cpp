@@ -42,9 +42,10 @@ std::string quoted(const std::string& s) {
 
 bool plottable(double y, bool log_y) { return std::isfinite(y) && (!log_y || y > 0.0); }
 
-bool has_points(const Series& s, bool log_y) {
+bool has_points(const Series& s, bool log_y, bool log_x) {
   for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
-    if (!std::isfinite(s.x[i])) continue;
+    if (!plottable(s.x[i], log_x)) continue;
+    if (s.style == Style::kPalette && !(i < s.z.size() && std::isfinite(s.z[i]))) continue;
     if (s.style == Style::kBand) {
       if (i < s.y_hi.size() && plottable(s.y[i], log_y) && plottable(s.y_hi[i], log_y)) return true;
     } else if (plottable(s.y[i], log_y)) {
@@ -54,7 +55,7 @@ bool has_points(const Series& s, bool log_y) {
   return false;
 }
 
-void write_series_data(const Series& s, bool log_y, const fs::path& file) {
+void write_series_data(const Series& s, bool log_y, bool log_x, const fs::path& file) {
   std::ofstream out(file);
   if (!out) throw PlotError("cannot write " + file.string());
   out << std::setprecision(9);
@@ -65,15 +66,24 @@ void write_series_data(const Series& s, bool log_y, const fs::path& file) {
     return t.str();
   };
   for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
-    if (!std::isfinite(s.x[i])) continue;
+    if (!plottable(s.x[i], log_x)) continue;
     out << s.x[i] << ' ' << value(s.y[i]);
     if (s.style == Style::kBand) out << ' ' << value(i < s.y_hi.size() ? s.y_hi[i] : NAN);
+    if (s.style == Style::kPalette) {
+      const double z = i < s.z.size() ? s.z[i] : NAN;
+      out << ' ';
+      if (std::isfinite(z))
+        out << z;
+      else
+        out << "NaN";
+    }
     out << '\n';
   }
   if (!out) throw PlotError("write failed: " + file.string());
 }
 
-std::string style_clause(Style style, const std::string& color, double width) {
+std::string style_clause(Style style, const std::string& color, double width,
+                         double point_size = 0.5, int point_type = 7) {
   std::ostringstream c;
   c << std::setprecision(3);
   const std::string lc = " lc rgb " + quoted(color);
@@ -88,7 +98,10 @@ std::string style_clause(Style style, const std::string& color, double width) {
       c << "with lines dt 3 lw " << width << lc;
       break;
     case Style::kPoints:
-      c << "with points pt 7 ps 0.5" << lc;
+      c << "with points pt " << point_type << " ps " << point_size << lc;
+      break;
+    case Style::kPalette:
+      c << "with points pt 5 ps " << point_size << " lc palette";
       break;
     case Style::kBoxes:
       c << "with boxes fs solid 0.55 border lc rgb '#404040'"
@@ -122,12 +135,14 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
   std::vector<std::string> clauses;
   for (std::size_t k = 0; k < p.series.size(); ++k) {
     const Series& s = p.series[k];
-    if (!has_points(s, p.log_y)) continue;
+    if (!has_points(s, p.log_y, p.log_x)) continue;
     const fs::path data = dir / ("plot" + std::to_string(index) + "_" + std::to_string(k) + ".dat");
-    write_series_data(s, p.log_y, data);
-    const std::string cols = s.style == Style::kBand ? "1:2:3" : "1:2";
+    write_series_data(s, p.log_y, p.log_x, data);
+    const std::string cols =
+        s.style == Style::kBand || s.style == Style::kPalette ? "1:2:3" : "1:2";
     clauses.push_back(quoted(data.string()) + " using " + cols + " " +
-                      style_clause(s.style, s.color, s.width) + " " + title_clause(s.title));
+                      style_clause(s.style, s.color, s.width, s.point_size, s.point_type) + " " +
+                      title_clause(s.title));
   }
   if (clauses.empty()) {
     // gnuplot refuses a plot without a single defined point; say so on the canvas.
@@ -146,6 +161,24 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
   else
     g << "set offsets 0, 0, graph 0.04, graph 0.04\n";
   if (p.log_y) g << "set logscale y\nset format y '%g'\n";
+  if (p.log_x) g << "set logscale x\nset format x '%g'\n";
+  const auto tics = [&g](const char* axis, const std::vector<std::pair<double, std::string>>& t) {
+    if (t.empty()) return;
+    g << "set " << axis << "tics (";
+    for (std::size_t i = 0; i < t.size(); ++i)
+      g << (i ? ", " : "") << quoted(t[i].second) << " " << t[i].first;
+    g << ")\n";
+  };
+  tics("x", p.x_tics);
+  tics("y", p.y_tics);
+  if (!p.x_tics.empty()) g << "set offsets graph 0.08, graph 0.08, graph 0.04, graph 0.04\n";
+  if (std::any_of(p.series.begin(), p.series.end(),
+                  [](const Series& s) { return s.style == Style::kPalette; })) {
+    g << "set palette " << p.palette << "\n";
+    if (!p.cb_label.empty()) g << "set cblabel " << quoted(p.cb_label) << "\n";
+    if (std::isfinite(p.cb_min) && std::isfinite(p.cb_max) && p.cb_max > p.cb_min)
+      g << "set cbrange [" << p.cb_min << ":" << p.cb_max << "]\n";
+  }
   if (p.box_width > 0.0) g << "set boxwidth " << p.box_width << " absolute\n";
   for (const HLine& h : p.hlines) {
     if (!plottable(h.y, p.log_y)) continue;

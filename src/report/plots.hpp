@@ -11,6 +11,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace platalign::plots {
@@ -23,12 +24,13 @@ class PlotError : public std::runtime_error {
 };
 
 enum class Style {
-  kLine,    ///< solid line
-  kDashed,  ///< dashed line
-  kDotted,  ///< dotted line
-  kPoints,  ///< markers only
-  kBoxes,   ///< histogram bars (x = bin centre, y = count), width Plot::box_width
-  kBand,    ///< shaded band between y (lower) and y_hi (upper)
+  kLine,     ///< solid line
+  kDashed,   ///< dashed line
+  kDotted,   ///< dotted line
+  kPoints,   ///< markers only
+  kBoxes,    ///< histogram bars (x = bin centre, y = count), width Plot::box_width
+  kBand,     ///< shaded band between y (lower) and y_hi (upper)
+  kPalette,  ///< square markers coloured by z through Plot::palette (a map of points)
 };
 
 /// One curve. Non-finite values are gaps; on a log axis so are values <= 0.
@@ -36,9 +38,12 @@ struct Series {
   std::string title;         ///< legend entry; empty: no entry
   std::vector<double> x, y;  ///< same length
   std::vector<double> y_hi;  ///< kBand only: the upper edge
+  std::vector<double> z;     ///< kPalette only: the value that colours each marker
   Style style = Style::kLine;
   std::string color = "#1f77b4";  ///< #rrggbb
   double width = 1.5;             ///< line width (gnuplot lw)
+  double point_size = 0.5;        ///< kPoints, kPalette: marker size (gnuplot ps)
+  int point_type = 7;             ///< kPoints: gnuplot pt (7 filled circle, 2 cross, 9 triangle)
 };
 
 /// A horizontal reference line across the whole plot (a claim bound, a prediction).
@@ -55,6 +60,15 @@ struct Plot {
   std::string x_label;  ///< with unit, e.g. "time since start of alignment (s)"
   std::string y_label;  ///< with unit
   bool log_y = false;
+  bool log_x = false;  ///< values <= 0 of x are then gaps
+  /// Non-empty: labelled tics at these positions instead of numbers (categorical axes).
+  std::vector<std::pair<double, std::string>> x_tics, y_tics;
+  /// kPalette series: the gnuplot palette (`set palette <this>`), the colour-box label
+  /// and range (NaN: autoscale).
+  std::string palette = "rgb 33,13,10";
+  std::string cb_label;
+  double cb_min = std::numeric_limits<double>::quiet_NaN();
+  double cb_max = std::numeric_limits<double>::quiet_NaN();
   double box_width = 0.0;                  ///< kBoxes bar width in x units; 0: gnuplot's choice
   std::string key_position = "top right";  ///< gnuplot `set key` placement
   /// Fixed y range (axis units); NaN: autoscale. Curves outside are clipped.
