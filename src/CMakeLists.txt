@@ -70,6 +70,8 @@ add_library(platalign_core
   run_record.cpp
   trace.cpp
   bench.cpp
+  study.cpp
+  sweep.cpp
 )
 target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
@@ -91,6 +93,7 @@ add_library(platalign_report
   report/figures.cpp
   report/case_page.cpp
   report/compare_page.cpp
+  report/study_page.cpp
   report/html_report.cpp
   report/plots.cpp
 )

@@ -24,7 +24,10 @@
 #include "progress.hpp"
 #include "report.hpp"
 #include "report/html_report.hpp"
+#include "report/study_report.hpp"
 #include "run_record.hpp"
+#include "study.hpp"
+#include "sweep.hpp"
 #include "trace.hpp"
 #include "tuning.hpp"
 #include "units.hpp"
@@ -408,6 +411,93 @@ int cmd_export_trace(const ExportArgs& a) {
   std::printf("wrote %s (%d samples, %zu filter epochs)\n", a.out_file.c_str(), r.sim.periods(),
               r.fine.epochs.size());
   return kExitOk;
+}
+
+int cmd_sweep(const SweepArgs& a) {
+  Study s = load_study(a.study_file);  // every study-file mistake: exit 2, nothing written
+  if (a.runs) s.runs = *a.runs;
+  const SweepMethod method = monte_carlo_method();  // --method accepts only its id today
+  const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
+  std::vector<fs::path> outputs = study_page_outputs();
+  outputs.push_back("study.json");
+  outputs.push_back("study.csv");
+  Publication pub(dir, outputs, publish_options(a.record));
+  SweepOptions opt;
+  opt.jobs = a.jobs.value_or(0);
+  opt.threads = a.threads.value_or(0);
+  const std::size_t points = study_points(s).size();
+  if (!a.quiet) {
+    std::fprintf(stderr, "platalign %s: study %s, %zu point(s) x %d runs, seed %llu, %s\n",
+                 kVersion, s.name.c_str(), points, s.runs, static_cast<unsigned long long>(s.seed),
+                 method.id.c_str());
+    const auto start = std::chrono::steady_clock::now();
+    opt.progress = [start](int done, int total, int index, bool failed) {
+      const double t =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::fprintf(stderr, "  point %d done%s (%d of %d, %.1f s)\n", index,
+                   failed ? ", FAILED" : "", done, total, t);
+    };
+  }
+  const SweepResult r = run_sweep(s, method, opt);
+  write_file_atomic((pub.dir() / "study.json").string(), r.doc.dump(1) + "\n");
+  write_file_atomic((pub.dir() / "study.csv").string(), build_study_csv(r.doc));
+  std::optional<ReportOutcome> pages;
+  if (a.html) {
+    try {
+      pages = build_study_pages(pub.dir());
+    } catch (const Interrupted&) {
+      throw;
+    } catch (...) {  // gnuplot missing...: the sweep is not lost
+      for (const auto& p : study_page_outputs()) pub.drop(p);
+      try {
+        pub.commit();
+        std::fprintf(stderr,
+                     "platalign: wrote %s/study.json and study.csv only; its pages were not "
+                     "written\n",
+                     pub.target().c_str());
+      } catch (...) {
+      }
+      throw;
+    }
+  }
+  pub.commit();
+  const JsonReader doc(r.doc, "study.json");
+  bool claim_failed = false;
+  for (const json& p : r.doc.at("points"))
+    if (p.contains("verdicts"))
+      for (const json& v : p.at("verdicts"))
+        if (v.at("verdict") == "fail") claim_failed = true;
+  if (!a.quiet) {
+    std::printf("%s: %d point(s), %d failed, in %.1f s (%d at a time, %d thread(s) each)\n",
+                s.name.c_str(), r.points, r.failed, r.wall_s, r.jobs, r.threads_per_point);
+    for (const json& p : r.doc.at("points")) {
+      std::string line = "  point " + std::to_string(p.at("index").get<int>()) + ":";
+      for (std::size_t k = 0; k < s.axes.size(); ++k)
+        line += " " + s.axes[k].key + " = " + s.axes[k].value_labels[p.at("value_index")[k]];
+      if (p.at("status") == "failed") {
+        line += "  FAILED: " + p.at("reason").get<std::string>();
+      } else {
+        for (const json& v : p.at("verdicts")) {
+          const double ttb =
+              v.at("time_to_bound_s").is_number() ? v.at("time_to_bound_s").get<double>() : NAN;
+          line +=
+              "  " + v.at("id").get<std::string>() + " " + v.at("verdict").get<std::string>() +
+              " (3sigma " +
+              fmt(v.at("three_sigma_arcsec").is_number() ? v.at("three_sigma_arcsec").get<double>()
+                                                         : NAN) +
+              "\", time-to-bound " + (std::isnan(ttb) ? std::string("never") : fmt(ttb) + " s") +
+              ")";
+        }
+      }
+      std::printf("%s\n", line.c_str());
+    }
+    std::printf("wrote %s/study.json, %s/study.csv", dir.c_str(), dir.c_str());
+    if (pages)
+      std::printf(", %s/index.html, %s/study.md and %zu plot(s)", dir.c_str(), dir.c_str(),
+                  pages->files.size() - 2);
+    std::printf("\n");
+  }
+  return a.strict && claim_failed ? kExitVerdictFailed : kExitOk;
 }
 
 int cmd_expand(const std::string& case_file) {

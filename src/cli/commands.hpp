@@ -101,6 +101,22 @@ struct SchemaArgs {
 /// Every case key (type, unit, range, default, meaning) on stdout (case_reference.hpp).
 int cmd_schema(const SchemaArgs& a);
 
+struct SweepArgs {
+  std::string study_file;
+  std::optional<int> runs;             ///< empty: the study's runs
+  std::optional<int> jobs;             ///< empty or 0: min(points, threads)
+  std::optional<int> threads;          ///< empty or 0: all cores
+  std::string method = "monte_carlo";  ///< a SweepMethod id (sweep.hpp)
+  std::string out_dir;                 ///< default platalign-out/<study name>
+  bool quiet = false;
+  bool html = true;     ///< also write index.html / study.md / plots
+  bool strict = false;  ///< exit 1 if a claim fails at any point
+  RecordFlags record;
+};
+/// `sweep STUDY`: every point of the study (study.hpp) evaluated, OUT/study.json,
+/// OUT/study.csv, OUT/index.html, OUT/study.md, OUT/plots/ published as one unit.
+int cmd_sweep(const SweepArgs& a);
+
 /// `expand CASE`: the merged case document on stdout (JSON), the resolved filter tuning
 /// and its warnings on stderr. Bad input: exit 2.
 int cmd_expand(const std::string& case_file);

@@ -214,6 +214,41 @@ Command add_schema(CLI::App& app) {
   return {sub, [=] { return cmd_schema(*args); }};
 }
 
+/// `sweep`: a design study, every point a Monte Carlo.
+Command add_sweep(CLI::App& app) {
+  auto sw = std::make_shared<SweepArgs>();
+  auto* sub = app.add_subcommand(
+      "sweep",
+      "a design study (docs/study-schema.md): every point of its axes a full Monte Carlo with\n"
+      "the same seed; OUT/study.json, OUT/study.csv, OUT/index.html, OUT/study.md, OUT/plots/");
+  sub->add_option("study", sw->study_file, "study file (studies/*.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  add_integer_flag(sub, "--runs", sw->runs, kMinMonteCarloRuns, kMaxMonteCarloRuns,
+                   "Monte Carlo runs of every point [default: the study's runs], in");
+  add_integer_flag(sub, "--jobs", sw->jobs, 0, platalign::kMaxMonteCarloThreads,
+                   "points evaluated at a time, 0 = min(points, threads) [default: 0], in");
+  add_integer_flag(sub, "--threads", sw->threads, 0, platalign::kMaxMonteCarloThreads,
+                   "worker threads in all, divided among the points at a time, 0 = all cores "
+                   "[default: 0], in");
+  sub->add_option("--method", sw->method, "how a point is evaluated [default: monte_carlo]")
+      ->check(CLI::IsMember({"monte_carlo"}));
+  sub->add_option("--out", sw->out_dir,
+                  "output directory [default: platalign-out/<study name>, in the working "
+                  "directory]")
+      ->type_name("DIR");
+  sub->add_flag("--quiet", sw->quiet, "no progress or summary [default: off]");
+  sub->add_flag_callback(
+      "--no-html", [sw] { sw->html = false; },
+      "write only study.json and study.csv, not index.html, study.md and plots/ [default: write "
+      "them]");
+  sub->add_flag("--strict", sw->strict,
+                "exit 1 if any claim fails at any point [default: exit 0 once written]");
+  add_record_flags(sub, sw->record);
+
+  return {sub, [=] { return cmd_sweep(*sw); }};
+}
+
 /// `expand`: a case as the run sees it, grade and defaults merged in.
 Command add_expand(CLI::App& app) {
   auto file = std::make_shared<std::string>();
@@ -273,7 +308,7 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands = {
       add_run(app),     add_run_one(app),     add_check(app), add_report(app),
       add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app),
-      add_schema(app),  add_expand(app)};
+      add_schema(app),  add_expand(app),      add_sweep(app)};
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
