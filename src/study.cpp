@@ -39,9 +39,10 @@ std::vector<double> log_values(double from, double to, int count) {
   if (count < 1) return v;
   if (count == 1) return {from};
   for (int i = 0; i < count; ++i)
-    v.push_back(i == 0                ? from
-                : i == count - 1      ? to
-                                      : from * std::pow(to / from, static_cast<double>(i) / (count - 1)));
+    v.push_back(i == 0 ? from
+                : i == count - 1
+                    ? to
+                    : from * std::pow(to / from, static_cast<double>(i) / (count - 1)));
   return v;
 }
 
@@ -50,7 +51,8 @@ void merge_overrides(json& target, const json& patch) {
     target = patch;
     return;
   }
-  for (auto it = patch.begin(); it != patch.end(); ++it) merge_overrides(target[it.key()], it.value());
+  for (auto it = patch.begin(); it != patch.end(); ++it)
+    merge_overrides(target[it.key()], it.value());
 }
 
 namespace {
@@ -64,7 +66,8 @@ bool is_safe_component(const std::string& name) {
   });
 }
 
-void check_keys(const JsonReader& r, const std::string& ptr, const std::vector<std::string>& allowed) {
+void check_keys(const JsonReader& r, const std::string& ptr,
+                const std::vector<std::string>& allowed) {
   const json& o = r.at(ptr);
   if (!o.is_object()) r.fail(ptr, std::string("expected an object, got ") + o.type_name());
   for (auto it = o.begin(); it != o.end(); ++it)
@@ -89,13 +92,16 @@ bool is_case_key(const std::string& key) {
   const std::size_t slash = key.rfind('/');
   if (slash == std::string::npos || slash == 0) return false;
   const std::string last = key.substr(slash + 1);
-  if (last.empty() || !std::all_of(last.begin(), last.end(), [](char c) { return c >= '0' && c <= '9'; }))
+  if (last.empty() ||
+      !std::all_of(last.begin(), last.end(), [](char c) { return c >= '0' && c <= '9'; }))
     return false;
   const CaseKey* parent = find_case_key(key.substr(0, slash));
   if (!parent) return false;
-  const bool vector = parent->type == KeyType::kVector || parent->type == KeyType::kNumberOrVector ||
+  const bool vector = parent->type == KeyType::kVector ||
+                      parent->type == KeyType::kNumberOrVector ||
                       parent->type == KeyType::kTuningVector || parent->type == KeyType::kAxis;
-  return vector && (parent->size == 0 || std::stoul(last) < static_cast<unsigned long>(parent->size));
+  return vector &&
+         (parent->size == 0 || std::stoul(last) < static_cast<unsigned long>(parent->size));
 }
 
 bool overlaps(const std::string& a, const std::string& b) {
@@ -116,23 +122,26 @@ StudyAxis parse_axis(const JsonReader& r, std::size_t i) {
   a.pointer = p;
   a.key = r.text(p + "/key");
   if (a.key.empty() || a.key[0] != '/')
-    r.fail(p + "/key", "\"" + a.key + "\" is not a JSON pointer into the case (e.g. /site/latitude_deg)");
+    r.fail(p + "/key",
+           "\"" + a.key + "\" is not a JSON pointer into the case (e.g. /site/latitude_deg)");
   try {
     (void)json::json_pointer(a.key);
   } catch (const json::exception& e) {
     r.fail(p + "/key", "\"" + a.key + "\" is not a valid JSON pointer: " + e.what());
   }
   if (forbidden_axis_key(a.key))
-    r.fail(p + "/key", "\"" + a.key +
-                           "\" cannot be an axis (a study sets /monte_carlo/runs and /seed for every "
-                           "point with its own runs and seed; /name and /schema are the case's identity)");
+    r.fail(p + "/key",
+           "\"" + a.key +
+               "\" cannot be an axis (a study sets /monte_carlo/runs and /seed for every "
+               "point with its own runs and seed; /name and /schema are the case's identity)");
   if (!is_case_key(a.key))
     r.fail(p + "/key", "\"" + a.key + "\" is not a case key (platalign schema lists them)");
   const bool has_values = r.has(p + "/values"), has_range = r.has(p + "/range");
   if (has_values && has_range) r.fail(p, "give either values or range, not both");
   if (has_values) {
     const json& v = r.at(p + "/values");
-    if (!v.is_array()) r.fail(p + "/values", std::string("expected an array, got ") + v.type_name());
+    if (!v.is_array())
+      r.fail(p + "/values", std::string("expected an array, got ") + v.type_name());
     if (v.empty()) r.fail(p + "/values", "an axis needs at least one value");
     for (const json& x : v) a.values.push_back(x);
     a.spacing = AxisSpacing::kList;
@@ -145,11 +154,14 @@ StudyAxis parse_axis(const JsonReader& r, std::size_t i) {
     if (count < 1 || count > static_cast<long long>(kMaxStudyPoints))
       r.fail(q + "/count", "must be in [1, " + std::to_string(kMaxStudyPoints) + "], got " +
                                std::to_string(count));
-    const std::string spacing = r.has(q + "/spacing") ? r.choice(q + "/spacing", {"linear", "log"}) : "linear";
+    const std::string spacing =
+        r.has(q + "/spacing") ? r.choice(q + "/spacing", {"linear", "log"}) : "linear";
     std::vector<double> xs;
     if (spacing == "log") {
-      if (!(from > 0.0)) r.fail(q + "/from", "a log range needs positive ends, got " + format_number(from, 6));
-      if (!(to > 0.0)) r.fail(q + "/to", "a log range needs positive ends, got " + format_number(to, 6));
+      if (!(from > 0.0))
+        r.fail(q + "/from", "a log range needs positive ends, got " + format_number(from, 6));
+      if (!(to > 0.0))
+        r.fail(q + "/to", "a log range needs positive ends, got " + format_number(to, 6));
       a.spacing = AxisSpacing::kLog;
       xs = log_values(from, to, static_cast<int>(count));
     } else {
@@ -160,14 +172,17 @@ StudyAxis parse_axis(const JsonReader& r, std::size_t i) {
   } else {
     r.fail(p + "/values", "missing (an axis has values or a range)");
   }
-  a.numeric = std::all_of(a.values.begin(), a.values.end(), [](const json& v) { return v.is_number(); });
+  a.numeric =
+      std::all_of(a.values.begin(), a.values.end(), [](const json& v) { return v.is_number(); });
   a.label = r.has(p + "/label") ? r.text(p + "/label") : a.key;
   a.unit = r.has(p + "/unit") ? r.text(p + "/unit") : "";
   if (r.has(p + "/value_labels")) {
     const std::string q = p + "/value_labels";
     if (r.size(q) != a.values.size())
-      r.fail(q, std::to_string(r.size(q)) + " labels for " + std::to_string(a.values.size()) + " values");
-    for (std::size_t k = 0; k < a.values.size(); ++k) a.value_labels.push_back(r.text(json_child(q, k)));
+      r.fail(q, std::to_string(r.size(q)) + " labels for " + std::to_string(a.values.size()) +
+                    " values");
+    for (std::size_t k = 0; k < a.values.size(); ++k)
+      a.value_labels.push_back(r.text(json_child(q, k)));
   } else {
     for (const json& v : a.values) a.value_labels.push_back(value_text(v));
   }
@@ -180,9 +195,12 @@ Study parse_study(const JsonReader& r, const fs::path& file) {
   Study s;
   s.file = file.string();
   s.echo = r.doc();
-  check_keys(r, "", {"schema", "name", "description", "base_case", "overrides", "axes", "combine", "runs", "seed"});
+  check_keys(r, "",
+             {"schema", "name", "description", "base_case", "overrides", "axes", "combine", "runs",
+              "seed"});
   if (r.text("/schema") != kStudySchema)
-    r.fail("/schema", "unsupported schema \"" + r.text("/schema") + "\" (expected " + kStudySchema + ")");
+    r.fail("/schema",
+           "unsupported schema \"" + r.text("/schema") + "\" (expected " + kStudySchema + ")");
   s.name = r.text("/name");
   if (!is_safe_component(s.name))
     r.fail("/name",
@@ -201,7 +219,8 @@ Study parse_study(const JsonReader& r, const fs::path& file) {
   s.base_doc = base.doc();
   if (r.has("/overrides")) {
     if (!r.at("/overrides").is_object())
-      r.fail("/overrides", std::string("expected an object, got ") + r.at("/overrides").type_name());
+      r.fail("/overrides",
+             std::string("expected an object, got ") + r.at("/overrides").type_name());
     s.overrides = r.at("/overrides");
     merge_overrides(s.base_doc, s.overrides);
   }
@@ -214,6 +233,7 @@ Study parse_study(const JsonReader& r, const fs::path& file) {
                " is not a valid case: " + e.what());
   }
   s.base_case_name = base_case.name;
+  s.base_echo = base_case.echo;
   s.combine = r.has("/combine") ? r.choice("/combine", {"grid", "zip"}) : "grid";
   if (r.has("/runs")) {
     const long long runs = r.integer("/runs");
@@ -233,7 +253,8 @@ Study parse_study(const JsonReader& r, const fs::path& file) {
     StudyAxis a = parse_axis(r, i);
     for (const StudyAxis& b : s.axes)
       if (overlaps(a.key, b.key))
-        r.fail(a.pointer + "/key", "\"" + a.key + "\" overlaps the axis " + b.pointer + " (\"" + b.key + "\")");
+        r.fail(a.pointer + "/key",
+               "\"" + a.key + "\" overlaps the axis " + b.pointer + " (\"" + b.key + "\")");
     if (s.combine == "zip" && !s.axes.empty() && a.values.size() != s.axes[0].values.size())
       r.fail(a.pointer + (r.has(a.pointer + "/range") ? "/range/count" : "/values"),
              "combine \"zip\" needs axes of equal length: " + std::to_string(a.values.size()) +
@@ -246,7 +267,9 @@ Study parse_study(const JsonReader& r, const fs::path& file) {
   return s;
 }
 
-Study load_study(const fs::path& file) { return parse_study(load_json_file(file, "study file"), file); }
+Study load_study(const fs::path& file) {
+  return parse_study(load_json_file(file, "study file"), file);
+}
 
 std::vector<StudyPoint> study_points(const Study& s) {
   std::vector<std::vector<std::size_t>> tuples;
@@ -282,7 +305,24 @@ std::vector<StudyPoint> study_points(const Study& s) {
         for (const std::string& whole : case_replaced_whole_keys())
           if (ax.key.rfind(whole + "/", 0) == 0 && !p.case_doc.contains(json::json_pointer(whole)))
             p.case_doc[json::json_pointer(whole)] = case_defaults().at(json::json_pointer(whole));
-        p.case_doc[json::json_pointer(ax.key)] = ax.values[p.value_index[a]];
+        // A component of a vector key: the vector as a whole first (a number given for
+        // all components is spread over them).
+        const json::json_pointer ptr(ax.key);
+        if (!find_case_key(ax.key)) {
+          const json::json_pointer parent = ptr.parent_pointer();
+          json whole = p.case_doc.contains(parent)    ? p.case_doc.at(parent)
+                       : s.base_echo.contains(parent) ? s.base_echo.at(parent)
+                                                      : json();
+          if (whole.is_number()) {
+            const CaseKey* row = find_case_key(parent.to_string());
+            whole = json::array();
+            for (int k = 0; k < (row && row->size > 0 ? row->size : 3); ++k)
+              whole.push_back(p.case_doc.contains(parent) ? p.case_doc.at(parent)
+                                                          : s.base_echo.at(parent));
+          }
+          if (!whole.is_null()) p.case_doc[parent] = whole;
+        }
+        p.case_doc[ptr] = ax.values[p.value_index[a]];
       } catch (const json::exception& e) {  // e.g. a list index beyond the base case's list
         if (p.error.empty()) p.error = ax.key + ": cannot be set in the base case: " + e.what();
       }

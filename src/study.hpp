@@ -32,22 +32,23 @@ struct StudyAxis {
   std::string pointer;  ///< where the axis is in the study file, e.g. /axes/0
   std::vector<nlohmann::json> values;
   AxisSpacing spacing = AxisSpacing::kList;
-  bool numeric = true;               ///< every value is a number (plotted on a numeric x axis)
-  std::string label;                 ///< for plots; default: the key
-  std::string unit;                  ///< for plots; may be empty
+  bool numeric = true;                    ///< every value is a number (plotted on a numeric x axis)
+  std::string label;                      ///< for plots; default: the key
+  std::string unit;                       ///< for plots; may be empty
   std::vector<std::string> value_labels;  ///< one per value (given, or the value as text)
 };
 
 struct Study {
-  std::string file;               ///< the study file as named
-  std::string name;               ///< names the output folder (one safe path component)
+  std::string file;  ///< the study file as named
+  std::string name;  ///< names the output folder (one safe path component)
   std::string description;
-  std::string base_case;          ///< as written in the file (relative to the study file)
+  std::string base_case;                 ///< as written in the file (relative to the study file)
   std::filesystem::path base_case_path;  ///< resolved
   nlohmann::json overrides = nlohmann::json::object();
   /// The base case file with the overrides merged on (the document every point starts from).
   nlohmann::json base_doc;
   std::string base_case_name;  ///< /name of the base case
+  nlohmann::json base_echo;    ///< the base case as the loader merged it (defaults, grade)
   std::vector<StudyAxis> axes;
   std::string combine = "grid";  ///< "grid" or "zip"
   int runs = 0;                  ///< Monte Carlo runs of every point

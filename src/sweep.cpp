@@ -74,10 +74,10 @@ json point_summary(const json& report) {
   if (report.contains("verdicts"))
     for (const json& v : report.at("verdicts")) {
       json w;
-      for (const char* k : {"id", "phase", "quantity", "bound_arcsec", "by_time_s", "evaluated_at_s",
-                            "decisive_component", "three_sigma_arcsec", "three_sigma_ci95_arcsec",
-                            "margin_arcsec", "time_to_bound_s", "statistical_verdict", "verdict",
-                            "reason"})
+      for (const char* k :
+           {"id", "phase", "quantity", "bound_arcsec", "by_time_s", "evaluated_at_s",
+            "decisive_component", "three_sigma_arcsec", "three_sigma_ci95_arcsec", "margin_arcsec",
+            "time_to_bound_s", "statistical_verdict", "verdict", "reason"})
         w[k] = v.contains(k) ? v.at(k) : json();
       w["consistency"] = v.contains("consistency") ? v.at("consistency") : json();
       verdicts.push_back(w);
@@ -97,9 +97,9 @@ SweepMethod monte_carlo_method() {
   m.id = "monte_carlo";
   m.title = "Monte Carlo (every point a full Monte Carlo with the study's runs and seed)";
   m.evaluate = [](const Case& c, const PointRequest& req) {
-    check_monte_carlo_memory(c, static_cast<std::uint64_t>(req.runs) * req.concurrent,
-                             req.origin + ": " + std::to_string(req.concurrent) +
-                                 " point(s) at a time of /runs");
+    check_monte_carlo_memory(
+        c, static_cast<std::uint64_t>(req.runs) * req.concurrent,
+        req.origin + ": " + std::to_string(req.concurrent) + " point(s) at a time of /runs");
     McOptions opt;
     opt.runs = req.runs;
     opt.seed = req.seed;
@@ -124,7 +124,8 @@ SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOpti
   const int threads = opt.threads > 0 ? opt.threads : hw;
   SweepResult res;
   res.points = n;
-  res.jobs = std::clamp(opt.jobs > 0 ? opt.jobs : threads, 1, std::max(1, n));
+  // At most one point per thread and per point: --threads bounds the threads in all.
+  res.jobs = std::clamp(opt.jobs > 0 ? opt.jobs : threads, 1, std::max(1, std::min(n, threads)));
   res.threads_per_point = std::max(1, threads / res.jobs);
 
   std::vector<json> results(points.size());
@@ -235,7 +236,8 @@ SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOpti
     const StudyPoint& p = points[i];
     json point = {{"index", p.index}, {"value_index", p.value_index}};
     json values = json::array();
-    for (std::size_t a = 0; a < s.axes.size(); ++a) values.push_back(s.axes[a].values[p.value_index[a]]);
+    for (std::size_t a = 0; a < s.axes.size(); ++a)
+      values.push_back(s.axes[a].values[p.value_index[a]]);
     point["values"] = values;
     json& r = results[i];
     if (r.at("status") == "failed") ++res.failed;
@@ -309,7 +311,8 @@ std::string build_study_csv(const json& doc) {
   const json& claims = doc.at("claims");
   for (const json& c : claims) {
     const std::string id = c.at("id");
-    for (const char* k : {"_3sigma_arcsec", "_margin_arcsec", "_time_to_bound_s", "_reached", "_verdict"})
+    for (const char* k :
+         {"_3sigma_arcsec", "_margin_arcsec", "_time_to_bound_s", "_reached", "_verdict"})
       head.push_back(id + k);
   }
   std::string out;
@@ -319,7 +322,7 @@ std::string build_study_csv(const json& doc) {
     std::vector<double> row = {p.at("index").get<double>()};
     for (std::size_t a = 0; a < axes.size(); ++a)
       row.push_back(axes[a].at("numeric").get<bool>() ? p.at("values")[a].get<double>()
-                                                        : p.at("value_index")[a].get<double>());
+                                                      : p.at("value_index")[a].get<double>());
     const bool ok = p.at("status") == "ok";
     row.push_back(ok ? 1.0 : 0.0);
     row.push_back(number_at(p, "/runs/failed"));
@@ -346,8 +349,12 @@ std::string build_study_csv(const json& doc) {
       const double ttb = number_at(*v, "/time_to_bound_s");
       row.push_back(ttb);
       row.push_back(std::isfinite(ttb) ? 1.0 : 0.0);
-      const std::string verdict = v->at("verdict").is_string() ? v->at("verdict").get<std::string>() : "";
-      row.push_back(verdict == "pass" ? 1.0 : verdict == "fail" ? -1.0 : verdict == "indeterminate" ? 0.0 : NAN);
+      const std::string verdict =
+          v->at("verdict").is_string() ? v->at("verdict").get<std::string>() : "";
+      row.push_back(verdict == "pass"            ? 1.0
+                    : verdict == "fail"          ? -1.0
+                    : verdict == "indeterminate" ? 0.0
+                                                 : NAN);
     }
     for (std::size_t i = 0; i < row.size(); ++i) out += (i ? "," : "") + csv_number(row[i]);
     out += "\n";

@@ -51,7 +51,7 @@ SweepMethod monte_carlo_method();
 nlohmann::json point_summary(const nlohmann::json& report);
 
 struct SweepOptions {
-  int jobs = 0;     ///< points at a time; 0: min(points, threads)
+  int jobs = 0;     ///< points at a time (at most points and threads); 0: min(points, threads)
   int threads = 0;  ///< worker threads in all, 0: all cores; each point gets threads / jobs
   /// Called after every finished point (one call at a time): points done, points in all,
   /// the finished point's index and whether it failed.

@@ -29,7 +29,8 @@ platalign_add_test(test_publish unit SOURCE io/test_publish.cpp LIBS platalign_i
 platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
 foreach(module rotation earth rng case case_reference timeline sensors sensor_noise tuning truth cvode
                coarse fine_model fine scoring alignment stats
-               montecarlo progress verdict claims predictions report run_record trace bench cli)
+               montecarlo progress verdict claims predictions report run_record trace bench cli
+               sweep sweep_cli)
   platalign_add_test(test_${module} unit)
 endforeach()
 # docs/case.schema.json checked by an independent JSON Schema implementation
@@ -65,6 +66,8 @@ if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable
 endif()
 platalign_add_test(test_acceptance acceptance)
-if(TARGET test_cli)
-  add_dependencies(test_cli platalign)  # it runs the executable
-endif()
+foreach(cli_test test_cli test_sweep_cli)
+  if(TARGET ${cli_test})
+    add_dependencies(${cli_test} platalign)  # it runs the executable
+  endif()
+endforeach()

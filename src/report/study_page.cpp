@@ -132,7 +132,8 @@ std::vector<std::pair<std::string, std::vector<const Point*>>> groups_along(cons
   }
   std::vector<std::pair<std::string, std::vector<const Point*>>> out;
   for (auto& [k, pts] : g) {
-    std::sort(pts.begin(), pts.end(), [a](const Point* x, const Point* y) { return x->vi[a] < y->vi[a]; });
+    std::sort(pts.begin(), pts.end(),
+              [a](const Point* x, const Point* y) { return x->vi[a] < y->vi[a]; });
     std::string name;
     if (s.grid)
       for (std::size_t b = 0, j = 0; b < s.axes.size(); ++b)
@@ -189,12 +190,13 @@ plots::Plot three_sigma_plot(const Study& s, std::size_t a, const std::string& p
         line.y.push_back(y);
         band.x.push_back(x);
         band.y.push_back(pt->ok ? s.d.number_or_nan(pt->ptr + base + "/three_sigma_ci95/0") : NAN);
-        band.y_hi.push_back(pt->ok ? s.d.number_or_nan(pt->ptr + base + "/three_sigma_ci95/1") : NAN);
+        band.y_hi.push_back(pt->ok ? s.d.number_or_nan(pt->ptr + base + "/three_sigma_ci95/1")
+                                   : NAN);
       }
       const std::string color = one ? ang.color : kPalette[g % std::size(kPalette)];
       line.color = dots.color = band.color = color;
       line.title = ang.symbol + std::string(" ") + ang.about + (one ? "" : ", " + groups[g].first);
-      line.style = !s.axes[a].numeric ? plots::Style::kPoints
+      line.style = !s.axes[a].numeric                      ? plots::Style::kPoints
                    : one || ang.key == std::string("beta") ? plots::Style::kLine
                    : ang.key == std::string("alpha")       ? plots::Style::kDotted
                                                            : plots::Style::kDashed;
@@ -365,7 +367,8 @@ plots::Plot envelope_plot(const Study& s) {
   for (std::size_t i = 0, k = 0; i < n; i += step, ++k) {
     const Point& pt = s.points[i];
     if (!pt.ok) continue;
-    auto [t, y] = report::xy(s.d, pt.ptr + "/envelope_fine/t_s", pt.ptr + "/envelope_fine/beta_arcsec");
+    auto [t, y] =
+        report::xy(s.d, pt.ptr + "/envelope_fine/t_s", pt.ptr + "/envelope_fine/beta_arcsec");
     std::string label = "#" + std::to_string(i);
     for (std::size_t a = 0; a < s.axes.size(); ++a) label += " " + s.axes[a].labels[pt.vi[a]];
     p.series.push_back(report::line(label, t, y, kPalette[k % std::size(kPalette)]));
@@ -387,7 +390,8 @@ std::string values_text(const Axis& a) {
   return t;
 }
 
-Page study_page(const Study& s, const std::vector<std::pair<std::string, std::vector<report::FigureRef>>>& figs,
+Page study_page(const Study& s,
+                const std::vector<std::pair<std::string, std::vector<report::FigureRef>>>& figs,
                 ReportOutcome& outcome) {
   const JsonReader& d = s.d;
   Page page;
@@ -397,15 +401,18 @@ Page study_page(const Study& s, const std::vector<std::pair<std::string, std::ve
   Table t;
   t.head = {"item", "value"};
   t.rows.push_back({cell("study file"), cell({str_span(d, "/study/file")})});
-  t.rows.push_back({cell("base case"), cell({str_span(d, "/study/base_case"), text_span(" ("),
-                                             str_span(d, "/study/base_case_name"), text_span(")")})});
+  t.rows.push_back(
+      {cell("base case"), cell({str_span(d, "/study/base_case"), text_span(" ("),
+                                str_span(d, "/study/base_case_name"), text_span(")")})});
   t.rows.push_back({cell("overrides"), cell(d.at("/study/overrides").dump())});
   t.rows.push_back({cell("combine"), cell({str_span(d, "/study/combine")})});
   t.rows.push_back({cell("method"), cell({str_span(d, "/study/method_title")})});
   t.rows.push_back({cell("runs per point, seed (every point)"),
-                    cell({report::int_span(d, "/study/runs"), text_span(", "), report::int_span(d, "/study/seed")})});
-  t.rows.push_back({cell("points (ok / failed)"),
-                    cell({report::int_span(d, "/summary/ok"), text_span(" / "), report::int_span(d, "/summary/failed")})});
+                    cell({report::int_span(d, "/study/runs"), text_span(", "),
+                          report::int_span(d, "/study/seed")})});
+  t.rows.push_back(
+      {cell("points (ok / failed)"), cell({report::int_span(d, "/summary/ok"), text_span(" / "),
+                                           report::int_span(d, "/summary/failed")})});
   t.rows.push_back({cell("tool"), cell({str_span(d, "/tool/version")})});
   page.table(std::move(t));
   page.para(
@@ -421,8 +428,9 @@ Page study_page(const Study& s, const std::vector<std::pair<std::string, std::ve
   ax.head = {"#", "key", "label", "spacing", "values"};
   for (std::size_t a = 0; a < s.axes.size(); ++a) {
     const std::string p = json_child("/axes", a);
-    ax.rows.push_back({cell(std::to_string(a)), cell({str_span(d, p + "/key")}), cell(s.axes[a].title()),
-                       cell({str_span(d, p + "/spacing")}), cell(values_text(s.axes[a]))});
+    ax.rows.push_back({cell(std::to_string(a)), cell({str_span(d, p + "/key")}),
+                       cell(s.axes[a].title()), cell({str_span(d, p + "/spacing")}),
+                       cell(values_text(s.axes[a]))});
   }
   page.table(std::move(ax));
 
@@ -450,11 +458,13 @@ Page study_page(const Study& s, const std::vector<std::pair<std::string, std::ve
     row.push_back(cell({str_span(d, p.ptr + "/status")}));
     for (const char* phase : {"coarse", "fine"})
       for (const report::Angle& a : report::kAngles)
-        row.push_back(report::three_sigma_cell(d, p.ptr + "/phases/" + phase + "/" + a.key + "_arcsec"));
+        row.push_back(
+            report::three_sigma_cell(d, p.ptr + "/phases/" + phase + "/" + a.key + "_arcsec"));
     const std::string nees = p.ptr + "/phases/fine/nees";
     if (d.has(nees + "/mean"))
-      row.push_back(cell({num_span(d, nees + "/mean"), text_span(" ["), num_span(d, nees + "/band95/0"),
-                          text_span(", "), num_span(d, nees + "/band95/1"), text_span("]")}));
+      row.push_back(
+          cell({num_span(d, nees + "/mean"), text_span(" ["), num_span(d, nees + "/band95/0"),
+                text_span(", "), num_span(d, nees + "/band95/1"), text_span("]")}));
     else
       row.push_back(cell("n/a"));
     for (const ClaimInfo& c : s.claims) {
@@ -486,8 +496,9 @@ Page study_page(const Study& s, const std::vector<std::pair<std::string, std::ve
   page.table(std::move(pt));
   if (!failures.empty()) {
     page.heading("failed-points", "Failed points");
-    page.para("A failed point is a point whose case the loader refused at its value, or whose "
-              "Monte Carlo could not run; the other points stand.");
+    page.para(
+        "A failed point is a point whose case the loader refused at its value, or whose "
+        "Monte Carlo could not run; the other points stand.");
     Table f;
     f.head = {"#", "reason"};
     for (const auto& [i, ptr] : failures)
@@ -518,8 +529,9 @@ ReportOutcome build_study_pages(const fs::path& dir, const ReportOptions& opt) {
     }
     for (const ClaimInfo& c : s.claims) {
       plots.push_back(time_to_bound_plot(s, a, c));
-      refs.push_back({plots.back().name, plots.back().title + "; never reached is marked \u00D7 at the end of the "
-                                                               "evaluation window, not drawn as 0"});
+      refs.push_back({plots.back().name, plots.back().title +
+                                             "; never reached is marked \u00D7 at the end of the "
+                                             "evaluation window, not drawn as 0"});
     }
     figs.push_back({"Versus " + s.axes[a].label, refs});
   }
