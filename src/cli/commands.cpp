@@ -461,7 +461,6 @@ int cmd_sweep(const SweepArgs& a) {
     }
   }
   pub.commit();
-  const JsonReader doc(r.doc, "study.json");
   bool claim_failed = false;
   for (const json& p : r.doc.at("points"))
     if (p.contains("verdicts"))

@@ -171,9 +171,12 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
   };
   tics("x", p.x_tics);
   tics("y", p.y_tics);
-  if (!p.x_tics.empty()) g << "set offsets graph 0.08, graph 0.08, graph 0.04, graph 0.04\n";
-  if (std::any_of(p.series.begin(), p.series.end(),
-                  [](const Series& s) { return s.style == Style::kPalette; })) {
+  const bool palette = std::any_of(p.series.begin(), p.series.end(),
+                                   [](const Series& s) { return s.style == Style::kPalette; });
+  // Room around categorical values and map cells so the markers stay inside the frame.
+  if (!p.x_tics.empty() || !p.y_tics.empty() || palette)
+    g << "set offsets graph 0.08, graph 0.08, graph 0.08, graph 0.08\n";
+  if (palette) {
     g << "set palette " << p.palette << "\n";
     if (!p.cb_label.empty()) g << "set cblabel " << quoted(p.cb_label) << "\n";
     if (std::isfinite(p.cb_min) && std::isfinite(p.cb_max) && p.cb_max > p.cb_min)

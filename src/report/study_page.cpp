@@ -153,8 +153,8 @@ plots::Plot axis_plot(const Study& s, std::size_t a, const std::string& name) {
   p.x_label = s.axes[a].title();
   p.log_x = s.axes[a].spacing == "log";
   p.width_px = 900;
-  p.height_px = 460;
-  p.key_position = "outside right top";
+  p.height_px = 520;
+  p.key_position = "below";
   if (!s.axes[a].numeric)
     for (std::size_t k = 0; k < s.axes[a].x.size(); ++k)
       p.x_tics.push_back({s.axes[a].x[k], s.axes[a].labels[k]});
@@ -231,6 +231,10 @@ plots::Plot time_to_bound_plot(const Study& s, std::size_t a, const ClaimInfo& c
   never.point_size = 1.6;
   never.color = report::kBoundColor;
   double max_h = NAN;
+  plots::Series window;  // where each point's evaluation window ends (its claim's by_time_s)
+  window.title = "end of the evaluation window";
+  window.style = plots::Style::kDotted;
+  window.color = report::kFloorColor;
   for (std::size_t g = 0; g < groups.size(); ++g) {
     plots::Series line;
     line.color = kPalette[g % std::size(kPalette)];
@@ -247,6 +251,10 @@ plots::Plot time_to_bound_plot(const Study& s, std::size_t a, const ClaimInfo& c
       line.y.push_back(t);
       const double h = horizon(s, v);
       if (std::isfinite(h)) max_h = std::isfinite(max_h) ? std::max(max_h, h) : h;
+      if (g == 0) {
+        window.x.push_back(x);
+        window.y.push_back(h);
+      }
       if (!std::isfinite(t)) {
         never.x.push_back(x);
         never.y.push_back(h);
@@ -262,13 +270,8 @@ plots::Plot time_to_bound_plot(const Study& s, std::size_t a, const ClaimInfo& c
     if (line.style == plots::Style::kLine) p.series.push_back(dots);
   }
   p.series.push_back(never);
+  if (s.axes[a].numeric) p.series.push_back(window);
   if (std::isfinite(max_h)) {
-    plots::HLine h;
-    h.y = max_h;
-    h.title = "end of the evaluation window (" + format_number(max_h) + " s)";
-    h.color = report::kFloorColor;
-    h.style = plots::Style::kDotted;
-    p.hlines.push_back(h);
     p.y_min = 0.0;
     p.y_max = 1.08 * max_h;
   }
@@ -276,15 +279,26 @@ plots::Plot time_to_bound_plot(const Study& s, std::size_t a, const ClaimInfo& c
 }
 
 /// Two-axis grid: the verdict of each point as a coloured square; failed points marked.
+/// A map over the grid: each axis's values at equal spacing (their indices), labelled.
+plots::Plot map_plot(const Study& s, const std::string& name) {
+  plots::Plot p;
+  p.name = name;
+  p.x_label = s.axes[0].title();
+  p.y_label = s.axes[1].title();
+  p.width_px = 900;
+  p.height_px = 520;
+  p.key_position = "below";
+  for (std::size_t k = 0; k < s.axes[0].x.size(); ++k)
+    p.x_tics.push_back({static_cast<double>(k), s.axes[0].labels[k]});
+  for (std::size_t k = 0; k < s.axes[1].x.size(); ++k)
+    p.y_tics.push_back({static_cast<double>(k), s.axes[1].labels[k]});
+  return p;
+}
+
 plots::Plot verdict_map(const Study& s, const ClaimInfo& c) {
-  plots::Plot p = axis_plot(s, 0, "map_verdict_" + safe_id(c.id));
+  plots::Plot p = map_plot(s, "map_verdict_" + safe_id(c.id));
   p.title = "Verdict of claim " + c.id + " (" + c.phase + " " + c.quantity + " 3\u03C3 < " +
             format_number(c.bound) + "\u2033)";
-  p.y_label = s.axes[1].title();
-  p.log_y = s.axes[1].spacing == "log";
-  if (!s.axes[1].numeric)
-    for (std::size_t k = 0; k < s.axes[1].x.size(); ++k)
-      p.y_tics.push_back({s.axes[1].x[k], s.axes[1].labels[k]});
   struct Kind {
     const char* verdict;
     const char* color;
@@ -301,8 +315,8 @@ plots::Plot verdict_map(const Study& s, const ClaimInfo& c) {
       const std::string v = verdict_ptr(s, pt, c.id);
       const std::string verdict = v.empty() ? "" : s.d.text(v + "/verdict");
       if (verdict != k.verdict) continue;
-      m.x.push_back(s.axes[0].x[pt.vi[0]]);
-      m.y.push_back(s.axes[1].x[pt.vi[1]]);
+      m.x.push_back(static_cast<double>(pt.vi[0]));
+      m.y.push_back(static_cast<double>(pt.vi[1]));
     }
     p.series.push_back(m);
   }
@@ -330,7 +344,7 @@ plots::Plot time_to_bound_map(const Study& s, const ClaimInfo& c) {
   failed.point_size = 2.2;
   failed.color = "#404040";
   for (const Point& pt : s.points) {
-    const double x = s.axes[0].x[pt.vi[0]], y = s.axes[1].x[pt.vi[1]];
+    const double x = static_cast<double>(pt.vi[0]), y = static_cast<double>(pt.vi[1]);
     const std::string v = verdict_ptr(s, pt, c.id);
     if (v.empty()) {
       failed.x.push_back(x);
