@@ -108,8 +108,7 @@ BOOST_AUTO_TEST_CASE(linear_and_log_values_match_their_closed_forms) {
     BOOST_TEST(std::abs(lg[i] - expected) <= 1e-14 * expected);
   }
   // constant ratio: the geometric spacing
-  for (int i = 1; i < 6; ++i)
-    BOOST_TEST(std::abs(lg[i + 1] / lg[i] - lg[i] / lg[i - 1]) <= 1e-14);
+  for (int i = 1; i < 6; ++i) BOOST_TEST(std::abs(lg[i + 1] / lg[i] - lg[i] / lg[i - 1]) <= 1e-14);
   const auto dec = log_values(1.0, 1000.0, 4);
   BOOST_TEST(std::abs(dec[1] - 10.0) <= 1e-13);
   BOOST_TEST(std::abs(dec[2] - 100.0) <= 1e-12);
@@ -124,8 +123,8 @@ BOOST_AUTO_TEST_CASE(study_parsed_with_defaults_from_the_base_case) {
   s.erase("runs");
   const Study st = parse(s);
   BOOST_TEST(st.name == "unit_study");
-  BOOST_TEST(st.runs == 9);    // the base case's /monte_carlo/runs
-  BOOST_TEST(st.seed == 7u);   // and its seed
+  BOOST_TEST(st.runs == 9);   // the base case's /monte_carlo/runs
+  BOOST_TEST(st.seed == 7u);  // and its seed
   BOOST_TEST(st.combine == "grid");
   BOOST_TEST_REQUIRE(st.axes.size() == 1u);
   BOOST_TEST(st.axes[0].label == "/site/latitude_deg");
@@ -185,7 +184,8 @@ BOOST_AUTO_TEST_CASE(overrides_merge_onto_the_base_case_null_included) {
   BOOST_TEST(st.base_doc.at("/site/height_m"_json_pointer).get<double>() == 500.0);
   BOOST_TEST(st.base_doc.at("/site/latitude_deg"_json_pointer).get<double>() == 28.2);  // kept
   BOOST_TEST(st.base_doc.at("/requirements/fine/by_time_s"_json_pointer).is_null());
-  BOOST_TEST(st.base_doc.at("/requirements/fine/azimuth_arcsec"_json_pointer).get<double>() == 60.0);
+  BOOST_TEST(st.base_doc.at("/requirements/fine/azimuth_arcsec"_json_pointer).get<double>() ==
+             60.0);
 }
 
 BOOST_AUTO_TEST_CASE(every_study_file_mistake_is_refused_naming_file_and_pointer) {
@@ -203,10 +203,10 @@ BOOST_AUTO_TEST_CASE(every_study_file_mistake_is_refused_naming_file_and_pointer
   expect_refused(with("/combine", "product"), "/combine");
   expect_refused(with("/runs", 0), "/runs");
   expect_refused(with("/axes", json::array()), "/axes");
-  expect_refused(with("/axes/0/key", "/site/latitude"), "/axes/0/key");      // not a case key
-  expect_refused(with("/axes/0/key", "site/latitude_deg"), "/axes/0/key");   // not a pointer
-  expect_refused(with("/axes/0/key", "/site/~2"), "/axes/0/key");            // bad escape
-  expect_refused(with("/axes/0/key", "/monte_carlo/seed"), "/axes/0/key");   // the study's
+  expect_refused(with("/axes/0/key", "/site/latitude"), "/axes/0/key");     // not a case key
+  expect_refused(with("/axes/0/key", "site/latitude_deg"), "/axes/0/key");  // not a pointer
+  expect_refused(with("/axes/0/key", "/site/~2"), "/axes/0/key");           // bad escape
+  expect_refused(with("/axes/0/key", "/monte_carlo/seed"), "/axes/0/key");  // the study's
   expect_refused(with("/axes/0/key", "/name"), "/axes/0/key");
   expect_refused(with("/axes/0/colour", 1), "/axes/0/colour");
   expect_refused(with("/axes/0/values", json::array()), "/axes/0/values");
@@ -243,7 +243,7 @@ BOOST_AUTO_TEST_CASE(vector_components_are_case_keys) {
   BOOST_TEST_REQUIRE(pts.size() == 2u);
   const Case c = parse_case(pts[0].case_doc, pts[0].origin);
   BOOST_TEST(c.accelerometer.bias.sigma(0) < c.accelerometer.bias.sigma(1));  // x 10, y 50 ug
-  s["axes"][0]["key"] = "/accelerometer/bias_ug/three_sigma/3";  // 3 components
+  s["axes"][0]["key"] = "/accelerometer/bias_ug/three_sigma/3";               // 3 components
   expect_refused(s, "/axes/0/key");
 }
 
@@ -252,7 +252,8 @@ BOOST_AUTO_TEST_CASE(results_identical_for_any_jobs_and_threads) {
   s["axes"] = {{{"key", "/site/latitude_deg"}, {"values", {10.0, 40.0, 70.0}}}};
   const Files f(s);  // one study file: its path is in the document
   const json ref = comparable(sweep(f, 1, 1).doc);
-  for (const auto& [jobs, threads] : std::vector<std::pair<int, int>>{{3, 3}, {2, 2}, {1, 2}, {2, 4}}) {
+  for (const auto& [jobs, threads] :
+       std::vector<std::pair<int, int>>{{3, 3}, {2, 2}, {1, 2}, {2, 4}}) {
     const SweepResult r = sweep(f, jobs, threads);
     BOOST_TEST(r.jobs == std::min(jobs, 3));
     BOOST_TEST(comparable(r.doc).dump() == ref.dump(),

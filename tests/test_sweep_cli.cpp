@@ -93,9 +93,9 @@ BOOST_AUTO_TEST_CASE(sweep_publishes_its_outputs_and_a_point_equals_run) {
   BOOST_TEST_REQUIRE(r.status == 0, r.output);
   for (const char* f : {"study.json", "study.csv", "index.html", "study.md"})
     BOOST_TEST(fs::exists(st.out() / f), f);
-  for (const char* p : {"axis0_fine_three_sigma", "axis1_coarse_three_sigma",
-                        "axis0_time_to_bound_fine_azimuth", "map_verdict_fine_azimuth",
-                        "map_time_to_bound_coarse_azimuth", "fine_beta_envelopes"})
+  for (const char* p :
+       {"axis0_fine_three_sigma", "axis1_coarse_three_sigma", "axis0_time_to_bound_fine_azimuth",
+        "map_verdict_fine_azimuth", "map_time_to_bound_coarse_azimuth", "fine_beta_envelopes"})
     BOOST_TEST(fs::exists(st.out() / "plots" / (std::string(p) + ".svg")), p);
   const std::string html = slurp(st.out() / "index.html");
   BOOST_CHECK_NO_THROW(platalign::test::XmlParser(html).parse());
@@ -135,10 +135,12 @@ BOOST_AUTO_TEST_CASE(sweep_publishes_its_outputs_and_a_point_equals_run) {
 
 BOOST_AUTO_TEST_CASE(same_study_json_at_any_jobs_and_threads) {
   Setup st;
-  const CliResult a = run_cli("sweep " + st.study_file + " --no-html --quiet --jobs 1 --threads 1 --out " +
-                              st.out("a").string());
-  const CliResult b = run_cli("sweep " + st.study_file + " --no-html --quiet --jobs 4 --threads 2 --out " +
-                              st.out("b").string());
+  const CliResult a =
+      run_cli("sweep " + st.study_file + " --no-html --quiet --jobs 1 --threads 1 --out " +
+              st.out("a").string());
+  const CliResult b =
+      run_cli("sweep " + st.study_file + " --no-html --quiet --jobs 4 --threads 2 --out " +
+              st.out("b").string());
   BOOST_TEST_REQUIRE(a.status == 0, a.output);
   BOOST_TEST_REQUIRE(b.status == 0, b.output);
   const json da = json::parse(slurp(st.out("a") / "study.json"));
@@ -160,8 +162,8 @@ BOOST_AUTO_TEST_CASE(strict_exits_1_when_a_claim_fails_and_failed_points_do_not)
   const json doc = json::parse(slurp(st.out("p") / "study.json"));
   BOOST_TEST(doc.at("summary").at("failed") == 2);
   BOOST_TEST(doc.at("points").at(2).at("status") == "failed");
-  const CliResult strict =
-      run_cli("sweep " + st.study_file + " --no-html --quiet --strict --out " + st.out("s").string());
+  const CliResult strict = run_cli("sweep " + st.study_file + " --no-html --quiet --strict --out " +
+                                   st.out("s").string());
   BOOST_TEST(strict.status == 1, strict.output);
   BOOST_TEST(fs::exists(st.out("s") / "study.json"));  // written before the exit status
 }
