@@ -224,6 +224,41 @@ Command add_schema(CLI::App& app) {
   return {sub, [=] { return cmd_schema(*args); }};
 }
 
+/// `sweep`: a design study, every point a Monte Carlo.
+Command add_sweep(CLI::App& app) {
+  auto sw = std::make_shared<SweepArgs>();
+  auto* sub = app.add_subcommand(
+      "sweep",
+      "a design study (docs/study-schema.md): every point of its axes a full Monte Carlo with\n"
+      "the same seed; OUT/study.json, OUT/study.csv, OUT/index.html, OUT/study.md, OUT/plots/");
+  sub->add_option("study", sw->study_file, "study file (studies/*.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  add_integer_flag(sub, "--runs", sw->runs, kMinMonteCarloRuns, kMaxMonteCarloRuns,
+                   "Monte Carlo runs of every point [default: the study's runs], in");
+  add_integer_flag(sub, "--jobs", sw->jobs, 0, platalign::kMaxMonteCarloThreads,
+                   "points evaluated at a time, 0 = min(points, threads) [default: 0], in");
+  add_integer_flag(sub, "--threads", sw->threads, 0, platalign::kMaxMonteCarloThreads,
+                   "worker threads in all, divided among the points at a time, 0 = all cores "
+                   "[default: 0], in");
+  sub->add_option("--method", sw->method, "how a point is evaluated [default: monte_carlo]")
+      ->check(CLI::IsMember({"monte_carlo"}));
+  sub->add_option("--out", sw->out_dir,
+                  "output directory [default: platalign-out/<study name>, in the working "
+                  "directory]")
+      ->type_name("DIR");
+  sub->add_flag("--quiet", sw->quiet, "no progress or summary [default: off]");
+  sub->add_flag_callback(
+      "--no-html", [sw] { sw->html = false; },
+      "write only study.json and study.csv, not index.html, study.md and plots/ [default: write "
+      "them]");
+  sub->add_flag("--strict", sw->strict,
+                "exit 1 if any claim fails at any point [default: exit 0 once written]");
+  add_record_flags(sub, sw->record);
+
+  return {sub, [=] { return cmd_sweep(*sw); }};
+}
+
 /// `expand`: a case as the run sees it, grade and defaults merged in.
 Command add_expand(CLI::App& app) {
   auto file = std::make_shared<std::string>();
@@ -254,8 +289,9 @@ int main(int argc, char** argv) {
   app.footer(
       "Exit codes:\n"
       "  0  ok\n"
-      "  1  a verdict failed (check; report/compare/run with --strict)\n"
-      "  2  bad input: unreadable or invalid case/report file (the message names the file and key "
+      "  1  a verdict failed (check; report/compare/run/sweep with --strict)\n"
+      "  2  bad input: unreadable or invalid case/study/report file (the message names the file "
+      "and key "
       "path),\n"
       "     bad command line\n"
       "     (a flag out of its range [shown in --help], an output folder that cannot be "
@@ -268,7 +304,8 @@ int main(int argc, char** argv) {
       "Outputs are published as one unit (built in a hidden sibling folder, then swapped in):\n"
       "a folder holds the old outputs or the new ones, never a mix. Default output folders are\n"
       "under platalign-out/ in the working directory (run: platalign-out/<case name>, run-one:\n"
-      "platalign-out/<case name>-run<index>, compare: platalign-out/compare); the committed\n"
+      "platalign-out/<case name>-run<index>, compare: platalign-out/compare, sweep:\n"
+      "platalign-out/<study name>); the committed\n"
       "validation record in reports/ is written only when --out names it, and a folder holding\n"
       "VALIDATION_RECORD (written by --record) is not written into without --force.\n"
       "Environment: PLATALIGN_GNUPLOT  gnuplot executable for the plots [default: gnuplot on "
@@ -283,7 +320,7 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands = {
       add_run(app),     add_run_one(app),     add_check(app), add_report(app),
       add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app),
-      add_schema(app),  add_expand(app)};
+      add_schema(app),  add_expand(app),      add_sweep(app)};
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
