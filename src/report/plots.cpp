@@ -145,6 +145,14 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
     g << "set yrange [0:*]\nset offsets 0, 0, graph 0.04, 0\n";
   else
     g << "set offsets 0, 0, graph 0.04, graph 0.04\n";
+  if (std::isfinite(p.x_min) && std::isfinite(p.x_max) && p.x_max > p.x_min)
+    g << "set xrange [" << p.x_min << ":" << p.x_max << "]\n";
+  if (!p.x_tics.empty()) {
+    g << "set xtics (";
+    for (std::size_t i = 0; i < p.x_tics.size(); ++i)
+      g << (i ? ", " : "") << quoted(p.x_tics[i].second) << " " << p.x_tics[i].first;
+    g << ")\nset grid noxtics\n";
+  }
   if (p.log_y) g << "set logscale y\nset format y '%g'\n";
   if (p.box_width > 0.0) g << "set boxwidth " << p.box_width << " absolute\n";
   for (const HLine& h : p.hlines) {

@@ -11,6 +11,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace platalign::plots {
@@ -60,6 +61,12 @@ struct Plot {
   /// Fixed y range (axis units); NaN: autoscale. Curves outside are clipped.
   double y_min = std::numeric_limits<double>::quiet_NaN();
   double y_max = std::numeric_limits<double>::quiet_NaN();
+  /// Fixed x range (axis units); NaN: autoscale.
+  double x_min = std::numeric_limits<double>::quiet_NaN();
+  double x_max = std::numeric_limits<double>::quiet_NaN();
+  /// Labelled x tics (position, label) instead of numbers, e.g. the bars of a bar chart;
+  /// empty: gnuplot's numeric tics.
+  std::vector<std::pair<double, std::string>> x_tics;
   std::vector<Series> series;
   std::vector<HLine> hlines;
   int width_px = 720, height_px = 420;
