@@ -4,14 +4,24 @@
 
 namespace platalign {
 
-JsonReader load_report_json(const std::filesystem::path& file) {
-  JsonReader d = load_json_file(file, "report");
+namespace {
+JsonReader load_with_schema(const std::filesystem::path& file, const char* what,
+                            const char* expected) {
+  JsonReader d = load_json_file(file, what);
   if (!d.doc().is_object())
     d.fail("", std::string("expected a JSON object, got ") + d.doc().type_name());
   const std::string schema = d.text("/schema");
-  if (schema != kReportSchema)
-    d.fail("/schema", "is \"" + schema + "\", expected \"" + kReportSchema + "\"");
+  if (schema != expected) d.fail("/schema", "is \"" + schema + "\", expected \"" + expected + "\"");
   return d;
+}
+}  // namespace
+
+JsonReader load_report_json(const std::filesystem::path& file) {
+  return load_with_schema(file, "report", kReportSchema);
+}
+
+JsonReader load_budget_json(const std::filesystem::path& file) {
+  return load_with_schema(file, "budget", kBudgetSchema);
 }
 
 }  // namespace platalign
