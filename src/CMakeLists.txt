@@ -70,6 +70,7 @@ add_library(platalign_core
   run_record.cpp
   trace.cpp
   bench.cpp
+  budget.cpp
 )
 target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}

@@ -1,0 +1,488 @@
+#include "budget.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <map>
+#include <sstream>
+
+#include "io/format.hpp"
+#include "io/json_reader.hpp"
+#include "report.hpp"
+#include "tuning.hpp"
+#include "version.hpp"
+
+namespace platalign {
+
+using nlohmann::json;
+
+namespace {
+
+/// A RandomTerm member as a source: on when enabled, off by enabled = false (its draws
+/// are still consumed, sensors.cpp, so the other terms keep their values).
+template <class Spec, int N>
+BudgetSource term(std::string id, std::string title, std::string key, Spec Case::*spec,
+                  RandomTerm<N> Spec::*member) {
+  return {std::move(id), std::move(title), std::move(key),
+          [spec, member](const Case& c) { return (c.*spec.*member).enabled; },
+          [spec, member](Case& c) { (c.*spec.*member).enabled = false; }};
+}
+
+}  // namespace
+
+const std::vector<BudgetSource>& budget_source_table() {
+  static const std::vector<BudgetSource> k = [] {
+    using A = AccelerometerSpec;
+    using G = GyroSpec;
+    const auto acc = &Case::accelerometer;
+    const auto gyro = &Case::gyro;
+    std::vector<BudgetSource> v;
+    v.push_back(term("accelerometer_bias", "accelerometer bias K_a0 (Eq 8)",
+                     "/accelerometer/bias_ug", acc, &A::bias));
+    v.push_back(term("accelerometer_scale_factor", "accelerometer scale factor K_a1 (Eq 8)",
+                     "/accelerometer/scale_factor_ppm", acc, &A::scale_factor));
+    v.push_back(term("accelerometer_asymmetry", "accelerometer asymmetry K_a1* (Eq 8)",
+                     "/accelerometer/asymmetry_ppm", acc, &A::asymmetry));
+    v.push_back(term("accelerometer_misalignment", "accelerometer misalignment C_p_sa (Eq 9)",
+                     "/accelerometer/misalignment_arcsec", acc, &A::misalignment));
+    v.push_back({"accelerometer_noise", "accelerometer noise (per sample)", "/accelerometer/noise",
+                 [](const Case& c) {
+                   return c.accelerometer.noise_enabled && c.accelerometer.noise_sigma_mps2 > 0.0;
+                 },
+                 [](Case& c) { c.accelerometer.noise_enabled = false; }});
+    v.push_back(term("gyro_drift_bias", "gyro drift bias k_g0 (Eq 17)",
+                     "/gyro/drift_bias_deg_per_h", gyro, &G::drift_bias));
+    v.push_back(term("gyro_g_sensitive", "gyro g-sensitive drift K_g1 (Eq 17)",
+                     "/gyro/g_sensitive_deg_per_h_per_g", gyro, &G::g_sensitive));
+    v.push_back(term("gyro_cross_terms", "gyro g^2 cross terms K_g3 (Eq 17)",
+                     "/gyro/cross_terms_deg_per_h_per_g2", gyro, &G::cross_terms));
+    v.push_back({"gyro_noise", "gyro rate noise (held per torque period)", "/gyro/noise",
+                 [](const Case& c) {
+                   return c.gyro.noise_enabled && c.gyro.noise_sigma_rad_per_s > 0.0;
+                 },
+                 [](Case& c) { c.gyro.noise_enabled = false; }});
+    v.push_back(term("gyro_torquer_misalignment", "torquer misalignment C_sg_p (Eq 16)",
+                     "/gyro/torquer_misalignment_arcsec", gyro, &G::torquer_misalignment));
+    v.push_back(term("gyro_torquer_scale_factor", "torquer scale factor Delta K_G (Eq 16)",
+                     "/gyro/torquer_scale_factor_ppm", gyro, &G::torquer_scale_factor));
+    v.push_back({"initial_attitude", "initial attitude dispersion", "/initial_attitude",
+                 [](const Case& c) {
+                   return c.initial_attitude.level_half_range_rad > 0.0 ||
+                          c.initial_attitude.azimuth_half_range_rad > 0.0;
+                 },
+                 [](Case& c) {
+                   // At the centre attitude; the stream's draws are still consumed
+                   // (truth.cpp), times a zero half range.
+                   c.initial_attitude.level_half_range_rad = 0.0;
+                   c.initial_attitude.azimuth_half_range_rad = 0.0;
+                 }});
+    return v;
+  }();
+  return k;
+}
+
+std::vector<const BudgetSource*> enabled_budget_sources(const Case& c) {
+  std::vector<const BudgetSource*> out;
+  for (const BudgetSource& s : budget_source_table())
+    if (s.enabled(c)) out.push_back(&s);
+  return out;
+}
+
+void require_budget_sources(const Case& c, const std::string& case_file) {
+  if (enabled_budget_sources(c).empty())
+    throw CaseError(case_file +
+                    ": /accelerometer, /gyro, /initial_attitude: no error source is enabled "
+                    "(every error term, both noises and the initial attitude dispersion are "
+                    "off): there is nothing to budget");
+}
+
+void pin_tuning(Case& variant, const Case& full) {
+  // The variant is a copy of the full case, whose tuning was resolved when it was
+  // loaded: the values in c.fine are what the filter uses, and they are never resolved
+  // again. Written here explicitly so that no future re-resolution of a variant (e.g.
+  // from_sensors on its reduced truth) can change the budget's filter unnoticed.
+  variant.fine = full.fine;
+  variant.tuning = full.tuning;
+}
+
+Case budget_variant(const Case& full, const std::vector<const BudgetSource*>& sources,
+                    const std::vector<bool>& on) {
+  Case v = full;
+  for (std::size_t i = 0; i < sources.size(); ++i)
+    if (!on.at(i)) sources[i]->switch_off(v);
+  pin_tuning(v, full);
+  return v;
+}
+
+namespace {
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+const char* const kAxes[3] = {"alpha", "beta", "gamma"};
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+/// Where a budget epoch's statistics sit in report.json.
+enum class At {
+  kWindowEnd,   ///< /phases/coarse: the final coarse solution (double precision)
+  kHistory,     ///< /envelopes/coarse at a history epoch
+  kFineEpoch,   ///< /envelopes/fine at a filter epoch
+  kRunEnd,      ///< /phases/fine: the end of the run
+};
+const char* to_string(At a) {
+  switch (a) {
+    case At::kWindowEnd:
+      return "coarse_window_end";
+    case At::kHistory:
+      return "coarse_history_epoch";
+    case At::kFineEpoch:
+      return "fine_epoch";
+    case At::kRunEnd:
+      return "run_end";
+  }
+  return "";
+}
+
+struct Point {
+  std::string phase;
+  At at = At::kWindowEnd;
+  int index = -1;  ///< epoch index of the envelope (kHistory, kFineEpoch)
+  double t_s = 0.0;
+  std::vector<std::string> claims;
+};
+
+/// Index of the last epoch of t at or before by (times as written, tolerance 1e-9 s);
+/// -1 if none.
+int last_at_or_before(const std::vector<double>& t, double by) {
+  int idx = -1;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] <= by + 1e-9) idx = static_cast<int>(i);
+  return idx;
+}
+
+/// The budget's epochs from the case's claims (the full run's report gives the epoch
+/// grids): each phase at the times of its claims, or at its end when it has none.
+std::vector<Point> budget_points(const Case& c, const JsonReader& rep) {
+  const double window_end = rep.number("/phases/coarse/t_s");
+  const std::vector<double> tc = rep.numbers("/envelopes/coarse/t_s");
+  const std::vector<double> tf = rep.numbers("/envelopes/fine/t_s");
+  std::vector<Point> pts;
+  auto add = [&pts](Point p, const std::string& claim) {
+    for (Point& q : pts)
+      if (q.phase == p.phase && q.at == p.at && q.index == p.index) {
+        if (!claim.empty()) q.claims.push_back(claim);
+        return;
+      }
+    if (!claim.empty()) p.claims.push_back(claim);
+    pts.push_back(std::move(p));
+  };
+  auto coarse_point = [&](double by) {
+    Point p{"coarse", At::kWindowEnd, -1, window_end, {}};
+    if (by < window_end - 1e-9) {
+      p.at = At::kHistory;
+      p.index = last_at_or_before(tc, by);
+      p.t_s = p.index >= 0 ? tc[static_cast<std::size_t>(p.index)] : by;
+    }
+    return p;
+  };
+  auto fine_point = [&](double by) {
+    Point p{"fine", At::kRunEnd, -1, rep.number("/phases/fine/t_s"), {}};
+    const int i = last_at_or_before(tf, by);
+    if (i + 1 < static_cast<int>(tf.size())) {
+      p.at = At::kFineEpoch;
+      p.index = i;
+      p.t_s = i >= 0 ? tf[static_cast<std::size_t>(i)] : by;
+    }
+    return p;
+  };
+  for (const char* phase : {"coarse", "fine"}) {
+    bool any = false;
+    for (const Claim& cl : c.claims) {
+      if (cl.phase != phase) continue;
+      any = true;
+      add(cl.phase == "coarse" ? coarse_point(cl.by_time_s) : fine_point(cl.by_time_s), cl.id);
+    }
+    if (!any)
+      add(std::string(phase) == "coarse" ? coarse_point(window_end) : fine_point(1e300), "");
+  }
+  return pts;
+}
+
+/// One axis' statistics at one point of one Monte Carlo (arcsec).
+struct Stat {
+  double three_sigma = NAN, lo = NAN, hi = NAN, mean = NAN;
+};
+
+Stat stat_at(const JsonReader& rep, const Point& p, int axis) {
+  const std::string a = std::string(kAxes[axis]) + "_arcsec";
+  Stat s;
+  if (p.at == At::kWindowEnd || p.at == At::kRunEnd) {
+    const std::string b = std::string(p.at == At::kWindowEnd ? "/phases/coarse/" : "/phases/fine/") + a;
+    s.three_sigma = rep.number_or_nan(b + "/three_sigma");
+    s.lo = rep.number_or_nan(b + "/three_sigma_ci95/0");
+    s.hi = rep.number_or_nan(b + "/three_sigma_ci95/1");
+    s.mean = rep.number_or_nan(b + "/mean");
+    return s;
+  }
+  if (p.index < 0) return s;  // before the first epoch: no statistic
+  const std::string b =
+      std::string(p.at == At::kHistory ? "/envelopes/coarse/" : "/envelopes/fine/") + a;
+  std::string i = "/";  // (not "/" + to_string: a GCC 12 -Wrestrict false positive)
+  i += std::to_string(p.index);
+  s.three_sigma = rep.number_or_nan(b + "/three_sigma" + i);
+  s.lo = rep.number_or_nan(b + "/three_sigma_ci95_lo" + i);
+  s.hi = rep.number_or_nan(b + "/three_sigma_ci95_hi" + i);
+  s.mean = rep.number_or_nan(b + "/mean" + i);
+  return s;
+}
+
+/// One Monte Carlo of the budget, reduced to its statistics at the points.
+struct Result {
+  std::string id;
+  std::vector<bool> on;
+  int runs = 0;
+  int failed = 0;
+  double wall_s = 0.0;
+  int threads = 0;
+  std::vector<std::array<Stat, 3>> stats;  ///< [point][axis]
+};
+
+json stat_json(const Stat& s) {
+  return {{"three_sigma_arcsec", num(s.three_sigma)},
+          {"three_sigma_ci95_arcsec", {num(s.lo), num(s.hi)}},
+          {"mean_arcsec", num(s.mean)}};
+}
+
+double sq(double v) { return v * v; }
+
+/// The budget of one axis at one point.
+json axis_budget(const Stat& full, const std::vector<const BudgetSource*>& sources,
+                 const std::vector<const Result*>& alone, const std::vector<const Result*>& all_but,
+                 std::size_t point, int axis) {
+  double sum_alone2 = 0.0;  // sum of (3 sigma_i)^2
+  for (const Result* r : alone) sum_alone2 += sq(r->stats[point][axis].three_sigma);
+  const double full9 = sq(full.three_sigma);  // (3 sigma_full)^2
+  json terms = json::array();
+  double drops = 0.0;
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    const Stat& a = alone[i]->stats[point][axis];
+    const Stat& b = all_but[i]->stats[point][axis];
+    const double drop = (full9 - sq(b.three_sigma)) / 9.0;  // sigma_full^2 - sigma_all-but^2
+    drops += drop;
+    terms.push_back({{"source", sources[i]->id},
+                     {"alone_three_sigma_arcsec", num(a.three_sigma)},
+                     {"alone_three_sigma_ci95_arcsec", {num(a.lo), num(a.hi)}},
+                     {"alone_mean_arcsec", num(a.mean)},
+                     {"share", num(sum_alone2 > 0.0 ? sq(a.three_sigma) / sum_alone2 : NAN)},
+                     {"all_but_three_sigma_arcsec", num(b.three_sigma)},
+                     {"drop_sigma2_arcsec2", num(drop)},
+                     {"drop_share", num(full9 > 0.0 ? 9.0 * drop / full9 : NAN)}});
+  }
+  const double rss = std::sqrt(sum_alone2);
+  const double ratio = full.three_sigma > 0.0 ? rss / full.three_sigma : NAN;
+  json j = {{"full", stat_json(full)},
+            {"terms", terms},
+            {"rss_alone_three_sigma_arcsec", num(rss)},
+            {"rss_ratio", num(ratio)},
+            {"interaction_share", num(full9 > 0.0 ? 1.0 - sum_alone2 / full9 : NAN)},
+            {"drops_sum_share", num(full9 > 0.0 ? 9.0 * drops / full9 : NAN)}};
+  if (!std::isfinite(rss) || !std::isfinite(full.lo) || !std::isfinite(full.hi)) {
+    j["linear"] = nullptr;
+    j["verdict"] = "no statistic at this epoch";
+  } else {
+    const bool linear = rss >= full.lo && rss <= full.hi;
+    j["linear"] = linear;
+    j["verdict"] = linear ? "linear within sampling error"
+                          : "not linear: the RSS of the sources alone, " + format_number(rss, 4) +
+                                "\", lies outside the full run's 3-sigma 95 % interval [" +
+                                format_number(full.lo, 4) + ", " + format_number(full.hi, 4) +
+                                "]\" (RSS / full = " + format_number(ratio, 4) + ")";
+  }
+  return j;
+}
+
+std::string label_of(const std::vector<const BudgetSource*>& sources, const std::vector<bool>& on) {
+  const auto n = static_cast<std::size_t>(std::count(on.begin(), on.end(), true));
+  if (n == sources.size()) return "full";
+  if (n == 0) return "none";
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    if (n == 1 && on[i]) return "alone:" + sources[i]->id;
+    if (n + 1 == sources.size() && !on[i]) return "all_but:" + sources[i]->id;
+  }
+  return "subset";
+}
+
+}  // namespace
+
+json build_budget(const Case& c, const BudgetOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<const BudgetSource*> sources = enabled_budget_sources(c);
+  const std::size_t n = sources.size();
+  require_budget_sources(c, opt.case_file);
+  // The Monte Carlos: the full case, each source alone, all but each; a set of sources
+  // that two of them share (e.g. with two sources, one alone = all but the other) is run
+  // once.
+  std::vector<std::vector<bool>> masks = {std::vector<bool>(n, true)};
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<bool> alone(n, false), all_but(n, true);
+    alone[i] = true;
+    all_but[i] = false;
+    for (const auto& m : {alone, all_but})
+      if (std::find(masks.begin(), masks.end(), m) == masks.end()) masks.push_back(m);
+  }
+  McOptions mo;
+  mo.runs = opt.runs;
+  mo.seed = opt.seed;
+  mo.threads = opt.threads;
+  std::vector<Result> results;
+  std::vector<Point> points;
+  for (std::size_t m = 0; m < masks.size(); ++m) {
+    Case v = budget_variant(c, sources, masks[m]);
+    const McData d = run_monte_carlo(v, mo);
+    ReportContext ctx;
+    ctx.case_file = opt.case_file;
+    const JsonReader rep(build_report(v, d, mo, ctx), "report.json of " + label_of(sources, masks[m]));
+    if (m == 0) points = budget_points(c, rep);
+    Result r;
+    r.id = label_of(sources, masks[m]);
+    r.on = masks[m];
+    r.runs = d.runs;
+    r.failed = d.failed();
+    r.wall_s = d.wall_s;
+    r.threads = d.threads;
+    for (const Point& p : points) r.stats.push_back({stat_at(rep, p, 0), stat_at(rep, p, 1), stat_at(rep, p, 2)});
+    results.push_back(std::move(r));
+    if (opt.progress)
+      opt.progress(static_cast<int>(m + 1), static_cast<int>(masks.size()), results.back().id,
+                   d.wall_s);
+  }
+  auto find = [&results](const std::vector<bool>& on) -> const Result* {
+    for (const Result& r : results)
+      if (r.on == on) return &r;
+    return nullptr;
+  };
+  std::vector<const Result*> alone(n), all_but(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<bool> a(n, false), b(n, true);
+    a[i] = true;
+    b[i] = false;
+    alone[i] = find(a);
+    all_but[i] = find(b);
+  }
+
+  json j;
+  j["schema"] = kBudgetSchema;
+  j["tool"] = {{"name", "platalign"},
+               {"version", kVersion},
+               {"semantic_version", kProjectVersion},
+               {"git_revision", kGitRevision}};
+  j["generated_utc"] = utc_now();
+  j["units"] = {{"angles", "arcsec"}, {"variance", "arcsec^2"}, {"time", "s"}};
+  j["case"] = {{"name", c.name}, {"file", opt.case_file}, {"description", c.description}, {"echo", c.echo}};
+  j["seed"] = opt.seed;
+  j["runs"] = opt.runs;
+  j["conventions"] = {
+      {"tuning",
+       "pinned: every budget run uses the full case's filter tuning (/fine/P0, /Q, /R as "
+       "resolved from the full case, from_sensors included); only the truth's sources change"},
+      {"random_numbers",
+       "common random numbers: every Monte Carlo has the same seed and runs; run r draws "
+       "from the streams (seed, r, source), and a term switched off leaves the other terms' "
+       "draws unchanged"},
+      {"statistic",
+       "3-sigma = 3 x the sample standard deviation over the successful runs at the epoch, "
+       "as report.json (docs/report-schema.md); share = (3 sigma_i alone)^2 / sum_j (3 "
+       "sigma_j alone)^2"},
+      {"linearity",
+       "linear within sampling error when the RSS of the sources alone lies inside the 95 % "
+       "chi-square interval of the full run's 3-sigma; with common random numbers the "
+       "difference between them is the sample cross-covariance of the sources' errors (and "
+       "any non-linear interaction), so the interval is a conservative test"}};
+  json tuning = json::array();
+  for (const TuningEntry& e : c.tuning)
+    tuning.push_back({{"key", e.key},
+                      {"unit", e.unit},
+                      {"used", e.used},
+                      {"source", e.from_sensors ? "from_sensors" : "explicit"}});
+  j["tuning"] = {{"pinned", true}, {"entries", tuning}};
+  const std::vector<std::string> unmodelled = unmodelled_terms(c);
+  json src = json::array();
+  for (const BudgetSource* s : sources)
+    src.push_back({{"id", s->id},
+                   {"title", s->title},
+                   {"key", s->key},
+                   {"modelled_by_filter", std::find(unmodelled.begin(), unmodelled.end(), s->key) ==
+                                              unmodelled.end()}});
+  j["sources"] = src;
+  json mcs = json::array();
+  int failed_any = 0;
+  for (const Result& r : results) {
+    json on = json::array();
+    for (std::size_t i = 0; i < n; ++i)
+      if (r.on[i]) on.push_back(sources[i]->id);
+    mcs.push_back({{"id", r.id}, {"sources_on", on}, {"runs", r.runs}, {"failed", r.failed}});
+    failed_any += r.failed;
+  }
+  j["monte_carlos"] = mcs;
+  j["failed_runs_total"] = failed_any;
+  json evals = json::array();
+  const Result& full = results.front();
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    json axes;
+    for (int k = 0; k < 3; ++k)
+      axes[kAxes[k]] = axis_budget(full.stats[p][k], sources, alone, all_but, p, k);
+    evals.push_back({{"phase", points[p].phase},
+                     {"t_s", points[p].t_s},
+                     {"at", to_string(points[p].at)},
+                     {"claims", points[p].claims},
+                     {"axes", axes}});
+  }
+  j["evaluations"] = evals;
+  j["covariance_budget"] = nullptr;
+  json walls = json::array();
+  double mc_wall = 0.0;
+  for (const Result& r : results) {
+    walls.push_back({{"id", r.id}, {"wall_s", r.wall_s}});
+    mc_wall += r.wall_s;
+  }
+  j["performance"] = {
+      {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
+      {"monte_carlo_wall_s", mc_wall},
+      {"threads", full.threads},
+      {"monte_carlos", walls}};
+  return j;
+}
+
+std::string budget_csv(const json& b) {
+  std::ostringstream o;
+  o << "phase,t_s,axis,source,alone_three_sigma_arcsec,share,all_but_three_sigma_arcsec,"
+       "drop_sigma2_arcsec2,drop_share,full_three_sigma_arcsec,full_three_sigma_ci95_lo_arcsec,"
+       "full_three_sigma_ci95_hi_arcsec,rss_alone_three_sigma_arcsec,rss_ratio,linear\n";
+  auto cell = [](const json& v) {
+    return v.is_number() ? format_number(v.get<double>(), 10) : std::string("nan");
+  };
+  for (const json& e : b.at("evaluations"))
+    for (const char* a : kAxes) {
+      const json& ax = e.at("axes").at(a);
+      for (const json& t : ax.at("terms"))
+        o << e.at("phase").get<std::string>() << ',' << cell(e.at("t_s")) << ',' << a << ','
+          << t.at("source").get<std::string>() << ',' << cell(t.at("alone_three_sigma_arcsec"))
+          << ',' << cell(t.at("share")) << ',' << cell(t.at("all_but_three_sigma_arcsec")) << ','
+          << cell(t.at("drop_sigma2_arcsec2")) << ',' << cell(t.at("drop_share")) << ','
+          << cell(ax.at("full").at("three_sigma_arcsec")) << ','
+          << cell(ax.at("full").at("three_sigma_ci95_arcsec").at(0)) << ','
+          << cell(ax.at("full").at("three_sigma_ci95_arcsec").at(1)) << ','
+          << cell(ax.at("rss_alone_three_sigma_arcsec")) << ',' << cell(ax.at("rss_ratio")) << ','
+          << (ax.at("linear").is_boolean() ? (ax.at("linear").get<bool>() ? "1" : "0") : "nan")
+          << '\n';
+    }
+  return o.str();
+}
+
+}  // namespace platalign
