@@ -94,6 +94,7 @@ add_library(platalign_report
   report/compare_page.cpp
   report/html_report.cpp
   report/plots.cpp
+  report/budget_page.cpp
 )
 target_include_directories(platalign_report PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(platalign_report PUBLIC platalign_io PRIVATE platalign_warnings)
