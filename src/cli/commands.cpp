@@ -15,6 +15,7 @@
 
 #include "alignment.hpp"
 #include "bench.hpp"
+#include "budget.hpp"
 #include "case_reference.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
@@ -23,6 +24,7 @@
 #include "montecarlo.hpp"
 #include "progress.hpp"
 #include "report.hpp"
+#include "report/budget_report.hpp"
 #include "report/html_report.hpp"
 #include "run_record.hpp"
 #include "trace.hpp"
@@ -407,6 +409,102 @@ int cmd_export_trace(const ExportArgs& a) {
   write_file_atomic(a.out_file, build_trace(c, r).dump() + "\n");
   std::printf("wrote %s (%d samples, %zu filter epochs)\n", a.out_file.c_str(), r.sim.periods(),
               r.fine.epochs.size());
+  return kExitOk;
+}
+
+namespace {
+
+/// The console summary of a budget: per epoch and axis the full 3-sigma, the three
+/// largest shares and the RSS verdict.
+void print_budget_summary(const JsonReader& b) {
+  std::printf("%s: error budget, %zu sources, %zu Monte Carlos of %lld runs (seed %llu), %s s\n",
+              b.text("/case/name").c_str(), b.size("/sources"), b.size("/monte_carlos"),
+              b.integer("/runs"), static_cast<unsigned long long>(b.uint64("/seed")),
+              fmt(b.number("/performance/wall_s"), 3).c_str());
+  if (b.integer("/failed_runs_total") > 0)
+    std::printf("  %lld failed runs in all (the statistics are over the successful runs)\n",
+                b.integer("/failed_runs_total"));
+  for (std::size_t e = 0; e < b.size("/evaluations"); ++e) {
+    const std::string p = json_child("/evaluations", e);
+    std::printf("  %s at %s s:\n", b.text(p + "/phase").c_str(), fmt(b.number(p + "/t_s")).c_str());
+    for (const char* axis : {"alpha", "beta", "gamma"}) {
+      const std::string ax = p + "/axes/" + axis;
+      std::vector<std::pair<double, std::string>> shares;
+      for (std::size_t i = 0; i < b.size(ax + "/terms"); ++i) {
+        const std::string t = json_child(ax + "/terms", i);
+        const double s = b.number_or_nan(t + "/share");
+        shares.emplace_back(std::isfinite(s) ? s : -1.0,
+                            b.text(t + "/source") + " " +
+                                fmt(b.number_or_nan(t + "/alone_three_sigma_arcsec")) + "\" (" +
+                                fmt(100.0 * s, 3) + " %)");
+      }
+      std::stable_sort(shares.begin(), shares.end(),
+                       [](const auto& x, const auto& y) { return x.first > y.first; });
+      std::string top;
+      for (std::size_t i = 0; i < shares.size() && i < 3; ++i)
+        top += (i ? ", " : "") + shares[i].second;
+      std::printf(
+          "    %-5s full 3sigma %s\" RSS/full %s (%s); top: %s\n", axis,
+          fmt(b.number_or_nan(ax + "/full/three_sigma_arcsec")).c_str(),
+          fmt(b.number_or_nan(ax + "/rss_ratio")).c_str(),
+          b.at(ax + "/linear").is_boolean() && b.boolean(ax + "/linear") ? "linear" : "NOT linear",
+          top.c_str());
+    }
+  }
+}
+
+}  // namespace
+
+int cmd_budget(const BudgetArgs& a) {
+  const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
+  check_memory(c, a.case_file);
+  require_budget_sources(c, a.case_file);
+  const std::string dir = a.out_dir.empty() ? default_out(c.name + "-budget") : a.out_dir;
+  std::vector<fs::path> outputs = budget_page_outputs();
+  outputs.push_back("budget.json");
+  outputs.push_back("budget.csv");
+  Publication pub(dir, outputs, publish_options(a.record));
+  BudgetOptions opt;
+  opt.runs = c.monte_carlo.runs;
+  opt.seed = c.monte_carlo.seed;
+  opt.threads = a.threads.value_or(0);
+  opt.case_file = a.case_file;
+  if (!a.quiet) {
+    std::fprintf(stderr, "platalign %s: budget of %s, %zu sources, %d runs each, seed %llu\n",
+                 kVersion, c.name.c_str(), enabled_budget_sources(c).size(), opt.runs,
+                 static_cast<unsigned long long>(opt.seed));
+    opt.progress = [](int done, int total, const std::string& label, double wall_s) {
+      std::fprintf(stderr, "  [%d/%d] %s: %.2f s\n", done, total, label.c_str(), wall_s);
+    };
+  }
+  const json budget = build_budget(c, opt);
+  write_file_atomic((pub.dir() / "budget.json").string(), budget.dump(1) + "\n");
+  write_file_atomic((pub.dir() / "budget.csv").string(), budget_csv(budget));
+  std::optional<ReportOutcome> pages;
+  if (a.html) {
+    try {
+      pages = build_budget_pages(pub.dir());
+    } catch (const Interrupted&) {
+      throw;
+    } catch (...) {  // gnuplot missing...: the Monte Carlos are not lost
+      for (const auto& p : budget_page_outputs()) pub.drop(p);
+      try {
+        pub.commit();
+        std::fprintf(stderr,
+                     "platalign: wrote %s/budget.json and budget.csv only; the pages were not "
+                     "written\n",
+                     pub.target().c_str());
+      } catch (...) {
+      }
+      throw;
+    }
+  }
+  pub.commit();
+  if (!a.quiet) {
+    print_budget_summary(JsonReader(budget, "budget.json"));
+    std::printf("wrote %s/budget.json, %s/budget.csv%s\n", dir.c_str(), dir.c_str(),
+                pages ? (", " + dir + "/index.html, " + dir + "/budget.md and plots").c_str() : "");
+  }
   return kExitOk;
 }
 

@@ -17,8 +17,8 @@ inline constexpr int kExitInternal = 3;
 
 /// The one root of every default output folder, relative to the working directory:
 /// `run` -> platalign-out/<case name>, `run-one` -> platalign-out/<case>-run<index>,
-/// `compare` -> platalign-out/compare. The committed validation record in reports/ is
-/// written only when --out names it.
+/// `budget` -> platalign-out/<case>-budget, `compare` -> platalign-out/compare. The committed
+/// validation record in reports/ is written only when --out names it.
 inline constexpr const char* kDefaultOutputRoot = "platalign-out";
 
 /// The command line as given (for the VALIDATION_RECORD a --record writes); main()
@@ -93,6 +93,20 @@ struct ExportArgs {
   bool force = false;  ///< write it into a validation record
 };
 int cmd_export_trace(const ExportArgs& a);
+
+struct BudgetArgs {
+  std::string case_file;
+  std::optional<int> runs;            ///< empty: the case's monte_carlo.runs
+  std::optional<int> threads;         ///< empty or 0: all cores
+  std::optional<std::uint64_t> seed;  ///< empty: the case's monte_carlo.seed
+  std::string out_dir;                ///< default platalign-out/<case name>-budget
+  bool quiet = false;
+  bool html = true;  ///< also write index.html / budget.md / plots
+  RecordFlags record;
+};
+/// `budget CASE`: the Monte Carlo error budget (budget.hpp): DIR/budget.json, budget.csv,
+/// index.html, budget.md, plots/.
+int cmd_budget(const BudgetArgs& a);
 
 struct SchemaArgs {
   bool json_schema = false;  ///< print docs/case.schema.json

@@ -162,6 +162,39 @@ Command add_bench(CLI::App& app) {
   return {sub, [=] { return cmd_bench(*bench); }};
 }
 
+/// `budget`: the Monte Carlo error budget of a case.
+Command add_budget(CLI::App& app) {
+  auto b = std::make_shared<BudgetArgs>();
+  auto* sub = app.add_subcommand(
+      "budget",
+      "Monte Carlo error budget of a case: every enabled error source alone and all but it,\n"
+      "per axis and phase at the claim times, with the root-sum-square check:\n"
+      "DIR/budget.json, DIR/budget.csv, DIR/index.html, DIR/budget.md, DIR/plots/");
+  sub->add_option("case", b->case_file, "case file (cases/*.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  add_integer_flag(sub, "--runs", b->runs, kMinMonteCarloRuns, kMaxMonteCarloRuns,
+                   "runs of every Monte Carlo of the budget [default: the case's "
+                   "monte_carlo.runs], in");
+  add_integer_flag(sub, "--threads", b->threads, 0, platalign::kMaxMonteCarloThreads,
+                   "worker threads, 0 = all cores [default: 0], in");
+  add_integer_flag(sub, "--seed", b->seed, 0, kMaxSeed,
+                   "seed of every Monte Carlo of the budget [default: the case's "
+                   "monte_carlo.seed], in");
+  sub->add_option("--out", b->out_dir,
+                  "output directory [default: platalign-out/<case name>-budget, in the working "
+                  "directory]")
+      ->type_name("DIR");
+  sub->add_flag("--quiet", b->quiet, "no progress or summary [default: off]");
+  sub->add_flag_callback(
+      "--no-html", [b] { b->html = false; },
+      "write only budget.json and budget.csv, not index.html, budget.md and plots/ [default: "
+      "write them]");
+  add_record_flags(sub, b->record);
+
+  return {sub, [=] { return cmd_budget(*b); }};
+}
+
 /// `export-trace`: one run for the Octave reference.
 Command add_export_trace(CLI::App& app) {
   auto ex = std::make_shared<ExportArgs>();
@@ -258,7 +291,8 @@ int main(int argc, char** argv) {
       "Outputs are published as one unit (built in a hidden sibling folder, then swapped in):\n"
       "a folder holds the old outputs or the new ones, never a mix. Default output folders are\n"
       "under platalign-out/ in the working directory (run: platalign-out/<case name>, run-one:\n"
-      "platalign-out/<case name>-run<index>, compare: platalign-out/compare); the committed\n"
+      "platalign-out/<case name>-run<index>, budget: platalign-out/<case name>-budget,\n"
+      "compare: platalign-out/compare); the committed\n"
       "validation record in reports/ is written only when --out names it, and a folder holding\n"
       "VALIDATION_RECORD (written by --record) is not written into without --force.\n"
       "Environment: PLATALIGN_GNUPLOT  gnuplot executable for the plots [default: gnuplot on "
@@ -273,7 +307,7 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands = {
       add_run(app),     add_run_one(app),     add_check(app), add_report(app),
       add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app),
-      add_schema(app),  add_expand(app)};
+      add_schema(app),  add_expand(app),      add_budget(app)};
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
