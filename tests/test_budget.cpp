@@ -1,0 +1,423 @@
+#define BOOST_TEST_MODULE budget
+// The Monte Carlo error budget (src/budget.*): the source table against the case's error
+// terms, the switches and common random numbers, the pinned tuning, an analytic budget
+// (static-base level error from the accelerometer bias alone), the RSS check on a linear
+// case, determinism across thread counts, the CSV.
+#include <boost/test/unit_test.hpp>
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "budget.hpp"
+#include "case.hpp"
+#include "earth.hpp"
+#include "io/json_reader.hpp"
+#include "support/cases.hpp"
+#include "truth.hpp"
+#include "units.hpp"
+
+namespace u = platalign::units;
+using namespace platalign;
+using nlohmann::json;
+
+namespace {
+
+/// Every error term and noise on (values of cases/full_error_model.json), a short
+/// single-axis run with the paper's explicit tuning.
+json all_terms_on() {
+  json d = test::all_error_terms_off("all_on");
+  json& a = d["accelerometer"];
+  a["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"three_sigma", 50.0}};
+  a["scale_factor_ppm"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
+  a["asymmetry_ppm"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 5.0}};
+  a["misalignment_arcsec"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 5.0}};
+  a["noise"] = {{"enabled", true}, {"sigma_ug", 0.1}, {"bandwidth_hz", 10.0}};
+  json& g = d["gyro"];
+  g["drift_bias_deg_per_h"] = {{"enabled", true}, {"mean", 0.0}, {"three_sigma", 0.01}};
+  g["g_sensitive_deg_per_h_per_g"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 0.002}};
+  g["cross_terms_deg_per_h_per_g2"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 0.0005}};
+  g["noise"] = {{"enabled", true}, {"sigma_deg_per_h", 0.001}, {"bandwidth_hz", 10.0}};
+  g["torquer_misalignment_arcsec"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 5.0}};
+  g["torquer_scale_factor_ppm"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 10.0}};
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}};
+  d["claims"] = json::array();
+  return d;
+}
+
+/// The terms of a case document that the truth draws: every object under /accelerometer
+/// and /gyro with an "enabled" key, and /initial_attitude (its dispersion).
+std::set<std::string> error_term_keys(const json& doc) {
+  std::set<std::string> keys = {"/initial_attitude"};
+  for (const char* sensor : {"accelerometer", "gyro"})
+    for (const auto& [k, v] : doc.at(sensor).items())
+      if (v.is_object() && v.contains("enabled")) keys.insert(std::string("/") + sensor + "/" + k);
+  return keys;
+}
+
+std::vector<bool> mask(std::size_t n, int only = -1, int all_but = -1) {
+  std::vector<bool> m(n, only < 0);
+  if (only >= 0) m[static_cast<std::size_t>(only)] = true;
+  if (all_but >= 0) m[static_cast<std::size_t>(all_but)] = false;
+  return m;
+}
+
+/// The additive draws of a run (every sensor error, the noises) flattened, the
+/// installation matrices as their off-diagonal part (C - I).
+std::vector<double> additive_draws(const RunDraws& d) {
+  std::vector<double> v;
+  auto put = [&v](const auto& m) {
+    for (int i = 0; i < m.size(); ++i) v.push_back(m.data()[i]);
+  };
+  const SensorErrors& e = d.errors;
+  put(e.K_a0);
+  put(e.K_a1);
+  put(e.K_a1s);
+  put(Mat3(e.C_p_sa - Mat3::Identity()));
+  put(e.k_g0);
+  put(e.K_g1);
+  put(e.K_g3);
+  put(Mat3(e.C_sg_p - Mat3::Identity()));
+  put(e.dK_G);
+  for (const Vec3& n : d.gyro_noise_rad_per_s) put(n);
+  for (const Vec3& n : d.accel_noise_mps2) put(n);
+  return v;
+}
+
+/// A budget's evaluation of `phase` (the first one).
+const json& evaluation(const json& b, const std::string& phase) {
+  for (const json& e : b.at("evaluations"))
+    if (e.at("phase") == phase) return e;
+  BOOST_FAIL("no " << phase << " evaluation");
+  return b;
+}
+
+const json& term_of(const json& axis, const std::string& source) {
+  for (const json& t : axis.at("terms"))
+    if (t.at("source") == source) return t;
+  BOOST_FAIL("no term " << source);
+  return axis;
+}
+
+/// The budget document without its run-dependent parts (time, wall times).
+json numbers_only(json b) {
+  b.erase("generated_utc");
+  b.erase("performance");
+  return b;
+}
+
+/// Every axis of every evaluation is self-consistent: the shares sum to 1, each drop is
+/// (3 sigma_full^2 - 3 sigma_all-but^2) / 9, the RSS is of the alone 3-sigmas, `linear`
+/// is the RSS inside the full run's interval.
+void check_arithmetic(const json& b) {
+  for (const json& e : b.at("evaluations"))
+    for (const char* a : {"alpha", "beta", "gamma"}) {
+      const json& ax = e.at("axes").at(a);
+      const double full = ax.at("full").at("three_sigma_arcsec").get<double>();
+      double shares = 0.0, sum2 = 0.0;
+      for (const json& t : ax.at("terms")) {
+        shares += t.at("share").get<double>();
+        const double alone = t.at("alone_three_sigma_arcsec").get<double>();
+        sum2 += alone * alone;
+        const double ab = t.at("all_but_three_sigma_arcsec").get<double>();
+        BOOST_TEST(t.at("drop_sigma2_arcsec2").get<double>() ==
+                       (full * full - ab * ab) / 9.0,
+                   boost::test_tools::tolerance(1e-9));
+      }
+      BOOST_TEST(shares == 1.0, boost::test_tools::tolerance(1e-12));
+      const double rss = ax.at("rss_alone_three_sigma_arcsec").get<double>();
+      BOOST_TEST(rss == std::sqrt(sum2), boost::test_tools::tolerance(1e-12));
+      const double lo = ax.at("full").at("three_sigma_ci95_arcsec").at(0).get<double>();
+      const double hi = ax.at("full").at("three_sigma_ci95_arcsec").at(1).get<double>();
+      BOOST_TEST(ax.at("linear").get<bool>() == (rss >= lo && rss <= hi));
+    }
+}
+
+}  // namespace
+
+// The one table of sources names every error term a case file has (a new term of the
+// case -- a new RandomTerm with its key -- fails here until it is listed), and no other.
+BOOST_AUTO_TEST_CASE(source_table_covers_every_error_term) {
+  std::set<std::string> table;
+  std::set<std::string> ids;
+  for (const BudgetSource& s : budget_source_table()) {
+    table.insert(s.key);
+    BOOST_TEST(ids.insert(s.id).second, "duplicate id " << s.id);
+    BOOST_TEST(!s.title.empty());
+  }
+  const std::set<std::string> terms = error_term_keys(case_defaults());
+  for (const std::string& k : terms) BOOST_TEST(table.count(k) == 1, k << " is not a source");
+  for (const std::string& k : table) BOOST_TEST(terms.count(k) == 1, k << " is not a case term");
+  // The loader's list of terms with alternative forms (every RandomTerm and both noises).
+  for (const CaseAlternativeForms& f : case_alternative_forms())
+    BOOST_TEST(table.count(f.path) == 1, f.path << " is not a source");
+  // With every term on, every source is enabled.
+  const Case c = parse_case(all_terms_on(), "all_on");
+  BOOST_TEST(enabled_budget_sources(c).size() == budget_source_table().size());
+}
+
+// Each switch turns exactly its own source off, and the draws of the others stay as they
+// were (common random numbers): for every additive draw, full = alone + all-but - none.
+BOOST_AUTO_TEST_CASE(switches_are_exact_and_keep_the_other_draws) {
+  const Case full = parse_case(all_terms_on(), "all_on");
+  const auto sources = enabled_budget_sources(full);
+  const std::size_t n = sources.size();
+  const Case none = budget_variant(full, sources, std::vector<bool>(n, false));
+  BOOST_TEST(enabled_budget_sources(none).empty());
+  const std::vector<double> d_full = additive_draws(draw_run(full, 7, 3));
+  const std::vector<double> d_none = additive_draws(draw_run(none, 7, 3));
+  for (double v : d_none) BOOST_TEST(v == 0.0);
+  const Mat3 C_full = draw_run(full, 7, 3).C_p_n0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int k = static_cast<int>(i);
+    const Case alone = budget_variant(full, sources, mask(n, k));
+    const Case all_but = budget_variant(full, sources, mask(n, -1, k));
+    const auto on_alone = enabled_budget_sources(alone);
+    BOOST_TEST_REQUIRE(on_alone.size() == 1u);
+    BOOST_TEST(on_alone[0] == sources[i]);
+    BOOST_TEST(enabled_budget_sources(all_but).size() == n - 1);
+    const RunDraws ra = draw_run(alone, 7, 3), rb = draw_run(all_but, 7, 3);
+    const std::vector<double> da = additive_draws(ra), db = additive_draws(rb);
+    bool changed = false;
+    for (std::size_t j = 0; j < d_full.size(); ++j) {
+      BOOST_TEST(d_full[j] == da[j] + db[j] - d_none[j], sources[i]->id << " draw " << j);
+      changed = changed || da[j] != 0.0;
+    }
+    // The initial attitude is not additive: the alone run has it, the all-but one not.
+    if (sources[i]->id == "initial_attitude") {
+      BOOST_TEST((ra.C_p_n0 - C_full).norm() == 0.0);
+      BOOST_TEST((rb.C_p_n0 - C_full).norm() > 1e-3);
+      changed = true;
+    } else {
+      BOOST_TEST((rb.C_p_n0 - C_full).norm() == 0.0);
+    }
+    BOOST_TEST(changed, sources[i]->id << " alone draws nothing");
+  }
+}
+
+// The budget's filter is the full case's: a variant's tuning is the full case's to the
+// bit, also where from_sensors on the variant's own truth would give another one.
+BOOST_AUTO_TEST_CASE(tuning_is_pinned_to_the_full_cases) {
+  json doc = all_terms_on();
+  doc.erase("fine");  // every P0/Q/R value from_sensors
+  const Case full = parse_case(doc, "from_sensors");
+  for (const TuningEntry& e : full.tuning) BOOST_TEST(e.from_sensors, e.key);
+  const auto sources = enabled_budget_sources(full);
+  const std::size_t n = sources.size();
+  for (std::size_t i = 0; i < n; ++i)
+    for (const auto& m : {mask(n, static_cast<int>(i)), mask(n, -1, static_cast<int>(i))}) {
+      const Case v = budget_variant(full, sources, m);
+      const FineSpec &a = v.fine, &b = full.fine;
+      BOOST_TEST(a.P0_level_sigma_rad == b.P0_level_sigma_rad);
+      BOOST_TEST(a.P0_azimuth_sigma_rad == b.P0_azimuth_sigma_rad);
+      BOOST_TEST((a.P0_drift_sigma_rad_per_s - b.P0_drift_sigma_rad_per_s).norm() == 0.0);
+      BOOST_TEST((a.P0_acc_bias_sigma_mps2 - b.P0_acc_bias_sigma_mps2).norm() == 0.0);
+      BOOST_TEST(a.Q_gyro_noise_sigma_rad_per_s == b.Q_gyro_noise_sigma_rad_per_s);
+      BOOST_TEST(a.Q_drift_rw_psd == b.Q_drift_rw_psd);
+      BOOST_TEST(a.Q_acc_bias_rw_psd == b.Q_acc_bias_rw_psd);
+      BOOST_TEST(a.R_sigma_mps2 == b.R_sigma_mps2);
+      BOOST_TEST_REQUIRE(v.tuning.size() == full.tuning.size());
+      for (std::size_t k = 0; k < v.tuning.size(); ++k) {
+        BOOST_TEST(v.tuning[k].key == full.tuning[k].key);
+        BOOST_TEST(v.tuning[k].used == full.tuning[k].used);
+      }
+    }
+  // Not vacuous: the case without its drift bias, resolved from its own sensors, has
+  // another filter (its azimuth P0 loses the drift term; the drift P0 would be 0, which
+  // from_sensors refuses, so it is given).
+  json no_drift = doc;
+  no_drift["gyro"]["drift_bias_deg_per_h"]["enabled"] = false;
+  no_drift["fine"] = {{"P0", {{"drift_sigma_deg_per_h", 1e-4}}}};  // from_sensors would be 0
+  const Case resolved = parse_case(no_drift, "no_drift");
+  BOOST_TEST(resolved.fine.P0_azimuth_sigma_rad != full.fine.P0_azimuth_sigma_rad);
+}
+
+// A case without any source is bad input naming the file.
+BOOST_AUTO_TEST_CASE(a_case_without_sources_is_refused) {
+  json d = test::all_error_terms_off("nothing");
+  d["initial_attitude"] = {{"level_half_range_deg", 0.0}, {"azimuth_half_range_deg", 0.0}};
+  const Case c = parse_case(d, "nothing.json");
+  BOOST_TEST(enabled_budget_sources(c).empty());
+  BudgetOptions opt;
+  opt.runs = 2;
+  opt.case_file = "nothing.json";
+  try {
+    build_budget(c, opt);
+    BOOST_FAIL("no error");
+  } catch (const CaseError& e) {
+    BOOST_TEST(std::string(e.what()).find("nothing.json: ") == 0, e.what());
+    BOOST_TEST(std::string(e.what()).find("no error source is enabled") != std::string::npos);
+  }
+}
+
+// The analytic budget: a still platform with the accelerometer bias alone (no noise).
+// The coarse level error is the bias over g, alpha = -bias_E / g, gamma = +bias_N / g
+// (README Findings 1, test_coarse triad_static_limits): the bias has the whole level
+// share, and its 3-sigma is 3 sigma_bias / g within the chi-square interval. The other
+// source, the initial attitude dispersion (level 5 deg, azimuth 90 deg), alone gives no
+// error at all.
+BOOST_AUTO_TEST_CASE(bias_only_static_level_budget_is_analytic) {
+  json d = test::all_error_terms_off("bias_only");
+  d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}};
+  d["schedule"] = {{"coarse", {{"preset", "static"}}}, {"fine", {{"preset", "static"}}}};
+  d["coarse"] = {{"solver", "triad"}};
+  d["claims"] = json::array();
+  const Case c = parse_case(d, "bias_only");
+  const auto sources = enabled_budget_sources(c);
+  BOOST_TEST_REQUIRE(sources.size() == 2u);
+  BudgetOptions opt;
+  opt.runs = 300;
+  opt.seed = 11;
+  const json b = build_budget(c, opt);
+  BOOST_TEST(b.at("monte_carlos").size() == 3u);  // full, bias alone, attitude alone
+  check_arithmetic(b);
+  const json& coarse = evaluation(b, "coarse");
+  BOOST_TEST(coarse.at("at") == "coarse_window_end");
+  BOOST_TEST(coarse.at("t_s").get<double>() == 10.0);
+  const double g = c.gravity.magnitude(c.site);
+  const double expect = 3.0 * 20.0 * u::micro_g / g / u::arcsec;  // 3 sigma_bias / g
+  for (const char* axis : {"alpha", "gamma"}) {
+    const json& ax = coarse.at("axes").at(axis);
+    const json& bias = term_of(ax, "accelerometer_bias");
+    BOOST_TEST(bias.at("share").get<double>() > 1.0 - 1e-9, axis);
+    BOOST_TEST(term_of(ax, "initial_attitude").at("alone_three_sigma_arcsec").get<double>() <
+                   1e-6 * expect,
+               axis);
+    const double lo = bias.at("alone_three_sigma_ci95_arcsec").at(0).get<double>();
+    const double hi = bias.at("alone_three_sigma_ci95_arcsec").at(1).get<double>();
+    BOOST_TEST_MESSAGE(axis << ": bias alone 3sigma "
+                            << bias.at("alone_three_sigma_arcsec").get<double>() << "\" [" << lo
+                            << ", " << hi << "], expected 3 sigma/g = " << expect << "\"");
+    BOOST_TEST(lo <= expect);
+    BOOST_TEST(expect <= hi);
+    // The same within the full run's interval (the attitude only turns the bias).
+    const double flo = ax.at("full").at("three_sigma_ci95_arcsec").at(0).get<double>();
+    const double fhi = ax.at("full").at("three_sigma_ci95_arcsec").at(1).get<double>();
+    BOOST_TEST(flo <= expect);
+    BOOST_TEST(expect <= fhi);
+    BOOST_TEST(ax.at("linear").get<bool>(), axis);
+  }
+}
+
+// Two independent sources of a linear case, accelerometer bias and drift bias (no
+// noise, no attitude dispersion): the coarse level is the bias's, the coarse azimuth the
+// drift's (3 sigma_eps / (Omega_ie cos L)), and the RSS check holds in both phases.
+BOOST_AUTO_TEST_CASE(drift_and_bias_budget_adds_up) {
+  json d = test::all_error_terms_off("drift_bias");
+  d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
+  d["gyro"]["drift_bias_deg_per_h"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 0.01}};
+  d["initial_attitude"] = {{"level_half_range_deg", 0.0}, {"azimuth_half_range_deg", 0.0}};
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}};
+  d["coarse"] = {{"solver", "triad"}};
+  d["claims"] = json::array();
+  const Case c = parse_case(d, "drift_bias");
+  BudgetOptions opt;
+  opt.runs = 300;
+  opt.seed = 5;
+  const json b = build_budget(c, opt);
+  BOOST_TEST(b.at("monte_carlos").size() == 3u);  // full and each alone (= all but the other)
+  check_arithmetic(b);
+  for (const json& e : b.at("evaluations"))
+    for (const char* axis : {"alpha", "beta", "gamma"}) {
+      const json& ax = e.at("axes").at(axis);
+      BOOST_TEST_MESSAGE(e.at("phase") << " " << axis << ": RSS/full " << ax.at("rss_ratio"));
+      BOOST_TEST(ax.at("linear").get<bool>(), e.at("phase") << " " << axis);
+    }
+  const json& coarse = evaluation(b, "coarse").at("axes");
+  BOOST_TEST(term_of(coarse.at("alpha"), "accelerometer_bias").at("share").get<double>() > 0.999);
+  BOOST_TEST(term_of(coarse.at("gamma"), "accelerometer_bias").at("share").get<double>() > 0.999);
+  const json& az = term_of(coarse.at("beta"), "gyro_drift_bias");
+  BOOST_TEST(az.at("share").get<double>() > 0.999);
+  const double expect =
+      3.0 * 0.01 * u::deg_per_h / (kOmegaIe * std::cos(c.site.latitude_rad)) / u::arcsec;
+  BOOST_TEST_MESSAGE("coarse azimuth, drift alone: " << az.at("alone_three_sigma_arcsec")
+                                                     << "\", expected " << expect << "\"");
+  BOOST_TEST(az.at("alone_three_sigma_ci95_arcsec").at(0).get<double>() <= expect);
+  BOOST_TEST(expect <= az.at("alone_three_sigma_ci95_arcsec").at(1).get<double>());
+  // With two sources, all but one is the other alone: the same Monte Carlo, the same numbers.
+  for (const char* axis : {"alpha", "beta", "gamma"}) {
+    const json& ax = coarse.at(axis);
+    BOOST_TEST(term_of(ax, "accelerometer_bias").at("all_but_three_sigma_arcsec") ==
+               term_of(ax, "gyro_drift_bias").at("alone_three_sigma_arcsec"));
+  }
+}
+
+// The budget is the same at any thread count, and it evaluates at the claim times: a
+// coarse claim inside the window on the history, a fine claim before the end on the
+// fine envelopes.
+BOOST_AUTO_TEST_CASE(same_budget_at_any_thread_count_at_the_claim_times) {
+  json d = all_terms_on();
+  d["claims"] = {{{"id", "early_level"},
+                  {"phase", "coarse"},
+                  {"quantity", "level"},
+                  {"bound_arcsec", 100.0},
+                  {"by_time_s", 5.0}},
+                 {{"id", "fine_az"},
+                  {"phase", "fine"},
+                  {"quantity", "azimuth"},
+                  {"bound_arcsec", 100.0},
+                  {"by_time_s", 15.0}},
+                 {{"id", "fine_level"},
+                  {"phase", "fine"},
+                  {"quantity", "level"},
+                  {"bound_arcsec", 100.0},
+                  {"by_time_s", 15.5}}};
+  const Case c = parse_case(d, "claims");
+  BudgetOptions opt;
+  opt.runs = 6;
+  opt.threads = 1;
+  const json one = build_budget(c, opt);
+  opt.threads = 2;
+  const json two = build_budget(c, opt);
+  BOOST_TEST(numbers_only(one) == numbers_only(two));
+  BOOST_TEST(two.at("performance").at("threads") == 2);
+  BOOST_TEST(one.at("monte_carlos").size() == 1u + 2u * budget_source_table().size());
+  const json& ev = one.at("evaluations");
+  BOOST_TEST_REQUIRE(ev.size() == 2u);  // both fine claims at the same filter epoch (15 s)
+  BOOST_TEST(ev[0].at("phase") == "coarse");
+  BOOST_TEST(ev[0].at("at") == "coarse_history_epoch");
+  BOOST_TEST(ev[0].at("t_s").get<double>() == 5.0);
+  BOOST_TEST(ev[0].at("claims") == json({"early_level"}));
+  BOOST_TEST(ev[1].at("at") == "fine_epoch");
+  BOOST_TEST(ev[1].at("t_s").get<double>() == 15.0);
+  BOOST_TEST(ev[1].at("claims") == json({"fine_az", "fine_level"}));
+  BOOST_TEST(one.at("covariance_budget").is_null());
+  BOOST_TEST(one.at("tuning").at("pinned") == true);
+}
+
+// budget.csv: a header and one row per evaluation, axis and source, its numbers those of
+// budget.json.
+BOOST_AUTO_TEST_CASE(csv_rows_are_the_documents) {
+  json d = test::all_error_terms_off("csv");
+  d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
+  d["gyro"]["drift_bias_deg_per_h"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 0.01}};
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}};
+  d["claims"] = json::array();
+  const Case c = parse_case(d, "csv");
+  BudgetOptions opt;
+  opt.runs = 8;
+  const json b = build_budget(c, opt);
+  std::istringstream in(budget_csv(b));
+  std::string line;
+  std::getline(in, line);
+  BOOST_TEST(line.rfind("phase,t_s,axis,source,alone_three_sigma_arcsec,share,", 0) == 0u);
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) rows.push_back(line);
+  const std::size_t n = b.at("sources").size();
+  BOOST_TEST(n == 3u);  // bias, drift, initial attitude
+  BOOST_TEST_REQUIRE(rows.size() == b.at("evaluations").size() * 3 * n);
+  // First row: the first evaluation, alpha, the first source.
+  std::istringstream r(rows[0]);
+  std::vector<std::string> f;
+  for (std::string x; std::getline(r, x, ',');) f.push_back(x);
+  BOOST_TEST_REQUIRE(f.size() == 15u);
+  const json& t = b.at("evaluations").at(0).at("axes").at("alpha").at("terms").at(0);
+  BOOST_TEST(f[0] == b.at("evaluations").at(0).at("phase").get<std::string>());
+  BOOST_TEST(f[2] == "alpha");
+  BOOST_TEST(f[3] == t.at("source").get<std::string>());
+  BOOST_TEST(std::stod(f[4]) == t.at("alone_three_sigma_arcsec").get<double>(),
+             boost::test_tools::tolerance(1e-9));
+  BOOST_TEST(std::stod(f[5]) == t.at("share").get<double>(), boost::test_tools::tolerance(1e-9));
+}
