@@ -1082,3 +1082,132 @@ BOOST_AUTO_TEST_CASE(expand_prints_the_merged_case) {
   BOOST_TEST(bad.status == 2, bad.output);
   BOOST_TEST(bad.output.find("/gyro/noise/bandwidth_hz") != std::string::npos, bad.output);
 }
+
+namespace {
+
+/// A budget case with two sources (accelerometer bias, drift bias), short and cheap.
+json budget_case() {
+  json d = short_case();
+  d["name"] = "cli_budget";
+  d["initial_attitude"] = {{"level_half_range_deg", 0.0}, {"azimuth_half_range_deg", 0.0}};
+  d["accelerometer"] = {{"noise", {{"enabled", false}}}};
+  d["gyro"] = {{"noise", {{"enabled", false}}}};
+  d["fine"] = {{"P0",
+                {{"level_sigma_arcsec", 10.0},
+                 {"azimuth_sigma_arcsec", 100.0},
+                 {"drift_sigma_deg_per_h", 0.0033},
+                 {"acc_bias_sigma_ug", 16.7}}},
+               {"R", {{"sigma_ug", 0.1}}},
+               {"Q", {{"gyro_noise_sigma_deg_per_h", 0.001}}}};
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 30.0}};
+  d["claims"] = json::array();
+  return d;
+}
+
+}  // namespace
+
+// `budget` writes budget.json, budget.csv, index.html, budget.md and its plots; every
+// number of the page that names a key of budget.json is that number; without --out the
+// folder is platalign-out/<case>-budget; the numbers do not depend on the thread count.
+BOOST_AUTO_TEST_CASE(budget_writes_its_outputs_the_same_at_any_thread_count) {
+  TempDir d;
+  const std::string file = d.write("case.json", budget_case().dump());
+  const fs::path one = d.path / "one";
+  const CliResult r1 =
+      run_cli("budget " + file + " --runs 6 --threads 1 --seed 9 --out " + one.string());
+  BOOST_TEST_REQUIRE(r1.status == 0, r1.output);
+  BOOST_TEST(r1.output.find("error budget, 2 sources, 3 Monte Carlos of 6 runs (seed 9)") !=
+                 std::string::npos,
+             r1.output);
+  for (const char* f : {"budget.json", "budget.csv", "index.html", "budget.md",
+                        "plots/budget_shares_0.svg", "plots/budget_shares_1.svg"})
+    BOOST_TEST(fs::is_regular_file(one / f), f);
+  const json b1 = read_json(one / "budget.json");
+  BOOST_TEST(b1["schema"] == "platalign-budget/1");
+  BOOST_TEST(b1["seed"] == 9);
+  BOOST_TEST(b1["runs"] == 6);
+  BOOST_TEST(b1["sources"].size() == 2u);
+  // The page's numbers with a data-key are budget.json's (times data-scale).
+  const std::string html = slurp(one / "index.html");
+  const std::regex span(R"re(data-key="([^"]+)"(?: data-scale="([^"]+)")?[^>]*>([^<]*)<)re");
+  int checked = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), span); it != std::sregex_iterator();
+       ++it) {
+    const json& v = b1.at(json::json_pointer((*it)[1].str()));
+    if (!v.is_number_float()) continue;
+    const double scale = (*it)[2].matched ? std::stod((*it)[2].str()) : 1.0;
+    const double printed = std::stod((*it)[3].str());
+    const double want = scale * v.get<double>();
+    // Printed to 3 (shares, wall time) or 4 significant digits: within half a unit of
+    // the third.
+    BOOST_TEST(std::abs(printed - want) <= 5e-3 * std::abs(want) + 1e-12,
+               (*it)[1].str() << ": printed " << printed << ", document " << want);
+    ++checked;
+  }
+  BOOST_TEST(checked > 20);
+  BOOST_TEST(slurp(one / "budget.md").find("Root-sum-square check") != std::string::npos);
+  // Two threads, default folder: the same numbers.
+  fs::create_directories(d.path / "work");
+  const CliResult r2 =
+      run_cli_in(d.path / "work", "budget " + file + " --runs 6 --threads 2 --seed 9 --quiet");
+  BOOST_TEST_REQUIRE(r2.status == 0, r2.output);
+  BOOST_TEST(r2.output.empty(), r2.output);
+  json b2 = read_json(d.path / "work" / "platalign-out" / "cli_budget-budget" / "budget.json");
+  json a = b1;
+  for (json* j : {&a, &b2}) {
+    j->erase("generated_utc");
+    j->erase("performance");
+  }
+  BOOST_TEST(a == b2);
+}
+
+// Bad input to `budget`: exit 2, one message naming the file and key (or the flag, or
+// the folder), nothing written.
+BOOST_AUTO_TEST_CASE(budget_refuses_bad_input) {
+  TempDir d;
+  const fs::path out = d.path / "out";
+  json bad = budget_case();
+  bad["gyro"]["drift_bias_deg_per_h"] = {{"enabled", true}, {"sigma", -1.0}};
+  const std::string bad_file = d.write("bad.json", bad.dump());
+  json none = budget_case();
+  none["accelerometer"]["bias_ug"] = {{"enabled", false}};
+  none["gyro"]["drift_bias_deg_per_h"] = {{"enabled", false}};
+  const std::string none_file = d.write("none.json", none.dump());
+  const std::string good = d.write("good.json", budget_case().dump());
+  const struct {
+    std::string args, message;
+  } cases[] = {
+      {"budget " + bad_file + " --out " + out.string(), "/gyro/drift_bias_deg_per_h/sigma"},
+      {"budget " + none_file + " --out " + out.string(),
+       none_file + ": /accelerometer, /gyro, /initial_attitude: no error source is enabled"},
+      {"budget " + good + " --runs 0 --out " + out.string(), "--runs"},
+      {"budget " + good + " --threads 999 --out " + out.string(), "--threads"},
+      {"budget " + good + " --seed -1 --out " + out.string(), "--seed"},
+  };
+  for (const auto& c : cases) {
+    const CliResult r = run_cli(c.args);
+    BOOST_TEST(r.status == 2, c.args << ": exit " << r.status << ": " << r.output);
+    BOOST_TEST(r.output.find(c.message) != std::string::npos, c.args << ": " << r.output);
+    BOOST_TEST(!fs::exists(out), c.args << ": output written");
+  }
+  const CliResult named = run_cli(cases[0].args);
+  BOOST_TEST(
+      named.output.find(bad_file + ": /gyro/drift_bias_deg_per_h/sigma") != std::string::npos,
+      named.output);
+  // A validation record: refused without --force, before any work.
+  const fs::path rec = d.path / "rec";
+  fs::create_directories(rec);
+  std::ofstream(rec / "VALIDATION_RECORD") << "stamp\n";
+  const std::string before = tree(d.path);
+  const CliResult r = run_cli("budget " + good + " --runs 2 --out " + rec.string());
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find("is a committed validation record") != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("[1/") == std::string::npos, "the work ran: " << r.output);
+  BOOST_TEST(tree(d.path) == before);
+  const CliResult f =
+      run_cli("budget " + good + " --runs 2 --quiet --no-html --force --out " + rec.string());
+  BOOST_TEST(f.status == 0, f.output);
+  BOOST_TEST(fs::is_regular_file(rec / "budget.json"));
+  BOOST_TEST(!fs::exists(rec / "index.html"));
+  BOOST_TEST(slurp(rec / "VALIDATION_RECORD") == "stamp\n");
+}
