@@ -57,11 +57,10 @@ const std::vector<BudgetSource>& budget_source_table() {
                      "/gyro/g_sensitive_deg_per_h_per_g", gyro, &G::g_sensitive));
     v.push_back(term("gyro_cross_terms", "gyro g^2 cross terms K_g3 (Eq 17)",
                      "/gyro/cross_terms_deg_per_h_per_g2", gyro, &G::cross_terms));
-    v.push_back({"gyro_noise", "gyro rate noise (held per torque period)", "/gyro/noise",
-                 [](const Case& c) {
-                   return c.gyro.noise_enabled && c.gyro.noise_sigma_rad_per_s > 0.0;
-                 },
-                 [](Case& c) { c.gyro.noise_enabled = false; }});
+    v.push_back(
+        {"gyro_noise", "gyro rate noise (held per torque period)", "/gyro/noise",
+         [](const Case& c) { return c.gyro.noise_enabled && c.gyro.noise_sigma_rad_per_s > 0.0; },
+         [](Case& c) { c.gyro.noise_enabled = false; }});
     v.push_back(term("gyro_torquer_misalignment", "torquer misalignment C_sg_p (Eq 16)",
                      "/gyro/torquer_misalignment_arcsec", gyro, &G::torquer_misalignment));
     v.push_back(term("gyro_torquer_scale_factor", "torquer scale factor Delta K_G (Eq 16)",
@@ -130,10 +129,10 @@ std::string utc_now() {
 
 /// Where a budget epoch's statistics sit in report.json.
 enum class At {
-  kWindowEnd,   ///< /phases/coarse: the final coarse solution (double precision)
-  kHistory,     ///< /envelopes/coarse at a history epoch
-  kFineEpoch,   ///< /envelopes/fine at a filter epoch
-  kRunEnd,      ///< /phases/fine: the end of the run
+  kWindowEnd,  ///< /phases/coarse: the final coarse solution (double precision)
+  kHistory,    ///< /envelopes/coarse at a history epoch
+  kFineEpoch,  ///< /envelopes/fine at a filter epoch
+  kRunEnd,     ///< /phases/fine: the end of the run
 };
 const char* to_string(At a) {
   switch (a) {
@@ -223,7 +222,8 @@ Stat stat_at(const JsonReader& rep, const Point& p, int axis) {
   const std::string a = std::string(kAxes[axis]) + "_arcsec";
   Stat s;
   if (p.at == At::kWindowEnd || p.at == At::kRunEnd) {
-    const std::string b = std::string(p.at == At::kWindowEnd ? "/phases/coarse/" : "/phases/fine/") + a;
+    const std::string b =
+        std::string(p.at == At::kWindowEnd ? "/phases/coarse/" : "/phases/fine/") + a;
     s.three_sigma = rep.number_or_nan(b + "/three_sigma");
     s.lo = rep.number_or_nan(b + "/three_sigma_ci95/0");
     s.hi = rep.number_or_nan(b + "/three_sigma_ci95/1");
@@ -347,7 +347,8 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
     const McData d = run_monte_carlo(v, mo);
     ReportContext ctx;
     ctx.case_file = opt.case_file;
-    const JsonReader rep(build_report(v, d, mo, ctx), "report.json of " + label_of(sources, masks[m]));
+    const JsonReader rep(build_report(v, d, mo, ctx),
+                         "report.json of " + label_of(sources, masks[m]));
     if (m == 0) points = budget_points(c, rep);
     Result r;
     r.id = label_of(sources, masks[m]);
@@ -356,7 +357,8 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
     r.failed = d.failed();
     r.wall_s = d.wall_s;
     r.threads = d.threads;
-    for (const Point& p : points) r.stats.push_back({stat_at(rep, p, 0), stat_at(rep, p, 1), stat_at(rep, p, 2)});
+    for (const Point& p : points)
+      r.stats.push_back({stat_at(rep, p, 0), stat_at(rep, p, 1), stat_at(rep, p, 2)});
     results.push_back(std::move(r));
     if (opt.progress)
       opt.progress(static_cast<int>(m + 1), static_cast<int>(masks.size()), results.back().id,
@@ -384,7 +386,8 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
                {"git_revision", kGitRevision}};
   j["generated_utc"] = utc_now();
   j["units"] = {{"angles", "arcsec"}, {"variance", "arcsec^2"}, {"time", "s"}};
-  j["case"] = {{"name", c.name}, {"file", opt.case_file}, {"description", c.description}, {"echo", c.echo}};
+  j["case"] = {
+      {"name", c.name}, {"file", opt.case_file}, {"description", c.description}, {"echo", c.echo}};
   j["seed"] = opt.seed;
   j["runs"] = opt.runs;
   j["conventions"] = {
@@ -417,8 +420,8 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
     src.push_back({{"id", s->id},
                    {"title", s->title},
                    {"key", s->key},
-                   {"modelled_by_filter", std::find(unmodelled.begin(), unmodelled.end(), s->key) ==
-                                              unmodelled.end()}});
+                   {"modelled_by_filter",
+                    std::find(unmodelled.begin(), unmodelled.end(), s->key) == unmodelled.end()}});
   j["sources"] = src;
   json mcs = json::array();
   int failed_any = 0;

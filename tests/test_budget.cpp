@@ -121,8 +121,7 @@ void check_arithmetic(const json& b) {
         const double alone = t.at("alone_three_sigma_arcsec").get<double>();
         sum2 += alone * alone;
         const double ab = t.at("all_but_three_sigma_arcsec").get<double>();
-        BOOST_TEST(t.at("drop_sigma2_arcsec2").get<double>() ==
-                       (full * full - ab * ab) / 9.0,
+        BOOST_TEST(t.at("drop_sigma2_arcsec2").get<double>() == (full * full - ab * ab) / 9.0,
                    boost::test_tools::tolerance(1e-9));
       }
       BOOST_TEST(shares == 1.0, boost::test_tools::tolerance(1e-12));

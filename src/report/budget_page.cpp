@@ -1,7 +1,7 @@
 // The error budget's page (budget.json -> index.html, budget.md, plots/*.svg).
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <numeric>
 
 #include "io/files.hpp"
@@ -82,8 +82,8 @@ plots::Plot share_plot(const JsonReader& d, std::size_t e) {
   p.key_position = "outside right top";
   p.width_px = 900;
   for (int k = 0; k < 3; ++k)
-    p.x_tics.emplace_back(k + 1.0, std::string(report::kAngles[k].symbol) +
-                                       (k == 1 ? " (azimuth)" : " (level)"));
+    p.x_tics.emplace_back(
+        k + 1.0, std::string(report::kAngles[k].symbol) + (k == 1 ? " (azimuth)" : " (level)"));
   const std::size_t n = d.size("/sources");
   // cum[i][k]: the share of sources 0..i on axis k, in percent.
   std::vector<std::array<double, 3>> cum(n);
@@ -136,10 +136,9 @@ void summary_section(Page& page, const JsonReader& d) {
              text_span(" runs per Monte Carlo, seed "), report::int_span(d, "/seed"),
              text_span(", "), Span(std::to_string(d.size("/monte_carlos"))),
              text_span(" Monte Carlos (the full case, each source alone, all but each), "),
-             report::int_span(d, "/failed_runs_total"),
-             text_span(" failed runs in all; "), num_span(d, "/performance/wall_s", 3),
-             text_span(" s wall on "), report::int_span(d, "/performance/threads"),
-             text_span(" threads.")});
+             report::int_span(d, "/failed_runs_total"), text_span(" failed runs in all; "),
+             num_span(d, "/performance/wall_s", 3), text_span(" s wall on "),
+             report::int_span(d, "/performance/threads"), text_span(" threads.")});
   for (const char* k : {"tuning", "random_numbers", "statistic", "linearity"})
     page.para({text_span(std::string(k) == "random_numbers" ? "Random numbers: "
                          : std::string(k) == "tuning"       ? "Filter tuning: "
@@ -169,16 +168,15 @@ void linearity_section(Page& page, const JsonReader& d) {
       "inside it, the budget adds up (linear within sampling error).",
       "note");
   Table t;
-  t.head = {"epoch",         "axis", "full 3\u03C3 [95 % CI] (\u2033)", "RSS alone (\u2033)",
-            "RSS / full",    "verdict"};
+  t.head = {"epoch",      "axis",   "full 3\u03C3 [95 % CI] (\u2033)", "RSS alone (\u2033)",
+            "RSS / full", "verdict"};
   for (std::size_t e = 0; e < d.size("/evaluations"); ++e)
     for (const report::Angle& a : report::kAngles) {
       const std::string p = eval_ptr(e) + "/axes/" + a.key;
       t.rows.push_back({cell(eval_title(d, e)), cell(a.symbol),
                         cell({num_span(d, p + "/full/three_sigma_arcsec"), text_span(" ["),
                               num_span(d, p + "/full/three_sigma_ci95_arcsec/0"), text_span(", "),
-                              num_span(d, p + "/full/three_sigma_ci95_arcsec/1"),
-                              text_span("]")}),
+                              num_span(d, p + "/full/three_sigma_ci95_arcsec/1"), text_span("]")}),
                         cell({num_span(d, p + "/rss_alone_three_sigma_arcsec")}),
                         cell({num_span(d, p + "/rss_ratio", 4)}),
                         cell({str_span(d, p + "/verdict")})});
@@ -188,8 +186,8 @@ void linearity_section(Page& page, const JsonReader& d) {
 
 void evaluation_section(Page& page, const JsonReader& d, std::size_t e) {
   page.heading("epoch-" + std::to_string(e), eval_title(d, e));
-  page.figures({{plot_name(e), "Variance shares of the sources alone per axis (stacked): " +
-                                   eval_title(d, e)}});
+  page.figures({{plot_name(e),
+                 "Variance shares of the sources alone per axis (stacked): " + eval_title(d, e)}});
   for (const report::Angle& a : report::kAngles) {
     const std::string p = eval_ptr(e) + "/axes/" + a.key;
     const std::string terms = p + "/terms";
@@ -207,8 +205,8 @@ void evaluation_section(Page& page, const JsonReader& d, std::size_t e) {
               "alone mean (\u2033)"};
     for (const std::size_t i : by_share(d, terms)) {
       const std::string r = json_child(terms, i);
-      t.rows.push_back({cell(source_title(d, d.text(r + "/source"))),
-                        three_sigma_ci(d, r, "alone"), cell({pct_span(d, r + "/share")}),
+      t.rows.push_back({cell(source_title(d, d.text(r + "/source"))), three_sigma_ci(d, r, "alone"),
+                        cell({pct_span(d, r + "/share")}),
                         cell({num_span(d, r + "/all_but_three_sigma_arcsec")}),
                         cell({num_span(d, r + "/drop_sigma2_arcsec2")}),
                         cell({pct_span(d, r + "/drop_share")}),
