@@ -5,6 +5,7 @@
 // case, determinism across thread counts, the CSV.
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
@@ -14,7 +15,9 @@
 #include "case.hpp"
 #include "earth.hpp"
 #include "io/json_reader.hpp"
+#include "report/budget_report.hpp"
 #include "support/cases.hpp"
+#include "support/temp_dir.hpp"
 #include "truth.hpp"
 #include "units.hpp"
 
@@ -419,4 +422,54 @@ BOOST_AUTO_TEST_CASE(csv_rows_are_the_documents) {
   BOOST_TEST(std::stod(f[4]) == t.at("alone_three_sigma_arcsec").get<double>(),
              boost::test_tools::tolerance(1e-9));
   BOOST_TEST(std::stod(f[5]) == t.at("share").get<double>(), boost::test_tools::tolerance(1e-9));
+}
+
+// The pages render a covariance budget when the document has one (the shape of
+// docs/budget-schema.md), beside the Monte Carlo's full 3-sigma at the same epoch, and
+// say so when it is null.
+BOOST_AUTO_TEST_CASE(pages_render_a_covariance_budget_when_present) {
+  json d = test::all_error_terms_off("pages");
+  d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}};
+  d["claims"] = json::array();
+  BudgetOptions opt;
+  opt.runs = 4;
+  json b = build_budget(parse_case(d, "pages"), opt);
+  test::TempDir dir;
+  ReportOptions ro;
+  ro.plots = false;
+  std::ofstream(dir.path / "budget.json") << b.dump();
+  build_budget_pages(dir.path, ro);
+  BOOST_TEST(test::slurp(dir.path / "index.html").find("/covariance_budget is null") !=
+             std::string::npos);
+  // A covariance budget of the documented shape at the fine evaluation's epoch.
+  const json& fine = evaluation(b, "fine");
+  b["covariance_budget"] = {{"method", "test: the filter's P split by P0, Q and R"},
+                            {"evaluations",
+                             {{{"phase", "fine"},
+                               {"t_s", fine.at("t_s")},
+                               {"axes",
+                                {{"beta",
+                                  {{"total_three_sigma_arcsec", 12.5},
+                                   {"terms",
+                                    {{{"id", "P0_azimuth"},
+                                      {"title", "P0 azimuth"},
+                                      {"three_sigma_arcsec", 12.0},
+                                      {"share", 0.9216}},
+                                     {{"id", "R"},
+                                      {"title", "R"},
+                                      {"three_sigma_arcsec", 3.5},
+                                      {"share", 0.0784}}}}}}}}}}}};
+  std::ofstream(dir.path / "budget.json", std::ios::trunc) << b.dump();
+  build_budget_pages(dir.path, ro);
+  const std::string html = test::slurp(dir.path / "index.html");
+  BOOST_TEST((html.find("test: the filter&#39;s P split") != std::string::npos ||
+              html.find("test: the filter's P split") != std::string::npos));
+  BOOST_TEST(html.find("data-key=\"/covariance_budget/evaluations/0/axes/beta/terms/1/"
+                       "three_sigma_arcsec\"") != std::string::npos);
+  BOOST_TEST(html.find("data-key=\"/covariance_budget/evaluations/0/axes/beta/"
+                       "total_three_sigma_arcsec\"") != std::string::npos);
+  // Beside it, the Monte Carlo's full 3-sigma of the same epoch.
+  BOOST_TEST(html.find("Monte Carlo full") != std::string::npos);
+  BOOST_TEST(html.find("/covariance_budget is null") == std::string::npos);
 }

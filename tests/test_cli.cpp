@@ -29,6 +29,7 @@ extern char** environ;
 #include "case_reference.hpp"
 #include "support/run_cli.hpp"
 #include "support/temp_dir.hpp"
+#include "support/xml_check.hpp"
 #include "version.hpp"
 
 namespace fs = std::filesystem;
@@ -715,7 +716,7 @@ BOOST_AUTO_TEST_CASE(default_output_folders_share_the_platalign_out_root) {
   BOOST_TEST(fs::is_regular_file(work / "platalign-out" / "compare" / "compare.html"));
   BOOST_TEST(listing_of(work) == "platalign-out ");
   BOOST_TEST(listing_of(work / "platalign-out") == "cli_short cli_short-run2 compare ");
-  for (const char* cmd : {"run", "run-one", "compare"}) {
+  for (const char* cmd : {"run", "run-one", "budget", "compare"}) {
     const CliResult h = run_cli(std::string(cmd) + " --help");
     BOOST_TEST(h.output.find("platalign-out/") != std::string::npos, cmd << ": " << h.output);
     BOOST_TEST(h.output.find("default: reports/") == std::string::npos, cmd << ": " << h.output);
@@ -738,8 +739,8 @@ BOOST_AUTO_TEST_CASE(a_validation_record_is_not_overwritten_without_force) {
   const std::string r = rec.string();
   for (const std::string& args :
        {"run " + file + " --quiet --out " + r, "run " + file + " --quiet --record --out " + r,
-        "run-one " + file + " --out " + r, "report " + r, "report " + r + " --record",
-        "compare " + other.string() + " --out " + r,
+        "run-one " + file + " --out " + r, "budget " + file + " --runs 2 --out " + r, "report " + r,
+        "report " + r + " --record", "compare " + other.string() + " --out " + r,
         "bench " + file + " --runs 2 --out " + r + "/benchmark.json",
         "export-trace " + file + " --out " + r + "/trace.json"}) {
     const CliResult c = run_cli(args);
@@ -1127,23 +1128,28 @@ BOOST_AUTO_TEST_CASE(budget_writes_its_outputs_the_same_at_any_thread_count) {
   BOOST_TEST(b1["seed"] == 9);
   BOOST_TEST(b1["runs"] == 6);
   BOOST_TEST(b1["sources"].size() == 2u);
-  // The page's numbers with a data-key are budget.json's (times data-scale).
+  // The page is well-formed and its numbers with a data-key are budget.json's (times
+  // data-scale); the plots are SVG.
   const std::string html = slurp(one / "index.html");
-  const std::regex span(R"re(data-key="([^"]+)"(?: data-scale="([^"]+)")?[^>]*>([^<]*)<)re");
+  platalign::test::Node root;
+  BOOST_REQUIRE_NO_THROW(root = platalign::test::XmlParser(html).parse());
+  for (const char* svg : {"plots/budget_shares_0.svg", "plots/budget_shares_1.svg"})
+    BOOST_TEST(platalign::test::XmlParser(slurp(one / svg)).parse().tag == "svg");
   int checked = 0;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), span); it != std::sregex_iterator();
-       ++it) {
-    const json& v = b1.at(json::json_pointer((*it)[1].str()));
-    if (!v.is_number_float()) continue;
-    const double scale = (*it)[2].matched ? std::stod((*it)[2].str()) : 1.0;
-    const double printed = std::stod((*it)[3].str());
+  root.visit([&](const platalign::test::Node& n) {
+    const std::string key = n.attr("data-key");
+    if (key.empty()) return;
+    const json& v = b1.at(json::json_pointer(key));
+    if (!v.is_number_float()) return;
+    const double scale = n.attr("data-scale").empty() ? 1.0 : std::stod(n.attr("data-scale"));
+    const double printed = std::stod(n.all_text());
     const double want = scale * v.get<double>();
     // Printed to 3 (shares, wall time) or 4 significant digits: within half a unit of
     // the third.
     BOOST_TEST(std::abs(printed - want) <= 5e-3 * std::abs(want) + 1e-12,
-               (*it)[1].str() << ": printed " << printed << ", document " << want);
+               key << ": printed " << printed << ", document " << want);
     ++checked;
-  }
+  });
   BOOST_TEST(checked > 20);
   BOOST_TEST(slurp(one / "budget.md").find("Root-sum-square check") != std::string::npos);
   // Two threads, default folder: the same numbers.
