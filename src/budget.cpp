@@ -88,12 +88,34 @@ std::vector<const BudgetSource*> enabled_budget_sources(const Case& c) {
   return out;
 }
 
-void require_budget_sources(const Case& c, const std::string& case_file) {
-  if (enabled_budget_sources(c).empty())
+std::vector<const BudgetSource*> budget_sources(const Case& c, const std::vector<std::string>& keep,
+                                                const std::string& case_file) {
+  const std::vector<const BudgetSource*> on = enabled_budget_sources(c);
+  for (const std::string& id : keep) {
+    std::string ids;
+    bool known = false, enabled = false;
+    for (const BudgetSource& s : budget_source_table()) {
+      ids += (ids.empty() ? "" : ", ") + s.id;
+      known = known || s.id == id;
+    }
+    for (const BudgetSource* s : on) enabled = enabled || s->id == id;
+    if (!known)
+      throw InputError("--keep: '" + id + "' is not an error source (one of: " + ids + ")");
+    if (!enabled)
+      throw InputError("--keep: '" + id + "' is not enabled in " + case_file +
+                       ": there is nothing to keep on");
+  }
+  std::vector<const BudgetSource*> out;
+  for (const BudgetSource* s : on)
+    if (std::find(keep.begin(), keep.end(), s->id) == keep.end()) out.push_back(s);
+  if (out.empty())
     throw CaseError(case_file +
-                    ": /accelerometer, /gyro, /initial_attitude: no error source is enabled "
-                    "(every error term, both noises and the initial attitude dispersion are "
-                    "off): there is nothing to budget");
+                    ": /accelerometer, /gyro, /initial_attitude: no error source is enabled" +
+                    (keep.empty() ? std::string(" (every error term, both noises and the initial "
+                                                "attitude dispersion are off)")
+                                  : std::string(" besides the ones kept on (--keep)")) +
+                    ": there is nothing to budget");
+  return out;
 }
 
 void pin_tuning(Case& variant, const Case& full) {
@@ -322,9 +344,8 @@ std::string label_of(const std::vector<const BudgetSource*>& sources, const std:
 
 json build_budget(const Case& c, const BudgetOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<const BudgetSource*> sources = enabled_budget_sources(c);
+  const std::vector<const BudgetSource*> sources = budget_sources(c, opt.keep, opt.case_file);
   const std::size_t n = sources.size();
-  require_budget_sources(c, opt.case_file);
   // The Monte Carlos: the full case, each source alone, all but each; a set of sources
   // that two of them share (e.g. with two sources, one alone = all but the other) is run
   // once.
@@ -394,6 +415,9 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
       {"tuning",
        "pinned: every budget run uses the full case's filter tuning (/fine/P0, /Q, /R as "
        "resolved from the full case, from_sensors included); only the truth's sources change"},
+      {"kept_sources",
+       "the sources of kept_sources (--keep) are on in every run, the full case's as they "
+       "are: conditions of the budget, not budgeted; every other enabled source is"},
       {"random_numbers",
        "common random numbers: every Monte Carlo has the same seed and runs; run r draws "
        "from the streams (seed, r, source), and a term switched off leaves the other terms' "
@@ -423,6 +447,11 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
                    {"modelled_by_filter",
                     std::find(unmodelled.begin(), unmodelled.end(), s->key) == unmodelled.end()}});
   j["sources"] = src;
+  json kept = json::array();
+  for (const BudgetSource* s : enabled_budget_sources(c))
+    if (std::find(sources.begin(), sources.end(), s) == sources.end())
+      kept.push_back({{"id", s->id}, {"title", s->title}, {"key", s->key}});
+  j["kept_sources"] = kept;
   json mcs = json::array();
   int failed_any = 0;
   for (const Result& r : results) {

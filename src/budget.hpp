@@ -45,8 +45,14 @@ const std::vector<BudgetSource>& budget_source_table();
 /// order.
 std::vector<const BudgetSource*> enabled_budget_sources(const Case& c);
 
-/// Throws CaseError naming `case_file` when c has no enabled source (nothing to budget).
-void require_budget_sources(const Case& c, const std::string& case_file);
+/// The sources a budget of c decomposes: the enabled ones except those kept on in every
+/// run (`keep`, ids: conditions of the budget rather than sources, e.g. the initial
+/// attitude dispersion, so that each sensor term alone is seen over the attitudes).
+/// Throws InputError naming --keep for an id that is not a source of the table or not
+/// enabled in c, and CaseError naming `case_file` when no source is left (nothing to
+/// budget).
+std::vector<const BudgetSource*> budget_sources(const Case& c, const std::vector<std::string>& keep,
+                                                const std::string& case_file);
 
 /// The full case's filter tuning (c.fine, c.tuning) written into variant: the budget's
 /// filter is the same in every run, whatever sources the variant's truth has.
@@ -62,6 +68,8 @@ struct BudgetOptions {
   int threads = 0;  ///< 0: all cores
   std::uint64_t seed = 1;
   std::string case_file;  ///< for the document
+  /// Ids of enabled sources kept on in every run, not budgeted (budget_sources).
+  std::vector<std::string> keep;
   /// Called once per Monte Carlo when it has finished: its index (1-based), the total, its
   /// label, its wall time in s. Empty: none.
   std::function<void(int done, int total, const std::string& label, double wall_s)> progress;

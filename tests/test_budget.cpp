@@ -473,3 +473,51 @@ BOOST_AUTO_TEST_CASE(pages_render_a_covariance_budget_when_present) {
   BOOST_TEST(html.find("Monte Carlo full") != std::string::npos);
   BOOST_TEST(html.find("/covariance_budget is null") == std::string::npos);
 }
+
+// --keep: a source kept on in every run is a condition, not budgeted: with the initial
+// attitude kept, the bias-only case has one source, whose alone run is the full run
+// itself (the same numbers), over the dispersed attitudes. A kept id that is not a source
+// or not enabled is bad input naming --keep; keeping every source leaves nothing.
+BOOST_AUTO_TEST_CASE(kept_sources_are_conditions_not_sources) {
+  json d = test::all_error_terms_off("keep");
+  d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}};
+  d["claims"] = json::array();
+  const Case c = parse_case(d, "keep.json");
+  BudgetOptions opt;
+  opt.runs = 20;
+  opt.keep = {"initial_attitude"};
+  const json b = build_budget(c, opt);
+  BOOST_TEST_REQUIRE(b.at("sources").size() == 1u);
+  BOOST_TEST(b.at("sources").at(0).at("id") == "accelerometer_bias");
+  BOOST_TEST(b.at("kept_sources").size() == 1u);
+  BOOST_TEST(b.at("kept_sources").at(0).at("id") == "initial_attitude");
+  BOOST_TEST(b.at("monte_carlos").size() == 2u);  // full (= bias alone), none
+  for (const json& e : b.at("evaluations"))
+    for (const char* axis : {"alpha", "beta", "gamma"}) {
+      const json& ax = e.at("axes").at(axis);
+      BOOST_TEST(term_of(ax, "accelerometer_bias").at("alone_three_sigma_arcsec") ==
+                 ax.at("full").at("three_sigma_arcsec"));
+    }
+  // The bias alone with the attitude kept differs from the bias alone at the centre
+  // attitude (the attitude is on in the first, off in the second).
+  opt.keep.clear();
+  const json centre = build_budget(c, opt);
+  BOOST_TEST(term_of(evaluation(centre, "coarse").at("axes").at("gamma"), "accelerometer_bias")
+                 .at("alone_three_sigma_arcsec") !=
+             term_of(evaluation(b, "coarse").at("axes").at("gamma"), "accelerometer_bias")
+                 .at("alone_three_sigma_arcsec"));
+  auto refused = [&](std::vector<std::string> keep, const std::string& message) {
+    try {
+      budget_sources(c, keep, "keep.json");
+      BOOST_ERROR("no error for " << message);
+    } catch (const InputError& e) {
+      BOOST_TEST(std::string(e.what()).find(message) != std::string::npos, e.what());
+    }
+  };
+  refused({"no_such"}, "--keep: 'no_such' is not an error source (one of: accelerometer_bias,");
+  refused({"gyro_noise"}, "--keep: 'gyro_noise' is not enabled in keep.json");
+  refused({"initial_attitude", "accelerometer_bias"},
+          "keep.json: /accelerometer, /gyro, /initial_attitude: no error source is enabled "
+          "besides the ones kept on (--keep)");
+}

@@ -1189,6 +1189,8 @@ BOOST_AUTO_TEST_CASE(budget_refuses_bad_input) {
       {"budget " + good + " --runs 0 --out " + out.string(), "--runs"},
       {"budget " + good + " --threads 999 --out " + out.string(), "--threads"},
       {"budget " + good + " --seed -1 --out " + out.string(), "--seed"},
+      {"budget " + good + " --keep gyro_nose --out " + out.string(),
+       "--keep: 'gyro_nose' is not an error source"},
   };
   for (const auto& c : cases) {
     const CliResult r = run_cli(c.args);

@@ -458,7 +458,7 @@ void print_budget_summary(const JsonReader& b) {
 int cmd_budget(const BudgetArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
   check_memory(c, a.case_file);
-  require_budget_sources(c, a.case_file);
+  const std::size_t n_sources = budget_sources(c, a.keep, a.case_file).size();
   const std::string dir = a.out_dir.empty() ? default_out(c.name + "-budget") : a.out_dir;
   std::vector<fs::path> outputs = budget_page_outputs();
   outputs.push_back("budget.json");
@@ -469,9 +469,10 @@ int cmd_budget(const BudgetArgs& a) {
   opt.seed = c.monte_carlo.seed;
   opt.threads = a.threads.value_or(0);
   opt.case_file = a.case_file;
+  opt.keep = a.keep;
   if (!a.quiet) {
     std::fprintf(stderr, "platalign %s: budget of %s, %zu sources, %d runs each, seed %llu\n",
-                 kVersion, c.name.c_str(), enabled_budget_sources(c).size(), opt.runs,
+                 kVersion, c.name.c_str(), n_sources, opt.runs,
                  static_cast<unsigned long long>(opt.seed));
     opt.progress = [](int done, int total, const std::string& label, double wall_s) {
       std::fprintf(stderr, "  [%d/%d] %s: %.2f s\n", done, total, label.c_str(), wall_s);

@@ -101,7 +101,8 @@ struct BudgetArgs {
   std::optional<std::uint64_t> seed;  ///< empty: the case's monte_carlo.seed
   std::string out_dir;                ///< default platalign-out/<case name>-budget
   bool quiet = false;
-  bool html = true;  ///< also write index.html / budget.md / plots
+  bool html = true;               ///< also write index.html / budget.md / plots
+  std::vector<std::string> keep;  ///< --keep ID: sources kept on in every run
   RecordFlags record;
 };
 /// `budget CASE`: the Monte Carlo error budget (budget.hpp): DIR/budget.json, budget.csv,

@@ -185,6 +185,12 @@ Command add_budget(CLI::App& app) {
                   "output directory [default: platalign-out/<case name>-budget, in the working "
                   "directory]")
       ->type_name("DIR");
+  sub->add_option("--keep", b->keep,
+                  "an error source (id, e.g. initial_attitude) kept on in every run: a condition "
+                  "of the budget, not budgeted; repeatable [default: every enabled source is "
+                  "budgeted]")
+      ->type_name("ID")
+      ->allow_extra_args(false);
   sub->add_flag("--quiet", b->quiet, "no progress or summary [default: off]");
   sub->add_flag_callback(
       "--no-html", [b] { b->html = false; },

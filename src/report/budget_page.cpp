@@ -139,6 +139,17 @@ void summary_section(Page& page, const JsonReader& d) {
              report::int_span(d, "/failed_runs_total"), text_span(" failed runs in all; "),
              num_span(d, "/performance/wall_s", 3), text_span(" s wall on "),
              report::int_span(d, "/performance/threads"), text_span(" threads.")});
+  if (d.has("/kept_sources") && d.size("/kept_sources") > 0) {
+    std::vector<Span> kept{
+        text_span("Kept on in every run (conditions of the budget, not "
+                  "budgeted): ")};
+    for (std::size_t i = 0; i < d.size("/kept_sources"); ++i) {
+      if (i) kept.push_back(text_span(", "));
+      kept.push_back(str_span(d, json_child("/kept_sources", i) + "/title"));
+    }
+    kept.push_back(text_span("."));
+    page.para(std::move(kept), "note");
+  }
   for (const char* k : {"tuning", "random_numbers", "statistic", "linearity"})
     page.para({text_span(std::string(k) == "random_numbers" ? "Random numbers: "
                          : std::string(k) == "tuning"       ? "Filter tuning: "
