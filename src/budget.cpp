@@ -1,10 +1,10 @@
 #include "budget.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <ctime>
-#include <map>
 #include <sstream>
 
 #include "io/format.hpp"
