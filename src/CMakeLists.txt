@@ -73,6 +73,7 @@ add_library(platalign_core
   bench.cpp
   study.cpp
   sweep.cpp
+  budget.cpp
 )
 target_include_directories(platalign_core PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
@@ -97,6 +98,7 @@ add_library(platalign_report
   report/study_page.cpp
   report/html_report.cpp
   report/plots.cpp
+  report/budget_page.cpp
 )
 target_include_directories(platalign_report PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(platalign_report PUBLIC platalign_io PRIVATE platalign_warnings)

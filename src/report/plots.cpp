@@ -160,6 +160,9 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
     g << "set yrange [0:*]\nset offsets 0, 0, graph 0.04, 0\n";
   else
     g << "set offsets 0, 0, graph 0.04, graph 0.04\n";
+  if (std::isfinite(p.x_min) && std::isfinite(p.x_max) && p.x_max > p.x_min)
+    g << "set xrange [" << p.x_min << ":" << p.x_max << "]\n";
+  if (!p.x_tics.empty()) g << "set grid noxtics\n";
   if (p.log_y) g << "set logscale y\nset format y '%g'\n";
   if (p.log_x) g << "set logscale x\nset format x '%g'\n";
   const auto tics = [&g](const char* axis, const std::vector<std::pair<double, std::string>>& t) {

@@ -61,7 +61,8 @@ struct Plot {
   std::string y_label;  ///< with unit
   bool log_y = false;
   bool log_x = false;  ///< values <= 0 of x are then gaps
-  /// Non-empty: labelled tics at these positions instead of numbers (categorical axes).
+  /// Non-empty: labelled tics at these positions instead of numbers (categorical axes, the
+  /// bars of a bar chart).
   std::vector<std::pair<double, std::string>> x_tics, y_tics;
   /// kPalette series: the gnuplot palette (`set palette <this>`), the colour-box label
   /// and range (NaN: autoscale).
@@ -74,6 +75,9 @@ struct Plot {
   /// Fixed y range (axis units); NaN: autoscale. Curves outside are clipped.
   double y_min = std::numeric_limits<double>::quiet_NaN();
   double y_max = std::numeric_limits<double>::quiet_NaN();
+  /// Fixed x range (axis units); NaN: autoscale.
+  double x_min = std::numeric_limits<double>::quiet_NaN();
+  double x_max = std::numeric_limits<double>::quiet_NaN();
   std::vector<Series> series;
   std::vector<HLine> hlines;
   int width_px = 720, height_px = 420;
