@@ -85,9 +85,12 @@ Summary summary_of(const Moments& m, const AbsQuantiles* q) {
   s.three_sigma_ci_hi = s.three_sigma * hi;
   s.max_abs = m.max_abs;
   if (q && q->count() > 0) {
-    s.p50_abs = q->percentile(0.50);
-    s.p95_abs = q->percentile(0.95);
-    s.p99_abs = q->percentile(0.99);
+    static const double kP[3] = {0.50, 0.95, 0.99};
+    double v[3];
+    q->percentiles(kP, 3, v);
+    s.p50_abs = v[0];
+    s.p95_abs = v[1];
+    s.p99_abs = v[2];
   } else {
     s.p50_abs = s.p95_abs = s.p99_abs = kNan;
   }
@@ -194,11 +197,22 @@ double AbsQuantiles::sketch_order_statistic(std::int64_t i) const {
 }
 
 double AbsQuantiles::percentile(double p) const {
+  double out = 0.0;
+  percentiles(&p, 1, &out);
+  return out;
+}
+
+void AbsQuantiles::percentiles(const double* p, int n, double* out) const {
   if (!sketch_) {
     std::vector<double> s = exact_;
     std::sort(s.begin(), s.end());
-    return percentile_sorted(s, p);
+    for (int i = 0; i < n; ++i) out[i] = percentile_sorted(s, p[i]);
+    return;
   }
+  for (int i = 0; i < n; ++i) out[i] = sketch_percentile(p[i]);
+}
+
+double AbsQuantiles::sketch_percentile(double p) const {
   if (n_ == 0) return kNan;
   const double h = (static_cast<double>(n_) - 1.0) * p;
   const auto lo = static_cast<std::int64_t>(std::floor(h));

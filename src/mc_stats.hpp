@@ -62,6 +62,8 @@ class AbsQuantiles {
   bool is_exact() const { return !sketch_; }
   /// Percentile p in [0, 1] of |x| (type 7 between order statistics; NaN when empty).
   double percentile(double p) const;
+  /// percentile() of each of p[0..n) into out[0..n), sorting the exact values once.
+  void percentiles(const double* p, int n, double* out) const;
   void clear();
   /// Bytes held (buffers and buckets).
   std::size_t bytes() const;
@@ -71,6 +73,7 @@ class AbsQuantiles {
   void sketch_add(double abs_x, std::uint64_t count);  ///< counts it in n_
   void sketch_add_key(int key, std::uint64_t count);   ///< does not
   double sketch_order_statistic(std::int64_t i) const;
+  double sketch_percentile(double p) const;
   std::vector<double> exact_;
   bool sketch_ = false;
   std::int64_t zeros_ = 0, infs_ = 0, n_ = 0;  ///< sketch: exact zeros, infinities, all

@@ -4,6 +4,8 @@
 #include <boost/math/distributions/chi_squared.hpp>
 #include <cmath>
 #include <cstring>
+#include <unordered_map>
+#include <utility>
 
 namespace platalign {
 
@@ -21,12 +23,22 @@ void sigma_ci95(int n, double* lo, double* hi) {
     *hi = std::nan("");
     return;
   }
+  // The factors depend on n only, and a report asks for the same few n thousands of times
+  // (every cell of every epoch): the quantiles are computed once per n and thread.
+  thread_local std::unordered_map<int, std::pair<double, double>> cache;
+  const auto it = cache.find(n);
+  if (it != cache.end()) {
+    *lo = it->second.first;
+    *hi = it->second.second;
+    return;
+  }
   // (n-1) s^2 / sigma^2 ~ chi2(n-1)  =>  sigma in [s sqrt((n-1)/q_hi), s sqrt((n-1)/q_lo)].
   const boost::math::chi_squared chi(n - 1);
   const double q_lo = boost::math::quantile(chi, 0.025);
   const double q_hi = boost::math::quantile(chi, 0.975);
   *lo = std::sqrt((n - 1) / q_hi);
   *hi = std::sqrt((n - 1) / q_lo);
+  if (cache.size() < 4096) cache.emplace(n, std::make_pair(*lo, *hi));
 }
 
 void chi2_mean_band95(int dof, int n, double* lo, double* hi) {
