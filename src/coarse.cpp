@@ -103,13 +103,27 @@ std::size_t pair_index(double t_s, double T, std::size_t fallback) {
   return static_cast<std::size_t>(std::lround(t_s / T)) - 1;
 }
 
+/// The indices of the two epochs of a two-epoch solver among pairs[0..last].
+std::pair<std::size_t, std::size_t> two_epoch_indices(const CoarseSpec& cs, std::size_t last,
+                                                      double T) {
+  return {std::min(pair_index(cs.epoch_a_s, T, 0), last),
+          std::min(pair_index(cs.epoch_b_s, T, last), last)};
+}
+
+/// The indices the optimal fit uses among pairs[0..last]: every stride-th, and the last.
+std::vector<std::size_t> optimal_indices(const CoarseSpec& cs, std::size_t last) {
+  std::vector<std::size_t> used;
+  for (std::size_t i = 0; i <= last; i += static_cast<std::size_t>(cs.stride)) used.push_back(i);
+  if (used.back() != last) used.push_back(last);
+  return used;
+}
+
 /// The two epochs of a two-epoch solver among pairs[0..last].
 std::pair<std::size_t, std::size_t> two_epochs(const CoarseSpec& cs,
                                                const std::vector<VectorPair>& pairs,
                                                std::size_t last, double T, const char* solver,
                                                double* separation) {
-  const std::size_t a = std::min(pair_index(cs.epoch_a_s, T, 0), last);
-  const std::size_t b = std::min(pair_index(cs.epoch_b_s, T, last), last);
+  const auto [a, b] = two_epoch_indices(cs, last, T);
   *separation = angle_between(pairs[a].r_i, pairs[b].r_i);
   if (b <= a || *separation < cs.min_separation_rad)
     too_close(solver, *separation, "at the two epochs are", " apart");
@@ -131,9 +145,7 @@ Mat3 triad_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std:
 Mat3 optimal_upto(const CoarseSpec& cs, const std::vector<VectorPair>& pairs, std::size_t last,
                   double, double* separation) {
   std::vector<VectorPair> used;
-  for (std::size_t i = 0; i <= last; i += static_cast<std::size_t>(cs.stride))
-    used.push_back(pairs[i]);
-  if (used.back().t_s != pairs[last].t_s) used.push_back(pairs[last]);
+  for (const std::size_t i : optimal_indices(cs, last)) used.push_back(pairs[i]);
   *separation = angle_between(used.front().r_i, used.back().r_i);
   if (used.size() < 2 || *separation < cs.min_separation_rad)
     too_close("optimal", *separation, "span only", "");
@@ -155,6 +167,13 @@ const CoarseSolverDef& solver_of(const CoarseSpec& cs) {
 }  // namespace
 
 std::span<const CoarseSolverDef> coarse_solvers() { return kSolvers; }
+
+std::vector<std::size_t> coarse_solver_samples(const CoarseSpec& spec, int solver_index,
+                                               std::size_t last, double torque_period_s) {
+  if (!kSolvers[solver_index].two_epoch) return optimal_indices(spec, last);
+  const auto [a, b] = two_epoch_indices(spec, last, torque_period_s);
+  return {a, b};
+}
 
 int coarse_solver_index(const std::string& id) {
   for (std::size_t i = 0; i < std::size(kSolvers); ++i)

@@ -56,6 +56,10 @@ struct CoarseSolverDef {
 std::span<const CoarseSolverDef> coarse_solvers();
 /// The index of solver `id` in coarse_solvers(); -1 if unknown.
 int coarse_solver_index(const std::string& id);
+/// The indices among pairs[0..last] whose samples solver `solver_index` reads (two-epoch:
+/// a and b; optimal: every stride-th and the last), in the order it reads them.
+std::vector<std::size_t> coarse_solver_samples(const CoarseSpec& spec, int solver_index,
+                                               std::size_t last, double torque_period_s);
 /// The ids, for messages and the case loader.
 std::vector<std::string> coarse_solver_ids();
 

@@ -98,7 +98,7 @@ Vec3 propagate_filter_period(const Measurements& meas, int j, const Feedback& fb
 }  // namespace
 
 void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
-                FineResult& res) {
+                FineResult& res, std::vector<FineStep>* steps) {
   const Timeline& tl = meas.timeline;
   const double T = tl.torque_period_s;
   const Vec3 f_n = f_static_n(setup.nav.g_mps2);
@@ -110,6 +110,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
   res.diverged = false;
   res.reason.clear();
   res.epochs.reserve(tl.fine_epochs);
+  if (steps) steps->clear();
   Mat3 C_c_i = C_c_i_start;
   StateVec x = StateVec::Zero();  // §4.1: initial estimates 0 (phi from the coarse result)
   StateMat P = initial_covariance(setup.tuning, C_i_n(setup.nav.site, tl.coarse_end_s()) * C_c_i);
@@ -129,6 +130,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
             ? instantaneous_measurement((C_e_n_site * C_i_e(t_e)) * C_c_i, f_n)
             : period_mean_measurement(C_e_n_site, C_c_i_last_start, w_last, t_e, T, f_n);
     const Vec3 z = meas.f_meas_p[k_e - 1] - m.f_pred_p;  // Eq 19
+    if (steps) steps->push_back({ft, m.H});
     if (!ekf_update(x, P, z, m.H, R)) {
       res.diverged = true;
       res.reason =

@@ -74,10 +74,19 @@ struct FineResult {
   std::string reason;
 };
 
+/// What the filter used at one epoch, recorded on request (the covariance analysis,
+/// covariance_analysis.hpp, replays the filter's recursion with it): the filter period's
+/// transition and process noise, and the measurement Jacobian of the epoch.
+struct FineStep {
+  FilterTransition ft;
+  MeasJacobian H = MeasJacobian::Zero();
+};
+
 /// Run the fine phase from the coarse computed frame C_c_i at the end of the window.
 FineResult fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start);
-/// The same into `out`, reusing its buffers.
+/// The same into `out`, reusing its buffers; with `steps`, also each epoch's FineStep
+/// (steps[j-1] for epoch j; the filter's arithmetic is the same with or without it).
 void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
-                FineResult& out);
+                FineResult& out, std::vector<FineStep>* steps = nullptr);
 
 }  // namespace platalign
