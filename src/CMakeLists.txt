@@ -65,6 +65,8 @@ add_library(platalign_core
   verdict.cpp
   claims.cpp
   predictions.cpp
+  covariance_analysis.cpp
+  covariance_report.cpp
   tuning.cpp
   report.cpp
   run_record.cpp
