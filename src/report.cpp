@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "claims.hpp"
+#include "covariance_analysis.hpp"
 #include "paper_table2.hpp"
 #include "predictions.hpp"
 #include "tuning.hpp"
@@ -424,6 +425,126 @@ json tuning_json(const Case& c) {
 
 }  // namespace
 
+/// The linear covariance analysis beside the Monte Carlo (docs/report-schema.md
+/// "covariance_analysis"): per-epoch 3 sigma of the true errors and the filter's own, the
+/// true-error budget at the end of each phase, its verdicts, and at every claim of
+/// `verdicts` (the Monte Carlo's, when given) the ratio of the two 3 sigma.
+json covariance_analysis_json(const Case& c, const json& verdicts) {
+  CovarianceResult r;
+  try {
+    r = covariance_analysis(c);
+  } catch (const std::exception& e) {
+    return {{"available", false}, {"reason", e.what()}};
+  }
+  const double arcsec = units::arcsec;
+  auto three = [](double var, double unit) { return num(3.0 * std::sqrt(var) / unit); };
+  auto series = [&](const std::vector<Mat3>& m, const std::vector<Vec3>* se, int a, double unit) {
+    json j = {{"three_sigma", json::array()}};
+    if (se) j["three_sigma_lo"] = j["three_sigma_hi"] = json::array();
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      j["three_sigma"].push_back(three(m[k](a, a), unit));
+      if (!se) continue;
+      const double v = m[k](a, a), e = (*se)[k](a);
+      j["three_sigma_lo"].push_back(three(std::max(0.0, v - 1.96 * e), unit));
+      j["three_sigma_hi"].push_back(three(v + 1.96 * e, unit));
+    }
+    return j;
+  };
+  json sources = json::array();
+  for (const auto& s : r.sources)
+    sources.push_back({{"id", s.id}, {"title", s.title}, {"kind", s.noise ? "noise" : "constant"}});
+  json coarse = {{"t_s", r.coarse.t_s}};
+  json fine = {{"t_s", r.fine.t_s}};
+  for (int a = 0; a < 3; ++a) {
+    coarse[std::string(kAbg[a]) + "_arcsec"] = series(r.coarse.abg, &r.coarse.abg_se, a, arcsec);
+    json f = series(r.fine.abg, &r.fine.abg_se, a, arcsec);
+    f["filter_three_sigma"] = series(r.fine.filter_abg, nullptr, a, arcsec)["three_sigma"];
+    fine[std::string(kAbg[a]) + "_arcsec"] = f;
+  }
+  for (const StateBlock& b : kStateLayout) {
+    if (b.attitude) continue;
+    for (int i = 0; i < b.size; ++i) {
+      json t = json::array(), f = json::array();
+      for (std::size_t k = 0; k < r.fine.t_s.size(); ++k) {
+        t.push_back(three(r.fine.error[k](b.offset + i, b.offset + i), b.unit_si));
+        f.push_back(three(r.fine.filter_P[k](b.offset + i, b.offset + i), b.unit_si));
+      }
+      fine[error_key(b, i)] = {{"three_sigma", t}, {"filter_three_sigma", f}};
+    }
+  }
+  fine["expected_nees"] = r.fine.expected_nees;
+  auto budget = [&](double t, const Mat3& total, const std::vector<Vec3>& parts) {
+    json src = json::array();
+    for (std::size_t s = 0; s < r.sources.size(); ++s) {
+      json share = json::array(), ts = json::array();
+      for (int a = 0; a < 3; ++a) {
+        ts.push_back(three(parts[s](a), arcsec));
+        share.push_back(num(parts[s](a) / total(a, a)));
+      }
+      src.push_back(
+          {{"id", r.sources[s].id}, {"three_sigma_arcsec", ts}, {"variance_share", share}});
+    }
+    json tot = json::array();
+    for (int a = 0; a < 3; ++a) tot.push_back(three(total(a, a), arcsec));
+    return json{{"t_s", t}, {"total_three_sigma_arcsec", tot}, {"sources", src}};
+  };
+  std::vector<Vec3> fine_end;
+  for (const auto& s : r.fine.abg_by_source)
+    fine_end.push_back(s.empty() ? Vec3::Zero() : s.back());
+  json own = json::array();
+  for (const ClaimResult& v : covariance_claims(c, r))
+    own.push_back(
+        {{"id", v.claim.id},
+         {"evaluated_at_s", v.evaluated_at_s},
+         {"decisive_component", v.component},
+         {"three_sigma_arcsec", num(v.three_sigma_rad / arcsec)},
+         {"three_sigma_interval_arcsec", {num(v.ci_lo_rad / arcsec), num(v.ci_hi_rad / arcsec)}},
+         {"margin_arcsec", num(v.margin_rad / arcsec)},
+         {"verdict", to_string(v.verdict)},
+         {"reason", v.reason},
+         {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
+  // Beside the Monte Carlo: the two 3 sigma at each claim's epoch, for its component.
+  json comparison = json::array();
+  for (const json& lc : own) {
+    const json* found = nullptr;
+    if (verdicts.is_array())
+      for (const json& v : verdicts)
+        if (v.value("id", std::string()) == lc["id"].get<std::string>()) found = &v;
+    if (!found) continue;
+    const json& mc = *found;
+    const double m = mc.value("three_sigma_arcsec", std::nan(""));
+    const double l = lc["three_sigma_arcsec"].is_number() ? lc["three_sigma_arcsec"].get<double>()
+                                                          : std::nan("");
+    comparison.push_back({{"id", lc["id"]},
+                          {"evaluated_at_s", lc["evaluated_at_s"]},
+                          {"component", lc["decisive_component"]},
+                          {"lincov_three_sigma_arcsec", num(l)},
+                          {"monte_carlo_three_sigma_arcsec", num(m)},
+                          {"monte_carlo_three_sigma_ci95_arcsec", mc["three_sigma_ci95_arcsec"]},
+                          {"ratio_monte_carlo_over_lincov", num(m / l)}});
+  }
+  return {{"available", true},
+          {"method", "linear covariance analysis (docs/algorithm.md section 8)"},
+          {"wall_s", r.wall_s},
+          {"attitude_samples", r.attitude_nodes},
+          {"assumptions", r.assumptions},
+          {"excluded", json::array({"accelerometer period_mean samples (the case is refused)"})},
+          {"sources", sources},
+          {"coarse", coarse},
+          {"coarse_end",
+           {{"t_s", r.coarse_end_s},
+            {"alpha_three_sigma_arcsec", three(r.coarse_end_abg(0, 0), arcsec)},
+            {"beta_three_sigma_arcsec", three(r.coarse_end_abg(1, 1), arcsec)},
+            {"gamma_three_sigma_arcsec", three(r.coarse_end_abg(2, 2), arcsec)}}},
+          {"fine", fine},
+          {"budget",
+           {{"coarse_end", budget(r.coarse_end_s, r.coarse_end_abg, r.coarse_end_by_source)},
+            {"fine_end", budget(r.fine.t_s.empty() ? 0.0 : r.fine.t_s.back(),
+                                r.fine.abg.empty() ? Mat3::Zero() : r.fine.abg.back(), fine_end)}}},
+          {"verdicts", own},
+          {"comparison", comparison}};
+}
+
 json paper_table2() {
   static const json table = json::parse(kPaperTable2Json);
   return table;
@@ -472,6 +593,7 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["sensors"] = sensors_json(c);
   j["tuning"] = tuning_json(c);
   j["sample_run"] = sample_run_json(d);
+  j["covariance_analysis"] = covariance_analysis_json(c, j["verdicts"]);
   return j;
 }
 

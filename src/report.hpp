@@ -21,6 +21,11 @@ struct ReportContext {
 nlohmann::json build_report(const Case& c, const McData& d, const McOptions& opt,
                             const ReportContext& ctx);
 
+/// The linear covariance analysis of the case in report form (docs/report-schema.md
+/// "covariance_analysis"); `verdicts` are the Monte Carlo's /verdicts to compare with, or
+/// null (a covariance-only report).
+nlohmann::json covariance_analysis_json(const Case& c, const nlohmann::json& verdicts);
+
 /// The paper's Table 2 (arcsec), for the side-by-side comparison in the report of a case
 /// with "reference": "paper" (no other report has it): the data file
 /// src/data/paper_table2.json, compiled in.

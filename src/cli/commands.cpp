@@ -16,6 +16,7 @@
 #include "alignment.hpp"
 #include "bench.hpp"
 #include "case_reference.hpp"
+#include "covariance_report.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
 #include "io/publish.hpp"
@@ -198,10 +199,42 @@ void set_command_line(int argc, const char* const* argv) {
   command_line() = line;
 }
 
+/// `run --method covariance`: report.json from the linear covariance analysis alone.
+int cmd_run_covariance(const RunArgs& a, const Case& c, const std::string& dir) {
+  Publication pub(dir, {"report.json"}, publish_options(a.record));
+  ReportContext ctx;
+  ctx.case_file = a.case_file;
+  json report;
+  try {
+    report = build_covariance_report(c, ctx);
+  } catch (const std::invalid_argument& e) {
+    throw CaseError(a.case_file + ": " + e.what());
+  }
+  write_file_atomic((pub.dir() / "report.json").string(), report.dump(1) + "\n");
+  pub.commit();
+  if (!a.quiet) {
+    std::printf("%s: linear covariance analysis (method covariance, no Monte Carlo) in %s ms\n",
+                c.name.c_str(),
+                fmt(1e3 * report["covariance_analysis"]["wall_s"].get<double>()).c_str());
+    for (const auto& v : report["verdicts"])
+      std::printf("  %s: 3-sigma %s\" (bound %s\"): %s\n", v["id"].get<std::string>().c_str(),
+                  fmt(v["three_sigma_arcsec"].is_number() ? v["three_sigma_arcsec"].get<double>()
+                                                          : std::nan(""))
+                      .c_str(),
+                  fmt(v["bound_arcsec"].get<double>()).c_str(),
+                  v["verdict"].get<std::string>().c_str());
+    std::printf("wrote %s/report.json (no pages: they show a Monte Carlo)\n", dir.c_str());
+  }
+  bool failed = false;
+  for (const auto& v : report["verdicts"]) failed = failed || v["verdict"] == "fail";
+  return a.strict && failed ? kExitVerdictFailed : kExitOk;
+}
+
 int cmd_run(const RunArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
-  check_memory(c, a.case_file);
   const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
+  if (a.method == "covariance") return cmd_run_covariance(a, c, dir);
+  check_memory(c, a.case_file);
   // The new outputs are built in a sibling of DIR, created now: an unwritable location is
   // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
   // published together at the end, or none is.

@@ -43,6 +43,7 @@ struct RunArgs {
   bool html = true;     ///< also write index.html / report.md / plots
   bool strict = false;  ///< exit 1 if a claim fails
   RecordFlags record;
+  std::string method = "montecarlo";  ///< "montecarlo" or "covariance"
 };
 int cmd_run(const RunArgs& a);
 

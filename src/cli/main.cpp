@@ -78,6 +78,11 @@ Command add_run(CLI::App& app) {
       "write only report.json, not index.html, report.md and plots/ [default: write them]");
   sub->add_flag("--strict", run->strict,
                 "exit 1 if any claim fails [default: exit 0 once written]");
+  sub->add_option("--method", run->method,
+                  "montecarlo: the Monte Carlo, with the linear covariance analysis beside it; "
+                  "covariance: the linear covariance analysis alone, report.json only "
+                  "[default: montecarlo]")
+      ->check(CLI::IsMember({"montecarlo", "covariance"}));
   add_record_flags(sub, run->record);
 
   return {sub, [=] { return cmd_run(*run); }};

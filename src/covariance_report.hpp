@@ -1,0 +1,16 @@
+#pragma once
+/// \file covariance_report.hpp
+/// The report of `platalign run --method covariance`: report.json from the linear
+/// covariance analysis alone (no Monte Carlo), docs/report-schema.md "Covariance-method
+/// reports". Its verdicts have the keys of the Monte Carlo report's, judged on the
+/// analysis's 3-sigma envelopes (covariance_analysis.hpp covariance_claims).
+#include <nlohmann/json.hpp>
+
+#include "case.hpp"
+#include "report.hpp"
+
+namespace platalign {
+
+nlohmann::json build_covariance_report(const Case& c, const ReportContext& ctx);
+
+}  // namespace platalign
