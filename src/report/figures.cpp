@@ -207,6 +207,44 @@ plots::Plot nees_plot(const JsonReader& d) {
   return p;
 }
 
+/// The linear covariance analysis's 3σ of α, β, γ (dashed) over the Monte Carlo's 3σ with
+/// its 95 % band (solid, shaded), one phase; the Monte Carlo alone where the report has no
+/// covariance analysis.
+plots::Plot covariance_plot(const JsonReader& d, const std::string& phase) {
+  const bool fine = is_fine(phase);
+  plots::Plot p;
+  const bool have =
+      d.has("/covariance_analysis/available") && d.boolean("/covariance_analysis/available");
+  p.title = std::string(fine ? "Fine" : "Coarse") +
+            ": linear covariance analysis 3\u03C3 (dashed) on the Monte Carlo 3\u03C3 and its "
+            "95 % band" +
+            (have ? "" : " (this report has no covariance analysis)");
+  p.x_label = kTimeLabel;
+  p.y_label = "3\u03C3 (arcsec)";
+  p.log_y = true;
+  const std::string t_ptr = "/envelopes/" + phase + "/t_s";
+  for (const Angle& a : kAngles) {
+    const std::string env = "/envelopes/" + phase + "/" + a.key + "_arcsec";
+    auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
+    plots::Series band;
+    band.title = std::string(a.symbol) + ": Monte Carlo 95 % interval";
+    band.style = plots::Style::kBand;
+    band.color = a.color;
+    band.x = t;
+    band.y = xy(d, t_ptr, env + "/three_sigma_ci95_lo").second;
+    band.y_hi = xy(d, t_ptr, env + "/three_sigma_ci95_hi").second;
+    p.series.push_back(band);
+    p.series.push_back(line(std::string(a.symbol) + ": Monte Carlo", t, three_sigma, a.color));
+    if (have) {
+      const std::string lc = "/covariance_analysis/" + phase;
+      auto [tl, yl] = xy(d, lc + "/t_s", lc + "/" + a.key + "_arcsec/three_sigma");
+      p.series.push_back(line(std::string(a.symbol) + ": covariance analysis", tl, yl, a.color,
+                              plots::Style::kDashed));
+    }
+  }
+  return p;
+}
+
 }  // namespace
 
 bool sample_run_kept(const JsonReader& d) {
@@ -258,6 +296,9 @@ std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout)
   for (const StateBlock& b : estimated_blocks(layout))
     t.push_back({"envelope_fine_" + b.id, fb::kStates,
                  [b](const JsonReader& d) { return state_plot(d, b); }});
+  for (const std::string phase : {"coarse", "fine"})
+    t.push_back({"lincov_" + phase, is_fine(phase) ? fb::kEnvelopesFine : fb::kEnvelopesCoarse,
+                 [phase](const JsonReader& d) { return covariance_plot(d, phase); }});
   t.push_back({"nees_fine", fb::kNees, [](const JsonReader& d) { return nees_plot(d); }});
   return t;
 }

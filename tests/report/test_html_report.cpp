@@ -623,11 +623,13 @@ BOOST_AUTO_TEST_CASE(state_blocks_and_solvers_come_from_the_document) {
 
 BOOST_AUTO_TEST_CASE(default_plot_names_are_todays) {
   const std::vector<std::string> names = report_plot_names();
-  BOOST_TEST(names.size() == 21u);
+  BOOST_TEST(names.size() == 23u);
   BOOST_TEST(names.front() == "fig3_coarse_alpha");
   BOOST_TEST(names[17] == "hist_fine_gamma");
   BOOST_TEST(names[18] == "envelope_fine_drift");
   BOOST_TEST(names[19] == "envelope_fine_bias");
+  BOOST_TEST(names[20] == "lincov_coarse");
+  BOOST_TEST(names[21] == "lincov_fine");
   BOOST_TEST(names.back() == "nees_fine");
 }
 
