@@ -262,10 +262,10 @@ bool coarse_sensitivity(const CoarseSetup& cs, int solver, std::vector<VectorPai
 /// (for the window end) the platform's attitude error phi handed to the fine phase.
 struct CoarseEpoch {
   bool ok = false;
-  MatX abg_p;                  ///< 3 x n(p): alpha, beta, gamma per unit parameter
+  MatX abg_p;                    ///< 3 x n(p): alpha, beta, gamma per unit parameter
   Mat3 abg_gyro = Mat3::Zero();  ///< covariance from the gyro noise
   Mat3 abg_acc = Mat3::Zero();   ///< covariance from the accelerometer noise
-  MatX phi_p;                  ///< 3 x n(p): phi per unit parameter
+  MatX phi_p;                    ///< 3 x n(p): phi per unit parameter
   Mat3 phi_gyro = Mat3::Zero(), phi_acc = Mat3::Zero();
 };
 
@@ -281,7 +281,11 @@ struct CoarseModel {
   std::vector<VectorPair> pairs;
 
   CoarseModel(const Case& cc, const Parameters& pp, const NominalRun& nn)
-      : c(cc), p(pp), n(nn), cs(CoarseSetup::of(cc)), solver(coarse_solver_index(cc.coarse.solver)) {
+      : c(cc),
+        p(pp),
+        n(nn),
+        cs(CoarseSetup::of(cc)),
+        solver(coarse_solver_index(cc.coarse.solver)) {
     const Timeline& tl = n.sim.meas.timeline;
     T = tl.torque_period_s;
     sg = c.gyro.noise_enabled ? c.gyro.noise_sigma_rad_per_s : 0.0;
@@ -526,8 +530,7 @@ void add_scaled(std::vector<T>& acc, const std::vector<T>& v, double w) {
   for (std::size_t i = 0; i < v.size(); ++i) acc[i] += w * v[i];
 }
 template <class T>
-void add_scaled(std::vector<std::vector<T>>& acc, const std::vector<std::vector<T>>& v,
-                double w) {
+void add_scaled(std::vector<std::vector<T>>& acc, const std::vector<std::vector<T>>& v, double w) {
   acc.resize(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) add_scaled(acc[i], v[i], w);
 }
@@ -542,7 +545,8 @@ void add_scaled(CovarianceResult& acc, const CovarianceResult& r, double w) {
   add_scaled(acc.fine.filter_P, r.fine.filter_P, w);
   add_scaled(acc.fine.filter_abg, r.fine.filter_abg, w);
   add_scaled(acc.fine.error_by_source, r.fine.error_by_source, w);
-  if (acc.fine.expected_nees.empty()) acc.fine.expected_nees.assign(r.fine.expected_nees.size(), 0.0);
+  if (acc.fine.expected_nees.empty())
+    acc.fine.expected_nees.assign(r.fine.expected_nees.size(), 0.0);
   for (std::size_t i = 0; i < r.fine.expected_nees.size(); ++i)
     acc.fine.expected_nees[i] += w * r.fine.expected_nees[i];
 }
@@ -551,8 +555,8 @@ void add_scaled(CovarianceResult& acc, const CovarianceResult& r, double w) {
 
 std::vector<AttitudeNode> attitude_nodes(const Case& c, const CovarianceOptions& o) {
   if (o.attitude_samples < 1 || o.attitude_samples > kMaxAttitudeSamples)
-    throw std::invalid_argument("covariance analysis: 1 to " +
-                                std::to_string(kMaxAttitudeSamples) + " attitude samples");
+    throw std::invalid_argument("covariance analysis: 1 to " + std::to_string(kMaxAttitudeSamples) +
+                                " attitude samples");
   const auto& ia = c.initial_attitude;
   const bool dispersed = ia.level_half_range_rad > 0.0 || ia.azimuth_half_range_rad > 0.0;
   std::vector<AttitudeNode> nodes;
@@ -607,8 +611,7 @@ CovarianceResult covariance_analysis(const Case& c, const CovarianceOptions& o) 
   const double N = static_cast<double>(nodes.size());
   auto se = [N](auto& m2, const auto& mean) {
     using V = std::decay_t<decltype(m2)>;
-    m2 = N > 1 ? V(((m2 - mean.cwiseAbs2()).cwiseMax(0.0) / (N - 1.0)).cwiseSqrt())
-               : V(V::Zero());
+    m2 = N > 1 ? V(((m2 - mean.cwiseAbs2()).cwiseMax(0.0) / (N - 1.0)).cwiseSqrt()) : V(V::Zero());
   };
   for (std::size_t j = 0; j < r.coarse.abg_se.size(); ++j)
     se(r.coarse.abg_se[j], Vec3(r.coarse.abg[j].diagonal()));
@@ -621,7 +624,6 @@ CovarianceResult covariance_analysis(const Case& c, const CovarianceOptions& o) 
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_begin).count();
   return r;
 }
-
 
 CovarianceEnvelopes covariance_envelopes(const PhaseCovariance& p) {
   CovarianceEnvelopes e;
@@ -656,8 +658,9 @@ std::vector<ClaimResult> covariance_claims(const Case& c, const CovarianceResult
     rule.accept_inconsistent = c.requirements.accept_inconsistent_filter;
     if (!is_coarse) rule.nees = &nees;
     ClaimResult cr = evaluate_claim(cl, e.alpha, e.beta, e.gamma, none, rule);
-    cr.reason = "covariance analysis (the interval is the attitude sample's, not a Monte Carlo's): " +
-                cr.reason;
+    cr.reason =
+        "covariance analysis (the interval is the attitude sample's, not a Monte Carlo's): " +
+        cr.reason;
     out.push_back(cr);
   }
   return out;
@@ -704,7 +707,9 @@ FilterCovarianceBudget filter_budget_at(const Case& c, const std::vector<double>
       {"/fine/P0/acc_bias", "P0 accelerometer bias K_a0", P0_bias, {}, false},
       {"/fine/Q/gyro_noise", "Q gyro rate noise", Z, {q.sigma_g, 0.0, 0.0}, false},
       {"/fine/Q/drift_random_walk", "Q drift random walk", Z, {0.0, q.q_drift, 0.0}, false},
-      {"/fine/Q/acc_bias_random_walk", "Q accelerometer-bias random walk", Z,
+      {"/fine/Q/acc_bias_random_walk",
+       "Q accelerometer-bias random walk",
+       Z,
        {0.0, 0.0, q.q_bias},
        false},
       {"/fine/R", "R accelerometer noise", Z, {}, true},

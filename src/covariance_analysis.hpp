@@ -36,8 +36,8 @@ namespace platalign {
 
 /// One independent source of the true errors.
 struct CovarianceSource {
-  std::string id;     ///< the case key it comes from, e.g. "/accelerometer/bias_ug"
-  std::string title;  ///< as printed
+  std::string id;      ///< the case key it comes from, e.g. "/accelerometer/bias_ug"
+  std::string title;   ///< as printed
   bool noise = false;  ///< white noise; else a random constant per run (columns of p)
   int offset = 0;      ///< constants: first column in the parameter vector p
   int size = 0;        ///< constants: number of components
@@ -55,9 +55,9 @@ struct PhaseCovariance {
 
 /// The fine phase: the true covariance of every state error and the filter's own.
 struct FineCovariance : PhaseCovariance {
-  std::vector<StateMat> error;       ///< true covariance of truth - estimate (phi: c axes)
-  std::vector<StateMat> filter_P;    ///< the filter's own P after the update
-  std::vector<Mat3> filter_abg;      ///< the filter's covariance of alpha, beta, gamma
+  std::vector<StateMat> error;        ///< true covariance of truth - estimate (phi: c axes)
+  std::vector<StateMat> filter_P;     ///< the filter's own P after the update
+  std::vector<Mat3> filter_abg;       ///< the filter's covariance of alpha, beta, gamma
   std::vector<double> expected_nees;  ///< E[NEES] = tr(P^-1 C_true)
   /// [source][epoch]: the variance of every state error that source alone gives.
   std::vector<std::vector<StateVec>> error_by_source;
@@ -68,7 +68,7 @@ struct CovarianceResult {
   std::vector<CovarianceSource> sources;  ///< enabled sources, constants first
   PhaseCovariance coarse;                 ///< the coarse history epochs
   double coarse_end_s = 0.0;
-  Mat3 coarse_end_abg = Mat3::Zero();  ///< at the window end (the solution handed on)
+  Mat3 coarse_end_abg = Mat3::Zero();      ///< at the window end (the solution handed on)
   std::vector<Vec3> coarse_end_by_source;  ///< [source]
   Vec3 coarse_end_se = Vec3::Zero();       ///< standard error of its variances
   FineCovariance fine;

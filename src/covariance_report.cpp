@@ -35,8 +35,11 @@ json build_covariance_report(const Case& c, const ReportContext& ctx) {
                {"semantic_version", kProjectVersion},
                {"git_revision", kGitRevision}};
   j["generated_utc"] = utc_now();
-  j["units"] = {{"angles", "arcsec"}, {"drift", "deg/h"}, {"accelerometer_bias", "ug"},
-                {"time", "s"},        {"nees", "dimensionless"}};
+  j["units"] = {{"angles", "arcsec"},
+                {"drift", "deg/h"},
+                {"accelerometer_bias", "ug"},
+                {"time", "s"},
+                {"nees", "dimensionless"}};
   j["case"] = {
       {"name", c.name}, {"file", ctx.case_file}, {"description", c.description}, {"echo", c.echo}};
   j["reference"] = to_string(c.reference);

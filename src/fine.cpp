@@ -110,7 +110,10 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
   res.diverged = false;
   res.reason.clear();
   res.epochs.reserve(tl.fine_epochs);
-  if (steps) steps->clear();
+  if (steps) {
+    steps->clear();
+    steps->reserve(tl.fine_epochs);
+  }
   Mat3 C_c_i = C_c_i_start;
   StateVec x = StateVec::Zero();  // §4.1: initial estimates 0 (phi from the coarse result)
   StateMat P = initial_covariance(setup.tuning, C_i_n(setup.nav.site, tl.coarse_end_s()) * C_c_i);

@@ -512,7 +512,9 @@ json covariance_analysis_json(const Case& c, const json& verdicts) {
         if (v.value("id", std::string()) == lc["id"].get<std::string>()) found = &v;
     if (!found) continue;
     const json& mc = *found;
-    const double m = mc.value("three_sigma_arcsec", std::nan(""));
+    const double m = mc.contains("three_sigma_arcsec") && mc["three_sigma_arcsec"].is_number()
+                         ? mc["three_sigma_arcsec"].get<double>()
+                         : std::nan("");
     const double l = lc["three_sigma_arcsec"].is_number() ? lc["three_sigma_arcsec"].get<double>()
                                                           : std::nan("");
     comparison.push_back({{"id", lc["id"]},
@@ -520,7 +522,8 @@ json covariance_analysis_json(const Case& c, const json& verdicts) {
                           {"component", lc["decisive_component"]},
                           {"lincov_three_sigma_arcsec", num(l)},
                           {"monte_carlo_three_sigma_arcsec", num(m)},
-                          {"monte_carlo_three_sigma_ci95_arcsec", mc["three_sigma_ci95_arcsec"]},
+                          {"monte_carlo_three_sigma_ci95_arcsec",
+                           mc.value("three_sigma_ci95_arcsec", json(nullptr))},
                           {"ratio_monte_carlo_over_lincov", num(m / l)}});
   }
   return {{"available", true},

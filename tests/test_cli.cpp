@@ -190,6 +190,38 @@ BOOST_AUTO_TEST_CASE(run_then_check_exit_codes) {
   BOOST_TEST(run_cli("check " + notrep).status == 2);
 }
 
+// run --method covariance: report.json alone, from the covariance analysis, with verdicts
+// that `check` reads; a period-mean case is bad input naming the file, nothing written;
+// an unknown method is refused.
+BOOST_AUTO_TEST_CASE(run_method_covariance) {
+  TempDir d;
+  const std::string file = d.write("case.json", short_case().dump());
+  const fs::path out = d.path / "cov";
+  const CliResult r = run_cli("run " + file + " --method covariance --out " + out.string());
+  BOOST_TEST(r.status == 0, r.output);
+  BOOST_TEST(r.output.find("method covariance") != std::string::npos, r.output);
+  BOOST_REQUIRE(fs::exists(out / "report.json"));
+  BOOST_TEST(!fs::exists(out / "index.html"));
+  const json rep = json::parse(slurp(out / "report.json"));
+  BOOST_TEST(rep["method"] == "covariance");
+  BOOST_TEST(rep["runs"]["requested"] == 0);
+  BOOST_TEST(rep["covariance_analysis"]["available"] == true);
+  BOOST_TEST(rep["verdicts"].size() == 1u);
+  BOOST_TEST(rep["verdicts"][0]["three_sigma_arcsec"] ==
+             rep["covariance_analysis"]["verdicts"][0]["three_sigma_arcsec"]);
+  const CliResult ok = run_cli("check " + (out / "report.json").string());
+  BOOST_TEST(ok.status == 0, ok.output);
+  json pm = short_case();
+  pm["accelerometer"] = {{"sample", "period_mean"}};
+  const std::string f2 = d.write("pm.json", pm.dump());
+  const CliResult bad =
+      run_cli("run " + f2 + " --method covariance --out " + (d.path / "pm").string() + " --quiet");
+  BOOST_TEST(bad.status == 2, bad.output);
+  BOOST_TEST(bad.output.find(f2) != std::string::npos, bad.output);
+  BOOST_TEST(!fs::exists(d.path / "pm"));
+  BOOST_TEST(run_cli("run " + file + " --method bogus --quiet").status == 2);
+}
+
 /// `platalign <args>` must exit 2 with one message naming the file and every fragment.
 void expect_bad_input(const std::string& args, const std::string& file,
                       const std::vector<std::string>& fragments) {

@@ -6,8 +6,8 @@
 #include <boost/test/unit_test.hpp>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <iostream>
+#include <limits>
 #include <thread>
 
 #include "alignment.hpp"
@@ -112,9 +112,9 @@ CovarianceOptions one_node() { return {1}; }
 /// error and no noise, from the centre attitude.
 FineResult nominal_fine(const Case& c) {
   RunDraws d;
-  d.C_p_n0 = initial_attitude(c.initial_attitude.roll_center_rad,
-                              c.initial_attitude.pitch_center_rad,
-                              c.initial_attitude.azimuth_center_rad);
+  d.C_p_n0 =
+      initial_attitude(c.initial_attitude.roll_center_rad, c.initial_attitude.pitch_center_rad,
+                       c.initial_attitude.azimuth_center_rad);
   d.gyro_noise_rad_per_s.assign(c.torque_periods(), Vec3::Zero());
   d.accel_noise_mps2.assign(c.torque_periods(), Vec3::Zero());
   const Trajectory sim = simulate_truth(c, d);
@@ -258,7 +258,8 @@ BOOST_AUTO_TEST_CASE(budgets_sum_to_their_totals) {
           worst_f,
           ((sum - b.total_state[i]).cwiseAbs().array() / b.total_state[i].array()).maxCoeff());
       worst_f = std::max(
-          worst_f, ((sum_abg - b.total_abg[i]).cwiseAbs().array() / b.total_abg[i].array()).maxCoeff());
+          worst_f,
+          ((sum_abg - b.total_abg[i]).cwiseAbs().array() / b.total_abg[i].array()).maxCoeff());
       // The total is the analysis's own filter P at the same epoch.
       const auto j = static_cast<std::size_t>(std::lround((at[i] - 10.0) / 1.0)) - 1;
       BOOST_TEST(r.fine.t_s[j] == at[i]);
@@ -329,15 +330,14 @@ BOOST_AUTO_TEST_CASE(lincov_agrees_with_monte_carlo) {
       std::printf("  fine %g s:", t);
       for (int a = 0; a < 3; ++a)
         std::printf(" %s %.3f", axes[a],
-                    check("fine " + std::to_string(t) + " " + axes[a],
-                          r.fine.abg[fine_at[j]](a, a), r.fine.abg_se[fine_at[j]](a),
-                          mc.fine[j](a)));
+                    check("fine " + std::to_string(t) + " " + axes[a], r.fine.abg[fine_at[j]](a, a),
+                          r.fine.abg_se[fine_at[j]](a), mc.fine[j](a)));
       std::printf(" | states");
       k += 3;  // McVariances also holds the phi states, which alpha, beta, gamma stand for
       for (int s = 3; s < kStates; ++s)
         std::printf(" %.3f", check("fine " + std::to_string(t) + " state " + std::to_string(s),
-                                   r.fine.error[fine_at[j]](s, s),
-                                   r.fine.error_se[fine_at[j]](s), mc.states[j](s)));
+                                   r.fine.error[fine_at[j]](s, s), r.fine.error_se[fine_at[j]](s),
+                                   mc.states[j](s)));
       std::printf("\n");
     }
   }
@@ -366,4 +366,3 @@ BOOST_AUTO_TEST_CASE(period_mean_samples_are_refused) {
   c.accelerometer.sample = SampleKind::kPeriodMean;
   BOOST_CHECK_THROW(covariance_analysis(c), std::invalid_argument);
 }
-

@@ -27,8 +27,21 @@ BOOST_AUTO_TEST_CASE(report_has_every_documented_section) {
   for (const char* k :
        {"schema", "tool", "case", "reference", "requirements", "assumptions", "seed", "runs",
         "failed_runs", "performance", "phases", "coarse_solver_comparison", "envelopes", "verdicts",
-        "predictions", "sample_run", "per_run"})
+        "predictions", "sample_run", "per_run", "covariance_analysis"})
     BOOST_TEST(r.contains(k), "missing " << k);
+  // The covariance analysis beside the Monte Carlo: one comparison per claim, whose
+  // Monte Carlo 3 sigma is the verdict's.
+  const json& ca = r["covariance_analysis"];
+  BOOST_TEST(ca["available"] == true);
+  BOOST_TEST(ca["comparison"].size() == r["verdicts"].size());
+  for (std::size_t k = 0; k < ca["comparison"].size(); ++k) {
+    BOOST_TEST(ca["comparison"][k]["id"] == r["verdicts"][k]["id"]);
+    BOOST_TEST(ca["comparison"][k]["monte_carlo_three_sigma_arcsec"] ==
+               r["verdicts"][k]["three_sigma_arcsec"]);
+    BOOST_TEST(ca["comparison"][k]["ratio_monte_carlo_over_lincov"].get<double>() > 0.0);
+  }
+  BOOST_TEST(ca["fine"]["t_s"].size() == r["envelopes"]["fine"]["t_s"].size());
+  BOOST_TEST(ca["coarse"]["t_s"] == r["envelopes"]["coarse"]["t_s"]);
   // Not the paper's experiment: no paper numbers in the report.
   BOOST_TEST(r["reference"] == "none");
   BOOST_TEST(!r.contains("paper_table2"));

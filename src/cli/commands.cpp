@@ -16,6 +16,7 @@
 #include "alignment.hpp"
 #include "bench.hpp"
 #include "case_reference.hpp"
+#include "covariance_analysis.hpp"
 #include "covariance_report.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
@@ -423,7 +424,23 @@ int cmd_bench(const BenchArgs& a) {
   std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", b.peak_rss_mb,
               b.identical_across_threads ? "yes" : "NO");
   std::printf("  targets: <= 2 s wall for 1000 runs on 2 cores, <= 100 MB peak RSS\n");
-  if (!a.out_file.empty()) write_file_atomic(a.out_file, b.to_json().dump(1) + "\n");
+  // The linear covariance analysis of the same case (best of 3): one nominal trajectory,
+  // and the default sample of the initial attitudes.
+  json lincov = json::object();
+  try {
+    for (const int n : {1, CovarianceOptions{}.attitude_samples}) {
+      double best = 1e300;
+      for (int k = 0; k < 3; ++k) best = std::min(best, covariance_analysis(c, {n}).wall_s);
+      std::printf("  covariance analysis (%d nominal trajector%s): %.1f ms\n", n,
+                  n == 1 ? "y" : "ies", 1e3 * best);
+      lincov["wall_s_" + std::to_string(n) + "_attitudes"] = best;
+    }
+  } catch (const std::exception& e) {
+    std::printf("  covariance analysis: not available (%s)\n", e.what());
+  }
+  json out = b.to_json();
+  out["covariance_analysis"] = lincov;
+  if (!a.out_file.empty()) write_file_atomic(a.out_file, out.dump(1) + "\n");
   return b.identical_across_threads ? kExitOk : kExitInternal;
 }
 
