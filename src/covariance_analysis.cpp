@@ -578,6 +578,12 @@ std::vector<AttitudeNode> attitude_nodes(const Case& c, const CovarianceOptions&
   return nodes;
 }
 
+CovarianceOptions covariance_options_for(const Case& c) {
+  CovarianceOptions o;
+  o.attitude_samples = std::max(1, std::min(o.attitude_samples, c.monte_carlo.runs));
+  return o;
+}
+
 CovarianceResult covariance_analysis(const Case& c, const CovarianceOptions& o) {
   const auto t_begin = std::chrono::steady_clock::now();
   const Parameters p(c);

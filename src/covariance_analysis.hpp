@@ -95,6 +95,10 @@ struct AttitudeNode {
   double weight = 1.0;  ///< the weights sum to 1
 };
 std::vector<AttitudeNode> attitude_nodes(const Case& c, const CovarianceOptions& o = {});
+/// The options the reports use: the default attitude sample, but never more attitudes than
+/// the case's Monte Carlo has runs (so the analysis costs about what a few runs cost when
+/// the Monte Carlo is small, e.g. `--runs 1`).
+CovarianceOptions covariance_options_for(const Case& c);
 
 /// The analysis of a case. Throws AlignmentError (coarse.hpp) when a nominal coarse
 /// geometry is degenerate, std::invalid_argument for a case it cannot linearise

@@ -53,7 +53,7 @@ json build_covariance_report(const Case& c, const ReportContext& ctx) {
                {"failed", 0},
                {"failed_fraction", 0.0},
                {"failed_run_allowance", c.monte_carlo.failed_run_allowance}};
-  const CovarianceResult r = covariance_analysis(c);
+  const CovarianceResult r = covariance_analysis(c, covariance_options_for(c));
   json verdicts = json::array();
   for (const ClaimResult& v : covariance_claims(c, r)) {
     json consistency = nullptr;
@@ -90,7 +90,7 @@ json build_covariance_report(const Case& c, const ReportContext& ctx) {
          {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
   }
   j["verdicts"] = verdicts;
-  j["covariance_analysis"] = covariance_analysis_json(c, nullptr);
+  j["covariance_analysis"] = covariance_analysis_json(c, &r, nullptr);
   j["performance"] = {{"wall_s", r.wall_s}, {"peak_rss_mb", ctx.peak_rss_mb}};
   return j;
 }

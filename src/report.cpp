@@ -428,14 +428,18 @@ json tuning_json(const Case& c) {
 /// The linear covariance analysis beside the Monte Carlo (docs/report-schema.md
 /// "covariance_analysis"): per-epoch 3 sigma of the true errors and the filter's own, the
 /// true-error budget at the end of each phase, its verdicts, and at every claim of
-/// `verdicts` (the Monte Carlo's, when given) the ratio of the two 3 sigma.
-json covariance_analysis_json(const Case& c, const json& verdicts) {
-  CovarianceResult r;
-  try {
-    r = covariance_analysis(c);
-  } catch (const std::exception& e) {
-    return {{"available", false}, {"reason", e.what()}};
+/// `verdicts` (the Monte Carlo's, when given) the ratio of the two 3 sigma. `given`: an
+/// analysis already made, else it is made here (and a failure is reported, not thrown).
+json covariance_analysis_json(const Case& c, const CovarianceResult* given, const json& verdicts) {
+  CovarianceResult computed;
+  if (!given) {
+    try {
+      computed = covariance_analysis(c, covariance_options_for(c));
+    } catch (const std::exception& e) {
+      return {{"available", false}, {"reason", e.what()}};
+    }
   }
+  const CovarianceResult& r = given ? *given : computed;
   const double arcsec = units::arcsec;
   auto three = [](double var, double unit) { return num(3.0 * std::sqrt(var) / unit); };
   auto series = [&](const std::vector<Mat3>& m, const std::vector<Vec3>* se, int a, double unit) {
@@ -596,7 +600,7 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["sensors"] = sensors_json(c);
   j["tuning"] = tuning_json(c);
   j["sample_run"] = sample_run_json(d);
-  j["covariance_analysis"] = covariance_analysis_json(c, j["verdicts"]);
+  j["covariance_analysis"] = covariance_analysis_json(c, nullptr, j["verdicts"]);
   return j;
 }
 

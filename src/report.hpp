@@ -6,6 +6,7 @@
 #include <string>
 
 #include "claims.hpp"
+#include "covariance_analysis.hpp"
 #include "io/files.hpp"  // write_file_atomic, peak_rss_mb: every report writer needs them
 #include "io/report_schema.hpp"
 #include "montecarlo.hpp"
@@ -22,9 +23,11 @@ nlohmann::json build_report(const Case& c, const McData& d, const McOptions& opt
                             const ReportContext& ctx);
 
 /// The linear covariance analysis of the case in report form (docs/report-schema.md
-/// "covariance_analysis"); `verdicts` are the Monte Carlo's /verdicts to compare with, or
-/// null (a covariance-only report).
-nlohmann::json covariance_analysis_json(const Case& c, const nlohmann::json& verdicts);
+/// "covariance_analysis"), of `given` or, if null, of an analysis made here;
+/// `verdicts` are the Monte Carlo's /verdicts to compare with, or null (a covariance-only
+/// report).
+nlohmann::json covariance_analysis_json(const Case& c, const CovarianceResult* given,
+                                        const nlohmann::json& verdicts);
 
 /// The paper's Table 2 (arcsec), for the side-by-side comparison in the report of a case
 /// with "reference": "paper" (no other report has it): the data file
