@@ -18,6 +18,8 @@
 #include "bench.hpp"
 #include "budget.hpp"
 #include "case_reference.hpp"
+#include "covariance_analysis.hpp"
+#include "covariance_report.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
 #include "io/publish.hpp"
@@ -209,11 +211,43 @@ void set_command_line(int argc, const char* const* argv) {
   command_line() = line;
 }
 
+/// `run --method covariance`: report.json from the linear covariance analysis alone.
+int cmd_run_covariance(const RunArgs& a, const Case& c, const std::string& dir) {
+  Publication pub(dir, {"report.json"}, publish_options(a.record));
+  ReportContext ctx;
+  ctx.case_file = a.case_file;
+  json report;
+  try {
+    report = build_covariance_report(c, ctx);
+  } catch (const std::invalid_argument& e) {
+    throw CaseError(a.case_file + ": " + e.what());
+  }
+  write_file_atomic((pub.dir() / "report.json").string(), report.dump(1) + "\n");
+  pub.commit();
+  if (!a.quiet) {
+    std::printf("%s: linear covariance analysis (method covariance, no Monte Carlo) in %s ms\n",
+                c.name.c_str(),
+                fmt(1e3 * report["covariance_analysis"]["wall_s"].get<double>()).c_str());
+    for (const auto& v : report["verdicts"])
+      std::printf("  %s: 3-sigma %s\" (bound %s\"): %s\n", v["id"].get<std::string>().c_str(),
+                  fmt(v["three_sigma_arcsec"].is_number() ? v["three_sigma_arcsec"].get<double>()
+                                                          : std::nan(""))
+                      .c_str(),
+                  fmt(v["bound_arcsec"].get<double>()).c_str(),
+                  v["verdict"].get<std::string>().c_str());
+    std::printf("wrote %s/report.json (no pages: they show a Monte Carlo)\n", dir.c_str());
+  }
+  bool failed = false;
+  for (const auto& v : report["verdicts"]) failed = failed || v["verdict"] == "fail";
+  return a.strict && failed ? kExitVerdictFailed : kExitOk;
+}
+
 int cmd_run(const RunArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
+  const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
+  if (a.method == "covariance") return cmd_run_covariance(a, c, dir);
   const bool per_run = keep_per_run(a.per_run, c.monte_carlo.runs);
   check_memory(c, a.case_file, per_run);
-  const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
   // The new outputs are built in a sibling of DIR, created now: an unwritable location is
   // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
   // published together at the end, or none is.
@@ -403,7 +437,22 @@ int cmd_bench(const BenchArgs& a) {
   std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", b.peak_rss_mb,
               b.identical_across_threads ? "yes" : "NO");
   std::printf("  targets: <= 2 s wall for 1000 runs on 2 cores, <= 100 MB peak RSS\n");
+  // The linear covariance analysis of the same case (best of 3): one nominal trajectory,
+  // and the default sample of the initial attitudes.
+  json lincov = json::object();
+  try {
+    for (const int n : {1, CovarianceOptions{}.attitude_samples}) {
+      double best = 1e300;
+      for (int k = 0; k < 3; ++k) best = std::min(best, covariance_analysis(c, {n}).wall_s);
+      std::printf("  covariance analysis (%d nominal trajector%s): %.1f ms\n", n,
+                  n == 1 ? "y" : "ies", 1e3 * best);
+      lincov["wall_s_" + std::to_string(n) + "_attitudes"] = best;
+    }
+  } catch (const std::exception& e) {
+    std::printf("  covariance analysis: not available (%s)\n", e.what());
+  }
   json out = b.to_json();
+  out["covariance_analysis"] = lincov;
   bool children_ok = true;
   if (!a.scaling.empty()) {
     // Each run count in its own process: its peak RSS is its own. The outputs go to a

@@ -44,6 +44,7 @@ struct RunArgs {
   bool strict = false;           ///< exit 1 if a claim fails
   std::string per_run = "auto";  ///< keep per-run finals: auto (<= kPerRunAutoLimit runs), yes, no
   RecordFlags record;
+  std::string method = "montecarlo";  ///< "montecarlo" or "covariance"
 };
 int cmd_run(const RunArgs& a);
 

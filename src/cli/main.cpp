@@ -83,6 +83,11 @@ Command add_run(CLI::App& app) {
                   "to " +
                       std::to_string(platalign::kPerRunAutoLimit) + " runs [default: auto]")
       ->check(CLI::IsMember({"auto", "yes", "no"}));
+  sub->add_option("--method", run->method,
+                  "montecarlo: the Monte Carlo, with the linear covariance analysis beside it; "
+                  "covariance: the linear covariance analysis alone, report.json only "
+                  "[default: montecarlo]")
+      ->check(CLI::IsMember({"montecarlo", "covariance"}));
   add_record_flags(sub, run->record);
 
   return {sub, [=] { return cmd_run(*run); }};
