@@ -112,7 +112,7 @@ void AbsQuantiles::clear() {
 }
 
 std::size_t AbsQuantiles::bytes() const {
-  return exact_.capacity() * sizeof(double) + buckets_.capacity() * sizeof(std::uint32_t);
+  return exact_.capacity() * sizeof(float) + buckets_.capacity() * sizeof(std::uint32_t);
 }
 
 void AbsQuantiles::sketch_add(double a, std::uint64_t count) {
@@ -160,9 +160,9 @@ void AbsQuantiles::sketch_add_key(int k, std::uint64_t count) {
 void AbsQuantiles::to_sketch() {
   if (sketch_) return;
   sketch_ = true;
-  std::vector<double> values;
+  std::vector<float> values;
   values.swap(exact_);  // frees the buffer
-  for (double a : values) sketch_add(a, 1);
+  for (float a : values) sketch_add(a, 1);
 }
 
 void AbsQuantiles::merge(const AbsQuantiles& o, std::size_t capacity) {
@@ -172,7 +172,7 @@ void AbsQuantiles::merge(const AbsQuantiles& o, std::size_t capacity) {
   }
   to_sketch();
   if (!o.sketch_) {
-    for (double a : o.exact_) sketch_add(a, 1);
+    for (float a : o.exact_) sketch_add(a, 1);
     return;
   }
   n_ += o.zeros_ + o.infs_;
@@ -204,7 +204,7 @@ double AbsQuantiles::percentile(double p) const {
 
 void AbsQuantiles::percentiles(const double* p, int n, double* out) const {
   if (!sketch_) {
-    std::vector<double> s = exact_;
+    std::vector<double> s(exact_.begin(), exact_.end());
     std::sort(s.begin(), s.end());
     for (int i = 0; i < n; ++i) out[i] = percentile_sorted(s, p[i]);
     return;
@@ -333,6 +333,9 @@ McPartial::McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool
       keep_per_run_(keep_per_run),
       runs_(runs),
       quantiles_(static_cast<std::size_t>(layout.quantile_cells())) {
+  // The exact buffers at their final size at once: min(runs, capacity) values per cell.
+  for (auto& q : quantiles_)
+    q.reserve(std::min<std::size_t>(static_cast<std::size_t>(runs), exact_capacity_));
   if (keep_per_run_) per_run_.assign(static_cast<std::size_t>(runs) * kPerRunValues, kNan);
 }
 

@@ -55,7 +55,11 @@ struct Moments {
 class AbsQuantiles {
  public:
   /// Append |x| (x not NaN) without a capacity check: the per-block buffers.
-  void append(double abs_x) { exact_.push_back(abs_x); }
+  /// Kept in single precision (7 significant digits, ample for a percentile; half the
+  /// memory).
+  void append(double abs_x) { exact_.push_back(static_cast<float>(abs_x)); }
+  /// Room for n exact values, allocated once (no doubling growth).
+  void reserve(std::size_t n) { exact_.reserve(n); }
   /// Add another cell's values; beyond `capacity` values in all, switch to the sketch.
   void merge(const AbsQuantiles& o, std::size_t capacity);
   std::int64_t count() const;
@@ -74,7 +78,7 @@ class AbsQuantiles {
   void sketch_add_key(int key, std::uint64_t count);   ///< does not
   double sketch_order_statistic(std::int64_t i) const;
   double sketch_percentile(double p) const;
-  std::vector<double> exact_;
+  std::vector<float> exact_;
   bool sketch_ = false;
   std::int64_t zeros_ = 0, infs_ = 0, n_ = 0;  ///< sketch: exact zeros, infinities, all
   int lo_key_ = 0;                             ///< key of buckets_[0] (the collapsed one)

@@ -77,7 +77,7 @@ namespace {
 /// Values per cell that fit the percentile memory.
 std::size_t exact_capacity(const StatsLayout& layout, std::size_t bytes) {
   const std::size_t cells = std::max(1, layout.quantile_cells());
-  return bytes / (cells * sizeof(double));
+  return bytes / (cells * sizeof(float));
 }
 
 McData start(const Case& c, const McOptions& opt) {

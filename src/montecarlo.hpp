@@ -15,9 +15,9 @@
 
 namespace platalign {
 
-/// The memory of the exact percentile buffers by default: 48 MiB (the 1000-run baseline
-/// needs 35 MB and stays exact).
-inline constexpr std::size_t kDefaultPercentileMemoryBytes = 48u << 20;
+/// The memory of the exact percentile buffers by default: 24 MiB of single-precision
+/// values (the 1000-run baseline needs 17.6 MB and stays exact).
+inline constexpr std::size_t kDefaultPercentileMemoryBytes = 24u << 20;
 
 /// The most worker threads a Monte Carlo accepts (`--threads`).
 inline constexpr int kMaxMonteCarloThreads = 256;

@@ -41,14 +41,14 @@ std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs, bool k
       std::max<std::uint64_t>(1, std::min<std::uint64_t>(blocks, threads > 0 ? threads : hw));
   const std::uint64_t tree = (levels + 2 * workers) * cells * sizeof(Moments) +
                              workers * qcells * (kStatsBlockRuns * sizeof(double) + 32);
-  // Percentiles: exact buffers up to their capacity, then the sketch (at most
-  // kSketchMaxBuckets 4-byte counts per cell); a cell frees its buffer as it switches, so
-  // the larger of the two, plus one cell's buffer.
+  // Percentiles: exact single-precision buffers up to their capacity, then the sketch (at
+  // most kSketchMaxBuckets 4-byte counts per cell).
   const std::uint64_t capacity =
-      kDefaultPercentileMemoryBytes / (std::max<std::uint64_t>(1, qcells) * sizeof(double));
-  const std::uint64_t exact = qcells * std::min(runs, capacity) * sizeof(double);
+      kDefaultPercentileMemoryBytes / (std::max<std::uint64_t>(1, qcells) * sizeof(float));
+  const std::uint64_t exact = qcells * std::min(runs, capacity) * sizeof(float);
   const std::uint64_t sketch = runs > capacity ? qcells * kSketchMaxBuckets * 4 : 0;
-  const std::uint64_t percentiles = std::max(exact, sketch) + capacity * sizeof(double);
+  // Freed buffers are reused by the buckets only in part: count both.
+  const std::uint64_t percentiles = exact + sketch;
   const std::uint64_t failures = std::min<std::uint64_t>(runs, kMaxListedFailures) * kFailureBytes;
   return tree + percentiles + failures + (keep_per_run ? runs * kPerRunBytes : 0);
 }
