@@ -4,8 +4,6 @@
 #include <boost/math/distributions/chi_squared.hpp>
 #include <cmath>
 #include <cstring>
-#include <unordered_map>
-#include <utility>
 
 namespace platalign {
 
@@ -24,12 +22,18 @@ void sigma_ci95(int n, double* lo, double* hi) {
     return;
   }
   // The factors depend on n only, and a report asks for the same few n thousands of times
-  // (every cell of every epoch): the quantiles are computed once per n and thread.
-  thread_local std::unordered_map<int, std::pair<double, double>> cache;
-  const auto it = cache.find(n);
-  if (it != cache.end()) {
-    *lo = it->second.first;
-    *hi = it->second.second;
+  // (every cell of every epoch): a small direct-mapped cache per thread. Plain arrays, so
+  // trivially destructible: no TLS destructor to register (which allocates, and aborts the
+  // process when memory is exhausted).
+  struct Cache {
+    int n[64];
+    double lo[64], hi[64];
+  };
+  thread_local Cache cache{};  // n = 0: empty (n >= 2 here)
+  const int slot = n % 64;
+  if (cache.n[slot] == n) {
+    *lo = cache.lo[slot];
+    *hi = cache.hi[slot];
     return;
   }
   // (n-1) s^2 / sigma^2 ~ chi2(n-1)  =>  sigma in [s sqrt((n-1)/q_hi), s sqrt((n-1)/q_lo)].
@@ -38,7 +42,9 @@ void sigma_ci95(int n, double* lo, double* hi) {
   const double q_hi = boost::math::quantile(chi, 0.975);
   *lo = std::sqrt((n - 1) / q_hi);
   *hi = std::sqrt((n - 1) / q_lo);
-  if (cache.size() < 4096) cache.emplace(n, std::make_pair(*lo, *hi));
+  cache.n[slot] = n;
+  cache.lo[slot] = *lo;
+  cache.hi[slot] = *hi;
 }
 
 void chi2_mean_band95(int dof, int n, double* lo, double* hi) {
