@@ -91,6 +91,7 @@ json build_covariance_report(const Case& c, const ReportContext& ctx) {
   }
   j["verdicts"] = verdicts;
   j["covariance_analysis"] = covariance_analysis_json(c, &r, nullptr);
+  j["covariance_analysis"].erase("wall_s");  // the machine's: in /performance
   j["performance"] = {{"wall_s", r.wall_s}, {"peak_rss_mb", ctx.peak_rss_mb}};
   return j;
 }

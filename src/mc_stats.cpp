@@ -88,6 +88,9 @@ Summary summary_of(const Moments& m, const AbsQuantiles* q) {
     static const double kP[3] = {0.50, 0.95, 0.99};
     double v[3];
     q->percentiles(kP, 3, v);
+    // The exact buffers are single precision: a float rounded up may exceed the double
+    // max |x| by a few 1e-8; the percentile never does.
+    for (double& x : v) x = std::min(x, m.max_abs);
     s.p50_abs = v[0];
     s.p95_abs = v[1];
     s.p99_abs = v[2];
@@ -133,28 +136,24 @@ void AbsQuantiles::sketch_add_key(int k, std::uint64_t count) {
     lo_key_ = k;
     buckets_.assign(1, 0);
   }
-  const int size = static_cast<int>(buckets_.size());
-  const int hi_key = lo_key_ + size - 1;
-  if (k > hi_key) {
-    buckets_.resize(static_cast<std::size_t>(k - lo_key_ + 1), 0);
-    const int excess = static_cast<int>(buckets_.size()) - kSketchMaxBuckets;
-    if (excess > 0) {  // collapse the lowest buckets into the new lowest one
-      std::uint64_t low = 0;
-      for (int i = 0; i <= excess; ++i) low += buckets_[i];
-      buckets_.erase(buckets_.begin(), buckets_.begin() + excess);
-      buckets_[0] = static_cast<std::uint32_t>(low);
-      lo_key_ += excess;
-    }
-  } else if (k < lo_key_) {
-    // Room below while the range is short of kSketchMaxBuckets; the rest collapses.
-    const int new_lo = std::max(k, hi_key - kSketchMaxBuckets + 1);
-    if (new_lo < lo_key_) {
-      buckets_.insert(buckets_.begin(), static_cast<std::size_t>(lo_key_ - new_lo), 0);
+  const int hi_key = lo_key_ + static_cast<int>(buckets_.size()) - 1;
+  if (k < lo_key_ || k > hi_key) {
+    // The new key range: at most kSketchMaxBuckets keys ending at the highest key; every
+    // key below its start is counted in its lowest bucket. The state is a function of the
+    // keys added only (the lowest bucket = everything at or below it), whatever the order.
+    const int new_hi = std::max(hi_key, k);
+    const int new_lo = std::max(std::min(lo_key_, k), new_hi - kSketchMaxBuckets + 1);
+    if (new_lo != lo_key_ || new_hi != hi_key) {
+      std::vector<std::uint32_t> b(static_cast<std::size_t>(new_hi - new_lo + 1), 0);
+      for (std::size_t i = 0; i < buckets_.size(); ++i)
+        b[static_cast<std::size_t>(std::max(lo_key_ + static_cast<int>(i), new_lo) - new_lo)] +=
+            buckets_[i];
+      buckets_.swap(b);  // exactly the range's size: no growth beyond kSketchMaxBuckets
       lo_key_ = new_lo;
     }
-    k = std::max(k, lo_key_);
   }
-  buckets_[static_cast<std::size_t>(k - lo_key_)] += static_cast<std::uint32_t>(count);
+  buckets_[static_cast<std::size_t>(std::max(k, lo_key_) - lo_key_)] +=
+      static_cast<std::uint32_t>(count);
 }
 
 void AbsQuantiles::to_sketch() {
@@ -178,6 +177,14 @@ void AbsQuantiles::merge(const AbsQuantiles& o, std::size_t capacity) {
   n_ += o.zeros_ + o.infs_;
   zeros_ += o.zeros_;
   infs_ += o.infs_;
+  // The range first (its highest, then its lowest occupied key: one re-layout at most
+  // each), then the counts, which then land inside it.
+  std::size_t first = 0, last = o.buckets_.size();
+  while (first < last && o.buckets_[first] == 0) ++first;
+  while (last > first && o.buckets_[last - 1] == 0) --last;
+  if (first == last) return;
+  sketch_add_key(o.lo_key_ + static_cast<int>(last - 1), 0);
+  sketch_add_key(o.lo_key_ + static_cast<int>(first), 0);
   for (std::size_t i = 0; i < o.buckets_.size(); ++i)
     if (o.buckets_[i]) {
       n_ += o.buckets_[i];
@@ -218,6 +225,7 @@ double AbsQuantiles::sketch_percentile(double p) const {
   const auto lo = static_cast<std::int64_t>(std::floor(h));
   const std::int64_t hi = std::min(lo + 1, n_ - 1);
   const double a = sketch_order_statistic(lo), b = sketch_order_statistic(hi);
+  if (a == b) return a;  // two infinities among them: no inf - inf
   return a + (h - static_cast<double>(lo)) * (b - a);
 }
 
@@ -337,6 +345,12 @@ McPartial::McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool
   for (auto& q : quantiles_)
     q.reserve(std::min<std::size_t>(static_cast<std::size_t>(runs), exact_capacity_));
   if (keep_per_run_) per_run_.assign(static_cast<std::size_t>(runs) * kPerRunValues, kNan);
+  blocks_in_.assign(static_cast<std::size_t>((runs + kStatsBlockRuns - 1) / kStatsBlockRuns),
+                    false);
+}
+
+bool McPartial::has_block(int b) const {
+  return b >= 0 && b < static_cast<int>(blocks_in_.size()) && blocks_in_[b];
 }
 
 void McPartial::insert(int level, std::int64_t index, Node node) {
@@ -358,7 +372,20 @@ void McPartial::insert(int level, std::int64_t index, Node node) {
 }
 
 void McPartial::add(BlockStats& b) {
+  const int blocks = static_cast<int>(blocks_in_.size());
+  if (b.block < 0 || b.block >= blocks)
+    throw std::invalid_argument("McPartial: block " + std::to_string(b.block) + " is outside the " +
+                                std::to_string(blocks) + " blocks of " + std::to_string(runs_) +
+                                " runs");
+  if (blocks_in_[b.block])
+    throw std::invalid_argument("McPartial: block " + std::to_string(b.block) + " added twice");
+  const int size = std::min(kStatsBlockRuns, runs_ - b.block * kStatsBlockRuns);
+  if (b.runs != size)
+    throw std::invalid_argument("McPartial: block " + std::to_string(b.block) + " has " +
+                                std::to_string(b.runs) + " of its " + std::to_string(size) +
+                                " runs");
   if (b.moments.empty()) b.summarise(layout_);
+  blocks_in_[b.block] = true;
   runs_done_ += b.runs;
   failed_ += b.failed;
   cvode_ += b.cvode;
@@ -383,6 +410,16 @@ void McPartial::add(BlockStats& b) {
 }
 
 void McPartial::merge(McPartial&& o) {
+  if (!(o.layout_ == layout_) || o.runs_ != runs_ || o.exact_capacity_ != exact_capacity_ ||
+      o.keep_per_run_ != keep_per_run_)
+    throw std::invalid_argument(
+        "McPartial: cannot merge partial statistics of another layout, run count, percentile "
+        "capacity or per-run setting");
+  for (std::size_t i = 0; i < blocks_in_.size(); ++i)
+    if (blocks_in_[i] && o.blocks_in_[i])
+      throw std::invalid_argument("McPartial: block " + std::to_string(i) + " is in both partials");
+  for (std::size_t i = 0; i < blocks_in_.size(); ++i)
+    if (o.blocks_in_[i]) blocks_in_[i] = true;
   runs_done_ += o.runs_done_;
   failed_ += o.failed_;
   cvode_ += o.cvode_;

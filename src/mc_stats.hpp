@@ -119,6 +119,7 @@ struct StatsLayout {
   /// `fine_quantiles[k]`: whether FineSeries component k keeps percentiles.
   static StatsLayout make(int fine_epochs, const std::vector<bool>& fine_quantiles,
                           int coarse_epochs, int solvers);
+  bool operator==(const StatsLayout&) const = default;
 
  private:
   std::vector<int> quantile_index_;
@@ -152,8 +153,12 @@ class McPartial {
  public:
   McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool keep_per_run, int runs);
   /// Add a finished block (its percentile buffers are moved out). One call at a time.
+  /// Throws std::invalid_argument for a block outside the runs, an incomplete block or a
+  /// block already in (nothing is changed then).
   void add(BlockStats& block);
   /// Merge another partial over disjoint blocks (any order: the tree fixes the result).
+  /// Throws std::invalid_argument, changing nothing, when the other partial has another
+  /// layout, run count, percentile capacity or per-run setting, or shares a block.
   void merge(McPartial&& other);
 
   // The finished statistics (the merge tree folded; every block must be present).
@@ -164,6 +169,10 @@ class McPartial {
   /// The cell summaries, layout order; call once all blocks are in.
   std::vector<Summary> summaries() const;
   const std::vector<double>& per_run() const { return per_run_; }
+  /// The per-run values moved out (the partial keeps none afterwards).
+  std::vector<double> release_per_run() { return std::move(per_run_); }
+  /// Whether block b is in.
+  bool has_block(int b) const;
   bool per_run_kept() const { return keep_per_run_; }
   bool percentiles_exact() const;
   std::size_t exact_capacity() const { return exact_capacity_; }
@@ -189,6 +198,7 @@ class McPartial {
   std::int64_t failed_ = 0, runs_done_ = 0;
   CvodeStats cvode_;
   std::vector<double> per_run_;
+  std::vector<bool> blocks_in_;  ///< [block]: added, directly or by a merge
 };
 
 }  // namespace platalign

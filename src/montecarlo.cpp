@@ -93,12 +93,12 @@ McData start(const Case& c, const McOptions& opt) {
   return d;
 }
 
-void finish(McData& d, const McPartial& p) {
+void finish(McData& d, McPartial& p) {
   d.cells = p.summaries();
   d.failed_runs = static_cast<int>(p.failed());
   d.failures = p.listed_failures();
   d.per_run_kept = p.per_run_kept();
-  d.per_run = p.per_run();
+  d.per_run = p.release_per_run();
   d.percentiles_exact = p.percentiles_exact();
   d.cvode = p.cvode();
 }

@@ -16,7 +16,7 @@
 namespace platalign {
 
 /// The memory of the exact percentile buffers by default: 24 MiB of single-precision
-/// values (the 1000-run baseline needs 17.6 MB and stays exact).
+/// values (the 1000-run baseline needs 17.2 MB and stays exact).
 inline constexpr std::size_t kDefaultPercentileMemoryBytes = 24u << 20;
 
 /// The most worker threads a Monte Carlo accepts (`--threads`).
@@ -119,9 +119,11 @@ McData run_monte_carlo(const Case& c, const McOptions& opt);
 /// The estimated peak memory of a Monte Carlo of `runs` runs of `c`: the statistics (the
 /// merge tree's pending nodes for every level and worker, the percentile buffers up to
 /// their capacity or the sketch's buckets) plus, when `keep_per_run`, the per-run values as
-/// doubles, as JSON values and as text. `threads` as McOptions::threads (0: all cores).
-std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs, bool keep_per_run,
-                                       int threads = 0);
+/// doubles, as JSON values and as text. `threads` and `percentile_bytes` as
+/// McOptions::threads (0: all cores) and McOptions::percentile_memory_bytes.
+std::uint64_t monte_carlo_memory_bytes(
+    const Case& c, std::uint64_t runs, bool keep_per_run, int threads = 0,
+    std::size_t percentile_bytes = kDefaultPercentileMemoryBytes);
 /// The limit the estimate must fit: PLATALIGN_MAX_MEMORY_MB (MiB) when set, else the
 /// machine's physical memory (sysconf). Throws CaseError for a malformed variable.
 std::uint64_t monte_carlo_memory_limit();

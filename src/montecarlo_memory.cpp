@@ -27,30 +27,37 @@ std::string gib(std::uint64_t bytes) {
 }  // namespace
 
 std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs, bool keep_per_run,
-                                       int threads) {
+                                       int threads, std::size_t percentile_bytes) {
   const StatsLayout layout = stats_layout(c);
   const std::uint64_t blocks = (runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
   std::uint64_t levels = 1;
   while ((1ull << levels) < blocks) ++levels;
   const std::uint64_t cells = static_cast<std::uint64_t>(layout.cells());
   const std::uint64_t qcells = static_cast<std::uint64_t>(layout.quantile_cells());
-  // Pending tree nodes: one per level, and blocks in hand or finished out of order, two
-  // per worker, each a Moments per cell; each worker's percentile buffers for one block.
+  // Pending tree nodes: the binary decomposition of the finished prefix (one per level)
+  // and of the blocks finished out of order behind the unfinished ones (up to two per
+  // level each side of a gap), and one per worker in hand: 3 levels + workers nodes of a
+  // Moments per cell.
   const std::uint64_t hw = std::max(1u, std::thread::hardware_concurrency());
   const std::uint64_t workers =
       std::max<std::uint64_t>(1, std::min<std::uint64_t>(blocks, threads > 0 ? threads : hw));
-  const std::uint64_t tree = (levels + 2 * workers) * cells * sizeof(Moments) +
-                             workers * qcells * (kStatsBlockRuns * sizeof(double) + 32);
+  const std::uint64_t tree = (3 * levels + workers) * cells * sizeof(Moments);
+  // Each worker's block: its buffered runs (every cell for kStatsBlockRuns runs), the
+  // block's moments, percentile buffers and a run row.
+  const std::uint64_t block_bytes =
+      cells * (kStatsBlockRuns * sizeof(double) + sizeof(Moments) + sizeof(double)) +
+      qcells * (sizeof(AbsQuantiles) + kStatsBlockRuns * sizeof(float));
   // Percentiles: exact single-precision buffers up to their capacity, then the sketch (at
   // most kSketchMaxBuckets 4-byte counts per cell).
   const std::uint64_t capacity =
-      kDefaultPercentileMemoryBytes / (std::max<std::uint64_t>(1, qcells) * sizeof(float));
+      percentile_bytes / (std::max<std::uint64_t>(1, qcells) * sizeof(float));
   const std::uint64_t exact = qcells * std::min(runs, capacity) * sizeof(float);
   const std::uint64_t sketch = runs > capacity ? qcells * kSketchMaxBuckets * 4 : 0;
   // Freed buffers are reused by the buckets only in part: count both.
-  const std::uint64_t percentiles = exact + sketch;
+  const std::uint64_t percentiles = exact + sketch + qcells * sizeof(AbsQuantiles);
   const std::uint64_t failures = std::min<std::uint64_t>(runs, kMaxListedFailures) * kFailureBytes;
-  return tree + percentiles + failures + (keep_per_run ? runs * kPerRunBytes : 0);
+  return tree + workers * block_bytes + percentiles + failures +
+         (keep_per_run ? runs * kPerRunBytes : 0);
 }
 
 std::uint64_t monte_carlo_memory_limit() {

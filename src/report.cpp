@@ -115,6 +115,8 @@ json performance_json(const Case& c, const McData& d, const ReportContext& ctx) 
       {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
       {"threads", d.threads},
       {"peak_rss_mb", ctx.peak_rss_mb},
+      // How many blocks wait in the merge tree depends on the order they finish in.
+      {"statistics_memory_mb", static_cast<double>(d.stats_peak_bytes) / 1e6},
       {"cvode",
        {{"steps", d.cvode.steps},
         {"rhs_evals", d.cvode.rhs_evals},
@@ -199,8 +201,7 @@ json statistics_json(const McData& d) {
           {"sketch_relative_accuracy", kSketchRelativeAccuracy},
           {"sketch_max_buckets", kSketchMaxBuckets},
           {"per_run_kept", d.per_run_kept},
-          {"listed_failures_max", kMaxListedFailures},
-          {"memory_mb", static_cast<double>(d.stats_peak_bytes) / 1e6}};
+          {"listed_failures_max", kMaxListedFailures}};
 }
 
 /// Per-epoch envelopes of both phases.
@@ -526,8 +527,8 @@ json covariance_analysis_json(const Case& c, const CovarianceResult* given, cons
                           {"ratio_monte_carlo_over_lincov", num(m / l)}});
   }
   return {{"available", true},
-          {"method", "linear covariance analysis (docs/algorithm.md section 8)"},
-          {"wall_s", r.wall_s},
+          {"method", "linear covariance analysis (docs/algorithm.md section 9)"},
+          {"wall_s", r.wall_s},  // moved to /performance by the callers
           {"attitude_samples", r.attitude_nodes},
           {"assumptions", r.assumptions},
           {"excluded", json::array({"accelerometer period_mean samples (the case is refused)"})},
@@ -596,6 +597,11 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["tuning"] = tuning_json(c);
   j["sample_run"] = sample_run_json(d);
   j["covariance_analysis"] = covariance_analysis_json(c, nullptr, j["verdicts"]);
+  // Its time is a property of the machine, like the Monte Carlo's: in /performance.
+  if (j["covariance_analysis"].contains("wall_s")) {
+    j["performance"]["covariance_analysis_wall_s"] = j["covariance_analysis"]["wall_s"];
+    j["covariance_analysis"].erase("wall_s");
+  }
   return j;
 }
 

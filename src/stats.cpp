@@ -12,6 +12,8 @@ double percentile_sorted(const std::vector<double>& s, double p) {
   const double h = (static_cast<double>(s.size()) - 1.0) * p;
   const std::size_t lo = static_cast<std::size_t>(std::floor(h));
   const std::size_t hi = std::min(lo + 1, s.size() - 1);
+  // Equal neighbours (two infinities among them) are the percentile; no inf - inf.
+  if (s[hi] == s[lo]) return s[lo];
   return s[lo] + (h - static_cast<double>(lo)) * (s[hi] - s[lo]);
 }
 

@@ -457,6 +457,34 @@ BOOST_AUTO_TEST_CASE(bench_with_failed_runs_reports_identical) {
   BOOST_TEST(r.output.find("identical across thread counts: yes") != std::string::npos, r.output);
 }
 
+// `bench --scaling N --sweep-points P`: `run` and a P-point `sweep` timed as child
+// processes, each with its own exit status, run count and peak RSS in the JSON.
+BOOST_AUTO_TEST_CASE(bench_times_run_and_sweep_as_child_processes) {
+  TempDir d;
+  const std::string file = d.write("c.json", short_case().dump());
+  const fs::path out = d.path / "bench.json";
+  const CliResult r =
+      run_cli("bench " + file + " --runs 2 --scaling 3 --sweep-points 2 --out " + out.string());
+  BOOST_TEST_REQUIRE(r.status == 0, r.output);
+  std::ifstream in(out);
+  const json b = json::parse(in);
+  BOOST_TEST_REQUIRE(b.at("scaling").size() == 1u);
+  const json& run = b.at("scaling").at(0);
+  BOOST_TEST(run.at("exit_status").get<int>() == 0);
+  BOOST_TEST(run.at("runs").get<long long>() == 3);
+  BOOST_TEST(run.at("peak_rss_mb").get<double>() > 1.0);
+  const json& sweep = b.at("sweep");
+  BOOST_TEST(sweep.at("exit_status").get<int>() == 0);
+  BOOST_TEST(sweep.at("points").get<int>() == 2);
+  BOOST_TEST(sweep.at("runs").get<long long>() == 4);  // points x runs
+  BOOST_TEST(sweep.at("wall_s").get<double>() > 0.0);
+  BOOST_TEST(r.output.find("2 x 2 runs: wall") != std::string::npos, r.output);
+  // One point is not a sweep.
+  const CliResult bad = run_cli("bench " + file + " --runs 2 --sweep-points 1");
+  BOOST_TEST(bad.status == 2, bad.output);
+  BOOST_TEST(bad.output.find("--sweep-points") != std::string::npos, bad.output);
+}
+
 // ---------------------------------------------------------------------------------------
 // Integer flags: the full documented range, and nothing else.
 

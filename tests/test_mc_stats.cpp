@@ -178,7 +178,9 @@ struct Synthetic {
   std::vector<RunRow> rows;
 };
 
-Synthetic synthetic(int runs) {
+/// `fail_every`: run r fails when r % fail_every == 3 % fail_every; `wide`: every third fine value
+/// is scaled by 1e-25 (a range beyond the sketch's buckets: the lowest ones collapse).
+Synthetic synthetic(int runs, int fail_every = 17, bool wide = false) {
   Synthetic s;
   std::vector<bool> q(FineSeries::kWidth, false);
   for (int k = 0; k < FineSeries::kWidth; k += 2) q[static_cast<std::size_t>(k)] = true;
@@ -187,11 +189,13 @@ Synthetic synthetic(int runs) {
   std::normal_distribution<double> d(0.0, 1.0);
   for (int r = 0; r < runs; ++r) {
     RunRow row;
-    row.ok = r % 17 != 3;
+    row.ok = r % fail_every != 3 % fail_every;
     row.failure = row.ok ? "" : "test failure " + std::to_string(r);
     row.cvode.steps = r;
     row.fine.resize(static_cast<std::size_t>(6 * FineSeries::kWidth));
     for (double& x : row.fine) x = d(g) * 1e-5;
+    if (wide)
+      for (std::size_t i = 0; i < row.fine.size(); i += 3) row.fine[i] *= 1e-25;
     row.fine[5] = r % 5 == 0 ? std::nan("") : row.fine[5];
     row.coarse.resize(12);
     for (double& x : row.coarse) x = d(g) + 3.0;
@@ -302,4 +306,166 @@ BOOST_AUTO_TEST_CASE(engine_sketches_beyond_its_percentile_memory) {
     BOOST_TEST(std::abs(b.p50_abs / a.p50_abs - 1.0) <= kSketchRelativeAccuracy + 1e-12);
   }
   BOOST_TEST(compared > 100);
+}
+
+namespace {
+
+std::vector<int> all_blocks(int n) {
+  std::vector<int> v(static_cast<std::size_t>(n));
+  for (int b = 0; b < n; ++b) v[static_cast<std::size_t>(b)] = b;
+  return v;
+}
+
+/// The partial of the blocks in `blocks`, added in that order.
+McPartial partial_of(const Synthetic& s, const std::vector<int>& blocks, std::size_t capacity) {
+  const int runs = static_cast<int>(s.rows.size());
+  McPartial p(s.layout, capacity, true, runs);
+  BlockStats bs;
+  for (int b : blocks) {
+    bs.reset(s.layout, b, true);
+    for (int r = b * kStatsBlockRuns; r < std::min(runs, (b + 1) * kStatsBlockRuns); ++r)
+      bs.add_run(s.layout, r, s.rows[static_cast<std::size_t>(r)], true);
+    p.add(bs);
+  }
+  return p;
+}
+
+}  // namespace
+
+// Random partitions of the blocks into 1 to 6 shards, each filled in a random order and
+// merged in a random order, on values spanning 25 decades (the sketches collapse their
+// lowest buckets) and with exact percentiles: the unsplit result, bit for bit.
+BOOST_AUTO_TEST_CASE(random_partitions_merge_to_the_unsplit_result) {
+  const int blocks = 11;
+  const Synthetic s = synthetic(blocks * kStatsBlockRuns - 9, 13, true);
+  std::mt19937_64 g(2024);
+  for (const std::size_t capacity : {std::size_t{100000}, std::size_t{30}}) {
+    const std::vector<int> all = all_blocks(blocks);
+    const McPartial whole = partial_of(s, all, capacity);
+    const std::vector<Summary> ref = whole.summaries();
+    BOOST_TEST(whole.percentiles_exact() == (capacity > 1000));
+    for (int trial = 0; trial < 12; ++trial) {
+      std::vector<int> order = all;
+      std::shuffle(order.begin(), order.end(), g);
+      const int shards = 1 + static_cast<int>(g() % 6);
+      std::vector<std::vector<int>> part(static_cast<std::size_t>(shards));
+      for (int b : order) part[g() % part.size()].push_back(b);
+      std::vector<McPartial> p;
+      for (const auto& blocks_of_shard : part)
+        p.push_back(partial_of(s, blocks_of_shard, capacity));
+      std::shuffle(p.begin(), p.end(), g);
+      for (std::size_t i = 1; i < p.size(); ++i) p[0].merge(std::move(p[i]));
+      BOOST_TEST(same_bits(ref, p[0].summaries()), "capacity " << capacity << ", trial " << trial);
+      BOOST_TEST(p[0].listed_failures() == whole.listed_failures());
+      BOOST_TEST(
+          std::equal(p[0].per_run().begin(), p[0].per_run().end(), whole.per_run().begin(), same));
+    }
+  }
+  // The wide cells did collapse: the sketch's lowest bucket holds the 1e-25 values, so
+  // their median is not within the stated accuracy there, while p99 is.
+  const McPartial sk = partial_of(s, all_blocks(blocks), 30);
+  const std::vector<Summary> sum = sk.summaries();
+  std::vector<double> col;
+  for (const RunRow& r : s.rows)
+    if (r.ok) col.push_back(r.fine[0]);
+  const Summary exact = summarize(col);
+  const Summary& got = sum[static_cast<std::size_t>(s.layout.fine_cell(0, 0))];
+  BOOST_TEST(std::abs(got.p99_abs / exact.p99_abs - 1.0) <= kSketchRelativeAccuracy + 1e-12);
+}
+
+// Infinities through the block path (two passes, then the tree): counted, the mean the
+// infinity or NaN for both signs, sigma NaN, and percentiles between two infinities are
+// infinite, not inf - inf = NaN; as summarize() of the same column.
+BOOST_AUTO_TEST_CASE(infinities_through_the_block_path) {
+  Synthetic s = synthetic(3 * kStatsBlockRuns, 1000);  // run 3 fails
+  const int cp = s.layout.fine_cell(2, 0), cb = s.layout.fine_cell(2, 2);
+  for (int r : {1, 20, 40}) s.rows[static_cast<std::size_t>(r)].fine[cp] = HUGE_VAL;
+  s.rows[7].fine[cb] = HUGE_VAL;
+  s.rows[33].fine[cb] = -HUGE_VAL;
+  const McPartial p = partial_of(s, all_blocks(3), 100000);
+  const std::vector<Summary> sum = p.summaries();
+  for (const int cell : {cp, cb}) {
+    std::vector<double> col;
+    for (const RunRow& r : s.rows)
+      if (r.ok) col.push_back(r.fine[static_cast<std::size_t>(cell)]);
+    const Summary want = summarize(col);
+    const Summary& got = sum[static_cast<std::size_t>(cell)];
+    BOOST_TEST(got.n == want.n);
+    BOOST_TEST(got.n == 3 * kStatsBlockRuns - 1);
+    BOOST_TEST(std::isnan(got.std));
+    BOOST_TEST(got.max_abs == HUGE_VAL);
+    BOOST_TEST((same(got.mean, want.mean) || (std::isnan(got.mean) && std::isnan(want.mean))),
+               "cell " << cell);
+    for (const auto& [a, b] :
+         {std::pair{got.p50_abs, want.p50_abs}, std::pair{got.p95_abs, want.p95_abs},
+          std::pair{got.p99_abs, want.p99_abs}}) {
+      BOOST_TEST(!std::isnan(a), "cell " << cell);
+      BOOST_TEST(a == b, boost::test_tools::tolerance(1e-7));
+    }
+  }
+  BOOST_TEST(sum[static_cast<std::size_t>(cp)].mean == HUGE_VAL);
+  BOOST_TEST(std::isnan(sum[static_cast<std::size_t>(cb)].mean));
+  BOOST_TEST(sum[static_cast<std::size_t>(cp)].p99_abs == HUGE_VAL);  // 3 of 47 infinite
+}
+
+// More failures than are listed: all counted, the lowest kMaxListedFailures listed, the
+// same from shards that each trimmed their own list.
+BOOST_AUTO_TEST_CASE(failures_beyond_the_list_are_counted) {
+  const int blocks = 140;  // 2240 runs, every second one failing (r % 2 == 1)
+  const Synthetic s = synthetic(blocks * kStatsBlockRuns, 2, false);
+  int failed = 0;
+  std::vector<int> want;
+  for (int r = 0; r < static_cast<int>(s.rows.size()); ++r)
+    if (!s.rows[static_cast<std::size_t>(r)].ok) {
+      ++failed;
+      if (static_cast<int>(want.size()) < kMaxListedFailures) want.push_back(r);
+    }
+  BOOST_REQUIRE(failed > kMaxListedFailures);
+  std::vector<int> order = all_blocks(blocks);
+  std::reverse(order.begin(), order.end());  // the highest runs first: the list trims
+  const McPartial one = partial_of(s, order, 100000);
+  McPartial a = partial_of(s, {order.begin(), order.begin() + 70}, 100000);
+  a.merge(partial_of(s, {order.begin() + 70, order.end()}, 100000));
+  for (const McPartial* p : {&one, static_cast<const McPartial*>(&a)}) {
+    BOOST_TEST(p->failed() == failed);
+    std::vector<int> listed;
+    for (const auto& [run, reason] : p->listed_failures()) {
+      listed.push_back(run);
+      BOOST_TEST(reason == "test failure " + std::to_string(run));
+    }
+    BOOST_TEST(listed == want, boost::test_tools::per_element());
+  }
+}
+
+// Merging refuses what would silently be wrong, and changes nothing when it does.
+BOOST_AUTO_TEST_CASE(merging_refuses_overlaps_and_mismatches) {
+  const Synthetic s = synthetic(4 * kStatsBlockRuns);
+  McPartial a = partial_of(s, {0, 1}, 100000);
+  BlockStats bs;
+  bs.reset(s.layout, 1, true);
+  for (int r = kStatsBlockRuns; r < 2 * kStatsBlockRuns; ++r)
+    bs.add_run(s.layout, r, s.rows[static_cast<std::size_t>(r)], true);
+  BOOST_CHECK_THROW(a.add(bs), std::invalid_argument);  // block 1 twice
+  bs.reset(s.layout, 4, true);
+  BOOST_CHECK_THROW(a.add(bs), std::invalid_argument);  // beyond the runs
+  bs.reset(s.layout, 2, true);
+  bs.add_run(s.layout, 2 * kStatsBlockRuns, s.rows[2 * kStatsBlockRuns], true);
+  BOOST_CHECK_THROW(a.add(bs), std::invalid_argument);  // 1 of its 16 runs
+  BOOST_CHECK_THROW(a.merge(partial_of(s, {1, 2}, 100000)), std::invalid_argument);  // overlap
+  BOOST_CHECK_THROW(a.merge(partial_of(s, {2, 3}, 50)), std::invalid_argument);      // capacity
+  {
+    McPartial other(StatsLayout::make(5, std::vector<bool>(FineSeries::kWidth, true), 4, 2), 100000,
+                    true, static_cast<int>(s.rows.size()));
+    BOOST_CHECK_THROW(a.merge(std::move(other)), std::invalid_argument);  // layout
+  }
+  {
+    McPartial other(s.layout, 100000, true, static_cast<int>(s.rows.size()) + 1);
+    BOOST_CHECK_THROW(a.merge(std::move(other)), std::invalid_argument);  // run count
+  }
+  // Nothing changed: the right shard completes it to the unsplit result.
+  BOOST_TEST(a.runs_done() == 2 * kStatsBlockRuns);
+  BOOST_TEST(a.has_block(1));
+  BOOST_TEST(!a.has_block(2));
+  a.merge(partial_of(s, {3, 2}, 100000));
+  BOOST_TEST(same_bits(partial_of(s, all_blocks(4), 100000).summaries(), a.summaries()));
 }

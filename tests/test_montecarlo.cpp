@@ -38,12 +38,22 @@ BOOST_AUTO_TEST_CASE(bit_identical_across_threads_and_reruns) {
     BOOST_TEST(same_bits(a.cells, x->cells));
     BOOST_TEST(same_bits(a.per_run, x->per_run));
   }
-  // The statistics built from them, too (report minus timing fields).
-  auto stats = [&](const McData& m) {
+  // The reports built from them, too: everything but /performance (the machine, the
+  // threads and the timing) and the time of writing.
+  auto report = [&](const McData& m) {
     json r = build_report(c, m, o, {});
-    return r["phases"].dump() + r["envelopes"].dump() + r["verdicts"].dump();
+    r.erase("performance");
+    r.erase("generated_utc");
+    return r;
   };
-  BOOST_TEST(stats(a) == stats(b));
+  const json ra = report(a);
+  BOOST_TEST(ra.size() > 10u);
+  for (const McData* x : {&b, &d}) {
+    const json rx = report(*x);
+    BOOST_TEST(rx.size() == ra.size());
+    for (const auto& [key, value] : ra.items())
+      BOOST_TEST((rx.contains(key) && rx.at(key) == value), "/" << key << " differs");
+  }
   // A different seed gives different numbers (the test can fail).
   o.seed = 78;
   const McData e = run_monte_carlo(c, o);

@@ -226,8 +226,7 @@ int cmd_run_covariance(const RunArgs& a, const Case& c, const std::string& dir) 
   pub.commit();
   if (!a.quiet) {
     std::printf("%s: linear covariance analysis (method covariance, no Monte Carlo) in %s ms\n",
-                c.name.c_str(),
-                fmt(1e3 * report["covariance_analysis"]["wall_s"].get<double>()).c_str());
+                c.name.c_str(), fmt(1e3 * report["performance"]["wall_s"].get<double>()).c_str());
     for (const auto& v : report["verdicts"])
       std::printf("  %s: 3-sigma %s\" (bound %s\"): %s\n", v["id"].get<std::string>().c_str(),
                   fmt(v["three_sigma_arcsec"].is_number() ? v["three_sigma_arcsec"].get<double>()
@@ -454,15 +453,48 @@ int cmd_bench(const BenchArgs& a) {
   json out = b.to_json();
   out["covariance_analysis"] = lincov;
   bool children_ok = true;
-  if (!a.scaling.empty()) {
-    // Each run count in its own process: its peak RSS is its own. The outputs go to a
+  if (!a.scaling.empty() || a.sweep_points > 0) {
+    // Each command in its own process: its peak RSS is its own. The outputs go to a
     // scratch folder, removed afterwards.
     char tmpl[] = "/tmp/platalign-bench-XXXXXX";
     const char* scratch = ::mkdtemp(tmpl);
     if (!scratch) throw std::runtime_error("bench: cannot create a scratch folder in /tmp");
     const std::string exe = fs::read_symlink("/proc/self/exe").string();
+    if (a.sweep_points > 0) {
+      // A study of the case over latitudes (points of about equal cost), every point a
+      // full Monte Carlo of --runs runs.
+      const std::string study = std::string(scratch) + "/bench_sweep.json";
+      const json doc = {
+          {"schema", kStudySchema},
+          {"name", "bench_sweep"},
+          {"description", "the benchmark's sweep: the case over latitudes 0 ... 80 deg N"},
+          {"base_case", fs::absolute(a.case_file).string()},
+          {"axes",
+           json::array(
+               {{{"key", "/site/latitude_deg"},
+                 {"range",
+                  {{"from", 0}, {"to", 80}, {"count", a.sweep_points}, {"spacing", "linear"}}}}})},
+          {"runs", runs},
+          {"seed", c.monte_carlo.seed}};
+      write_file_atomic(study, doc.dump(1) + "\n");
+      std::printf("sweep as a child process (%d points x %d runs, all cores):\n", a.sweep_points,
+                  runs);
+      const ProcessBenchRow r = bench_process(
+          exe, "sweep " + std::to_string(a.sweep_points) + " x " + std::to_string(runs),
+          {"sweep", study, "--quiet", "--out", std::string(scratch) + "/sweep"},
+          static_cast<long long>(a.sweep_points) * runs);
+      std::printf("  %d x %d runs: wall %8.1f s, %6.0f runs/s, peak RSS %6.1f MB%s\n",
+                  a.sweep_points, runs, r.wall_s, r.runs / r.wall_s, r.peak_rss_mb,
+                  r.exit_status ? (" (exit " + std::to_string(r.exit_status) + ")").c_str() : "");
+      children_ok = children_ok && r.exit_status == 0;
+      json row = r.to_json();
+      row["points"] = a.sweep_points;
+      row["runs_per_point"] = runs;
+      out["sweep"] = row;
+    }
     json rows = json::array();
-    std::printf("run as a child process (statistics streaming, --per-run no):\n");
+    if (!a.scaling.empty())
+      std::printf("run as a child process (statistics streaming, --per-run no):\n");
     for (int n : a.scaling) {
       const std::string dir = std::string(scratch) + "/run-" + std::to_string(n);
       const ProcessBenchRow r =
@@ -477,8 +509,10 @@ int cmd_bench(const BenchArgs& a) {
       rows.push_back(r.to_json());
     }
     fs::remove_all(scratch);
-    out["scaling"] = rows;
-    out["scaling_target_peak_rss_mb"] = 100.0;
+    if (!a.scaling.empty()) {
+      out["scaling"] = rows;
+      out["scaling_target_peak_rss_mb"] = 100.0;
+    }
   }
   if (!a.out_file.empty()) write_file_atomic(a.out_file, out.dump(1) + "\n");
   return b.identical_across_threads && children_ok ? kExitOk : kExitInternal;

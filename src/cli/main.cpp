@@ -172,6 +172,10 @@ Command add_bench(CLI::App& app) {
                   "each N (wall time, its own peak RSS), e.g. 10000,100000,1000000 [default: none]")
       ->delimiter(',')
       ->check(CLI::Range(platalign::kMinMonteCarloRuns, platalign::kMaxMonteCarloRuns));
+  sub->add_option("--sweep-points", bench->sweep_points,
+                  "also time `sweep` of a study of this many points (the case over latitudes "
+                  "0 ... 80 deg N) x --runs runs as a child process [default: none]")
+      ->check(CLI::Range(2, 1000));
   add_force_flag(sub, bench->force, "the JSON file");
 
   return {sub, [=] { return cmd_bench(*bench); }};
