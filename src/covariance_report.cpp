@@ -26,6 +26,10 @@ std::string utc_now() {
 }  // namespace
 
 json build_covariance_report(const Case& c, const ReportContext& ctx) {
+  return build_covariance_report(c, covariance_analysis(c, covariance_options_for(c)), ctx);
+}
+
+json build_covariance_report(const Case& c, const CovarianceResult& r, const ReportContext& ctx) {
   const double arcsec = units::arcsec;
   json j;
   j["schema"] = kReportSchema;
@@ -53,7 +57,6 @@ json build_covariance_report(const Case& c, const ReportContext& ctx) {
                {"failed", 0},
                {"failed_fraction", 0.0},
                {"failed_run_allowance", c.monte_carlo.failed_run_allowance}};
-  const CovarianceResult r = covariance_analysis(c, covariance_options_for(c));
   json verdicts = json::array();
   for (const ClaimResult& v : covariance_claims(c, r)) {
     json consistency = nullptr;

@@ -11,6 +11,12 @@
 
 namespace platalign {
 
+struct CovarianceResult;
+
 nlohmann::json build_covariance_report(const Case& c, const ReportContext& ctx);
+/// The same from an analysis already made (covariance_analysis(c, covariance_options_for(c))),
+/// e.g. by the covariance sweep method (sweep.hpp), which also needs the result itself.
+nlohmann::json build_covariance_report(const Case& c, const CovarianceResult& r,
+                                       const ReportContext& ctx);
 
 }  // namespace platalign
