@@ -75,6 +75,7 @@ add_library(platalign_core
   bench.cpp
   study.cpp
   sweep.cpp
+  sweep_covariance.cpp
   budget.cpp
 )
 target_include_directories(platalign_core PUBLIC

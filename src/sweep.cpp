@@ -151,6 +151,7 @@ SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOpti
       req.concurrent = res.jobs;
       req.origin = p.origin;
       json summary = method.evaluate(c, req);
+      r["method"] = method.id;
       for (auto it = summary.begin(); it != summary.end(); ++it) r[it.key()] = it.value();
     } catch (const Interrupted&) {
       throw;

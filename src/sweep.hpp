@@ -8,11 +8,11 @@
 /// NEES, the failed runs, the fine 3σ envelope over time; docs/study-schema.md "point").
 /// The Monte Carlo method (monte_carlo_method()) runs run_monte_carlo and keeps only
 /// that summary of its report, so a finished point costs a few kB whatever its run
-/// count. Another method (e.g. linear covariance analysis) plugs in as another
-/// SweepMethod. Every point runs the study's runs with the study's one seed: run r of
-/// every point draws from the streams of (seed, r, source) (rng.hpp), the common random
-/// numbers that make differences between points differences of the case, not of
-/// sampling.
+/// count. The linear covariance method (covariance_method()) returns the same summary
+/// from the analysis of the point's case. Every point runs the study's runs with the
+/// study's one seed: run r of every point draws from the streams of (seed, r, source)
+/// (rng.hpp), the common random numbers that make differences between points differences
+/// of the case, not of sampling.
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -35,7 +35,7 @@ struct PointRequest {
 /// A point evaluator. `evaluate` returns the point summary or throws: an InputError or
 /// any std::exception but Interrupted makes the point a failed point with that reason.
 struct SweepMethod {
-  std::string id;     ///< "monte_carlo"; `--method`
+  std::string id;     ///< "monte_carlo" or "covariance": study.json /study/method, /points/i/method
   std::string title;  ///< in words, for the pages
   std::function<nlohmann::json(const Case&, const PointRequest&)> evaluate;
 };
@@ -43,6 +43,16 @@ struct SweepMethod {
 /// The Monte Carlo method: run_monte_carlo with the request's runs, seed and threads,
 /// build_report, point_summary() of it.
 SweepMethod monte_carlo_method();
+
+/// The linear covariance method (src/sweep_covariance.cpp): covariance_analysis(c,
+/// covariance_options_for(c)) of the point's case, summarised by point_summary() of the
+/// `run --method covariance` report with the /phases and /envelopes/fine of the analysis:
+/// no runs (runs 0, no failed run), no mean, each 3-sigma's interval the attitude sample's
+/// (covariance_envelopes), the fine NEES the expected NEES against the band of the study's
+/// run count. The study's runs set the attitude sample (at most 64) and that band. A point
+/// runs on one thread (`--jobs` spreads the points). An analysis that throws (degenerate
+/// nominal coarse geometry, period-mean samples, a filter failure) fails the point.
+SweepMethod covariance_method();
 
 /// The point summary of a report document (docs/report-schema.md), read by JSON pointer:
 /// /runs, the first failed runs, /phases (α β γ Summaries' mean, std, 3σ and its CI, the
