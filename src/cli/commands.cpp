@@ -503,7 +503,7 @@ int cmd_export_trace(const ExportArgs& a) {
 int cmd_sweep(const SweepArgs& a) {
   Study s = load_study(a.study_file);  // every study-file mistake: exit 2, nothing written
   if (a.runs) s.runs = *a.runs;
-  const SweepMethod method = monte_carlo_method();  // --method accepts only its id today
+  const SweepMethod method = a.method == "covariance" ? covariance_method() : monte_carlo_method();
   const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
   std::vector<fs::path> outputs = study_page_outputs();
   outputs.push_back("study.json");
@@ -514,9 +514,12 @@ int cmd_sweep(const SweepArgs& a) {
   opt.threads = a.threads.value_or(0);
   const std::size_t points = study_points(s).size();
   if (!a.quiet) {
-    std::fprintf(stderr, "platalign %s: study %s, %zu point(s) x %d runs, seed %llu, %s\n",
+    std::fprintf(stderr, "platalign %s: study %s, %zu point(s) x %d runs, seed %llu, %s%s\n",
                  kVersion, s.name.c_str(), points, s.runs, static_cast<unsigned long long>(s.seed),
-                 method.id.c_str());
+                 method.id.c_str(),
+                 method.id == "covariance"
+                     ? " (no runs are made: the runs set the attitude sample and the NEES band)"
+                     : "");
     const auto start = std::chrono::steady_clock::now();
     opt.progress = [start](int done, int total, int index, bool failed) {
       const double t =

@@ -121,11 +121,11 @@ int cmd_schema(const SchemaArgs& a);
 
 struct SweepArgs {
   std::string study_file;
-  std::optional<int> runs;             ///< empty: the study's runs
-  std::optional<int> jobs;             ///< empty or 0: min(points, threads)
-  std::optional<int> threads;          ///< empty or 0: all cores
-  std::string method = "monte_carlo";  ///< a SweepMethod id (sweep.hpp)
-  std::string out_dir;                 ///< default platalign-out/<study name>
+  std::optional<int> runs;            ///< empty: the study's runs
+  std::optional<int> jobs;            ///< empty or 0: min(points, threads)
+  std::optional<int> threads;         ///< empty or 0: all cores
+  std::string method = "montecarlo";  ///< montecarlo (monte_carlo) or covariance (sweep.hpp)
+  std::string out_dir;                ///< default platalign-out/<study name>
   bool quiet = false;
   bool html = true;     ///< also write index.html / study.md / plots
   bool strict = false;  ///< exit 1 if a claim fails at any point

@@ -268,13 +268,14 @@ Command add_schema(CLI::App& app) {
   return {sub, [=] { return cmd_schema(*args); }};
 }
 
-/// `sweep`: a design study, every point a Monte Carlo.
+/// `sweep`: a design study, every point a Monte Carlo (or a linear covariance analysis).
 Command add_sweep(CLI::App& app) {
   auto sw = std::make_shared<SweepArgs>();
   auto* sub = app.add_subcommand(
       "sweep",
       "a design study (docs/study-schema.md): every point of its axes a full Monte Carlo with\n"
-      "the same seed; OUT/study.json, OUT/study.csv, OUT/index.html, OUT/study.md, OUT/plots/");
+      "the same seed (or, --method covariance, a linear covariance analysis); OUT/study.json, "
+      "OUT/study.csv, OUT/index.html, OUT/study.md, OUT/plots/");
   sub->add_option("study", sw->study_file, "study file (studies/*.json)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -285,8 +286,11 @@ Command add_sweep(CLI::App& app) {
   add_integer_flag(sub, "--threads", sw->threads, 0, platalign::kMaxMonteCarloThreads,
                    "worker threads in all, divided among the points at a time, 0 = all cores "
                    "[default: 0], in");
-  sub->add_option("--method", sw->method, "how a point is evaluated [default: monte_carlo]")
-      ->check(CLI::IsMember({"monte_carlo"}));
+  sub->add_option("--method", sw->method,
+                  "how a point is evaluated: montecarlo (also monte_carlo), a full Monte Carlo; "
+                  "covariance, the linear covariance analysis of the point's case, no runs "
+                  "[default: montecarlo]")
+      ->check(CLI::IsMember({"montecarlo", "monte_carlo", "covariance"}));
   sub->add_option("--out", sw->out_dir,
                   "output directory [default: platalign-out/<study name>, in the working "
                   "directory]")

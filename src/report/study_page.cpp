@@ -57,10 +57,16 @@ struct Study {
   std::vector<ClaimInfo> claims;
   std::vector<Point> points;
   bool grid = true;
+  bool lincov = false;  ///< /study/method "covariance": linear covariance analysis, no runs
 };
 
 Study read_study(const JsonReader& d) {
-  Study s{d, {}, {}, {}, d.text("/study/combine") == "grid"};
+  Study s{d,
+          {},
+          {},
+          {},
+          d.text("/study/combine") == "grid",
+          d.choice("/study/method", {"monte_carlo", "covariance"}) == "covariance"};
   for (std::size_t a = 0; a < d.size("/axes"); ++a) {
     const std::string p = json_child("/axes", a);
     Axis ax;
@@ -174,7 +180,8 @@ std::string safe_id(const std::string& id) {
 plots::Plot three_sigma_plot(const Study& s, std::size_t a, const std::string& phase) {
   plots::Plot p = axis_plot(s, a, file_stem(a) + "_" + phase + "_three_sigma");
   p.title = std::string(phase == "coarse" ? "Coarse" : "Fine") + " 3\u03C3 vs " + s.axes[a].label +
-            " (Monte Carlo, 95 % interval shaded)";
+            (s.lincov ? " (linear covariance, the attitude sample's 95 % interval shaded)"
+                      : " (Monte Carlo, 95 % interval shaded)");
   p.y_label = "3\u03C3 at the end of the " + phase + " phase (arcsec)";
   p.log_y = true;
   const auto groups = groups_along(s, a);
@@ -421,21 +428,33 @@ Page study_page(const Study& s,
   t.rows.push_back({cell("overrides"), cell(d.at("/study/overrides").dump())});
   t.rows.push_back({cell("combine"), cell({str_span(d, "/study/combine")})});
   t.rows.push_back({cell("method"), cell({str_span(d, "/study/method_title")})});
-  t.rows.push_back({cell("runs per point, seed (every point)"),
-                    cell({report::int_span(d, "/study/runs"), text_span(", "),
-                          report::int_span(d, "/study/seed")})});
+  t.rows.push_back(
+      {cell(s.lincov ? "runs (the attitude sample, at most 64, and the NEES band), seed"
+                     : "runs per point, seed (every point)"),
+       cell({report::int_span(d, "/study/runs"), text_span(", "),
+             report::int_span(d, "/study/seed")})});
   t.rows.push_back(
       {cell("points (ok / failed)"), cell({report::int_span(d, "/summary/ok"), text_span(" / "),
                                            report::int_span(d, "/summary/failed")})});
   t.rows.push_back({cell("tool"), cell({str_span(d, "/tool/version")})});
   page.table(std::move(t));
-  page.para(
-      "Every point is a full Monte Carlo with the same runs and seed: run r of every point draws "
-      "the same random numbers (common random numbers), so differences between points are "
-      "differences of the case, not sampling noise. 3\u03C3 values are at the end of each phase "
-      "with their 95 % interval; time-to-bound is the first epoch after which the claim's 3\u03C3 "
-      "stays below its bound.",
-      "note");
+  if (s.lincov)
+    page.para(
+        "Every point is a linear covariance analysis of its case (no Monte Carlo, no runs): the "
+        "covariance of the true errors through the linearised closed loop on the nominal "
+        "trajectories from the initial attitudes of the first runs of the seed (at most 64). "
+        "3\u03C3 values are at the end of each phase; their interval is the attitude sample's "
+        "(not a Monte Carlo's), the fine NEES is the expected NEES; time-to-bound is the first "
+        "epoch after which the claim's 3\u03C3 stays below its bound.",
+        "note");
+  else
+    page.para(
+        "Every point is a full Monte Carlo with the same runs and seed: run r of every point "
+        "draws the same random numbers (common random numbers), so differences between points "
+        "are differences of the case, not sampling noise. 3\u03C3 values are at the end of each "
+        "phase with their 95 % interval; time-to-bound is the first epoch after which the "
+        "claim's 3\u03C3 stays below its bound.",
+        "note");
 
   page.heading("axes", "Axes");
   Table ax;
@@ -511,8 +530,10 @@ Page study_page(const Study& s,
   if (!failures.empty()) {
     page.heading("failed-points", "Failed points");
     page.para(
-        "A failed point is a point whose case the loader refused at its value, or whose "
-        "Monte Carlo could not run; the other points stand.");
+        std::string("A failed point is a point whose case the loader refused at its value, or "
+                    "whose ") +
+        (s.lincov ? "covariance analysis could not be made" : "Monte Carlo could not run") +
+        "; the other points stand.");
     Table f;
     f.head = {"#", "reason"};
     for (const auto& [i, ptr] : failures)
