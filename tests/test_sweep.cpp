@@ -1,7 +1,9 @@
 #define BOOST_TEST_MODULE sweep
 // Study files (study.hpp) and the sweep (sweep.hpp): parsing and every refusal, the axes
 // against their closed forms, grid and zip, determinism across --jobs/--threads, common
-// random numbers, failed points, and the per-point summary that does not grow with runs.
+// random numbers, failed points, and the per-point summary that does not grow with runs;
+// the linear covariance method: each point the analysis of its case, against the Monte
+// Carlo's interval, deterministic, its failed points.
 #include <boost/test/unit_test.hpp>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -10,9 +12,11 @@
 #include <vector>
 
 #include "case.hpp"
+#include "covariance_analysis.hpp"
 #include "study.hpp"
 #include "support/temp_dir.hpp"
 #include "sweep.hpp"
+#include "units.hpp"
 
 using nlohmann::json;
 using namespace platalign;
@@ -76,12 +80,15 @@ json comparable(json doc) {
   return doc;
 }
 
-SweepResult sweep(const Files& f, int jobs, int threads) {
+SweepResult sweep(const Files& f, int jobs, int threads,
+                  const SweepMethod& method = monte_carlo_method()) {
   SweepOptions o;
   o.jobs = jobs;
   o.threads = threads;
-  return run_sweep(load_study(f.study_file), monte_carlo_method(), o);
+  return run_sweep(load_study(f.study_file), method, o);
 }
+
+double number(const json& j) { return j.is_number() ? j.get<double>() : NAN; }
 
 /// Largest array anywhere in j.
 std::size_t longest_array(const json& j) {
@@ -333,5 +340,146 @@ BOOST_AUTO_TEST_CASE(a_finished_point_keeps_no_per_run_data) {
     BOOST_TEST(p.at("envelope_fine").at("t_s").size() == 30u);  // the fine 3-sigma over time
     BOOST_TEST(p.at("envelope_fine").at("beta_arcsec").size() == 30u);
     BOOST_TEST(!p.contains("per_run"));
+  }
+}
+
+// --- the linear covariance method -------------------------------------------------------
+
+BOOST_AUTO_TEST_CASE(covariance_point_is_the_analysis_of_its_case) {
+  json s = study_doc();  // latitudes 10 and 50 deg, 9 runs (9 attitude samples), seed 7
+  const SweepResult res = sweep(Files(s), 2, 2, covariance_method());
+  BOOST_TEST(res.doc.at("study").at("method") == "covariance");
+  BOOST_TEST(res.failed == 0);
+  const double arcsec = units::arcsec;
+  const char* angles[3] = {"alpha_arcsec", "beta_arcsec", "gamma_arcsec"};
+  for (int i = 0; i < 2; ++i) {
+    // The point's case built here from the base case, analysed by an independent call.
+    json doc = base_case();
+    doc["site"]["latitude_deg"] = i == 0 ? 10.0 : 50.0;
+    const Case c = parse_case(doc, "direct");
+    const CovarianceResult r = covariance_analysis(c, covariance_options_for(c));
+    const std::vector<ClaimResult> claims = covariance_claims(c, r);
+    const json& p = res.doc.at("points").at(i);
+    BOOST_TEST_REQUIRE(p.at("status") == "ok");
+    BOOST_TEST(p.at("method") == "covariance");
+    BOOST_TEST(p.at("attitude_samples") == r.attitude_nodes);
+    BOOST_TEST(r.attitude_nodes == 9);  // min(64, the study's runs): the case disperses attitude
+    BOOST_TEST(p.at("runs").at("requested") == 0);  // no run is made
+    BOOST_TEST(p.at("runs").at("failed") == 0);
+    BOOST_TEST(p.at("failed_runs").empty());
+    const json& fine = p.at("phases").at("fine");
+    const json& coarse = p.at("phases").at("coarse");
+    BOOST_TEST(number(fine.at("t_s")) == r.fine.t_s.back());
+    BOOST_TEST(number(coarse.at("t_s")) == r.coarse_end_s);
+    for (int a = 0; a < 3; ++a) {
+      const double v = r.fine.abg.back()(a, a), se = r.fine.abg_se.back()(a);
+      const json& f = fine.at(angles[a]);
+      BOOST_TEST(number(f.at("three_sigma")) == 3.0 * std::sqrt(v) / arcsec, angles[a]);
+      BOOST_TEST(number(f.at("three_sigma_ci95").at(0)) ==
+                 3.0 * std::sqrt(std::max(0.0, v - 1.96 * se)) / arcsec);
+      BOOST_TEST(number(f.at("three_sigma_ci95").at(1)) == 3.0 * std::sqrt(v + 1.96 * se) / arcsec);
+      BOOST_TEST(se > 0.0);                // an interval from the attitude sample, not a point
+      BOOST_TEST(f.at("mean").is_null());  // the analysis has no mean
+      BOOST_TEST(number(coarse.at(angles[a]).at("three_sigma")) ==
+                 3.0 * std::sqrt(r.coarse_end_abg(a, a)) / arcsec);
+      const json& env = p.at("envelope_fine").at(angles[a]);
+      BOOST_TEST_REQUIRE(env.size() == r.fine.t_s.size());
+      for (std::size_t k = 0; k < env.size(); ++k)
+        BOOST_TEST(number(env.at(k)) == 3.0 * std::sqrt(r.fine.abg[k](a, a)) / arcsec);
+    }
+    BOOST_TEST(p.at("envelope_fine").at("t_s").get<std::vector<double>>() == r.fine.t_s,
+               boost::test_tools::per_element());
+    BOOST_TEST(number(fine.at("nees").at("mean")) == r.fine.expected_nees.back());
+    BOOST_TEST_REQUIRE(p.at("verdicts").size() == claims.size());
+    for (std::size_t k = 0; k < claims.size(); ++k) {
+      const json& v = p.at("verdicts").at(k);
+      BOOST_TEST(v.at("id") == claims[k].claim.id);
+      BOOST_TEST(number(v.at("three_sigma_arcsec")) == claims[k].three_sigma_rad / arcsec);
+      BOOST_TEST(v.at("verdict") == to_string(claims[k].verdict));
+      if (claims[k].time_to_bound_s)
+        BOOST_TEST(number(v.at("time_to_bound_s")) == *claims[k].time_to_bound_s);
+      else
+        BOOST_TEST(v.at("time_to_bound_s").is_null());
+    }
+  }
+  // study.csv reads the covariance points as it reads the Monte Carlo's: no failed run.
+  const std::string csv = build_study_csv(res.doc);
+  BOOST_TEST(csv.find("\n0,10,1,0,") != std::string::npos, csv);
+}
+
+// Linear covariance against the Monte Carlo on a 3-point latitude sweep: at every point,
+// phase and angle the covariance 3-sigma lies in the Monte Carlo's 95 % interval on its
+// 3-sigma (chi-square, n - 1 dof). 64 runs: the analysis's attitude sample is then exactly
+// the Monte Carlo's 64 initial attitudes (common random numbers), so what is left between
+// the two is the Monte Carlo's sampling of the sensor errors and noise, and the
+// linearisation. Each of the 18 checks is a 95 % interval (deterministic at the study's
+// seed 7), not a joint 95 % test: test_covariance_analysis's lincov_agrees_with_monte_carlo
+// is the Bonferroni-corrected comparison with both sampling errors.
+BOOST_AUTO_TEST_CASE(covariance_three_sigma_within_the_monte_carlo_interval) {
+  json s = study_doc();
+  s["runs"] = 64;
+  s["axes"] = {{{"key", "/site/latitude_deg"}, {"values", {0.0, 45.0, 70.0}}}};
+  const Files f(s);
+  const json lc = sweep(f, 2, 2, covariance_method()).doc;
+  const json mc = sweep(f, 1, 2).doc;
+  BOOST_TEST(mc.at("study").at("method") == "monte_carlo");
+  const char* angles[3] = {"alpha_arcsec", "beta_arcsec", "gamma_arcsec"};
+  for (int i = 0; i < 3; ++i) {
+    const json& pl = lc.at("points").at(i);
+    const json& pm = mc.at("points").at(i);
+    BOOST_TEST_REQUIRE(pl.at("status") == "ok");
+    BOOST_TEST_REQUIRE(pm.at("status") == "ok");
+    BOOST_TEST_REQUIRE(pm.at("runs").at("succeeded") == 64);
+    for (const char* phase : {"coarse", "fine"})
+      for (const char* a : angles) {
+        const double l = number(pl.at("phases").at(phase).at(a).at("three_sigma"));
+        const json& m = pm.at("phases").at(phase).at(a);
+        const double lo = number(m.at("three_sigma_ci95").at(0));
+        const double hi = number(m.at("three_sigma_ci95").at(1));
+        BOOST_TEST_MESSAGE("latitude " << pl.at("values").at(0) << " " << phase << " " << a
+                                       << ": LinCov 3s " << l << "\", MC 3s "
+                                       << number(m.at("three_sigma")) << "\" [" << lo << ", " << hi
+                                       << "]");
+        BOOST_TEST((l >= lo && l <= hi), "latitude " << pl.at("values").at(0) << " " << phase << " "
+                                                     << a << ": LinCov 3s " << l
+                                                     << " outside the MC's [" << lo << ", " << hi
+                                                     << "]");
+      }
+  }
+}
+
+BOOST_AUTO_TEST_CASE(covariance_sweep_identical_for_any_jobs_and_threads) {
+  json s = study_doc();
+  s["axes"] = {{{"key", "/site/latitude_deg"}, {"values", {10.0, 40.0, 70.0}}}};
+  const Files f(s);
+  const json ref = comparable(sweep(f, 1, 1, covariance_method()).doc);
+  for (const auto& [jobs, threads] : std::vector<std::pair<int, int>>{{3, 3}, {2, 4}}) {
+    const SweepResult r = sweep(f, jobs, threads, covariance_method());
+    BOOST_TEST(comparable(r.doc).dump() == ref.dump(),
+               "study.json differs at --jobs " << jobs << " --threads " << threads);
+  }
+  BOOST_TEST(ref.at("summary").at("failed") == 0);
+}
+
+BOOST_AUTO_TEST_CASE(a_point_the_analysis_refuses_is_a_failed_point) {
+  // Period-mean samples: the linearisation is written for instantaneous samples, so the
+  // analysis throws; latitude 95: the loader refuses the value. Both are failed points
+  // with the reason, and the instantaneous point stands.
+  json s = study_doc();
+  s["combine"] = "zip";
+  s["axes"] = {{{"key", "/accelerometer/sample"},
+                {"values", {"instantaneous", "period_mean", "instantaneous"}}},
+               {{"key", "/site/latitude_deg"}, {"values", {30.0, 30.0, 95.0}}}};
+  const SweepResult r = sweep(Files(s), 2, 2, covariance_method());
+  BOOST_TEST(r.failed == 2);
+  const json& pts = r.doc.at("points");
+  BOOST_TEST(pts.at(0).at("status") == "ok");
+  for (int i : {1, 2}) {
+    BOOST_TEST_REQUIRE(pts.at(i).at("status") == "failed");
+    const std::string reason = pts.at(i).at("reason");
+    BOOST_TEST(reason.find("point " + std::to_string(i)) != std::string::npos, reason);
+    BOOST_TEST(reason.find(i == 1 ? "period_mean" : "/site/latitude_deg") != std::string::npos,
+               reason);
+    BOOST_TEST(!pts.at(i).contains("phases"));
   }
 }

@@ -187,3 +187,60 @@ BOOST_AUTO_TEST_CASE(validation_record_needs_force_and_default_folder) {
   BOOST_TEST(d.status == 0, d.output);
   BOOST_TEST(fs::exists(st.dir.path / "platalign-out" / "cli_study" / "study.csv"));
 }
+
+BOOST_AUTO_TEST_CASE(covariance_method_publishes_a_study_a_point_equals_run_covariance) {
+  Setup st;
+  const CliResult r =
+      run_cli("sweep " + st.study_file + " --method covariance --quiet --out " + st.out().string());
+  BOOST_TEST_REQUIRE(r.status == 0, r.output);
+  for (const char* f : {"study.json", "study.csv", "index.html", "study.md"})
+    BOOST_TEST(fs::exists(st.out() / f), f);
+  for (const char* p : {"axis0_fine_three_sigma", "map_verdict_fine_azimuth",
+                        "map_time_to_bound_coarse_azimuth", "fine_beta_envelopes"})
+    BOOST_TEST(fs::exists(st.out() / "plots" / (std::string(p) + ".svg")), p);
+  const json doc = json::parse(slurp(st.out() / "study.json"));
+  BOOST_TEST(doc.at("study").at("method") == "covariance");
+  BOOST_TEST(doc.at("summary").at("failed") == 0);
+  const std::string html = slurp(st.out() / "index.html");
+  BOOST_CHECK_NO_THROW(platalign::test::XmlParser(html).parse());
+  BOOST_TEST(html.find("linear covariance analysis of its case") != std::string::npos);
+  BOOST_TEST(html.find("Every point is a full Monte Carlo") == std::string::npos);
+  BOOST_TEST(slurp(st.out() / "study.md").find("linear covariance") != std::string::npos);
+
+  // point 3 = latitude 45, rate 8: `run --method covariance` of the same case gives the
+  // same verdicts
+  json c = base_case();
+  c["site"]["latitude_deg"] = 45.0;
+  c["schedule"] = {{"coarse", {{"preset", "static"}}},
+                   {"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 8.0}}}};
+  const std::string case_file = st.dir.write("point3.json", c.dump());
+  const CliResult run =
+      run_cli("run " + case_file + " --method covariance --quiet --out " + st.out("run").string());
+  BOOST_TEST_REQUIRE(run.status == 0, run.output);
+  const json rep = json::parse(slurp(st.out("run") / "report.json"));
+  const json& p = doc.at("points").at(3);
+  BOOST_TEST(p.at("method") == "covariance");
+  BOOST_TEST_REQUIRE(p.at("verdicts").size() == rep.at("verdicts").size());
+  for (std::size_t k = 0; k < rep.at("verdicts").size(); ++k)
+    for (const char* key : {"id", "three_sigma_arcsec", "three_sigma_ci95_arcsec", "margin_arcsec",
+                            "time_to_bound_s", "verdict", "statistical_verdict"})
+      BOOST_TEST(p.at("verdicts").at(k).at(key) == rep.at("verdicts").at(k).at(key),
+                 "verdict " << k << " " << key);
+}
+
+BOOST_AUTO_TEST_CASE(method_spellings_and_a_bad_method) {
+  Setup st;
+  for (const char* m : {"montecarlo", "monte_carlo"}) {
+    const CliResult r = run_cli("sweep " + st.study_file + " --method " + m +
+                                " --no-html --quiet --out " + st.out(m).string());
+    BOOST_TEST_REQUIRE(r.status == 0, r.output);
+    const json doc = json::parse(slurp(st.out(m) / "study.json"));
+    BOOST_TEST(doc.at("study").at("method") == "monte_carlo");
+    BOOST_TEST(doc.at("points").at(0).at("method") == "monte_carlo");
+  }
+  const CliResult bad = run_cli("sweep " + st.study_file + " --method lincov --no-html --out " +
+                                st.out("bad").string());
+  BOOST_TEST(bad.status == 2, bad.output);
+  BOOST_TEST(bad.output.find("--method") != std::string::npos, bad.output);
+  BOOST_TEST(!fs::exists(st.out("bad")));
+}
