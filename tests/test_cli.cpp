@@ -207,6 +207,9 @@ BOOST_AUTO_TEST_CASE(run_method_covariance) {
   BOOST_TEST(rep["method"] == "covariance");
   BOOST_TEST(rep["runs"]["requested"] == 0);
   BOOST_TEST(rep["covariance_analysis"]["available"] == true);
+  BOOST_TEST(!rep["covariance_analysis"].contains("wall_s"));  // the machine's: /performance
+  BOOST_TEST(rep["performance"]["wall_s"].get<double>() > 0.0);
+  BOOST_TEST(rep["performance"]["peak_rss_mb"].get<double>() > 1.0);  // was 0: set too early
   BOOST_TEST(rep["verdicts"].size() == 1u);
   BOOST_TEST(rep["verdicts"][0]["three_sigma_arcsec"] ==
              rep["covariance_analysis"]["verdicts"][0]["three_sigma_arcsec"]);

@@ -222,6 +222,7 @@ int cmd_run_covariance(const RunArgs& a, const Case& c, const std::string& dir) 
   } catch (const std::invalid_argument& e) {
     throw CaseError(a.case_file + ": " + e.what());
   }
+  report["performance"]["peak_rss_mb"] = peak_rss_mb();  // after the analysis: its peak
   write_file_atomic((pub.dir() / "report.json").string(), report.dump(1) + "\n");
   pub.commit();
   if (!a.quiet) {
