@@ -6,11 +6,15 @@
 #include <cmath>
 #include <ctime>
 #include <sstream>
+#include <stdexcept>
 
+#include "covariance_analysis.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
+#include "io/publish.hpp"  // Interrupted
 #include "report.hpp"
 #include "tuning.hpp"
+#include "units.hpp"
 #include "version.hpp"
 
 namespace platalign {
@@ -340,6 +344,333 @@ std::string label_of(const std::vector<const BudgetSource*>& sources, const std:
   return "subset";
 }
 
+// ---- The covariance budget (/covariance_budget): the filter's belief, the linear
+// covariance analysis of the true errors, and both beside the Monte Carlo. ----
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// 3-sigma in arcsec of a variance in rad^2 (the edge: SI inside, arcsec in the document).
+double three_sigma_arcsec(double variance_rad2) {
+  return 3.0 * std::sqrt(variance_rad2) / units::arcsec;
+}
+
+/// The filter's terms (filter_covariance_budget ids) that stand for a physical source in
+/// the filter's model: its P0 block and its random walk (the filter's belief about that
+/// source); the sources the 9-state model does not have map to none. The P0 attitude
+/// term stands for the coarse solution's error, which every source makes.
+std::vector<std::string> filter_terms_of(const std::string& source_id) {
+  if (source_id == "accelerometer_bias")
+    return {"/fine/P0/acc_bias", "/fine/Q/acc_bias_random_walk"};
+  if (source_id == "gyro_drift_bias") return {"/fine/P0/drift", "/fine/Q/drift_random_walk"};
+  if (source_id == "gyro_noise") return {"/fine/Q/gyro_noise"};
+  if (source_id == "accelerometer_noise") return {"/fine/R"};
+  return {};
+}
+
+/// What a filter term stands for, in words.
+std::string filter_term_represents(const std::string& id) {
+  if (id == "/fine/P0/attitude")
+    return "the coarse solution's error handed to the filter (every source makes it)";
+  if (id == "/fine/P0/drift") return "gyro_drift_bias";
+  if (id == "/fine/P0/acc_bias") return "accelerometer_bias";
+  if (id == "/fine/Q/gyro_noise") return "gyro_noise";
+  if (id == "/fine/Q/drift_random_walk")
+    return "gyro_drift_bias (a random walk the truth's constant drift does not have)";
+  if (id == "/fine/Q/acc_bias_random_walk")
+    return "accelerometer_bias (a random walk the truth's constant bias does not have)";
+  if (id == "/fine/R") return "accelerometer_noise";
+  return "";
+}
+
+/// The linear covariance analysis at one budget epoch: the variances of alpha, beta,
+/// gamma, in total and by the analysis' sources (rad^2).
+struct LinCovEpoch {
+  bool ok = false;
+  Vec3 total = Vec3::Zero();
+  std::vector<Vec3> by_source;
+};
+
+LinCovEpoch lincov_at(const CovarianceResult& r, const Point& p) {
+  LinCovEpoch e;
+  if (p.phase == "coarse") {
+    if (p.at == At::kWindowEnd) {
+      e.ok = true;
+      e.total = r.coarse_end_abg.diagonal();
+      e.by_source = r.coarse_end_by_source;
+      return e;
+    }
+    if (p.index < 0) return e;
+    for (std::size_t j = 0; j < r.coarse.t_s.size(); ++j)
+      if (std::abs(r.coarse.t_s[j] - p.t_s) < 1e-9) {
+        e.ok = true;
+        e.total = r.coarse.abg[j].diagonal();
+        for (const auto& s : r.coarse.abg_by_source) e.by_source.push_back(s[j]);
+      }
+    return e;
+  }
+  if (p.at == At::kFineEpoch && p.index < 0) return e;
+  const int j = last_at_or_before(r.fine.t_s, p.t_s);
+  if (j < 0) return e;
+  const auto jj = static_cast<std::size_t>(j);
+  // A filter epoch is the analysis' epoch; the end of the run is its last epoch.
+  if (p.at == At::kFineEpoch && std::abs(r.fine.t_s[jj] - p.t_s) > 1e-9) return e;
+  e.ok = true;
+  e.total = r.fine.abg[jj].diagonal();
+  for (const auto& s : r.fine.abg_by_source) e.by_source.push_back(s[jj]);
+  return e;
+}
+
+/// The variance source `key` (a case key) gives in e: the analysis' source of that id;
+/// 0 for a sensor term the analysis does not list (a term without a random part, sigma
+/// 0); NaN for the initial attitude, which is not an input of the linear analysis.
+double lincov_variance(const CovarianceResult& r, const LinCovEpoch& e, const BudgetSource& s,
+                       int axis) {
+  for (std::size_t k = 0; k < r.sources.size(); ++k)
+    if (r.sources[k].id == s.key) return e.by_source.at(k)(axis);
+  return s.id == "initial_attitude" ? NAN : 0.0;
+}
+
+std::string error_text(const char* what, const std::exception& e) {
+  return std::string(what) + ": " + e.what();
+}
+
+struct CovarianceBudgetOut {
+  json doc;
+  double filter_wall_s = 0.0;
+  double lincov_wall_s = 0.0;
+  int filter_attitudes = 0;
+  int lincov_attitudes = 0;
+};
+
+/// /covariance_budget (docs/budget-schema.md): the filter's budget at the fine epochs, the
+/// linear covariance analysis at every epoch, and the comparison with the Monte Carlo's
+/// evaluations `mc_evals` (the budget's /evaluations). A case whose analysis cannot run
+/// records the reason.
+CovarianceBudgetOut covariance_budget(const Case& c,
+                                      const std::vector<const BudgetSource*>& sources,
+                                      const std::vector<Point>& points, const json& mc_evals) {
+  CovarianceBudgetOut out;
+  const CovarianceOptions co = covariance_options_for(c);
+  json& cb = out.doc;
+  cb["method"] =
+      "the filter's own covariance P on the nominal runs (the filter's recursion, its gains, "
+      "from the initial attitudes of the Monte Carlo's first runs, averaged) split by its "
+      "sources: each P0 block, each Q term and R, each propagated alone through the filter's "
+      "gain sequence (Joseph form); the terms' variances sum to P (PSINS kfstat). It is what "
+      "the filter believes, not what its errors are: that is the Monte Carlo's and the linear "
+      "covariance analysis' (linear_covariance)";
+  cb["note"] =
+      "fine epochs only: the coarse phase is a deterministic solve without a covariance of its "
+      "own, so the coarse evaluations have no filter budget (the linear covariance analysis "
+      "covers them)";
+
+  // The fine epochs with a statistic (a fine claim before the first filter epoch has none).
+  std::vector<std::size_t> fine_points;
+  std::vector<double> times;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (points[i].phase == "fine" && !(points[i].at == At::kFineEpoch && points[i].index < 0)) {
+      fine_points.push_back(i);
+      times.push_back(points[i].t_s);
+    }
+  // [point] -> its index in the filter's budget (-1: none).
+  std::vector<int> fine_index(points.size(), -1);
+  FilterCovarianceBudget fb;
+  auto t0 = Clock::now();
+  try {
+    if (times.empty()) throw std::invalid_argument("the budget has no fine evaluation");
+    fb = filter_covariance_budget(c, times, co);
+    for (std::size_t i = 0; i < fine_points.size(); ++i)
+      if (std::abs(fb.t_s[i] - times[i]) > 1e-9)
+        throw std::runtime_error("the filter's epoch " + format_number(fb.t_s[i], 10) +
+                                 " s is not the evaluation's, " + format_number(times[i], 10) +
+                                 " s");
+    cb["available"] = true;
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    cb["available"] = false;
+    cb["reason"] = error_text("the filter covariance budget cannot be made", e);
+  } catch (const std::runtime_error& e) {
+    cb["available"] = false;
+    cb["reason"] = error_text("the filter covariance budget cannot be made", e);
+  }
+  out.filter_wall_s = seconds_since(t0);
+  out.filter_attitudes = static_cast<int>(attitude_nodes(c, co).size());
+  cb["attitude_samples"] = out.filter_attitudes;
+  json fevals = json::array();
+  if (cb["available"].get<bool>())
+    for (std::size_t i = 0; i < fine_points.size(); ++i) {
+      const Point& p = points[fine_points[i]];
+      json axes;
+      for (int a = 0; a < 3; ++a) {
+        const double total = fb.total_abg[i](a);
+        double sum = 0.0;
+        json terms = json::array();
+        for (const FilterBudgetTerm& t : fb.terms) {
+          const double v = t.abg[i](a);
+          sum += v;
+          terms.push_back({{"id", t.id},
+                           {"title", t.title},
+                           {"represents", filter_term_represents(t.id)},
+                           {"three_sigma_arcsec", num(three_sigma_arcsec(v))},
+                           {"share", num(total > 0.0 ? v / total : NAN)}});
+        }
+        axes[kAxes[a]] = {{"total_three_sigma_arcsec", num(three_sigma_arcsec(total))},
+                          {"terms_rss_three_sigma_arcsec", num(three_sigma_arcsec(sum))},
+                          {"terms", terms}};
+      }
+      fevals.push_back({{"phase", p.phase}, {"t_s", p.t_s}, {"claims", p.claims}, {"axes", axes}});
+    }
+  cb["evaluations"] = fevals;
+  for (std::size_t i = 0; i < fevals.size(); ++i) fine_index[fine_points[i]] = static_cast<int>(i);
+
+  // The linear covariance analysis of the true errors. Its decomposition is of the full
+  // case (over its attitudes); a source alone, as the Monte Carlo runs it, is at the centre
+  // attitude when the initial attitude is a budgeted source (switched off in the alone
+  // runs), else over the same attitudes.
+  json& lc = cb["linear_covariance"];
+  lc["method"] =
+      "linear covariance analysis (docs/algorithm.md section 9): the covariance of the true "
+      "errors propagated through the linearised closed loop on the nominal runs, by physical "
+      "source (each sensor term's random constants, each noise); the sources' variances sum "
+      "to the total";
+  const BudgetSource* attitude = nullptr;
+  for (const BudgetSource* s : sources)
+    if (s->id == "initial_attitude") attitude = s;
+  lc["alone_attitudes"] = attitude ? "centre" : "as_full";
+  lc["note"] =
+      "the initial attitude dispersion is not an input of the linear analysis (it sets the "
+      "nominal runs, over which the analysis averages; without sensor errors it gives no "
+      "error to first order): null; a sensor term enabled without a random part (sigma 0) "
+      "gives 0";
+  t0 = Clock::now();
+  CovarianceResult full, centre;
+  const CovarianceResult* alone = &full;
+  try {
+    full = covariance_analysis(c, co);
+    out.lincov_attitudes = full.attitude_nodes;
+    if (attitude) {
+      Case c0 = c;
+      attitude->switch_off(c0);
+      pin_tuning(c0, c);
+      centre = covariance_analysis(c0, covariance_options_for(c0));
+      out.lincov_attitudes += centre.attitude_nodes;
+      alone = &centre;
+    }
+    lc["available"] = true;
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    lc["available"] = false;
+    lc["reason"] = error_text("the linear covariance analysis cannot be made", e);
+  } catch (const std::runtime_error& e) {  // AlignmentError: a degenerate nominal geometry
+    lc["available"] = false;
+    lc["reason"] = error_text("the linear covariance analysis cannot be made", e);
+  }
+  out.lincov_wall_s = seconds_since(t0);
+  const bool lc_ok = lc["available"].get<bool>();
+  lc["attitude_samples"] = lc_ok ? json(full.attitude_nodes) : json(nullptr);
+  lc["assumptions"] = lc_ok ? json(full.assumptions) : json::array();
+  const std::vector<const BudgetSource*> enabled = enabled_budget_sources(c);
+  auto budgeted = [&sources](const BudgetSource* s) {
+    return std::find(sources.begin(), sources.end(), s) != sources.end();
+  };
+
+  json levals = json::array(), comparison = json::array();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Point& p = points[i];
+    const json& mc = mc_evals.at(i);
+    const LinCovEpoch ef = lc_ok ? lincov_at(full, p) : LinCovEpoch{};
+    const LinCovEpoch ea = lc_ok ? lincov_at(*alone, p) : LinCovEpoch{};
+    const int fi = fine_index[i];
+    json laxes, caxes;
+    for (int a = 0; a < 3; ++a) {
+      const json& mca = mc.at("axes").at(kAxes[a]);
+      const double total = ef.ok ? ef.total(a) : NAN;
+      json lterms = json::array(), csrc = json::array();
+      for (const BudgetSource* s : enabled) {
+        const double v = ef.ok ? lincov_variance(full, ef, *s, a) : NAN;
+        const double va = ea.ok ? lincov_variance(*alone, ea, *s, a) : NAN;
+        const double l3 = three_sigma_arcsec(va);
+        lterms.push_back({{"source", s->id},
+                          {"key", s->key},
+                          {"title", s->title},
+                          {"kept", !budgeted(s)},
+                          {"three_sigma_arcsec", num(three_sigma_arcsec(v))},
+                          {"share", num(total > 0.0 ? v / total : NAN)},
+                          {"alone_three_sigma_arcsec", num(l3)}});
+        // Beside the Monte Carlo's alone run and the filter's belief about the source.
+        json row = {{"source", s->id}, {"kept", !budgeted(s)}};
+        double lo = NAN, hi = NAN;
+        if (budgeted(s)) {
+          for (const json& t : mca.at("terms"))
+            if (t.at("source") == s->id) {
+              row["monte_carlo_alone_three_sigma_arcsec"] = t.at("alone_three_sigma_arcsec");
+              row["monte_carlo_alone_three_sigma_ci95_arcsec"] =
+                  t.at("alone_three_sigma_ci95_arcsec");
+              const json& ci = t.at("alone_three_sigma_ci95_arcsec");
+              if (ci.at(0).is_number() && ci.at(1).is_number()) {
+                lo = ci.at(0).get<double>();
+                hi = ci.at(1).get<double>();
+              }
+            }
+        } else {
+          row["monte_carlo_alone_three_sigma_arcsec"] = nullptr;
+          row["monte_carlo_alone_three_sigma_ci95_arcsec"] = {nullptr, nullptr};
+        }
+        row["lincov_alone_three_sigma_arcsec"] = num(l3);
+        row["lincov_within_ci95"] = std::isfinite(l3) && std::isfinite(lo) && std::isfinite(hi)
+                                        ? json(l3 >= lo && l3 <= hi)
+                                        : json(nullptr);
+        row["lincov_share"] = num(total > 0.0 ? v / total : NAN);
+        const std::vector<std::string> fterms = filter_terms_of(s->id);
+        row["filter_terms"] = fterms;
+        double fv = NAN;  // the filter's variance of its terms for the source (rad^2)
+        if (fi >= 0 && !fterms.empty()) {
+          fv = 0.0;
+          for (const FilterBudgetTerm& t : fb.terms)
+            if (std::find(fterms.begin(), fterms.end(), t.id) != fterms.end())
+              fv += t.abg[static_cast<std::size_t>(fi)](a);
+        }
+        row["filter_three_sigma_arcsec"] = num(three_sigma_arcsec(fv));
+        csrc.push_back(row);
+      }
+      if (lc_ok)
+        laxes[kAxes[a]] = {{"total_three_sigma_arcsec", num(three_sigma_arcsec(total))},
+                           {"terms", lterms}};
+      const json& full_mc = mca.at("full");
+      const double m3 = full_mc.at("three_sigma_arcsec").is_number()
+                            ? full_mc.at("three_sigma_arcsec").get<double>()
+                            : NAN;
+      const json& ci = full_mc.at("three_sigma_ci95_arcsec");
+      const double l3 = three_sigma_arcsec(total);
+      const double f3 =
+          fi >= 0 ? three_sigma_arcsec(fb.total_abg[static_cast<std::size_t>(fi)](a)) : NAN;
+      caxes[kAxes[a]] = {{"monte_carlo_three_sigma_arcsec", full_mc.at("three_sigma_arcsec")},
+                         {"monte_carlo_three_sigma_ci95_arcsec", ci},
+                         {"lincov_three_sigma_arcsec", num(l3)},
+                         {"lincov_within_ci95",
+                          std::isfinite(l3) && ci.at(0).is_number() && ci.at(1).is_number()
+                              ? json(l3 >= ci.at(0).get<double>() && l3 <= ci.at(1).get<double>())
+                              : json(nullptr)},
+                         {"filter_three_sigma_arcsec", num(f3)},
+                         {"filter_over_monte_carlo", num(f3 / m3)},
+                         {"lincov_over_monte_carlo", num(l3 / m3)},
+                         {"sources", csrc}};
+    }
+    if (lc_ok && ef.ok)
+      levals.push_back({{"phase", p.phase}, {"t_s", p.t_s}, {"claims", p.claims}, {"axes", laxes}});
+    comparison.push_back(
+        {{"phase", p.phase}, {"t_s", p.t_s}, {"claims", p.claims}, {"axes", caxes}});
+  }
+  lc["evaluations"] = levals;
+  cb["comparison"] = comparison;
+  return out;
+}
+
 }  // namespace
 
 json build_budget(const Case& c, const BudgetOptions& opt) {
@@ -477,7 +808,16 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
                      {"axes", axes}});
   }
   j["evaluations"] = evals;
-  j["covariance_budget"] = nullptr;
+  const CovarianceBudgetOut cov = covariance_budget(c, sources, points, evals);
+  if (opt.covariance_progress) {
+    opt.covariance_progress(
+        "filter covariance budget (" + std::to_string(cov.filter_attitudes) + " nominal runs)",
+        cov.filter_wall_s);
+    opt.covariance_progress(
+        "linear covariance analysis (" + std::to_string(cov.lincov_attitudes) + " nominal runs)",
+        cov.lincov_wall_s);
+  }
+  j["covariance_budget"] = cov.doc;
   json walls = json::array();
   double mc_wall = 0.0;
   for (const Result& r : results) {
@@ -487,6 +827,8 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
   j["performance"] = {
       {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
       {"monte_carlo_wall_s", mc_wall},
+      {"covariance_wall_s",
+       {{"filter_budget", cov.filter_wall_s}, {"linear_covariance", cov.lincov_wall_s}}},
       {"threads", full.threads},
       {"monte_carlos", walls}};
   return j;
@@ -496,13 +838,31 @@ std::string budget_csv(const json& b) {
   std::ostringstream o;
   o << "phase,t_s,axis,source,alone_three_sigma_arcsec,share,all_but_three_sigma_arcsec,"
        "drop_sigma2_arcsec2,drop_share,full_three_sigma_arcsec,full_three_sigma_ci95_lo_arcsec,"
-       "full_three_sigma_ci95_hi_arcsec,rss_alone_three_sigma_arcsec,rss_ratio,linear\n";
+       "full_three_sigma_ci95_hi_arcsec,rss_alone_three_sigma_arcsec,rss_ratio,linear,"
+       "lincov_alone_three_sigma_arcsec,lincov_share,filter_three_sigma_arcsec,"
+       "lincov_three_sigma_arcsec,filter_total_three_sigma_arcsec\n";
   auto cell = [](const json& v) {
     return v.is_number() ? format_number(v.get<double>(), 10) : std::string("nan");
   };
-  for (const json& e : b.at("evaluations"))
+  // The comparison of /covariance_budget, one entry per evaluation in its order.
+  const json none;
+  const json* comparison = nullptr;
+  if (b.contains("covariance_budget") && b.at("covariance_budget").is_object() &&
+      b.at("covariance_budget").contains("comparison"))
+    comparison = &b.at("covariance_budget").at("comparison");
+  const json& evals = b.at("evaluations");
+  for (std::size_t i = 0; i < evals.size(); ++i)
     for (const char* a : kAxes) {
+      const json& e = evals.at(i);
       const json& ax = e.at("axes").at(a);
+      const json* cmp =
+          comparison && i < comparison->size() ? &comparison->at(i).at("axes").at(a) : nullptr;
+      auto cmp_of = [&](const json& source, const char* key) -> const json& {
+        if (!cmp) return none;
+        for (const json& r : cmp->at("sources"))
+          if (r.at("source") == source) return r.at(key);
+        return none;
+      };
       for (const json& t : ax.at("terms"))
         o << e.at("phase").get<std::string>() << ',' << cell(e.at("t_s")) << ',' << a << ','
           << t.at("source").get<std::string>() << ',' << cell(t.at("alone_three_sigma_arcsec"))
@@ -513,7 +873,11 @@ std::string budget_csv(const json& b) {
           << cell(ax.at("full").at("three_sigma_ci95_arcsec").at(1)) << ','
           << cell(ax.at("rss_alone_three_sigma_arcsec")) << ',' << cell(ax.at("rss_ratio")) << ','
           << (ax.at("linear").is_boolean() ? (ax.at("linear").get<bool>() ? "1" : "0") : "nan")
-          << '\n';
+          << ',' << cell(cmp_of(t.at("source"), "lincov_alone_three_sigma_arcsec")) << ','
+          << cell(cmp_of(t.at("source"), "lincov_share")) << ','
+          << cell(cmp_of(t.at("source"), "filter_three_sigma_arcsec")) << ','
+          << cell(cmp ? cmp->at("lincov_three_sigma_arcsec") : none) << ','
+          << cell(cmp ? cmp->at("filter_three_sigma_arcsec") : none) << '\n';
     }
   return o.str();
 }

@@ -73,13 +73,19 @@ struct BudgetOptions {
   /// Called once per Monte Carlo when it has finished: its index (1-based), the total, its
   /// label, its wall time in s. Empty: none.
   std::function<void(int done, int total, const std::string& label, double wall_s)> progress;
+  /// Called after each covariance analysis of the covariance budget (the filter's budget,
+  /// the linear covariance analysis): its label and wall time in s. Empty: none.
+  std::function<void(const std::string& label, double wall_s)> covariance_progress;
 };
 
 /// The budget document (docs/budget-schema.md) of case c: 1 + 2 n Monte Carlos for n
 /// enabled sources (a variant whose set of sources equals another's is run once), each
 /// reduced to the statistics it needs through build_report() before the next runs.
-/// `covariance_budget` is null: the covariance budget is plugged in by its caller.
-/// Throws CaseError for a case without any enabled source.
+/// `covariance_budget`: the filter's covariance split by P0, Q and R at the fine
+/// evaluations, the linear covariance analysis of the true errors by physical source at
+/// every evaluation, and both beside the Monte Carlo (docs/budget-schema.md); a case the
+/// analyses cannot linearise records the reason there. Throws CaseError for a case
+/// without any enabled source.
 nlohmann::json build_budget(const Case& c, const BudgetOptions& opt);
 
 /// budget.csv: one row per evaluation epoch, axis and source (docs/budget-schema.md).

@@ -136,6 +136,67 @@ void check_arithmetic(const json& b) {
     }
 }
 
+double get(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
+
+/// /covariance_budget adds up: at every filter evaluation and axis the terms' variances
+/// sum to the filter's total (the Joseph recursions of each P0 block, Q term and R alone
+/// through the filter's gains against the filter's own P) and their shares to 1; at every
+/// evaluation of the linear covariance analysis the sources' variances sum to its total
+/// and their shares to 1; the filter has no coarse evaluation; the comparison pairs every
+/// Monte Carlo evaluation (same phase and t_s).
+void check_covariance_arithmetic(const json& b) {
+  const json& cb = b.at("covariance_budget");
+  BOOST_TEST_REQUIRE(cb.at("available").get<bool>(), cb.value("reason", std::string()));
+  BOOST_TEST_REQUIRE(cb.at("linear_covariance").at("available").get<bool>());
+  std::size_t fine_evals = 0;
+  for (const json& e : b.at("evaluations")) fine_evals += e.at("phase") == "fine" ? 1 : 0;
+  BOOST_TEST(cb.at("evaluations").size() == fine_evals);
+  for (const json& e : cb.at("evaluations")) {
+    BOOST_TEST(e.at("phase") == "fine");
+    for (const char* a : {"alpha", "beta", "gamma"}) {
+      const json& ax = e.at("axes").at(a);
+      const double total = get(ax.at("total_three_sigma_arcsec"));
+      double sum2 = 0.0, shares = 0.0;
+      BOOST_TEST(ax.at("terms").size() == 7u);  // 3 P0 blocks, 3 Q terms, R
+      for (const json& t : ax.at("terms")) {
+        sum2 += std::pow(get(t.at("three_sigma_arcsec")), 2);
+        shares += get(t.at("share"));
+      }
+      BOOST_TEST(total > 0.0);
+      BOOST_TEST(sum2 == total * total, boost::test_tools::tolerance(1e-9));
+      BOOST_TEST(shares == 1.0, boost::test_tools::tolerance(1e-9));
+    }
+  }
+  const json& lc = cb.at("linear_covariance");
+  BOOST_TEST(lc.at("evaluations").size() == b.at("evaluations").size());
+  for (const json& e : lc.at("evaluations"))
+    for (const char* a : {"alpha", "beta", "gamma"}) {
+      const json& ax = e.at("axes").at(a);
+      const double total = get(ax.at("total_three_sigma_arcsec"));
+      double sum2 = 0.0, shares = 0.0;
+      for (const json& t : ax.at("terms")) {
+        if (t.at("source") == "initial_attitude") {  // not an input of the linear analysis
+          BOOST_TEST(t.at("three_sigma_arcsec").is_null());
+          continue;
+        }
+        sum2 += std::pow(get(t.at("three_sigma_arcsec")), 2);
+        shares += get(t.at("share"));
+      }
+      BOOST_TEST(sum2 == total * total, boost::test_tools::tolerance(1e-9));
+      BOOST_TEST(shares == 1.0, boost::test_tools::tolerance(1e-9));
+    }
+  BOOST_TEST_REQUIRE(cb.at("comparison").size() == b.at("evaluations").size());
+  for (std::size_t i = 0; i < b.at("evaluations").size(); ++i) {
+    const json& e = b.at("evaluations").at(i);
+    const json& c = cb.at("comparison").at(i);
+    BOOST_TEST(c.at("phase") == e.at("phase"));
+    BOOST_TEST(c.at("t_s") == e.at("t_s"));
+    for (const char* a : {"alpha", "beta", "gamma"})
+      BOOST_TEST(c.at("axes").at(a).at("monte_carlo_three_sigma_arcsec") ==
+                 e.at("axes").at(a).at("full").at("three_sigma_arcsec"));
+  }
+}
+
 }  // namespace
 
 // The one table of sources names every error term a case file has (a new term of the
@@ -301,6 +362,44 @@ BOOST_AUTO_TEST_CASE(bias_only_static_level_budget_is_analytic) {
     BOOST_TEST(expect <= fhi);
     BOOST_TEST(ax.at("linear").get<bool>(), axis);
   }
+  // The covariance budget of the same case: at the coarse window end the linear
+  // covariance analysis gives the closed form, 3 sigma_bias / g, for the bias alone on
+  // both level axes (and, the bias being isotropic, for the full case over the dispersed
+  // attitudes), and the Monte Carlo's bias-alone 3 sigma holds it within its 95 % interval.
+  // In the fine phase the level error is no longer exactly -bias/g (the filter's
+  // corrections through the Earth-rate coupling change alpha by about 1 % in 10 s): there
+  // the analysis' number lies within the Monte Carlo's interval.
+  check_covariance_arithmetic(b);
+  const json& cb = b.at("covariance_budget");
+  BOOST_TEST(cb.at("linear_covariance").at("alone_attitudes") == "centre");
+  for (const json& e : cb.at("comparison"))
+    for (const char* axis : {"alpha", "gamma"}) {
+      const json& ax = e.at("axes").at(axis);
+      for (const json& r : ax.at("sources")) {
+        const double lincov = get(r.at("lincov_alone_three_sigma_arcsec"));
+        if (r.at("source") == "initial_attitude") {
+          BOOST_TEST(r.at("lincov_alone_three_sigma_arcsec").is_null());
+          continue;
+        }
+        BOOST_TEST(r.at("source") == "accelerometer_bias");
+        BOOST_TEST_MESSAGE(e.at("phase")
+                           << " " << axis << ": LinCov bias alone " << lincov << "\", Monte Carlo "
+                           << r.at("monte_carlo_alone_three_sigma_arcsec") << " "
+                           << r.at("monte_carlo_alone_three_sigma_ci95_arcsec") << ", expected "
+                           << expect << "\"");
+        const double lo = get(r.at("monte_carlo_alone_three_sigma_ci95_arcsec").at(0));
+        const double hi = get(r.at("monte_carlo_alone_three_sigma_ci95_arcsec").at(1));
+        BOOST_TEST(lo <= lincov);
+        BOOST_TEST(lincov <= hi);
+        BOOST_TEST(r.at("lincov_within_ci95").get<bool>(), e.at("phase") << " " << axis);
+        BOOST_TEST(get(r.at("lincov_share")) == 1.0, boost::test_tools::tolerance(1e-9));
+        if (e.at("phase") == "coarse")
+          BOOST_TEST(lincov == expect, boost::test_tools::tolerance(1e-6));
+      }
+      if (e.at("phase") == "coarse")
+        BOOST_TEST(get(ax.at("lincov_three_sigma_arcsec")) == expect,
+                   boost::test_tools::tolerance(1e-6));
+    }
 }
 
 // Two independent sources of a linear case, accelerometer bias and drift bias (no
@@ -385,8 +484,32 @@ BOOST_AUTO_TEST_CASE(same_budget_at_any_thread_count_at_the_claim_times) {
   BOOST_TEST(ev[1].at("at") == "fine_epoch");
   BOOST_TEST(ev[1].at("t_s").get<double>() == 15.0);
   BOOST_TEST(ev[1].at("claims") == json({"fine_az", "fine_level"}));
-  BOOST_TEST(one.at("covariance_budget").is_null());
   BOOST_TEST(one.at("tuning").at("pinned") == true);
+  // The covariance budget: the filter's at the fine evaluation only (15 s), the linear
+  // covariance analysis at both, every term of the full error model adding up.
+  check_covariance_arithmetic(one);
+  const json& cb = one.at("covariance_budget");
+  BOOST_TEST_REQUIRE(cb.at("evaluations").size() == 1u);
+  BOOST_TEST(cb.at("evaluations").at(0).at("t_s").get<double>() == 15.0);
+  BOOST_TEST(cb.at("linear_covariance").at("evaluations").at(0).at("t_s").get<double>() == 5.0);
+  BOOST_TEST(cb.at("comparison")
+                 .at(0)
+                 .at("axes")
+                 .at("beta")
+                 .at("filter_three_sigma_arcsec")
+                 .is_null());  // no filter in the coarse phase
+  // Every enabled source is beside the Monte Carlo's alone run; the filter's belief exists
+  // for the four sources the 9-state model has.
+  const json& rows = cb.at("comparison").at(1).at("axes").at("alpha").at("sources");
+  BOOST_TEST(rows.size() == budget_source_table().size());
+  int believed = 0;
+  for (const json& r : rows) {
+    BOOST_TEST(r.at("monte_carlo_alone_three_sigma_arcsec") ==
+               term_of(ev[1].at("axes").at("alpha"), r.at("source").get<std::string>())
+                   .at("alone_three_sigma_arcsec"));
+    believed += r.at("filter_three_sigma_arcsec").is_number() ? 1 : 0;
+  }
+  BOOST_TEST(believed == 4);
 }
 
 // budget.csv: a header and one row per evaluation, axis and source, its numbers those of
@@ -414,7 +537,7 @@ BOOST_AUTO_TEST_CASE(csv_rows_are_the_documents) {
   std::istringstream r(rows[0]);
   std::vector<std::string> f;
   for (std::string x; std::getline(r, x, ',');) f.push_back(x);
-  BOOST_TEST_REQUIRE(f.size() == 15u);
+  BOOST_TEST_REQUIRE(f.size() == 20u);
   const json& t = b.at("evaluations").at(0).at("axes").at("alpha").at("terms").at(0);
   BOOST_TEST(f[0] == b.at("evaluations").at(0).at("phase").get<std::string>());
   BOOST_TEST(f[2] == "alpha");
@@ -422,11 +545,28 @@ BOOST_AUTO_TEST_CASE(csv_rows_are_the_documents) {
   BOOST_TEST(std::stod(f[4]) == t.at("alone_three_sigma_arcsec").get<double>(),
              boost::test_tools::tolerance(1e-9));
   BOOST_TEST(std::stod(f[5]) == t.at("share").get<double>(), boost::test_tools::tolerance(1e-9));
+  // The covariance columns: the comparison's numbers for the same epoch, axis and source.
+  const json& cmp = b.at("covariance_budget").at("comparison").at(0).at("axes").at("alpha");
+  const json& row = cmp.at("sources").at(0);
+  BOOST_TEST(row.at("source") == t.at("source"));
+  BOOST_TEST(std::stod(f[15]) == row.at("lincov_alone_three_sigma_arcsec").get<double>(),
+             boost::test_tools::tolerance(1e-9));
+  BOOST_TEST(std::stod(f[16]) == row.at("lincov_share").get<double>(),
+             boost::test_tools::tolerance(1e-9));
+  BOOST_TEST(f[17] == "nan");  // the first evaluation is the coarse one: no filter
+  BOOST_TEST(std::stod(f[18]) == cmp.at("lincov_three_sigma_arcsec").get<double>(),
+             boost::test_tools::tolerance(1e-9));
+  BOOST_TEST(f[19] == "nan");
 }
 
-// The pages render a covariance budget when the document has one (the shape of
-// docs/budget-schema.md), beside the Monte Carlo's full 3-sigma at the same epoch, and
-// say so when it is null.
+bool has_key(const std::string& html, const std::string& ptr) {
+  return html.find("data-key=\"" + ptr + "\"") != std::string::npos;
+}
+
+// The pages render the covariance budget a budget has (the filter's terms, the
+// comparison of the Monte Carlo, the linear covariance analysis and the filter's belief,
+// each number with its pointer), one of the documented shape beside the Monte Carlo's
+// full 3-sigma at the same epoch, and say so when it is null.
 BOOST_AUTO_TEST_CASE(pages_render_a_covariance_budget_when_present) {
   json d = test::all_error_terms_off("pages");
   d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
@@ -439,6 +579,31 @@ BOOST_AUTO_TEST_CASE(pages_render_a_covariance_budget_when_present) {
   ReportOptions ro;
   ro.plots = false;
   std::ofstream(dir.path / "budget.json") << b.dump();
+  build_budget_pages(dir.path, ro);
+  {
+    const std::string html = test::slurp(dir.path / "index.html");
+    const std::string cb = "/covariance_budget";
+    BOOST_TEST(has_key(html, cb + "/method"));
+    BOOST_TEST(has_key(html, cb + "/evaluations/0/axes/beta/terms/0/three_sigma_arcsec"));
+    BOOST_TEST(has_key(html, cb + "/evaluations/0/axes/alpha/terms/6/share"));  // R
+    BOOST_TEST(has_key(html, cb + "/evaluations/0/axes/gamma/total_three_sigma_arcsec"));
+    // The comparison: coarse (0) and fine (1), per source and in total.
+    const std::string c1 = cb + "/comparison/1/axes/alpha";
+    BOOST_TEST(has_key(html, cb + "/comparison/0/axes/gamma/sources/0/"
+                                  "lincov_alone_three_sigma_arcsec"));
+    BOOST_TEST(has_key(html, c1 + "/sources/0/monte_carlo_alone_three_sigma_arcsec"));
+    BOOST_TEST(has_key(html, c1 + "/sources/0/monte_carlo_alone_three_sigma_ci95_arcsec/1"));
+    BOOST_TEST(has_key(html, c1 + "/sources/0/lincov_share"));
+    BOOST_TEST(has_key(html, c1 + "/sources/0/filter_three_sigma_arcsec"));
+    BOOST_TEST(has_key(html, c1 + "/lincov_three_sigma_arcsec"));
+    BOOST_TEST(has_key(html, c1 + "/filter_three_sigma_arcsec"));
+    BOOST_TEST(has_key(html, c1 + "/filter_over_monte_carlo"));
+    BOOST_TEST(html.find("Monte Carlo, linear covariance analysis and the filter") !=
+               std::string::npos);
+    BOOST_TEST(html.find("/covariance_budget is null") == std::string::npos);
+  }
+  b["covariance_budget"] = nullptr;
+  std::ofstream(dir.path / "budget.json", std::ios::trunc) << b.dump();
   build_budget_pages(dir.path, ro);
   BOOST_TEST(test::slurp(dir.path / "index.html").find("/covariance_budget is null") !=
              std::string::npos);
@@ -520,4 +685,48 @@ BOOST_AUTO_TEST_CASE(kept_sources_are_conditions_not_sources) {
   refused({"initial_attitude", "accelerometer_bias"},
           "keep.json: /accelerometer, /gyro, /initial_attitude: no error source is enabled "
           "besides the ones kept on (--keep)");
+}
+
+// A case the covariance analyses cannot linearise (period-mean accelerometer samples) has a
+// budget all the same: /covariance_budget records why, for the filter's budget and the
+// linear covariance analysis, the comparison keeps the Monte Carlo's numbers, and the
+// page shows the reasons.
+BOOST_AUTO_TEST_CASE(a_case_the_covariance_cannot_linearise_records_why) {
+  json d = test::all_error_terms_off("period_mean");
+  d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
+  d["accelerometer"]["sample"] = "period_mean";
+  d["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 20.0}};
+  d["claims"] = json::array();
+  BudgetOptions opt;
+  opt.runs = 4;
+  std::vector<std::string> progress;
+  opt.covariance_progress = [&](const std::string& label, double wall_s) {
+    progress.push_back(label);
+    BOOST_TEST(wall_s >= 0.0);
+  };
+  const json b = build_budget(parse_case(d, "period_mean"), opt);
+  BOOST_TEST(progress.size() == 2u);
+  const json& cb = b.at("covariance_budget");
+  BOOST_TEST(cb.at("available") == false);
+  BOOST_TEST(cb.at("reason").get<std::string>().find("period_mean") != std::string::npos,
+             cb.at("reason"));
+  BOOST_TEST(cb.at("evaluations").empty());
+  const json& lc = cb.at("linear_covariance");
+  BOOST_TEST(lc.at("available") == false);
+  BOOST_TEST(lc.at("reason").get<std::string>().find("period_mean") != std::string::npos);
+  BOOST_TEST(lc.at("evaluations").empty());
+  BOOST_TEST_REQUIRE(cb.at("comparison").size() == b.at("evaluations").size());
+  const json& ax = cb.at("comparison").at(0).at("axes").at("alpha");
+  BOOST_TEST(ax.at("monte_carlo_three_sigma_arcsec") ==
+             b.at("evaluations").at(0).at("axes").at("alpha").at("full").at("three_sigma_arcsec"));
+  BOOST_TEST(ax.at("lincov_three_sigma_arcsec").is_null());
+  test::TempDir dir;
+  ReportOptions ro;
+  ro.plots = false;
+  std::ofstream(dir.path / "budget.json") << b.dump();
+  build_budget_pages(dir.path, ro);
+  const std::string html = test::slurp(dir.path / "index.html");
+  BOOST_TEST(has_key(html, "/covariance_budget/reason"));
+  BOOST_TEST(has_key(html, "/covariance_budget/linear_covariance/reason"));
+  BOOST_TEST(html.find("not available") != std::string::npos);
 }

@@ -651,6 +651,9 @@ int cmd_budget(const BudgetArgs& a) {
     opt.progress = [](int done, int total, const std::string& label, double wall_s) {
       std::fprintf(stderr, "  [%d/%d] %s: %.2f s\n", done, total, label.c_str(), wall_s);
     };
+    opt.covariance_progress = [](const std::string& label, double wall_s) {
+      std::fprintf(stderr, "  [covariance] %s: %.3f s\n", label.c_str(), wall_s);
+    };
   }
   const json budget = build_budget(c, opt);
   write_file_atomic((pub.dir() / "budget.json").string(), budget.dump(1) + "\n");

@@ -227,15 +227,120 @@ void evaluation_section(Page& page, const JsonReader& d, std::size_t e) {
   }
 }
 
-/// The covariance budget (the filter's P split by P0, Q, R), when the document has one.
+/// The title of an enabled source, budgeted (/sources) or kept on (/kept_sources).
+std::string any_source_title(const JsonReader& d, const std::string& id) {
+  if (d.has("/kept_sources"))
+    for (std::size_t i = 0; i < d.size("/kept_sources"); ++i)
+      if (d.text(json_child("/kept_sources", i) + "/id") == id)
+        return d.text(json_child("/kept_sources", i) + "/title") + " (kept on)";
+  return source_title(d, id);
+}
+
+/// A boolean at ptr as yes / no, n/a for null.
+Cell yes_no(const JsonReader& d, const std::string& ptr) {
+  if (!d.has(ptr) || !d.at(ptr).is_boolean()) return cell("n/a");
+  return cell(d.boolean(ptr) ? "yes" : "no");
+}
+
+/// A 3-sigma at ptr with its interval at ci (a [lo, hi] array).
+Cell with_ci(const JsonReader& d, const std::string& ptr, const std::string& ci) {
+  return cell({num_span(d, ptr), text_span(" ["), num_span(d, ci + "/0"), text_span(", "),
+               num_span(d, ci + "/1"), text_span("]")});
+}
+
+/// The three budgets side by side per source (/covariance_budget/comparison): what the
+/// errors are (the Monte Carlo alone runs, the linear covariance analysis) and what the
+/// filter believes (its P terms for the source).
+void comparison_section(Page& page, const JsonReader& d) {
+  const std::string cb = "/covariance_budget";
+  const std::string lc = cb + "/linear_covariance";
+  if (!d.has(cb + "/comparison") || !d.has(lc)) return;
+  page.heading("covariance-comparison",
+               "Monte Carlo, linear covariance analysis and the filter's belief");
+  if (!d.boolean(lc + "/available")) {
+    page.para({text_span("The linear covariance analysis is not available: "),
+               str_span(d, lc + "/reason")},
+              "note");
+  } else {
+    page.para(
+        {text_span("Linear covariance analysis: "), str_span(d, lc + "/method"), text_span(" ("),
+         report::int_span(d, lc + "/attitude_samples"), text_span(" nominal runs).")},
+        "note");
+    page.para(d.text(lc + "/alone_attitudes") == "centre"
+                  ? "A source alone is analysed at the centre attitude, as the Monte Carlo's alone "
+                    "runs have it (the initial attitude is a budgeted source, off in them); the "
+                    "shares are of the full case's total over its attitudes."
+                  : "A source alone is analysed over the same attitudes as the full case, as the "
+                    "Monte Carlo's alone runs have them.",
+              "note");
+    page.para({str_span(d, lc + "/note")}, "note");
+  }
+  page.para(
+      "The filter's belief about a source is the variance of its P terms for it (its P0 block "
+      "and random walk; R for the accelerometer noise, Q for the gyro noise); a source the "
+      "9-state model does not have has none, and the coarse phase has no filter.",
+      "note");
+  for (std::size_t e = 0; e < d.size(cb + "/comparison"); ++e) {
+    const std::string ce = json_child(cb + "/comparison", e);
+    const bool coarse = d.text(ce + "/phase") == "coarse";
+    page.para(d.text(ce + "/phase") + " at " + format_number(d.number(ce + "/t_s"), 6) + " s");
+    Table t;
+    t.head = {"axis",
+              "source",
+              "Monte Carlo alone 3\u03C3 [95 % CI] (\u2033)",
+              "LinCov alone 3\u03C3 (\u2033)",
+              "LinCov in the CI",
+              "LinCov share (%)",
+              "filter's belief 3\u03C3 (\u2033)"};
+    for (const report::Angle& a : report::kAngles) {
+      const std::string ax = ce + "/axes/" + a.key;
+      for (std::size_t i = 0; i < d.size(ax + "/sources"); ++i) {
+        const std::string r = json_child(ax + "/sources", i);
+        const bool kept = d.boolean(r + "/kept");
+        const bool modelled = d.size(r + "/filter_terms") > 0;
+        t.rows.push_back({cell(a.symbol), cell(any_source_title(d, d.text(r + "/source"))),
+                          kept ? cell("kept on in every run")
+                               : with_ci(d, r + "/monte_carlo_alone_three_sigma_arcsec",
+                                         r + "/monte_carlo_alone_three_sigma_ci95_arcsec"),
+                          cell({num_span(d, r + "/lincov_alone_three_sigma_arcsec")}),
+                          yes_no(d, r + "/lincov_within_ci95"),
+                          cell({pct_span(d, r + "/lincov_share")}),
+                          coarse     ? cell("no filter (coarse)")
+                          : modelled ? cell({num_span(d, r + "/filter_three_sigma_arcsec")})
+                                     : cell("not in the filter's model")});
+      }
+      t.rows.push_back(
+          {cell(a.symbol), cell("all sources (full case)"),
+           with_ci(d, ax + "/monte_carlo_three_sigma_arcsec",
+                   ax + "/monte_carlo_three_sigma_ci95_arcsec"),
+           cell({num_span(d, ax + "/lincov_three_sigma_arcsec")}),
+           yes_no(d, ax + "/lincov_within_ci95"), cell(""),
+           coarse ? cell("no filter (coarse)")
+                  : cell({num_span(d, ax + "/filter_three_sigma_arcsec"),
+                          text_span(" (filter / Monte Carlo "),
+                          num_span(d, ax + "/filter_over_monte_carlo", 3), text_span(")")})});
+    }
+    page.table(std::move(t));
+  }
+}
+
+/// The covariance budget (the filter's P split by P0, Q, R), when the document has one,
+/// then the comparison with the Monte Carlo and the linear covariance analysis.
 void covariance_section(Page& page, const JsonReader& d) {
-  page.heading("covariance-budget", "Covariance budget");
+  page.heading("covariance-budget", "Covariance budget: the filter's P by P0, Q and R");
   if (!d.has("/covariance_budget") || d.at("/covariance_budget").is_null()) {
     page.para("This budget has no covariance budget (/covariance_budget is null).", "note");
     return;
   }
   const std::string cb = "/covariance_budget";
-  page.para({text_span("Method: "), str_span(d, cb + "/method")});
+  if (d.has(cb + "/available") && !d.boolean(cb + "/available")) {
+    page.para({text_span("The filter's covariance budget is not available: "),
+               str_span(d, cb + "/reason")},
+              "note");
+  } else {
+    page.para({text_span("Method: "), str_span(d, cb + "/method")});
+    if (d.has(cb + "/note")) page.para({str_span(d, cb + "/note")}, "note");
+  }
   for (std::size_t e = 0; e < d.size(cb + "/evaluations"); ++e) {
     const std::string ce = json_child(cb + "/evaluations", e);
     const std::string phase = d.text(ce + "/phase");
@@ -247,15 +352,16 @@ void covariance_section(Page& page, const JsonReader& d) {
           std::abs(d.number(eval_ptr(m) + "/t_s") - t_s) < 1e-9)
         mc = eval_ptr(m);
     Table t;
-    t.head = {"axis", "term", "3\u03C3 (\u2033)", "share (%)"};
+    t.head = {"axis", "term", "3\u03C3 (\u2033)", "share (%)", "stands for"};
     for (const report::Angle& a : report::kAngles) {
       const std::string ax = ce + "/axes/" + a.key;
       if (!d.has(ax)) continue;
       for (std::size_t i = 0; i < d.size(ax + "/terms"); ++i) {
         const std::string r = json_child(ax + "/terms", i);
-        t.rows.push_back({cell(a.symbol), cell({str_span(d, r + "/title")}),
-                          cell({num_span(d, r + "/three_sigma_arcsec")}),
-                          cell({pct_span(d, r + "/share")})});
+        t.rows.push_back(
+            {cell(a.symbol), cell({str_span(d, r + "/title")}),
+             cell({num_span(d, r + "/three_sigma_arcsec")}), cell({pct_span(d, r + "/share")}),
+             d.has(r + "/represents") ? cell({str_span(d, r + "/represents")}) : cell("")});
       }
       std::vector<Span> total{text_span("filter total "),
                               num_span(d, ax + "/total_three_sigma_arcsec")};
@@ -266,11 +372,12 @@ void covariance_section(Page& page, const JsonReader& d) {
                                    num_span(d, f + "/three_sigma_ci95_arcsec/0"), text_span(", "),
                                    num_span(d, f + "/three_sigma_ci95_arcsec/1"), text_span("]")});
       }
-      t.rows.push_back({cell(a.symbol), cell("total"), cell(total), cell("")});
+      t.rows.push_back({cell(a.symbol), cell("total"), cell(total), cell(""), cell("")});
     }
     page.para(phase + " at " + format_number(t_s, 6) + " s");
     page.table(std::move(t));
   }
+  comparison_section(page, d);
 }
 
 void tuning_section(Page& page, const JsonReader& d) {
