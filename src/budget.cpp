@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <future>
 #include <sstream>
 #include <stdexcept>
 
@@ -441,6 +442,7 @@ struct CovarianceBudgetOut {
   json doc;
   double filter_wall_s = 0.0;
   double lincov_wall_s = 0.0;
+  double wall_s = 0.0;  ///< both (at the same time unless the budget runs on one thread)
   int filter_attitudes = 0;
   int lincov_attitudes = 0;
 };
@@ -448,10 +450,11 @@ struct CovarianceBudgetOut {
 /// /covariance_budget (docs/budget-schema.md): the filter's budget at the fine epochs, the
 /// linear covariance analysis at every epoch, and the comparison with the Monte Carlo's
 /// evaluations `mc_evals` (the budget's /evaluations). A case whose analysis cannot run
-/// records the reason.
+/// records the reason. `parallel`: the two analyses on two threads.
 CovarianceBudgetOut covariance_budget(const Case& c,
                                       const std::vector<const BudgetSource*>& sources,
-                                      const std::vector<Point>& points, const json& mc_evals) {
+                                      const std::vector<Point>& points, const json& mc_evals,
+                                      bool parallel) {
   CovarianceBudgetOut out;
   const CovarianceOptions co = covariance_options_for(c);
   json& cb = out.doc;
@@ -477,27 +480,79 @@ CovarianceBudgetOut covariance_budget(const Case& c,
     }
   // [point] -> its index in the filter's budget (-1: none).
   std::vector<int> fine_index(points.size(), -1);
+  const BudgetSource* attitude = nullptr;
+  for (const BudgetSource* s : sources)
+    if (s->id == "initial_attitude") attitude = s;
+
+  // The two analyses, independent of each other (on two threads unless the budget runs on
+  // one); a failure is recorded, not thrown.
   FilterCovarianceBudget fb;
-  auto t0 = Clock::now();
-  try {
-    if (times.empty()) throw std::invalid_argument("the budget has no fine evaluation");
-    fb = filter_covariance_budget(c, times, co);
-    for (std::size_t i = 0; i < fine_points.size(); ++i)
-      if (std::abs(fb.t_s[i] - times[i]) > 1e-9)
-        throw std::runtime_error("the filter's epoch " + format_number(fb.t_s[i], 10) +
-                                 " s is not the evaluation's, " + format_number(times[i], 10) +
-                                 " s");
-    cb["available"] = true;
-  } catch (const Interrupted&) {
-    throw;
-  } catch (const std::invalid_argument& e) {
-    cb["available"] = false;
-    cb["reason"] = error_text("the filter covariance budget cannot be made", e);
-  } catch (const std::runtime_error& e) {
-    cb["available"] = false;
-    cb["reason"] = error_text("the filter covariance budget cannot be made", e);
+  std::string filter_failure;
+  auto run_filter = [&] {
+    const auto t0 = Clock::now();
+    try {
+      if (times.empty()) throw std::invalid_argument("the budget has no fine evaluation");
+      fb = filter_covariance_budget(c, times, co);
+      for (std::size_t i = 0; i < fine_points.size(); ++i)
+        if (std::abs(fb.t_s[i] - times[i]) > 1e-9)
+          throw std::runtime_error("the filter's epoch " + format_number(fb.t_s[i], 10) +
+                                   " s is not the evaluation's, " + format_number(times[i], 10) +
+                                   " s");
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const std::invalid_argument& e) {
+      filter_failure = error_text("the filter covariance budget cannot be made", e);
+    } catch (const std::runtime_error& e) {
+      filter_failure = error_text("the filter covariance budget cannot be made", e);
+    }
+    out.filter_wall_s = seconds_since(t0);
+  };
+  // The linear covariance analysis of the true errors. Its decomposition is of the full
+  // case (over its attitudes); a source alone, as the Monte Carlo runs it, is at the centre
+  // attitude when the initial attitude is a budgeted source (switched off in the alone
+  // runs), else over the same attitudes.
+  CovarianceResult full, centre;
+  std::string lincov_failure;
+  auto run_lincov = [&] {
+    const auto t0 = Clock::now();
+    try {
+      full = covariance_analysis(c, co);
+      out.lincov_attitudes = full.attitude_nodes;
+      if (attitude) {
+        Case c0 = c;
+        attitude->switch_off(c0);
+        pin_tuning(c0, c);
+        centre = covariance_analysis(c0, covariance_options_for(c0));
+        out.lincov_attitudes += centre.attitude_nodes;
+      }
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const std::invalid_argument& e) {
+      lincov_failure = error_text("the linear covariance analysis cannot be made", e);
+    } catch (const std::runtime_error& e) {  // AlignmentError: a degenerate nominal geometry
+      lincov_failure = error_text("the linear covariance analysis cannot be made", e);
+    }
+    out.lincov_wall_s = seconds_since(t0);
+  };
+  const auto t_both = Clock::now();
+  if (parallel) {
+    std::future<void> lincov = std::async(std::launch::async, run_lincov);
+    try {
+      run_filter();
+    } catch (...) {
+      lincov.wait();
+      throw;
+    }
+    lincov.get();
+  } else {
+    run_filter();
+    run_lincov();
   }
-  out.filter_wall_s = seconds_since(t0);
+  out.wall_s = seconds_since(t_both);
+  const CovarianceResult* alone = attitude ? &centre : &full;
+
+  cb["available"] = filter_failure.empty();
+  if (!filter_failure.empty()) cb["reason"] = filter_failure;
   out.filter_attitudes = static_cast<int>(attitude_nodes(c, co).size());
   cb["attitude_samples"] = out.filter_attitudes;
   json fevals = json::array();
@@ -527,50 +582,20 @@ CovarianceBudgetOut covariance_budget(const Case& c,
   cb["evaluations"] = fevals;
   for (std::size_t i = 0; i < fevals.size(); ++i) fine_index[fine_points[i]] = static_cast<int>(i);
 
-  // The linear covariance analysis of the true errors. Its decomposition is of the full
-  // case (over its attitudes); a source alone, as the Monte Carlo runs it, is at the centre
-  // attitude when the initial attitude is a budgeted source (switched off in the alone
-  // runs), else over the same attitudes.
   json& lc = cb["linear_covariance"];
   lc["method"] =
       "linear covariance analysis (docs/algorithm.md section 9): the covariance of the true "
       "errors propagated through the linearised closed loop on the nominal runs, by physical "
       "source (each sensor term's random constants, each noise); the sources' variances sum "
       "to the total";
-  const BudgetSource* attitude = nullptr;
-  for (const BudgetSource* s : sources)
-    if (s->id == "initial_attitude") attitude = s;
   lc["alone_attitudes"] = attitude ? "centre" : "as_full";
   lc["note"] =
       "the initial attitude dispersion is not an input of the linear analysis (it sets the "
       "nominal runs, over which the analysis averages; without sensor errors it gives no "
       "error to first order): null; a sensor term enabled without a random part (sigma 0) "
       "gives 0";
-  t0 = Clock::now();
-  CovarianceResult full, centre;
-  const CovarianceResult* alone = &full;
-  try {
-    full = covariance_analysis(c, co);
-    out.lincov_attitudes = full.attitude_nodes;
-    if (attitude) {
-      Case c0 = c;
-      attitude->switch_off(c0);
-      pin_tuning(c0, c);
-      centre = covariance_analysis(c0, covariance_options_for(c0));
-      out.lincov_attitudes += centre.attitude_nodes;
-      alone = &centre;
-    }
-    lc["available"] = true;
-  } catch (const Interrupted&) {
-    throw;
-  } catch (const std::invalid_argument& e) {
-    lc["available"] = false;
-    lc["reason"] = error_text("the linear covariance analysis cannot be made", e);
-  } catch (const std::runtime_error& e) {  // AlignmentError: a degenerate nominal geometry
-    lc["available"] = false;
-    lc["reason"] = error_text("the linear covariance analysis cannot be made", e);
-  }
-  out.lincov_wall_s = seconds_since(t0);
+  lc["available"] = lincov_failure.empty();
+  if (!lincov_failure.empty()) lc["reason"] = lincov_failure;
   const bool lc_ok = lc["available"].get<bool>();
   lc["attitude_samples"] = lc_ok ? json(full.attitude_nodes) : json(nullptr);
   lc["assumptions"] = lc_ok ? json(full.assumptions) : json::array();
@@ -808,7 +833,7 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
                      {"axes", axes}});
   }
   j["evaluations"] = evals;
-  const CovarianceBudgetOut cov = covariance_budget(c, sources, points, evals);
+  const CovarianceBudgetOut cov = covariance_budget(c, sources, points, evals, opt.threads != 1);
   if (opt.covariance_progress) {
     opt.covariance_progress(
         "filter covariance budget (" + std::to_string(cov.filter_attitudes) + " nominal runs)",
@@ -816,6 +841,9 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
     opt.covariance_progress(
         "linear covariance analysis (" + std::to_string(cov.lincov_attitudes) + " nominal runs)",
         cov.lincov_wall_s);
+    opt.covariance_progress(std::string("covariance budget in all") +
+                                (opt.threads != 1 ? " (the two on two threads)" : ""),
+                            cov.wall_s);
   }
   j["covariance_budget"] = cov.doc;
   json walls = json::array();
@@ -828,7 +856,9 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
       {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
       {"monte_carlo_wall_s", mc_wall},
       {"covariance_wall_s",
-       {{"filter_budget", cov.filter_wall_s}, {"linear_covariance", cov.lincov_wall_s}}},
+       {{"filter_budget", cov.filter_wall_s},
+        {"linear_covariance", cov.lincov_wall_s},
+        {"total", cov.wall_s}}},
       {"threads", full.threads},
       {"monte_carlos", walls}};
   return j;

@@ -73,8 +73,9 @@ struct BudgetOptions {
   /// Called once per Monte Carlo when it has finished: its index (1-based), the total, its
   /// label, its wall time in s. Empty: none.
   std::function<void(int done, int total, const std::string& label, double wall_s)> progress;
-  /// Called after each covariance analysis of the covariance budget (the filter's budget,
-  /// the linear covariance analysis): its label and wall time in s. Empty: none.
+  /// Called after the covariance analyses of the covariance budget (the filter's budget,
+  /// the linear covariance analysis, run on two threads unless threads = 1; then both
+  /// together): a label and the wall time in s. Empty: none.
   std::function<void(const std::string& label, double wall_s)> covariance_progress;
 };
 

@@ -705,7 +705,7 @@ BOOST_AUTO_TEST_CASE(a_case_the_covariance_cannot_linearise_records_why) {
     BOOST_TEST(wall_s >= 0.0);
   };
   const json b = build_budget(parse_case(d, "period_mean"), opt);
-  BOOST_TEST(progress.size() == 2u);
+  BOOST_TEST(progress.size() == 3u);  // the filter's budget, the analysis, both
   const json& cb = b.at("covariance_budget");
   BOOST_TEST(cb.at("available") == false);
   BOOST_TEST(cb.at("reason").get<std::string>().find("period_mean") != std::string::npos,
