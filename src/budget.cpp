@@ -725,6 +725,7 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
     const McData d = run_monte_carlo(v, mo);
     ReportContext ctx;
     ctx.case_file = opt.case_file;
+    ctx.covariance_analysis = false;  // the budget's own analyses are the covariance budget
     const JsonReader rep(build_report(v, d, mo, ctx),
                          "report.json of " + label_of(sources, masks[m]));
     if (m == 0) points = budget_points(c, rep);

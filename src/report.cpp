@@ -596,7 +596,11 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["sensors"] = sensors_json(c);
   j["tuning"] = tuning_json(c);
   j["sample_run"] = sample_run_json(d);
-  j["covariance_analysis"] = covariance_analysis_json(c, nullptr, j["verdicts"]);
+  j["covariance_analysis"] =
+      ctx.covariance_analysis
+          ? covariance_analysis_json(c, nullptr, j["verdicts"])
+          : json{{"available", false},
+                 {"reason", "not requested (a report read only for its Monte Carlo statistics)"}};
   // Its time is a property of the machine, like the Monte Carlo's: in /performance.
   if (j["covariance_analysis"].contains("wall_s")) {
     j["performance"]["covariance_analysis_wall_s"] = j["covariance_analysis"]["wall_s"];

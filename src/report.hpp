@@ -16,6 +16,11 @@ namespace platalign {
 struct ReportContext {
   std::string case_file;
   double peak_rss_mb = 0.0;
+  /// Run the linear covariance analysis beside the Monte Carlo (/covariance_analysis).
+  /// Off where the report is only read for its Monte Carlo statistics (the points of a
+  /// sweep, the Monte Carlos of a budget): the analysis would cost more than a small
+  /// Monte Carlo and be thrown away. Off: {available: false, reason}.
+  bool covariance_analysis = true;
 };
 
 /// Build the report document.

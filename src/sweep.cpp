@@ -108,6 +108,7 @@ SweepMethod monte_carlo_method() {
     opt.threads = req.threads;
     ReportContext ctx;
     ctx.case_file = req.origin;
+    ctx.covariance_analysis = false;  // point_summary reads the Monte Carlo's statistics
     json summary;
     {
       const McData d = run_monte_carlo(c, opt);

@@ -63,6 +63,20 @@ BOOST_AUTO_TEST_CASE(report_has_every_documented_section) {
                  r["phases"]["fine"]["beta_arcsec"]["three_sigma"].get<double>(),
              boost::test_tools::tolerance(1e-6));  // float series vs double finals
   BOOST_TEST(r["verdicts"].size() == 1u);
+  // Without the analysis (a sweep point, a budget's Monte Carlo): the section says so, and
+  // everything else is the same document.
+  ReportContext no_lincov{"x.json", 1.0};
+  no_lincov.covariance_analysis = false;
+  json q = build_report(c, d, o, no_lincov);
+  BOOST_TEST(q["covariance_analysis"]["available"] == false);
+  BOOST_TEST(q["covariance_analysis"]["reason"].get<std::string>().find("not requested") == 0u);
+  json full = r;
+  for (json* x : {&q, &full}) {
+    x->erase("covariance_analysis");
+    x->erase("performance");
+    x->erase("generated_utc");
+  }
+  BOOST_TEST(q == full);
 }
 
 BOOST_AUTO_TEST_CASE(atomic_write_replaces_whole_file_and_leaves_no_temp) {
