@@ -616,6 +616,12 @@ CovarianceBudgetOut covariance_budget(const Case& c,
       const json& mca = mc.at("axes").at(kAxes[a]);
       const double total = ef.ok ? ef.total(a) : NAN;
       json lterms = json::array(), csrc = json::array();
+      // A source whose alone 3 sigma is below kNegligible of the full Monte Carlo's by
+      // both methods is negligible: the analysis' first-order zero beside a second-order
+      // 1e-8" of the Monte Carlo is no disagreement.
+      constexpr double kNegligible = 1e-6;
+      const json& full_3s = mca.at("full").at("three_sigma_arcsec");
+      const double negligible = kNegligible * (full_3s.is_number() ? full_3s.get<double>() : 0.0);
       for (const BudgetSource* s : enabled) {
         const double v = ef.ok ? lincov_variance(full, ef, *s, a) : NAN;
         const double va = ea.ok ? lincov_variance(*alone, ea, *s, a) : NAN;
@@ -647,9 +653,13 @@ CovarianceBudgetOut covariance_budget(const Case& c,
           row["monte_carlo_alone_three_sigma_ci95_arcsec"] = {nullptr, nullptr};
         }
         row["lincov_alone_three_sigma_arcsec"] = num(l3);
-        row["lincov_within_ci95"] = std::isfinite(l3) && std::isfinite(lo) && std::isfinite(hi)
-                                        ? json(l3 >= lo && l3 <= hi)
-                                        : json(nullptr);
+        const bool tiny =
+            std::isfinite(l3) && std::isfinite(hi) && l3 < negligible && hi < negligible;
+        row["negligible"] = tiny;
+        row["lincov_within_ci95"] =
+            std::isfinite(l3) && std::isfinite(lo) && std::isfinite(hi) && !tiny
+                ? json(l3 >= lo && l3 <= hi)
+                : json(nullptr);
         row["lincov_share"] = num(total > 0.0 ? v / total : NAN);
         const std::vector<std::string> fterms = filter_terms_of(s->id);
         row["filter_terms"] = fterms;

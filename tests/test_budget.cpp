@@ -191,9 +191,23 @@ void check_covariance_arithmetic(const json& b) {
     const json& c = cb.at("comparison").at(i);
     BOOST_TEST(c.at("phase") == e.at("phase"));
     BOOST_TEST(c.at("t_s") == e.at("t_s"));
-    for (const char* a : {"alpha", "beta", "gamma"})
-      BOOST_TEST(c.at("axes").at(a).at("monte_carlo_three_sigma_arcsec") ==
+    for (const char* a : {"alpha", "beta", "gamma"}) {
+      const json& ax = c.at("axes").at(a);
+      BOOST_TEST(ax.at("monte_carlo_three_sigma_arcsec") ==
                  e.at("axes").at(a).at("full").at("three_sigma_arcsec"));
+      // Negligible: both methods below 1e-6 of the full 3 sigma, and then no in/out flag;
+      // otherwise a flag wherever both numbers exist.
+      const double full = ax.at("monte_carlo_three_sigma_arcsec").get<double>();
+      for (const json& r : ax.at("sources")) {
+        if (r.at("kept").get<bool>()) continue;
+        const json& l = r.at("lincov_alone_three_sigma_arcsec");
+        const json& hi = r.at("monte_carlo_alone_three_sigma_ci95_arcsec").at(1);
+        if (!l.is_number() || !hi.is_number()) continue;
+        const bool tiny = l.get<double>() < 1e-6 * full && hi.get<double>() < 1e-6 * full;
+        BOOST_TEST(r.at("negligible").get<bool>() == tiny, r.at("source"));
+        BOOST_TEST(r.at("lincov_within_ci95").is_null() == tiny, r.at("source"));
+      }
+    }
   }
 }
 

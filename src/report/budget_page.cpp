@@ -303,7 +303,9 @@ void comparison_section(Page& page, const JsonReader& d) {
                                : with_ci(d, r + "/monte_carlo_alone_three_sigma_arcsec",
                                          r + "/monte_carlo_alone_three_sigma_ci95_arcsec"),
                           cell({num_span(d, r + "/lincov_alone_three_sigma_arcsec")}),
-                          yes_no(d, r + "/lincov_within_ci95"),
+                          d.has(r + "/negligible") && d.boolean(r + "/negligible")
+                              ? cell("negligible (both < 1e-6 of the total)")
+                              : yes_no(d, r + "/lincov_within_ci95"),
                           cell({pct_span(d, r + "/lincov_share")}),
                           coarse     ? cell("no filter (coarse)")
                           : modelled ? cell({num_span(d, r + "/filter_three_sigma_arcsec")})
