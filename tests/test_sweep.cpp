@@ -6,6 +6,8 @@
 // Carlo's interval, deterministic, its failed points.
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -482,4 +484,28 @@ BOOST_AUTO_TEST_CASE(a_point_the_analysis_refuses_is_a_failed_point) {
                reason);
     BOOST_TEST(!pts.at(i).contains("phases"));
   }
+}
+
+// Every shipped study (studies/*.json) loads, sets every point's values, and has its
+// committed report under reports/studies/<name>/ with the same points (scripts/reproduce
+// regenerates them): a study added or changed without its report fails here.
+BOOST_AUTO_TEST_CASE(shipped_studies_load_and_have_their_reports) {
+  namespace fs = std::filesystem;
+  const fs::path root = PLATALIGN_SOURCE_DIR;
+  int studies = 0;
+  for (const auto& entry : fs::directory_iterator(root / "studies")) {
+    if (entry.path().extension() != ".json") continue;
+    ++studies;
+    const Study s = load_study(entry.path());
+    const std::vector<StudyPoint> pts = study_points(s);
+    BOOST_TEST(pts.size() > 1u, entry.path());
+    for (const StudyPoint& p : pts) BOOST_TEST(p.error.empty(), p.origin << ": " << p.error);
+    const fs::path report = root / "reports" / "studies" / s.name / "study.json";
+    BOOST_TEST_REQUIRE(fs::exists(report), report);
+    std::ifstream in(report);
+    const nlohmann::json doc = nlohmann::json::parse(in);
+    BOOST_TEST(doc.at("points").size() == pts.size(), report);
+    BOOST_TEST(doc.at("study").at("runs") == s.runs, report);
+  }
+  BOOST_TEST(studies >= 6);
 }
