@@ -207,21 +207,32 @@ Synthetic synthetic(int runs, int fail_every = 17, bool wide = false) {
   return s;
 }
 
-/// The partial of blocks [from, to), added in the given order.
-McPartial partial(const Synthetic& s, int from, int to, bool reverse, std::size_t capacity) {
+std::vector<int> all_blocks(int n) {
+  std::vector<int> v(static_cast<std::size_t>(n));
+  for (int b = 0; b < n; ++b) v[static_cast<std::size_t>(b)] = b;
+  return v;
+}
+
+/// The partial of the blocks in `blocks`, added in that order.
+McPartial partial_of(const Synthetic& s, const std::vector<int>& blocks, std::size_t capacity) {
   const int runs = static_cast<int>(s.rows.size());
   McPartial p(s.layout, capacity, true, runs);
-  std::vector<int> order;
-  for (int b = from; b < to; ++b) order.push_back(b);
-  if (reverse) std::reverse(order.begin(), order.end());
   BlockStats bs;
-  for (int b : order) {
+  for (int b : blocks) {
     bs.reset(s.layout, b, true);
     for (int r = b * kStatsBlockRuns; r < std::min(runs, (b + 1) * kStatsBlockRuns); ++r)
       bs.add_run(s.layout, r, s.rows[static_cast<std::size_t>(r)], true);
     p.add(bs);
   }
   return p;
+}
+
+/// The partial of blocks [from, to), added in the given order.
+McPartial partial(const Synthetic& s, int from, int to, bool reverse, std::size_t capacity) {
+  std::vector<int> order;
+  for (int b = from; b < to; ++b) order.push_back(b);
+  if (reverse) std::reverse(order.begin(), order.end());
+  return partial_of(s, order, capacity);
 }
 
 }  // namespace
@@ -307,30 +318,6 @@ BOOST_AUTO_TEST_CASE(engine_sketches_beyond_its_percentile_memory) {
   }
   BOOST_TEST(compared > 100);
 }
-
-namespace {
-
-std::vector<int> all_blocks(int n) {
-  std::vector<int> v(static_cast<std::size_t>(n));
-  for (int b = 0; b < n; ++b) v[static_cast<std::size_t>(b)] = b;
-  return v;
-}
-
-/// The partial of the blocks in `blocks`, added in that order.
-McPartial partial_of(const Synthetic& s, const std::vector<int>& blocks, std::size_t capacity) {
-  const int runs = static_cast<int>(s.rows.size());
-  McPartial p(s.layout, capacity, true, runs);
-  BlockStats bs;
-  for (int b : blocks) {
-    bs.reset(s.layout, b, true);
-    for (int r = b * kStatsBlockRuns; r < std::min(runs, (b + 1) * kStatsBlockRuns); ++r)
-      bs.add_run(s.layout, r, s.rows[static_cast<std::size_t>(r)], true);
-    p.add(bs);
-  }
-  return p;
-}
-
-}  // namespace
 
 // Random partitions of the blocks into 1 to 6 shards, each filled in a random order and
 // merged in a random order, on values spanning 25 decades (the sketches collapse their
