@@ -577,6 +577,17 @@ bool has_key(const std::string& html, const std::string& ptr) {
   return html.find("data-key=\"" + ptr + "\"") != std::string::npos;
 }
 
+/// The budget page of document b (budget.json written to a scratch folder, pages built
+/// without plots): its index.html.
+std::string budget_page_html(const json& b) {
+  test::TempDir dir;
+  ReportOptions ro;
+  ro.plots = false;
+  std::ofstream(dir.path / "budget.json") << b.dump();
+  build_budget_pages(dir.path, ro);
+  return test::slurp(dir.path / "index.html");
+}
+
 // The pages render the covariance budget a budget has (the filter's terms, the
 // comparison of the Monte Carlo, the linear covariance analysis and the filter's belief,
 // each number with its pointer), one of the documented shape beside the Monte Carlo's
@@ -589,13 +600,8 @@ BOOST_AUTO_TEST_CASE(pages_render_a_covariance_budget_when_present) {
   BudgetOptions opt;
   opt.runs = 4;
   json b = build_budget(parse_case(d, "pages"), opt);
-  test::TempDir dir;
-  ReportOptions ro;
-  ro.plots = false;
-  std::ofstream(dir.path / "budget.json") << b.dump();
-  build_budget_pages(dir.path, ro);
   {
-    const std::string html = test::slurp(dir.path / "index.html");
+    const std::string html = budget_page_html(b);
     const std::string cb = "/covariance_budget";
     BOOST_TEST(has_key(html, cb + "/method"));
     BOOST_TEST(has_key(html, cb + "/evaluations/0/axes/beta/terms/0/three_sigma_arcsec"));
@@ -617,10 +623,7 @@ BOOST_AUTO_TEST_CASE(pages_render_a_covariance_budget_when_present) {
     BOOST_TEST(html.find("/covariance_budget is null") == std::string::npos);
   }
   b["covariance_budget"] = nullptr;
-  std::ofstream(dir.path / "budget.json", std::ios::trunc) << b.dump();
-  build_budget_pages(dir.path, ro);
-  BOOST_TEST(test::slurp(dir.path / "index.html").find("/covariance_budget is null") !=
-             std::string::npos);
+  BOOST_TEST(budget_page_html(b).find("/covariance_budget is null") != std::string::npos);
   // A covariance budget of the documented shape at the fine evaluation's epoch.
   const json& fine = evaluation(b, "fine");
   b["covariance_budget"] = {{"method", "test: the filter's P split by P0, Q and R"},
@@ -639,9 +642,7 @@ BOOST_AUTO_TEST_CASE(pages_render_a_covariance_budget_when_present) {
                                       {"title", "R"},
                                       {"three_sigma_arcsec", 3.5},
                                       {"share", 0.0784}}}}}}}}}}}};
-  std::ofstream(dir.path / "budget.json", std::ios::trunc) << b.dump();
-  build_budget_pages(dir.path, ro);
-  const std::string html = test::slurp(dir.path / "index.html");
+  const std::string html = budget_page_html(b);
   BOOST_TEST((html.find("test: the filter&#39;s P split") != std::string::npos ||
               html.find("test: the filter's P split") != std::string::npos));
   BOOST_TEST(html.find("data-key=\"/covariance_budget/evaluations/0/axes/beta/terms/1/"
@@ -734,12 +735,7 @@ BOOST_AUTO_TEST_CASE(a_case_the_covariance_cannot_linearise_records_why) {
   BOOST_TEST(ax.at("monte_carlo_three_sigma_arcsec") ==
              b.at("evaluations").at(0).at("axes").at("alpha").at("full").at("three_sigma_arcsec"));
   BOOST_TEST(ax.at("lincov_three_sigma_arcsec").is_null());
-  test::TempDir dir;
-  ReportOptions ro;
-  ro.plots = false;
-  std::ofstream(dir.path / "budget.json") << b.dump();
-  build_budget_pages(dir.path, ro);
-  const std::string html = test::slurp(dir.path / "index.html");
+  const std::string html = budget_page_html(b);
   BOOST_TEST(has_key(html, "/covariance_budget/reason"));
   BOOST_TEST(has_key(html, "/covariance_budget/linear_covariance/reason"));
   BOOST_TEST(html.find("not available") != std::string::npos);

@@ -31,6 +31,15 @@ json base_case() {
           {"monte_carlo", {{"seed", 3}, {"runs", 8}}}};
 }
 
+/// The case of point 3 of the test study (latitude 45, rate 8 deg/s), built by hand.
+json point3_case() {
+  json c = base_case();
+  c["site"]["latitude_deg"] = 45.0;
+  c["schedule"] = {{"coarse", {{"preset", "static"}}},
+                   {"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 8.0}}}};
+  return c;
+}
+
 json study() {
   return {{"schema", "platalign-study/1"},
           {"name", "cli_study"},
@@ -108,11 +117,7 @@ BOOST_AUTO_TEST_CASE(sweep_publishes_its_outputs_and_a_point_equals_run) {
   BOOST_TEST(doc.at("axes").at(1).at("spacing") == "log");
 
   // point 3 = latitude 45, rate 8: the same case run by `platalign run` gives the same numbers
-  json c = base_case();
-  c["site"]["latitude_deg"] = 45.0;
-  c["schedule"] = {{"coarse", {{"preset", "static"}}},
-                   {"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 8.0}}}};
-  const std::string case_file = st.dir.write("point3.json", c.dump());
+  const std::string case_file = st.dir.write("point3.json", point3_case().dump());
   const CliResult run =
       run_cli("run " + case_file + " --no-html --quiet --out " + st.out("run").string());
   BOOST_TEST_REQUIRE(run.status == 0, run.output);
@@ -209,11 +214,7 @@ BOOST_AUTO_TEST_CASE(covariance_method_publishes_a_study_a_point_equals_run_cova
 
   // point 3 = latitude 45, rate 8: `run --method covariance` of the same case gives the
   // same verdicts
-  json c = base_case();
-  c["site"]["latitude_deg"] = 45.0;
-  c["schedule"] = {{"coarse", {{"preset", "static"}}},
-                   {"fine", {{"preset", "single_axis"}, {"axis", "y"}, {"rate_deg_per_s", 8.0}}}};
-  const std::string case_file = st.dir.write("point3.json", c.dump());
+  const std::string case_file = st.dir.write("point3.json", point3_case().dump());
   const CliResult run =
       run_cli("run " + case_file + " --method covariance --quiet --out " + st.out("run").string());
   BOOST_TEST_REQUIRE(run.status == 0, run.output);
