@@ -8,7 +8,8 @@ RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_ind
   return r;
 }
 
-void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r) {
+void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r,
+                   Sampling sampling) {
   r.seed = seed;
   r.run_index = run_index;
   r.ok = false;
@@ -17,9 +18,9 @@ void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, R
   r.fine.epochs.clear();
   r.score.coarse_history_abg.clear();
   r.score.fine.clear();
-  draw_run(c, seed, run_index, r.draws);
+  draw_run(c, seed, run_index, r.draws, sampling);
   try {
-    simulate_truth(c, r.draws, r.sim);
+    simulate_truth(c, r.draws, r.sim, sampling);
   } catch (const CvodeError& e) {
     r.failure = std::string("truth integration: ") + e.what();
     return;

@@ -28,7 +28,10 @@ struct RunResult {
 /// Run one alignment; never throws for physics/numerics failures (recorded in the
 /// result), only for programming errors.
 RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index);
-/// The same into `r`, reusing its buffers (bit-identical results).
-void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r);
+/// The same into `r`, reusing its buffers (bit-identical results). With Sampling::kRead
+/// the truth forms only the samples the alignment reads (truth.hpp): same estimates and
+/// scores, bit for bit; r.sim then holds NaN at the other samples.
+void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r,
+                   Sampling sampling = Sampling::kEvery);
 
 }  // namespace platalign

@@ -15,6 +15,8 @@
 
 namespace platalign {
 
+const char* engine_name(McEngine e) { return e == McEngine::kStreamed ? "streamed" : "reference"; }
+
 void FineSeries::fill(const FineEpochScore& s, double* row) {
   for (int k = 0; k < 3; ++k) {
     row[kAbg + k] = s.abg(k);
@@ -84,6 +86,7 @@ McData start(const Case& c, const McOptions& opt) {
   const Timeline tl = c.timeline();
   McData d;
   d.runs = opt.runs;
+  d.engine = opt.engine;
   d.fine_t_s = tl.fine_epoch_times();
   d.coarse_t_s = tl.coarse_history_times();
   d.fine_epochs = static_cast<int>(d.fine_t_s.size());
@@ -138,6 +141,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   threads = std::max(1, std::min(threads, blocks));
   d.threads = threads;
   McPartial partial(d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
+  const Sampling sampling = opt.engine == McEngine::kStreamed ? Sampling::kRead : Sampling::kEvery;
   std::atomic<int> next{0};  // the next block to hand out
   int done = 0;              // runs finished, guarded by merge
   std::mutex merge;
@@ -156,7 +160,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
       for (int run = b * kStatsBlockRuns; run < end; ++run) {
         if (stop.load() || interrupt_signal() != 0) return;
         try {
-          run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r);
+          run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r, sampling);
         } catch (const std::exception& e) {
           // Anything else escaping a run is recorded, never crashes the batch.
           r.ok = false;

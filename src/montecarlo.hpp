@@ -22,6 +22,13 @@ inline constexpr std::size_t kDefaultPercentileMemoryBytes = 24u << 20;
 /// The most worker threads a Monte Carlo accepts (`--threads`).
 inline constexpr int kMaxMonteCarloThreads = 256;
 
+/// How the Monte Carlo computes its runs. kStreamed (default): the truth forms only the
+/// samples the alignment reads (Sampling::kRead). kReference: every sample, as run-one
+/// and the trace export do; kept to check the streamed engine against (bench, tests).
+/// Both give the same statistics to rounding (tests/test_montecarlo.cpp).
+enum class McEngine { kStreamed, kReference };
+const char* engine_name(McEngine e);
+
 struct McOptions {
   int runs = 1000;
   int threads = 0;  ///< 0: all hardware threads; at most kMaxMonteCarloThreads
@@ -33,6 +40,7 @@ struct McOptions {
   bool keep_per_run = true;
   /// Memory for the exact percentile buffers (mc_stats.hpp); beyond it, the sketch.
   std::size_t percentile_memory_bytes = kDefaultPercentileMemoryBytes;
+  McEngine engine = McEngine::kStreamed;
 };
 
 /// The per-epoch fine series of one run, laid out from kStateLayout: alpha, beta, gamma;
@@ -59,6 +67,7 @@ struct FineSeries {
 /// kMaxListedFailures entries). Failed runs are counted and never in a statistic.
 struct McData {
   int runs = 0;
+  McEngine engine = McEngine::kStreamed;  ///< the engine that computed the runs
   int fine_epochs = 0;
   int coarse_epochs = 0;
   std::vector<double> fine_t_s;    ///< [E], Timeline::fine_epoch_times()

@@ -114,6 +114,7 @@ json performance_json(const Case& c, const McData& d, const ReportContext& ctx) 
       {"wall_s", d.wall_s},
       {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
       {"threads", d.threads},
+      {"engine", engine_name(d.engine)},
       {"peak_rss_mb", ctx.peak_rss_mb},
       // How many blocks wait in the merge tree depends on the order they finish in.
       {"statistics_memory_mb", static_cast<double>(d.stats_peak_bytes) / 1e6},

@@ -47,21 +47,42 @@ std::uint64_t Rng::next_u64() {
 
 double Rng::uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
 
-double Rng::normal() {
-  if (has_spare_) {
-    has_spare_ = false;
-    return spare_;
-  }
-  double u, v, s;
+void Rng::draw_pair(double& u, double& v, double& s) {
   do {
     u = 2.0 * uniform() - 1.0;
     v = 2.0 * uniform() - 1.0;
     s = u * u + v * v;
   } while (s >= 1.0 || s == 0.0);
+}
+
+double Rng::normal() {
+  if (has_spare_) {
+    has_spare_ = false;
+    if (spare_pending_) {
+      spare_pending_ = false;
+      return spare_v_ * std::sqrt(-2.0 * std::log(spare_s_) / spare_s_);
+    }
+    return spare_;
+  }
+  double u, v, s;
+  draw_pair(u, v, s);
   const double m = std::sqrt(-2.0 * std::log(s) / s);
   spare_ = v * m;
   has_spare_ = true;
   return u * m;
+}
+
+void Rng::skip_normal() {
+  if (has_spare_) {
+    has_spare_ = spare_pending_ = false;
+    return;
+  }
+  double u, v, s;
+  draw_pair(u, v, s);
+  spare_v_ = v;
+  spare_s_ = s;
+  spare_pending_ = true;
+  has_spare_ = true;
 }
 
 Eigen::Vector3d Rng::normal3(const Eigen::Vector3d& mean, const Eigen::Vector3d& sigma) {

@@ -39,13 +39,21 @@ class Rng {
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   /// Standard normal.
   double normal();
+  /// Advance the stream past one normal without computing it: the values that follow
+  /// are bit for bit those after a call of normal() (the polar method's pair is drawn;
+  /// its logarithm is taken only if the pair's second value is read).
+  void skip_normal();
   /// Componentwise mean + sigma .* N(0, 1).
   Eigen::Vector3d normal3(const Eigen::Vector3d& mean, const Eigen::Vector3d& sigma);
 
  private:
   std::array<std::uint64_t, 4> s_{};
   bool has_spare_ = false;
+  bool spare_pending_ = false;  ///< spare_ not formed yet: it is v sqrt(-2 ln s / s)
   double spare_ = 0.0;
+  double spare_v_ = 0.0, spare_s_ = 0.0;
+  /// One accepted pair of the polar method.
+  void draw_pair(double& u, double& v, double& s);
 };
 
 }  // namespace platalign

@@ -35,6 +35,12 @@ struct Timeline {
   std::vector<double> fine_epoch_times() const;      ///< [j-1]: fine epoch j, s
   std::vector<int> coarse_history_periods() const;   ///< k = step, 2 step, ... <= Kc
   std::vector<double> coarse_history_times() const;  ///< t(k) of the above, s
+  /// Whether sample k (1..K) is read by the alignment: every sample of the coarse window
+  /// (its solvers and history) and the sample of each fine epoch. The Monte Carlo's
+  /// streamed engine forms only these (truth.hpp, Sampling::kRead).
+  bool sample_read(int k) const {
+    return k <= coarse_periods || (k - coarse_periods) % periods_per_filter == 0;
+  }
 };
 
 }  // namespace platalign

@@ -1,6 +1,7 @@
 #include "truth.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "quadrature.hpp"
 
@@ -19,7 +20,8 @@ RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index) {
   return d;
 }
 
-void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDraws& d) {
+void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDraws& d,
+              Sampling sampling) {
   {
     Rng rng(seed, run_index, NoiseSource::kInitialAttitude);
     const auto& ia = c.initial_attitude;
@@ -45,8 +47,17 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
   {
     Rng rng(seed, run_index, NoiseSource::kAccelNoise);
     const double s = d.errors.sigma_a_mps2;
-    for (auto& v : d.accel_noise_mps2)
-      for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
+    const Timeline tl = c.timeline();
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int k = 1; k <= K; ++k) {
+      Vec3& v = d.accel_noise_mps2[k - 1];
+      if (sampling == Sampling::kEvery || tl.sample_read(k)) {
+        for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
+      } else {
+        for (int i = 0; i < 3; ++i) rng.skip_normal();
+        v.setConstant(nan);
+      }
+    }
   }
 }
 
@@ -205,7 +216,7 @@ Trajectory simulate_truth(const Case& c, const RunDraws& d) {
   return out;
 }
 
-void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
+void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling sampling) {
   const TruthContext tc(c, d);
   const int K = c.torque_periods();
   out.meas.timeline = Timeline::of(c.timing, c.coarse.history_step_s);
@@ -217,6 +228,17 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
   out.truth.C_p_n.resize(K + 1);
   out.truth.f_true_p.resize(K);
   out.truth.C_p_n[0] = d.C_p_n0;
+  const Timeline& tl = out.meas.timeline;
+  const auto formed = [&](int k) { return sampling == Sampling::kEvery || tl.sample_read(k); };
+  if (sampling == Sampling::kRead) {
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int k = 1; k <= K; ++k)
+      if (!formed(k)) {
+        out.truth.C_p_n[k].setConstant(nan);
+        out.truth.f_true_p[k - 1].setConstant(nan);
+        out.meas.f_meas_p[k - 1].setConstant(nan);
+      }
+  }
   const Mat3 C_p_i0 = tc.C_n_i0 * d.C_p_n0;  // Eq 1 at t0, C_i_n(0) = C_e_n
   Sampler sampler(tc, out);
   const double T_end = K * tc.T;
@@ -242,6 +264,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
     // skipped.
     const bool residual = d.errors.has_f_dependent_drift();
     for (int k = 1; k <= K; ++k) {
+      if (!formed(k)) continue;
       const auto& ts = sampler.times_for(k);
       C_at.clear();
       for (double tau : ts) {
@@ -275,7 +298,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out) {
       }
       q = (q * quat_from_rotvec(Vec3(rho[0], rho[1], rho[2]))).normalized();
       C_at.back() = q.toRotationMatrix();
-      sampler.record(k, C_at);
+      if (formed(k)) sampler.record(k, C_at);
     }
     out.truth.cvode = cv.stats();
   }

@@ -27,12 +27,19 @@
 
 namespace platalign {
 
+/// Which samples a simulation forms. kEvery: all K (run-one, traces, the covariance
+/// analysis' nominal runs, the reference engine). kRead: only those the alignment reads
+/// (Timeline::sample_read: the coarse window and the fine epochs), the Monte Carlo's
+/// streamed engine; the others are NaN, and their noise is skipped in its stream, so the
+/// samples formed are bit for bit those of kEvery.
+enum class Sampling { kEvery, kRead };
+
 /// Everything random in one run, drawn from the run's streams (rng.hpp).
 struct RunDraws {
   Mat3 C_p_n0 = Mat3::Identity();  ///< true initial attitude
   SensorErrors errors;
   std::vector<Vec3> gyro_noise_rad_per_s;  ///< [k-1]: held over torque period k
-  std::vector<Vec3> accel_noise_mps2;      ///< [k-1]: added to sample k
+  std::vector<Vec3> accel_noise_mps2;      ///< [k-1]: added to sample k (NaN if not formed)
 };
 
 /// C_p_n(0) = R_U(azimuth) R_E(pitch) R_N(roll) (docs/algorithm.md §2).
@@ -41,7 +48,8 @@ Mat3 initial_attitude(double roll_rad, double pitch_rad, double azimuth_rad);
 /// Draw a run's randomness for (case seed, run index).
 RunDraws draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index);
 /// The same into `out`, reusing its buffers (the Monte Carlo's per-thread workspace).
-void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDraws& out);
+void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDraws& out,
+              Sampling sampling = Sampling::kEvery);
 
 /// What only the simulator knows about a run, sampled at the torque-period boundaries.
 struct TruthSamples {
@@ -68,7 +76,9 @@ long truth_step_budget(const TruthSpec& t);
 /// Integrate the truth for the case's whole run (coarse + fine). Throws CvodeError when
 /// the integration fails or exceeds truth_step_budget().
 Trajectory simulate_truth(const Case& c, const RunDraws& draws);
-/// The same into `out`, reusing its buffers.
-void simulate_truth(const Case& c, const RunDraws& draws, Trajectory& out);
+/// The same into `out`, reusing its buffers; with Sampling::kRead only the samples the
+/// alignment reads are formed (the rest NaN; `draws` from draw_run with the same sampling).
+void simulate_truth(const Case& c, const RunDraws& draws, Trajectory& out,
+                    Sampling sampling = Sampling::kEvery);
 
 }  // namespace platalign

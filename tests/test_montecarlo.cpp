@@ -262,3 +262,32 @@ BOOST_AUTO_TEST_CASE(without_failures_the_sample_run_is_run_0) {
   BOOST_TEST(m.kept_run == 0);
   BOOST_TEST(m.kept.run_index == 0u);
 }
+
+// The streamed engine (the default) and the reference engine give the same statistics,
+// bit for bit, with every error source on (CVODE's residual solve included).
+BOOST_AUTO_TEST_CASE(streamed_and_reference_engines_agree_bit_for_bit) {
+  for (const char* c_name : {"paper", "full"}) {
+    const Case c = std::string(c_name) == "paper"
+                       ? short_baseline()
+                       : test::make_case(
+                             {{"timing", {{"coarse_duration_s", 10.0}, {"total_duration_s", 40.0}}},
+                              {"claims", json::array()},
+                              {"gyro",
+                               {{"g_sensitive_deg_per_h_per_g",
+                                 {{"enabled", true}, {"mean", 0.0}, {"sigma", 0.01}}}}}});
+    McOptions o;
+    o.runs = 2 * kStatsBlockRuns + 5;
+    o.seed = 5;
+    o.threads = 2;
+    o.engine = McEngine::kReference;
+    const McData ref = run_monte_carlo(c, o);
+    o.engine = McEngine::kStreamed;
+    const McData fast = run_monte_carlo(c, o);
+    BOOST_TEST_CONTEXT(c_name) {
+      BOOST_TEST(ref.failed_runs == 0);
+      BOOST_TEST(same_bits(ref.cells, fast.cells));
+      BOOST_TEST(same_bits(ref.per_run, fast.per_run));
+      BOOST_TEST(ref.cvode.steps == fast.cvode.steps);
+    }
+  }
+}

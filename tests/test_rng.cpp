@@ -4,6 +4,7 @@
 #include <boost/test/unit_test.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "rng.hpp"
@@ -174,4 +175,34 @@ BOOST_AUTO_TEST_CASE(normal3_mean_and_sigma) {
     BOOST_TEST(v(i) == mean(i) + sigma(i) * n);
   }
   BOOST_TEST(v(1) == -2.0);  // zero sigma gives the mean exactly
+}
+
+// skip_normal() advances the stream exactly as normal() does: any pattern of skipped and
+// drawn values gives, at the drawn positions, the bits of the all-drawn stream (both
+// halves of the polar method's pair, so both the lazy and the formed spare are covered).
+BOOST_AUTO_TEST_CASE(skip_normal_keeps_the_stream_bit_for_bit) {
+  Rng all(9, 4, NoiseSource::kAccelNoise);
+  std::vector<double> ref(3000);
+  for (double& x : ref) x = all.normal();
+  Rng pick(9, 4, NoiseSource::kAccelNoise);
+  Rng pattern(123);  // which positions to skip: irregular, about half
+  int skipped = 0, same = 0, drawn = 0;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    if (pattern.uniform() < 0.5) {
+      pick.skip_normal();
+      ++skipped;
+    } else {
+      ++drawn;
+      const double x = pick.normal();
+      same += std::memcmp(&x, &ref[i], sizeof x) == 0;
+    }
+  }
+  BOOST_TEST(skipped > 1000);
+  BOOST_TEST(drawn > 1000);
+  BOOST_TEST(same == drawn);
+  // The test can fail: a stream that skips one value too many is off from there on.
+  Rng off(9, 4, NoiseSource::kAccelNoise);
+  off.skip_normal();
+  off.skip_normal();
+  BOOST_TEST(off.normal() != ref[1]);
 }

@@ -521,3 +521,44 @@ BOOST_AUTO_TEST_CASE(g_cvode_statistics_reported_without_f_drift) {
   BOOST_TEST(t.truth.cvode.rhs_evals > 0);
   BOOST_TEST(t.truth.cvode.solves >= 1);
 }
+
+// Sampling::kRead forms exactly the samples the alignment reads (Timeline::sample_read),
+// bit for bit those of Sampling::kEvery, and NaN elsewhere; the CVODE solve is the same.
+BOOST_AUTO_TEST_CASE(h_read_sampling_forms_the_read_samples_bit_for_bit) {
+  for (const char* integ : {"factored", "direct"})
+    for (const char* sample : {"instantaneous", "period_mean"}) {
+      json p = all_errors_on();
+      p["truth"] = {{"integrator", integ}};
+      p["accelerometer"]["sample"] = sample;
+      p["timing"] = {{"coarse_duration_s", 5.0}, {"total_duration_s", 25.0}};
+      p["claims"] = json::array();
+      const Case c = make_case(p);
+      const RunDraws de = draw_run(c, 3, 1);
+      RunDraws dr;
+      draw_run(c, 3, 1, dr, Sampling::kRead);
+      const Trajectory te = simulate_truth(c, de);
+      Trajectory tr;
+      simulate_truth(c, dr, tr, Sampling::kRead);
+      const Timeline& tl = te.meas.timeline;
+      int read = 0, same = 0, nan = 0;
+      for (int k = 1; k <= tl.periods; ++k) {
+        if (tl.sample_read(k)) {
+          ++read;
+          same += tr.truth.C_p_n[k] == te.truth.C_p_n[k] &&
+                  tr.meas.f_meas_p[k - 1] == te.meas.f_meas_p[k - 1] &&
+                  tr.truth.f_true_p[k - 1] == te.truth.f_true_p[k - 1] &&
+                  dr.accel_noise_mps2[k - 1] == de.accel_noise_mps2[k - 1];
+        } else {
+          nan += tr.truth.C_p_n[k].hasNaN() && tr.meas.f_meas_p[k - 1].hasNaN() &&
+                 dr.accel_noise_mps2[k - 1].hasNaN();
+        }
+      }
+      BOOST_TEST_CONTEXT(integ << ", " << sample) {
+        BOOST_TEST(read == tl.coarse_periods + tl.fine_epochs);  // 50 + 20
+        BOOST_TEST(same == read);
+        BOOST_TEST(nan == tl.periods - read);
+        BOOST_TEST(tr.truth.cvode.steps == te.truth.cvode.steps);
+        BOOST_TEST(dr.gyro_noise_rad_per_s == de.gyro_noise_rad_per_s);
+      }
+    }
+}

@@ -259,6 +259,7 @@ int cmd_run(const RunArgs& a) {
   opt.seed = c.monte_carlo.seed;
   opt.threads = a.threads.value_or(0);
   opt.keep_per_run = per_run;
+  opt.engine = a.engine == "reference" ? McEngine::kReference : McEngine::kStreamed;
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu\n", kVersion, c.name.c_str(),
                  opt.runs, static_cast<unsigned long long>(opt.seed));

@@ -45,6 +45,7 @@ struct RunArgs {
   std::string per_run = "auto";  ///< keep per-run finals: auto (<= kPerRunAutoLimit runs), yes, no
   RecordFlags record;
   std::string method = "montecarlo";  ///< "montecarlo" or "covariance"
+  std::string engine = "streamed";    ///< "streamed" or "reference" (McEngine)
 };
 int cmd_run(const RunArgs& a);
 

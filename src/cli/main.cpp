@@ -88,6 +88,11 @@ Command add_run(CLI::App& app) {
                   "covariance: the linear covariance analysis alone, report.json only "
                   "[default: montecarlo]")
       ->check(CLI::IsMember({"montecarlo", "covariance"}));
+  sub->add_option("--engine", run->engine,
+                  "Monte Carlo engine: streamed forms only the samples the alignment reads; "
+                  "reference forms every sample (the check of the streamed one; same "
+                  "statistics) [default: streamed]")
+      ->check(CLI::IsMember({"streamed", "reference"}));
   add_record_flags(sub, run->record);
 
   return {sub, [=] { return cmd_run(*run); }};
