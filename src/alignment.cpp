@@ -36,7 +36,7 @@ void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, R
   fine_align(FineSetup::of(c), r.sim.meas, r.coarse.C_c_i_end, r.fine);
   // The scoring's finding comes first: it concerns an epoch the filter completed, so it
   // precedes any failure the filter itself ran into later.
-  r.failure = score_fine(c.site, r.sim, r.draws, r.fine, r.score);
+  r.failure = score_fine(r.sim, r.draws, r.fine, r.score);
   if (r.failure.empty() && r.fine.diverged) r.failure = "fine filter diverged: " + r.fine.reason;
   if (!r.failure.empty()) return;
   r.ok = true;

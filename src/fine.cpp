@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "linalg.hpp"
+
 namespace platalign {
 
 const PeriodTransition& TransitionCache::period(const Vec3& w, double T) {
@@ -35,18 +37,23 @@ bool ekf_update(StateVec& x, StateMat& P, const Vec3& z, const MeasJacobian& H, 
                 double* nis) {
   const MeasJacobian HP = H.lazyProduct(P);
   const Mat3 S = HP.lazyProduct(H.transpose()) + R;
-  Eigen::LLT<Mat3> llt(S);
-  if (llt.info() != Eigen::Success) return false;
-  // K = P H^T S^-1 = (S^-1 H P)^T, P symmetric.
-  const Eigen::Matrix<double, kStates, 3> K = llt.solve(HP).transpose();
+  Mat3 L;
+  if (!cholesky_lower(S, L)) return false;  // S = L L^T
+  // K = P H^T S^-1 = (S^-1 H P)^T, P symmetric: K^T = L^-T L^-1 (H P).
+  MeasJacobian Kt = HP;
+  solve_lower_in_place(L, Kt);
+  solve_lower_transpose_in_place(L, Kt);
+  const Eigen::Matrix<double, kStates, 3> K = Kt.transpose();
   const Vec3 innovation = z - H * x;
-  if (nis) *nis = innovation.dot(llt.solve(innovation));
+  if (nis) *nis = inverse_quadratic_form(S, innovation);
   x += K * innovation;
-  // Joseph form P = (I - K H) P (I - K H)^T + K R K^T, evaluated by association:
-  // M = (I - K H) P = P - K (H P);  M (I - K H)^T = M - (M H^T) K^T.
-  const StateMat M = P - K.lazyProduct(HP);
-  const Eigen::Matrix<double, kStates, 3> MHt = M.lazyProduct(H.transpose());
-  P = M - MHt.lazyProduct(K.transpose()) + K.lazyProduct(R).eval().lazyProduct(K.transpose());
+  // Joseph form (I - K H) P (I - K H)^T + K R K^T. With P symmetric it expands, for any
+  // gain K, to P - A - A^T + K S K^T with A = K (H P) and S = H P H^T + R: the same
+  // robustness to an inexact gain, in half the products of the factored evaluation.
+  const StateMat A = K.lazyProduct(HP);
+  const Eigen::Matrix<double, kStates, 3> KS = K.lazyProduct(S);
+  const StateMat B = KS.lazyProduct(Kt);
+  P = (P - A - A.transpose() + B).eval();
   P = 0.5 * (P + P.transpose()).eval();
   return true;
 }
@@ -69,11 +76,13 @@ FineResult fine_align(const FineSetup& setup, const Measurements& meas, const Ma
 namespace {
 
 /// Propagate the computed frame over the torque periods of filter epoch j and compose
-/// the filter period's transition. Returns the rate of its last torque period and sets
-/// C_c_i_last_start to the computed frame at the start of that period.
-Vec3 propagate_filter_period(const Measurements& meas, int j, const Feedback& fb,
-                             const ProcessNoise& q, TransitionCache& cache, Mat3& C_c_i,
-                             Mat3& C_c_i_last_start, FilterTransition& ft) {
+/// the filter period's transition (the cache's, or composed into `ft`); returns it. Sets
+/// w_last to the rate of its last torque period and C_c_i_last_start to the computed
+/// frame at the start of that period.
+const FilterTransition& propagate_filter_period(const Measurements& meas, int j, const Feedback& fb,
+                                                const ProcessNoise& q, TransitionCache& cache,
+                                                Mat3& C_c_i, Mat3& C_c_i_last_start,
+                                                FilterTransition& ft, Vec3& w_last) {
   const Timeline& tl = meas.timeline;
   const double T = tl.torque_period_s;
   const int k1 = tl.fine_epoch_period(j), k0 = k1 - tl.periods_per_filter + 1;
@@ -82,17 +91,26 @@ Vec3 propagate_filter_period(const Measurements& meas, int j, const Feedback& fb
   for (int k = k0; k <= k1; ++k)
     constant = constant && (meas.w_cmd_p[k - 1] + fb.drift_rad_per_s) == w_first;
   const FilterTransition* cached = constant ? cache.filter_period(w_first) : nullptr;
-  ft = cached ? *cached : FilterTransition{};
+  if (cached) {
+    // One rate over the period: the computed frame turns by the composed rotation,
+    // C_c_i exp([w x] T)^P = C_c_i A^T (A = A_P ... A_1, fine_model.hpp), in one product.
+    C_c_i = C_c_i * cached->A.transpose();
+    C_c_i_last_start = C_c_i * cache.period(w_first, T).A;  // undo the last period's turn
+    w_last = w_first;
+    return *cached;
+  }
+  ft = FilterTransition{};
   Vec3 w = w_first;
   for (int k = k0; k <= k1; ++k) {
     w = meas.w_cmd_p[k - 1] + fb.drift_rad_per_s;  // the computed frame's rate (Eq 6-7)
     const PeriodTransition& pt = cache.period(w, T);
     C_c_i_last_start = C_c_i;
     C_c_i = C_c_i * pt.A.transpose();  // exp([w x] T)
-    if (!cached) ft.append(pt, q, T);
+    ft.append(pt, q, T);
   }
-  if (constant && !cached) cache.store_filter_period(w_first, ft);
-  return w;
+  if (constant) cache.store_filter_period(w_first, ft);
+  w_last = w;
+  return ft;
 }
 
 }  // namespace
@@ -123,8 +141,10 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
 
   for (int j = 1; j <= tl.fine_epochs; ++j) {
     Mat3 C_c_i_last_start;
-    const Vec3 w_last = propagate_filter_period(meas, j, fb, q, cache, C_c_i, C_c_i_last_start, ft);
-    ekf_predict(x, P, ft);
+    Vec3 w_last;
+    const FilterTransition& ft_j =
+        propagate_filter_period(meas, j, fb, q, cache, C_c_i, C_c_i_last_start, ft, w_last);
+    ekf_predict(x, P, ft_j);
 
     const int k_e = tl.fine_epoch_period(j);
     const double t_e = tl.t(k_e);
@@ -133,7 +153,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
             ? instantaneous_measurement((C_e_n_site * C_i_e(t_e)) * C_c_i, f_n)
             : period_mean_measurement(C_e_n_site, C_c_i_last_start, w_last, t_e, T, f_n);
     const Vec3 z = meas.f_meas_p[k_e - 1] - m.f_pred_p;  // Eq 19
-    if (steps) steps->push_back({ft, m.H});
+    if (steps) steps->push_back({ft_j, m.H});
     if (!ekf_update(x, P, z, m.H, R)) {
       res.diverged = true;
       res.reason =

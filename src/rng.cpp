@@ -1,6 +1,7 @@
 #include "rng.hpp"
 
 #include <cmath>
+#include <vector>
 
 namespace platalign {
 
@@ -70,6 +71,40 @@ double Rng::normal() {
   spare_ = v * m;
   has_spare_ = true;
   return u * m;
+}
+
+void Rng::fill_normals(double* out, std::size_t n) {
+  std::size_t i = 0;
+  if (n > 0 && has_spare_) out[i++] = normal();
+  const std::size_t pairs = (n - i + 1) / 2;
+  // Pass 1: accepted pairs (u, v, s), written unconditionally and kept by advancing the
+  // count only on acceptance; the uniforms are drawn in exactly normal()'s order.
+  thread_local std::vector<double> uvs;
+  uvs.resize(3 * (pairs + 1));
+  std::size_t accepted = 0;
+  while (accepted < pairs) {
+    const double u = 2.0 * uniform() - 1.0;
+    const double v = 2.0 * uniform() - 1.0;
+    const double s = u * u + v * v;
+    double* p = &uvs[3 * accepted];
+    p[0] = u;
+    p[1] = v;
+    p[2] = s;
+    accepted += static_cast<std::size_t>(s < 1.0 && s != 0.0);
+  }
+  // Pass 2: the values, as normal() forms them.
+  for (std::size_t a = 0; a < pairs; ++a) {
+    const double* p = &uvs[3 * a];
+    const double m = std::sqrt(-2.0 * std::log(p[2]) / p[2]);
+    out[i++] = p[0] * m;
+    if (i < n) {
+      out[i++] = p[1] * m;
+    } else {  // n odd: the pair's second value is the spare, as after normal()
+      spare_ = p[1] * m;
+      spare_pending_ = false;
+      has_spare_ = true;
+    }
+  }
 }
 
 void Rng::skip_normal() {

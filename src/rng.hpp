@@ -39,6 +39,10 @@ class Rng {
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   /// Standard normal.
   double normal();
+  /// n standard normals into out[0..n): bit for bit n calls of normal(), in two passes
+  /// (the pairs accepted without a branch, then their logarithms) so that the rejection
+  /// test does not stall the pipeline.
+  void fill_normals(double* out, std::size_t n);
   /// Advance the stream past one normal without computing it: the values that follow
   /// are bit for bit those after a call of normal() (the polar method's pair is drawn;
   /// its logarithm is taken only if the pair's second value is read).

@@ -1,5 +1,6 @@
 #include "rotation.hpp"
 
+#include <array>
 #include <cmath>
 
 namespace platalign {
@@ -10,14 +11,43 @@ Mat3 skew(const Vec3& v) {
   return S;
 }
 
+namespace {
+
+/// Below this theta^2 (0.5 rad) the rotation coefficients are taken from their Taylor
+/// series in theta^2 (Horner, 9 terms: truncation < 1e-22, rounding ~1 ulp): as exact as
+/// sin/cos, without their cost, and free of the cancellation in 1 - cos at small angles.
+constexpr double kSeriesTheta2 = 0.25;
+constexpr int kSeriesTerms = 9;
+
+/// c[n] = (-1)^n / (2n + offset)!, n = 0 .. kSeriesTerms-1.
+constexpr std::array<double, kSeriesTerms> alternating_inverse_factorials(int offset) {
+  std::array<double, kSeriesTerms> c{};
+  for (int n = 0; n < kSeriesTerms; ++n) {
+    double f = 1.0;
+    for (int i = 2; i <= 2 * n + offset; ++i) f *= i;
+    c[static_cast<std::size_t>(n)] = (n % 2 == 0 ? 1.0 : -1.0) / f;
+  }
+  return c;
+}
+constexpr auto kSinc = alternating_inverse_factorials(1);     // sin x / x = sum c x^2n
+constexpr auto kCos = alternating_inverse_factorials(0);      // cos x
+constexpr auto kVersine = alternating_inverse_factorials(2);  // (1 - cos x) / x^2
+
+double horner(const std::array<double, kSeriesTerms>& c, double x2) {
+  double r = c[kSeriesTerms - 1];
+  for (int n = kSeriesTerms - 2; n >= 0; --n) r = r * x2 + c[static_cast<std::size_t>(n)];
+  return r;
+}
+
+}  // namespace
+
 Mat3 exp_so3(const Vec3& phi) {
   const double theta2 = phi.squaredNorm();
   const Mat3 K = skew(phi);
   double a, b;  // exp = I + a K + b K^2
-  if (theta2 < 1e-12) {
-    // Taylor to O(theta^6): exact in double for theta < 1e-6.
-    a = 1.0 - theta2 / 6.0 + theta2 * theta2 / 120.0;
-    b = 0.5 - theta2 / 24.0 + theta2 * theta2 / 720.0;
+  if (theta2 < kSeriesTheta2) {
+    a = horner(kSinc, theta2);
+    b = horner(kVersine, theta2);
   } else {
     const double theta = std::sqrt(theta2);
     a = std::sin(theta) / theta;
@@ -39,11 +69,18 @@ Vec3 log_so3(const Mat3& C) {
 }
 
 Quat quat_from_rotvec(const Vec3& phi) {
-  const double theta = phi.norm();
-  const double half = 0.5 * theta;
-  // sin(x/2)/x with a series below 1e-4 rad (error < 1e-20).
-  const double k = theta < 1e-4 ? 0.5 - theta * theta / 48.0 : std::sin(half) / theta;
-  return Quat(std::cos(half), k * phi.x(), k * phi.y(), k * phi.z());
+  const double theta2 = phi.squaredNorm();
+  double c, k;  // q = (cos(theta/2), k phi), k = sin(theta/2) / theta
+  if (theta2 < kSeriesTheta2) {
+    const double half2 = 0.25 * theta2;
+    c = horner(kCos, half2);
+    k = 0.5 * horner(kSinc, half2);
+  } else {
+    const double theta = std::sqrt(theta2);
+    c = std::cos(0.5 * theta);
+    k = std::sin(0.5 * theta) / theta;
+  }
+  return Quat(c, k * phi.x(), k * phi.y(), k * phi.z());
 }
 
 Mat3 nearest_rotation(const Mat3& M) {

@@ -4,6 +4,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "linalg.hpp"
+
 namespace platalign {
 
 void true_state(const StateBlock& block, const SensorErrors& e, double* out) {
@@ -38,11 +40,13 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
   }
 }
 
-std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& draws,
-                       const FineResult& fine, RunScore& out) {
-  const Mat3 C_e_n_site = C_e_n(site);
+std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
+                       RunScore& out) {
   out.fine.clear();
   out.fine.reserve(fine.epochs.size());
+  StateVec truth = StateVec::Zero();  // the true value of every non-attitude state
+  for (const StateBlock& b : kStateLayout)
+    if (!b.attitude) true_state(b, draws.errors, truth.data() + b.offset);
   for (const FineEpoch& ep : fine.epochs) {
     FineEpochScore s;
     s.t_s = ep.t_s;
@@ -53,17 +57,15 @@ std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& 
     s.abg_sigma = P_n.diagonal().cwiseMax(0.0).cwiseSqrt();
     for (const StateBlock& b : kStateLayout) {
       if (b.attitude) {
-        // phi after the reset: C_p_i = C_c_i exp([phi x]) (docs/conventions.md).
-        s.error.segment<3>(b.offset) =
-            log_so3(ep.C_c_i.transpose() * (C_e_n_site * C_i_e(ep.t_s)).transpose() * C_p_n_true);
+        // phi after the reset: C_p_i = C_c_i exp([phi x]) (docs/conventions.md), i.e.
+        // exp([phi x]) = C_c_i^T C_p_i = C_c_n^T C_p_n = C_c_n^T exp(-[abg x]) C_c_n, so
+        // phi = -C_c_n^T abg exactly: the same rotation as abg, seen in the computed frame.
+        s.error.segment<3>(b.offset) = -(ep.C_c_n.transpose() * s.abg);
       } else {
-        double truth[kStates];
-        true_state(b, draws.errors, truth);
-        for (int i = 0; i < b.size; ++i) s.error(b.offset + i) = truth[i] - ep.x(b.offset + i);
+        for (int i = b.offset; i < b.offset + b.size; ++i) s.error(i) = truth(i) - ep.x(i);
       }
     }
-    Eigen::LLT<StateMat> llt(ep.P);
-    s.nees = s.error.dot(llt.solve(s.error));
+    s.nees = inverse_quadratic_form(ep.P, s.error);  // +inf if P is not positive definite
     out.fine.push_back(s);
     if (!s.abg.allFinite() || s.abg.cwiseAbs().maxCoeff() > kSmallAngleLimitRad)
       return "fine filter diverged: attitude error beyond 0.1 rad (small-angle model broken) at t "

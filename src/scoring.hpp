@@ -45,7 +45,7 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
                   RunScore& out);
 /// Score the fine epochs. Returns a failure reason (empty if none): the first epoch whose
 /// true attitude error leaves the small-angle model (the filter has then diverged).
-std::string score_fine(const Site& site, const Trajectory& sim, const RunDraws& draws,
-                       const FineResult& fine, RunScore& out);
+std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
+                       RunScore& out);
 
 }  // namespace platalign

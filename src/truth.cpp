@@ -41,8 +41,10 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
   {
     Rng rng(seed, run_index, NoiseSource::kGyroNoise);
     const double s = d.errors.sigma_g_rad_per_s;
-    for (auto& v : d.gyro_noise_rad_per_s)
-      for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
+    static_assert(sizeof(Vec3) == 3 * sizeof(double));
+    double* x = d.gyro_noise_rad_per_s.front().data();
+    rng.fill_normals(x, 3 * static_cast<std::size_t>(K));  // normal() for every component
+    for (std::size_t i = 0; i < 3 * static_cast<std::size_t>(K); ++i) x[i] *= s;
   }
   {
     Rng rng(seed, run_index, NoiseSource::kAccelNoise);
@@ -160,7 +162,7 @@ class FactoredSystem : public OdeSystem {
   Mat3 U(double t) const {
     const int k = tc_.period_of(t);
     const double tau = t - (k - 1) * tc_.T;
-    if (tau == tc_.T) return Ub_[k].toRotationMatrix();  // a sample boundary
+    if (tau == tc_.T) return Ub_[k].normalized().toRotationMatrix();  // a sample boundary
     return (Ub_[k - 1] * quat_from_rotvec(tc_.u[k - 1] * tau)).normalized().toRotationMatrix();
   }
   Mat3 C_p_i(double t, const Vec3& rho) const { return D0_ * exp_so3(rho) * U(t); }
@@ -245,11 +247,14 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
   static thread_local std::vector<Mat3> C_at;
 
   if (c.truth.integrator == TruthIntegrator::kFactored) {
+    // U at the period boundaries, a product of exact (unit to rounding) exponentials. It
+    // is normalised where it is read, not in the chain: the norm's rounding drift (1e-13
+    // in 10^4 periods) does not touch the rotation, and a sqrt and a division per period
+    // on the chain's critical path are what this loop would otherwise wait for.
     static thread_local std::vector<Quat> Ub;  // workspace, reused across runs
     Ub.resize(K + 1);
     Ub[0] = Quat::Identity();
-    for (int k = 1; k <= K; ++k)
-      Ub[k] = (Ub[k - 1] * quat_from_rotvec(tc.u[k - 1] * tc.T)).normalized();
+    for (int k = 1; k <= K; ++k) Ub[k] = Ub[k - 1] * quat_from_rotvec(tc.u[k - 1] * tc.T);
     FactoredSystem sys(tc, Ub, C_p_i0);
     Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
     cv.set_step_budget(truth_step_budget(c.truth));

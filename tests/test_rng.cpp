@@ -206,3 +206,27 @@ BOOST_AUTO_TEST_CASE(skip_normal_keeps_the_stream_bit_for_bit) {
   off.skip_normal();
   BOOST_TEST(off.normal() != ref[1]);
 }
+
+// fill_normals(n) is n calls of normal(), bit for bit, whatever the parity of n and of
+// the stream's position (a pending spare before, one left after).
+BOOST_AUTO_TEST_CASE(fill_normals_is_repeated_normal_bit_for_bit) {
+  for (const std::size_t before : {0u, 1u, 2u})
+    for (const std::size_t n : {0u, 1u, 2u, 7u, 1000u}) {
+      Rng a(31, 2, NoiseSource::kGyroNoise), b(31, 2, NoiseSource::kGyroNoise);
+      for (std::size_t i = 0; i < before; ++i) {
+        a.normal();
+        b.normal();
+      }
+      std::vector<double> x(n);
+      a.fill_normals(x.data(), n);
+      std::size_t same = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double y = b.normal();
+        same += std::memcmp(&x[i], &y, sizeof y) == 0;
+      }
+      BOOST_TEST(same == n, "before " << before << ", n " << n);
+      // The streams go on together: the spare and the engine state are the same.
+      BOOST_TEST(a.normal() == b.normal());
+      BOOST_TEST(a.normal() == b.normal());
+    }
+}

@@ -41,7 +41,7 @@ BOOST_AUTO_TEST_CASE(known_errors_are_read_back) {
   ep.P = StateMat::Identity();
   fine.epochs = {ep};
   RunScore s;
-  BOOST_TEST(score_fine(c.site, r.sim, r.draws, fine, s).empty());
+  BOOST_TEST(score_fine(r.sim, r.draws, fine, s).empty());
   BOOST_REQUIRE(s.fine.size() == 1u);
   BOOST_TEST(s.fine[0].abg(1) / u::arcsec == 5.0, boost::test_tools::tolerance(1e-9));
   BOOST_TEST(std::abs(s.fine[0].abg(0)) < 1e-12);
@@ -62,7 +62,7 @@ BOOST_AUTO_TEST_CASE(large_error_is_a_divergence) {
   FineResult fine = r.fine;
   fine.epochs[3].C_c_n = exp_so3(Vec3(0.0, 0.2, 0.0)) * fine.epochs[3].C_c_n;
   RunScore s;
-  const std::string why = score_fine(c.site, r.sim, r.draws, fine, s);
+  const std::string why = score_fine(r.sim, r.draws, fine, s);
   BOOST_TEST(why.find("beyond 0.1 rad") != std::string::npos);
   BOOST_TEST(why.find(std::to_string(fine.epochs[3].t_s)) != std::string::npos);
   BOOST_TEST(s.fine.size() == 4u);
