@@ -25,13 +25,25 @@ struct RunResult {
   RunScore score;       ///< both against the truth
 };
 
+/// Where one or more runs spent their time (CPU seconds per phase, summed): what
+/// `platalign bench` divides into ns per torque period and per filter epoch.
+struct PhaseTimes {
+  double draw_s = 0.0;     ///< the run's random draws
+  double truth_s = 0.0;    ///< the truth model (CVODE and the rotation chain)
+  double coarse_s = 0.0;   ///< coarse alignment and its scoring
+  double fine_s = 0.0;     ///< the fine filter
+  double scoring_s = 0.0;  ///< the fine epochs against the truth
+  PhaseTimes& operator+=(const PhaseTimes& o);
+};
+
 /// Run one alignment; never throws for physics/numerics failures (recorded in the
 /// result), only for programming errors.
 RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index);
 /// The same into `r`, reusing its buffers (bit-identical results). With Sampling::kRead
 /// the truth forms only the samples the alignment reads (truth.hpp): same estimates and
 /// scores, bit for bit; r.sim then holds NaN at the other samples.
+/// With `times`, each phase's time is added to it (the results are the same).
 void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r,
-                   Sampling sampling = Sampling::kEvery);
+                   Sampling sampling = Sampling::kEvery, PhaseTimes* times = nullptr);
 
 }  // namespace platalign

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -44,29 +45,87 @@ std::vector<TruthBenchRow> bench_truth(Case c) {
   return rows;
 }
 
-McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& thread_counts) {
+namespace {
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+}  // namespace
+
+McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& thread_counts,
+                          int pairs) {
   McBench b;
   b.case_name = c.name;
   b.runs = runs;
+  b.pairs = pairs;
+  const Timeline tl = c.timeline();
+  b.torque_periods = tl.periods;
+  b.filter_epochs = tl.fine_epochs;
   std::vector<Summary> ref;
-  for (int threads : thread_counts) {
-    McOptions opt;
-    opt.runs = runs;
-    opt.seed = c.monte_carlo.seed;
-    opt.threads = threads;
-    opt.keep_per_run = false;
-    const McData d = run_monte_carlo(c, opt);
-    if (ref.empty())
-      ref = d.cells;
-    else
-      b.identical_across_threads = b.identical_across_threads && same_bits(ref, d.cells);
-    McBenchRow row;
-    row.threads = d.threads;
-    row.wall_s = d.wall_s;
-    row.runs_per_s = d.runs / d.wall_s;
-    row.speedup = b.rows.empty() ? 1.0 : b.rows.front().wall_s / d.wall_s;
-    row.cvode_steps = d.cvode.steps;
-    b.rows.push_back(row);
+  for (int pair = 0; pair < pairs; ++pair)
+    for (int threads : thread_counts)
+      for (const McEngine engine : {McEngine::kReference, McEngine::kStreamed}) {
+        McOptions opt;
+        opt.runs = runs;
+        opt.seed = c.monte_carlo.seed;
+        opt.threads = threads;
+        opt.keep_per_run = false;
+        opt.engine = engine;
+        const McData d = run_monte_carlo(c, opt);
+        if (ref.empty()) {
+          ref = d.cells;
+        } else {
+          const bool same = same_bits(ref, d.cells);
+          if (engine == McEngine::kReference || threads != thread_counts.front())
+            b.identical_across_threads = b.identical_across_threads && same;
+          if (engine == McEngine::kStreamed)
+            b.identical_across_engines = b.identical_across_engines && same;
+        }
+        McBenchRow row;
+        row.engine = engine_name(engine);
+        row.threads = d.threads;
+        row.pair = pair;
+        row.wall_s = d.wall_s;
+        row.runs_per_s = d.runs / d.wall_s;
+        for (const McBenchRow& r : b.rows)
+          if (r.engine == row.engine && r.pair == pair) {
+            row.speedup = r.wall_s / d.wall_s;
+            break;
+          }
+        row.cvode_steps = d.cvode.steps;
+        const PhaseTimes& t = d.phase_times;
+        const double per_run = 1.0 / std::max(1, d.runs);
+        row.ns_per_torque_period =
+            1e9 * (t.draw_s + t.truth_s) * per_run / std::max(1, b.torque_periods);
+        row.ns_per_filter_epoch =
+            1e9 * (t.fine_s + t.scoring_s) * per_run / std::max(1, b.filter_epochs);
+        row.coarse_us_per_run = 1e6 * t.coarse_s * per_run;
+        row.statistics_us_per_run = 1e6 * d.statistics_s * per_run;
+        b.rows.push_back(row);
+      }
+  // Rows are in the order measured: pair, then thread count, then reference, streamed.
+  const std::size_t T = thread_counts.size();
+  for (std::size_t ti = 0; ti < T; ++ti) {
+    McBenchSummary s;
+    s.threads = b.rows[2 * ti].threads;
+    std::vector<double> w_ref, w_str, ns_p, ns_e;
+    for (int pair = 0; pair < pairs; ++pair) {
+      const McBenchRow& r = b.rows[(static_cast<std::size_t>(pair) * T + ti) * 2];
+      const McBenchRow& f = b.rows[(static_cast<std::size_t>(pair) * T + ti) * 2 + 1];
+      w_ref.push_back(r.wall_s);
+      w_str.push_back(f.wall_s);
+      ns_p.push_back(f.ns_per_torque_period);
+      ns_e.push_back(f.ns_per_filter_epoch);
+      s.ratios.push_back(r.wall_s / f.wall_s);
+    }
+    s.reference_wall_s = median(w_ref);
+    s.streamed_wall_s = median(w_str);
+    s.ratio_median = median(s.ratios);
+    s.ns_per_torque_period = median(ns_p);
+    s.ns_per_filter_epoch = median(ns_e);
+    b.summary.push_back(s);
   }
   b.peak_rss_mb = peak_rss_mb();
   return b;
@@ -119,16 +178,37 @@ nlohmann::json ProcessBenchRow::to_json() const {
 nlohmann::json McBench::to_json() const {
   nlohmann::json rs = nlohmann::json::array();
   for (const auto& r : rows)
-    rs.push_back({{"threads", r.threads},
+    rs.push_back({{"engine", r.engine},
+                  {"threads", r.threads},
+                  {"pair", r.pair},
                   {"wall_s", r.wall_s},
                   {"runs_per_s", r.runs_per_s},
-                  {"speedup", r.speedup}});
+                  {"speedup", r.speedup},
+                  {"ns_per_torque_period", r.ns_per_torque_period},
+                  {"ns_per_filter_epoch", r.ns_per_filter_epoch},
+                  {"coarse_us_per_run", r.coarse_us_per_run},
+                  {"statistics_us_per_run", r.statistics_us_per_run}});
+  nlohmann::json sm = nlohmann::json::array();
+  for (const auto& s : summary)
+    sm.push_back({{"threads", s.threads},
+                  {"streamed_wall_s", s.streamed_wall_s},
+                  {"streamed_runs_per_s", s.streamed_wall_s > 0 ? runs / s.streamed_wall_s : 0.0},
+                  {"reference_wall_s", s.reference_wall_s},
+                  {"reference_over_streamed", s.ratios},
+                  {"reference_over_streamed_median", s.ratio_median},
+                  {"ns_per_torque_period", s.ns_per_torque_period},
+                  {"ns_per_filter_epoch", s.ns_per_filter_epoch}});
   return {{"case", case_name},
           {"runs", runs},
+          {"pairs", pairs},
+          {"torque_periods_per_run", torque_periods},
+          {"filter_epochs_per_run", filter_epochs},
           {"tool_version", kVersion},
           {"rows", rs},
+          {"summary", sm},
           {"peak_rss_mb", peak_rss_mb},
           {"identical_across_threads", identical_across_threads},
+          {"identical_across_engines", identical_across_engines},
           {"hardware_threads", std::thread::hardware_concurrency()}};
 }
 

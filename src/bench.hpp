@@ -20,26 +20,50 @@ struct TruthBenchRow {
 };
 std::vector<TruthBenchRow> bench_truth(Case c);
 
-/// One thread count of the Monte Carlo.
+/// One measurement of the Monte Carlo: an engine at a thread count, in one pair.
 struct McBenchRow {
+  std::string engine = "streamed";  ///< McEngine: "streamed" or "reference"
   int threads = 1;
+  int pair = 0;  ///< rows of one pair are measured back to back (noise shared)
   double wall_s = 0.0;
   double runs_per_s = 0.0;
-  double speedup = 1.0;  ///< against the first row
+  double speedup = 1.0;  ///< against the first row of the same engine and pair
   long cvode_steps = 0;
+  /// Where the time went, from the run's phase times (CPU time, summed over threads):
+  double ns_per_torque_period = 0.0;   ///< draws + truth, per torque period
+  double ns_per_filter_epoch = 0.0;    ///< fine filter + its scoring, per filter epoch
+  double coarse_us_per_run = 0.0;      ///< coarse alignment and its scoring
+  double statistics_us_per_run = 0.0;  ///< rows, blocks, merges and the final summaries
+};
+/// One thread count over the pairs: medians, and the reference/streamed ratio per pair.
+struct McBenchSummary {
+  int threads = 1;
+  double streamed_wall_s = 0.0;   ///< median over pairs
+  double reference_wall_s = 0.0;  ///< median over pairs
+  std::vector<double> ratios;     ///< reference / streamed, per pair
+  double ratio_median = 0.0;
+  double ns_per_torque_period = 0.0;  ///< streamed, median
+  double ns_per_filter_epoch = 0.0;   ///< streamed, median
 };
 struct McBench {
   std::string case_name;
   int runs = 0;
+  int pairs = 0;
+  int torque_periods = 0;  ///< per run
+  int filter_epochs = 0;   ///< per run
   std::vector<McBenchRow> rows;
-  /// Every run's final fine values are the same bits at every thread count (NaN-aware:
-  /// compared as bits, so a failed run's NaN equals itself).
+  std::vector<McBenchSummary> summary;
+  /// Every run's final fine values are the same bits at every thread count and with both
+  /// engines (NaN-aware: compared as bits, so a failed run's NaN equals itself).
   bool identical_across_threads = true;
+  bool identical_across_engines = true;
   double peak_rss_mb = 0.0;
   nlohmann::json to_json() const;
 };
-/// The Monte Carlo of `runs` runs of the case on each of `thread_counts`.
-McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& thread_counts);
+/// The Monte Carlo of `runs` runs of the case on each of `thread_counts`, with the
+/// reference engine and the streamed one back to back, `pairs` times.
+McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& thread_counts,
+                          int pairs = 1);
 
 /// One command of the scaling benchmark, run as a child process: its wall time and its
 /// peak resident memory as the kernel counts it (wait4 ru_maxrss), so every row has its

@@ -211,9 +211,30 @@ double AbsQuantiles::percentile(double p) const {
 
 void AbsQuantiles::percentiles(const double* p, int n, double* out) const {
   if (!sketch_) {
-    std::vector<double> s(exact_.begin(), exact_.end());
-    std::sort(s.begin(), s.end());
-    for (int i = 0; i < n; ++i) out[i] = percentile_sorted(s, p[i]);
+    // The order statistics each percentile interpolates between, selected in ascending
+    // order (each selection on the part above the previous one): the values a full sort
+    // would put there, at a fraction of its cost.
+    thread_local std::vector<double> s;
+    s.assign(exact_.begin(), exact_.end());
+    if (s.empty()) {
+      for (int i = 0; i < n; ++i) out[i] = kNan;
+      return;
+    }
+    std::vector<std::size_t> ranks;
+    for (int i = 0; i < n; ++i) {
+      const double h = (static_cast<double>(s.size()) - 1.0) * p[i];
+      const auto lo = static_cast<std::size_t>(std::floor(h));
+      ranks.push_back(lo);
+      ranks.push_back(std::min(lo + 1, s.size() - 1));
+    }
+    std::sort(ranks.begin(), ranks.end());
+    ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
+    auto from = s.begin();
+    for (const std::size_t r : ranks) {
+      std::nth_element(from, s.begin() + static_cast<std::ptrdiff_t>(r), s.end());
+      from = s.begin() + static_cast<std::ptrdiff_t>(r) + 1;
+    }
+    for (int i = 0; i < n; ++i) out[i] = percentile_sorted(s, p[i]);  // reads only ranks
     return;
   }
   for (int i = 0; i < n; ++i) out[i] = sketch_percentile(p[i]);
@@ -298,37 +319,48 @@ void BlockStats::add_run(const StatsLayout& layout, int run, const RunRow& row, 
 }
 
 void BlockStats::summarise(const StatsLayout& layout) {
+  // Run-major loops over the block's row-major values (contiguous, vectorisable); every
+  // cell still sees its runs in run order, so each cell's arithmetic is the per-cell
+  // two-pass sum, bit for bit.
   const std::size_t cells = static_cast<std::size_t>(layout.cells());
   moments.assign(cells, Moments{});
-  for (std::size_t c = 0; c < cells; ++c) {
-    // Two passes over the block's successful runs, in run order.
-    Moments& m = moments[c];
-    double sum = 0.0;
-    for (int r = 0; r < ok_runs; ++r) {
-      const double x = values[r * cells + c];
+  thread_local std::vector<double> sum;
+  sum.assign(cells, 0.0);
+  for (int r = 0; r < ok_runs; ++r) {
+    const double* row = &values[r * cells];
+    for (std::size_t c = 0; c < cells; ++c) {
+      const double x = row[c];
       if (std::isnan(x)) continue;
+      Moments& m = moments[c];
       ++m.n;
       const double a = std::abs(x);
       if (a > m.max_abs) m.max_abs = a;
       if (std::isinf(x))
         (x > 0 ? m.pos_inf : m.neg_inf) += 1;
       else
-        sum += x;
+        sum[c] += x;
     }
+  }
+  for (std::size_t c = 0; c < cells; ++c) {
+    Moments& m = moments[c];
     const std::int64_t nf = m.n - m.pos_inf - m.neg_inf;
-    if (nf > 0) {
-      m.mean = sum / static_cast<double>(nf);
-      for (int r = 0; r < ok_runs; ++r) {
-        const double x = values[r * cells + c];
-        if (std::isfinite(x)) m.m2 += (x - m.mean) * (x - m.mean);
-      }
+    if (nf > 0) m.mean = sum[c] / static_cast<double>(nf);
+  }
+  for (int r = 0; r < ok_runs; ++r) {
+    const double* row = &values[r * cells];
+    for (std::size_t c = 0; c < cells; ++c) {
+      const double x = row[c];
+      Moments& m = moments[c];
+      if (std::isfinite(x)) m.m2 += (x - m.mean) * (x - m.mean);
     }
-    const int q = layout.quantile_cell(static_cast<int>(c));
-    if (q >= 0)
-      for (int r = 0; r < ok_runs; ++r) {
-        const double x = values[r * cells + c];
-        if (!std::isnan(x)) quantiles[static_cast<std::size_t>(q)].append(std::abs(x));
-      }
+  }
+  for (int r = 0; r < ok_runs; ++r) {
+    const double* row = &values[r * cells];
+    for (std::size_t c = 0; c < cells; ++c) {
+      const int q = layout.quantile_cell(static_cast<int>(c));
+      if (q >= 0 && !std::isnan(row[c]))
+        quantiles[static_cast<std::size_t>(q)].append(std::abs(row[c]));
+    }
   }
 }
 

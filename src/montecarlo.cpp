@@ -151,6 +151,19 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
     RunResult r;  // this thread's workspace: its buffers are reused run after run
     RunRow row;
     BlockStats block;
+    PhaseTimes times;  // this thread's, added to d.phase_times when it stops
+    double stats_s = 0.0;
+    struct Flush {  // on every way out of the loop
+      PhaseTimes& t;
+      double& s;
+      McData& d;
+      std::mutex& m;
+      ~Flush() {
+        std::lock_guard<std::mutex> lock(m);
+        d.phase_times += t;
+        d.statistics_s += s;
+      }
+    } flush{times, stats_s, d, merge};
     for (;;) {
       if (stop.load() || interrupt_signal() != 0) return;
       const int b = next.fetch_add(1);
@@ -160,14 +173,16 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
       for (int run = b * kStatsBlockRuns; run < end; ++run) {
         if (stop.load() || interrupt_signal() != 0) return;
         try {
-          run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r, sampling);
+          run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r, sampling, &times);
         } catch (const std::exception& e) {
           // Anything else escaping a run is recorded, never crashes the batch.
           r.ok = false;
           r.failure = std::string("internal error: ") + e.what();
         }
+        const auto s0 = std::chrono::steady_clock::now();
         fill_run_row(d.layout, r, row);
         block.add_run(d.layout, run, row, opt.keep_per_run);
+        stats_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
         std::lock_guard<std::mutex> lock(merge);
         // The lowest successful index wins, whichever thread finishes first; blocks are
         // handed out in order, so this copies a handful of runs at most.
@@ -177,10 +192,12 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
         }
         if (opt.progress) opt.progress(++done);  // under the lock: 1, 2, ... in order
       }
+      const auto s0 = std::chrono::steady_clock::now();
       block.summarise(d.layout);  // outside the lock
       std::lock_guard<std::mutex> lock(merge);
       partial.add(block);
       d.stats_peak_bytes = std::max(d.stats_peak_bytes, partial.bytes());
+      stats_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     }
   };
   auto worker = [&]() {
@@ -206,7 +223,9 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   throw_if_interrupted();
+  const auto s0 = std::chrono::steady_clock::now();
   finish(d, partial);
+  d.statistics_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return d;
 }

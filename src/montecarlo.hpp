@@ -67,6 +67,10 @@ struct FineSeries {
 /// kMaxListedFailures entries). Failed runs are counted and never in a statistic.
 struct McData {
   int runs = 0;
+  /// CPU time per phase, summed over the workers, and the statistics' (rows, blocks,
+  /// merges, the final summaries): machine-dependent, reported under /performance.
+  PhaseTimes phase_times;
+  double statistics_s = 0.0;
   McEngine engine = McEngine::kStreamed;  ///< the engine that computed the runs
   int fine_epochs = 0;
   int coarse_epochs = 0;

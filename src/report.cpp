@@ -115,6 +115,13 @@ json performance_json(const Case& c, const McData& d, const ReportContext& ctx) 
       {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
       {"threads", d.threads},
       {"engine", engine_name(d.engine)},
+      {"cpu_s",
+       {{"draws", d.phase_times.draw_s},
+        {"truth", d.phase_times.truth_s},
+        {"coarse", d.phase_times.coarse_s},
+        {"fine", d.phase_times.fine_s},
+        {"scoring", d.phase_times.scoring_s},
+        {"statistics", d.statistics_s}}},
       {"peak_rss_mb", ctx.peak_rss_mb},
       // How many blocks wait in the merge tree depends on the order they finish in.
       {"statistics_memory_mb", static_cast<double>(d.stats_peak_bytes) / 1e6},

@@ -71,12 +71,11 @@ struct TruthContext {
   const RunDraws& d;
   double T;
   double g;
-  Mat3 C_n_i0;               // C_n_i(0)
-  Vec3 f_n;                  // [0, g, 0]
-  std::vector<Vec3>& u;      // [k-1]: constant part of the rate over period k
-  std::vector<Vec3>& w_cmd;  // [k-1]: command over period k
+  Mat3 C_n_i0;           // C_n_i(0)
+  Vec3 f_n;              // [0, g, 0]
+  std::vector<Vec3>& u;  // [k-1]: constant part of the rate over period k
   static std::vector<Vec3>& scratch(int i) {
-    static thread_local std::vector<Vec3> s[2];  // workspace, reused across runs
+    static thread_local std::vector<Vec3> s[1];  // workspace, reused across runs
     return s[i];
   }
   Mat3 Cen;
@@ -86,18 +85,15 @@ struct TruthContext {
         d(ds),
         T(cs.timing.torque_period_s),
         g(cs.gravity.magnitude(cs.site)),
-        u(scratch(0)),
-        w_cmd(scratch(1)) {
+        u(scratch(0)) {
     Cen = C_e_n(c.site);
     C_n_i0 = Cen.transpose();
     f_n = f_static_n(g);
     const int K = c.torque_periods();
     u.resize(K);
     const Mat3 torquer = d.errors.torquer_matrix();
-    w_cmd.resize(K);
     for (int k = 1; k <= K; ++k) {
-      w_cmd[k - 1] = c.commands[k - 1];
-      u[k - 1] = torquer * w_cmd[k - 1] + d.errors.k_g0 + d.gyro_noise_rad_per_s[k - 1];
+      u[k - 1] = torquer * c.commands[k - 1] + d.errors.k_g0 + d.gyro_noise_rad_per_s[k - 1];
     }
   }
   /// Specific force in i at t: C_n_i(t) f_n (Eq 4; the cone of Fig 1).
@@ -223,7 +219,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
   const int K = c.torque_periods();
   out.meas.timeline = Timeline::of(c.timing, c.coarse.history_step_s);
   out.meas.sample = c.accelerometer.sample;
-  out.meas.w_cmd_p = tc.w_cmd;
+  out.meas.w_cmd_p.assign(c.commands.begin(), c.commands.begin() + K);
   out.meas.f_meas_p.resize(K);
   out.truth.cvode = CvodeStats{};
   out.truth.g_mps2 = tc.g;
@@ -232,7 +228,16 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
   out.truth.C_p_n[0] = d.C_p_n0;
   const Timeline& tl = out.meas.timeline;
   const auto formed = [&](int k) { return sampling == Sampling::kEvery || tl.sample_read(k); };
-  if (sampling == Sampling::kRead) {
+  // The samples not formed are NaN. A reused buffer whose last run had the same timeline
+  // and sampling has them NaN already (nothing writes them): filled once per workspace.
+  const bool refill = sampling == Sampling::kRead &&
+                      !(out.truth.unformed_nan && out.meas.timeline.periods == K &&
+                        out.truth.formed_for.coarse_periods == tl.coarse_periods &&
+                        out.truth.formed_for.periods_per_filter == tl.periods_per_filter &&
+                        out.truth.formed_for.periods == tl.periods);
+  out.truth.unformed_nan = sampling == Sampling::kRead;
+  out.truth.formed_for = tl;
+  if (refill) {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     for (int k = 1; k <= K; ++k)
       if (!formed(k)) {

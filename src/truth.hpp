@@ -57,6 +57,10 @@ struct TruthSamples {
   std::vector<Mat3> C_p_n;     ///< [k], k = 0..K: true attitude at t_k
   std::vector<Vec3> f_true_p;  ///< [k-1]: true specific force of sample k (no errors)
   CvodeStats cvode;
+  /// Bookkeeping of a reused buffer: the samples not formed under Sampling::kRead for
+  /// this timeline are NaN already.
+  bool unformed_nan = false;
+  Timeline formed_for;
 };
 
 /// A simulated run: the measurements a platform computer would have, and the truth

@@ -10,15 +10,34 @@ using namespace platalign;
 
 BOOST_AUTO_TEST_CASE(monte_carlo_rows_and_reproducibility) {
   // 40 runs: three blocks of kStatsBlockRuns, so two threads share them.
-  const McBench b = bench_monte_carlo(test::short_case(30.0), 40, {1, 2});
-  BOOST_REQUIRE(b.rows.size() == 2u);
-  BOOST_TEST(b.rows[0].threads == 1);
-  BOOST_TEST(b.rows[1].threads == 2);
+  const McBench b = bench_monte_carlo(test::short_case(30.0), 40, {1, 2}, 2);
+  // pair, then thread count, then reference before streamed
+  BOOST_REQUIRE(b.rows.size() == 8u);
+  for (std::size_t i = 0; i < 8; ++i) {
+    BOOST_TEST(b.rows[i].pair == static_cast<int>(i / 4));
+    BOOST_TEST(b.rows[i].threads == (i / 2 % 2 == 0 ? 1 : 2));
+    BOOST_TEST(b.rows[i].engine == (i % 2 == 0 ? "reference" : "streamed"));
+    BOOST_TEST(b.rows[i].wall_s > 0.0);
+    // 20 s of 0.1 s torque periods and 20 1-s filter epochs per run: both phases timed
+    BOOST_TEST(b.rows[i].ns_per_torque_period > 0.0);
+    BOOST_TEST(b.rows[i].ns_per_filter_epoch > 0.0);
+  }
   BOOST_TEST(b.rows[0].speedup == 1.0);
-  for (const auto& r : b.rows) BOOST_TEST(r.wall_s > 0.0);
+  BOOST_TEST(b.rows[2].speedup == b.rows[0].wall_s / b.rows[2].wall_s);
+  BOOST_TEST(b.torque_periods == 300);
+  BOOST_TEST(b.filter_epochs == 20);
+  BOOST_REQUIRE(b.summary.size() == 2u);
+  for (const auto& s : b.summary) {
+    BOOST_TEST(s.ratios.size() == 2u);
+    BOOST_TEST(s.ratio_median == 0.5 * (s.ratios[0] + s.ratios[1]));  // median of two
+  }
+  BOOST_TEST(b.summary[0].ratios[1] == b.rows[4].wall_s / b.rows[5].wall_s);
   BOOST_TEST(b.identical_across_threads);
+  BOOST_TEST(b.identical_across_engines);
   const nlohmann::json j = b.to_json();
-  BOOST_TEST(j["rows"].size() == 2u);
+  BOOST_TEST(j["rows"].size() == 8u);
+  BOOST_TEST(j["summary"].size() == 2u);
+  BOOST_TEST(j["identical_across_engines"].get<bool>());
   BOOST_TEST(j["identical_across_threads"].get<bool>());
 }
 

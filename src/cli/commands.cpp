@@ -430,13 +430,34 @@ int cmd_bench(const BenchArgs& a) {
   const int runs = a.runs.value_or(1000);
   check_monte_carlo_memory(c, static_cast<std::uint64_t>(runs), false, "--runs");
   if (!a.out_file.empty()) check_file_writable(a.out_file, a.force);  // before the work
-  std::printf("Monte Carlo benchmark: %s, %d runs\n", c.name.c_str(), runs);
-  const McBench b = bench_monte_carlo(c, runs, {1, 2});
+  std::printf(
+      "Monte Carlo benchmark: %s, %d runs, %d pair(s) of reference and streamed "
+      "engine back to back\n",
+      c.name.c_str(), runs, a.pairs);
+  const McBench b = bench_monte_carlo(c, runs, {1, 2}, a.pairs);
   for (const McBenchRow& r : b.rows)
-    std::printf("  threads %d: wall %.3f s, %.0f runs/s, speed-up %.2f, CVODE steps %ld\n",
-                r.threads, r.wall_s, r.runs_per_s, r.speedup, r.cvode_steps);
-  std::printf("  peak RSS %.1f MB; results identical across thread counts: %s\n", b.peak_rss_mb,
-              b.identical_across_threads ? "yes" : "NO");
+    std::printf(
+        "  pair %d, %-9s threads %d: wall %.3f s, %5.0f runs/s, speed-up %.2f; "
+        "%5.1f ns/torque period, %6.0f ns/filter epoch, coarse %4.0f us/run, "
+        "statistics %4.0f us/run\n",
+        r.pair + 1, r.engine.c_str(), r.threads, r.wall_s, r.runs_per_s, r.speedup,
+        r.ns_per_torque_period, r.ns_per_filter_epoch, r.coarse_us_per_run,
+        r.statistics_us_per_run);
+  for (const McBenchSummary& s : b.summary) {
+    std::string ratios;
+    for (double x : s.ratios) ratios += (ratios.empty() ? "" : ", ") + fmt(x, 3);
+    std::printf(
+        "  threads %d: streamed %.3f s (%.0f runs/s), reference %.3f s; reference / "
+        "streamed per pair %s, median %.2f\n",
+        s.threads, s.streamed_wall_s, runs / s.streamed_wall_s, s.reference_wall_s, ratios.c_str(),
+        s.ratio_median);
+  }
+  if (b.summary.size() == 2)
+    std::printf("  streamed speed-up 2 threads over 1: %.2f\n",
+                b.summary[0].streamed_wall_s / b.summary[1].streamed_wall_s);
+  std::printf("  peak RSS %.1f MB; identical across thread counts: %s, across engines: %s\n",
+              b.peak_rss_mb, b.identical_across_threads ? "yes" : "NO",
+              b.identical_across_engines ? "yes" : "NO");
   std::printf("  targets: <= 2 s wall for 1000 runs on 2 cores, <= 100 MB peak RSS\n");
   // The linear covariance analysis of the same case (best of 3): one nominal trajectory,
   // and the default sample of the initial attitudes.
@@ -517,7 +538,8 @@ int cmd_bench(const BenchArgs& a) {
     }
   }
   if (!a.out_file.empty()) write_file_atomic(a.out_file, out.dump(1) + "\n");
-  return b.identical_across_threads && children_ok ? kExitOk : kExitInternal;
+  return b.identical_across_threads && b.identical_across_engines && children_ok ? kExitOk
+                                                                                 : kExitInternal;
 }
 
 int cmd_export_trace(const ExportArgs& a) {

@@ -86,6 +86,7 @@ struct BenchArgs {
   bool force = false;        ///< write it into a validation record
   std::vector<int> scaling;  ///< run counts of `run` measured as child processes
   int sweep_points = 0;      ///< > 0: also time a sweep of that many points x runs
+  int pairs = 3;             ///< reference + streamed measurements back to back
 };
 int cmd_bench_truth(const std::string& case_file);
 int cmd_bench(const BenchArgs& a);

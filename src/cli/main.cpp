@@ -166,10 +166,16 @@ Command add_compare(CLI::App& app) {
 Command add_bench(CLI::App& app) {
   auto bench = std::make_shared<BenchArgs>();
   auto* sub =
-      app.add_subcommand("bench", "Monte Carlo wall time, runs/s, 1 vs 2 threads, peak RSS");
+      app.add_subcommand("bench",
+                         "Monte Carlo wall time, runs/s, 1 vs 2 threads, reference vs streamed "
+                         "engine, ns per torque period and filter epoch, peak RSS");
   sub->add_option("case", bench->case_file, "case file")->required()->check(CLI::ExistingFile);
   add_integer_flag(sub, "--runs", bench->runs, kMinMonteCarloRuns, kMaxMonteCarloRuns,
                    "number of runs [default: 1000], in");
+  sub->add_option("--pairs", bench->pairs,
+                  "measure the reference and the streamed engine back to back this many times "
+                  "at each thread count; the ratio is taken per pair [default: 3]")
+      ->check(CLI::Range(1, 100));
   sub->add_option("--out", bench->out_file,
                   "also write the figures to this JSON file [default: none]");
   sub->add_option("--scaling", bench->scaling,
