@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 namespace platalign {
 
@@ -467,7 +469,7 @@ void McPartial::merge(McPartial&& o) {
   o.nodes_.clear();
 }
 
-std::vector<Summary> McPartial::summaries() const {
+std::vector<Summary> McPartial::summaries(int threads) const {
   if (runs_done_ != runs_)
     throw std::logic_error("McPartial: " + std::to_string(runs_done_) + " of " +
                            std::to_string(runs_) + " runs merged");
@@ -480,10 +482,24 @@ std::vector<Summary> McPartial::summaries() const {
   for (const auto& [start, node] : order)
     for (std::size_t c = 0; c < total.size(); ++c) total[c].merge(node->cells[c]);
   std::vector<Summary> out(total.size());
-  for (std::size_t c = 0; c < total.size(); ++c) {
-    const int q = layout_.quantile_cell(static_cast<int>(c));
-    out[c] = summary_of(total[c], q >= 0 ? &quantiles_[static_cast<std::size_t>(q)] : nullptr);
+  // Every cell's summary on its own (its percentiles are most of the cost): split into
+  // contiguous ranges over the threads, the same numbers at any count.
+  auto range = [&](std::size_t from, std::size_t to) {
+    for (std::size_t c = from; c < to; ++c) {
+      const int q = layout_.quantile_cell(static_cast<int>(c));
+      out[c] = summary_of(total[c], q >= 0 ? &quantiles_[static_cast<std::size_t>(q)] : nullptr);
+    }
+  };
+  const std::size_t n = total.size();
+  const auto T = static_cast<std::size_t>(std::max(1, std::min(threads, 64)));
+  std::vector<std::thread> pool;
+  try {
+    for (std::size_t t = 1; t < T; ++t) pool.emplace_back(range, n * t / T, n * (t + 1) / T);
+  } catch (const std::system_error&) {  // fewer threads: the rest is done below
   }
+  range(0, n * 1 / T);
+  for (std::size_t t = pool.size() + 1; t < T; ++t) range(n * t / T, n * (t + 1) / T);
+  for (auto& th : pool) th.join();
   return out;
 }
 

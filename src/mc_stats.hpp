@@ -167,7 +167,8 @@ class McPartial {
   const std::map<int, std::string>& listed_failures() const { return failures_; }
   const CvodeStats& cvode() const { return cvode_; }
   /// The cell summaries, layout order; call once all blocks are in.
-  std::vector<Summary> summaries() const;
+  /// (on `threads` threads: the same numbers at any count).
+  std::vector<Summary> summaries(int threads = 1) const;
   const std::vector<double>& per_run() const { return per_run_; }
   /// The per-run values moved out (the partial keeps none afterwards).
   std::vector<double> release_per_run() { return std::move(per_run_); }

@@ -97,7 +97,7 @@ McData start(const Case& c, const McOptions& opt) {
 }
 
 void finish(McData& d, McPartial& p) {
-  d.cells = p.summaries();
+  d.cells = p.summaries(std::max(1, d.threads));
   d.failed_runs = static_cast<int>(p.failed());
   d.failures = p.listed_failures();
   d.per_run_kept = p.per_run_kept();
