@@ -53,7 +53,7 @@ void Rng::draw_pair(double& u, double& v, double& s) {
     u = 2.0 * uniform() - 1.0;
     v = 2.0 * uniform() - 1.0;
     s = u * u + v * v;
-  } while (s >= 1.0 || s == 0.0);
+  } while (!accept(s));
 }
 
 double Rng::normal() {
@@ -90,7 +90,7 @@ void Rng::fill_normals(double* out, std::size_t n) {
     p[0] = u;
     p[1] = v;
     p[2] = s;
-    accepted += static_cast<std::size_t>(s < 1.0 && s != 0.0);
+    accepted += static_cast<std::size_t>(accept(s));
   }
   // Pass 2: the values, as normal() forms them.
   for (std::size_t a = 0; a < pairs; ++a) {

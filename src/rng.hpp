@@ -56,6 +56,8 @@ class Rng {
   bool spare_pending_ = false;  ///< spare_ not formed yet: it is v sqrt(-2 ln s / s)
   double spare_ = 0.0;
   double spare_v_ = 0.0, spare_s_ = 0.0;
+  /// The polar method's acceptance of a pair with s = u^2 + v^2.
+  static bool accept(double s) { return s < 1.0 && s != 0.0; }
   /// One accepted pair of the polar method.
   void draw_pair(double& u, double& v, double& s);
 };

@@ -41,6 +41,7 @@ struct Timeline {
   bool sample_read(int k) const {
     return k <= coarse_periods || (k - coarse_periods) % periods_per_filter == 0;
   }
+  bool operator==(const Timeline&) const = default;
 };
 
 }  // namespace platalign

@@ -53,7 +53,7 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     for (int k = 1; k <= K; ++k) {
       Vec3& v = d.accel_noise_mps2[k - 1];
-      if (sampling == Sampling::kEvery || tl.sample_read(k)) {
+      if (forms(sampling, tl, k)) {
         for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
       } else {
         for (int i = 0; i < 3; ++i) rng.skip_normal();
@@ -74,18 +74,14 @@ struct TruthContext {
   Mat3 C_n_i0;           // C_n_i(0)
   Vec3 f_n;              // [0, g, 0]
   std::vector<Vec3>& u;  // [k-1]: constant part of the rate over period k
-  static std::vector<Vec3>& scratch(int i) {
-    static thread_local std::vector<Vec3> s[1];  // workspace, reused across runs
-    return s[i];
+  static std::vector<Vec3>& scratch() {
+    static thread_local std::vector<Vec3> s;  // workspace, reused across runs
+    return s;
   }
   Mat3 Cen;
 
   TruthContext(const Case& cs, const RunDraws& ds)
-      : c(cs),
-        d(ds),
-        T(cs.timing.torque_period_s),
-        g(cs.gravity.magnitude(cs.site)),
-        u(scratch(0)) {
+      : c(cs), d(ds), T(cs.timing.torque_period_s), g(cs.gravity.magnitude(cs.site)), u(scratch()) {
     Cen = C_e_n(c.site);
     C_n_i0 = Cen.transpose();
     f_n = f_static_n(g);
@@ -227,14 +223,11 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
   out.truth.f_true_p.resize(K);
   out.truth.C_p_n[0] = d.C_p_n0;
   const Timeline& tl = out.meas.timeline;
-  const auto formed = [&](int k) { return sampling == Sampling::kEvery || tl.sample_read(k); };
+  const auto formed = [&](int k) { return forms(sampling, tl, k); };
   // The samples not formed are NaN. A reused buffer whose last run had the same timeline
   // and sampling has them NaN already (nothing writes them): filled once per workspace.
-  const bool refill = sampling == Sampling::kRead &&
-                      !(out.truth.unformed_nan && out.meas.timeline.periods == K &&
-                        out.truth.formed_for.coarse_periods == tl.coarse_periods &&
-                        out.truth.formed_for.periods_per_filter == tl.periods_per_filter &&
-                        out.truth.formed_for.periods == tl.periods);
+  const bool refill =
+      sampling == Sampling::kRead && !(out.truth.unformed_nan && out.truth.formed_for == tl);
   out.truth.unformed_nan = sampling == Sampling::kRead;
   out.truth.formed_for = tl;
   if (refill) {

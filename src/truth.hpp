@@ -33,6 +33,10 @@ namespace platalign {
 /// streamed engine; the others are NaN, and their noise is skipped in its stream, so the
 /// samples formed are bit for bit those of kEvery.
 enum class Sampling { kEvery, kRead };
+/// Whether sample k (1..K) is formed under `sampling`.
+inline bool forms(Sampling sampling, const Timeline& tl, int k) {
+  return sampling == Sampling::kEvery || tl.sample_read(k);
+}
 
 /// Everything random in one run, drawn from the run's streams (rng.hpp).
 struct RunDraws {
