@@ -148,9 +148,10 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
 
     const int k_e = tl.fine_epoch_period(j);
     const double t_e = tl.t(k_e);
+    const Mat3 C_i_n_e = C_e_n_site * C_i_e(t_e);  // C_i_n(t_e), Eq 4
     const MeasurementModel m =
         meas.sample == SampleKind::kInstantaneous
-            ? instantaneous_measurement((C_e_n_site * C_i_e(t_e)) * C_c_i, f_n)
+            ? instantaneous_measurement(C_i_n_e * C_c_i, f_n)
             : period_mean_measurement(C_e_n_site, C_c_i_last_start, w_last, t_e, T, f_n);
     const Vec3 z = meas.f_meas_p[k_e - 1] - m.f_pred_p;  // Eq 19
     if (steps) steps->push_back({ft_j, m.H});
@@ -160,16 +161,15 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
           "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s";
       return;
     }
-    FineEpoch ep;
+    FineEpoch& ep = res.epochs.emplace_back();  // in place: no copy of its P
     ep.t_s = t_e;
     ep.period = k_e;
     ep.x = x;
     ep.x.segment<3>(kDrift) += fb.drift_rad_per_s;  // total drift estimate
     fb.apply(x, C_c_i);                             // Eq 21
-    ep.C_c_n = (C_e_n_site * C_i_e(t_e)) * C_c_i;
+    ep.C_c_n = C_i_n_e * C_c_i;
     ep.C_c_i = C_c_i;
     ep.P = P;
-    res.epochs.push_back(ep);
     if (!x.allFinite() || !P.allFinite()) {
       res.diverged = true;
       res.reason = "state or covariance not finite at t = " + std::to_string(t_e) + " s";

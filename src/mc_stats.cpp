@@ -110,6 +110,9 @@ std::int64_t AbsQuantiles::count() const {
 
 void AbsQuantiles::clear() {
   exact_.clear();  // keeps the buffer for the next block
+  keyed_ = false;
+  keys_.clear();
+  key_zeros_ = key_infs_ = 0;
   sketch_ = false;
   zeros_ = infs_ = n_ = 0;
   lo_key_ = 0;
@@ -117,7 +120,24 @@ void AbsQuantiles::clear() {
 }
 
 std::size_t AbsQuantiles::bytes() const {
-  return exact_.capacity() * sizeof(float) + buckets_.capacity() * sizeof(std::uint32_t);
+  return exact_.capacity() * sizeof(float) + buckets_.capacity() * sizeof(std::uint32_t) +
+         keys_.capacity() * sizeof(int);
+}
+
+void AbsQuantiles::to_keys() {
+  if (sketch_ || keyed_) throw std::logic_error("AbsQuantiles::to_keys: not a block's values");
+  keyed_ = true;
+  keys_.clear();
+  for (const float f : exact_) {
+    const double a = f;  // as to_sketch() reads them
+    if (a == 0.0)
+      ++key_zeros_;
+    else if (std::isinf(a))
+      ++key_infs_;
+    else
+      keys_.push_back(sketch_key(a));
+  }
+  exact_.clear();
 }
 
 void AbsQuantiles::sketch_add(double a, std::uint64_t count) {
@@ -167,6 +187,15 @@ void AbsQuantiles::to_sketch() {
 }
 
 void AbsQuantiles::merge(const AbsQuantiles& o, std::size_t capacity) {
+  if (o.keyed_) {
+    // What sketch_add() would do with each value, the keys taken beforehand.
+    if (!sketch_) throw std::logic_error("AbsQuantiles::merge: keyed values into an exact cell");
+    n_ += o.key_zeros_ + o.key_infs_ + static_cast<std::int64_t>(o.keys_.size());
+    zeros_ += o.key_zeros_;
+    infs_ += o.key_infs_;
+    for (const int k : o.keys_) sketch_add_key(k, 1);
+    return;
+  }
   if (!sketch_ && !o.sketch_ && exact_.size() + o.exact_.size() <= capacity) {
     exact_.insert(exact_.end(), o.exact_.begin(), o.exact_.end());
     return;
@@ -320,7 +349,7 @@ void BlockStats::add_run(const StatsLayout& layout, int run, const RunRow& row, 
   }
 }
 
-void BlockStats::summarise(const StatsLayout& layout) {
+void BlockStats::summarise(const StatsLayout& layout, bool keys) {
   // Run-major loops over the block's row-major values (contiguous, vectorisable); every
   // cell still sees its runs in run order, so each cell's arithmetic is the per-cell
   // two-pass sum, bit for bit.
@@ -364,6 +393,8 @@ void BlockStats::summarise(const StatsLayout& layout) {
         quantiles[static_cast<std::size_t>(q)].append(std::abs(row[c]));
     }
   }
+  if (keys)
+    for (auto& q : quantiles) q.to_keys();
 }
 
 // --- McPartial -----------------------------------------------------------------------
@@ -419,6 +450,11 @@ void McPartial::add(BlockStats& b) {
                                 std::to_string(b.runs) + " of its " + std::to_string(size) +
                                 " runs");
   if (b.moments.empty()) b.summarise(layout_);
+  for (std::size_t q = 0; q < quantiles_.size() && q < b.quantiles.size(); ++q)
+    if (b.quantiles[q].is_keyed() && quantiles_[q].is_exact())
+      throw std::invalid_argument("McPartial: block " + std::to_string(b.block) +
+                                  " comes as sketch keys but percentile cell " + std::to_string(q) +
+                                  " is still exact");
   blocks_in_[b.block] = true;
   runs_done_ += b.runs;
   failed_ += b.failed;
@@ -501,6 +537,12 @@ std::vector<Summary> McPartial::summaries(int threads) const {
   for (std::size_t t = pool.size() + 1; t < T; ++t) range(n * t / T, n * (t + 1) / T);
   for (auto& th : pool) th.join();
   return out;
+}
+
+bool McPartial::all_sketched() const {
+  for (const auto& q : quantiles_)
+    if (q.is_exact()) return false;
+  return true;
 }
 
 bool McPartial::percentiles_exact() const {

@@ -71,6 +71,12 @@ class AbsQuantiles {
   void clear();
   /// Bytes held (buffers and buckets).
   std::size_t bytes() const;
+  /// A block's values turned into their sketch keys (the logarithms taken here, in the
+  /// worker, not under the merge lock); merge() of keyed values into a sketch adds the
+  /// keys in the order the values would have been added: the same sketch bit for bit.
+  /// Only for a block bound for a partial whose cell is a sketch already.
+  void to_keys();
+  bool is_keyed() const { return keyed_; }
 
  private:
   void to_sketch();
@@ -83,6 +89,9 @@ class AbsQuantiles {
   std::int64_t zeros_ = 0, infs_ = 0, n_ = 0;  ///< sketch: exact zeros, infinities, all
   int lo_key_ = 0;                             ///< key of buckets_[0] (the collapsed one)
   std::vector<std::uint32_t> buckets_;
+  bool keyed_ = false;     ///< to_keys(): the values are in keys_ (+ the two counts)
+  std::vector<int> keys_;  ///< the finite non-zero values' keys, in value order
+  std::int64_t key_zeros_ = 0, key_infs_ = 0;
 };
 
 /// Summary (stats.hpp) of a cell from its moments and, if any, its percentiles (else the
@@ -144,8 +153,10 @@ struct BlockStats {
   void reset(const StatsLayout& layout, int b, bool keep_per_run);
   /// Add run `run` (the next one of the block, in order).
   void add_run(const StatsLayout& layout, int run, const RunRow& row, bool keep_per_run);
-  /// The moments and percentile buffers of the block's cells (McPartial::add calls it).
-  void summarise(const StatsLayout& layout);
+  /// The moments and percentile buffers of the block's cells (McPartial::add calls it);
+  /// with `keys`, the percentile buffers as sketch keys (AbsQuantiles::to_keys: for a
+  /// partial whose cells are all sketches, McPartial::all_sketched).
+  void summarise(const StatsLayout& layout, bool keys = false);
 };
 
 /// The statistics of a set of runs so far: a partial result that merges with others.
@@ -166,6 +177,8 @@ class McPartial {
   std::int64_t failed() const { return failed_; }
   const std::map<int, std::string>& listed_failures() const { return failures_; }
   const CvodeStats& cvode() const { return cvode_; }
+  /// Every percentile cell is a sketch (from then on a block may come keyed).
+  bool all_sketched() const;
   /// The cell summaries, layout order; call once all blocks are in.
   /// (on `threads` threads: the same numbers at any count).
   std::vector<Summary> summaries(int threads = 1) const;

@@ -145,6 +145,9 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   std::atomic<int> next{0};  // the next block to hand out
   int done = 0;              // runs finished, guarded by merge
   std::mutex merge;
+  // Once every percentile cell of the partial is a sketch, blocks come as sketch keys: the
+  // logarithms are taken by the workers, outside the merge lock (the same sketch).
+  std::atomic<bool> sketched{false};
   std::atomic<bool> stop{false};  // a thread could not start, a worker failed, or a signal
   std::exception_ptr failure;     // the first exception of a worker, rethrown after join
   auto work = [&]() {
@@ -193,9 +196,10 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
         if (opt.progress) opt.progress(++done);  // under the lock: 1, 2, ... in order
       }
       const auto s0 = std::chrono::steady_clock::now();
-      block.summarise(d.layout);  // outside the lock
+      block.summarise(d.layout, sketched.load());  // outside the lock
       std::lock_guard<std::mutex> lock(merge);
       partial.add(block);
+      if (!sketched.load() && partial.all_sketched()) sketched = true;
       d.stats_peak_bytes = std::max(d.stats_peak_bytes, partial.bytes());
       stats_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     }

@@ -48,7 +48,7 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
   for (const StateBlock& b : kStateLayout)
     if (!b.attitude) true_state(b, draws.errors, truth.data() + b.offset);
   for (const FineEpoch& ep : fine.epochs) {
-    FineEpochScore s;
+    FineEpochScore& s = out.fine.emplace_back();  // in place
     s.t_s = ep.t_s;
     const Mat3& C_p_n_true = sim.truth.C_p_n[ep.period];
     s.abg = attitude_error_n(ep.C_c_n, C_p_n_true);
@@ -66,7 +66,6 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
       }
     }
     s.nees = inverse_quadratic_form(ep.P, s.error);  // +inf if P is not positive definite
-    out.fine.push_back(s);
     if (!s.abg.allFinite() || s.abg.cwiseAbs().maxCoeff() > kSmallAngleLimitRad)
       return "fine filter diverged: attitude error beyond 0.1 rad (small-angle model broken) at t "
              "= " +

@@ -456,3 +456,40 @@ BOOST_AUTO_TEST_CASE(merging_refuses_overlaps_and_mismatches) {
   a.merge(partial_of(s, {3, 2}, 100000));
   BOOST_TEST(same_bits(partial_of(s, all_blocks(4), 100000).summaries(), a.summaries()));
 }
+
+// Once every percentile cell of the partial is a sketch, a block may come as sketch keys
+// (the Monte Carlo's workers take the logarithms outside the merge lock): the same
+// partial bit for bit, with collapsed sketches too; a keyed block into a cell still exact
+// is refused with nothing changed.
+BOOST_AUTO_TEST_CASE(keyed_blocks_merge_to_the_same_sketch) {
+  const int runs = 13 * kStatsBlockRuns - 5;
+  const std::size_t capacity = 40;
+  for (const bool wide : {false, true}) {
+    const Synthetic s = synthetic(runs, 17, wide);
+    const McPartial plain = partial(s, 0, 13, false, capacity);
+    McPartial keyed(s.layout, capacity, true, runs);
+    BlockStats bs;
+    int keyed_blocks = 0;
+    for (int b = 0; b < 13; ++b) {
+      bs.reset(s.layout, b, true);
+      for (int r = b * kStatsBlockRuns; r < std::min(runs, (b + 1) * kStatsBlockRuns); ++r)
+        bs.add_run(s.layout, r, s.rows[static_cast<std::size_t>(r)], true);
+      const bool keys = keyed.all_sketched();
+      bs.summarise(s.layout, keys);
+      keyed_blocks += keys ? 1 : 0;
+      keyed.add(bs);
+    }
+    BOOST_TEST(keyed_blocks >= 8, "wide " << wide);
+    BOOST_TEST(same_bits(plain.summaries(), keyed.summaries()), "wide " << wide);
+  }
+  const Synthetic s = synthetic(runs);
+  McPartial fresh(s.layout, capacity, true, runs);
+  BlockStats bs;
+  bs.reset(s.layout, 0, true);
+  for (int r = 0; r < kStatsBlockRuns; ++r)
+    bs.add_run(s.layout, r, s.rows[static_cast<std::size_t>(r)], true);
+  bs.summarise(s.layout, true);
+  BOOST_CHECK_THROW(fresh.add(bs), std::invalid_argument);
+  BOOST_TEST(fresh.runs_done() == 0);
+  BOOST_TEST(!fresh.has_block(0));
+}
