@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
 #include <thread>
 
@@ -45,14 +46,12 @@ std::vector<TruthBenchRow> bench_truth(Case c) {
   return rows;
 }
 
-namespace {
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
-}  // namespace
 
 McBench bench_monte_carlo(const Case& c, int runs, const std::vector<int>& thread_counts,
                           int pairs) {
@@ -173,6 +172,54 @@ nlohmann::json ProcessBenchRow::to_json() const {
           {"runs_per_s", wall_s > 0 ? static_cast<double>(runs) / wall_s : 0.0},
           {"peak_rss_mb", peak_rss_mb},
           {"exit_status", exit_status}};
+}
+
+void bench_in_turn(std::vector<ProcessSeries>& commands, int pairs) {
+  for (int p = 0; p < pairs; ++p)
+    for (ProcessSeries& c : commands) {
+      const ProcessBenchRow r = bench_process(c.exe, c.label, c.args, c.runs);
+      c.wall_s.push_back(r.wall_s);
+      c.peak_rss_mb = std::max(c.peak_rss_mb, r.peak_rss_mb);
+      if (c.exit_status == 0) c.exit_status = r.exit_status;
+      if (c.report_dir.empty() || r.exit_status != 0) continue;
+      std::ifstream in(c.report_dir + "/report.json");
+      const nlohmann::json rep = nlohmann::json::parse(in, nullptr, false);
+      const nlohmann::json* w = nullptr;
+      if (!rep.is_discarded() && rep.contains("performance")) w = &rep["performance"]["wall_s"];
+      if (!w || !w->is_number())
+        throw std::runtime_error("bench: " + c.report_dir +
+                                 "/report.json has no /performance/wall_s");
+      c.mc_wall_s.push_back(w->get<double>());
+    }
+  for (ProcessSeries& c : commands) {
+    c.median_wall_s = median(c.wall_s);
+    c.median_mc_wall_s = median(c.mc_wall_s);
+  }
+}
+
+std::vector<double> pair_ratios(const ProcessSeries& a, const ProcessSeries& b, bool mc) {
+  const auto& x = mc ? a.mc_wall_s : a.wall_s;
+  const auto& y = mc ? b.mc_wall_s : b.wall_s;
+  std::vector<double> r;
+  for (std::size_t p = 0; p < std::min(x.size(), y.size()); ++p)
+    r.push_back(y[p] > 0 ? x[p] / y[p] : 0.0);
+  return r;
+}
+
+nlohmann::json ProcessSeries::to_json() const {
+  nlohmann::json j = {{"label", label},
+                      {"exe", exe},
+                      {"args", args},
+                      {"runs", runs},
+                      {"wall_s", wall_s},
+                      {"median_wall_s", median_wall_s},
+                      {"peak_rss_mb", peak_rss_mb},
+                      {"exit_status", exit_status}};
+  if (!report_dir.empty()) {
+    j["monte_carlo_wall_s"] = mc_wall_s;
+    j["median_monte_carlo_wall_s"] = median_mc_wall_s;
+  }
+  return j;
 }
 
 nlohmann::json McBench::to_json() const {

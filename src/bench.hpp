@@ -4,6 +4,7 @@
 /// printed by the CLI and recorded in the report folder.
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "case.hpp"
@@ -81,5 +82,40 @@ struct ProcessBenchRow {
 /// std::runtime_error when the child cannot be started.
 ProcessBenchRow bench_process(const std::string& exe, const std::string& label,
                               const std::vector<std::string>& args, long long runs);
+
+/// One command timed as a child process several times, in turn with others (the noise of
+/// the machine is shared: compare them pair by pair).
+struct ProcessSeries {
+  std::string key;    ///< as recorded, e.g. "run_with_pages"
+  std::string label;  ///< as printed
+  std::string exe;
+  std::vector<std::string> args;
+  long long runs = 0;
+  std::vector<double> wall_s;  ///< one per pair
+  double median_wall_s = 0.0;
+  /// Non-empty: the command writes REPORT_DIR/report.json, whose /performance/wall_s (the
+  /// Monte Carlo's own wall time, in the child) is read after each pair into mc_wall_s.
+  std::string report_dir;
+  std::vector<double> mc_wall_s;
+  double median_mc_wall_s = 0.0;
+  double peak_rss_mb = 0.0;  ///< the largest over the pairs
+  int exit_status = 0;       ///< the first non-zero one, else 0
+  static ProcessSeries of(std::string key, std::string label, std::string exe,
+                          std::vector<std::string> args, long long runs) {
+    ProcessSeries s;
+    s.key = std::move(key);
+    s.label = std::move(label);
+    s.exe = std::move(exe);
+    s.args = std::move(args);
+    s.runs = runs;
+    return s;
+  }
+  nlohmann::json to_json() const;
+};
+/// Run the commands one after another, `pairs` times over (A B C A B C ...).
+void bench_in_turn(std::vector<ProcessSeries>& commands, int pairs);
+/// Per-pair ratios a.wall_s[p] / b.wall_s[p] (mc: of mc_wall_s).
+std::vector<double> pair_ratios(const ProcessSeries& a, const ProcessSeries& b, bool mc = false);
+double median(std::vector<double> v);
 
 }  // namespace platalign

@@ -1,9 +1,13 @@
 #include "covariance_analysis.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 #include "coarse.hpp"
 #include "fine.hpp"
@@ -578,20 +582,58 @@ std::vector<AttitudeNode> attitude_nodes(const Case& c, const CovarianceOptions&
   return nodes;
 }
 
-CovarianceOptions covariance_options_for(const Case& c) {
+CovarianceOptions covariance_options_for(const Case& c, int threads) {
   CovarianceOptions o;
   o.attitude_samples = std::max(1, std::min(o.attitude_samples, c.monte_carlo.runs));
+  o.threads = threads;
   return o;
 }
+
+namespace {
+
+/// analyse_at() for nodes[from, from + out.size()), one per thread (the first on the
+/// caller's). A failure is rethrown after the join: the lowest node's, whatever the
+/// thread timing.
+void analyse_batch(const Case& c, const Parameters& p, const std::vector<AttitudeNode>& nodes,
+                   std::size_t from, std::vector<CovarianceResult>& out) {
+  std::vector<std::exception_ptr> failure(out.size());
+  auto one = [&](std::size_t j) {
+    try {
+      out[j] = analyse_at(c, p, nodes[from + j].C_p_n0);
+    } catch (...) {
+      failure[j] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  std::size_t started = 1;
+  try {
+    for (; started < out.size(); ++started) pool.emplace_back(one, started);
+  } catch (const std::system_error&) {  // fewer threads: the rest on this one
+  }
+  one(0);
+  for (std::size_t j = started; j < out.size(); ++j) one(j);
+  for (auto& t : pool) t.join();
+  for (const auto& f : failure)
+    if (f) std::rethrow_exception(f);
+}
+
+}  // namespace
 
 CovarianceResult covariance_analysis(const Case& c, const CovarianceOptions& o) {
   const auto t_begin = std::chrono::steady_clock::now();
   const Parameters p(c);
   const std::vector<AttitudeNode> nodes = attitude_nodes(c, o);
   CovarianceResult r;
+  const int hw = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const auto T = static_cast<std::size_t>(std::clamp(o.threads > 0 ? o.threads : hw, 1, 64));
+  std::vector<CovarianceResult> batch;  // at most T results held at once
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     const AttitudeNode& a = nodes[i];
-    const CovarianceResult one = analyse_at(c, p, a.C_p_n0);
+    if (i % T == 0) {
+      batch.assign(std::min(T, nodes.size() - i), CovarianceResult{});
+      analyse_batch(c, p, nodes, i, batch);
+    }
+    const CovarianceResult& one = batch[i % T];
     if (i == 0) {
       r.sources = one.sources;
       r.assumptions = one.assumptions;

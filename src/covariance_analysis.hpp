@@ -89,6 +89,9 @@ struct CovarianceResult {
 inline constexpr int kMaxAttitudeSamples = 100000;
 struct CovarianceOptions {
   int attitude_samples = 64;
+  /// Threads analysing the attitudes side by side (each attitude on its own, summed in
+  /// node order: the same numbers at any count); 0: all hardware threads.
+  int threads = 1;
 };
 struct AttitudeNode {
   Mat3 C_p_n0 = Mat3::Identity();
@@ -97,8 +100,8 @@ struct AttitudeNode {
 std::vector<AttitudeNode> attitude_nodes(const Case& c, const CovarianceOptions& o = {});
 /// The options the reports use: the default attitude sample, but never more attitudes than
 /// the case's Monte Carlo has runs (so the analysis costs about what a few runs cost when
-/// the Monte Carlo is small, e.g. `--runs 1`).
-CovarianceOptions covariance_options_for(const Case& c);
+/// the Monte Carlo is small, e.g. `--runs 1`), on `threads` threads (0: all).
+CovarianceOptions covariance_options_for(const Case& c, int threads = 1);
 
 /// The analysis of a case. Throws AlignmentError (coarse.hpp) when a nominal coarse
 /// geometry is degenerate, std::invalid_argument for a case it cannot linearise

@@ -25,8 +25,9 @@ std::string utc_now() {
 
 }  // namespace
 
-json build_covariance_report(const Case& c, const ReportContext& ctx) {
-  return build_covariance_report(c, covariance_analysis(c, covariance_options_for(c)), ctx);
+json build_covariance_report(const Case& c, const ReportContext& ctx, int threads) {
+  return build_covariance_report(c, covariance_analysis(c, covariance_options_for(c, threads)),
+                                 ctx);
 }
 
 json build_covariance_report(const Case& c, const CovarianceResult& r, const ReportContext& ctx) {

@@ -13,7 +13,8 @@ namespace platalign {
 
 struct CovarianceResult;
 
-nlohmann::json build_covariance_report(const Case& c, const ReportContext& ctx);
+/// The analysis runs on `threads` threads (0: all cores; the same numbers at any count).
+nlohmann::json build_covariance_report(const Case& c, const ReportContext& ctx, int threads = 1);
 /// The same from an analysis already made (covariance_analysis(c, covariance_options_for(c))),
 /// e.g. by the covariance sweep method (sweep.hpp), which also needs the result itself.
 nlohmann::json build_covariance_report(const Case& c, const CovarianceResult& r,

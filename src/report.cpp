@@ -434,11 +434,12 @@ json tuning_json(const Case& c) {
 /// true-error budget at the end of each phase, its verdicts, and at every claim of
 /// `verdicts` (the Monte Carlo's, when given) the ratio of the two 3 sigma. `given`: an
 /// analysis already made, else it is made here (and a failure is reported, not thrown).
-json covariance_analysis_json(const Case& c, const CovarianceResult* given, const json& verdicts) {
+json covariance_analysis_json(const Case& c, const CovarianceResult* given, const json& verdicts,
+                              int threads) {
   CovarianceResult computed;
   if (!given) {
     try {
-      computed = covariance_analysis(c, covariance_options_for(c));
+      computed = covariance_analysis(c, covariance_options_for(c, threads));
     } catch (const std::exception& e) {
       return {{"available", false}, {"reason", e.what()}};
     }
@@ -606,7 +607,7 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   j["sample_run"] = sample_run_json(d);
   j["covariance_analysis"] =
       ctx.covariance_analysis
-          ? covariance_analysis_json(c, nullptr, j["verdicts"])
+          ? covariance_analysis_json(c, nullptr, j["verdicts"], opt.threads)
           : json{{"available", false},
                  {"reason", "not requested (a report read only for its Monte Carlo statistics)"}};
   // Its time is a property of the machine, like the Monte Carlo's: in /performance.

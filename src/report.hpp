@@ -30,9 +30,9 @@ nlohmann::json build_report(const Case& c, const McData& d, const McOptions& opt
 /// The linear covariance analysis of the case in report form (docs/report-schema.md
 /// "covariance_analysis"), of `given` or, if null, of an analysis made here;
 /// `verdicts` are the Monte Carlo's /verdicts to compare with, or null (a covariance-only
-/// report).
+/// report); an analysis made here runs on `threads` threads (0: all; the same numbers).
 nlohmann::json covariance_analysis_json(const Case& c, const CovarianceResult* given,
-                                        const nlohmann::json& verdicts);
+                                        const nlohmann::json& verdicts, int threads = 1);
 
 /// The paper's Table 2 (arcsec), for the side-by-side comparison in the report of a case
 /// with "reference": "paper" (no other report has it): the data file

@@ -455,7 +455,8 @@ BOOST_AUTO_TEST_CASE(bench_with_failed_runs_reports_identical) {
   TempDir d;
   json diverging = short_case();
   diverging["fine"] = {{"feedback_sign", -1}};
-  const CliResult r = run_cli("bench " + d.write("diverging.json", diverging.dump()) + " --runs 4");
+  const CliResult r =
+      run_cli("bench " + d.write("diverging.json", diverging.dump()) + " --runs 4 --report-runs 0");
   BOOST_TEST(r.status == 0, r.output);
   BOOST_TEST(r.output.find("identical across thread counts: yes") != std::string::npos, r.output);
 }
@@ -466,11 +467,37 @@ BOOST_AUTO_TEST_CASE(bench_times_run_and_sweep_as_child_processes) {
   TempDir d;
   const std::string file = d.write("c.json", short_case().dump());
   const fs::path out = d.path / "bench.json";
-  const CliResult r =
-      run_cli("bench " + file + " --runs 2 --scaling 3 --sweep-points 2 --out " + out.string());
+  // --versus this very build: both series run, with their Monte Carlo times read back.
+  const CliResult r = run_cli("bench " + file +
+                              " --runs 2 --pairs 2 --scaling 3 --sweep-points 2 --report-runs 3 "
+                              "--versus " +
+                              platalign::test::cli_path() + " --out " + out.string());
   BOOST_TEST_REQUIRE(r.status == 0, r.output);
   std::ifstream in(out);
   const json b = json::parse(in);
+  // The fixed cost of a report: three commands, each timed once per pair.
+  const json& rc = b.at("report_fixed_cost");
+  BOOST_TEST(rc.at("runs").get<int>() == 3);
+  for (const char* k : {"run_no_pages", "run_with_pages", "report_pages"}) {
+    BOOST_TEST(rc.at(k).at("exit_status").get<int>() == 0, k);
+    BOOST_TEST(rc.at(k).at("wall_s").size() == 2u, k);
+  }
+  BOOST_TEST(rc.at("pages_wall_s").get<double>() ==
+             rc.at("run_with_pages").at("median_wall_s").get<double>() -
+                 rc.at("run_no_pages").at("median_wall_s").get<double>());
+  const json& vs = b.at("versus_stored_build");
+  BOOST_TEST_REQUIRE(vs.at("rows").size() == 2u);  // 1 and 2 threads
+  for (const json& row : vs.at("rows")) {
+    BOOST_TEST(row.at("monte_carlo_stored_over_this").size() == 2u);
+    for (const char* who : {"stored", "this"}) {
+      const json& w = row.at(who).at("monte_carlo_wall_s");
+      BOOST_TEST_REQUIRE(w.size() == 2u);
+      // The child's own Monte Carlo time is inside its whole-process time.
+      for (int p = 0; p < 2; ++p)
+        BOOST_TEST(w.at(p).get<double>() < row.at(who).at("wall_s").at(p).get<double>());
+    }
+  }
+  BOOST_TEST(r.output.find("fixed cost of a report (3 runs") != std::string::npos, r.output);
   BOOST_TEST_REQUIRE(b.at("scaling").size() == 1u);
   const json& run = b.at("scaling").at(0);
   BOOST_TEST(run.at("exit_status").get<int>() == 0);
@@ -484,6 +511,9 @@ BOOST_AUTO_TEST_CASE(bench_times_run_and_sweep_as_child_processes) {
   BOOST_TEST(r.output.find("2 x 2 runs: wall") != std::string::npos, r.output);
   // One point is not a sweep.
   const CliResult bad = run_cli("bench " + file + " --runs 2 --sweep-points 1");
+  const CliResult no_exe = run_cli("bench " + file + " --runs 2 --versus " + file + ".missing");
+  BOOST_TEST(no_exe.status == 2, no_exe.output);
+  BOOST_TEST(no_exe.output.find("--versus") != std::string::npos, no_exe.output);
   BOOST_TEST(bad.status == 2, bad.output);
   BOOST_TEST(bad.output.find("--sweep-points") != std::string::npos, bad.output);
 }
@@ -865,7 +895,8 @@ BOOST_AUTO_TEST_CASE(force_writes_a_validation_record_and_record_stamps_it) {
       run_cli("compare " + rec.string() + " --no-plots --force --out " + cmp.string()).status == 0);
   // bench and export-trace write their file into a record with --force.
   const CliResult b =
-      run_cli("bench " + file + " --runs 2 --force --out " + rec.string() + "/benchmark.json");
+      run_cli("bench " + file + " --runs 2 --pairs 1 --report-runs 0 --force --out " +
+              rec.string() + "/benchmark.json");
   BOOST_TEST(b.status == 0, b.output);
   BOOST_TEST(read_json(rec / "benchmark.json")["tool_version"] == platalign::kVersion);
   expect_no_scratch(d.path);

@@ -12,6 +12,7 @@
 
 #include "alignment.hpp"
 #include "covariance_analysis.hpp"
+#include "report.hpp"
 #include "support/cases.hpp"
 #include "units.hpp"
 
@@ -359,6 +360,28 @@ BOOST_AUTO_TEST_CASE(attitude_sample_is_the_monte_carlos) {
   for (int i : {0, 63})
     BOOST_TEST((nodes[i].C_p_n0 - draw_run(c, c.monte_carlo.seed, i).C_p_n0).norm() == 0.0);
   BOOST_CHECK_THROW(covariance_analysis(c, {0}), std::invalid_argument);
+}
+
+// The attitudes analysed side by side are summed in node order: the same numbers at any
+// thread count, including a last batch smaller than the thread count (5 attitudes on 2
+// and 3 threads). Compared as the report's JSON (every number it prints), bit for bit.
+BOOST_AUTO_TEST_CASE(threads_give_the_same_analysis) {
+  const Case c = load_case(case_path("paper_baseline"));
+  auto doc = [&](int threads) {
+    const CovarianceResult r = covariance_analysis(c, {5, threads});
+    BOOST_TEST(r.attitude_nodes == 5);
+    nlohmann::json j = covariance_analysis_json(c, &r, nullptr);
+    j.erase("wall_s");
+    return j;
+  };
+  const nlohmann::json one = doc(1);
+  BOOST_TEST(one.dump().size() > 10000u);  // the analysis is there, not an empty object
+  for (int t : {2, 3, 0}) BOOST_TEST(doc(t) == one, "threads " << t);
+  // A different sample is a different analysis: the comparison can fail.
+  const CovarianceResult r4 = covariance_analysis(c, {4, 2});
+  nlohmann::json four = covariance_analysis_json(c, &r4, nullptr);
+  four.erase("wall_s");
+  BOOST_TEST(four != one);
 }
 
 BOOST_AUTO_TEST_CASE(period_mean_samples_are_refused) {

@@ -170,12 +170,12 @@ void print_pages_outcome(const std::string& dir, const ReportOutcome& o, bool pl
             : "");
 }
 
-/// The pages of pub.dir()/report.json built beside it. If they cannot be (gnuplot
+/// The pages of `report` (pub.dir()/report.json) built beside it. If they cannot be (gnuplot
 /// missing...), report.json is published alone -- the Monte Carlo is not lost, and no
 /// page of an earlier run stays beside it -- and the error goes on.
-ReportOutcome build_pages_or_publish_report_alone(Publication& pub) {
+ReportOutcome build_pages_or_publish_report_alone(Publication& pub, const JsonReader& report) {
   try {
-    return build_html_report(pub.dir());
+    return build_html_report(pub.dir(), report);
   } catch (const Interrupted&) {
     throw;  // nothing published
   } catch (...) {
@@ -188,6 +188,75 @@ ReportOutcome build_pages_or_publish_report_alone(Publication& pub) {
     }
     throw;
   }
+}
+
+/// The fixed cost of a report: `run CASE --runs N` without its pages and with them, and
+/// `report` (the pages alone, from that report.json), child processes in turn `pairs`
+/// times; medians. Outputs into scratch.
+json bench_report_cost(const std::string& exe, const std::string& case_file, int runs, int pairs,
+                       const std::string& scratch, bool& ok) {
+  const std::string n = std::to_string(runs), dir = scratch + "/report-cost";
+  std::vector<ProcessSeries> cmds = {
+      ProcessSeries::of(
+          "run_no_pages", "run --runs " + n + " --no-html", exe,
+          {"run", case_file, "--runs", n, "--no-html", "--quiet", "--out", dir + "-json"}, runs),
+      ProcessSeries::of("run_with_pages", "run --runs " + n, exe,
+                        {"run", case_file, "--runs", n, "--quiet", "--out", dir}, runs),
+      ProcessSeries::of("report_pages", "report (the pages alone)", exe, {"report", dir}, runs)};
+  for (auto& c : cmds) c.args.push_back("--force");  // the same folders, pair after pair
+  bench_in_turn(cmds, pairs);
+  std::printf("fixed cost of a report (%d runs; child processes in turn, median of %d):\n", runs,
+              pairs);
+  json j = {{"runs", runs}, {"pairs", pairs}};
+  for (const ProcessSeries& c : cmds) {
+    std::printf("  %-28s wall %6.3f s%s\n", c.label.c_str(), c.median_wall_s,
+                c.exit_status ? (" (exit " + std::to_string(c.exit_status) + ")").c_str() : "");
+    ok = ok && c.exit_status == 0;
+    j[c.key] = c.to_json();
+  }
+  const double pages = cmds[1].median_wall_s - cmds[0].median_wall_s;
+  std::printf("  pages (with - without)       wall %6.3f s\n", pages);
+  j["pages_wall_s"] = pages;
+  return j;
+}
+
+/// This build beside a stored one: `run CASE --runs N --threads T --no-html --per-run no`
+/// of each in turn, `pairs` times at 1 and 2 threads; per-pair ratios stored / this, of
+/// the whole process and of the Monte Carlo's own wall time.
+json bench_versus(const std::string& exe, const std::string& stored, const std::string& case_file,
+                  int runs, int pairs, const std::string& scratch, bool& ok) {
+  json rows = json::array();
+  std::printf("this build beside %s (run --no-html --per-run no, %d runs, %d pairs):\n",
+              stored.c_str(), runs, pairs);
+  for (const int t : {1, 2}) {
+    std::vector<ProcessSeries> cmds(2);
+    for (int i = 0; i < 2; ++i) {
+      const std::string dir = scratch + "/versus-" + std::to_string(i);
+      cmds[i] = ProcessSeries::of(
+          i ? "this" : "stored", i ? "this build" : "stored build", i ? exe : stored,
+          {"run", case_file, "--runs", std::to_string(runs), "--threads", std::to_string(t),
+           "--no-html", "--per-run", "no", "--quiet", "--force", "--out", dir},
+          runs);
+      cmds[i].report_dir = dir;
+    }
+    bench_in_turn(cmds, pairs);
+    for (const auto& c : cmds) ok = ok && c.exit_status == 0;
+    const std::vector<double> whole = pair_ratios(cmds[0], cmds[1]);
+    const std::vector<double> mc = pair_ratios(cmds[0], cmds[1], true);
+    std::printf(
+        "  threads %d: Monte Carlo %.3f s (stored %.3f s), ratio per pair median %.2f; "
+        "whole process %.3f s (stored %.3f s), ratio %.2f\n",
+        t, cmds[1].median_mc_wall_s, cmds[0].median_mc_wall_s, median(mc), cmds[1].median_wall_s,
+        cmds[0].median_wall_s, median(whole));
+    rows.push_back({{"threads", t},
+                    {"stored", cmds[0].to_json()},
+                    {"this", cmds[1].to_json()},
+                    {"monte_carlo_stored_over_this", mc},
+                    {"monte_carlo_stored_over_this_median", median(mc)},
+                    {"process_stored_over_this", whole},
+                    {"process_stored_over_this_median", median(whole)}});
+  }
+  return {{"stored_exe", stored}, {"runs", runs}, {"pairs", pairs}, {"rows", rows}};
 }
 
 }  // namespace
@@ -218,7 +287,7 @@ int cmd_run_covariance(const RunArgs& a, const Case& c, const std::string& dir) 
   ctx.case_file = a.case_file;
   json report;
   try {
-    report = build_covariance_report(c, ctx);
+    report = build_covariance_report(c, ctx, a.threads.value_or(0));
   } catch (const std::invalid_argument& e) {
     throw CaseError(a.case_file + ": " + e.what());
   }
@@ -277,7 +346,7 @@ int cmd_run(const RunArgs& a) {
   const JsonReader rep(report, "report.json");
   write_file_atomic((pub.dir() / "report.json").string(), report.dump(1) + "\n");
   std::optional<ReportOutcome> pages;
-  if (a.html) pages = build_pages_or_publish_report_alone(pub);
+  if (a.html) pages = build_pages_or_publish_report_alone(pub, rep);
   pub.commit();
   if (!a.quiet) {
     print_run_summary(c, d, ctx, rep);
@@ -476,13 +545,20 @@ int cmd_bench(const BenchArgs& a) {
   json out = b.to_json();
   out["covariance_analysis"] = lincov;
   bool children_ok = true;
-  if (!a.scaling.empty() || a.sweep_points > 0) {
+  if (!a.scaling.empty() || a.sweep_points > 0 || a.report_runs > 0 || !a.versus_exe.empty()) {
     // Each command in its own process: its peak RSS is its own. The outputs go to a
     // scratch folder, removed afterwards.
     char tmpl[] = "/tmp/platalign-bench-XXXXXX";
     const char* scratch = ::mkdtemp(tmpl);
     if (!scratch) throw std::runtime_error("bench: cannot create a scratch folder in /tmp");
     const std::string exe = fs::read_symlink("/proc/self/exe").string();
+    const std::string case_file = fs::absolute(a.case_file).string();
+    if (!a.versus_exe.empty())
+      out["versus_stored_build"] = bench_versus(exe, fs::absolute(a.versus_exe).string(), case_file,
+                                                runs, a.pairs, scratch, children_ok);
+    if (a.report_runs > 0)
+      out["report_fixed_cost"] =
+          bench_report_cost(exe, case_file, a.report_runs, a.pairs, scratch, children_ok);
     if (a.sweep_points > 0) {
       // A study of the case over latitudes (points of about equal cost), every point a
       // full Monte Carlo of --runs runs.

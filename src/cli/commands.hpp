@@ -87,6 +87,8 @@ struct BenchArgs {
   std::vector<int> scaling;  ///< run counts of `run` measured as child processes
   int sweep_points = 0;      ///< > 0: also time a sweep of that many points x runs
   int pairs = 3;             ///< reference + streamed measurements back to back
+  int report_runs = 16;      ///< > 0: time a report's fixed cost on a run of this many runs
+  std::string versus_exe;    ///< non-empty: a stored build's platalign, timed beside this one
 };
 int cmd_bench_truth(const std::string& case_file);
 int cmd_bench(const BenchArgs& a);

@@ -187,6 +187,17 @@ Command add_bench(CLI::App& app) {
                   "also time `sweep` of a study of this many points (the case over latitudes "
                   "0 ... 80 deg N) x --runs runs as a child process [default: none]")
       ->check(CLI::Range(2, 1000));
+  sub->add_option("--report-runs", bench->report_runs,
+                  "time the fixed cost of a report on a Monte Carlo of this many runs, as child "
+                  "processes --pairs times: `run` without its pages, `run` with them, `report` "
+                  "(the pages alone); 0: skip [default: 16]")
+      ->check(CLI::Range(0, 100000));
+  sub->add_option("--versus", bench->versus_exe,
+                  "a stored build's platalign executable: `run CASE --runs N --threads T "
+                  "--no-html --per-run no` of it and of this build in turn, --pairs times at 1 "
+                  "and 2 threads; the ratio per pair of the whole process and of the Monte "
+                  "Carlo's own wall time (its report's /performance/wall_s) [default: none]")
+      ->check(CLI::ExistingFile);
   add_force_flag(sub, bench->force, "the JSON file");
 
   return {sub, [=] { return cmd_bench(*bench); }};

@@ -15,8 +15,10 @@ namespace platalign {
 using report::CaseFigures;
 namespace fs = std::filesystem;
 
-JsonReader load_case_report(const fs::path& file) {
-  JsonReader d = load_report_json(file);
+namespace {
+
+/// Throws ReportInputError unless d has what a case report's pages read.
+void require_case_report_keys(const JsonReader& d) {
   for (const char* key :
        {"/tool", "/case", "/seed", "/runs", "/failed_runs", "/performance", "/phases/coarse",
         "/phases/fine", "/coarse_solver_comparison", "/envelopes/coarse", "/envelopes/fine",
@@ -25,6 +27,13 @@ JsonReader load_case_report(const fs::path& file) {
   (void)d.size("/verdicts");
   // The paper's Table 2 belongs to a case that says it is the paper's experiment.
   if (d.has("/reference") && d.text("/reference") == "paper") (void)d.at("/paper_table2");
+}
+
+}  // namespace
+
+JsonReader load_case_report(const fs::path& file) {
+  JsonReader d = load_report_json(file);
+  require_case_report_keys(d);
   return d;
 }
 
@@ -85,8 +94,10 @@ ReportOutcome as_published(ReportOutcome o, const Publication& pub) {
 
 std::vector<fs::path> case_page_outputs() { return {"index.html", "report.md", "plots"}; }
 
-ReportOutcome build_html_report(const fs::path& dir, const ReportOptions& opt) {
-  return build_pages(load_case_report(dir / "report.json"), dir, opt);
+ReportOutcome build_html_report(const fs::path& dir, const JsonReader& report,
+                                const ReportOptions& opt) {
+  require_case_report_keys(report);
+  return build_pages(report, dir, opt);
 }
 
 ReportOutcome write_html_report(const fs::path& dir, const ReportOptions& opt) {

@@ -61,9 +61,12 @@ ReportOutcome write_html_report(const std::filesystem::path& dir, const ReportOp
 /// The outputs write_html_report() owns, relative to DIR: index.html, report.md, plots.
 std::vector<std::filesystem::path> case_page_outputs();
 
-/// The pages and plots of DIR/report.json written straight into DIR, a folder being
-/// built by a Publication (`run` builds report.json and its pages in one).
-ReportOutcome build_html_report(const std::filesystem::path& dir, const ReportOptions& opt = {});
+/// The pages and plots of `report`, the document written as DIR/report.json, written
+/// straight into DIR, a folder being built by a Publication (`run` builds report.json and
+/// its pages in one, from the document in memory: parsing the file again cost more than
+/// the pages' own HTML).
+ReportOutcome build_html_report(const std::filesystem::path& dir, const JsonReader& report,
+                                const ReportOptions& opt = {});
 
 /// `report` may name a report.json or a directory holding one.
 std::filesystem::path resolve_report_file(const std::filesystem::path& report);

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 #include "io/format.hpp"
 #include "version.hpp"
@@ -118,35 +119,48 @@ std::string inline_svg(const std::string& svg, const std::string& prefix,
   std::string out;
   out.reserve(s.size() + 1024);
   // gnuplot repeats some group ids (gnuplot_plot_N) within one file: those get a suffix.
-  // References (href, url()) point at <defs> entries, which are unique.
-  const std::vector<std::string> id_openers = {" id='", " id=\"", "\tid='", "\tid=\""};
-  const std::vector<std::string> ref_openers = {"href='#", "href=\"#", "url(#"};
-  std::map<std::string, int> seen;
-  for (std::size_t i = 0; i < s.size();) {
+  // References (href, url()) point at <defs> entries, which are unique. Every opener
+  // holds an 'i', 'h' or 'u' at a fixed offset from its start, so the scan jumps from one
+  // such letter to the next (the figures are most of a page's bytes).
+  struct Opener {
+    std::string_view pat;
+    std::size_t key;  // offset of the letter searched for
+    bool is_id;
+  };
+  static constexpr Opener kOpeners[] = {
+      {" id='", 1, true},    {" id=\"", 1, true},    {"\tid='", 1, true}, {"\tid=\"", 1, true},
+      {"href='#", 0, false}, {"href=\"#", 0, false}, {"url(#", 0, false}};
+  std::map<std::string, int, std::less<>> seen;
+  std::size_t copied = 0;  // s[0, copied) is in out
+  for (std::size_t j = s.find_first_of("ihu"); j != std::string::npos;
+       j = s.find_first_of("ihu", j)) {
     bool matched = false;
-    for (const std::string& pat : id_openers) {
-      if (s.compare(i, pat.size(), pat) != 0) continue;
-      const char quote = pat.back();
-      const auto end = s.find(quote, i + pat.size());
-      if (end == std::string::npos) break;
-      const std::string id = s.substr(i + pat.size(), end - i - pat.size());
-      const int n = seen[id]++;
-      out += pat;
+    for (const Opener& o : kOpeners) {
+      if (j < o.key || j - o.key < copied) continue;  // would start inside what is copied
+      const std::size_t i = j - o.key;
+      if (s.compare(i, o.pat.size(), o.pat) != 0) continue;
+      std::size_t next = i + o.pat.size();
+      const auto end = o.is_id ? s.find(o.pat.back(), next) : next;  // the id's closing quote
+      if (end == std::string::npos) continue;  // an unterminated id: left as it is
+      out.append(s, copied, i - copied);
+      out += o.pat;
       out += prefix;
-      out += id;
-      if (n) out += '-' + std::to_string(n + 1);  // char + string: no GCC 12 false -Wrestrict
-      i = end;
+      if (o.is_id) {
+        const std::string_view id(s.data() + next, end - next);
+        auto it = seen.find(id);
+        if (it == seen.end()) it = seen.emplace(std::string(id), 0).first;
+        const int n = it->second++;
+        out += id;
+        if (n) out += '-' + std::to_string(n + 1);  // char + string: no GCC 12 false -Wrestrict
+        next = end;
+      }
+      copied = next;
       matched = true;
       break;
     }
-    for (const std::string& pat : ref_openers) {
-      if (matched || s.compare(i, pat.size(), pat) != 0) continue;
-      out += pat + prefix;
-      i += pat.size();
-      matched = true;
-    }
-    if (!matched) out += s[i++];
+    j = matched ? copied : j + 1;
   }
+  out.append(s, copied, std::string::npos);
   return out;
 }
 

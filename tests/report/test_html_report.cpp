@@ -824,3 +824,35 @@ BOOST_AUTO_TEST_CASE(a_verdict_on_an_inconsistent_filter_shows_why) {
   BOOST_TEST(read(r.mistuned_dir / "report.md").find("filter inconsistent: NEES ") !=
              std::string::npos);
 }
+
+// An inlined figure's ids get the plot's prefix (and a suffix where gnuplot repeats one),
+// its references the prefix, and nothing else changes: the expected page text is written
+// out by hand, including the openers the scan must not take (an id= without the space
+// before it, an unterminated id, a '#' that is not a reference).
+BOOST_AUTO_TEST_CASE(inlined_svg_ids_and_references_are_prefixed) {
+  test::TempDir dir;
+  const std::string svg =
+      "<?xml version=\"1.0\"?>\n<svg width='10'>\n<title>Gnuplot</title>\n"
+      "<defs><path id='dot' d='M0 0h1'/></defs>\n"
+      "<g id=\"gnuplot_plot_1\"><use href='#dot' fill='url(#dot)'/></g>\n"
+      "<g\tid='gnuplot_plot_1' hid='x'><use href=\"#dot\"/></g>\n"
+      "<g id='gnuplot_plot_1'><text>hue #dot uid=1</text></g>\n"
+      "<g id='open\n</svg>\n";
+  {
+    std::ofstream out(dir.path / "f1.svg");
+    out << svg;
+  }
+  report::Page page;
+  page.title = "t";
+  page.figures({{"f1", "cap <1>"}});
+  const std::string html = report::render_html(page, dir.path, true);
+  const std::string expected =
+      "<svg width='10'>\n<title>cap &lt;1&gt;</title>\n"
+      "<defs><path id='f1-dot' d='M0 0h1'/></defs>\n"
+      "<g id=\"f1-gnuplot_plot_1\"><use href='#f1-dot' fill='url(#f1-dot)'/></g>\n"
+      "<g\tid='f1-gnuplot_plot_1-2' hid='x'><use href=\"#f1-dot\"/></g>\n"
+      "<g id='f1-gnuplot_plot_1-3'><text>hue #dot uid=1</text></g>\n"
+      "<g id='open\n</svg>\n";
+  BOOST_TEST_INFO(html);
+  BOOST_TEST(html.find(expected) != std::string::npos);
+}
