@@ -2,6 +2,14 @@
 # linked with the whole library; SOURCE names a file in a subdirectory (tests mirror
 # src/: tests/io/ for src/io/) and LIBS the libraries it needs (the io tests link
 # platalign_io alone, which proves the layer stands on its own).
+# In Release and RelWithDebInfo builds the test files are compiled at -Og: they are glue around
+# the library (built at -O3, as shipped), and -O3's code generation for the templates they
+# instantiate (json, Boost.Test, Eigen) was most of their compile time (test_cli.cpp: 33 s
+# at -O3, 14 s at -Og). Without -ffast-math or -march the level changes no floating-point
+# result. (A precompiled header of Boost.Test, Eigen and json was measured too: no gain,
+# parsing is a tenth of a test's compile time.)
+set(PLATALIGN_TEST_OPTIONS $<$<CONFIG:Release,RelWithDebInfo>:-Og>)
+
 function(platalign_add_test name label)
   cmake_parse_arguments(PARSE_ARGV 2 ARG "" "SOURCE" "LIBS")
   if(NOT ARG_SOURCE)
@@ -20,6 +28,7 @@ function(platalign_add_test name label)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} platalign_warnings Boost::unit_test_framework)
   target_compile_definitions(${name} PRIVATE
     PLATALIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PLATALIGN_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  target_compile_options(${name} PRIVATE ${PLATALIGN_TEST_OPTIONS})
   add_test(NAME ${name} COMMAND ${name} --log_level=test_suite --report_level=short)
   set_tests_properties(${name} PROPERTIES LABELS "${label}")
 endfunction()

@@ -34,7 +34,12 @@ inline CliResult run_shell(const std::string& command) {
 
 /// `platalign <args>` through the shell (args are pasted as they are), stdout and stderr
 /// captured together.
-inline CliResult run_cli(const std::string& args) { return run_shell(cli_path() + " " + args); }
+inline CliResult run_cli(const std::string& args) {
+  std::string command = cli_path();  // appended, not a + chain: no GCC 12 false -Wrestrict
+  command += ' ';
+  command += args;
+  return run_shell(command);
+}
 
 /// run_cli under coreutils `timeout`: killed after `seconds` (status 124, or 137 if it
 /// ignored SIGTERM for 5 s more), so a hang is a failed assertion, not a stuck suite.
