@@ -149,8 +149,21 @@ struct FilterReplay {
   std::vector<StateMat> P;  ///< after each update
 };
 
+/// a b, coefficient by coefficient. For the 9 x 9 (and 9 x n) products of this file
+/// Eigen's operator* takes its blocked matrix-matrix path (sizes past its
+/// coefficient-based threshold), which was about half of the analysis' time.
+template <class A, class B>
+auto mul(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  return a.lazyProduct(b).eval();
+}
+/// a p a^T.
+template <class A, class P>
+auto sandwich(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<P>& p) {
+  return mul(mul(a, p), a.transpose());
+}
+
 Gain kalman_gain(const StateMat& P, const MeasJacobian& H, const Mat3& R) {
-  const MeasJacobian HP = H * P;
+  const MeasJacobian HP = mul(H, P);
   const Mat3 S = HP * H.transpose() + R;
   Eigen::LLT<Mat3> llt(S);
   if (llt.info() != Eigen::Success)
@@ -163,10 +176,10 @@ FilterReplay replay_filter(const NominalRun& n, const Mat3& R) {
   StateMat P = n.P0;
   for (const FineStep& s : n.steps) {
     const StateMat Phi = s.ft.Phi();
-    P = Phi * P * Phi.transpose() + s.ft.Qd();
+    P = sandwich(Phi, P) + s.ft.Qd();
     const Gain K = kalman_gain(P, s.H, R);
-    const StateMat IKH = StateMat::Identity() - K * s.H;
-    P = IKH * P * IKH.transpose() + K * R * K.transpose();
+    const StateMat IKH = StateMat::Identity() - mul(K, s.H);
+    P = sandwich(IKH, P) + sandwich(K, R);
     P = 0.5 * (P + P.transpose()).eval();
     r.K.push_back(K);
     r.P.push_back(P);
@@ -187,7 +200,7 @@ VecX source_variance(const MatX& M, const Parameters& p, const CovarianceSource&
 MatX parameter_covariance(const MatX& M, const Parameters& p) {
   const VecX s = Eigen::Map<const VecX>(p.sigma.data(), p.n());
   const MatX Ms = M * s.asDiagonal();
-  return Ms * Ms.transpose();
+  return mul(Ms, Ms.transpose());
 }
 
 /// The rate error's effect over one torque period: int exp(-[w x](T - s)) u(s) ds for the
@@ -196,7 +209,7 @@ MatX parameter_covariance(const MatX& M, const Parameters& p) {
 MatX period_input(const Parameters& p, const PeriodTransition& pt, const Vec3& w, double T,
                   bool with_drift, const Mat3& C_p_i_start, const Case& c, const Vec3& f_n,
                   double t_start) {
-  MatX B = pt.Gamma * constant_rate_jacobian(p, w, with_drift);
+  MatX B = mul(pt.Gamma, constant_rate_jacobian(p, w, with_drift));
   if (p.f_dependent_drift()) {
     for (std::size_t q = 0; q < kGauss5Nodes.size(); ++q) {
       const double tau = kGauss5Nodes[q] * T;
@@ -478,24 +491,24 @@ CovarianceResult analyse_at(const Case& c, const Parameters& p, const Mat3& C_p_
       if (unmodelled_rate) {
         const double t0 = tl.t(k - 1);
         const Mat3 C_p_i0 = C_i_n(c.site, t0).transpose() * n.sim.truth.C_p_n[k - 1];
-        Bu = (pt.A * Bu).eval() + period_input(p, pt, w, T, false, C_p_i0, c, f_n, t0);
+        Bu = mul(pt.A, Bu) + period_input(p, pt, w, T, false, C_p_i0, c, f_n, t0);
       }
     }
     const StateMat Phi = ft.Phi();
-    Psi.topRows(3) = (ft.A * Psi.topRows(3) + ft.G * Psi.middleRows(kDrift, 3) + Bu).eval();
-    Pg = Phi * Pg * Phi.transpose() + ft.Qd();
-    Pa = Phi * Pa * Phi.transpose();
+    Psi.topRows(3) = (mul(ft.A, Psi.topRows(3)) + mul(ft.G, Psi.middleRows(kDrift, 3)) + Bu).eval();
+    Pg = sandwich(Phi, Pg) + ft.Qd();
+    Pa = sandwich(Phi, Pa);
     const StateMat Phi_f = step.ft.Phi();
-    Pf = Phi_f * Pf * Phi_f.transpose() + step.ft.Qd();
+    Pf = sandwich(Phi_f, Pf) + step.ft.Qd();
     // Update with the filter's gain: e+ = (I - K H) e - K (H_p p + v).
     const Gain K = kalman_gain(Pf, step.H, R);
-    const StateMat IKH = StateMat::Identity() - K * step.H;
-    Pf = IKH * Pf * IKH.transpose() + K * R * K.transpose();
+    const StateMat IKH = StateMat::Identity() - mul(K, step.H);
+    Pf = sandwich(IKH, Pf) + sandwich(K, R);
     Pf = 0.5 * (Pf + Pf.transpose()).eval();
     const Vec3& f = n.sim.truth.f_true_p[k1 - 1];
-    Psi = (IKH * Psi - K * accelerometer_jacobian(p, f, false)).eval();
-    Pg = IKH * Pg * IKH.transpose();
-    Pa = IKH * Pa * IKH.transpose() + (sa * sa) * K * K.transpose();
+    Psi = (mul(IKH, Psi) - mul(K, accelerometer_jacobian(p, f, false))).eval();
+    Pg = sandwich(IKH, Pg);
+    Pa = sandwich(IKH, Pa) + (sa * sa) * mul(K, K.transpose());
     Pg = 0.5 * (Pg + Pg.transpose()).eval();
     Pa = 0.5 * (Pa + Pa.transpose()).eval();
 
@@ -512,7 +525,7 @@ CovarianceResult analyse_at(const Case& c, const Parameters& p, const Mat3& C_p_
     fine.expected_nees.push_back(Pf.ldlt().solve(Ct).trace());
     const MatX PsiN = [&] {
       MatX M = Psi;
-      M.topRows(3) = Ccn * Psi.topRows(3);
+      M.topRows(3) = mul(Ccn, Psi.topRows(3));
       return M;
     }();
     for (std::size_t s = 0; s < p.sources.size(); ++s) {
@@ -787,11 +800,11 @@ FilterCovarianceBudget filter_budget_at(const Case& c, const std::vector<double>
       for (std::size_t s = 0; s < terms.size(); ++s) ft[s].append(pt, terms[s].q, T);
     }
     const Gain& K = replay.K[j];
-    const StateMat IKH = StateMat::Identity() - K * step.H;
+    const StateMat IKH = StateMat::Identity() - mul(K, step.H);
     for (std::size_t s = 0; s < terms.size(); ++s) {
-      P[s] = Phi * P[s] * Phi.transpose() + ft[s].Qd();
-      P[s] = IKH * P[s] * IKH.transpose();
-      if (terms[s].r) P[s] += K * R * K.transpose();
+      P[s] = sandwich(Phi, P[s]) + ft[s].Qd();
+      P[s] = sandwich(IKH, P[s]);
+      if (terms[s].r) P[s] += sandwich(K, R);
       P[s] = 0.5 * (P[s] + P[s].transpose()).eval();
     }
     for (std::size_t i = 0; i < at.size(); ++i) {
