@@ -2,6 +2,8 @@
 // Unit tests of src/bench.hpp: the figures are measured, and reproducibility is judged
 // bit for bit, NaN-aware.
 #include <boost/test/unit_test.hpp>
+#include <stdexcept>
+#include <vector>
 
 #include "bench.hpp"
 #include "support/cases.hpp"
@@ -55,4 +57,34 @@ BOOST_AUTO_TEST_CASE(truth_integrators_agree) {
   BOOST_TEST(rows[0].integrator == "factored");
   BOOST_TEST(rows[1].max_diff_rad < 1e-10);
   BOOST_TEST(rows[1].cvode.solves > rows[0].cvode.solves);
+}
+
+// Commands timed in turn: one wall time per pair each, in the order given, the first
+// non-zero exit status kept, and the per-pair ratios and medians by their definitions.
+BOOST_AUTO_TEST_CASE(commands_in_turn_and_their_ratios) {
+  BOOST_TEST(median({}) == 0.0);
+  BOOST_TEST(median({3.0, 1.0, 2.0}) == 2.0);
+  BOOST_TEST(median({4.0, 1.0, 2.0, 3.0}) == 2.5);
+  std::vector<ProcessSeries> cmds = {ProcessSeries::of("ok", "true", "/bin/true", {}, 1),
+                                     ProcessSeries::of("bad", "false", "/bin/false", {}, 1)};
+  bench_in_turn(cmds, 3);
+  for (const ProcessSeries& c : cmds) {
+    BOOST_TEST(c.wall_s.size() == 3u);
+    BOOST_TEST(c.median_wall_s == median(c.wall_s));
+    BOOST_TEST(c.mc_wall_s.empty());  // no report to read
+  }
+  BOOST_TEST(cmds[0].exit_status == 0);
+  BOOST_TEST(cmds[1].exit_status == 1);
+  const std::vector<double> r = pair_ratios(cmds[0], cmds[1]);
+  BOOST_TEST_REQUIRE(r.size() == 3u);
+  for (int p = 0; p < 3; ++p) BOOST_TEST(r[p] == cmds[0].wall_s[p] / cmds[1].wall_s[p]);
+  // The Monte Carlo's own times, when the series carry them.
+  ProcessSeries a = cmds[0], b = cmds[1];
+  a.mc_wall_s = {2.0, 3.0};
+  b.mc_wall_s = {1.0, 2.0};
+  BOOST_TEST(pair_ratios(a, b, true) == std::vector<double>({2.0, 1.5}));
+  // A command that should have written a report and did not: said, not a silent zero.
+  std::vector<ProcessSeries> missing = {ProcessSeries::of("ok", "true", "/bin/true", {}, 1)};
+  missing[0].report_dir = "/nonexistent/platalign-bench";
+  BOOST_CHECK_THROW(bench_in_turn(missing, 1), std::runtime_error);
 }
