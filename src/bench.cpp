@@ -184,8 +184,10 @@ void bench_in_turn(std::vector<ProcessSeries>& commands, int pairs) {
       if (c.report_dir.empty() || r.exit_status != 0) continue;
       std::ifstream in(c.report_dir + "/report.json");
       const nlohmann::json rep = nlohmann::json::parse(in, nullptr, false);
-      const nlohmann::json* w = nullptr;
-      if (!rep.is_discarded() && rep.contains("performance")) w = &rep["performance"]["wall_s"];
+      const nlohmann::json::json_pointer key("/performance/wall_s");
+      // at() on a checked path: operator[] on a const document with a missing key is UB.
+      const nlohmann::json* w =
+          !rep.is_discarded() && rep.is_object() && rep.contains(key) ? &rep.at(key) : nullptr;
       if (!w || !w->is_number())
         throw std::runtime_error("bench: " + c.report_dir +
                                  "/report.json has no /performance/wall_s");

@@ -2,6 +2,8 @@
 // Unit tests of src/bench.hpp: the figures are measured, and reproducibility is judged
 // bit for bit, NaN-aware.
 #include <boost/test/unit_test.hpp>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <vector>
 
@@ -87,4 +89,21 @@ BOOST_AUTO_TEST_CASE(commands_in_turn_and_their_ratios) {
   std::vector<ProcessSeries> missing = {ProcessSeries::of("ok", "true", "/bin/true", {}, 1)};
   missing[0].report_dir = "/nonexistent/platalign-bench";
   BOOST_CHECK_THROW(bench_in_turn(missing, 1), std::runtime_error);
+  // A report without /performance/wall_s (or not an object) is said the same way.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "platalign_test_bench_report";
+  std::filesystem::create_directories(dir);
+  for (const char* doc :
+       {"{\"performance\": {}}", "[1, 2]", "{\"performance\": {\"wall_s\": \"x\"}}"}) {
+    std::ofstream(dir / "report.json") << doc;
+    std::vector<ProcessSeries> bad = {ProcessSeries::of("ok", "true", "/bin/true", {}, 1)};
+    bad[0].report_dir = dir.string();
+    BOOST_CHECK_THROW(bench_in_turn(bad, 1), std::runtime_error);
+  }
+  std::ofstream(dir / "report.json") << "{\"performance\": {\"wall_s\": 0.25}}";
+  std::vector<ProcessSeries> good = {ProcessSeries::of("ok", "true", "/bin/true", {}, 1)};
+  good[0].report_dir = dir.string();
+  bench_in_turn(good, 2);
+  BOOST_TEST(good[0].mc_wall_s == std::vector<double>({0.25, 0.25}));
+  std::filesystem::remove_all(dir);
 }
