@@ -1,6 +1,9 @@
 #include "mc_stats.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -102,6 +105,85 @@ Summary summary_of(const Moments& m, const AbsQuantiles* q) {
   return s;
 }
 
+// --- Order statistics ----------------------------------------------------------------
+
+void select_order_statistics(const float* v, std::size_t n, const std::size_t* ranks,
+                             std::size_t count, float* out) {
+  // Non-negative floats order as their bit patterns do. Pass 1: a histogram of the top 12
+  // bits (the sign, the exponent and 3 mantissa bits); the bucket of each rank then
+  // follows from the running count, and pass 2 gathers only those buckets' values, in which
+  // the rank is selected. No comparison of the bulk depends on the data: no mispredicted
+  // branches, unlike a partition.
+  constexpr int kShift = 20, kBuckets = 1 << (32 - kShift);  // any bit pattern: in range
+  std::uint32_t hist[kBuckets] = {};
+  std::uint32_t lo_bucket = kBuckets - 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t b = std::bit_cast<std::uint32_t>(v[i]) >> kShift;
+    ++hist[b];
+    lo_bucket = std::min(lo_bucket, b);
+  }
+  // Each rank's bucket and its rank within it.
+  struct Need {
+    std::uint32_t bucket;
+    std::size_t below;  ///< values in lower buckets
+  };
+  Need need_local[16];
+  std::vector<Need> need_heap;
+  Need* need =
+      count <= std::size(need_local) ? need_local : (need_heap.resize(count), need_heap.data());
+  std::size_t cum = 0;
+  std::uint32_t b = lo_bucket;
+  for (std::size_t k = 0; k < count; ++k) {
+    if (ranks[k] >= n) throw std::logic_error("select_order_statistics: rank beyond the values");
+    while (cum + hist[b] <= ranks[k]) cum += hist[b++];
+    need[k] = {b, cum};
+  }
+  // Pass 2: the values of the needed (distinct, ascending) buckets, bucket by bucket.
+  thread_local std::vector<float> cand;
+  std::size_t k = 0;
+  while (k < count) {
+    const std::uint32_t bucket = need[k].bucket;
+    cand.clear();
+    for (std::size_t i = 0; i < n; ++i)
+      if ((std::bit_cast<std::uint32_t>(v[i]) >> kShift) == bucket) cand.push_back(v[i]);
+    auto from = cand.begin();
+    for (; k < count && need[k].bucket == bucket; ++k) {
+      const auto at = cand.begin() + static_cast<std::ptrdiff_t>(ranks[k] - need[k].below);
+      std::nth_element(from, at, cand.end());
+      out[k] = *at;
+      from = at + 1;
+    }
+  }
+}
+
+// --- FloatArena ----------------------------------------------------------------------
+
+FloatArena::FloatArena(std::size_t floats) : floats_(floats) {
+  if (floats == 0) return;
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  const std::size_t bytes = floats * sizeof(float);
+  // Mapped with a huge page's room to spare, so that the buffer can start on one.
+  map_bytes_ = bytes + kHuge;
+  map_ = ::mmap(nullptr, map_bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (map_ == MAP_FAILED) throw std::bad_alloc();
+  const auto at = reinterpret_cast<std::uintptr_t>(map_);
+  const std::uintptr_t aligned = (at + kHuge - 1) & ~(kHuge - 1);
+  base_ = reinterpret_cast<float*>(aligned);
+  // Advice only: without transparent huge pages the buffer is the same, in small pages.
+  (void)::madvise(base_, bytes, MADV_HUGEPAGE);
+}
+
+FloatArena::~FloatArena() {
+  if (map_) ::munmap(map_, map_bytes_);
+}
+
+float* FloatArena::take(std::size_t n) {
+  if (n > floats_ - used_) return nullptr;
+  float* p = base_ + used_;
+  used_ += n;
+  return p;
+}
+
 // --- AbsQuantiles --------------------------------------------------------------------
 
 std::int64_t AbsQuantiles::count() const {
@@ -181,8 +263,8 @@ void AbsQuantiles::sketch_add_key(int k, std::uint64_t count) {
 void AbsQuantiles::to_sketch() {
   if (sketch_) return;
   sketch_ = true;
-  std::vector<float> values;
-  values.swap(exact_);  // frees the buffer
+  decltype(exact_) values;
+  values.swap(exact_);  // frees the buffer (a slice of an arena stays the arena's)
   for (float a : values) sketch_add(a, 1);
 }
 
@@ -242,30 +324,47 @@ double AbsQuantiles::percentile(double p) const {
 
 void AbsQuantiles::percentiles(const double* p, int n, double* out) const {
   if (!sketch_) {
-    // The order statistics each percentile interpolates between, selected in ascending
-    // order (each selection on the part above the previous one): the values a full sort
-    // would put there, at a fraction of its cost.
-    thread_local std::vector<double> s;
-    s.assign(exact_.begin(), exact_.end());
-    if (s.empty()) {
+    if (exact_.empty()) {
       for (int i = 0; i < n; ++i) out[i] = kNan;
       return;
     }
-    std::vector<std::size_t> ranks;
+    // The order statistics each percentile interpolates between (select_order_statistics:
+    // the values a full sort would put there, at a fraction of its cost).
+    const std::size_t size = exact_.size();
+    std::vector<std::size_t> heap_ranks;
+    std::size_t local[16];
+    std::size_t* ranks = local;
+    if (2 * static_cast<std::size_t>(n) > std::size(local)) {
+      heap_ranks.resize(2 * static_cast<std::size_t>(n));
+      ranks = heap_ranks.data();
+    }
+    std::size_t count = 0;
     for (int i = 0; i < n; ++i) {
-      const double h = (static_cast<double>(s.size()) - 1.0) * p[i];
+      const double h = (static_cast<double>(size) - 1.0) * p[i];
       const auto lo = static_cast<std::size_t>(std::floor(h));
-      ranks.push_back(lo);
-      ranks.push_back(std::min(lo + 1, s.size() - 1));
+      ranks[count++] = lo;
+      ranks[count++] = std::min(lo + 1, size - 1);
     }
-    std::sort(ranks.begin(), ranks.end());
-    ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-    auto from = s.begin();
-    for (const std::size_t r : ranks) {
-      std::nth_element(from, s.begin() + static_cast<std::ptrdiff_t>(r), s.end());
-      from = s.begin() + static_cast<std::ptrdiff_t>(r) + 1;
+    std::sort(ranks, ranks + count);
+    count = static_cast<std::size_t>(std::unique(ranks, ranks + count) - ranks);
+    std::vector<float> heap_values;
+    float local_values[16];
+    float* at_rank = count <= std::size(local_values)
+                         ? local_values
+                         : (heap_values.resize(count), heap_values.data());
+    select_order_statistics(exact_.data(), size, ranks, count, at_rank);
+    auto s = [&](std::size_t r) -> double {
+      return at_rank[std::lower_bound(ranks, ranks + count, r) - ranks];
+    };
+    // percentile_sorted()'s interpolation, reading only the selected ranks.
+    for (int i = 0; i < n; ++i) {
+      const double h = (static_cast<double>(size) - 1.0) * p[i];
+      const auto lo = static_cast<std::size_t>(std::floor(h));
+      const std::size_t hi = std::min(lo + 1, size - 1);
+      const double a = s(lo), b = s(hi);
+      out[i] =
+          b == a || h == static_cast<double>(lo) ? a : a + (h - static_cast<double>(lo)) * (b - a);
     }
-    for (int i = 0; i < n; ++i) out[i] = percentile_sorted(s, p[i]);  // reads only ranks
     return;
   }
   for (int i = 0; i < n; ++i) out[i] = sketch_percentile(p[i]);
@@ -277,7 +376,8 @@ double AbsQuantiles::sketch_percentile(double p) const {
   const auto lo = static_cast<std::int64_t>(std::floor(h));
   const std::int64_t hi = std::min(lo + 1, n_ - 1);
   const double a = sketch_order_statistic(lo), b = sketch_order_statistic(hi);
-  if (a == b) return a;  // two infinities among them: no inf - inf
+  // Two infinities among them: no inf - inf; on an order statistic: no 0 * inf.
+  if (a == b || h == static_cast<double>(lo)) return a;
   return a + (h - static_cast<double>(lo)) * (b - a);
 }
 
@@ -350,47 +450,52 @@ void BlockStats::add_run(const StatsLayout& layout, int run, const RunRow& row, 
 }
 
 void BlockStats::summarise(const StatsLayout& layout, bool keys) {
-  // Run-major loops over the block's row-major values (contiguous, vectorisable); every
+  // The cells in tiles small enough for the cache: within a tile, run-major loops over the
+  // block's row-major values (contiguous, vectorisable) whose moments stay in L1; every
   // cell still sees its runs in run order, so each cell's arithmetic is the per-cell
   // two-pass sum, bit for bit.
+  constexpr std::size_t kTile = 256;
   const std::size_t cells = static_cast<std::size_t>(layout.cells());
   moments.assign(cells, Moments{});
-  thread_local std::vector<double> sum;
-  sum.assign(cells, 0.0);
-  for (int r = 0; r < ok_runs; ++r) {
-    const double* row = &values[r * cells];
-    for (std::size_t c = 0; c < cells; ++c) {
-      const double x = row[c];
-      if (std::isnan(x)) continue;
-      Moments& m = moments[c];
-      ++m.n;
-      const double a = std::abs(x);
-      if (a > m.max_abs) m.max_abs = a;
-      if (std::isinf(x))
-        (x > 0 ? m.pos_inf : m.neg_inf) += 1;
-      else
-        sum[c] += x;
+  double sum[kTile];
+  for (std::size_t c0 = 0; c0 < cells; c0 += kTile) {
+    const std::size_t n = std::min(kTile, cells - c0);
+    Moments* m = &moments[c0];
+    std::fill(sum, sum + n, 0.0);
+    for (int r = 0; r < ok_runs; ++r) {
+      const double* row = &values[r * cells + c0];
+      for (std::size_t c = 0; c < n; ++c) {
+        const double x = row[c];
+        if (std::isnan(x)) continue;
+        ++m[c].n;
+        const double a = std::abs(x);
+        if (a > m[c].max_abs) m[c].max_abs = a;
+        if (std::isinf(x))
+          (x > 0 ? m[c].pos_inf : m[c].neg_inf) += 1;
+        else
+          sum[c] += x;
+      }
     }
-  }
-  for (std::size_t c = 0; c < cells; ++c) {
-    Moments& m = moments[c];
-    const std::int64_t nf = m.n - m.pos_inf - m.neg_inf;
-    if (nf > 0) m.mean = sum[c] / static_cast<double>(nf);
-  }
-  for (int r = 0; r < ok_runs; ++r) {
-    const double* row = &values[r * cells];
-    for (std::size_t c = 0; c < cells; ++c) {
-      const double x = row[c];
-      Moments& m = moments[c];
-      if (std::isfinite(x)) m.m2 += (x - m.mean) * (x - m.mean);
+    for (std::size_t c = 0; c < n; ++c) {
+      const std::int64_t nf = m[c].n - m[c].pos_inf - m[c].neg_inf;
+      if (nf > 0) m[c].mean = sum[c] / static_cast<double>(nf);
     }
-  }
-  for (int r = 0; r < ok_runs; ++r) {
-    const double* row = &values[r * cells];
-    for (std::size_t c = 0; c < cells; ++c) {
-      const int q = layout.quantile_cell(static_cast<int>(c));
-      if (q >= 0 && !std::isnan(row[c]))
-        quantiles[static_cast<std::size_t>(q)].append(std::abs(row[c]));
+    for (int r = 0; r < ok_runs; ++r) {
+      const double* row = &values[r * cells + c0];
+      for (std::size_t c = 0; c < n; ++c) {
+        const double x = row[c];
+        if (std::isfinite(x)) m[c].m2 += (x - m[c].mean) * (x - m[c].mean);
+      }
+    }
+    // Each percentile cell's values in run order.
+    for (std::size_t c = 0; c < n; ++c) {
+      const int q = layout.quantile_cell(static_cast<int>(c0 + c));
+      if (q < 0) continue;
+      AbsQuantiles& aq = quantiles[static_cast<std::size_t>(q)];
+      for (int r = 0; r < ok_runs; ++r) {
+        const double x = values[r * cells + c0 + c];
+        if (!std::isnan(x)) aq.append(std::abs(x));
+      }
     }
   }
   if (keys)
@@ -406,9 +511,12 @@ McPartial::McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool
       keep_per_run_(keep_per_run),
       runs_(runs),
       quantiles_(static_cast<std::size_t>(layout.quantile_cells())) {
-  // The exact buffers at their final size at once: min(runs, capacity) values per cell.
-  for (auto& q : quantiles_)
-    q.reserve(std::min<std::size_t>(static_cast<std::size_t>(runs), exact_capacity_));
+  // The exact buffers at their final size at once: min(runs, capacity) values per cell,
+  // side by side in one arena.
+  const std::size_t per_cell =
+      std::min<std::size_t>(static_cast<std::size_t>(runs), exact_capacity_);
+  arena_ = std::make_unique<FloatArena>(per_cell * quantiles_.size());
+  for (auto& q : quantiles_) q.reserve(per_cell, arena_.get());
   if (keep_per_run_) per_run_.assign(static_cast<std::size_t>(runs) * kPerRunValues, kNan);
   blocks_in_.assign(static_cast<std::size_t>((runs + kStatsBlockRuns - 1) / kStatsBlockRuns),
                     false);
@@ -429,7 +537,9 @@ void McPartial::insert(int level, std::int64_t index, Node node) {
     Node left = (index & 1) ? std::move(sib->second) : std::move(node);
     const Node& right = (index & 1) ? node : sib->second;
     for (std::size_t c = 0; c < left.cells.size(); ++c) left.cells[c].merge(right.cells[c]);
+    std::vector<Moments> spare = std::move((index & 1) ? node.cells : sib->second.cells);
     nodes_.erase(sib);
+    spare_cells_.push_back(std::move(spare));
     node = std::move(left);
     ++level;
     index >>= 1;
@@ -476,6 +586,10 @@ void McPartial::add(BlockStats& b) {
             b.per_run[static_cast<std::size_t>(i * kPerRunValues + k)];
   Node node;
   node.cells = std::move(b.moments);
+  if (!spare_cells_.empty()) {
+    b.moments = std::move(spare_cells_.back());
+    spare_cells_.pop_back();
+  }
   insert(0, b.block, std::move(node));
 }
 
@@ -554,6 +668,7 @@ bool McPartial::percentiles_exact() const {
 std::size_t McPartial::bytes() const {
   std::size_t b = per_run_.capacity() * sizeof(double);
   for (const auto& [key, node] : nodes_) b += node.cells.capacity() * sizeof(Moments);
+  for (const auto& cells : spare_cells_) b += cells.capacity() * sizeof(Moments);
   for (const auto& q : quantiles_) b += q.bytes() + sizeof(AbsQuantiles);
   return b;
 }

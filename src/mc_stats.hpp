@@ -51,6 +51,68 @@ struct Moments {
   void merge(const Moments& right);
 };
 
+/// The order statistics of ranks[0..count) (ascending, distinct, each < n; rank 0 the
+/// least) of n non-negative floats, not NaN: out[k] is the value a sort would put at
+/// ranks[k]. Exact; a radix histogram locates each rank's bucket, so the values are read
+/// twice per distinct bucket and compared only within it.
+void select_order_statistics(const float* v, std::size_t n, const std::size_t* ranks,
+                             std::size_t count, float* out);
+
+/// One contiguous, zero-filled block of memory for the exact percentile buffers of a
+/// partial (tens of MB for a large layout), advised to the kernel as transparent huge
+/// pages: its first touch then costs one page fault per 2 MiB instead of one per 4 KiB
+/// (measured: ~0.1 s of a 1000-run baseline on this VM). Hands out slices, never frees
+/// them one by one; its memory goes with it.
+class FloatArena {
+ public:
+  explicit FloatArena(std::size_t floats);
+  ~FloatArena();
+  FloatArena(const FloatArena&) = delete;
+  FloatArena& operator=(const FloatArena&) = delete;
+  /// n floats of the arena, or null when it has not that much left.
+  float* take(std::size_t n);
+  const float* begin() const { return base_; }
+  const float* end() const { return base_ + floats_; }
+
+ private:
+  void* map_ = nullptr;
+  std::size_t map_bytes_ = 0;
+  float* base_ = nullptr;
+  std::size_t floats_ = 0, used_ = 0;
+};
+
+/// The allocator of the exact percentile buffers: slices of an arena when it has one and
+/// room, the heap otherwise (a block's buffers, a buffer that outgrows its slice).
+template <class T>
+struct ArenaAllocator {
+  using value_type = T;
+  using propagate_on_container_copy_assignment = std::true_type;
+  using propagate_on_container_move_assignment = std::true_type;
+  using propagate_on_container_swap = std::true_type;
+  FloatArena* arena = nullptr;           ///< where new buffers come from
+  const T *lo = nullptr, *hi = nullptr;  ///< its memory: deallocate() reads only this
+  ArenaAllocator() = default;
+  explicit ArenaAllocator(FloatArena* a) : arena(a), lo(a->begin()), hi(a->end()) {}
+  template <class U>
+  ArenaAllocator(const ArenaAllocator<U>& o) : arena(o.arena), lo(o.lo), hi(o.hi) {}  // NOLINT
+  /// A copy of a buffer is the heap's: it may outlive the arena.
+  ArenaAllocator select_on_container_copy_construction() const { return {}; }
+  T* allocate(std::size_t n) {
+    if (arena)
+      if (T* p = arena->take(n)) return p;
+    return std::allocator<T>{}.allocate(n);
+  }
+  void deallocate(T* p, std::size_t n) {
+    // A slice goes with the arena; the test reads no memory of it, so a cell may be freed
+    // after its arena (a partial moved onto another).
+    if (p >= lo && p < hi) return;
+    std::allocator<T>{}.deallocate(p, n);
+  }
+  friend bool operator==(const ArenaAllocator& a, const ArenaAllocator& b) {
+    return a.arena == b.arena;
+  }
+};
+
 /// Percentiles of |x|: exact while the count stays within a capacity, a sketch beyond.
 class AbsQuantiles {
  public:
@@ -58,8 +120,12 @@ class AbsQuantiles {
   /// Kept in single precision (7 significant digits, ample for a percentile; half the
   /// memory).
   void append(double abs_x) { exact_.push_back(static_cast<float>(abs_x)); }
-  /// Room for n exact values, allocated once (no doubling growth).
-  void reserve(std::size_t n) { exact_.reserve(n); }
+  /// Room for n exact values, allocated once (no doubling growth), from `arena` if given
+  /// (the cell then must not outlive it).
+  void reserve(std::size_t n, FloatArena* arena = nullptr) {
+    if (arena) exact_ = std::vector<float, ArenaAllocator<float>>(ArenaAllocator<float>(arena));
+    exact_.reserve(n);
+  }
   /// Add another cell's values; beyond `capacity` values in all, switch to the sketch.
   void merge(const AbsQuantiles& o, std::size_t capacity);
   std::int64_t count() const;
@@ -84,7 +150,7 @@ class AbsQuantiles {
   void sketch_add_key(int key, std::uint64_t count);   ///< does not
   double sketch_order_statistic(std::int64_t i) const;
   double sketch_percentile(double p) const;
-  std::vector<float> exact_;
+  std::vector<float, ArenaAllocator<float>> exact_;
   bool sketch_ = false;
   std::int64_t zeros_ = 0, infs_ = 0, n_ = 0;  ///< sketch: exact zeros, infinities, all
   int lo_key_ = 0;                             ///< key of buckets_[0] (the collapsed one)
@@ -163,7 +229,13 @@ struct BlockStats {
 class McPartial {
  public:
   McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool keep_per_run, int runs);
-  /// Add a finished block (its percentile buffers are moved out). One call at a time.
+  // Its cells point into its arena: moved whole (the arena with them), never copied.
+  McPartial(McPartial&&) = default;
+  McPartial& operator=(McPartial&&) = default;
+  McPartial(const McPartial&) = delete;
+  McPartial& operator=(const McPartial&) = delete;
+  /// Add a finished block (its percentile buffers are moved out; its moments buffer is
+  /// swapped for a recycled one of the same size). One call at a time.
   /// Throws std::invalid_argument for a block outside the runs, an incomplete block or a
   /// block already in (nothing is changed then).
   void add(BlockStats& block);
@@ -207,6 +279,11 @@ class McPartial {
   bool keep_per_run_;
   int runs_;
   std::map<std::pair<int, std::int64_t>, Node> nodes_;  ///< pending tree nodes (level, index)
+  /// Moments buffers of merged-away nodes, handed back to the blocks: each is a layout's
+  /// worth (~0.5 MB for the baseline), so reusing them spares a page fault per 4 KiB.
+  std::vector<std::vector<Moments>> spare_cells_;
+  std::unique_ptr<FloatArena> arena_;  ///< the exact buffers of quantiles_ (before them: it
+                                       ///< outlives them)
   std::vector<AbsQuantiles> quantiles_;
   std::map<int, std::string> failures_;  ///< the lowest kMaxListedFailures failed runs
   std::int64_t failed_ = 0, runs_done_ = 0;

@@ -12,8 +12,9 @@ double percentile_sorted(const std::vector<double>& s, double p) {
   const double h = (static_cast<double>(s.size()) - 1.0) * p;
   const std::size_t lo = static_cast<std::size_t>(std::floor(h));
   const std::size_t hi = std::min(lo + 1, s.size() - 1);
-  // Equal neighbours (two infinities among them) are the percentile; no inf - inf.
-  if (s[hi] == s[lo]) return s[lo];
+  // Equal neighbours (two infinities among them) are the percentile; no inf - inf. On an
+  // order statistic itself, it is the percentile: no 0 * inf beside an infinity.
+  if (s[hi] == s[lo] || h == static_cast<double>(lo)) return s[lo];
   return s[lo] + (h - static_cast<double>(lo)) * (s[hi] - s[lo]);
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "mc_stats.hpp"
@@ -167,6 +168,52 @@ BOOST_AUTO_TEST_CASE(exact_within_capacity) {
   BOOST_TEST(!quantiles_of(normals(101, 6), 100).is_exact());
   AbsQuantiles empty;
   BOOST_TEST(std::isnan(empty.percentile(0.5)));
+}
+
+// The order statistics of the radix selection against a full sort: random values with
+// ties, zeros, subnormals and infinities, every rank of small sets, all ranks at once and
+// each alone; and a cell's percentiles against percentile_sorted() of the sorted values.
+BOOST_AUTO_TEST_CASE(order_statistics_are_those_of_a_sort) {
+  std::mt19937_64 g(5);
+  std::uniform_int_distribution<int> kind(0, 9);
+  std::normal_distribution<double> d(0.0, 1.0);
+  for (const std::size_t n : {1u, 2u, 3u, 17u, 100u, 1000u, 4099u}) {
+    std::vector<float> v(n);
+    for (float& x : v) {
+      const int k = kind(g);
+      x = k == 0   ? 0.0f
+          : k == 1 ? std::numeric_limits<float>::infinity()
+          : k == 2 ? std::numeric_limits<float>::denorm_min() * static_cast<float>(1 + kind(g))
+          : k == 3 ? 1.5f  // ties
+                   : static_cast<float>(std::abs(d(g)) * std::pow(10.0, kind(g) - 5));
+    }
+    std::vector<float> sorted = v;
+    std::sort(sorted.begin(), sorted.end());
+    std::vector<std::size_t> ranks(n);
+    for (std::size_t r = 0; r < n; ++r) ranks[r] = r;
+    std::vector<float> out(n);
+    select_order_statistics(v.data(), n, ranks.data(), n, out.data());
+    BOOST_TEST(out == sorted, "all ranks, n = " << n);
+    for (std::size_t r = 0; r < n; r += 1 + n / 37) {
+      float one = -1.0f;
+      select_order_statistics(v.data(), n, &r, 1, &one);
+      BOOST_TEST(one == sorted[r], "rank " << r << " of " << n);
+    }
+    AbsQuantiles q;
+    for (const float x : v) q.append(x);
+    const std::vector<double> sd(sorted.begin(), sorted.end());
+    const double p[5] = {0.0, 0.5, 0.95, 0.99, 1.0};
+    double got[5];
+    q.percentiles(p, 5, got);
+    for (int i = 0; i < 5; ++i) {
+      BOOST_TEST(got[i] == percentile_sorted(sd, p[i]), "p " << p[i] << ", n " << n);
+      BOOST_TEST(!std::isnan(got[i]));  // an order statistic beside an infinity: no 0 * inf
+    }
+  }
+  float v[2] = {1.0f, 2.0f};
+  const std::size_t beyond = 2;
+  float out = 0.0f;
+  BOOST_CHECK_THROW(select_order_statistics(v, 2, &beyond, 1, &out), std::logic_error);
 }
 
 namespace {
