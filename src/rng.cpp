@@ -73,13 +73,9 @@ double Rng::normal() {
   return u * m;
 }
 
-void Rng::fill_normals(double* out, std::size_t n) {
-  std::size_t i = 0;
-  if (n > 0 && has_spare_) out[i++] = normal();
-  const std::size_t pairs = (n - i + 1) / 2;
-  // Pass 1: accepted pairs (u, v, s), written unconditionally and kept by advancing the
-  // count only on acceptance; the uniforms are drawn in exactly normal()'s order.
-  thread_local std::vector<double> uvs;
+void Rng::draw_pairs(std::vector<double>& uvs, std::size_t pairs) {
+  // Written unconditionally and kept by advancing the count only on acceptance: no branch
+  // on the rejection test, which would stall the pipeline once in five pairs.
   uvs.resize(3 * (pairs + 1));
   std::size_t accepted = 0;
   while (accepted < pairs) {
@@ -92,6 +88,15 @@ void Rng::fill_normals(double* out, std::size_t n) {
     p[2] = s;
     accepted += static_cast<std::size_t>(accept(s));
   }
+}
+
+void Rng::fill_normals(double* out, std::size_t n) {
+  std::size_t i = 0;
+  if (n > 0 && has_spare_) out[i++] = normal();
+  const std::size_t pairs = (n - i + 1) / 2;
+  // Pass 1: the accepted pairs, the uniforms in exactly normal()'s order.
+  thread_local std::vector<double> uvs;
+  draw_pairs(uvs, pairs);
   // Pass 2: the values, as normal() forms them.
   for (std::size_t a = 0; a < pairs; ++a) {
     const double* p = &uvs[3 * a];
@@ -102,6 +107,35 @@ void Rng::fill_normals(double* out, std::size_t n) {
     } else {  // n odd: the pair's second value is the spare, as after normal()
       spare_ = p[1] * m;
       spare_pending_ = false;
+      has_spare_ = true;
+    }
+  }
+}
+
+void Rng::fill_normals(double* out, std::size_t n, const unsigned char* wanted) {
+  std::size_t i = 0;
+  if (n > 0 && has_spare_) {
+    if (wanted[0])
+      out[0] = normal();
+    else
+      skip_normal();
+    i = 1;
+  }
+  const std::size_t pairs = (n - i + 1) / 2;
+  thread_local std::vector<double> uvs;
+  draw_pairs(uvs, pairs);
+  for (std::size_t a = 0; a < pairs; ++a, i += 2) {
+    const double* p = &uvs[3 * a];
+    const bool second = i + 1 < n;  // else the pair's second value is the spare
+    if (wanted[i] || (second && wanted[i + 1])) {
+      const double m = std::sqrt(-2.0 * std::log(p[2]) / p[2]);  // as normal() forms it
+      if (wanted[i]) out[i] = p[0] * m;
+      if (second && wanted[i + 1]) out[i + 1] = p[1] * m;
+    }
+    if (!second) {  // as after skip_normal(): the spare formed when it is read, same bits
+      spare_v_ = p[1];
+      spare_s_ = p[2];
+      spare_pending_ = true;
       has_spare_ = true;
     }
   }

@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <array>
 #include <cstdint>
+#include <vector>
 
 namespace platalign {
 
@@ -43,6 +44,11 @@ class Rng {
   /// (the pairs accepted without a branch, then their logarithms) so that the rejection
   /// test does not stall the pipeline.
   void fill_normals(double* out, std::size_t n);
+  /// n normals of which only those with `wanted[i]` are formed into out[i] (the others
+  /// are not written): bit for bit n calls of normal() where wanted and skip_normal()
+  /// where not, the stream after it included; the pairs' uniforms are drawn in one
+  /// branch-free pass and a logarithm is taken only for a pair with a wanted value.
+  void fill_normals(double* out, std::size_t n, const unsigned char* wanted);
   /// Advance the stream past one normal without computing it: the values that follow
   /// are bit for bit those after a call of normal() (the polar method's pair is drawn;
   /// its logarithm is taken only if the pair's second value is read).
@@ -60,6 +66,8 @@ class Rng {
   static bool accept(double s) { return s < 1.0 && s != 0.0; }
   /// One accepted pair of the polar method.
   void draw_pair(double& u, double& v, double& s);
+  /// `pairs` accepted pairs (u, v, s) into uvs[3a..3a+3), in draw_pair()'s order.
+  void draw_pairs(std::vector<double>& uvs, std::size_t pairs);
 };
 
 }  // namespace platalign

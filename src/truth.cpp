@@ -1,5 +1,6 @@
 #include "truth.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -51,14 +52,21 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
     const double s = d.errors.sigma_a_mps2;
     const Timeline tl = c.timeline();
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    // normal() for the components of the samples formed, skip_normal() for the others,
+    // in one pass (Rng::fill_normals with a mask).
+    thread_local std::vector<unsigned char> wanted;
+    wanted.resize(3 * static_cast<std::size_t>(K));
+    for (int k = 1; k <= K; ++k)
+      std::fill_n(&wanted[3 * static_cast<std::size_t>(k - 1)], 3,
+                  static_cast<unsigned char>(forms(sampling, tl, k)));
+    double* x = d.accel_noise_mps2.front().data();
+    rng.fill_normals(x, 3 * static_cast<std::size_t>(K), wanted.data());
     for (int k = 1; k <= K; ++k) {
       Vec3& v = d.accel_noise_mps2[k - 1];
-      if (forms(sampling, tl, k)) {
-        for (int i = 0; i < 3; ++i) v(i) = s * rng.normal();
-      } else {
-        for (int i = 0; i < 3; ++i) rng.skip_normal();
+      if (wanted[3 * static_cast<std::size_t>(k - 1)])
+        v *= s;
+      else
         v.setConstant(nan);
-      }
     }
   }
 }

@@ -207,6 +207,41 @@ BOOST_AUTO_TEST_CASE(skip_normal_keeps_the_stream_bit_for_bit) {
   BOOST_TEST(off.normal() != ref[1]);
 }
 
+// fill_normals(n, wanted) is normal() where wanted and skip_normal() where not, bit for
+// bit, whatever the parity of n, of the stream's position (a pending spare before, one
+// left after) and of the mask (all, none, irregular); unwanted slots are not written.
+BOOST_AUTO_TEST_CASE(masked_fill_normals_is_normal_or_skip_bit_for_bit) {
+  Rng pattern(77);
+  for (const std::size_t before : {0u, 1u, 2u})
+    for (const std::size_t n : {0u, 1u, 2u, 7u, 1000u})
+      for (const int mask : {0, 1, 2}) {
+        std::vector<unsigned char> wanted(n);
+        for (auto& w : wanted)
+          w = mask == 0 ? 1 : mask == 1 ? 0 : static_cast<unsigned char>(pattern.uniform() < 0.3);
+        Rng a(31, 2, NoiseSource::kAccelNoise), b(31, 2, NoiseSource::kAccelNoise);
+        for (std::size_t i = 0; i < before; ++i) {
+          a.normal();
+          b.normal();
+        }
+        const double sentinel = -12345.0;
+        std::vector<double> x(n, sentinel);
+        a.fill_normals(x.data(), n, wanted.data());
+        std::size_t same = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (wanted[i]) {
+            const double y = b.normal();
+            same += std::memcmp(&x[i], &y, sizeof y) == 0;
+          } else {
+            b.skip_normal();
+            same += x[i] == sentinel;
+          }
+        }
+        BOOST_TEST(same == n, "before " << before << ", n " << n << ", mask " << mask);
+        BOOST_TEST(a.normal() == b.normal());  // the streams go on together
+        BOOST_TEST(a.normal() == b.normal());
+      }
+}
+
 // fill_normals(n) is n calls of normal(), bit for bit, whatever the parity of n and of
 // the stream's position (a pending spare before, one left after).
 BOOST_AUTO_TEST_CASE(fill_normals_is_repeated_normal_bit_for_bit) {
