@@ -1,8 +1,9 @@
 #include "fine.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
-#include "linalg.hpp"
+#include "fine_kernel.hpp"
 
 namespace platalign {
 
@@ -15,46 +16,46 @@ const PeriodTransition& TransitionCache::period(const Vec3& w, double T) {
   return period_;
 }
 
+namespace {
+
+static_assert(fine_kernel::N == kStates && kPhi == 0 && kDrift == 3 && kAccBias == 6,
+              "fine_kernel.hpp is written for the layout [phi, D_F, K_a0]");
+
+/// A 3x3 block row by row.
+template <class M>
+void rows_of(const M& m, double* out) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out[3 * i + j] = m(i, j);
+}
+
+}  // namespace
+
 void ekf_predict(StateVec& x, StateMat& P, const FilterTransition& ft) {
-  // Phi = I except its phi rows [A, G, 0] (fine_model.hpp): only the phi rows/columns change.
-  x.segment<3>(kPhi) = ft.A * x.segment<3>(kPhi) + ft.G * x.segment<3>(kDrift);
-  // Rows: (Phi P)_phi = A P_phi,: + G P_D,:
-  const Eigen::Matrix<double, 3, kStates> top =
-      ft.A * P.middleRows<3>(kPhi) + ft.G * P.middleRows<3>(kDrift);
-  P.middleRows<3>(kPhi) = top;
-  // Columns: (Phi P Phi^T)_:,phi = (Phi P)_:,phi A^T + (Phi P)_:,D G^T
-  const Eigen::Matrix<double, kStates, 3> left =
-      P.middleCols<3>(kPhi) * ft.A.transpose() + P.middleCols<3>(kDrift) * ft.G.transpose();
-  P.middleCols<3>(kPhi) = left;
-  // + Qd, by its non-zero blocks.
-  for (const int r : {kPhi, kDrift})
-    for (const int c : {kPhi, kDrift}) P.block<3, 3>(r, c) += ft.Qd().block<3, 3>(r, c);
-  P.block<3, 3>(kAccBias, kAccBias) += ft.Qd().block<3, 3>(kAccBias, kAccBias);
-  P = 0.5 * (P + P.transpose()).eval();
+  fine_kernel::Transition<double> t;
+  rows_of(ft.A, t.A);
+  rows_of(ft.G, t.G);
+  rows_of(ft.Qd().block<3, 3>(kPhi, kPhi), t.Q_pp);
+  rows_of(ft.Qd().block<3, 3>(kPhi, kDrift), t.Q_pd);
+  rows_of(ft.Qd().block<3, 3>(kDrift, kDrift), t.Q_dd);
+  rows_of(ft.Qd().block<3, 3>(kAccBias, kAccBias), t.Q_kk);
+  // P is symmetric: its column-major storage is also its row-major one.
+  fine_kernel::predict(x.data(), P.data(), t);
 }
 
 bool ekf_update(StateVec& x, StateMat& P, const Vec3& z, const MeasJacobian& H, const Mat3& R,
                 double* nis) {
-  const MeasJacobian HP = H.lazyProduct(P);
-  const Mat3 S = HP.lazyProduct(H.transpose()) + R;
-  Mat3 L;
-  if (!cholesky_lower(S, L)) return false;  // S = L L^T
-  // K = P H^T S^-1 = (S^-1 H P)^T, P symmetric: K^T = L^-T L^-1 (H P).
-  MeasJacobian Kt = HP;
-  solve_lower_in_place(L, Kt);
-  solve_lower_transpose_in_place(L, Kt);
-  const Eigen::Matrix<double, kStates, 3> K = Kt.transpose();
-  const Vec3 innovation = z - H * x;
-  if (nis) *nis = inverse_quadratic_form(S, innovation);
-  x += K * innovation;
-  // Joseph form (I - K H) P (I - K H)^T + K R K^T. With P symmetric it expands, for any
-  // gain K, to P - A - A^T + K S K^T with A = K (H P) and S = H P H^T + R: the same
-  // robustness to an inexact gain, in half the products of the factored evaluation.
-  const StateMat A = K.lazyProduct(HP);
-  const Eigen::Matrix<double, kStates, 3> KS = K.lazyProduct(S);
-  const StateMat B = KS.lazyProduct(Kt);
-  P = (P - A - A.transpose() + B).eval();
-  P = 0.5 * (P + P.transpose()).eval();
+  if (H.block<3, 3>(0, kAccBias) != Mat3::Identity())
+    throw std::invalid_argument("ekf_update: H's accelerometer-bias block must be I (Eq 19)");
+  fine_kernel::Measurement<double> m;
+  rows_of(H.block<3, 3>(0, kPhi), m.H_phi);
+  rows_of(H.block<3, 3>(0, kDrift), m.H_D);
+  m.has_H_D = H.block<3, 3>(0, kDrift).any();
+  for (int i = 0; i < 3; ++i) m.z[i] = z(i);
+  rows_of(R, m.R);
+  fine_kernel::Gain<double> g;
+  fine_kernel::innovation_covariance(P.data(), m, g);
+  if (!(g.d[0] > 0.0 && g.d[1] > 0.0 && g.d[2] > 0.0)) return false;  // S not positive
+  fine_kernel::apply_update(x.data(), P.data(), m, g, nis);
   return true;
 }
 
@@ -135,6 +136,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
   Mat3 C_c_i = C_c_i_start;
   StateVec x = StateVec::Zero();  // §4.1: initial estimates 0 (phi from the coarse result)
   StateMat P = initial_covariance(setup.tuning, C_i_n(setup.nav.site, tl.coarse_end_s()) * C_c_i);
+  P = 0.5 * (P + P.transpose()).eval();  // exactly symmetric: the filter keeps it so
   Feedback fb{setup.tuning.feedback_sign, setup.tuning.feedback_drift, Vec3::Zero()};
   TransitionCache cache;
   FilterTransition ft;

@@ -43,9 +43,12 @@ class TransitionCache {
   FilterTransition filter_;
 };
 
-/// Predict over one filter period: x <- Phi x, P <- Phi P Phi^T + Qd, P kept symmetric.
+/// Predict over one filter period: x <- Phi x, P <- Phi P Phi^T + Qd. P must be exactly
+/// symmetric, and stays so (fine_kernel.hpp: each mirrored pair computed once).
 void ekf_predict(StateVec& x, StateMat& P, const FilterTransition& ft);
-/// Joseph-form update; returns false if the innovation covariance is not positive.
+/// Joseph-form update (fine_kernel.hpp); returns false, changing nothing, if the
+/// innovation covariance is not positive. P exactly symmetric, and H = [H_phi, H_D, I]
+/// (Eq 19; std::invalid_argument for another accelerometer-bias block).
 bool ekf_update(StateVec& x, StateMat& P, const Vec3& z, const MeasJacobian& H, const Mat3& R,
                 double* nis = nullptr);
 
