@@ -28,7 +28,7 @@ T lane_sqrt(const T& a) {
 /// The filter period's transition and process noise, 3x3 blocks row by row.
 template <class T>
 struct Transition {
-  T A[9], G[9];                     ///< phi -> phi, D_F -> phi
+  T A[9], G[9];  ///< phi -> phi, D_F -> phi
   T Q_pp[9], Q_pd[9], Q_dd[9], Q_kk[9];
 };
 
@@ -104,7 +104,8 @@ void innovation_covariance(const T* P, const Measurement<T>& m, Gain<T>& g) {
   // HP = H_phi P[phi, :] + H_D P[D, :] + P[K, :] (3 x 9).
   for (int i = 0; i < 3; ++i)
     for (int c = 0; c < N; ++c) {
-      T s = m.H_phi[3 * i] * P[c] + m.H_phi[3 * i + 1] * P[N + c] + m.H_phi[3 * i + 2] * P[2 * N + c];
+      T s =
+          m.H_phi[3 * i] * P[c] + m.H_phi[3 * i + 1] * P[N + c] + m.H_phi[3 * i + 2] * P[2 * N + c];
       if (m.has_H_D)
         s += m.H_D[3 * i] * P[3 * N + c] + m.H_D[3 * i + 1] * P[4 * N + c] +
              m.H_D[3 * i + 2] * P[5 * N + c];

@@ -511,11 +511,15 @@ McPartial::McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool
       keep_per_run_(keep_per_run),
       runs_(runs),
       quantiles_(static_cast<std::size_t>(layout.quantile_cells())) {
-  // The exact buffers at their final size at once: min(runs, capacity) values per cell,
-  // side by side in one arena.
+  // The exact buffers at their final size at once: min(runs, capacity) values per cell.
+  // When they will stay exact (runs <= capacity), side by side in one arena; when the
+  // cells will become sketches, on the heap, which reuses the freed buffers for the
+  // buckets (an arena holds its memory until the partial goes: 73 MB peak RSS against
+  // 54 MB at 10^4 baseline runs, measured).
   const std::size_t per_cell =
       std::min<std::size_t>(static_cast<std::size_t>(runs), exact_capacity_);
-  arena_ = std::make_unique<FloatArena>(per_cell * quantiles_.size());
+  if (static_cast<std::size_t>(runs) <= exact_capacity_)
+    arena_ = std::make_unique<FloatArena>(per_cell * quantiles_.size());
   for (auto& q : quantiles_) q.reserve(per_cell, arena_.get());
   if (keep_per_run_) per_run_.assign(static_cast<std::size_t>(runs) * kPerRunValues, kNan);
   blocks_in_.assign(static_cast<std::size_t>((runs + kStatsBlockRuns - 1) / kStatsBlockRuns),

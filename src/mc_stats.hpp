@@ -282,8 +282,9 @@ class McPartial {
   /// Moments buffers of merged-away nodes, handed back to the blocks: each is a layout's
   /// worth (~0.5 MB for the baseline), so reusing them spares a page fault per 4 KiB.
   std::vector<std::vector<Moments>> spare_cells_;
-  std::unique_ptr<FloatArena> arena_;  ///< the exact buffers of quantiles_ (before them: it
-                                       ///< outlives them)
+  /// The exact buffers of quantiles_ when they stay exact (null when the cells will become
+  /// sketches); declared before them: it outlives them.
+  std::unique_ptr<FloatArena> arena_;
   std::vector<AbsQuantiles> quantiles_;
   std::map<int, std::string> failures_;  ///< the lowest kMaxListedFailures failed runs
   std::int64_t failed_ = 0, runs_done_ = 0;
