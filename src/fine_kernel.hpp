@@ -74,11 +74,18 @@ void predict(T* x, T* P, const Transition<T>& t) {
       P[N * (6 + j) + i] = pk;
     }
   }
-  // D-D and K-K: the random walks (Q_dd and Q_kk are diagonal or symmetric by blocks).
+  // D-D and K-K: the random walks, each mirrored pair with the same (averaged) noise, so
+  // that P stays exactly symmetric whatever Q_dd and Q_kk hold (diagonal in the model).
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      P[N * (3 + i) + 3 + j] += t.Q_dd[3 * i + j];
-      P[N * (6 + i) + 6 + j] += t.Q_kk[3 * i + j];
+    for (int j = 0; j <= i; ++j) {
+      const T qd = 0.5 * (t.Q_dd[3 * i + j] + t.Q_dd[3 * j + i]);
+      const T dd = P[N * (3 + i) + 3 + j] + qd;
+      P[N * (3 + i) + 3 + j] = dd;
+      P[N * (3 + j) + 3 + i] = dd;
+      const T qk = 0.5 * (t.Q_kk[3 * i + j] + t.Q_kk[3 * j + i]);
+      const T kk = P[N * (6 + i) + 6 + j] + qk;
+      P[N * (6 + i) + 6 + j] = kk;
+      P[N * (6 + j) + 6 + i] = kk;
     }
 }
 

@@ -115,10 +115,13 @@ void select_order_statistics(const float* v, std::size_t n, const std::size_t* r
   // the rank is selected. No comparison of the bulk depends on the data: no mispredicted
   // branches, unlike a partition.
   constexpr int kShift = 20, kBuckets = 1 << (32 - kShift);  // any bit pattern: in range
+  // The magnitude's bits: -0 orders as 0 (a negative value, outside the contract, as its
+  // magnitude).
+  const auto key = [](float f) { return std::bit_cast<std::uint32_t>(f) & 0x7FFFFFFFu; };
   std::uint32_t hist[kBuckets] = {};
   std::uint32_t lo_bucket = kBuckets - 1;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t b = std::bit_cast<std::uint32_t>(v[i]) >> kShift;
+    const std::uint32_t b = key(v[i]) >> kShift;
     ++hist[b];
     lo_bucket = std::min(lo_bucket, b);
   }
@@ -135,6 +138,8 @@ void select_order_statistics(const float* v, std::size_t n, const std::size_t* r
   std::uint32_t b = lo_bucket;
   for (std::size_t k = 0; k < count; ++k) {
     if (ranks[k] >= n) throw std::logic_error("select_order_statistics: rank beyond the values");
+    if (k > 0 && ranks[k] <= ranks[k - 1])
+      throw std::logic_error("select_order_statistics: ranks not ascending and distinct");
     while (cum + hist[b] <= ranks[k]) cum += hist[b++];
     need[k] = {b, cum};
   }
@@ -145,7 +150,7 @@ void select_order_statistics(const float* v, std::size_t n, const std::size_t* r
     const std::uint32_t bucket = need[k].bucket;
     cand.clear();
     for (std::size_t i = 0; i < n; ++i)
-      if ((std::bit_cast<std::uint32_t>(v[i]) >> kShift) == bucket) cand.push_back(v[i]);
+      if ((key(v[i]) >> kShift) == bucket) cand.push_back(v[i]);
     auto from = cand.begin();
     for (; k < count && need[k].bucket == bucket; ++k) {
       const auto at = cand.begin() + static_cast<std::ptrdiff_t>(ranks[k] - need[k].below);

@@ -52,9 +52,9 @@ struct Moments {
 };
 
 /// The order statistics of ranks[0..count) (ascending, distinct, each < n; rank 0 the
-/// least) of n non-negative floats, not NaN: out[k] is the value a sort would put at
-/// ranks[k]. Exact; a radix histogram locates each rank's bucket, so the values are read
-/// twice per distinct bucket and compared only within it.
+/// least; std::logic_error otherwise) of n non-negative floats, not NaN (-0 is 0): out[k] is the
+/// value a sort would put at ranks[k]. Exact; a radix histogram locates each rank's bucket, so the
+/// values are read twice per distinct bucket and compared only within it.
 void select_order_statistics(const float* v, std::size_t n, const std::size_t* ranks,
                              std::size_t count, float* out);
 
@@ -86,7 +86,8 @@ class FloatArena {
 template <class T>
 struct ArenaAllocator {
   using value_type = T;
-  using propagate_on_container_copy_assignment = std::true_type;
+  /// A copy keeps its own allocator: an arena is never shared between two partials.
+  using propagate_on_container_copy_assignment = std::false_type;
   using propagate_on_container_move_assignment = std::true_type;
   using propagate_on_container_swap = std::true_type;
   FloatArena* arena = nullptr;           ///< where new buffers come from
@@ -105,7 +106,9 @@ struct ArenaAllocator {
   void deallocate(T* p, std::size_t n) {
     // A slice goes with the arena; the test reads no memory of it, so a cell may be freed
     // after its arena (a partial moved onto another).
-    if (p >= lo && p < hi) return;
+    const auto at = reinterpret_cast<std::uintptr_t>(p);
+    if (at >= reinterpret_cast<std::uintptr_t>(lo) && at < reinterpret_cast<std::uintptr_t>(hi))
+      return;
     std::allocator<T>{}.deallocate(p, n);
   }
   friend bool operator==(const ArenaAllocator& a, const ArenaAllocator& b) {

@@ -1,6 +1,7 @@
 #define BOOST_TEST_MODULE fine
 #include <boost/test/unit_test.hpp>
 #include <cmath>
+#include <cstring>
 
 #include "alignment.hpp"
 #include "support/cases.hpp"
@@ -30,27 +31,60 @@ json deterministic(const Vec3& drift_deg_per_h, const Vec3& bias_ug, const json&
 
 }  // namespace
 
-// The Joseph update equals the textbook update for the optimal gain, and keeps P symmetric.
+// The Joseph update equals the textbook update for the optimal gain (x, P and the NIS),
+// for an instantaneous H (H_D = 0) and a period-mean one (H_D != 0), and keeps P exactly
+// symmetric.
 BOOST_AUTO_TEST_CASE(joseph_update_equals_standard_form) {
   Rng rng(8);
   Eigen::Matrix<double, 9, 9> L = Eigen::Matrix<double, 9, 9>::Zero();
   for (int i = 0; i < 9; ++i)
     for (int j = 0; j <= i; ++j) L(i, j) = rng.normal() + (i == j ? 3.0 : 0.0);
-  StateMat P = L * L.transpose();
-  const MeasJacobian H = measurement_jacobian(Vec3(0.5, 9.7, 0.3));
+  StateMat P0 = L * L.transpose();
+  P0 = 0.5 * (P0 + P0.transpose()).eval();  // exactly symmetric, as the filter keeps it
+  const Vec3 f_n(0.0, 9.7, 0.0);
+  const MeasJacobian H_inst = measurement_jacobian(Vec3(0.5, 9.7, 0.3));
+  const MeasJacobian H_mean = period_mean_measurement(C_e_n(Site{}), exp_so3(Vec3(0.1, 0.2, 0.3)),
+                                                      Vec3(0.0, 0.1, 0.0), 30.0, 0.1, f_n)
+                                  .H;
+  const Mat3 H_D = H_mean.block<3, 3>(0, kDrift);
+  BOOST_REQUIRE(H_D.cwiseAbs().maxCoeff() > 1e-3);
   const Mat3 R = 0.04 * Mat3::Identity();
-  StateVec x = StateVec::Zero();
   const Vec3 z(0.1, -0.2, 0.05);
-  StateMat P_std = P;
-  {
-    const Mat3 S = H * P * H.transpose() + R;
-    const Eigen::Matrix<double, 9, 3> K = P * H.transpose() * S.inverse();
-    P_std = (StateMat::Identity() - K * H) * P;
+  StateVec x0;
+  for (int i = 0; i < 9; ++i) x0(i) = 0.1 * rng.normal();
+  for (const MeasJacobian& H : {H_inst, H_mean}) {
+    const Mat3 S = H * P0 * H.transpose() + R;
+    const Eigen::Matrix<double, 9, 3> K = P0 * H.transpose() * S.inverse();
+    const StateMat P_std = (StateMat::Identity() - K * H) * P0;
+    const Vec3 innovation = z - H * x0;
+    const StateVec x_std = x0 + K * innovation;
+    const double nis_std = innovation.dot(S.inverse() * innovation);
+    StateMat P = P0;
+    StateVec x = x0;
+    double nis = -1.0;
+    BOOST_REQUIRE(ekf_update(x, P, z, H, R, &nis));
+    BOOST_TEST((P - P_std).cwiseAbs().maxCoeff() < 1e-10 * P_std.cwiseAbs().maxCoeff());
+    BOOST_TEST((x - x_std).cwiseAbs().maxCoeff() < 1e-12 * x_std.cwiseAbs().maxCoeff());
+    BOOST_TEST(nis == nis_std, boost::test_tools::tolerance(1e-10));
+    BOOST_TEST((P - P.transpose()).cwiseAbs().maxCoeff() == 0.0);
   }
-  StateVec x1 = x;
-  BOOST_REQUIRE(ekf_update(x1, P, z, H, R));
-  BOOST_TEST((P - P_std).cwiseAbs().maxCoeff() < 1e-10 * P_std.cwiseAbs().maxCoeff());
-  BOOST_TEST((P - P.transpose()).cwiseAbs().maxCoeff() == 0.0);
+}
+
+// An innovation covariance that is not positive definite: false, x and P untouched bit for
+// bit; an H whose bias block is not I is refused.
+BOOST_AUTO_TEST_CASE(failed_update_changes_nothing) {
+  StateMat P = StateMat::Identity() * 1e-6;
+  P(0, 1) = P(1, 0) = 3e-7;
+  StateVec x = StateVec::Constant(0.25);
+  const StateMat P_before = P;
+  const StateVec x_before = x;
+  const MeasJacobian H = measurement_jacobian(Vec3(0.5, 9.7, 0.3));
+  BOOST_TEST(!ekf_update(x, P, Vec3(1.0, 2.0, 3.0), H, -10.0 * Mat3::Identity()));
+  BOOST_TEST(std::memcmp(P.data(), P_before.data(), sizeof(double) * 81) == 0);
+  BOOST_TEST(std::memcmp(x.data(), x_before.data(), sizeof(double) * 9) == 0);
+  MeasJacobian H_bad = H;
+  H_bad(0, kAccBias) = 0.5;
+  BOOST_CHECK_THROW(ekf_update(x, P, Vec3::Zero(), H_bad, Mat3::Identity()), std::invalid_argument);
 }
 
 // Predict is Phi P Phi^T + Qd with Phi, Qd of the composed filter period.
@@ -62,6 +96,7 @@ BOOST_AUTO_TEST_CASE(predict_is_phi_p_phi_t_plus_qd) {
   Eigen::Matrix<double, 9, 9> L;
   for (int i = 0; i < 81; ++i) L(i) = rng.normal();
   StateMat P = L * L.transpose();
+  P = 0.5 * (P + P.transpose()).eval();  // exactly symmetric, as the filter keeps it
   StateVec x;
   for (int i = 0; i < 9; ++i) x(i) = rng.normal();
   const StateMat P_dense = ft.Phi() * P * ft.Phi().transpose() + ft.Qd();
@@ -69,6 +104,7 @@ BOOST_AUTO_TEST_CASE(predict_is_phi_p_phi_t_plus_qd) {
   ekf_predict(x, P, ft);
   BOOST_TEST((P - P_dense).cwiseAbs().maxCoeff() < 1e-12 * P_dense.cwiseAbs().maxCoeff());
   BOOST_TEST((x - x_dense).cwiseAbs().maxCoeff() < 1e-14);
+  BOOST_TEST((P - P.transpose()).cwiseAbs().maxCoeff() == 0.0);
 }
 
 // A static fine phase leaves the azimuth at the drift limit; torquing

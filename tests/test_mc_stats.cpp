@@ -210,10 +210,16 @@ BOOST_AUTO_TEST_CASE(order_statistics_are_those_of_a_sort) {
       BOOST_TEST(!std::isnan(got[i]));  // an order statistic beside an infinity: no 0 * inf
     }
   }
-  float v[2] = {1.0f, 2.0f};
-  const std::size_t beyond = 2;
-  float out = 0.0f;
-  BOOST_CHECK_THROW(select_order_statistics(v, 2, &beyond, 1, &out), std::logic_error);
+  float v[3] = {1.0f, 2.0f, -0.0f};
+  const std::size_t beyond = 3;
+  float out[2] = {0.0f, 0.0f};
+  BOOST_CHECK_THROW(select_order_statistics(v, 3, &beyond, 1, out), std::logic_error);
+  const std::size_t descending[2] = {2, 1}, repeated[2] = {1, 1};
+  BOOST_CHECK_THROW(select_order_statistics(v, 3, descending, 2, out), std::logic_error);
+  BOOST_CHECK_THROW(select_order_statistics(v, 3, repeated, 2, out), std::logic_error);
+  const std::size_t least = 0;
+  select_order_statistics(v, 3, &least, 1, out);
+  BOOST_TEST(out[0] == 0.0f);  // -0 is the least, as 0
 }
 
 namespace {
@@ -283,6 +289,20 @@ McPartial partial(const Synthetic& s, int from, int to, bool reverse, std::size_
 }
 
 }  // namespace
+
+// A partial whose cells live in its arena, moved and move-assigned onto another partial
+// (whose own arena and cells then go): its statistics are those of the original, bit for
+// bit (under the sanitizers: no cell freed into or read from a gone arena).
+BOOST_AUTO_TEST_CASE(arena_partials_move_and_assign) {
+  const int runs = 5 * kStatsBlockRuns;
+  const Synthetic s = synthetic(runs);
+  const std::vector<Summary> want = partial_of(s, all_blocks(5), 100000).summaries();
+  McPartial a = partial_of(s, all_blocks(5), 100000);
+  McPartial moved(std::move(a));
+  McPartial target = partial_of(synthetic(runs, 5), all_blocks(5), 100000);
+  target = std::move(moved);
+  BOOST_TEST(same_bits(target.summaries(), want));
+}
 
 // Mergeability: a Monte Carlo split into shards (any block ranges), each accumulated on
 // its own and merged in any order, equals the unsplit one bit for bit — moments,
