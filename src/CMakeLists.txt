@@ -58,6 +58,7 @@ add_library(platalign_core
   fine.cpp
   scoring.cpp
   alignment.cpp
+  shard.cpp
   stats.cpp
   mc_stats.cpp
   montecarlo.cpp

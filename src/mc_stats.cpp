@@ -386,6 +386,48 @@ double AbsQuantiles::sketch_percentile(double p) const {
   return a + (h - static_cast<double>(lo)) * (b - a);
 }
 
+void AbsQuantiles::write(ByteWriter& out) const {
+  if (keyed_) throw std::logic_error("AbsQuantiles::write: a block's keyed values");
+  out.put<std::uint8_t>(sketch_ ? 1 : 0);
+  if (!sketch_) {
+    out.put_vector(exact_);
+    return;
+  }
+  out.put(zeros_);
+  out.put(infs_);
+  out.put(n_);
+  out.put(lo_key_);
+  out.put_vector(buckets_);
+}
+
+void AbsQuantiles::read(ByteReader& in) {
+  const auto kind = in.get<std::uint8_t>();
+  if (kind > 1)
+    throw BinaryFormatError("a percentile cell of unknown kind " + std::to_string(kind));
+  keyed_ = false;
+  keys_.clear();
+  key_zeros_ = key_infs_ = 0;
+  sketch_ = kind == 1;
+  if (!sketch_) {
+    zeros_ = infs_ = n_ = 0;
+    buckets_.clear();
+    const std::size_t n = in.count(std::numeric_limits<std::uint32_t>::max(), sizeof(float));
+    exact_.resize(n);  // within the reserved buffer when it fits
+    in.get_array(exact_.data(), n);
+    return;
+  }
+  decltype(exact_)().swap(exact_);
+  zeros_ = in.get<std::int64_t>();
+  infs_ = in.get<std::int64_t>();
+  n_ = in.get<std::int64_t>();
+  lo_key_ = in.get<int>();
+  in.get_vector(buckets_, kSketchMaxBuckets);
+  std::int64_t sum = zeros_ + infs_;
+  for (const auto b : buckets_) sum += b;
+  if (zeros_ < 0 || infs_ < 0 || sum != n_)
+    throw BinaryFormatError("a percentile sketch whose counts do not add up");
+}
+
 // --- StatsLayout ---------------------------------------------------------------------
 
 StatsLayout StatsLayout::make(int fine_epochs, const std::vector<bool>& fine_quantiles,
@@ -660,6 +702,92 @@ std::vector<Summary> McPartial::summaries(int threads) const {
   for (std::size_t t = pool.size() + 1; t < T; ++t) range(n * t / T, n * (t + 1) / T);
   for (auto& th : pool) th.join();
   return out;
+}
+
+std::vector<int> McPartial::blocks() const {
+  std::vector<int> b;
+  for (std::size_t i = 0; i < blocks_in_.size(); ++i)
+    if (blocks_in_[i]) b.push_back(static_cast<int>(i));
+  return b;
+}
+
+void McPartial::write(ByteWriter& out) const {
+  const std::vector<int> in = blocks();
+  out.put_vector(in);
+  out.put(runs_done_);
+  out.put(failed_);
+  out.put(cvode_);
+  out.put<std::uint64_t>(failures_.size());
+  for (const auto& [run, reason] : failures_) {
+    out.put(run);
+    out.put_string(reason);
+  }
+  if (keep_per_run_)
+    for (const int b : in) {
+      const std::size_t from = static_cast<std::size_t>(b) * kStatsBlockRuns * kPerRunValues;
+      const std::size_t to = std::min(per_run_.size(), from + kStatsBlockRuns * kPerRunValues);
+      out.put_array(per_run_.data() + from, to - from);
+    }
+  out.put<std::uint64_t>(nodes_.size());
+  for (const auto& [key, node] : nodes_) {
+    out.put(key.first);
+    out.put(key.second);
+    out.put_vector(node.cells);
+  }
+  out.put<std::uint64_t>(quantiles_.size());
+  for (const auto& q : quantiles_) q.write(out);
+}
+
+McPartial McPartial::read(ByteReader& in, const StatsLayout& layout, std::size_t exact_capacity,
+                          bool keep_per_run, int runs) {
+  McPartial p(layout, exact_capacity, keep_per_run, runs);
+  const std::size_t blocks = p.blocks_in_.size();
+  std::vector<int> list;
+  in.get_vector(list, blocks);
+  for (std::size_t i = 0; i < list.size(); ++i)
+    if (list[i] < 0 || static_cast<std::size_t>(list[i]) >= blocks ||
+        (i > 0 && list[i] <= list[i - 1]))
+      throw BinaryFormatError("block list not ascending within the " + std::to_string(blocks) +
+                              " blocks");
+  std::int64_t expected_runs = 0;
+  for (const int b : list) {
+    p.blocks_in_[static_cast<std::size_t>(b)] = true;
+    expected_runs += std::min(kStatsBlockRuns, runs - b * kStatsBlockRuns);
+  }
+  p.runs_done_ = in.get<std::int64_t>();
+  p.failed_ = in.get<std::int64_t>();
+  if (p.runs_done_ != expected_runs || p.failed_ < 0 || p.failed_ > p.runs_done_)
+    throw BinaryFormatError("run counts that do not match the blocks");
+  p.cvode_ = in.get<CvodeStats>();
+  const std::size_t failures = in.count(kMaxListedFailures, 1);
+  for (std::size_t i = 0; i < failures; ++i) {
+    const int run = in.get<int>();
+    p.failures_.emplace(run, in.get_string(1u << 20));
+  }
+  if (keep_per_run)
+    for (const int b : list) {
+      const std::size_t from = static_cast<std::size_t>(b) * kStatsBlockRuns * kPerRunValues;
+      const std::size_t to = std::min(p.per_run_.size(), from + kStatsBlockRuns * kPerRunValues);
+      in.get_array(p.per_run_.data() + from, to - from);
+    }
+  const std::size_t nodes = in.count(2 * blocks + 64, 1);
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const int level = in.get<int>();
+    const auto index = in.get<std::int64_t>();
+    if (level < 0 || level > 62 || index < 0 ||
+        (index << level) >= static_cast<std::int64_t>(blocks))
+      throw BinaryFormatError("a merge-tree node outside the blocks");
+    Node node;
+    in.get_vector(node.cells, static_cast<std::uint64_t>(layout.cells()));
+    if (node.cells.size() != static_cast<std::size_t>(layout.cells()))
+      throw BinaryFormatError("a merge-tree node of another layout");
+    if (!p.nodes_.emplace(std::make_pair(level, index), std::move(node)).second)
+      throw BinaryFormatError("a merge-tree node twice");
+  }
+  if (in.count(p.quantiles_.size(), 1) != p.quantiles_.size())
+    throw BinaryFormatError("percentile cells of another layout");
+  for (auto& q : p.quantiles_) q.read(in);
+  return p;
 }
 
 bool McPartial::all_sketched() const {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "cvode.hpp"
+#include "io/binary.hpp"
 #include "stats.hpp"
 
 namespace platalign {
@@ -146,6 +147,10 @@ class AbsQuantiles {
   /// Only for a block bound for a partial whose cell is a sketch already.
   void to_keys();
   bool is_keyed() const { return keyed_; }
+  /// Its whole state, exactly (a partial's cell: never keyed); read() replaces this cell's
+  /// state with what write() wrote, keeping its reserved buffer for exact values.
+  void write(ByteWriter& out) const;
+  void read(ByteReader& in);
 
  private:
   void to_sketch();
@@ -267,6 +272,18 @@ class McPartial {
   std::size_t exact_capacity() const { return exact_capacity_; }
   /// Bytes held by the statistics (moments nodes, percentile state, per-run values).
   std::size_t bytes() const;
+  /// The blocks in, ascending.
+  std::vector<int> blocks() const;
+
+  /// Its state exactly (docs/distributed.md): the blocks in, the counts, the listed
+  /// failures, the per-run values of its blocks, the pending nodes of the merge tree and
+  /// the percentile cells. A partial read() back from it merges, summarises and compares
+  /// bit for bit as this one: what shards and MPI ranks hand to the merge.
+  void write(ByteWriter& out) const;
+  /// A partial of this layout, run count, capacity and per-run setting from write()'s
+  /// bytes; BinaryFormatError for data that does not fit them.
+  static McPartial read(ByteReader& in, const StatsLayout& layout, std::size_t exact_capacity,
+                        bool keep_per_run, int runs);
 
   /// Per-run values kept when keep_per_run: coarse alpha, beta, gamma, fine alpha, beta,
   /// gamma at the end, NaN for failed runs ([run * kPerRunValues + i]).

@@ -82,7 +82,9 @@ std::size_t exact_capacity(const StatsLayout& layout, std::size_t bytes) {
   return bytes / (cells * sizeof(float));
 }
 
-McData start(const Case& c, const McOptions& opt) {
+}  // namespace
+
+McData start_monte_carlo(const Case& c, const McOptions& opt) {
   const Timeline tl = c.timeline();
   McData d;
   d.runs = opt.runs;
@@ -96,6 +98,8 @@ McData start(const Case& c, const McOptions& opt) {
   return d;
 }
 
+namespace {
+
 void finish(McData& d, McPartial& p) {
   d.cells = p.summaries(std::max(1, d.threads));
   d.failed_runs = static_cast<int>(p.failed());
@@ -108,13 +112,17 @@ void finish(McData& d, McPartial& p) {
 
 int blocks_of(int runs) { return (runs + kStatsBlockRuns - 1) / kStatsBlockRuns; }
 
+Sampling sampling_of(McEngine e) {
+  return e == McEngine::kStreamed ? Sampling::kRead : Sampling::kEvery;
+}
+
 }  // namespace
 
 McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows,
                               const McOptions& opt) {
   McOptions o = opt;
   o.runs = static_cast<int>(rows.size());
-  McData d = start(c, o);
+  McData d = start_monte_carlo(c, o);
   McPartial p(d.layout, d.percentile_capacity, o.keep_per_run, o.runs);
   BlockStats b;
   for (int blk = 0; blk < blocks_of(o.runs); ++blk) {
@@ -128,9 +136,19 @@ McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows,
   return d;
 }
 
-McData run_monte_carlo(const Case& c, const McOptions& opt) {
+std::pair<int, int> shard_blocks(int runs, const McShard& s) {
+  if (s.count < 1 || s.index < 0 || s.index >= s.count)
+    throw std::invalid_argument("shard " + std::to_string(s.index) + "/" + std::to_string(s.count) +
+                                ": expected I/N with 0 <= I < N");
+  const auto blocks = static_cast<std::int64_t>(blocks_of(runs));
+  return {static_cast<int>(blocks * s.index / s.count),
+          static_cast<int>(blocks * (s.index + 1) / s.count)};
+}
+
+McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
+                            const std::function<int()>& next_block) {
   const auto t0 = std::chrono::steady_clock::now();
-  McData d = start(c, opt);
+  McData d = start_monte_carlo(c, opt);
   if (opt.threads < 0 || opt.threads > kMaxMonteCarloThreads)
     throw std::invalid_argument("Monte Carlo threads must be in [0, " +
                                 std::to_string(kMaxMonteCarloThreads) + "], got " +
@@ -141,9 +159,9 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   threads = std::max(1, std::min(threads, blocks));
   d.threads = threads;
   McPartial partial(d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
-  const Sampling sampling = opt.engine == McEngine::kStreamed ? Sampling::kRead : Sampling::kEvery;
-  std::atomic<int> next{0};  // the next block to hand out
-  int done = 0;              // runs finished, guarded by merge
+  const Sampling sampling = sampling_of(opt.engine);
+  std::mutex take;  // next_block() is called by one thread at a time
+  int done = 0;     // runs finished, guarded by merge
   std::mutex merge;
   // Once every percentile cell of the partial is a sketch, blocks come as sketch keys: the
   // logarithms are taken by the workers, outside the merge lock (the same sketch).
@@ -169,8 +187,15 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
     } flush{times, stats_s, d, merge};
     for (;;) {
       if (stop.load() || interrupt_signal() != 0) return;
-      const int b = next.fetch_add(1);
-      if (b >= blocks) return;
+      int b;
+      {
+        std::lock_guard<std::mutex> lock(take);
+        b = next_block();
+      }
+      if (b < 0) return;
+      if (b >= blocks)
+        throw std::logic_error("Monte Carlo: block " + std::to_string(b) + " handed out of " +
+                               std::to_string(blocks));
       block.reset(d.layout, b, opt.keep_per_run);
       const int end = std::min(opt.runs, (b + 1) * kStatsBlockRuns);
       for (int run = b * kStatsBlockRuns; run < end; ++run) {
@@ -227,11 +252,33 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   throw_if_interrupted();
-  const auto s0 = std::chrono::steady_clock::now();
-  finish(d, partial);
-  d.statistics_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {std::move(d), std::move(partial)};
+}
+
+McData finish_monte_carlo(const Case& c, const McOptions& opt, McPart&& part) {
+  const auto t0 = std::chrono::steady_clock::now();
+  McData d = std::move(part.data);
+  if (!d.kept_computed && d.kept_run >= 0) {
+    // The same run as the Monte Carlo computed it (a run depends on (seed, index) only).
+    run_alignment(c, opt.seed, static_cast<std::uint64_t>(d.kept_run), d.kept,
+                  sampling_of(opt.engine), nullptr);
+    d.kept_computed = true;
+  }
+  finish(d, part.partial);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  d.statistics_s += s;
+  d.wall_s += s;
   return d;
+}
+
+McData run_monte_carlo(const Case& c, const McOptions& opt) {
+  const int blocks = blocks_of(opt.runs);
+  int next = 0;
+  McPart part =
+      run_monte_carlo_part(c, opt, [&next, blocks] { return next < blocks ? next++ : -1; });
+  part.data.kept_computed = true;
+  return finish_monte_carlo(c, opt, std::move(part));
 }
 
 }  // namespace platalign

@@ -92,8 +92,13 @@ struct McData {
   /// run at any thread count.
   RunResult kept;
   int kept_run = -1;  ///< its index; -1: no run succeeded
+  /// Whether `kept` holds run kept_run (false in a part whose kept run is recomputed by
+  /// finish_monte_carlo(): the parts of shards and MPI ranks).
+  bool kept_computed = false;
   double wall_s = 0.0;
-  int threads = 1;
+  int threads = 1;    ///< per process
+  int shards = 1;     ///< the shards merged into it (`merge`), 1 otherwise
+  int mpi_ranks = 1;  ///< the MPI ranks that computed it, 1 without MPI
 
   /// Statistics of FineSeries component k at fine epoch e; of the last epoch (the end).
   const Summary& fine(int epoch, int k) const { return cells[layout.fine_cell(epoch, k)]; }
@@ -117,6 +122,35 @@ void fill_run_row(const StatsLayout& layout, const RunResult& r, RunRow& row);
 /// compute them from runs with these results: for tests and for tools that bring their
 /// own runs. No kept run.
 McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows, const McOptions& opt);
+
+/// The McData of a Monte Carlo before any run: its epochs, layout and percentile capacity.
+McData start_monte_carlo(const Case& c, const McOptions& opt);
+
+/// A share of a Monte Carlo's blocks (docs/distributed.md): shard `index` of `count`, the
+/// contiguous blocks [B index / count, B (index + 1) / count) of the B = ceil(runs /
+/// kStatsBlockRuns) blocks.
+struct McShard {
+  int index = 0;
+  int count = 1;
+};
+/// [first, last) block of a shard; std::invalid_argument unless 0 <= index < count.
+std::pair<int, int> shard_blocks(int runs, const McShard& s);
+
+/// The Monte Carlo of some of the blocks: `data` holds what run_monte_carlo() sets before
+/// the statistics are finished (the threads, the phase times, the wall time, the lowest
+/// successful run of these blocks) and `partial` the statistics of these blocks. Parts over
+/// disjoint blocks merge (McPartial::merge) into the statistics of all of them, bit for bit.
+struct McPart {
+  McData data;
+  McPartial partial;
+};
+/// The blocks next_block() hands out (each once; -1 when none is left; called by one
+/// worker at a time), on opt.threads threads. Throws as run_monte_carlo().
+McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
+                            const std::function<int()>& next_block);
+/// The finished statistics of a part that holds every block; recomputes its kept run when
+/// the part does not hold it (kept_computed false): the same run bit for bit.
+McData finish_monte_carlo(const Case& c, const McOptions& opt, McPart&& part);
 
 /// Throws std::invalid_argument for threads outside [0, kMaxMonteCarloThreads],
 /// std::runtime_error if a worker thread cannot be created (the ones started are joined

@@ -114,6 +114,8 @@ json performance_json(const Case& c, const McData& d, const ReportContext& ctx) 
       {"wall_s", d.wall_s},
       {"runs_per_s", d.wall_s > 0 ? d.runs / d.wall_s : 0.0},
       {"threads", d.threads},
+      {"shards", d.shards},
+      {"mpi_ranks", d.mpi_ranks},
       {"engine", engine_name(d.engine)},
       {"cpu_s",
        {{"draws", d.phase_times.draw_s},

@@ -427,6 +427,69 @@ BOOST_AUTO_TEST_CASE(random_partitions_merge_to_the_unsplit_result) {
   BOOST_TEST(std::abs(got.p99_abs / exact.p99_abs - 1.0) <= kSketchRelativeAccuracy + 1e-12);
 }
 
+// A partial written and read back (what shards and MPI ranks exchange) is the same partial:
+// the same bytes when written again, and merged with the other blocks' partial (read back
+// too), the unsplit statistics bit for bit; exact cells, sketches whose lowest buckets
+// collapsed, NaN, failed runs and per-run values included.
+BOOST_AUTO_TEST_CASE(partials_written_and_read_back_merge_to_the_unsplit_result) {
+  const int blocks = 7;
+  const Synthetic s = synthetic(blocks * kStatsBlockRuns - 5, 6, true);
+  const int runs = static_cast<int>(s.rows.size());
+  for (const std::size_t capacity : {std::size_t{100000}, std::size_t{30}}) {
+    const std::vector<Summary> want = partial_of(s, all_blocks(blocks), capacity).summaries();
+    const McPartial first = partial_of(s, {5, 1, 0}, capacity);
+    const McPartial second = partial_of(s, {6, 2, 3, 4}, capacity);
+    ByteWriter w1, w2;
+    first.write(w1);
+    second.write(w2);
+    ByteReader r1(w1.bytes()), r2(w2.bytes());
+    McPartial a = McPartial::read(r1, s.layout, capacity, true, runs);
+    McPartial b = McPartial::read(r2, s.layout, capacity, true, runs);
+    BOOST_TEST(r1.done());
+    BOOST_TEST(r2.done());
+    BOOST_TEST((a.blocks() == std::vector<int>{0, 1, 5}));
+    ByteWriter again;
+    a.write(again);
+    BOOST_TEST((again.bytes() == w1.bytes()), "capacity " << capacity);
+    a.merge(std::move(b));
+    BOOST_TEST(same_bits(want, a.summaries()), "capacity " << capacity);
+    const McPartial whole = partial_of(s, all_blocks(blocks), capacity);
+    BOOST_TEST(a.listed_failures() == whole.listed_failures());
+    BOOST_TEST(a.failed() == whole.failed());
+    BOOST_TEST(a.cvode().steps == whole.cvode().steps);
+    BOOST_TEST(std::equal(a.per_run().begin(), a.per_run().end(), whole.per_run().begin(), same));
+    BOOST_TEST(a.percentiles_exact() == (capacity > 1000));
+  }
+}
+
+// Bytes that are not a partial of this layout are refused, never read beyond their end:
+// every truncation, another run count, another layout.
+BOOST_AUTO_TEST_CASE(damaged_partials_are_refused) {
+  const Synthetic s = synthetic(3 * kStatsBlockRuns);
+  const int runs = static_cast<int>(s.rows.size());
+  ByteWriter w;
+  partial_of(s, {1, 2}, 100000).write(w);
+  const std::string& bytes = w.bytes();
+  for (std::size_t cut = 0; cut < bytes.size(); cut += 1 + cut / 7) {
+    ByteReader r(std::string_view(bytes).substr(0, cut));
+    BOOST_CHECK_THROW(McPartial::read(r, s.layout, 100000, true, runs), BinaryFormatError);
+  }
+  {  // blocks 1 and 2 of a 2-block Monte Carlo: block 2 is outside it
+    ByteReader r(bytes);
+    BOOST_CHECK_THROW(McPartial::read(r, s.layout, 100000, true, 2 * kStatsBlockRuns),
+                      BinaryFormatError);
+  }
+  {  // the same runs under another layout (one fine epoch fewer)
+    std::vector<bool> q(FineSeries::kWidth, false);
+    for (int k = 0; k < FineSeries::kWidth; k += 2) q[static_cast<std::size_t>(k)] = true;
+    ByteReader r(bytes);
+    BOOST_CHECK_THROW(McPartial::read(r, StatsLayout::make(5, q, 4, 2), 100000, true, runs),
+                      BinaryFormatError);
+  }
+  ByteReader whole(bytes);
+  BOOST_CHECK_NO_THROW(McPartial::read(whole, s.layout, 100000, true, runs));
+}
+
 // Infinities through the block path (two passes, then the tree): counted, the mean the
 // infinity or NaN for both signs, sigma NaN, and percentiles between two infinities are
 // infinite, not inf - inf = NaN; as summarize() of the same column.

@@ -31,6 +31,7 @@
 #include "report/html_report.hpp"
 #include "report/study_report.hpp"
 #include "run_record.hpp"
+#include "shard.hpp"
 #include "study.hpp"
 #include "sweep.hpp"
 #include "trace.hpp"
@@ -311,24 +312,95 @@ int cmd_run_covariance(const RunArgs& a, const Case& c, const std::string& dir) 
   return a.strict && failed ? kExitVerdictFailed : kExitOk;
 }
 
+namespace {
+
+/// `run --shard I/N`: "I/N" as two integers; InputError naming the flag otherwise.
+McShard parse_shard(const std::string& text) {
+  McShard s;
+  char slash = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &s.index, &slash, &s.count, &extra) != 3 ||
+      slash != '/' || s.count < 1 || s.count > kMaxShards || s.index < 0 || s.index >= s.count)
+    throw InputError("--shard: expected I/N with 1 <= N <= " + std::to_string(kMaxShards) +
+                     " and 0 <= I < N, got \"" + text + "\"");
+  return s;
+}
+
+/// The Monte Carlo's report.json and pages, published; the console summary.
+int publish_monte_carlo(const Case& c, const McData& d, const McOptions& opt,
+                        const std::string& case_file, const std::string& dir, Publication& pub,
+                        bool html, bool quiet, bool strict) {
+  ReportContext ctx;
+  ctx.case_file = case_file;
+  ctx.peak_rss_mb = peak_rss_mb();
+  const json report = build_report(c, d, opt, ctx);
+  const JsonReader rep(report, "report.json");
+  write_file_atomic((pub.dir() / "report.json").string(), report.dump(1) + "\n");
+  std::optional<ReportOutcome> pages;
+  if (html) pages = build_pages_or_publish_report_alone(pub, rep);
+  pub.commit();
+  if (!quiet) {
+    print_run_summary(c, d, ctx, rep);
+    std::printf("wrote %s/report.json\n", dir.c_str());
+    if (pages) print_pages_outcome(dir, *pages, true);
+  }
+  return strict && any_claim_failed(rep) ? kExitVerdictFailed : kExitOk;
+}
+
+/// `run --shard I/N --out PART`: shard I's blocks, written as a shard file.
+int cmd_run_shard(const RunArgs& a, const Case& c, const McOptions& opt) {
+  const McShard shard = parse_shard(a.shard);
+  if (a.out_dir.empty()) throw InputError("--shard: --out PART (the shard file) is required");
+  if (fs::is_directory(a.out_dir))
+    throw InputError("--out " + a.out_dir + ": a directory; --shard writes one file");
+  ShardIdentity id;
+  id.case_file = a.case_file;
+  id.case_doc = load_json_file(a.case_file, "case file").doc();
+  id.seed = opt.seed;
+  id.runs = opt.runs;
+  id.engine = opt.engine;
+  id.keep_per_run = opt.keep_per_run;
+  id.percentile_memory_bytes = opt.percentile_memory_bytes;
+  id.shard_count = shard.count;
+  const auto [first, last] = shard_blocks(opt.runs, shard);
+  if (!a.quiet)
+    std::fprintf(stderr, "platalign %s: %s, shard %d/%d: blocks [%d, %d) of %d runs, seed %llu\n",
+                 kVersion, c.name.c_str(), shard.index, shard.count, first, last, opt.runs,
+                 static_cast<unsigned long long>(opt.seed));
+  int next = first;
+  const McPart part =
+      run_monte_carlo_part(c, opt, [&next, last = last] { return next < last ? next++ : -1; });
+  write_file_atomic(a.out_dir, shard_file_bytes(id, shard.index, part));
+  if (!a.quiet)
+    std::printf("%s: shard %d/%d, %lld runs (%lld failed) in %s s; wrote %s\n", c.name.c_str(),
+                shard.index, shard.count, static_cast<long long>(part.partial.runs_done()),
+                static_cast<long long>(part.partial.failed()), fmt(part.data.wall_s).c_str(),
+                a.out_dir.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
 int cmd_run(const RunArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
+  if (!a.shard.empty() && a.method == "covariance")
+    throw InputError("--shard: the covariance method has no runs to share out");
   const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
   if (a.method == "covariance") return cmd_run_covariance(a, c, dir);
   const bool per_run = keep_per_run(a.per_run, c.monte_carlo.runs);
   check_memory(c, a.case_file, per_run);
-  // The new outputs are built in a sibling of DIR, created now: an unwritable location is
-  // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
-  // published together at the end, or none is.
-  std::vector<fs::path> outputs = case_page_outputs();
-  outputs.push_back("report.json");
-  Publication pub(dir, outputs, publish_options(a.record));
   McOptions opt;
   opt.runs = c.monte_carlo.runs;
   opt.seed = c.monte_carlo.seed;
   opt.threads = a.threads.value_or(0);
   opt.keep_per_run = per_run;
   opt.engine = a.engine == "reference" ? McEngine::kReference : McEngine::kStreamed;
+  if (!a.shard.empty()) return cmd_run_shard(a, c, opt);
+  // The new outputs are built in a sibling of DIR, created now: an unwritable location is
+  // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
+  // published together at the end, or none is.
+  std::vector<fs::path> outputs = case_page_outputs();
+  outputs.push_back("report.json");
+  Publication pub(dir, outputs, publish_options(a.record));
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu\n", kVersion, c.name.c_str(),
                  opt.runs, static_cast<unsigned long long>(opt.seed));
@@ -339,21 +411,30 @@ int cmd_run(const RunArgs& a) {
   }
   const McData d = run_monte_carlo(c, opt);
   progress.reset();
-  ReportContext ctx;
-  ctx.case_file = a.case_file;
-  ctx.peak_rss_mb = peak_rss_mb();
-  const json report = build_report(c, d, opt, ctx);
-  const JsonReader rep(report, "report.json");
-  write_file_atomic((pub.dir() / "report.json").string(), report.dump(1) + "\n");
-  std::optional<ReportOutcome> pages;
-  if (a.html) pages = build_pages_or_publish_report_alone(pub, rep);
-  pub.commit();
-  if (!a.quiet) {
-    print_run_summary(c, d, ctx, rep);
-    std::printf("wrote %s/report.json\n", dir.c_str());
-    if (pages) print_pages_outcome(dir, *pages, true);
-  }
-  return a.strict && any_claim_failed(rep) ? kExitVerdictFailed : kExitOk;
+  return publish_monte_carlo(c, d, opt, a.case_file, dir, pub, a.html, a.quiet, a.strict);
+}
+
+int cmd_merge(const MergeArgs& a) {
+  std::vector<ShardFile> shards;
+  for (const std::string& p : a.parts) shards.push_back(read_shard_file(p));
+  const ShardIdentity& id = shards.front().id;
+  Case c = [&] {
+    try {
+      return shard_case(id);
+    } catch (const InputError& e) {
+      throw InputError(shards.front().path + ": /identity/case: " + e.what());
+    }
+  }();
+  const McOptions opt = shard_options(id, a.threads.value_or(0));
+  const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
+  std::vector<fs::path> outputs = case_page_outputs();
+  outputs.push_back("report.json");
+  Publication pub(dir, outputs, publish_options(a.record));
+  const McData d = merge_shards(shards, c, opt);
+  if (!a.quiet)
+    std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu, merged from %d shards\n", kVersion,
+                 c.name.c_str(), opt.runs, static_cast<unsigned long long>(opt.seed), d.shards);
+  return publish_monte_carlo(c, d, opt, id.case_file, dir, pub, a.html, a.quiet, a.strict);
 }
 
 int cmd_run_one(const RunOneArgs& a) {

@@ -46,8 +46,21 @@ struct RunArgs {
   RecordFlags record;
   std::string method = "montecarlo";  ///< "montecarlo" or "covariance"
   std::string engine = "streamed";    ///< "streamed" or "reference" (McEngine)
+  std::string shard;                  ///< "I/N": write shard I of N to --out (shard.hpp)
 };
 int cmd_run(const RunArgs& a);
+
+struct MergeArgs {
+  std::vector<std::string> parts;  ///< the shard files of `run --shard I/N --out PART`
+  std::optional<int> threads;      ///< for the summaries and the kept run; 0: all cores
+  std::string out_dir;             ///< default platalign-out/<case name>
+  bool quiet = false;
+  bool html = true;
+  bool strict = false;
+  RecordFlags record;
+};
+/// `merge PART...`: the report of the unsharded `run`, bit for bit, from its N shards.
+int cmd_merge(const MergeArgs& a);
 
 struct RunOneArgs {
   std::string case_file;

@@ -93,9 +93,40 @@ Command add_run(CLI::App& app) {
                   "reference forms every sample (the check of the streamed one; same "
                   "statistics) [default: streamed]")
       ->check(CLI::IsMember({"streamed", "reference"}));
+  sub->add_option("--shard", run->shard,
+                  "compute only shard I of N (0 <= I < N: the contiguous I-th N-th of the "
+                  "run blocks) and write its partial statistics to the file --out names; "
+                  "`merge` makes the report of all N (docs/distributed.md) [default: all]")
+      ->type_name("I/N");
   add_record_flags(sub, run->record);
 
   return {sub, [=] { return cmd_run(*run); }};
+}
+
+/// `merge`: the report of a sharded run.
+Command add_merge(CLI::App& app) {
+  auto m = std::make_shared<MergeArgs>();
+  auto* sub = app.add_subcommand(
+      "merge",
+      "the report of a Monte Carlo run as shards (`run CASE --shard I/N --out PART`): the same\n"
+      "DIR/report.json and pages as the unsharded `run`, bit for bit");
+  sub->add_option("parts", m->parts, "the N shard files, in any order")
+      ->required()
+      ->check(CLI::ExistingFile);
+  add_integer_flag(sub, "--threads", m->threads, 0, platalign::kMaxMonteCarloThreads,
+                   "threads for the summaries, 0 = all cores [default: 0], in");
+  sub->add_option("--out", m->out_dir,
+                  "output directory [default: platalign-out/<case name>, in the working "
+                  "directory]")
+      ->type_name("DIR");
+  sub->add_flag("--quiet", m->quiet, "no summary [default: off]");
+  sub->add_flag_callback(
+      "--no-html", [m] { m->html = false; },
+      "write only report.json, not index.html, report.md and plots/ [default: write them]");
+  sub->add_flag("--strict", m->strict, "exit 1 if any claim fails [default: exit 0 once written]");
+  add_record_flags(sub, m->record);
+
+  return {sub, [=] { return cmd_merge(*m); }};
 }
 
 /// `run-one`: one alignment run.
@@ -394,7 +425,8 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands = {
       add_run(app),     add_run_one(app),     add_check(app), add_report(app),
       add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app),
-      add_schema(app),  add_expand(app),      add_sweep(app), add_budget(app)};
+      add_schema(app),  add_expand(app),      add_sweep(app), add_budget(app),
+      add_merge(app)};
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
