@@ -20,6 +20,17 @@ find_package(nlohmann_json 3.2 REQUIRED)
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS unit_test_framework)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# The MPI backend (src/distributed.hpp, docs/distributed.md): ON where MPI is found
+# (scripts/setup installs Open MPI); OFF builds and passes all the same, with one process.
+# The C API from C++ (no deprecated C++ bindings).
+set(MPI_CXX_SKIP_MPICXX TRUE)
+find_package(MPI COMPONENTS CXX QUIET)
+option(PLATALIGN_MPI "Build the MPI backend (mpirun -np N platalign run)" ${MPI_CXX_FOUND})
+if(PLATALIGN_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "PLATALIGN_MPI is ON but no MPI was found. Install Open MPI (libopenmpi-dev, "
+                      "openmpi-bin: scripts/setup does), or configure with -DPLATALIGN_MPI=OFF.")
+endif()
+message(STATUS "platalign: MPI backend ${PLATALIGN_MPI}")
 if(BUILD_TESTING AND PLATALIGN_CROSSCHECK)
   find_program(OCTAVE_CLI octave-cli)
   if(NOT OCTAVE_CLI)

@@ -109,6 +109,14 @@ target_link_libraries(platalign_report PUBLIC platalign_io PRIVATE platalign_war
 target_compile_features(platalign_report PUBLIC cxx_std_20)
 add_dependencies(platalign_report platalign_version)
 
-add_executable(platalign cli/main.cpp cli/commands.cpp)
+# The MPI backend (distributed.hpp): with MPI when PLATALIGN_MPI is ON, else the same
+# interface for a job of one process.
+if(PLATALIGN_MPI)
+  add_executable(platalign cli/main.cpp cli/commands.cpp distributed_mpi.cpp)
+  target_link_libraries(platalign PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(platalign PRIVATE PLATALIGN_MPI=1)
+else()
+  add_executable(platalign cli/main.cpp cli/commands.cpp distributed_serial.cpp)
+endif()
 target_link_libraries(platalign PRIVATE platalign_core platalign_report platalign_warnings CLI11::CLI11)
 install(TARGETS platalign RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

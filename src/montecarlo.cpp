@@ -146,7 +146,7 @@ std::pair<int, int> shard_blocks(int runs, const McShard& s) {
 }
 
 McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
-                            const std::function<int()>& next_block) {
+                            const std::function<int(int worker)>& next_block) {
   const auto t0 = std::chrono::steady_clock::now();
   McData d = start_monte_carlo(c, opt);
   if (opt.threads < 0 || opt.threads > kMaxMonteCarloThreads)
@@ -168,7 +168,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
   std::atomic<bool> sketched{false};
   std::atomic<bool> stop{false};  // a thread could not start, a worker failed, or a signal
   std::exception_ptr failure;     // the first exception of a worker, rethrown after join
-  auto work = [&]() {
+  auto work = [&](int worker) {
     RunResult r;  // this thread's workspace: its buffers are reused run after run
     RunRow row;
     BlockStats block;
@@ -190,7 +190,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
       int b;
       {
         std::lock_guard<std::mutex> lock(take);
-        b = next_block();
+        b = next_block(worker);
       }
       if (b < 0) return;
       if (b >= blocks)
@@ -229,9 +229,9 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
       stats_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     }
   };
-  auto worker = [&]() {
+  auto worker = [&](int index) {
     try {
-      work();
+      work(index);
     } catch (...) {  // never std::terminate: the first one is rethrown after the join
       std::lock_guard<std::mutex> lock(merge);
       if (!failure) failure = std::current_exception();
@@ -240,7 +240,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
   };
   std::vector<std::thread> pool;
   try {
-    for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+    for (int i = 1; i < threads; ++i) pool.emplace_back(worker, i);
   } catch (const std::system_error& e) {
     stop = true;
     for (auto& t : pool) t.join();
@@ -248,7 +248,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
                              std::to_string(pool.size() + 2) + " of " + std::to_string(threads) +
                              ": " + e.what() + " (try a smaller --threads)");
   }
-  worker();
+  worker(0);
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   throw_if_interrupted();
@@ -276,7 +276,7 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   const int blocks = blocks_of(opt.runs);
   int next = 0;
   McPart part =
-      run_monte_carlo_part(c, opt, [&next, blocks] { return next < blocks ? next++ : -1; });
+      run_monte_carlo_part(c, opt, [&next, blocks](int) { return next < blocks ? next++ : -1; });
   part.data.kept_computed = true;
   return finish_monte_carlo(c, opt, std::move(part));
 }

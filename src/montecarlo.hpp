@@ -144,10 +144,12 @@ struct McPart {
   McData data;
   McPartial partial;
 };
-/// The blocks next_block() hands out (each once; -1 when none is left; called by one
-/// worker at a time), on opt.threads threads. Throws as run_monte_carlo().
+/// The blocks next_block(worker) hands out (each once; -1 when none is left; called by one
+/// worker at a time, with the worker's index 0 ... threads - 1: what it returns is that
+/// worker's block until its next call), on opt.threads threads. Throws as
+/// run_monte_carlo().
 McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
-                            const std::function<int()>& next_block);
+                            const std::function<int(int worker)>& next_block);
 /// The finished statistics of a part that holds every block; recomputes its kept run when
 /// the part does not hold it (kept_computed false): the same run bit for bit.
 McData finish_monte_carlo(const Case& c, const McOptions& opt, McPart&& part);

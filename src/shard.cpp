@@ -76,8 +76,9 @@ ShardFile read_shard_file(const std::string& path) {
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::size_t l1 = bytes.find('\n');
   if (l1 == std::string::npos || bytes.compare(0, l1, kMagic) != 0)
-    bad(path, "", std::string("not a shard file (its first line is not ") + kMagic +
-                      "; `run --shard I/N --out PART` writes them)");
+    bad(path, "",
+        std::string("not a shard file (its first line is not ") + kMagic +
+            "; `run --shard I/N --out PART` writes them)");
   const std::size_t l2 = bytes.find('\n', l1 + 1);
   if (l2 == std::string::npos) bad(path, "", "the shard header ends early (a truncated file)");
   ShardFile f;
@@ -152,9 +153,8 @@ McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const M
       if (id.at(key) != value)
         bad(f.path, "/identity/" + key,
             "differs from " + first.path + "'s: the shards of another Monte Carlo (" +
-                (key == "case" ? std::string("another case document") : id.at(key).dump() +
-                                                                            " against " +
-                                                                            value.dump()) +
+                (key == "case" ? std::string("another case document")
+                               : id.at(key).dump() + " against " + value.dump()) +
                 ")");
     const auto [at, fresh] = by_index.emplace(f.shard_index, &f);
     if (!fresh)
@@ -182,8 +182,8 @@ McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const M
     ByteReader in(f->payload);
     McPartial p = [&] {
       try {
-        McPartial q = McPartial::read(in, d.layout, d.percentile_capacity, opt.keep_per_run,
-                                      opt.runs);
+        McPartial q =
+            McPartial::read(in, d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
         if (!in.done()) throw BinaryFormatError("bytes after the statistics");
         return q;
       } catch (const BinaryFormatError& e) {

@@ -9,10 +9,9 @@
 /// Monte Carlo is, which shard, its timing), then the partial statistics (McPartial::write)
 /// of exactly header /payload_bytes bytes with FNV-1a checksum /payload_fnv1a64.
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "case.hpp"
 #include "montecarlo.hpp"

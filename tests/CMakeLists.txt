@@ -75,6 +75,18 @@ if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable
 endif()
 platalign_add_test(test_acceptance acceptance)
+# Shards, merge and (with the MPI backend) mpirun -np 1, 2, 3 through the executable.
+platalign_add_test(test_distributed distributed)
+if(TARGET test_distributed)
+  add_dependencies(test_distributed platalign)
+  # Open MPI refuses root without these (CI runs as root); harmless otherwise.
+  set_tests_properties(test_distributed PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  if(PLATALIGN_MPI)
+    target_compile_definitions(test_distributed PRIVATE
+                               PLATALIGN_TEST_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  endif()
+endif()
 foreach(cli_test test_cli test_sweep_cli)
   if(TARGET ${cli_test})
     add_dependencies(${cli_test} platalign)  # it runs the executable

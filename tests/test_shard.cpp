@@ -39,7 +39,7 @@ ShardFile shard(const ShardIdentity& id, int index, const test::TempDir& dir, in
   const McOptions o = shard_options(id, threads);
   const auto [first, last] = shard_blocks(id.runs, {index, id.shard_count});
   int next = first;
-  const McPart part = run_monte_carlo_part(c, o, [&] { return next < last ? next++ : -1; });
+  const McPart part = run_monte_carlo_part(c, o, [&](int) { return next < last ? next++ : -1; });
   const std::string path = (dir.path / ("shard-" + std::to_string(index))).string();
   std::ofstream(path, std::ios::binary) << shard_file_bytes(id, index, part);
   return read_shard_file(path);

@@ -20,6 +20,8 @@
 #include "case_reference.hpp"
 #include "covariance_analysis.hpp"
 #include "covariance_report.hpp"
+#include "distributed.hpp"
+#include "io/binary.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
 #include "io/publish.hpp"
@@ -136,9 +138,12 @@ bool on_inconsistent_filter(const JsonReader& rep, const std::string& v) {
 
 void print_run_summary(const Case& c, const McData& d, const ReportContext& ctx,
                        const JsonReader& rep) {
-  std::printf("%s: %d runs (%d failed) in %.2f s (%.0f runs/s, %d threads), peak RSS %.1f MB\n",
-              c.name.c_str(), d.runs, d.failed(), d.wall_s, d.runs / d.wall_s, d.threads,
-              ctx.peak_rss_mb);
+  std::string layout = std::to_string(d.threads) + " thread(s)";
+  if (d.mpi_ranks > 1) layout = std::to_string(d.mpi_ranks) + " MPI ranks x " + layout;
+  if (d.shards > 1) layout = std::to_string(d.shards) + " shards, up to " + layout + " each";
+  std::printf("%s: %d runs (%d failed) in %.2f s (%.0f runs/s, %s), peak RSS %.1f MB%s\n",
+              c.name.c_str(), d.runs, d.failed(), d.wall_s, d.runs / d.wall_s, layout.c_str(),
+              ctx.peak_rss_mb, d.mpi_ranks > 1 ? " (rank 0)" : "");
   std::fputs(runs_and_consistency(rep, d.runs).c_str(), stdout);
   if (rep.size("/verdicts") == 0)
     std::printf("  no requirements given: no verdicts (/requirements states none)\n");
@@ -368,7 +373,7 @@ int cmd_run_shard(const RunArgs& a, const Case& c, const McOptions& opt) {
                  static_cast<unsigned long long>(opt.seed));
   int next = first;
   const McPart part =
-      run_monte_carlo_part(c, opt, [&next, last = last] { return next < last ? next++ : -1; });
+      run_monte_carlo_part(c, opt, [&next, last = last](int) { return next < last ? next++ : -1; });
   write_file_atomic(a.out_dir, shard_file_bytes(id, shard.index, part));
   if (!a.quiet)
     std::printf("%s: shard %d/%d, %lld runs (%lld failed) in %s s; wrote %s\n", c.name.c_str(),
@@ -378,9 +383,88 @@ int cmd_run_shard(const RunArgs& a, const Case& c, const McOptions& opt) {
   return kExitOk;
 }
 
+/// The options of the Monte Carlo `run` makes of a loaded case and its flags.
+McOptions run_options(const RunArgs& a, const Case& c, bool per_run) {
+  McOptions opt;
+  opt.runs = c.monte_carlo.runs;
+  opt.seed = c.monte_carlo.seed;
+  opt.threads = a.threads.value_or(0);
+  opt.keep_per_run = per_run;
+  opt.engine = a.engine == "reference" ? McEngine::kReference : McEngine::kStreamed;
+  return opt;
+}
+
+/// `mpirun -np N platalign run CASE`: every rank reads the case, rank 0 checks the output
+/// folder; bad input anywhere stops every rank before any work (rank 0's message, or the
+/// rank's own when rank 0 had none). Then the Monte Carlo over the ranks
+/// (distributed.hpp) and rank 0 publishes. A failure during the Monte Carlo stops the job
+/// (MPI_Abort) after its rank named it: nothing is published.
+int cmd_run_mpi(const RunArgs& a) {
+  const distributed::Job& job = distributed::job();
+  std::optional<Case> c;
+  std::optional<Publication> pub;
+  McOptions opt;
+  std::string dir, error;
+  int status = kExitOk;
+  try {
+    if (!a.shard.empty())
+      throw InputError(
+          "--shard: a sharded run is not started by mpirun (the ranks share the "
+          "blocks themselves)");
+    if (a.method == "covariance")
+      throw InputError("--method covariance: no Monte Carlo to distribute; run it without mpirun");
+    c = load_with_overrides(a.case_file, a.seed, a.runs);
+    const bool per_run = keep_per_run(a.per_run, c->monte_carlo.runs);
+    check_memory(*c, a.case_file, per_run);
+    opt = run_options(a, *c, per_run);
+    dir = a.out_dir.empty() ? default_out(c->name) : a.out_dir;
+    if (job.rank == 0) {
+      std::vector<fs::path> outputs = case_page_outputs();
+      outputs.push_back("report.json");
+      pub.emplace(dir, outputs, publish_options(a.record));
+    }
+  } catch (const InputError& e) {
+    status = kExitBadInput;
+    error = e.what();
+  }
+  int rank0 = kExitOk;
+  const int all = distributed::agree(status, &rank0);
+  if (all != kExitOk) {
+    if (status != kExitOk && (job.rank == 0 || rank0 == kExitOk))
+      std::fprintf(stderr, "platalign: %serror: %s\n",
+                   job.rank == 0 ? "" : ("rank " + std::to_string(job.rank) + ": ").c_str(),
+                   error.c_str());
+    return all;
+  }
+  // The same Monte Carlo on every rank: the case as parsed, the seed, the runs, the engine.
+  distributed::check_same(
+      fnv1a64(c->echo.dump() + "|" + std::to_string(opt.seed) + "|" + std::to_string(opt.runs) +
+              "|" + engine_name(opt.engine) + "|" + (opt.keep_per_run ? "1" : "0") + "|" +
+              kVersion + "|" + kGitRevision),
+      "case " + a.case_file + " (with its seed, run count, engine and build)");
+  if (job.rank == 0 && !a.quiet)
+    std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu, %d MPI ranks x %s thread(s)\n",
+                 kVersion, c->name.c_str(), opt.runs, static_cast<unsigned long long>(opt.seed),
+                 job.size, opt.threads > 0 ? std::to_string(opt.threads).c_str() : "all");
+  std::optional<McData> d;
+  try {
+    d = distributed::run_monte_carlo(*c, opt);
+  } catch (const Interrupted& e) {
+    std::fprintf(stderr, "platalign: rank %d: %s\n", job.rank, e.what());
+    distributed::abort_job(128 + e.signal());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "platalign: rank %d: internal error in the Monte Carlo: %s\n", job.rank,
+                 e.what());
+    distributed::abort_job(kExitInternal);
+  }
+  if (job.rank != 0) return kExitOk;
+  return publish_monte_carlo(*c, *d, opt, a.case_file, dir, *pub, a.html, a.quiet, a.strict);
+}
+
 }  // namespace
 
 int cmd_run(const RunArgs& a) {
+  if (distributed::job().mpi) return cmd_run_mpi(a);
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
   if (!a.shard.empty() && a.method == "covariance")
     throw InputError("--shard: the covariance method has no runs to share out");
@@ -388,12 +472,7 @@ int cmd_run(const RunArgs& a) {
   if (a.method == "covariance") return cmd_run_covariance(a, c, dir);
   const bool per_run = keep_per_run(a.per_run, c.monte_carlo.runs);
   check_memory(c, a.case_file, per_run);
-  McOptions opt;
-  opt.runs = c.monte_carlo.runs;
-  opt.seed = c.monte_carlo.seed;
-  opt.threads = a.threads.value_or(0);
-  opt.keep_per_run = per_run;
-  opt.engine = a.engine == "reference" ? McEngine::kReference : McEngine::kStreamed;
+  McOptions opt = run_options(a, c, per_run);
   if (!a.shard.empty()) return cmd_run_shard(a, c, opt);
   // The new outputs are built in a sibling of DIR, created now: an unwritable location is
   // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is

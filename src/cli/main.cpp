@@ -12,6 +12,7 @@
 #include "case.hpp"
 #include "commands.hpp"
 #include "cvode.hpp"
+#include "distributed.hpp"
 #include "flags.hpp"
 #include "io/publish.hpp"
 #include "montecarlo.hpp"
@@ -430,6 +431,9 @@ int main(int argc, char** argv) {
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
+  // MPI when an MPI launcher started this process (distributed.hpp); finalised at exit.
+  const platalign::distributed::Session mpi(&argc, &argv);
+  const auto& job = platalign::distributed::job();
   try {
     app.parse(argc, argv);
   } catch (const platalign::InputError& e) {  // an integer flag out of its range
@@ -446,6 +450,16 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  // Under mpirun with more than one rank only `run` is distributed; any other command
+  // would run once per rank and publish into the same folder.
+  if (job.size > 1 && !commands.front().sub->parsed()) {
+    if (job.rank == 0)
+      std::fprintf(stderr,
+                   "platalign: error: under mpirun with %d ranks only `run` is distributed; run "
+                   "`%s` without mpirun\n",
+                   job.size, app.get_subcommands().front()->get_name().c_str());
+    return kExitBadInput;
+  }
   try {
     for (const Command& c : commands)
       if (c.sub->parsed()) return c.run();

@@ -91,8 +91,8 @@ class ByteReader {
  private:
   const char* take(std::size_t n) {
     if (n > bytes_.size() - at_)
-      throw BinaryFormatError("the data ends at byte " + std::to_string(bytes_.size()) +
-                              ", " + std::to_string(n) + " more were expected at byte " +
+      throw BinaryFormatError("the data ends at byte " + std::to_string(bytes_.size()) + ", " +
+                              std::to_string(n) + " more were expected at byte " +
                               std::to_string(at_));
     const char* p = bytes_.data() + at_;
     at_ += n;

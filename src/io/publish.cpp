@@ -21,7 +21,13 @@ namespace {
 std::atomic<int> g_signal{0};
 static_assert(std::atomic<int>::is_always_lock_free);
 
-void record_signal(int signal) { g_signal.store(signal, std::memory_order_relaxed); }
+std::atomic<void (*)(int)> g_note{nullptr};
+static_assert(std::atomic<void (*)(int)>::is_always_lock_free);
+
+void record_signal(int signal) {
+  g_signal.store(signal, std::memory_order_relaxed);
+  if (void (*note)(int) = g_note.load(std::memory_order_relaxed)) note(signal);
+}
 
 std::string signal_name(int signal) {
   if (signal == SIGINT) return "SIGINT";
@@ -156,6 +162,8 @@ void install_interrupt_handlers() {
 }
 
 int interrupt_signal() { return g_signal.load(std::memory_order_relaxed); }
+
+void set_interrupt_note(void (*note)(int signal)) { g_note.store(note); }
 
 void throw_if_interrupted() {
   if (const int s = interrupt_signal()) throw Interrupted(s);

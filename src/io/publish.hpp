@@ -52,6 +52,11 @@ class Interrupted : public std::runtime_error {
 /// a second signal of the same kind gets the default action (terminates at once).
 void install_interrupt_handlers();
 
+/// A function the handler calls with the signal when it records one (null: none). It runs
+/// in the signal handler: it must be async-signal-safe (write(2) of a prepared buffer).
+/// The MPI backend names the work in flight with it when the launcher stops the job.
+void set_interrupt_note(void (*note)(int signal));
+
 /// The signal received since install_interrupt_handlers(), or 0.
 int interrupt_signal();
 

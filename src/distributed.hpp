@@ -1,0 +1,63 @@
+#pragma once
+/// \file distributed.hpp
+/// The MPI backend (docs/distributed.md). Built when PLATALIGN_MPI is ON (the default where
+/// CMake finds MPI); without it the same interface reports a job of one process.
+///
+/// `mpirun -np N platalign run CASE ...`: every rank reads the case and checks that it read
+/// the same Monte Carlo as rank 0; the blocks of kStatsBlockRuns runs are handed out one at
+/// a time from a counter in an MPI window on rank 0 (MPI_Fetch_and_op: dynamic load balance,
+/// every rank's threads take part); the ranks' partial statistics are reduced over a
+/// binomial tree (McPartial::merge, whose fixed block tree makes the order irrelevant); rank
+/// 0 writes the outputs. The result is the single-process result bit for bit, for any N.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "montecarlo.hpp"
+
+namespace platalign::distributed {
+
+/// This process's place in its MPI job: rank 0 of 1 outside one.
+struct Job {
+  int rank = 0;
+  int size = 1;
+  bool mpi = false;  ///< MPI is initialised (started by an MPI launcher, built with MPI)
+  /// The MPI library gave less than MPI_THREAD_SERIALIZED: one worker thread per rank.
+  bool funneled_only = false;
+};
+
+/// Whether this build has the MPI backend.
+bool built_with_mpi();
+
+/// MPI for the life of the object when the build has it and an MPI launcher started the
+/// process (mpirun's OMPI_COMM_WORLD_SIZE, or PMI_SIZE / PMIX_RANK of srun and other
+/// launchers); nothing otherwise. One per process (main()).
+class Session {
+ public:
+  Session(int* argc, char*** argv);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+};
+
+/// The job of this process (valid once a Session exists).
+const Job& job();
+
+/// Collective: every rank's `status` (0 ok, else an exit status) combined: the largest;
+/// `rank0_status` is rank 0's. Without MPI: `status` itself.
+int agree(int status, int* rank0_status = nullptr);
+
+/// Collective: InputError on every rank unless all ranks hold rank 0's `fingerprint`;
+/// `what` names what was compared (e.g. "the case cases/x.json, seed and run count").
+void check_same(std::uint64_t fingerprint, const std::string& what);
+
+/// Stop the whole job now with exit status `code` (MPI_Abort); without MPI, std::exit.
+[[noreturn]] void abort_job(int code);
+
+/// Collective: the Monte Carlo of `c` over the ranks of the job: on rank 0 its statistics,
+/// bit-identical to run_monte_carlo(c, opt) (McData::mpi_ranks = the rank count); nullopt on
+/// the other ranks. opt.threads is per rank; opt.progress is not called. Throws as
+/// run_monte_carlo() on the rank where it fails (the caller aborts the job).
+std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt);
+
+}  // namespace platalign::distributed

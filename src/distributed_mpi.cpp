@@ -1,0 +1,264 @@
+/// \file distributed_mpi.cpp
+/// distributed.hpp with MPI (PLATALIGN_MPI ON).
+#include <mpi.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "distributed.hpp"
+#include "io/binary.hpp"
+#include "io/json_reader.hpp"  // InputError
+#include "io/publish.hpp"      // set_interrupt_note
+
+namespace platalign::distributed {
+
+namespace {
+
+Job g_job;
+bool g_initialised_here = false;
+
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+// --- Rank 0's table of the work in flight, for the note when the job is stopped ---------
+
+/// The window on rank 0: [0] the next block to hand out; [1 + rank * kMaxMonteCarloThreads
+/// + worker] the block that worker of that rank holds (-1: none).
+constexpr int kSlotsPerRank = kMaxMonteCarloThreads;
+volatile std::int64_t* g_table = nullptr;
+int g_table_ranks = 0;
+
+/// Decimal digits of v into p (async-signal-safe: no allocation, no stdio).
+char* put_number(char* p, const char* end, std::int64_t v) {
+  char digits[24];
+  int n = 0;
+  const bool negative = v < 0;
+  std::uint64_t u = negative ? 0 - static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v);
+  do {
+    digits[n++] = static_cast<char>('0' + u % 10);
+    u /= 10;
+  } while (u && n < 23);
+  if (negative && p < end) *p++ = '-';
+  while (n > 0 && p < end) *p++ = digits[--n];
+  return p;
+}
+
+char* put_text(char* p, const char* end, const char* s) {
+  while (*s && p < end) *p++ = *s++;
+  return p;
+}
+
+/// The interrupt note on rank 0 (publish.hpp): which rank held which block when the
+/// launcher stopped the job (mpirun stops every rank when one dies: its own message
+/// names the rank that died).
+void note_work_in_flight(int) {
+  static char buf[8192];
+  char* p = buf;
+  const char* end = buf + sizeof buf - 2;
+  p = put_text(p, end, "platalign: rank 0: the job was stopped; work items in flight (block: runs ");
+  p = put_number(p, end, kStatsBlockRuns);
+  p = put_text(p, end, " b ... ");
+  p = put_number(p, end, kStatsBlockRuns);
+  p = put_text(p, end, " b + ");
+  p = put_number(p, end, kStatsBlockRuns - 1);
+  p = put_text(p, end, "):");
+  int shown = 0;
+  for (int r = 0; r < g_table_ranks && p < end; ++r)
+    for (int w = 0; w < kSlotsPerRank; ++w) {
+      const std::int64_t b = g_table[1 + static_cast<std::int64_t>(r) * kSlotsPerRank + w];
+      if (b < 0) continue;
+      p = put_text(p, end, " rank ");
+      p = put_number(p, end, r);
+      p = put_text(p, end, " block ");
+      p = put_number(p, end, b);
+      p = put_text(p, end, ";");
+      ++shown;
+    }
+  if (shown == 0) p = put_text(p, end, " none");
+  *p++ = '\n';
+  ssize_t ignored = ::write(STDERR_FILENO, buf, static_cast<std::size_t>(p - buf));
+  (void)ignored;
+}
+
+// --- The reduction ------------------------------------------------------------------------
+
+/// A rank's part as bytes: its facts, then its partial statistics.
+std::string pack(const McPart& part) {
+  ByteWriter w;
+  w.put(part.data.kept_run);
+  w.put(part.data.threads);
+  w.put(part.data.statistics_s);
+  w.put<std::uint64_t>(part.data.stats_peak_bytes);
+  w.put(part.data.phase_times);
+  part.partial.write(w);
+  return w.release();
+}
+
+/// Merge a part packed by another rank into `into`.
+void merge_packed(McPart& into, const std::string& bytes, const McOptions& opt) {
+  ByteReader in(bytes);
+  const int kept = in.get<int>();
+  const int threads = in.get<int>();
+  const double statistics_s = in.get<double>();
+  const auto stats_bytes = in.get<std::uint64_t>();
+  const auto times = in.get<PhaseTimes>();
+  McData& d = into.data;
+  McPartial p =
+      McPartial::read(in, d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
+  if (!in.done()) throw BinaryFormatError("bytes after a rank's statistics");
+  into.partial.merge(std::move(p));
+  if (kept >= 0 && (d.kept_run < 0 || kept < d.kept_run)) {
+    d.kept_run = kept;
+    d.kept_computed = false;  // another rank's run: finish_monte_carlo() recomputes it
+  }
+  d.threads = std::max(d.threads, threads);
+  d.statistics_s += statistics_s;
+  d.stats_peak_bytes = std::max<std::size_t>(d.stats_peak_bytes, stats_bytes);
+  d.phase_times += times;
+}
+
+constexpr int kTagSize = 1, kTagBytes = 2;
+constexpr std::size_t kChunk = std::size_t{1} << 30;  // MPI counts are int
+
+void send_bytes(const std::string& b, int to) {
+  const std::uint64_t n = b.size();
+  MPI_Send(&n, 1, MPI_UINT64_T, to, kTagSize, MPI_COMM_WORLD);
+  for (std::size_t at = 0; at < b.size(); at += kChunk)
+    MPI_Send(b.data() + at, static_cast<int>(std::min(kChunk, b.size() - at)), MPI_BYTE, to,
+             kTagBytes, MPI_COMM_WORLD);
+}
+
+std::string recv_bytes(int from) {
+  std::uint64_t n = 0;
+  MPI_Recv(&n, 1, MPI_UINT64_T, from, kTagSize, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  std::string b(n, '\0');
+  for (std::size_t at = 0; at < b.size(); at += kChunk)
+    MPI_Recv(b.data() + at, static_cast<int>(std::min(kChunk, b.size() - at)), MPI_BYTE, from,
+             kTagBytes, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  return b;
+}
+
+}  // namespace
+
+bool built_with_mpi() { return true; }
+
+Session::Session(int* argc, char*** argv) {
+  if (!launched_by_mpi()) return;
+  int provided = 0;
+  MPI_Init_thread(argc, argv, MPI_THREAD_SERIALIZED, &provided);
+  g_initialised_here = true;
+  g_job.mpi = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &g_job.rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &g_job.size);
+  if (provided < MPI_THREAD_SERIALIZED) g_job.funneled_only = true;
+}
+
+Session::~Session() {
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (g_initialised_here && !finalized) MPI_Finalize();
+}
+
+const Job& job() { return g_job; }
+
+int agree(int status, int* rank0_status) {
+  if (!g_job.mpi) {
+    if (rank0_status) *rank0_status = status;
+    return status;
+  }
+  int all = 0, first = status;
+  MPI_Allreduce(&status, &all, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Bcast(&first, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (rank0_status) *rank0_status = first;
+  return all;
+}
+
+void check_same(std::uint64_t fingerprint, const std::string& what) {
+  if (!g_job.mpi) return;
+  std::uint64_t root = fingerprint;
+  MPI_Bcast(&root, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  const int mine = root == fingerprint ? g_job.size : g_job.rank;
+  int first = 0;
+  MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  if (first < g_job.size)
+    throw InputError("rank " + std::to_string(first) + " did not read the same " + what +
+                     " as rank 0 (is the file the same on every node?)");
+}
+
+void abort_job(int code) {
+  if (g_job.mpi) MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);
+}
+
+std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt_in) {
+  if (!g_job.mpi) return platalign::run_monte_carlo(c, opt_in);
+  const auto t0 = std::chrono::steady_clock::now();
+  McOptions opt = opt_in;
+  opt.progress = nullptr;
+  // An MPI without MPI_THREAD_SERIALIZED: every MPI call from the main thread, one worker.
+  if (g_job.funneled_only) opt.threads = 1;
+  const int rank = g_job.rank, size = g_job.size;
+  const int blocks = (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
+
+  // The counter and the table of work in flight, in a window on rank 0.
+  const MPI_Aint cells = rank == 0 ? 1 + static_cast<MPI_Aint>(size) * kSlotsPerRank : 0;
+  std::int64_t* base = nullptr;
+  MPI_Win win;
+  MPI_Win_allocate(cells * static_cast<MPI_Aint>(sizeof(std::int64_t)), sizeof(std::int64_t),
+                   MPI_INFO_NULL, MPI_COMM_WORLD, &base, &win);
+  if (rank == 0) {
+    base[0] = 0;
+    std::fill(base + 1, base + cells, -1);
+    g_table = base;
+    g_table_ranks = size;
+    set_interrupt_note(note_work_in_flight);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);  // the table is set before anyone reads or writes it
+  MPI_Win_lock_all(0, win);
+  std::vector<std::int64_t> held(kSlotsPerRank, -1);  // the origin buffers of the puts
+  auto next_block = [&](int worker) -> int {
+    const std::int64_t one = 1;
+    std::int64_t got = 0;
+    MPI_Fetch_and_op(&one, &got, MPI_INT64_T, 0, 0, MPI_SUM, win);
+    MPI_Win_flush(0, win);
+    const int b = got < blocks ? static_cast<int>(got) : -1;
+    held[static_cast<std::size_t>(worker)] = b;
+    MPI_Put(&held[static_cast<std::size_t>(worker)], 1, MPI_INT64_T, 0,
+            1 + static_cast<MPI_Aint>(rank) * kSlotsPerRank + worker, 1, MPI_INT64_T, win);
+    MPI_Win_flush(0, win);
+    return b;
+  };
+  McPart part = run_monte_carlo_part(c, opt, next_block);
+  MPI_Win_unlock_all(win);
+  if (rank == 0) {
+    set_interrupt_note(nullptr);
+    g_table = nullptr;
+  }
+  MPI_Win_free(&win);
+
+  // The binomial tree: at step s, rank r (r mod 2s == s) sends its part to r - s.
+  part.data.kept_computed = true;  // this rank's own kept run, until another's is lower
+  for (int step = 1; step < size; step <<= 1) {
+    if (rank % (2 * step) == step) {
+      send_bytes(pack(part), rank - step);
+      return std::nullopt;
+    }
+    if (rank % (2 * step) == 0 && rank + step < size) {
+      const std::string bytes = recv_bytes(rank + step);
+      merge_packed(part, bytes, opt);
+    }
+  }
+  part.data.mpi_ranks = size;
+  part.data.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return finish_monte_carlo(c, opt, std::move(part));
+}
+
+}  // namespace platalign::distributed
