@@ -14,6 +14,7 @@
 #include <string>
 
 #include "montecarlo.hpp"
+#include "sweep.hpp"
 
 namespace platalign::distributed {
 
@@ -59,5 +60,11 @@ void check_same(std::uint64_t fingerprint, const std::string& what);
 /// the other ranks. opt.threads is per rank; opt.progress is not called. Throws as
 /// run_monte_carlo() on the rank where it fails (the caller aborts the job).
 std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt);
+
+/// Collective: the Monte Carlo sweep of `s` over the ranks, its (point, block) work items
+/// (SweepPlan) handed out from the same counter and each point's parts reduced in turn: on
+/// rank 0 the study document of run_sweep(s, monte_carlo_method()) bit for bit but
+/// /performance and /generated_utc (mpi_ranks there); nullopt elsewhere. `threads` per rank.
+std::optional<SweepResult> run_sweep(const Study& s, const SweepMethod& method, int threads);
 
 }  // namespace platalign::distributed

@@ -14,6 +14,7 @@
 #include "io/binary.hpp"
 #include "io/json_reader.hpp"  // InputError
 #include "io/publish.hpp"      // set_interrupt_note
+#include "shard.hpp"           // write_part, read_part, merge_parts
 
 namespace platalign::distributed {
 
@@ -35,6 +36,10 @@ bool launched_by_mpi() {
 constexpr int kSlotsPerRank = kMaxMonteCarloThreads;
 volatile std::int64_t* g_table = nullptr;
 int g_table_ranks = 0;
+/// A sweep's items: item i is block i mod B of point g_points[i div B]; B = 0: a run's
+/// blocks.
+std::int64_t g_blocks_per_point = 0;
+const int* g_points = nullptr;
 
 /// Decimal digits of v into p (async-signal-safe: no allocation, no stdio).
 char* put_number(char* p, const char* end, std::int64_t v) {
@@ -63,7 +68,8 @@ void note_work_in_flight(int) {
   static char buf[8192];
   char* p = buf;
   const char* end = buf + sizeof buf - 2;
-  p = put_text(p, end, "platalign: rank 0: the job was stopped; work items in flight (block: runs ");
+  p = put_text(p, end,
+               "platalign: rank 0: the job was stopped; work items in flight (block: runs ");
   p = put_number(p, end, kStatsBlockRuns);
   p = put_text(p, end, " b ... ");
   p = put_number(p, end, kStatsBlockRuns);
@@ -77,8 +83,15 @@ void note_work_in_flight(int) {
       if (b < 0) continue;
       p = put_text(p, end, " rank ");
       p = put_number(p, end, r);
-      p = put_text(p, end, " block ");
-      p = put_number(p, end, b);
+      if (g_blocks_per_point > 0) {
+        p = put_text(p, end, " point ");
+        p = put_number(p, end, g_points[b / g_blocks_per_point]);
+        p = put_text(p, end, " block ");
+        p = put_number(p, end, b % g_blocks_per_point);
+      } else {
+        p = put_text(p, end, " block ");
+        p = put_number(p, end, b);
+      }
       p = put_text(p, end, ";");
       ++shown;
     }
@@ -89,41 +102,6 @@ void note_work_in_flight(int) {
 }
 
 // --- The reduction ------------------------------------------------------------------------
-
-/// A rank's part as bytes: its facts, then its partial statistics.
-std::string pack(const McPart& part) {
-  ByteWriter w;
-  w.put(part.data.kept_run);
-  w.put(part.data.threads);
-  w.put(part.data.statistics_s);
-  w.put<std::uint64_t>(part.data.stats_peak_bytes);
-  w.put(part.data.phase_times);
-  part.partial.write(w);
-  return w.release();
-}
-
-/// Merge a part packed by another rank into `into`.
-void merge_packed(McPart& into, const std::string& bytes, const McOptions& opt) {
-  ByteReader in(bytes);
-  const int kept = in.get<int>();
-  const int threads = in.get<int>();
-  const double statistics_s = in.get<double>();
-  const auto stats_bytes = in.get<std::uint64_t>();
-  const auto times = in.get<PhaseTimes>();
-  McData& d = into.data;
-  McPartial p =
-      McPartial::read(in, d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
-  if (!in.done()) throw BinaryFormatError("bytes after a rank's statistics");
-  into.partial.merge(std::move(p));
-  if (kept >= 0 && (d.kept_run < 0 || kept < d.kept_run)) {
-    d.kept_run = kept;
-    d.kept_computed = false;  // another rank's run: finish_monte_carlo() recomputes it
-  }
-  d.threads = std::max(d.threads, threads);
-  d.statistics_s += statistics_s;
-  d.stats_peak_bytes = std::max<std::size_t>(d.stats_peak_bytes, stats_bytes);
-  d.phase_times += times;
-}
 
 constexpr int kTagSize = 1, kTagBytes = 2;
 constexpr std::size_t kChunk = std::size_t{1} << 30;  // MPI counts are int
@@ -198,6 +176,91 @@ void abort_job(int code) {
   std::exit(code);
 }
 
+namespace {
+
+/// The work counter and the table of the work in flight, in a window on rank 0 (collective
+/// construction and destruction): take() hands out item 0, 1, 2, ... across all ranks and
+/// records, for the note, what each worker holds.
+class WorkCounter {
+ public:
+  WorkCounter(std::int64_t blocks_per_point, const int* points) : held_(kSlotsPerRank, -1) {
+    const MPI_Aint cells =
+        g_job.rank == 0 ? 1 + static_cast<MPI_Aint>(g_job.size) * kSlotsPerRank : 0;
+    std::int64_t* base = nullptr;
+    MPI_Win_allocate(cells * static_cast<MPI_Aint>(sizeof(std::int64_t)), sizeof(std::int64_t),
+                     MPI_INFO_NULL, MPI_COMM_WORLD, &base, &win_);
+    if (g_job.rank == 0) {
+      base[0] = 0;
+      std::fill(base + 1, base + cells, -1);
+      g_table = base;
+      g_table_ranks = g_job.size;
+      g_blocks_per_point = blocks_per_point;
+      g_points = points;
+      set_interrupt_note(note_work_in_flight);
+    }
+    MPI_Barrier(MPI_COMM_WORLD);  // the table is set before anyone reads or writes it
+    MPI_Win_lock_all(0, win_);
+  }
+  ~WorkCounter() {
+    MPI_Win_unlock_all(win_);
+    if (g_job.rank == 0) {
+      set_interrupt_note(nullptr);
+      g_table = nullptr;
+    }
+    MPI_Win_free(&win_);
+  }
+  WorkCounter(const WorkCounter&) = delete;
+  WorkCounter& operator=(const WorkCounter&) = delete;
+  /// The next item (>= `items` once all are handed out), held by `worker` until its next
+  /// call. One call at a time per rank (MPI_THREAD_SERIALIZED).
+  std::int64_t take(int worker, std::int64_t items) {
+    const std::int64_t one = 1;
+    std::int64_t got = 0;
+    MPI_Fetch_and_op(&one, &got, MPI_INT64_T, 0, 0, MPI_SUM, win_);
+    MPI_Win_flush(0, win_);
+    held_[static_cast<std::size_t>(worker)] = got < items ? got : -1;
+    MPI_Put(&held_[static_cast<std::size_t>(worker)], 1, MPI_INT64_T, 0,
+            1 + static_cast<MPI_Aint>(g_job.rank) * kSlotsPerRank + worker, 1, MPI_INT64_T, win_);
+    MPI_Win_flush(0, win_);
+    return got;
+  }
+
+ private:
+  MPI_Win win_;
+  std::vector<std::int64_t> held_;  // the origin buffers of the puts
+};
+
+/// Collective: the parts of one Monte Carlo (`mine`: this rank's, empty if it computed none)
+/// merged over a binomial tree: at step s, rank r (r mod 2s == s) sends to r - s. Rank 0
+/// returns the merge of all (empty if no rank had one); the others return empty.
+std::optional<McPart> reduce_parts(std::optional<McPart> mine, const Case& c,
+                                   const McOptions& opt) {
+  const int rank = g_job.rank, size = g_job.size;
+  for (int step = 1; step < size; step <<= 1) {
+    if (rank % (2 * step) == step) {
+      ByteWriter w;
+      w.put<std::uint8_t>(mine ? 1 : 0);
+      if (mine) write_part(w, *mine);
+      send_bytes(w.bytes(), rank - step);
+      return std::nullopt;
+    }
+    if (rank % (2 * step) == 0 && rank + step < size) {
+      const std::string bytes = recv_bytes(rank + step);
+      ByteReader in(bytes);
+      if (in.get<std::uint8_t>() == 0) continue;
+      McPart theirs = read_part(in, c, opt);
+      if (!in.done()) throw BinaryFormatError("bytes after a rank's statistics");
+      if (!mine)
+        mine.emplace(std::move(theirs));
+      else
+        merge_parts(*mine, std::move(theirs));
+    }
+  }
+  return mine;
+}
+
+}  // namespace
+
 std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt_in) {
   if (!g_job.mpi) return platalign::run_monte_carlo(c, opt_in);
   const auto t0 = std::chrono::steady_clock::now();
@@ -205,60 +268,49 @@ std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt_in) {
   opt.progress = nullptr;
   // An MPI without MPI_THREAD_SERIALIZED: every MPI call from the main thread, one worker.
   if (g_job.funneled_only) opt.threads = 1;
-  const int rank = g_job.rank, size = g_job.size;
   const int blocks = (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
+  std::optional<McPart> part;
+  {
+    WorkCounter counter(0, nullptr);
+    part.emplace(run_monte_carlo_part(c, opt, [&](int worker) -> int {
+      const std::int64_t b = counter.take(worker, blocks);
+      return b < blocks ? static_cast<int>(b) : -1;
+    }));
+    part->data.kept_computed = true;  // this rank's own kept run, until a lower one comes
+  }
+  std::optional<McPart> all = reduce_parts(std::move(part), c, opt);
+  if (g_job.rank != 0) return std::nullopt;
+  all->data.mpi_ranks = g_job.size;
+  all->data.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return finish_monte_carlo(c, opt, std::move(*all));
+}
 
-  // The counter and the table of work in flight, in a window on rank 0.
-  const MPI_Aint cells = rank == 0 ? 1 + static_cast<MPI_Aint>(size) * kSlotsPerRank : 0;
-  std::int64_t* base = nullptr;
-  MPI_Win win;
-  MPI_Win_allocate(cells * static_cast<MPI_Aint>(sizeof(std::int64_t)), sizeof(std::int64_t),
-                   MPI_INFO_NULL, MPI_COMM_WORLD, &base, &win);
-  if (rank == 0) {
-    base[0] = 0;
-    std::fill(base + 1, base + cells, -1);
-    g_table = base;
-    g_table_ranks = size;
-    set_interrupt_note(note_work_in_flight);
+std::optional<SweepResult> run_sweep(const Study& s, const SweepMethod& method, int threads) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SweepPlan plan = plan_sweep(s);
+  const std::int64_t items = plan.items();
+  std::vector<std::optional<McPart>> parts;
+  {
+    WorkCounter counter(plan.blocks_per_point, plan.valid.data());
+    parts = run_sweep_items(s, plan, g_job.funneled_only ? 1 : threads,
+                            [&](int worker) { return counter.take(worker, items); });
   }
-  MPI_Barrier(MPI_COMM_WORLD);  // the table is set before anyone reads or writes it
-  MPI_Win_lock_all(0, win);
-  std::vector<std::int64_t> held(kSlotsPerRank, -1);  // the origin buffers of the puts
-  auto next_block = [&](int worker) -> int {
-    const std::int64_t one = 1;
-    std::int64_t got = 0;
-    MPI_Fetch_and_op(&one, &got, MPI_INT64_T, 0, 0, MPI_SUM, win);
-    MPI_Win_flush(0, win);
-    const int b = got < blocks ? static_cast<int>(got) : -1;
-    held[static_cast<std::size_t>(worker)] = b;
-    MPI_Put(&held[static_cast<std::size_t>(worker)], 1, MPI_INT64_T, 0,
-            1 + static_cast<MPI_Aint>(rank) * kSlotsPerRank + worker, 1, MPI_INT64_T, win);
-    MPI_Win_flush(0, win);
-    return b;
-  };
-  McPart part = run_monte_carlo_part(c, opt, next_block);
-  MPI_Win_unlock_all(win);
-  if (rank == 0) {
-    set_interrupt_note(nullptr);
-    g_table = nullptr;
+  // Point by point, in order: every rank takes part in each point's reduction.
+  const McOptions opt = sweep_point_options(s, threads);
+  std::vector<std::optional<McPart>> merged(plan.points.size());
+  for (const int p : plan.valid) {
+    const Case& c = *plan.cases[static_cast<std::size_t>(p)];
+    merged[static_cast<std::size_t>(p)] =
+        reduce_parts(std::move(parts[static_cast<std::size_t>(p)]), c, opt);
+    parts[static_cast<std::size_t>(p)].reset();
   }
-  MPI_Win_free(&win);
-
-  // The binomial tree: at step s, rank r (r mod 2s == s) sends its part to r - s.
-  part.data.kept_computed = true;  // this rank's own kept run, until another's is lower
-  for (int step = 1; step < size; step <<= 1) {
-    if (rank % (2 * step) == step) {
-      send_bytes(pack(part), rank - step);
-      return std::nullopt;
-    }
-    if (rank % (2 * step) == 0 && rank + step < size) {
-      const std::string bytes = recv_bytes(rank + step);
-      merge_packed(part, bytes, opt);
-    }
-  }
-  part.data.mpi_ranks = size;
-  part.data.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return finish_monte_carlo(c, opt, std::move(part));
+  if (g_job.rank != 0) return std::nullopt;
+  SweepLayout layout;
+  layout.jobs = 1;
+  layout.threads_per_point = threads;
+  layout.mpi_ranks = g_job.size;
+  layout.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return finish_sweep(s, method, plan, std::move(merged), layout);
 }
 
 }  // namespace platalign::distributed

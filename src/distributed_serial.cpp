@@ -28,4 +28,10 @@ std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt) {
   return platalign::run_monte_carlo(c, opt);
 }
 
+std::optional<SweepResult> run_sweep(const Study& s, const SweepMethod& method, int threads) {
+  SweepOptions opt;
+  opt.threads = threads;
+  return platalign::run_sweep(s, method, opt);
+}
+
 }  // namespace platalign::distributed

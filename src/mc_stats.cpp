@@ -552,7 +552,7 @@ void BlockStats::summarise(const StatsLayout& layout, bool keys) {
 // --- McPartial -----------------------------------------------------------------------
 
 McPartial::McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool keep_per_run,
-                     int runs)
+                     int runs, bool reserve)
     : layout_(layout),
       exact_capacity_(exact_capacity),
       keep_per_run_(keep_per_run),
@@ -565,9 +565,11 @@ McPartial::McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool
   // 54 MB at 10^4 baseline runs, measured).
   const std::size_t per_cell =
       std::min<std::size_t>(static_cast<std::size_t>(runs), exact_capacity_);
-  if (static_cast<std::size_t>(runs) <= exact_capacity_)
-    arena_ = std::make_unique<FloatArena>(per_cell * quantiles_.size());
-  for (auto& q : quantiles_) q.reserve(per_cell, arena_.get());
+  if (reserve) {
+    if (static_cast<std::size_t>(runs) <= exact_capacity_)
+      arena_ = std::make_unique<FloatArena>(per_cell * quantiles_.size());
+    for (auto& q : quantiles_) q.reserve(per_cell, arena_.get());
+  }
   if (keep_per_run_) per_run_.assign(static_cast<std::size_t>(runs) * kPerRunValues, kNan);
   blocks_in_.assign(static_cast<std::size_t>((runs + kStatsBlockRuns - 1) / kStatsBlockRuns),
                     false);
@@ -740,7 +742,7 @@ void McPartial::write(ByteWriter& out) const {
 
 McPartial McPartial::read(ByteReader& in, const StatsLayout& layout, std::size_t exact_capacity,
                           bool keep_per_run, int runs) {
-  McPartial p(layout, exact_capacity, keep_per_run, runs);
+  McPartial p(layout, exact_capacity, keep_per_run, runs, false);
   const std::size_t blocks = p.blocks_in_.size();
   std::vector<int> list;
   in.get_vector(list, blocks);

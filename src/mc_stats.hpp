@@ -236,7 +236,10 @@ struct BlockStats {
 /// The statistics of a set of runs so far: a partial result that merges with others.
 class McPartial {
  public:
-  McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool keep_per_run, int runs);
+  /// `reserve`: the exact buffers at their final size at once (a partial that will hold
+  /// every block); else they grow with the blocks added (the part of a shard or rank).
+  McPartial(const StatsLayout& layout, std::size_t exact_capacity, bool keep_per_run, int runs,
+            bool reserve = true);
   // Its cells point into its arena: moved whole (the arena with them), never copied.
   McPartial(McPartial&&) = default;
   McPartial& operator=(McPartial&&) = default;

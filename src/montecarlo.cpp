@@ -136,17 +136,20 @@ McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows,
   return d;
 }
 
-std::pair<int, int> shard_blocks(int runs, const McShard& s) {
+std::pair<std::int64_t, std::int64_t> shard_range(std::int64_t items, const McShard& s) {
   if (s.count < 1 || s.index < 0 || s.index >= s.count)
     throw std::invalid_argument("shard " + std::to_string(s.index) + "/" + std::to_string(s.count) +
                                 ": expected I/N with 0 <= I < N");
-  const auto blocks = static_cast<std::int64_t>(blocks_of(runs));
-  return {static_cast<int>(blocks * s.index / s.count),
-          static_cast<int>(blocks * (s.index + 1) / s.count)};
+  return {items * s.index / s.count, items * (s.index + 1) / s.count};
+}
+
+std::pair<int, int> shard_blocks(int runs, const McShard& s) {
+  const auto [first, last] = shard_range(blocks_of(runs), s);
+  return {static_cast<int>(first), static_cast<int>(last)};
 }
 
 McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
-                            const std::function<int(int worker)>& next_block) {
+                            const std::function<int(int worker)>& next_block, bool all_blocks) {
   const auto t0 = std::chrono::steady_clock::now();
   McData d = start_monte_carlo(c, opt);
   if (opt.threads < 0 || opt.threads > kMaxMonteCarloThreads)
@@ -158,7 +161,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
       opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min(threads, blocks));
   d.threads = threads;
-  McPartial partial(d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
+  McPartial partial(d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs, all_blocks);
   const Sampling sampling = sampling_of(opt.engine);
   std::mutex take;  // next_block() is called by one thread at a time
   int done = 0;     // runs finished, guarded by merge
@@ -275,8 +278,8 @@ McData finish_monte_carlo(const Case& c, const McOptions& opt, McPart&& part) {
 McData run_monte_carlo(const Case& c, const McOptions& opt) {
   const int blocks = blocks_of(opt.runs);
   int next = 0;
-  McPart part =
-      run_monte_carlo_part(c, opt, [&next, blocks](int) { return next < blocks ? next++ : -1; });
+  McPart part = run_monte_carlo_part(
+      c, opt, [&next, blocks](int) { return next < blocks ? next++ : -1; }, true);
   part.data.kept_computed = true;
   return finish_monte_carlo(c, opt, std::move(part));
 }

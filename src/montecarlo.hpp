@@ -133,7 +133,10 @@ struct McShard {
   int index = 0;
   int count = 1;
 };
-/// [first, last) block of a shard; std::invalid_argument unless 0 <= index < count.
+/// [first, last) of a shard's contiguous share of `items` work items (items index / count
+/// ... items (index + 1) / count); std::invalid_argument unless 0 <= index < count.
+std::pair<std::int64_t, std::int64_t> shard_range(std::int64_t items, const McShard& s);
+/// [first, last) block of a shard of a Monte Carlo of `runs` runs.
 std::pair<int, int> shard_blocks(int runs, const McShard& s);
 
 /// The Monte Carlo of some of the blocks: `data` holds what run_monte_carlo() sets before
@@ -146,10 +149,12 @@ struct McPart {
 };
 /// The blocks next_block(worker) hands out (each once; -1 when none is left; called by one
 /// worker at a time, with the worker's index 0 ... threads - 1: what it returns is that
-/// worker's block until its next call), on opt.threads threads. Throws as
+/// worker's block until its next call), on opt.threads threads. `all_blocks`: it will hand
+/// out every block (the percentile buffers are then sized once for all). Throws as
 /// run_monte_carlo().
 McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
-                            const std::function<int(int worker)>& next_block);
+                            const std::function<int(int worker)>& next_block,
+                            bool all_blocks = false);
 /// The finished statistics of a part that holds every block; recomputes its kept run when
 /// the part does not hold it (kept_computed false): the same run bit for bit.
 McData finish_monte_carlo(const Case& c, const McOptions& opt, McPart&& part);

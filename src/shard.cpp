@@ -21,52 +21,102 @@ constexpr const char* kMagic = "platalign-shard/1";
 
 const char* byte_order() { return std::endian::native == std::endian::little ? "little" : "big"; }
 
-json phase_times_json(const PhaseTimes& t) {
-  return {{"draw_s", t.draw_s},
-          {"truth_s", t.truth_s},
-          {"coarse_s", t.coarse_s},
-          {"fine_s", t.fine_s},
-          {"scoring_s", t.scoring_s}};
-}
-
 [[noreturn]] void bad(const std::string& path, const std::string& field, const std::string& what) {
   throw InputError(path + (field.empty() ? "" : ": " + field) + ": " + what);
 }
 
 }  // namespace
 
-json ShardIdentity::to_json() const {
-  return {{"version", kVersion},
-          {"git_revision", kGitRevision},
-          {"byte_order", byte_order()},
-          {"case_file", case_file},
-          {"case", case_doc},
-          {"seed", seed},
-          {"runs", runs},
-          {"engine", engine_name(engine)},
-          {"per_run", keep_per_run},
-          {"percentile_memory_bytes", percentile_memory_bytes},
-          {"shard_count", shard_count}};
+void write_part(ByteWriter& out, const McPart& part) {
+  out.put(part.data.kept_run);
+  out.put(part.data.threads);
+  out.put(part.data.wall_s);
+  out.put(part.data.statistics_s);
+  out.put<std::uint64_t>(part.data.stats_peak_bytes);
+  out.put(part.data.phase_times);
+  part.partial.write(out);
 }
 
-std::string shard_file_bytes(const ShardIdentity& id, int index, const McPart& part) {
+McPart read_part(ByteReader& in, const Case& c, const McOptions& opt) {
+  McData d = start_monte_carlo(c, opt);
+  d.kept_run = in.get<int>();
+  d.threads = in.get<int>();
+  d.wall_s = in.get<double>();
+  d.statistics_s = in.get<double>();
+  d.stats_peak_bytes = static_cast<std::size_t>(in.get<std::uint64_t>());
+  d.phase_times = in.get<PhaseTimes>();
+  d.kept_computed = false;
+  if (d.kept_run < -1 || d.kept_run >= opt.runs)
+    throw BinaryFormatError("a kept run outside the runs");
+  McPartial p = McPartial::read(in, d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
+  return {std::move(d), std::move(p)};
+}
+
+void merge_parts(McPart& into, McPart&& from) {
+  into.partial.merge(std::move(from.partial));
+  McData& d = into.data;
+  const McData& o = from.data;
+  if (o.kept_run >= 0 && (d.kept_run < 0 || o.kept_run < d.kept_run)) {
+    d.kept_run = o.kept_run;
+    d.kept = o.kept;
+    d.kept_computed = o.kept_computed;
+  }
+  d.threads = std::max(d.threads, o.threads);
+  d.wall_s += o.wall_s;
+  d.statistics_s += o.statistics_s;
+  d.stats_peak_bytes = std::max(d.stats_peak_bytes, o.stats_peak_bytes);
+  d.phase_times += o.phase_times;
+}
+
+json ShardIdentity::to_json() const {
+  json j = {{"kind", kind},
+            {"version", kVersion},
+            {"git_revision", kGitRevision},
+            {"byte_order", byte_order()},
+            {"seed", seed},
+            {"runs", runs},
+            {"engine", engine_name(engine)},
+            {"per_run", keep_per_run},
+            {"percentile_memory_bytes", percentile_memory_bytes},
+            {"items", items},
+            {"shard_count", shard_count}};
+  if (kind == "run") {
+    j["case_file"] = case_file;
+    j["case"] = case_doc;
+  } else {
+    j["study_file"] = study_file;
+    j["study_fingerprint"] = study_fingerprint;
+  }
+  return j;
+}
+
+std::string shard_file_bytes(const ShardIdentity& id, int index,
+                             const std::vector<std::pair<int, const McPart*>>& parts) {
   ByteWriter w;
-  part.partial.write(w);
+  std::size_t nonempty = 0;  // a part of no block (an empty shard's) is not written
+  for (const auto& [point, part] : parts) nonempty += part->partial.blocks().empty() ? 0 : 1;
+  w.put<std::uint64_t>(nonempty);
+  std::int64_t runs = 0, failed = 0;
+  double wall = 0.0;
+  for (const auto& [point, part] : parts) {
+    if (part->partial.blocks().empty()) continue;
+    w.put(point);
+    write_part(w, *part);
+    runs += part->partial.runs_done();
+    failed += part->partial.failed();
+    wall += part->data.wall_s;
+  }
   const std::string payload = w.release();
-  const auto [first, last] = shard_blocks(id.runs, {index, id.shard_count});
-  json h = {{"schema", kMagic},
-            {"identity", id.to_json()},
-            {"shard_index", index},
-            {"blocks", {first, last}},
-            {"kept_run", part.data.kept_run},
-            {"failed_runs", part.partial.failed()},
-            {"threads", part.data.threads},
-            {"wall_s", part.data.wall_s},
-            {"statistics_s", part.data.statistics_s},
-            {"statistics_bytes", part.data.stats_peak_bytes},
-            {"cpu_s", phase_times_json(part.data.phase_times)},
-            {"payload_bytes", payload.size()},
-            {"payload_fnv1a64", fnv1a64(payload)}};
+  const auto [first, last] = shard_range(id.items, {index, id.shard_count});
+  const json h = {{"schema", kMagic},
+                  {"identity", id.to_json()},
+                  {"shard_index", index},
+                  {"items", {first, last}},
+                  {"runs_done", runs},
+                  {"failed_runs", failed},
+                  {"wall_s", wall},
+                  {"payload_bytes", payload.size()},
+                  {"payload_fnv1a64", fnv1a64(payload)}};
   return std::string(kMagic) + "\n" + h.dump() + "\n" + payload;
 }
 
@@ -78,7 +128,7 @@ ShardFile read_shard_file(const std::string& path) {
   if (l1 == std::string::npos || bytes.compare(0, l1, kMagic) != 0)
     bad(path, "",
         std::string("not a shard file (its first line is not ") + kMagic +
-            "; `run --shard I/N --out PART` writes them)");
+            "; `run` and `sweep` with --shard I/N --out PART write them)");
   const std::size_t l2 = bytes.find('\n', l1 + 1);
   if (l2 == std::string::npos) bad(path, "", "the shard header ends early (a truncated file)");
   ShardFile f;
@@ -95,20 +145,31 @@ ShardFile read_shard_file(const std::string& path) {
               kGitRevision + "): shards merge only with the build that wrote them");
     if (i.at("byte_order") != byte_order())
       bad(path, "/identity/byte_order", "written on a machine of another byte order");
-    f.id.case_file = i.at("case_file").get<std::string>();
-    f.id.case_doc = i.at("case");
+    f.id.kind = i.at("kind").get<std::string>();
+    if (f.id.kind != "run" && f.id.kind != "sweep")
+      bad(path, "/identity/kind", "expected run or sweep, got " + i.at("kind").dump());
+    if (f.id.kind == "run") {
+      f.id.case_file = i.at("case_file").get<std::string>();
+      f.id.case_doc = i.at("case");
+    } else {
+      f.id.study_file = i.at("study_file").get<std::string>();
+      f.id.study_fingerprint = i.at("study_fingerprint").get<std::uint64_t>();
+    }
     f.id.seed = i.at("seed").get<std::uint64_t>();
     f.id.runs = i.at("runs").get<int>();
     f.id.engine = i.at("engine") == "reference" ? McEngine::kReference : McEngine::kStreamed;
     f.id.keep_per_run = i.at("per_run").get<bool>();
     f.id.percentile_memory_bytes = i.at("percentile_memory_bytes").get<std::uint64_t>();
+    f.id.items = i.at("items").get<std::int64_t>();
     f.id.shard_count = i.at("shard_count").get<int>();
     f.shard_index = h.at("shard_index").get<int>();
     if (f.id.runs < 1) bad(path, "/identity/runs", "expected at least 1 run");
-    if (f.id.shard_count < 1 || f.shard_index < 0 || f.shard_index >= f.id.shard_count)
+    if (f.id.items < 0) bad(path, "/identity/items", "expected a count of work items");
+    if (f.id.shard_count < 1 || f.id.shard_count > kMaxShards || f.shard_index < 0 ||
+        f.shard_index >= f.id.shard_count)
       bad(path, "/shard_index",
           "shard " + std::to_string(f.shard_index) + " of " + std::to_string(f.id.shard_count) +
-              " (expected 0 <= I < N)");
+              " (expected 0 <= I < N <= " + std::to_string(kMaxShards) + ")");
     const auto size = h.at("payload_bytes").get<std::uint64_t>();
     if (bytes.size() - (l2 + 1) != size)
       bad(path, "/payload_bytes",
@@ -121,6 +182,44 @@ ShardFile read_shard_file(const std::string& path) {
     bad(path, "", std::string("malformed shard header: ") + e.what());
   }
   return f;
+}
+
+std::vector<const ShardFile*> check_shard_set(const std::vector<ShardFile>& shards) {
+  if (shards.empty()) throw InputError("merge: no shard files given");
+  const ShardFile& first = shards.front();
+  const json id0 = first.id.to_json();
+  const int n = first.id.shard_count;
+  std::map<int, const ShardFile*> by_index;
+  for (const ShardFile& f : shards) {
+    const json id = f.id.to_json();
+    for (const auto& [key, value] : id0.items())
+      if (!id.contains(key) || id.at(key) != value)
+        bad(f.path, "/identity/" + key,
+            "differs from " + first.path + "'s: the shards of another computation (" +
+                (key == "case" ? std::string("another case document")
+                               : (id.contains(key) ? id.at(key).dump() : "none") + " against " +
+                                     value.dump()) +
+                ")");
+    const auto [at, fresh] = by_index.emplace(f.shard_index, &f);
+    if (!fresh)
+      bad(f.path, "/shard_index",
+          "shard " + std::to_string(f.shard_index) + "/" + std::to_string(n) + " is given twice (" +
+              at->second->path + " and " + f.path + ")");
+  }
+  if (static_cast<int>(by_index.size()) != n) {
+    std::string missing;
+    int count = 0;
+    for (int i = 0; i < n; ++i)
+      if (!by_index.count(i) && count++ < 10)
+        missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+    if (count > 10) missing += ", ...";
+    bad(first.path, "/identity/shard_count",
+        "the computation has " + std::to_string(n) + " shards; " + std::to_string(count) +
+            " of them missing (shard " + missing + ")");
+  }
+  std::vector<const ShardFile*> ordered;
+  for (const auto& [index, f] : by_index) ordered.push_back(f);
+  return ordered;
 }
 
 Case shard_case(const ShardIdentity& id) {
@@ -141,83 +240,103 @@ McOptions shard_options(const ShardIdentity& id, int threads) {
   return o;
 }
 
-McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const McOptions& opt) {
-  if (shards.empty()) throw InputError("merge: no shard files given");
-  const ShardFile& first = shards.front();
-  const json id0 = first.id.to_json();
-  const int n = first.id.shard_count;
-  std::map<int, const ShardFile*> by_index;
-  for (const ShardFile& f : shards) {
-    const json id = f.id.to_json();
-    for (const auto& [key, value] : id0.items())
-      if (id.at(key) != value)
-        bad(f.path, "/identity/" + key,
-            "differs from " + first.path + "'s: the shards of another Monte Carlo (" +
-                (key == "case" ? std::string("another case document")
-                               : id.at(key).dump() + " against " + value.dump()) +
-                ")");
-    const auto [at, fresh] = by_index.emplace(f.shard_index, &f);
-    if (!fresh)
-      bad(f.path, "/shard_index",
-          "shard " + std::to_string(f.shard_index) + "/" + std::to_string(n) + " is given twice (" +
-              at->second->path + " and " + f.path + ")");
-  }
-  if (static_cast<int>(by_index.size()) != n) {
-    std::string missing;
-    int count = 0;
-    for (int i = 0; i < n; ++i)
-      if (!by_index.count(i)) {
-        if (count++ < 10) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
-      }
-    if (count > 10) missing += ", ...";
-    bad(first.path, "/identity/shard_count",
-        "the Monte Carlo has " + std::to_string(n) + " shards; " + std::to_string(count) +
-            " of them missing (shard " + missing + ")");
-  }
-  McPart merged{start_monte_carlo(c, opt),
-                McPartial(stats_layout(c), 0, opt.keep_per_run, 0)};  // replaced below
-  McData& d = merged.data;
-  bool have = false;
-  for (const auto& [index, f] : by_index) {
-    ByteReader in(f->payload);
-    McPartial p = [&] {
-      try {
-        McPartial q =
-            McPartial::read(in, d.layout, d.percentile_capacity, opt.keep_per_run, opt.runs);
-        if (!in.done()) throw BinaryFormatError("bytes after the statistics");
-        return q;
-      } catch (const BinaryFormatError& e) {
-        bad(f->path, "", std::string("its statistics cannot be read: ") + e.what());
-      }
-    }();
-    const auto [b0, b1] = shard_blocks(opt.runs, {index, n});
-    std::vector<int> expected;
-    for (int b = b0; b < b1; ++b) expected.push_back(b);
-    if (p.blocks() != expected)
-      bad(f->path, "/blocks",
-          "its statistics are not those of blocks [" + std::to_string(b0) + ", " +
-              std::to_string(b1) + ") of shard " + std::to_string(index) + "/" + std::to_string(n));
-    const json& h = f->header;
-    const int kept = h.at("kept_run").get<int>();
-    if (kept >= 0 && (d.kept_run < 0 || kept < d.kept_run)) d.kept_run = kept;
-    d.threads = std::max(d.threads, h.at("threads").get<int>());
-    d.wall_s += h.at("wall_s").get<double>();
-    d.statistics_s += h.at("statistics_s").get<double>();
-    d.stats_peak_bytes = std::max(d.stats_peak_bytes, h.at("statistics_bytes").get<std::size_t>());
-    const json& t = h.at("cpu_s");
-    d.phase_times += PhaseTimes{t.at("draw_s").get<double>(), t.at("truth_s").get<double>(),
-                                t.at("coarse_s").get<double>(), t.at("fine_s").get<double>(),
-                                t.at("scoring_s").get<double>()};
-    if (!have) {
-      merged.partial = std::move(p);
-      have = true;
-    } else {
-      merged.partial.merge(std::move(p));
+namespace {
+
+/// Each shard's parts read and merged per point: `item(i)` is work item i's (point, block),
+/// `case_of(point)` the point's case and `opt` its options. A shard's parts must be exactly
+/// those of its item range.
+template <class ItemOf, class CaseOf>
+std::vector<std::optional<McPart>> merge_shard_parts(const std::vector<ShardFile>& shards,
+                                                     std::size_t points, const ItemOf& item,
+                                                     const CaseOf& case_of, const McOptions& opt) {
+  std::vector<std::optional<McPart>> merged(points);
+  for (const ShardFile* f : check_shard_set(shards)) {
+    const auto [a, b] = shard_range(f->id.items, {f->shard_index, f->id.shard_count});
+    std::map<int, std::vector<int>> expected;
+    for (std::int64_t i = a; i < b; ++i) {
+      const SweepItem it = item(i);
+      expected[it.point].push_back(it.block);
     }
+    std::map<int, McPart> got;
+    try {
+      ByteReader in(f->payload);
+      const std::size_t n = in.count(points, sizeof(int));
+      for (std::size_t k = 0; k < n; ++k) {
+        const int point = in.get<int>();
+        if (point < 0 || static_cast<std::size_t>(point) >= points || !case_of(point) ||
+            got.count(point))
+          throw BinaryFormatError("a part of point " + std::to_string(point) +
+                                  ", not one of this shard's");
+        got.emplace(point, read_part(in, *case_of(point), opt));
+      }
+      if (!in.done()) throw BinaryFormatError("bytes after the statistics");
+    } catch (const BinaryFormatError& e) {
+      bad(f->path, "", std::string("its statistics cannot be read: ") + e.what());
+    }
+    for (auto& [point, part] : got) {
+      const auto want = expected.find(point);
+      if (want == expected.end() || part.partial.blocks() != want->second)
+        bad(f->path, "/items",
+            "its statistics are not those of work items [" + std::to_string(a) + ", " +
+                std::to_string(b) + ") of shard " + std::to_string(f->shard_index) + "/" +
+                std::to_string(f->id.shard_count));
+      expected.erase(want);
+      std::optional<McPart>& m = merged[static_cast<std::size_t>(point)];
+      if (!m)
+        m.emplace(std::move(part));
+      else
+        merge_parts(*m, std::move(part));
+    }
+    if (!expected.empty())
+      bad(f->path, "/items",
+          "the statistics of point " + std::to_string(expected.begin()->first) + " are missing");
   }
-  d.shards = n;
-  d.kept_computed = false;
-  return finish_monte_carlo(c, opt, std::move(merged));
+  return merged;
+}
+
+}  // namespace
+
+McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const McOptions& opt) {
+  const ShardIdentity& id = check_shard_set(shards).front()->id;
+  if (id.kind != "run") bad(shards.front().path, "/identity/kind", "the shards of a sweep");
+  if (id.items != (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns)
+    bad(shards.front().path, "/identity/items", "not the blocks of the run count");
+  auto parts = merge_shard_parts(
+      shards, 1,
+      [](std::int64_t i) {
+        return SweepItem{0, static_cast<int>(i)};
+      },
+      [&c](int) { return &c; }, opt);
+  if (!parts[0]) bad(shards.front().path, "/items", "no statistics in any shard");
+  McPart part = std::move(*parts[0]);
+  part.data.shards = static_cast<int>(shards.size());
+  part.data.kept_computed = false;
+  return finish_monte_carlo(c, opt, std::move(part));
+}
+
+std::uint64_t study_fingerprint(const Study& s) {
+  return fnv1a64(s.echo.dump() + "|" + s.base_echo.dump() + "|" + std::to_string(s.runs) + "|" +
+                 std::to_string(s.seed));
+}
+
+std::vector<std::optional<McPart>> merge_sweep_shards(const std::vector<ShardFile>& shards,
+                                                      const Study& s, const SweepPlan& plan) {
+  const ShardIdentity& id = check_shard_set(shards).front()->id;
+  if (id.kind != "sweep") bad(shards.front().path, "/identity/kind", "the shards of a run");
+  if (id.study_fingerprint != study_fingerprint(s))
+    bad(shards.front().path, "/identity/study_fingerprint",
+        "the study " + id.study_file +
+            " (or its base case) now differs from the one the shards "
+            "were computed from");
+  if (id.items != plan.items())
+    bad(shards.front().path, "/identity/items", "not the work items of the study");
+  return merge_shard_parts(
+      shards, plan.points.size(), [&plan](std::int64_t i) { return plan.item(i); },
+      [&plan](int point) -> const Case* {
+        const auto& c = plan.cases[static_cast<std::size_t>(point)];
+        return c ? &*c : nullptr;
+      },
+      sweep_point_options(s, 0));
 }
 
 }  // namespace platalign

@@ -1,35 +1,59 @@
 #pragma once
 /// \file shard.hpp
-/// Shards of a Monte Carlo without MPI (docs/distributed.md): `run CASE --shard I/N --out
-/// PART` computes shard I's blocks (McShard) and writes them as a shard file; `merge PART...`
-/// reads all N, checks that they are the shards of one Monte Carlo, each once, and
-/// merges them into the statistics the unsharded run computes, bit for bit.
+/// Shards without MPI (docs/distributed.md): `run CASE --shard I/N --out PART` computes
+/// shard I's contiguous share of the Monte Carlo's blocks, `sweep STUDY --shard I/N --out
+/// PART` its share of the study's (point, block) work items (SweepPlan), and each writes
+/// them as a shard file; `merge PART...` reads all N, checks that they are the shards of one
+/// computation, each once, and makes the report of the unsharded command bit for bit.
 ///
-/// A shard file: the line `platalign-shard/1`, one line of JSON (the header: what the
-/// Monte Carlo is, which shard, its timing), then the partial statistics (McPartial::write)
-/// of exactly header /payload_bytes bytes with FNV-1a checksum /payload_fnv1a64.
+/// A shard file: the line `platalign-shard/1`, one line of JSON (the header: what was
+/// computed, which shard, its timing), then exactly header /payload_bytes bytes with
+/// FNV-1a checksum /payload_fnv1a64: a count, then per part its point index and the part
+/// (write_part). The same part bytes are what MPI ranks send each other.
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "case.hpp"
+#include "io/binary.hpp"
 #include "montecarlo.hpp"
+#include "study.hpp"
+#include "sweep.hpp"
 
 namespace platalign {
 
-/// The most shards a Monte Carlo is split into (`--shard I/N`).
+/// The most shards a computation is split into (`--shard I/N`).
 inline constexpr int kMaxShards = 1 << 20;
 
-/// What every shard of one Monte Carlo shares. Shards merge only when all of it is equal.
+// --- Parts as bytes (shards and MPI ranks) ---------------------------------------------------
+
+/// A part's facts (kept run, threads, timings, statistics memory) and its partial statistics.
+void write_part(ByteWriter& out, const McPart& part);
+/// A part written by write_part() for a Monte Carlo of `c` with `opt`; BinaryFormatError for
+/// bytes that are not one. Its kept run is to be recomputed (kept_computed false).
+McPart read_part(ByteReader& in, const Case& c, const McOptions& opt);
+/// `from` merged into `into` (parts of one Monte Carlo over disjoint blocks): the
+/// statistics (McPartial::merge), the lowest kept run, the phase times, statistics time
+/// and wall time summed, the largest thread count and statistics memory.
+void merge_parts(McPart& into, McPart&& from);
+
+// --- Shard files -----------------------------------------------------------------------------
+
+/// What every shard of one computation shares. Shards merge only when all of it is equal.
 struct ShardIdentity {
-  std::string case_file;    ///< as named on the command line (the report's /case/file)
-  nlohmann::json case_doc;  ///< the case file's document as read
+  std::string kind = "run";  ///< "run" (a case's Monte Carlo) or "sweep" (a study's)
+  std::string case_file;     ///< run: as named on the command line (the report's /case/file)
+  nlohmann::json case_doc;   ///< run: the case file's document as read
+  std::string study_file;    ///< sweep: as named on the command line
+  std::uint64_t study_fingerprint = 0;  ///< sweep: study_fingerprint() of the study
   std::uint64_t seed = 1;
   int runs = 0;
   McEngine engine = McEngine::kStreamed;
   bool keep_per_run = true;
   std::uint64_t percentile_memory_bytes = kDefaultPercentileMemoryBytes;
+  std::int64_t items = 0;  ///< the work items shared out: blocks (run), SweepPlan::items()
   int shard_count = 1;
   /// The JSON form of the header's identity fields (with the version and revision built).
   nlohmann::json to_json() const;
@@ -41,24 +65,35 @@ struct ShardFile {
   nlohmann::json header;
   ShardIdentity id;
   int shard_index = 0;
-  std::string payload;  ///< McPartial::write()'s bytes
+  std::string payload;
 };
 
-/// The shard file's bytes for part `part` of shard `index`.
-std::string shard_file_bytes(const ShardIdentity& id, int index, const McPart& part);
+/// The shard file's bytes for shard `index`: its parts, each with its point index (0 for a
+/// run).
+std::string shard_file_bytes(const ShardIdentity& id, int index,
+                             const std::vector<std::pair<int, const McPart*>>& parts);
 /// Read a shard file; InputError naming the file (and the field) for anything that is not a
-/// whole, undamaged shard file of this version.
+/// whole, undamaged shard file of this build.
 ShardFile read_shard_file(const std::string& path);
+/// InputError (exit 2) naming the file and the field unless `shards` are the N shards of
+/// one computation each once (another kind, case, study, seed, run count, engine, build...;
+/// a shard missing or twice). Returns them in shard order.
+std::vector<const ShardFile*> check_shard_set(const std::vector<ShardFile>& shards);
 
-/// The case a shard identity describes (its document parsed as the run parsed it, with the
-/// seed and run count of the command line); McOptions to match.
+/// The case a run shard identity describes (its document parsed as the run parsed it, with
+/// the seed and run count of the command line); McOptions to match.
 Case shard_case(const ShardIdentity& id);
 McOptions shard_options(const ShardIdentity& id, int threads);
 
-/// Merge the shard files of one Monte Carlo: InputError (exit 2) naming the file and the
-/// field when they are not the N shards of one Monte Carlo each once (another case, seed,
-/// run count, engine, version...; a shard missing or twice). The result as
-/// run_monte_carlo() of the unsharded run, bit for bit (McData::shards = N).
+/// The statistics of a run's shards (check_shard_set first): run_monte_carlo() of the
+/// unsharded run bit for bit (McData::shards = N).
 McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const McOptions& opt);
+
+/// What identifies a study's computation: its file as read, its base case as merged, its
+/// runs and seed.
+std::uint64_t study_fingerprint(const Study& s);
+/// Every point's part of a sweep's shards (check_shard_set first), for finish_sweep().
+std::vector<std::optional<McPart>> merge_sweep_shards(const std::vector<ShardFile>& shards,
+                                                      const Study& s, const SweepPlan& plan);
 
 }  // namespace platalign

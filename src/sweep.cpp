@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <deque>
 #include <mutex>
 #include <system_error>
 #include <thread>
@@ -109,14 +110,125 @@ SweepMethod monte_carlo_method() {
     ReportContext ctx;
     ctx.case_file = req.origin;
     ctx.covariance_analysis = false;  // point_summary reads the Monte Carlo's statistics
-    json summary;
-    {
-      const McData d = run_monte_carlo(c, opt);
-      summary = point_summary(build_report(c, d, opt, ctx));
-    }  // a finished point keeps its summary only
-    return summary;
+    return monte_carlo_point_summary(c, run_monte_carlo(c, opt), opt, req.origin);
   };
   return m;
+}
+
+McOptions sweep_point_options(const Study& s, int threads) {
+  McOptions opt;
+  opt.keep_per_run = false;
+  opt.runs = s.runs;
+  opt.seed = s.seed;
+  opt.threads = threads;
+  return opt;
+}
+
+json monte_carlo_point_summary(const Case& c, const McData& d, const McOptions& opt,
+                               const std::string& origin) {
+  ReportContext ctx;
+  ctx.case_file = origin;
+  ctx.covariance_analysis = false;  // point_summary reads the Monte Carlo's statistics
+  return point_summary(build_report(c, d, opt, ctx));
+}
+
+SweepPlan plan_sweep(const Study& s) {
+  SweepPlan plan;
+  plan.points = study_points(s);
+  plan.blocks_per_point = (s.runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
+  plan.cases.resize(plan.points.size());
+  plan.reasons.resize(plan.points.size());
+  for (std::size_t i = 0; i < plan.points.size(); ++i) {
+    const StudyPoint& p = plan.points[i];
+    // What evaluate_point() and monte_carlo_method() refuse before any run, in their words.
+    try {
+      if (!p.error.empty()) throw InputError(p.origin + ": " + p.error);
+      Case c = parse_case(p.case_doc, p.origin);
+      check_monte_carlo_memory(c, static_cast<std::uint64_t>(s.runs), false, p.origin + ": /runs");
+      plan.cases[i] = std::move(c);
+      plan.valid.push_back(static_cast<int>(i));
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const std::exception& e) {
+      plan.reasons[i] = e.what();
+    }
+  }
+  return plan;
+}
+
+SweepItem SweepPlan::item(std::int64_t i) const {
+  return {valid[static_cast<std::size_t>(i / blocks_per_point)],
+          static_cast<int>(i % blocks_per_point)};
+}
+
+std::vector<std::optional<McPart>> run_sweep_items(
+    const Study& s, const SweepPlan& plan, int threads,
+    const std::function<std::int64_t(int worker)>& next_item) {
+  std::vector<std::optional<McPart>> parts(plan.points.size());
+  const McOptions opt = sweep_point_options(s, threads);
+  const std::int64_t items = plan.items();
+  // Items come in order (a counter or a range): a worker that draws one of a later point
+  // than the one in progress leaves it in `ahead` for that point's turn, and the point's
+  // part ends (next_block is called by one worker at a time).
+  std::deque<std::int64_t> ahead;
+  const auto peek = [&](int worker) -> std::int64_t {
+    if (ahead.empty()) {
+      const std::int64_t i = next_item(worker);
+      if (i < 0 || i >= items) return -1;
+      ahead.push_back(i);
+    }
+    return ahead.front();
+  };
+  for (std::int64_t first = peek(0); first >= 0; first = peek(0)) {
+    const int point = plan.item(first).point;
+    McPart part = run_monte_carlo_part(*plan.cases[static_cast<std::size_t>(point)], opt,
+                                       [&](int worker) -> int {
+                                         const std::int64_t i = peek(worker);
+                                         if (i < 0 || plan.item(i).point != point) return -1;
+                                         ahead.pop_front();
+                                         return plan.item(i).block;
+                                       });
+    part.data.kept_computed = false;
+    if (parts[static_cast<std::size_t>(point)])
+      throw std::logic_error("run_sweep_items: point " + std::to_string(point) + " twice");
+    parts[static_cast<std::size_t>(point)].emplace(std::move(part));
+  }
+  return parts;
+}
+
+SweepResult finish_sweep(const Study& s, const SweepMethod& method, const SweepPlan& plan,
+                         std::vector<std::optional<McPart>>&& parts, const SweepLayout& layout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<json> results(plan.points.size());
+  std::vector<double> wall(plan.points.size(), 0.0);
+  const McOptions opt = sweep_point_options(s, 0);
+  for (std::size_t i = 0; i < plan.points.size(); ++i) {
+    if (!plan.cases[i]) {
+      results[i] = {{"status", "failed"}, {"reason", plan.reasons[i]}};
+      continue;
+    }
+    if (!parts[i])
+      throw std::logic_error("finish_sweep: point " + std::to_string(i) + " has no statistics");
+    json r;
+    r["status"] = "ok";
+    try {
+      const Case& c = *plan.cases[i];
+      const McData d = finish_monte_carlo(c, opt, std::move(*parts[i]));
+      parts[i].reset();
+      wall[i] = d.wall_s;
+      json summary = monte_carlo_point_summary(c, d, opt, plan.points[i].origin);
+      r["method"] = method.id;
+      for (auto it = summary.begin(); it != summary.end(); ++it) r[it.key()] = it.value();
+    } catch (const Interrupted&) {
+      throw;
+    } catch (const std::exception& e) {
+      r = {{"status", "failed"}, {"reason", e.what()}};
+    }
+    results[i] = std::move(r);
+  }
+  SweepLayout l = layout;
+  l.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return assemble_sweep(s, method, plan.points, std::move(results), wall, l);
 }
 
 SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOptions& opt) {
@@ -204,7 +316,22 @@ SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOpti
   throw_if_interrupted();
   if (!thread_error.empty())
     throw std::runtime_error("cannot create a sweep worker thread: " + thread_error);
+  SweepLayout layout;
+  layout.jobs = res.jobs;
+  layout.threads_per_point = res.threads_per_point;
+  layout.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return assemble_sweep(s, method, points, std::move(results), wall, layout);
+}
 
+SweepResult assemble_sweep(const Study& s, const SweepMethod& method,
+                           const std::vector<StudyPoint>& points, std::vector<json> results,
+                           const std::vector<double>& wall, const SweepLayout& layout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = static_cast<int>(points.size());
+  SweepResult res;
+  res.points = n;
+  res.jobs = layout.jobs;
+  res.threads_per_point = layout.threads_per_point;
   json doc;
   doc["schema"] = kStudyReportSchema;
   doc["tool"] = {{"name", "platalign"},
@@ -263,10 +390,13 @@ SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOpti
   doc["claims"] = claims;
   doc["points"] = pts;
   doc["summary"] = {{"points", n}, {"ok", n - res.failed}, {"failed", res.failed}};
-  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.wall_s =
+      layout.wall_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   doc["performance"] = {{"wall_s", res.wall_s},
                         {"jobs", res.jobs},
                         {"threads_per_point", res.threads_per_point},
+                        {"mpi_ranks", layout.mpi_ranks},
+                        {"shards", layout.shards},
                         {"point_wall_s", wall}};
   res.doc = std::move(doc);
   return res;

@@ -16,9 +16,11 @@
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "case.hpp"
+#include "montecarlo.hpp"
 #include "study.hpp"
 
 namespace platalign {
@@ -81,6 +83,63 @@ struct SweepResult {
 /// std::runtime_error if a worker thread cannot be created; a point that fails is
 /// recorded in the document with its reason.
 SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOptions& opt);
+
+/// How a sweep was computed (study.json /performance): points at a time, threads per point,
+/// MPI ranks, shards merged, wall time so far.
+struct SweepLayout {
+  int jobs = 1;
+  int threads_per_point = 1;
+  int mpi_ranks = 1;
+  int shards = 1;
+  double wall_s = 0.0;
+};
+
+/// The study document of evaluated points (results[i]: point i's status and summary, as
+/// run_sweep's workers record them).
+SweepResult assemble_sweep(const Study& s, const SweepMethod& method,
+                           const std::vector<StudyPoint>& points,
+                           std::vector<nlohmann::json> results, const std::vector<double>& wall,
+                           const SweepLayout& layout);
+
+// --- A Monte Carlo sweep as (point, block) work items: shards and MPI ranks ----------------
+// (docs/distributed.md). The same study document as run_sweep with monte_carlo_method(),
+// bit for bit but /performance and /generated_utc.
+
+/// The McOptions of every point of a Monte Carlo sweep.
+McOptions sweep_point_options(const Study& s, int threads);
+/// monte_carlo_method()'s summary of a point's finished Monte Carlo.
+nlohmann::json monte_carlo_point_summary(const Case& c, const McData& d, const McOptions& opt,
+                                         const std::string& origin);
+
+struct SweepItem {
+  int point = 0;  ///< index into the study's points
+  int block = 0;  ///< block of that point's Monte Carlo
+};
+
+/// The points of a study, their cases, and the work items of the points that have one:
+/// item i is block i mod B of the (i div B)-th such point (B blocks a point). A point whose
+/// values, case or memory estimate fail is failed before any run, with run_sweep's reason.
+struct SweepPlan {
+  std::vector<StudyPoint> points;
+  std::vector<std::optional<Case>> cases;  ///< [point]; empty: failed, reasons[point] says why
+  std::vector<std::string> reasons;
+  std::vector<int> valid;  ///< the points with a case, ascending
+  int blocks_per_point = 0;
+  std::int64_t items() const { return static_cast<std::int64_t>(valid.size()) * blocks_per_point; }
+  SweepItem item(std::int64_t i) const;
+};
+SweepPlan plan_sweep(const Study& s);
+
+/// The items next_item(worker) hands out (ascending: a counter or a range; -1 or >= items()
+/// when none is left; called by one worker at a time), on `threads` threads: per point, the
+/// part of its Monte Carlo they make (empty for a point none of them belongs to).
+std::vector<std::optional<McPart>> run_sweep_items(
+    const Study& s, const SweepPlan& plan, int threads,
+    const std::function<std::int64_t(int worker)>& next_item);
+
+/// The study document from every point's part holding all its blocks.
+SweepResult finish_sweep(const Study& s, const SweepMethod& method, const SweepPlan& plan,
+                         std::vector<std::optional<McPart>>&& parts, const SweepLayout& layout);
 
 /// study.csv of a study document: one header line, one row per point, numbers only
 /// (NaN as nan; docs/study-schema.md "study.csv").

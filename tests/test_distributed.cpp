@@ -67,8 +67,8 @@ BOOST_AUTO_TEST_CASE(shards_merge_to_the_single_process_report) {
     std::string parts;
     for (int i = n - 1; i >= 0; --i) {
       const std::string part = (dir.path / ("part" + std::to_string(i))).string();
-      const CliResult r = run_cli("run " + c + " --quiet --threads 1 --shard " +
-                                  std::to_string(i) + "/" + std::to_string(n) + " --out " + part);
+      const CliResult r = run_cli("run " + c + " --quiet --threads 1 --shard " + std::to_string(i) +
+                                  "/" + std::to_string(n) + " --out " + part);
       BOOST_REQUIRE_MESSAGE(r.status == 0, r.output);
       parts += " " + part;
     }
@@ -101,8 +101,9 @@ BOOST_AUTO_TEST_CASE(merge_and_shard_refusals) {
   std::string p[3];
   for (int i = 0; i < 3; ++i) {
     p[i] = (dir.path / ("p" + std::to_string(i))).string();
-    BOOST_REQUIRE(run_cli("run " + c + " --quiet --shard " + std::to_string(i) + "/3 --out " + p[i])
-                      .status == 0);
+    BOOST_REQUIRE(
+        run_cli("run " + c + " --quiet --shard " + std::to_string(i) + "/3 --out " + p[i]).status ==
+        0);
   }
   const std::string seed = (dir.path / "seed").string();
   BOOST_REQUIRE(run_cli("run " + c + " --quiet --seed 9 --shard 1/3 --out " + seed).status == 0);
@@ -123,8 +124,8 @@ BOOST_AUTO_TEST_CASE(merge_and_shard_refusals) {
     BOOST_TEST(!fs::exists(out));
   }
   for (const std::string shard : {"3/3", "-1/3", "1/0", "x", "1/2/3", "1/"}) {
-    const CliResult r = run_cli("run " + c + " --quiet --shard " + shard + " --out " +
-                                (dir.path / "bad").string());
+    const CliResult r =
+        run_cli("run " + c + " --quiet --shard " + shard + " --out " + (dir.path / "bad").string());
     BOOST_TEST(r.status == 2, shard << ": " << r.output);
     BOOST_TEST(contains(r.output, "--shard"), r.output);
     BOOST_TEST(!fs::exists(dir.path / "bad"));
@@ -156,8 +157,8 @@ BOOST_AUTO_TEST_CASE(mpi_ranks_give_the_single_process_report) {
   const TempDir dir;
   const std::string c = short_case(dir, 150);
   const fs::path whole = dir.path / "whole";
-  BOOST_REQUIRE(run_cli("run " + c + " --quiet --no-html --threads 1 --out " + whole.string())
-                    .status == 0);
+  BOOST_REQUIRE(
+      run_cli("run " + c + " --quiet --no-html --threads 1 --out " + whole.string()).status == 0);
   const json want = comparable_report(whole);
   for (const int n : {1, 2, 3}) {
     const fs::path out = dir.path / ("mpi" + std::to_string(n));
@@ -188,7 +189,7 @@ BOOST_AUTO_TEST_CASE(mpi_bad_input_stops_every_rank_before_work) {
   BOOST_TEST(!fs::exists(out));
   const CliResult one = mpirun(2, "run-one " + short_case(dir) + " --out " + out.string());
   BOOST_TEST(one.status == 2, one.output);
-  BOOST_TEST(contains(one.output, "only `run` is distributed"), one.output);
+  BOOST_TEST(contains(one.output, "only `run` and `sweep` are"), one.output);
   BOOST_TEST(!fs::exists(out));
 }
 
@@ -206,10 +207,12 @@ BOOST_AUTO_TEST_CASE(a_killed_rank_fails_the_job_and_publishes_nothing) {
       "( " + std::string(PLATALIGN_TEST_MPIEXEC) + " --oversubscribe -np 3 " +
       platalign::test::cli_path() + " run " + c + " --threads 1 --no-html --out " + out.string() +
       " > " + log + " 2>&1; echo \"exit $?\" >> " + log + " ) & " +
-      "for i in $(seq 1 300); do grep -q 'MPI ranks' " + log + " 2>/dev/null && break; sleep 0.1; done; " +
-      "sleep 1; for p in $(pgrep -f 'run " + c + "'); do " +
+      "for i in $(seq 1 300); do grep -q 'MPI ranks' " + log +
+      " 2>/dev/null && break; sleep 0.1; done; " + "sleep 1; for p in $(pgrep -f 'run " + c +
+      "'); do " +
       "if tr '\\0' '\\n' < /proc/$p/environ 2>/dev/null | grep -qx OMPI_COMM_WORLD_RANK=1; then "
-      "kill -9 $p; fi; done; wait; cat " + log;
+      "kill -9 $p; fi; done; wait; cat " +
+      log;
   const CliResult r = run_shell(script);
   BOOST_TEST(!contains(r.output, "exit 0"), r.output);
   BOOST_TEST(contains(r.output, "exit "), r.output);

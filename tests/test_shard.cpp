@@ -29,6 +29,7 @@ ShardIdentity identity(int runs, int shards, std::uint64_t seed = 5) {
   id.case_doc = short_doc();
   id.seed = seed;
   id.runs = runs;
+  id.items = (runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
   id.shard_count = shards;
   return id;
 }
@@ -41,7 +42,7 @@ ShardFile shard(const ShardIdentity& id, int index, const test::TempDir& dir, in
   int next = first;
   const McPart part = run_monte_carlo_part(c, o, [&](int) { return next < last ? next++ : -1; });
   const std::string path = (dir.path / ("shard-" + std::to_string(index))).string();
-  std::ofstream(path, std::ios::binary) << shard_file_bytes(id, index, part);
+  std::ofstream(path, std::ios::binary) << shard_file_bytes(id, index, {{0, &part}});
   return read_shard_file(path);
 }
 
@@ -150,8 +151,7 @@ BOOST_AUTO_TEST_CASE(shards_of_another_monte_carlo_are_refused) {
   BOOST_TEST(contains(m, "/identity/seed"), m);
   BOOST_TEST(contains(m, (other.path / "shard-1").string()), m);
 
-  ShardIdentity more = id;
-  more.runs = runs + 1;
+  ShardIdentity more = identity(runs - 1, 3);  // the same blocks, one run fewer
   m = input_error([&] { merge_shards({s[0], shard(more, 1, other), s[2]}, c, o); });
   BOOST_TEST(contains(m, "/identity/runs"), m);
 

@@ -366,6 +366,7 @@ int cmd_run_shard(const RunArgs& a, const Case& c, const McOptions& opt) {
   id.keep_per_run = opt.keep_per_run;
   id.percentile_memory_bytes = opt.percentile_memory_bytes;
   id.shard_count = shard.count;
+  id.items = (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
   const auto [first, last] = shard_blocks(opt.runs, shard);
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, shard %d/%d: blocks [%d, %d) of %d runs, seed %llu\n",
@@ -374,7 +375,7 @@ int cmd_run_shard(const RunArgs& a, const Case& c, const McOptions& opt) {
   int next = first;
   const McPart part =
       run_monte_carlo_part(c, opt, [&next, last = last](int) { return next < last ? next++ : -1; });
-  write_file_atomic(a.out_dir, shard_file_bytes(id, shard.index, part));
+  write_file_atomic(a.out_dir, shard_file_bytes(id, shard.index, {{0, &part}}));
   if (!a.quiet)
     std::printf("%s: shard %d/%d, %lld runs (%lld failed) in %s s; wrote %s\n", c.name.c_str(),
                 shard.index, shard.count, static_cast<long long>(part.partial.runs_done()),
@@ -493,10 +494,13 @@ int cmd_run(const RunArgs& a) {
   return publish_monte_carlo(c, d, opt, a.case_file, dir, pub, a.html, a.quiet, a.strict);
 }
 
+int cmd_merge_sweep(const MergeArgs& a, const std::vector<ShardFile>& shards);
+
 int cmd_merge(const MergeArgs& a) {
   std::vector<ShardFile> shards;
   for (const std::string& p : a.parts) shards.push_back(read_shard_file(p));
-  const ShardIdentity& id = shards.front().id;
+  const ShardIdentity& id = check_shard_set(shards).front()->id;
+  if (id.kind == "sweep") return cmd_merge_sweep(a, shards);
   Case c = [&] {
     try {
       return shard_case(id);
@@ -794,39 +798,15 @@ int cmd_export_trace(const ExportArgs& a) {
   return kExitOk;
 }
 
-int cmd_sweep(const SweepArgs& a) {
-  Study s = load_study(a.study_file);  // every study-file mistake: exit 2, nothing written
-  if (a.runs) s.runs = *a.runs;
-  const SweepMethod method = a.method == "covariance" ? covariance_method() : monte_carlo_method();
-  const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
-  std::vector<fs::path> outputs = study_page_outputs();
-  outputs.push_back("study.json");
-  outputs.push_back("study.csv");
-  Publication pub(dir, outputs, publish_options(a.record));
-  SweepOptions opt;
-  opt.jobs = a.jobs.value_or(0);
-  opt.threads = a.threads.value_or(0);
-  const std::size_t points = study_points(s).size();
-  if (!a.quiet) {
-    std::fprintf(stderr, "platalign %s: study %s, %zu point(s) x %d runs, seed %llu, %s%s\n",
-                 kVersion, s.name.c_str(), points, s.runs, static_cast<unsigned long long>(s.seed),
-                 method.id.c_str(),
-                 method.id == "covariance"
-                     ? " (no runs are made: the runs set the attitude sample and the NEES band)"
-                     : "");
-    const auto start = std::chrono::steady_clock::now();
-    opt.progress = [start](int done, int total, int index, bool failed) {
-      const double t =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::fprintf(stderr, "  point %d done%s (%d of %d, %.1f s)\n", index,
-                   failed ? ", FAILED" : "", done, total, t);
-    };
-  }
-  const SweepResult r = run_sweep(s, method, opt);
+namespace {
+
+/// study.json, study.csv and the pages of a finished sweep, published; the console summary.
+int publish_sweep(const Study& s, const SweepResult& r, const std::string& dir, Publication& pub,
+                  bool html, bool quiet, bool strict) {
   write_file_atomic((pub.dir() / "study.json").string(), r.doc.dump(1) + "\n");
   write_file_atomic((pub.dir() / "study.csv").string(), build_study_csv(r.doc));
   std::optional<ReportOutcome> pages;
-  if (a.html) {
+  if (html) {
     try {
       pages = build_study_pages(pub.dir());
     } catch (const Interrupted&) {
@@ -850,9 +830,15 @@ int cmd_sweep(const SweepArgs& a) {
     if (p.contains("verdicts"))
       for (const json& v : p.at("verdicts"))
         if (v.at("verdict") == "fail") claim_failed = true;
-  if (!a.quiet) {
-    std::printf("%s: %d point(s), %d failed, in %.1f s (%d at a time, %d thread(s) each)\n",
-                s.name.c_str(), r.points, r.failed, r.wall_s, r.jobs, r.threads_per_point);
+  if (!quiet) {
+    std::string layout = std::to_string(r.jobs) + " at a time, " +
+                         std::to_string(r.threads_per_point) + " thread(s) each";
+    const json& perf = r.doc.at("performance");
+    if (perf.at("mpi_ranks") != 1)
+      layout = perf.at("mpi_ranks").dump() + " MPI ranks sharing the (point, block) items";
+    if (perf.at("shards") != 1) layout = "merged from " + perf.at("shards").dump() + " shards";
+    std::printf("%s: %d point(s), %d failed, in %.1f s (%s)\n", s.name.c_str(), r.points, r.failed,
+                r.wall_s, layout.c_str());
     for (const json& p : r.doc.at("points")) {
       std::string line = "  point " + std::to_string(p.at("index").get<int>()) + ":";
       for (std::size_t k = 0; k < s.axes.size(); ++k)
@@ -880,7 +866,173 @@ int cmd_sweep(const SweepArgs& a) {
                   pages->files.size() - 2);
     std::printf("\n");
   }
-  return a.strict && claim_failed ? kExitVerdictFailed : kExitOk;
+  return strict && claim_failed ? kExitVerdictFailed : kExitOk;
+}
+
+std::vector<fs::path> sweep_outputs() {
+  std::vector<fs::path> outputs = study_page_outputs();
+  outputs.push_back("study.json");
+  outputs.push_back("study.csv");
+  return outputs;
+}
+
+/// `sweep STUDY --shard I/N --out PART`: shard I's share of the (point, block) work items.
+int cmd_sweep_shard(const SweepArgs& a, const Study& s) {
+  const McShard shard = parse_shard(a.shard);
+  if (a.out_dir.empty()) throw InputError("--shard: --out PART (the shard file) is required");
+  if (fs::is_directory(a.out_dir))
+    throw InputError("--out " + a.out_dir + ": a directory; --shard writes one file");
+  const SweepPlan plan = plan_sweep(s);
+  ShardIdentity id;
+  id.kind = "sweep";
+  id.study_file = a.study_file;
+  id.study_fingerprint = study_fingerprint(s);
+  id.seed = s.seed;
+  id.runs = s.runs;
+  id.keep_per_run = false;
+  id.items = plan.items();
+  id.shard_count = shard.count;
+  const auto [first, last] = shard_range(id.items, shard);
+  if (!a.quiet)
+    std::fprintf(stderr,
+                 "platalign %s: study %s, shard %d/%d: work items [%lld, %lld) of %lld "
+                 "(%zu point(s) x %d blocks)\n",
+                 kVersion, s.name.c_str(), shard.index, shard.count, static_cast<long long>(first),
+                 static_cast<long long>(last), static_cast<long long>(id.items), plan.valid.size(),
+                 plan.blocks_per_point);
+  std::int64_t next = first;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<std::optional<McPart>> parts =
+      run_sweep_items(s, plan, a.threads.value_or(0),
+                      [&next, last = last](int) { return next < last ? next++ : -1; });
+  std::vector<std::pair<int, const McPart*>> list;
+  for (std::size_t p = 0; p < parts.size(); ++p)
+    if (parts[p]) list.emplace_back(static_cast<int>(p), &*parts[p]);
+  write_file_atomic(a.out_dir, shard_file_bytes(id, shard.index, list));
+  if (!a.quiet)
+    std::printf(
+        "%s: shard %d/%d, %lld work item(s) of %zu point(s) in %s s; wrote %s\n", s.name.c_str(),
+        shard.index, shard.count, static_cast<long long>(last - first), list.size(),
+        fmt(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()).c_str(),
+        a.out_dir.c_str());
+  return kExitOk;
+}
+
+/// `mpirun -np N platalign sweep STUDY`: as cmd_run_mpi, for a Monte Carlo sweep.
+int cmd_sweep_mpi(const SweepArgs& a) {
+  const distributed::Job& job = distributed::job();
+  std::optional<Study> s;
+  std::optional<Publication> pub;
+  std::string dir, error;
+  int status = kExitOk;
+  try {
+    if (!a.shard.empty())
+      throw InputError(
+          "--shard: a sharded sweep is not started by mpirun (the ranks share the "
+          "work items themselves)");
+    if (a.method == "covariance")
+      throw InputError("--method covariance: no Monte Carlo to distribute; run it without mpirun");
+    s = load_study(a.study_file);
+    if (a.runs) s->runs = *a.runs;
+    dir = a.out_dir.empty() ? default_out(s->name) : a.out_dir;
+    if (job.rank == 0) pub.emplace(dir, sweep_outputs(), publish_options(a.record));
+  } catch (const InputError& e) {
+    status = kExitBadInput;
+    error = e.what();
+  }
+  int rank0 = kExitOk;
+  const int all = distributed::agree(status, &rank0);
+  if (all != kExitOk) {
+    if (status != kExitOk && (job.rank == 0 || rank0 == kExitOk))
+      std::fprintf(stderr, "platalign: %serror: %s\n",
+                   job.rank == 0 ? "" : ("rank " + std::to_string(job.rank) + ": ").c_str(),
+                   error.c_str());
+    return all;
+  }
+  distributed::check_same(study_fingerprint(*s) ^ fnv1a64(std::string(kVersion) + kGitRevision),
+                          "study " + a.study_file + " (with its base case, runs, seed and build)");
+  if (job.rank == 0 && !a.quiet)
+    std::fprintf(stderr,
+                 "platalign %s: study %s, %zu point(s) x %d runs, seed %llu, %d MPI ranks\n",
+                 kVersion, s->name.c_str(), study_points(*s).size(), s->runs,
+                 static_cast<unsigned long long>(s->seed), job.size);
+  std::optional<SweepResult> r;
+  try {
+    r = distributed::run_sweep(*s, monte_carlo_method(), a.threads.value_or(0));
+  } catch (const Interrupted& e) {
+    std::fprintf(stderr, "platalign: rank %d: %s\n", job.rank, e.what());
+    distributed::abort_job(128 + e.signal());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "platalign: rank %d: internal error in the sweep: %s\n", job.rank,
+                 e.what());
+    distributed::abort_job(kExitInternal);
+  }
+  if (job.rank != 0) return kExitOk;
+  return publish_sweep(*s, *r, dir, *pub, a.html, a.quiet, a.strict);
+}
+
+}  // namespace
+
+int cmd_merge_sweep(const MergeArgs& a, const std::vector<ShardFile>& shards) {
+  const ShardIdentity& id = shards.front().id;
+  Study s = [&] {
+    try {
+      return load_study(id.study_file);
+    } catch (const InputError& e) {
+      throw InputError(shards.front().path + ": /identity/study_file: " + e.what());
+    }
+  }();
+  s.runs = id.runs;
+  const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
+  Publication pub(dir, sweep_outputs(), publish_options(a.record));
+  const auto t0 = std::chrono::steady_clock::now();
+  const SweepPlan plan = plan_sweep(s);
+  std::vector<std::optional<McPart>> parts = merge_sweep_shards(shards, s, plan);
+  SweepLayout layout;
+  layout.shards = static_cast<int>(shards.size());
+  layout.threads_per_point = a.threads.value_or(0);
+  for (const ShardFile& f : shards) layout.wall_s += f.header.at("wall_s").get<double>();
+  layout.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const SweepResult r = finish_sweep(s, monte_carlo_method(), plan, std::move(parts), layout);
+  if (!a.quiet)
+    std::fprintf(stderr, "platalign %s: study %s, merged from %zu shards\n", kVersion,
+                 s.name.c_str(), shards.size());
+  return publish_sweep(s, r, dir, pub, a.html, a.quiet, a.strict);
+}
+
+int cmd_sweep(const SweepArgs& a) {
+  if (distributed::job().mpi) return cmd_sweep_mpi(a);
+  Study s = load_study(a.study_file);  // every study-file mistake: exit 2, nothing written
+  if (a.runs) s.runs = *a.runs;
+  if (!a.shard.empty()) {
+    if (a.method == "covariance")
+      throw InputError("--shard: the covariance method has no runs to share out");
+    return cmd_sweep_shard(a, s);
+  }
+  const SweepMethod method = a.method == "covariance" ? covariance_method() : monte_carlo_method();
+  const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
+  Publication pub(dir, sweep_outputs(), publish_options(a.record));
+  SweepOptions opt;
+  opt.jobs = a.jobs.value_or(0);
+  opt.threads = a.threads.value_or(0);
+  const std::size_t points = study_points(s).size();
+  if (!a.quiet) {
+    std::fprintf(stderr, "platalign %s: study %s, %zu point(s) x %d runs, seed %llu, %s%s\n",
+                 kVersion, s.name.c_str(), points, s.runs, static_cast<unsigned long long>(s.seed),
+                 method.id.c_str(),
+                 method.id == "covariance"
+                     ? " (no runs are made: the runs set the attitude sample and the NEES band)"
+                     : "");
+    const auto start = std::chrono::steady_clock::now();
+    opt.progress = [start](int done, int total, int index, bool failed) {
+      const double t =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::fprintf(stderr, "  point %d done%s (%d of %d, %.1f s)\n", index,
+                   failed ? ", FAILED" : "", done, total, t);
+    };
+  }
+  const SweepResult r = run_sweep(s, method, opt);
+  return publish_sweep(s, r, dir, pub, a.html, a.quiet, a.strict);
 }
 
 namespace {

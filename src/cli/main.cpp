@@ -360,6 +360,12 @@ Command add_sweep(CLI::App& app) {
       "them]");
   sub->add_flag("--strict", sw->strict,
                 "exit 1 if any claim fails at any point [default: exit 0 once written]");
+  sub->add_option("--shard", sw->shard,
+                  "Monte Carlo only: compute shard I of N (0 <= I < N: the contiguous I-th N-th "
+                  "of the (point, block) work items) and write its partial statistics to the "
+                  "file --out names; `merge` makes the study of all N (docs/distributed.md) "
+                  "[default: all]")
+      ->type_name("I/N");
   add_record_flags(sub, sw->record);
 
   return {sub, [=] { return cmd_sweep(*sw); }};
@@ -450,14 +456,15 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
 
-  // Under mpirun with more than one rank only `run` is distributed; any other command
-  // would run once per rank and publish into the same folder.
-  if (job.size > 1 && !commands.front().sub->parsed()) {
+  // Under mpirun with more than one rank only `run` and `sweep` are distributed; any other
+  // command would run once per rank and publish into the same folder.
+  const std::string command = app.get_subcommands().front()->get_name();
+  if (job.size > 1 && command != "run" && command != "sweep") {
     if (job.rank == 0)
       std::fprintf(stderr,
-                   "platalign: error: under mpirun with %d ranks only `run` is distributed; run "
-                   "`%s` without mpirun\n",
-                   job.size, app.get_subcommands().front()->get_name().c_str());
+                   "platalign: error: under mpirun with %d ranks only `run` and `sweep` are "
+                   "distributed; run `%s` without mpirun\n",
+                   job.size, command.c_str());
     return kExitBadInput;
   }
   try {
