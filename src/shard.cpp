@@ -192,6 +192,10 @@ std::vector<const ShardFile*> check_shard_set(const std::vector<ShardFile>& shar
   std::map<int, const ShardFile*> by_index;
   for (const ShardFile& f : shards) {
     const json id = f.id.to_json();
+    if (f.id.kind != first.id.kind)
+      bad(f.path, "/identity/kind",
+          "a " + f.id.kind + "'s shard, " + first.path + " is a " + first.id.kind +
+              "'s: the shards of another computation");
     for (const auto& [key, value] : id0.items())
       if (!id.contains(key) || id.at(key) != value)
         bad(f.path, "/identity/" + key,

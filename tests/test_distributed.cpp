@@ -31,6 +31,26 @@ std::string short_case(const TempDir& dir, int runs = 100) {
   return dir.write("short.json", doc.dump(1));
 }
 
+/// A study of 6 points over dir/short.json (40 runs each): coarse window x solver, with a
+/// window out of range (two points that fail before any run).
+std::string small_study(const TempDir& dir) {
+  short_case(dir);
+  return dir.write("study.json", R"({"schema": "platalign-study/1", "name": "distributed-study",
+      "base_case": "short.json",
+      "axes": [{"key": "/timing/coarse_duration_s", "values": [8, 10, -1]},
+               {"key": "/coarse/solver", "values": ["paper", "triad"]}],
+      "combine": "grid", "runs": 40})");
+}
+
+/// study.json of a folder without /performance and /generated_utc.
+json comparable_study(const fs::path& dir) {
+  std::ifstream in(dir / "study.json");
+  json r = json::parse(in);
+  r.erase("performance");
+  r.erase("generated_utc");
+  return r;
+}
+
 /// report.json of a folder without what depends on the machine, the process layout and the
 /// time of writing.
 json comparable_report(const fs::path& dir) {
@@ -90,6 +110,43 @@ BOOST_AUTO_TEST_CASE(shards_merge_to_the_single_process_report) {
                         (dir.path / "other").string())
                     .status == 0);
   BOOST_TEST(comparable_report(dir.path / "other") != want);
+}
+
+// `sweep --shard I/N` for N = 2 and 5 (the work items of 4 points x 3 blocks split across
+// points), merged: the single-process study bit for bit, failed points included; a sweep's
+// shard does not merge with a run's.
+BOOST_AUTO_TEST_CASE(sweep_shards_merge_to_the_single_process_study) {
+  const TempDir dir;
+  const std::string study = small_study(dir);
+  const fs::path whole = dir.path / "whole";
+  BOOST_REQUIRE(run_cli("sweep " + study + " --quiet --no-html --out " + whole.string()).status ==
+                0);
+  const json want = comparable_study(whole);
+  BOOST_TEST(want.at("summary").at("failed") == 2);
+  for (const int n : {2, 5}) {
+    std::string parts;
+    for (int i = 0; i < n; ++i) {
+      const std::string part = (dir.path / ("sp" + std::to_string(n) + "_" + std::to_string(i))).string();
+      const CliResult r = run_cli("sweep " + study + " --quiet --threads 2 --shard " +
+                                  std::to_string(i) + "/" + std::to_string(n) + " --out " + part);
+      BOOST_REQUIRE_MESSAGE(r.status == 0, r.output);
+      parts += " " + part;
+    }
+    const fs::path merged = dir.path / ("merged" + std::to_string(n));
+    const CliResult m = run_cli("merge" + parts + " --quiet --no-html --out " + merged.string());
+    BOOST_REQUIRE_MESSAGE(m.status == 0, m.output);
+    const json got = comparable_study(merged);
+    BOOST_TEST(got == want, n << " shards: " << first_difference(want, got));
+  }
+  const std::string run_part = (dir.path / "run_part").string();
+  BOOST_REQUIRE(run_cli("run " + (dir.path / "short.json").string() + " --quiet --shard 0/2 --out " +
+                        run_part)
+                    .status == 0);
+  const CliResult mixed = run_cli("merge " + (dir.path / "sp2_0").string() + " " + run_part +
+                                  " --out " + (dir.path / "mixed").string());
+  BOOST_TEST(mixed.status == 2, mixed.output);
+  BOOST_TEST(contains(mixed.output, "/identity/kind"), mixed.output);
+  BOOST_TEST(!fs::exists(dir.path / "mixed"));
 }
 
 // What merge refuses, exit 2 with the file and the field named and nothing written: a
@@ -169,6 +226,26 @@ BOOST_AUTO_TEST_CASE(mpi_ranks_give_the_single_process_report) {
     const json got = comparable_report(out);
     BOOST_TEST(got == want, n << " ranks: " << first_difference(want, got));
     std::ifstream in(out / "report.json");
+    BOOST_TEST(json::parse(in).at("performance").at("mpi_ranks") == n);
+  }
+}
+
+// mpirun -np 1, 2, 3 sweep: the single-process study bit for bit (the items of a point
+// spread over ranks, failed points included), the rank count recorded.
+BOOST_AUTO_TEST_CASE(mpi_sweep_gives_the_single_process_study) {
+  const TempDir dir;
+  const std::string study = small_study(dir);
+  const fs::path whole = dir.path / "whole";
+  BOOST_REQUIRE(run_cli("sweep " + study + " --quiet --no-html --out " + whole.string()).status ==
+                0);
+  const json want = comparable_study(whole);
+  for (const int n : {1, 2, 3}) {
+    const fs::path out = dir.path / ("mpi" + std::to_string(n));
+    const CliResult r = mpirun(n, "sweep " + study + " --no-html --threads 1 --out " + out.string());
+    BOOST_REQUIRE_MESSAGE(r.status == 0, r.output);
+    const json got = comparable_study(out);
+    BOOST_TEST(got == want, n << " ranks: " << first_difference(want, got));
+    std::ifstream in(out / "study.json");
     BOOST_TEST(json::parse(in).at("performance").at("mpi_ranks") == n);
   }
 }
