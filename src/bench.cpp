@@ -11,6 +11,7 @@
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <string_view>
 #include <thread>
 
 #include "io/files.hpp"
@@ -141,6 +142,15 @@ ProcessBenchRow bench_process(const std::string& exe, const std::string& label,
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
+  // The child is a process of its own, not a rank of an MPI job this one may belong to
+  // (`mpirun -np 1 platalign bench`): the launcher's variables are not passed on.
+  std::vector<char*> env;
+  for (char** e = environ; *e; ++e) {
+    const std::string_view v(*e);
+    if (!v.starts_with("OMPI_") && !v.starts_with("PMI_") && !v.starts_with("PMIX_"))
+      env.push_back(*e);
+  }
+  env.push_back(nullptr);
   const auto t0 = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(std::string("bench: cannot fork: ") + std::strerror(errno));
@@ -150,7 +160,7 @@ ProcessBenchRow bench_process(const std::string& exe, const std::string& label,
       ::dup2(null, STDOUT_FILENO);
       ::dup2(null, STDERR_FILENO);
     }
-    ::execv(exe.c_str(), argv.data());
+    ::execve(exe.c_str(), argv.data(), env.data());
     ::_exit(127);
   }
   int status = 0;

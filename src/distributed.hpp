@@ -30,12 +30,18 @@ struct Job {
 /// Whether this build has the MPI backend.
 bool built_with_mpi();
 
-/// MPI for the life of the object when the build has it and an MPI launcher started the
-/// process (mpirun's OMPI_COMM_WORLD_SIZE, or PMI_SIZE / PMIX_RANK of srun and other
-/// launchers); nothing otherwise. One per process (main()).
+/// The rank and size an MPI launcher gave this process in its environment (mpirun's
+/// OMPI_COMM_WORLD_RANK/SIZE, or PMI_RANK/PMI_SIZE of srun and other launchers), whether or
+/// not MPI is initialised: rank 0 of 1 without a launcher.
+Job launcher_job();
+
+/// MPI for the life of the object when `wanted` (the command is distributed), the build has
+/// it and an MPI launcher started the process; nothing otherwise. One per process (main(),
+/// after the command line is parsed: a rank whose command line fails exits without MPI, and
+/// the launcher stops the job, rather than leaving the others in a collective).
 class Session {
  public:
-  Session(int* argc, char*** argv);
+  Session(int* argc, char*** argv, bool wanted);
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;

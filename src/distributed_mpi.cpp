@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 #include <vector>
 
 #include "distributed.hpp"
@@ -27,6 +28,12 @@ bool launched_by_mpi() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
     if (std::getenv(v)) return true;
   return false;
+}
+
+int env_int(const char* a, const char* b, int fallback) {
+  for (const char* v : {a, b})
+    if (const char* x = std::getenv(v)) return std::atoi(x);
+  return fallback;
 }
 
 // --- Rank 0's table of the work in flight, for the note when the job is stopped ---------
@@ -64,10 +71,21 @@ char* put_text(char* p, const char* end, const char* s) {
 /// The interrupt note on rank 0 (publish.hpp): which rank held which block when the
 /// launcher stopped the job (mpirun stops every rank when one dies: its own message
 /// names the rank that died).
+/// Set once every work item is done (the ranks reduce their parts): the note says so.
+volatile bool g_reducing = false;
+
 void note_work_in_flight(int) {
   static char buf[8192];
   char* p = buf;
   const char* end = buf + sizeof buf - 2;
+  if (g_reducing) {
+    p = put_text(p, end,
+                 "platalign: rank 0: the job was stopped while the ranks reduced their "
+                 "statistics (every work item was done)\n");
+    ssize_t ignored = ::write(STDERR_FILENO, buf, static_cast<std::size_t>(p - buf));
+    (void)ignored;
+    return;
+  }
   p = put_text(p, end,
                "platalign: rank 0: the job was stopped; work items in flight (block: runs ");
   p = put_number(p, end, kStatsBlockRuns);
@@ -101,6 +119,11 @@ void note_work_in_flight(int) {
   (void)ignored;
 }
 
+/// Worker threads per rank for `threads` (0: the cores).
+int resolved_threads(int threads) {
+  return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
 // --- The reduction ------------------------------------------------------------------------
 
 constexpr int kTagSize = 1, kTagBytes = 2;
@@ -128,8 +151,15 @@ std::string recv_bytes(int from) {
 
 bool built_with_mpi() { return true; }
 
-Session::Session(int* argc, char*** argv) {
-  if (!launched_by_mpi()) return;
+Job launcher_job() {
+  Job j;
+  j.rank = env_int("OMPI_COMM_WORLD_RANK", "PMI_RANK", 0);
+  j.size = std::max(1, env_int("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", 1));
+  return j;
+}
+
+Session::Session(int* argc, char*** argv, bool wanted) {
+  if (!wanted || !launched_by_mpi()) return;
   int provided = 0;
   MPI_Init_thread(argc, argv, MPI_THREAD_SERIALIZED, &provided);
   g_initialised_here = true;
@@ -179,11 +209,22 @@ void abort_job(int code) {
 namespace {
 
 /// The work counter and the table of the work in flight, in a window on rank 0 (collective
-/// construction and destruction): take() hands out item 0, 1, 2, ... across all ranks and
-/// records, for the note, what each worker holds.
+/// construction and destruction). The counter hands out chunks of kChunk consecutive items
+/// (kChunk a power of two, so that a chunk of a run's blocks is one node of the merge tree:
+/// a rank's part then holds a few nodes, not one per block, and its bytes stay small); a
+/// rank takes the items of its chunk in order, so its items ascend. The table records, for
+/// the note, which item each worker holds.
 class WorkCounter {
  public:
-  WorkCounter(std::int64_t blocks_per_point, const int* points) : held_(kSlotsPerRank, -1) {
+  /// `items` work items; `threads` workers per rank (for the chunk size); a sweep's items
+  /// decoded for the note with `blocks_per_point` and `points` (0, null: a run's blocks).
+  WorkCounter(std::int64_t items, int threads, std::int64_t blocks_per_point, const int* points)
+      : items_(items), held_(kSlotsPerRank, -1) {
+    // The largest power of two <= items / (16 workers' shares), at most 64: the tail a
+    // worker may hold when the others are done stays 1/16 of a share or less.
+    const std::int64_t share =
+        items / (16 * static_cast<std::int64_t>(g_job.size) * std::max(1, threads));
+    while (chunk_ * 2 <= std::min<std::int64_t>(share, 64)) chunk_ *= 2;
     const MPI_Aint cells =
         g_job.rank == 0 ? 1 + static_cast<MPI_Aint>(g_job.size) * kSlotsPerRank : 0;
     std::int64_t* base = nullptr;
@@ -201,24 +242,32 @@ class WorkCounter {
     MPI_Barrier(MPI_COMM_WORLD);  // the table is set before anyone reads or writes it
     MPI_Win_lock_all(0, win_);
   }
+  /// Waits for every rank (MPI_Win_free); until then rank 0's note names the work in flight,
+  /// afterwards (end_reduction()) that the ranks reduce.
   ~WorkCounter() {
     MPI_Win_unlock_all(win_);
+    MPI_Win_free(&win_);
     if (g_job.rank == 0) {
-      set_interrupt_note(nullptr);
+      g_reducing = true;
       g_table = nullptr;
     }
-    MPI_Win_free(&win_);
   }
   WorkCounter(const WorkCounter&) = delete;
   WorkCounter& operator=(const WorkCounter&) = delete;
-  /// The next item (>= `items` once all are handed out), held by `worker` until its next
-  /// call. One call at a time per rank (MPI_THREAD_SERIALIZED).
-  std::int64_t take(int worker, std::int64_t items) {
-    const std::int64_t one = 1;
-    std::int64_t got = 0;
-    MPI_Fetch_and_op(&one, &got, MPI_INT64_T, 0, 0, MPI_SUM, win_);
-    MPI_Win_flush(0, win_);
-    held_[static_cast<std::size_t>(worker)] = got < items ? got : -1;
+  /// The next item of this rank (>= items once all are handed out), held by `worker` until
+  /// its next call. One call at a time per rank (MPI_THREAD_SERIALIZED).
+  std::int64_t take(int worker) {
+    if (next_ >= end_) {
+      const std::int64_t one = 1;
+      std::int64_t chunk = 0;
+      MPI_Fetch_and_op(&one, &chunk, MPI_INT64_T, 0, 0, MPI_SUM, win_);
+      MPI_Win_flush(0, win_);
+      next_ = std::min(items_, chunk * chunk_);
+      end_ = std::min(items_, next_ + chunk_);
+      if (next_ >= end_) next_ = end_ = items_;
+    }
+    const std::int64_t got = next_ < end_ ? next_++ : items_;
+    held_[static_cast<std::size_t>(worker)] = got < items_ ? got : -1;
     MPI_Put(&held_[static_cast<std::size_t>(worker)], 1, MPI_INT64_T, 0,
             1 + static_cast<MPI_Aint>(g_job.rank) * kSlotsPerRank + worker, 1, MPI_INT64_T, win_);
     MPI_Win_flush(0, win_);
@@ -227,18 +276,30 @@ class WorkCounter {
 
  private:
   MPI_Win win_;
-  std::vector<std::int64_t> held_;  // the origin buffers of the puts
+  std::int64_t items_;
+  std::int64_t chunk_ = 1;
+  std::int64_t next_ = 0, end_ = 0;  // this rank's chunk in progress
+  std::vector<std::int64_t> held_;   // the origin buffers of the puts
 };
+
+/// Rank 0: the reduction is over, no note any more.
+void end_reduction() {
+  if (g_job.rank != 0) return;
+  set_interrupt_note(nullptr);
+  g_reducing = false;
+}
 
 /// Collective: the parts of one Monte Carlo (`mine`: this rank's, empty if it computed none)
 /// merged over a binomial tree: at step s, rank r (r mod 2s == s) sends to r - s. Rank 0
 /// returns the merge of all (empty if no rank had one); the others return empty.
-std::optional<McPart> reduce_parts(std::optional<McPart> mine, const Case& c,
-                                   const McOptions& opt) {
+std::optional<McPart> reduce_parts(std::optional<McPart> mine, const Case& c, const McOptions& opt,
+                                   std::size_t* largest = nullptr) {
   const int rank = g_job.rank, size = g_job.size;
   for (int step = 1; step < size; step <<= 1) {
     if (rank % (2 * step) == step) {
       ByteWriter w;
+      // At its final size at once: growing by doubling would fault in its pages twice.
+      if (mine) w.reserve(mine->partial.bytes() + (1u << 20));
       w.put<std::uint8_t>(mine ? 1 : 0);
       if (mine) write_part(w, *mine);
       send_bytes(w.bytes(), rank - step);
@@ -246,6 +307,7 @@ std::optional<McPart> reduce_parts(std::optional<McPart> mine, const Case& c,
     }
     if (rank % (2 * step) == 0 && rank + step < size) {
       const std::string bytes = recv_bytes(rank + step);
+      if (largest) *largest = std::max(*largest, bytes.size());
       ByteReader in(bytes);
       if (in.get<std::uint8_t>() == 0) continue;
       McPart theirs = read_part(in, c, opt);
@@ -271,16 +333,22 @@ std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt_in) {
   const int blocks = (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
   std::optional<McPart> part;
   {
-    WorkCounter counter(0, nullptr);
+    WorkCounter counter(blocks, resolved_threads(opt.threads), 0, nullptr);
     part.emplace(run_monte_carlo_part(c, opt, [&](int worker) -> int {
-      const std::int64_t b = counter.take(worker, blocks);
+      const std::int64_t b = counter.take(worker);
       return b < blocks ? static_cast<int>(b) : -1;
     }));
     part->data.kept_computed = true;  // this rank's own kept run, until a lower one comes
   }
-  std::optional<McPart> all = reduce_parts(std::move(part), c, opt);
+  const auto r0 = std::chrono::steady_clock::now();
+  std::size_t largest = 0;
+  std::optional<McPart> all = reduce_parts(std::move(part), c, opt, &largest);
+  end_reduction();
   if (g_job.rank != 0) return std::nullopt;
   all->data.mpi_ranks = g_job.size;
+  all->data.reduction_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+  all->data.reduction_bytes = largest;
   all->data.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return finish_monte_carlo(c, opt, std::move(*all));
 }
@@ -291,9 +359,9 @@ std::optional<SweepResult> run_sweep(const Study& s, const SweepMethod& method, 
   const std::int64_t items = plan.items();
   std::vector<std::optional<McPart>> parts;
   {
-    WorkCounter counter(plan.blocks_per_point, plan.valid.data());
-    parts = run_sweep_items(s, plan, g_job.funneled_only ? 1 : threads,
-                            [&](int worker) { return counter.take(worker, items); });
+    const int t = g_job.funneled_only ? 1 : threads;
+    WorkCounter counter(items, resolved_threads(t), plan.blocks_per_point, plan.valid.data());
+    parts = run_sweep_items(s, plan, t, [&](int worker) { return counter.take(worker); });
   }
   // Point by point, in order: every rank takes part in each point's reduction.
   const McOptions opt = sweep_point_options(s, threads);
@@ -304,6 +372,7 @@ std::optional<SweepResult> run_sweep(const Study& s, const SweepMethod& method, 
         reduce_parts(std::move(parts[static_cast<std::size_t>(p)]), c, opt);
     parts[static_cast<std::size_t>(p)].reset();
   }
+  end_reduction();
   if (g_job.rank != 0) return std::nullopt;
   SweepLayout layout;
   layout.jobs = 1;

@@ -776,8 +776,8 @@ McPartial McPartial::read(ByteReader& in, const StatsLayout& layout, std::size_t
   for (std::size_t i = 0; i < nodes; ++i) {
     const int level = in.get<int>();
     const auto index = in.get<std::int64_t>();
-    if (level < 0 || level > 62 || index < 0 ||
-        (index << level) >= static_cast<std::int64_t>(blocks))
+    if (level < 0 || level > 62 || index < 0 || blocks == 0 ||
+        index > ((static_cast<std::int64_t>(blocks) - 1) >> level))
       throw BinaryFormatError("a merge-tree node outside the blocks");
     Node node;
     in.get_vector(node.cells, static_cast<std::uint64_t>(layout.cells()));

@@ -99,6 +99,10 @@ struct McData {
   int threads = 1;    ///< per process
   int shards = 1;     ///< the shards merged into it (`merge`), 1 otherwise
   int mpi_ranks = 1;  ///< the MPI ranks that computed it, 1 without MPI
+  /// MPI: rank 0's time in the reduction of the ranks' parts (waiting for them included)
+  /// and the largest part it received, in bytes.
+  double reduction_s = 0.0;
+  std::size_t reduction_bytes = 0;
 
   /// Statistics of FineSeries component k at fine epoch e; of the last epoch (the end).
   const Summary& fine(int epoch, int k) const { return cells[layout.fine_cell(epoch, k)]; }

@@ -116,6 +116,8 @@ json performance_json(const Case& c, const McData& d, const ReportContext& ctx) 
       {"threads", d.threads},
       {"shards", d.shards},
       {"mpi_ranks", d.mpi_ranks},
+      {"mpi_reduction_s", d.reduction_s},
+      {"mpi_reduction_bytes", d.reduction_bytes},
       {"engine", engine_name(d.engine)},
       {"cpu_s",
        {{"draws", d.phase_times.draw_s},

@@ -108,15 +108,13 @@ std::string shard_file_bytes(const ShardIdentity& id, int index,
   }
   const std::string payload = w.release();
   const auto [first, last] = shard_range(id.items, {index, id.shard_count});
-  const json h = {{"schema", kMagic},
-                  {"identity", id.to_json()},
-                  {"shard_index", index},
-                  {"items", {first, last}},
-                  {"runs_done", runs},
-                  {"failed_runs", failed},
-                  {"wall_s", wall},
-                  {"payload_bytes", payload.size()},
-                  {"payload_fnv1a64", fnv1a64(payload)}};
+  json h = {{"schema", kMagic},     {"identity", id.to_json()},
+            {"shard_index", index}, {"items", {first, last}},
+            {"runs_done", runs},    {"failed_runs", failed},
+            {"wall_s", wall},       {"payload_bytes", payload.size()}};
+  // The checksum covers the header (without itself) and the statistics: an edited seed or
+  // case is as damaged as a flipped statistic.
+  h["fnv1a64"] = fnv1a64(h.dump() + "\n" + payload);
   return std::string(kMagic) + "\n" + h.dump() + "\n" + payload;
 }
 
@@ -156,28 +154,38 @@ ShardFile read_shard_file(const std::string& path) {
       f.id.study_fingerprint = i.at("study_fingerprint").get<std::uint64_t>();
     }
     f.id.seed = i.at("seed").get<std::uint64_t>();
-    f.id.runs = i.at("runs").get<int>();
+    const auto whole = [&](const json& v, const char* field, std::int64_t lo, std::int64_t hi) {
+      if (!v.is_number_integer() || v.get<std::int64_t>() < lo || v.get<std::int64_t>() > hi)
+        bad(path, field,
+            "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                "], got " + v.dump());
+      return v.get<std::int64_t>();
+    };
+    f.id.runs = static_cast<int>(whole(i.at("runs"), "/identity/runs", 1, kMaxMonteCarloRuns));
+    f.id.shard_count =
+        static_cast<int>(whole(i.at("shard_count"), "/identity/shard_count", 1, kMaxShards));
+    f.shard_index =
+        static_cast<int>(whole(h.at("shard_index"), "/shard_index", 0, f.id.shard_count - 1));
+    if (i.at("engine") != "reference" && i.at("engine") != "streamed")
+      bad(path, "/identity/engine", "expected streamed or reference, got " + i.at("engine").dump());
     f.id.engine = i.at("engine") == "reference" ? McEngine::kReference : McEngine::kStreamed;
     f.id.keep_per_run = i.at("per_run").get<bool>();
     f.id.percentile_memory_bytes = i.at("percentile_memory_bytes").get<std::uint64_t>();
     f.id.items = i.at("items").get<std::int64_t>();
-    f.id.shard_count = i.at("shard_count").get<int>();
-    f.shard_index = h.at("shard_index").get<int>();
-    if (f.id.runs < 1) bad(path, "/identity/runs", "expected at least 1 run");
     if (f.id.items < 0) bad(path, "/identity/items", "expected a count of work items");
-    if (f.id.shard_count < 1 || f.id.shard_count > kMaxShards || f.shard_index < 0 ||
-        f.shard_index >= f.id.shard_count)
-      bad(path, "/shard_index",
-          "shard " + std::to_string(f.shard_index) + " of " + std::to_string(f.id.shard_count) +
-              " (expected 0 <= I < N <= " + std::to_string(kMaxShards) + ")");
     const auto size = h.at("payload_bytes").get<std::uint64_t>();
     if (bytes.size() - (l2 + 1) != size)
       bad(path, "/payload_bytes",
           "the file holds " + std::to_string(bytes.size() - (l2 + 1)) + " bytes of statistics, " +
               "its header says " + std::to_string(size) + " (a truncated or appended file)");
     f.payload = bytes.substr(l2 + 1);
-    if (fnv1a64(f.payload) != h.at("payload_fnv1a64").get<std::uint64_t>())
-      bad(path, "/payload_fnv1a64", "the statistics do not match their checksum (a damaged file)");
+    json unsummed = h;
+    unsummed.erase("fnv1a64");
+    if (!h.contains("fnv1a64") || !h.at("fnv1a64").is_number_unsigned() ||
+        fnv1a64(unsummed.dump() + "\n" + f.payload) != h.at("fnv1a64").get<std::uint64_t>())
+      bad(path, "/fnv1a64",
+          "the header and statistics do not match their checksum (a damaged or edited file)");
+    f.wall_s = h.at("wall_s").get<double>();
   } catch (const json::exception& e) {
     bad(path, "", std::string("malformed shard header: ") + e.what());
   }
@@ -279,7 +287,11 @@ std::vector<std::optional<McPart>> merge_shard_parts(const std::vector<ShardFile
     }
     for (auto& [point, part] : got) {
       const auto want = expected.find(point);
-      if (want == expected.end() || part.partial.blocks() != want->second)
+      const int kept = part.data.kept_run;
+      const std::vector<int> blocks = part.partial.blocks();
+      if (kept >= 0 && !std::binary_search(blocks.begin(), blocks.end(), kept / kStatsBlockRuns))
+        bad(f->path, "", "its kept run " + std::to_string(kept) + " is not one of its runs");
+      if (want == expected.end() || blocks != want->second)
         bad(f->path, "/items",
             "its statistics are not those of work items [" + std::to_string(a) + ", " +
                 std::to_string(b) + ") of shard " + std::to_string(f->shard_index) + "/" +

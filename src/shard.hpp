@@ -8,8 +8,8 @@
 ///
 /// A shard file: the line `platalign-shard/1`, one line of JSON (the header: what was
 /// computed, which shard, its timing), then exactly header /payload_bytes bytes with
-/// FNV-1a checksum /payload_fnv1a64: a count, then per part its point index and the part
-/// (write_part). The same part bytes are what MPI ranks send each other.
+/// FNV-1a checksum /fnv1a64 (of the header without it and the payload): a count, then per part its
+/// point index and the part (write_part). The same part bytes are what MPI ranks send each other.
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -65,6 +65,7 @@ struct ShardFile {
   nlohmann::json header;
   ShardIdentity id;
   int shard_index = 0;
+  double wall_s = 0.0;  ///< the shard's computing time (its parts' wall times summed)
   std::string payload;
 };
 

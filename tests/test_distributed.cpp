@@ -126,7 +126,8 @@ BOOST_AUTO_TEST_CASE(sweep_shards_merge_to_the_single_process_study) {
   for (const int n : {2, 5}) {
     std::string parts;
     for (int i = 0; i < n; ++i) {
-      const std::string part = (dir.path / ("sp" + std::to_string(n) + "_" + std::to_string(i))).string();
+      const std::string part =
+          (dir.path / ("sp" + std::to_string(n) + "_" + std::to_string(i))).string();
       const CliResult r = run_cli("sweep " + study + " --quiet --threads 2 --shard " +
                                   std::to_string(i) + "/" + std::to_string(n) + " --out " + part);
       BOOST_REQUIRE_MESSAGE(r.status == 0, r.output);
@@ -139,8 +140,8 @@ BOOST_AUTO_TEST_CASE(sweep_shards_merge_to_the_single_process_study) {
     BOOST_TEST(got == want, n << " shards: " << first_difference(want, got));
   }
   const std::string run_part = (dir.path / "run_part").string();
-  BOOST_REQUIRE(run_cli("run " + (dir.path / "short.json").string() + " --quiet --shard 0/2 --out " +
-                        run_part)
+  BOOST_REQUIRE(run_cli("run " + (dir.path / "short.json").string() +
+                        " --quiet --shard 0/2 --out " + run_part)
                     .status == 0);
   const CliResult mixed = run_cli("merge " + (dir.path / "sp2_0").string() + " " + run_part +
                                   " --out " + (dir.path / "mixed").string());
@@ -180,13 +181,18 @@ BOOST_AUTO_TEST_CASE(merge_and_shard_refusals) {
     BOOST_TEST(contains(m.output, r.expected), m.output);
     BOOST_TEST(!fs::exists(out));
   }
-  for (const std::string shard : {"3/3", "-1/3", "1/0", "x", "1/2/3", "1/"}) {
+  for (const std::string shard : {"3/3", "-1/3", "1/0", "x", "1/2/3", "1/", "' 1/2'", "+1/2",
+                                  "'1/ 2'", "''", "4294967297/2"}) {
     const CliResult r =
         run_cli("run " + c + " --quiet --shard " + shard + " --out " + (dir.path / "bad").string());
     BOOST_TEST(r.status == 2, shard << ": " << r.output);
     BOOST_TEST(contains(r.output, "--shard"), r.output);
     BOOST_TEST(!fs::exists(dir.path / "bad"));
   }
+  const CliResult self = run_cli("run " + c + " --quiet --shard 0/2 --out " + c);
+  BOOST_TEST(self.status == 2, self.output);
+  BOOST_TEST(contains(self.output, "is the input file itself"), self.output);
+  BOOST_TEST(contains(platalign::test::slurp(c), "distributed-test"));  // untouched
   const CliResult no_out = run_cli("run " + c + " --quiet --shard 0/2");
   BOOST_TEST(no_out.status == 2);
   BOOST_TEST(contains(no_out.output, "--out PART"), no_out.output);
@@ -241,7 +247,8 @@ BOOST_AUTO_TEST_CASE(mpi_sweep_gives_the_single_process_study) {
   const json want = comparable_study(whole);
   for (const int n : {1, 2, 3}) {
     const fs::path out = dir.path / ("mpi" + std::to_string(n));
-    const CliResult r = mpirun(n, "sweep " + study + " --no-html --threads 1 --out " + out.string());
+    const CliResult r =
+        mpirun(n, "sweep " + study + " --no-html --threads 1 --out " + out.string());
     BOOST_REQUIRE_MESSAGE(r.status == 0, r.output);
     const json got = comparable_study(out);
     BOOST_TEST(got == want, n << " ranks: " << first_difference(want, got));
@@ -268,6 +275,24 @@ BOOST_AUTO_TEST_CASE(mpi_bad_input_stops_every_rank_before_work) {
   BOOST_TEST(one.status == 2, one.output);
   BOOST_TEST(contains(one.output, "only `run` and `sweep` are"), one.output);
   BOOST_TEST(!fs::exists(out));
+}
+
+// A rank whose command line fails (its case file missing on its node) exits before MPI
+// starts: the launcher stops the job instead of leaving the others waiting in a collective;
+// nothing is published.
+BOOST_AUTO_TEST_CASE(a_rank_whose_command_line_fails_stops_the_job) {
+  const TempDir dir;
+  const std::string c = short_case(dir);
+  const fs::path out = dir.path / "out";
+  const CliResult r =
+      run_shell("timeout -k 5 120 " + std::string(PLATALIGN_TEST_MPIEXEC) +
+                " --oversubscribe -np 1 " + platalign::test::cli_path() + " run " + c + " --out " +
+                out.string() + " : -np 1 " + platalign::test::cli_path() + " run " +
+                (dir.path / "absent.json").string() + " --out " + out.string());
+  BOOST_TEST(r.status != 0, r.output);
+  BOOST_TEST(r.status != 124, "the job hung: " << r.output);
+  BOOST_TEST(contains(r.output, "absent.json"), r.output);
+  BOOST_TEST(!fs::exists(out / "report.json"));
 }
 
 // A rank killed (SIGKILL) in the middle of the Monte Carlo: the job exits non-zero, the

@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <cctype>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -322,12 +324,33 @@ namespace {
 /// `run --shard I/N`: "I/N" as two integers; InputError naming the flag otherwise.
 McShard parse_shard(const std::string& text) {
   McShard s;
-  char slash = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &s.index, &slash, &s.count, &extra) != 3 ||
-      slash != '/' || s.count < 1 || s.count > kMaxShards || s.index < 0 || s.index >= s.count)
-    throw InputError("--shard: expected I/N with 1 <= N <= " + std::to_string(kMaxShards) +
-                     " and 0 <= I < N, got \"" + text + "\"");
+  const char* const end = text.data() + text.size();
+  const auto i = std::from_chars(text.data(), end, s.index);
+  bool ok = i.ec == std::errc() && i.ptr < end && *i.ptr == '/' && i.ptr != text.data() &&
+            std::isdigit(static_cast<unsigned char>(text.front()));
+  if (ok) {
+    const auto n = std::from_chars(i.ptr + 1, end, s.count);
+    ok = n.ec == std::errc() && n.ptr == end && i.ptr + 1 < end &&
+         std::isdigit(static_cast<unsigned char>(i.ptr[1]));
+  }
+  if (!ok || s.count < 1 || s.count > kMaxShards || s.index < 0 || s.index >= s.count)
+    throw InputError("--shard: expected I/N (decimal integers) with 1 <= N <= " +
+                     std::to_string(kMaxShards) + " and 0 <= I < N, got \"" + text + "\"");
   return s;
+}
+
+/// `--shard ... --out PART`: PART is a file this command may write, before any work: not a
+/// folder, not the input file itself, not inside a validation record (unless --force).
+void check_shard_out(const std::string& out, const std::string& input, bool force) {
+  if (out.empty()) throw InputError("--shard: --out PART (the shard file) is required");
+  if (fs::is_directory(out))
+    throw InputError("--out " + out + ": a directory; --shard writes one file");
+  std::error_code ec;
+  if (fs::exists(out) && fs::equivalent(out, input, ec))
+    throw InputError("--out " + out + ": is the input file itself");
+  if (fs::path(out).filename() == kValidationRecordFile)
+    throw InputError("--out " + out + ": would overwrite a validation record's stamp");
+  check_file_writable(out, force);
 }
 
 /// The Monte Carlo's report.json and pages, published; the console summary.
@@ -353,10 +376,9 @@ int publish_monte_carlo(const Case& c, const McData& d, const McOptions& opt,
 
 /// `run --shard I/N --out PART`: shard I's blocks, written as a shard file.
 int cmd_run_shard(const RunArgs& a, const Case& c, const McOptions& opt) {
-  const McShard shard = parse_shard(a.shard);
-  if (a.out_dir.empty()) throw InputError("--shard: --out PART (the shard file) is required");
-  if (fs::is_directory(a.out_dir))
-    throw InputError("--out " + a.out_dir + ": a directory; --shard writes one file");
+  const McShard shard = parse_shard(*a.shard);
+  check_shard_out(a.out_dir, a.case_file, a.record.force);
+  if (a.record.record) throw InputError("--record: a shard file is not a validation record");
   ShardIdentity id;
   id.case_file = a.case_file;
   id.case_doc = load_json_file(a.case_file, "case file").doc();
@@ -408,7 +430,7 @@ int cmd_run_mpi(const RunArgs& a) {
   std::string dir, error;
   int status = kExitOk;
   try {
-    if (!a.shard.empty())
+    if (a.shard)
       throw InputError(
           "--shard: a sharded run is not started by mpirun (the ranks share the "
           "blocks themselves)");
@@ -427,6 +449,9 @@ int cmd_run_mpi(const RunArgs& a) {
   } catch (const InputError& e) {
     status = kExitBadInput;
     error = e.what();
+  } catch (const std::exception& e) {  // every rank reaches the agreement below
+    status = kExitInternal;
+    error = std::string("internal error: ") + e.what();
   }
   int rank0 = kExitOk;
   const int all = distributed::agree(status, &rank0);
@@ -467,14 +492,14 @@ int cmd_run_mpi(const RunArgs& a) {
 int cmd_run(const RunArgs& a) {
   if (distributed::job().mpi) return cmd_run_mpi(a);
   const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
-  if (!a.shard.empty() && a.method == "covariance")
+  if (a.shard && a.method == "covariance")
     throw InputError("--shard: the covariance method has no runs to share out");
   const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
   if (a.method == "covariance") return cmd_run_covariance(a, c, dir);
   const bool per_run = keep_per_run(a.per_run, c.monte_carlo.runs);
   check_memory(c, a.case_file, per_run);
   McOptions opt = run_options(a, c, per_run);
-  if (!a.shard.empty()) return cmd_run_shard(a, c, opt);
+  if (a.shard) return cmd_run_shard(a, c, opt);
   // The new outputs are built in a sibling of DIR, created now: an unwritable location is
   // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
   // published together at the end, or none is.
@@ -510,10 +535,11 @@ int cmd_merge(const MergeArgs& a) {
   }();
   const McOptions opt = shard_options(id, a.threads.value_or(0));
   const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
+  // Every shard read and checked before the output folder is created.
+  McData d = merge_shards(shards, c, opt);
   std::vector<fs::path> outputs = case_page_outputs();
   outputs.push_back("report.json");
   Publication pub(dir, outputs, publish_options(a.record));
-  const McData d = merge_shards(shards, c, opt);
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu, merged from %d shards\n", kVersion,
                  c.name.c_str(), opt.runs, static_cast<unsigned long long>(opt.seed), d.shards);
@@ -878,10 +904,9 @@ std::vector<fs::path> sweep_outputs() {
 
 /// `sweep STUDY --shard I/N --out PART`: shard I's share of the (point, block) work items.
 int cmd_sweep_shard(const SweepArgs& a, const Study& s) {
-  const McShard shard = parse_shard(a.shard);
-  if (a.out_dir.empty()) throw InputError("--shard: --out PART (the shard file) is required");
-  if (fs::is_directory(a.out_dir))
-    throw InputError("--out " + a.out_dir + ": a directory; --shard writes one file");
+  const McShard shard = parse_shard(*a.shard);
+  check_shard_out(a.out_dir, a.study_file, a.record.force);
+  if (a.record.record) throw InputError("--record: a shard file is not a validation record");
   const SweepPlan plan = plan_sweep(s);
   ShardIdentity id;
   id.kind = "sweep";
@@ -926,7 +951,7 @@ int cmd_sweep_mpi(const SweepArgs& a) {
   std::string dir, error;
   int status = kExitOk;
   try {
-    if (!a.shard.empty())
+    if (a.shard)
       throw InputError(
           "--shard: a sharded sweep is not started by mpirun (the ranks share the "
           "work items themselves)");
@@ -939,6 +964,9 @@ int cmd_sweep_mpi(const SweepArgs& a) {
   } catch (const InputError& e) {
     status = kExitBadInput;
     error = e.what();
+  } catch (const std::exception& e) {  // every rank reaches the agreement below
+    status = kExitInternal;
+    error = std::string("internal error: ") + e.what();
   }
   int rank0 = kExitOk;
   const int all = distributed::agree(status, &rank0);
@@ -984,14 +1012,15 @@ int cmd_merge_sweep(const MergeArgs& a, const std::vector<ShardFile>& shards) {
   }();
   s.runs = id.runs;
   const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
-  Publication pub(dir, sweep_outputs(), publish_options(a.record));
   const auto t0 = std::chrono::steady_clock::now();
   const SweepPlan plan = plan_sweep(s);
+  // Every shard read and checked before the output folder is created.
   std::vector<std::optional<McPart>> parts = merge_sweep_shards(shards, s, plan);
+  Publication pub(dir, sweep_outputs(), publish_options(a.record));
   SweepLayout layout;
   layout.shards = static_cast<int>(shards.size());
   layout.threads_per_point = a.threads.value_or(0);
-  for (const ShardFile& f : shards) layout.wall_s += f.header.at("wall_s").get<double>();
+  for (const ShardFile& f : shards) layout.wall_s += f.wall_s;
   layout.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const SweepResult r = finish_sweep(s, monte_carlo_method(), plan, std::move(parts), layout);
   if (!a.quiet)
@@ -1004,7 +1033,7 @@ int cmd_sweep(const SweepArgs& a) {
   if (distributed::job().mpi) return cmd_sweep_mpi(a);
   Study s = load_study(a.study_file);  // every study-file mistake: exit 2, nothing written
   if (a.runs) s.runs = *a.runs;
-  if (!a.shard.empty()) {
+  if (a.shard) {
     if (a.method == "covariance")
       throw InputError("--shard: the covariance method has no runs to share out");
     return cmd_sweep_shard(a, s);

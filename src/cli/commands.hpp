@@ -46,7 +46,7 @@ struct RunArgs {
   RecordFlags record;
   std::string method = "montecarlo";  ///< "montecarlo" or "covariance"
   std::string engine = "streamed";    ///< "streamed" or "reference" (McEngine)
-  std::string shard;                  ///< "I/N": write shard I of N to --out (shard.hpp)
+  std::optional<std::string> shard;   ///< "I/N": write shard I of N to --out (shard.hpp)
 };
 int cmd_run(const RunArgs& a);
 
@@ -148,7 +148,7 @@ struct SweepArgs {
   bool html = true;     ///< also write index.html / study.md / plots
   bool strict = false;  ///< exit 1 if a claim fails at any point
   RecordFlags record;
-  std::string shard;  ///< "I/N": write shard I of N of the work items to --out (shard.hpp)
+  std::optional<std::string> shard;  ///< "I/N": shard I of N of the work items to --out
 };
 /// `sweep STUDY`: every point of the study (study.hpp) evaluated, OUT/study.json,
 /// OUT/study.csv, OUT/index.html, OUT/study.md, OUT/plots/ published as one unit.

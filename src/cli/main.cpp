@@ -437,9 +437,6 @@ int main(int argc, char** argv) {
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
-  // MPI when an MPI launcher started this process (distributed.hpp); finalised at exit.
-  const platalign::distributed::Session mpi(&argc, &argv);
-  const auto& job = platalign::distributed::job();
   try {
     app.parse(argc, argv);
   } catch (const platalign::InputError& e) {  // an integer flag out of its range
@@ -457,16 +454,20 @@ int main(int argc, char** argv) {
   }
 
   // Under mpirun with more than one rank only `run` and `sweep` are distributed; any other
-  // command would run once per rank and publish into the same folder.
+  // command would run once per rank and publish into the same folder. MPI is started only
+  // for them, once their command line parsed (distributed.hpp Session); finalised at exit.
   const std::string command = app.get_subcommands().front()->get_name();
-  if (job.size > 1 && command != "run" && command != "sweep") {
-    if (job.rank == 0)
+  const bool distributed = command == "run" || command == "sweep";
+  const auto launcher = platalign::distributed::launcher_job();
+  if (launcher.size > 1 && !distributed) {
+    if (launcher.rank == 0)
       std::fprintf(stderr,
                    "platalign: error: under mpirun with %d ranks only `run` and `sweep` are "
                    "distributed; run `%s` without mpirun\n",
-                   job.size, command.c_str());
+                   launcher.size, command.c_str());
     return kExitBadInput;
   }
+  const platalign::distributed::Session mpi(&argc, &argv, distributed);
   try {
     for (const Command& c : commands)
       if (c.sub->parsed()) return c.run();

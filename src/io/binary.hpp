@@ -44,6 +44,7 @@ class ByteWriter {
     put<std::uint64_t>(s.size());
     bytes_.append(s.data(), s.size());
   }
+  void reserve(std::size_t n) { bytes_.reserve(n); }
   const std::string& bytes() const { return bytes_; }
   std::string release() { return std::move(bytes_); }
 
