@@ -6,6 +6,7 @@
 #include <iterator>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "io/binary.hpp"
 #include "io/json_reader.hpp"
@@ -326,6 +327,10 @@ McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const M
   if (!parts[0]) bad(shards.front().path, "/items", "no statistics in any shard");
   McPart part = std::move(*parts[0]);
   part.data.shards = static_cast<int>(shards.size());
+  // The summaries on this process's threads (`merge --threads`), the same numbers at any.
+  part.data.threads = opt.threads > 0
+                          ? opt.threads
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   part.data.kept_computed = false;
   return finish_monte_carlo(c, opt, std::move(part));
 }

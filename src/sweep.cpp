@@ -24,6 +24,13 @@ using nlohmann::json;
 namespace {
 
 const char* const kAngles[3] = {"alpha", "beta", "gamma"};
+
+/// A point's result: its method and summary beside /status ok; a failed point's reason.
+void add_summary(json& r, const SweepMethod& method, const json& summary) {
+  r["method"] = method.id;
+  for (auto it = summary.begin(); it != summary.end(); ++it) r[it.key()] = it.value();
+}
+json failed_point(const std::string& reason) { return {{"status", "failed"}, {"reason", reason}}; }
 constexpr std::size_t kFailedRunsKept = 5;
 
 /// `src` at `ptr`, or null when the report has none.
@@ -204,7 +211,7 @@ SweepResult finish_sweep(const Study& s, const SweepMethod& method, const SweepP
   const McOptions opt = sweep_point_options(s, 0);
   for (std::size_t i = 0; i < plan.points.size(); ++i) {
     if (!plan.cases[i]) {
-      results[i] = {{"status", "failed"}, {"reason", plan.reasons[i]}};
+      results[i] = failed_point(plan.reasons[i]);
       continue;
     }
     if (!parts[i])
@@ -216,13 +223,11 @@ SweepResult finish_sweep(const Study& s, const SweepMethod& method, const SweepP
       const McData d = finish_monte_carlo(c, opt, std::move(*parts[i]));
       parts[i].reset();
       wall[i] = d.wall_s;
-      json summary = monte_carlo_point_summary(c, d, opt, plan.points[i].origin);
-      r["method"] = method.id;
-      for (auto it = summary.begin(); it != summary.end(); ++it) r[it.key()] = it.value();
+      add_summary(r, method, monte_carlo_point_summary(c, d, opt, plan.points[i].origin));
     } catch (const Interrupted&) {
       throw;
     } catch (const std::exception& e) {
-      r = {{"status", "failed"}, {"reason", e.what()}};
+      r = failed_point(e.what());
     }
     results[i] = std::move(r);
   }
@@ -263,13 +268,11 @@ SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOpti
       req.threads = res.threads_per_point;
       req.concurrent = res.jobs;
       req.origin = p.origin;
-      json summary = method.evaluate(c, req);
-      r["method"] = method.id;
-      for (auto it = summary.begin(); it != summary.end(); ++it) r[it.key()] = it.value();
+      add_summary(r, method, method.evaluate(c, req));
     } catch (const Interrupted&) {
       throw;
     } catch (const std::exception& e) {
-      r = {{"status", "failed"}, {"reason", e.what()}};
+      r = failed_point(e.what());
     }
     return r;
   };

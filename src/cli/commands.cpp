@@ -417,6 +417,36 @@ McOptions run_options(const RunArgs& a, const Case& c, bool per_run) {
   return opt;
 }
 
+/// Under MPI, after every rank prepared (read its input; rank 0 its output folder) with
+/// `status` (0 or an exit status) and `error`: 0 when all did, else the exit status of all,
+/// with rank 0's message printed once (or a rank's own when rank 0 had none).
+int agree_on_setup(int status, const std::string& error) {
+  const distributed::Job& job = distributed::job();
+  int rank0 = kExitOk;
+  const int all = distributed::agree(status, &rank0);
+  if (all != kExitOk && status != kExitOk && (job.rank == 0 || rank0 == kExitOk))
+    std::fprintf(stderr, "platalign: %serror: %s\n",
+                 job.rank == 0 ? "" : ("rank " + std::to_string(job.rank) + ": ").c_str(),
+                 error.c_str());
+  return all;
+}
+
+/// f() on every rank; anything it throws stops the whole job (MPI_Abort) after this rank
+/// named itself and the failure: the other ranks may be waiting for it in a collective.
+template <class F>
+auto or_abort_job(F&& f, const char* what) {
+  const int rank = distributed::job().rank;
+  try {
+    return f();
+  } catch (const Interrupted& e) {
+    std::fprintf(stderr, "platalign: rank %d: %s\n", rank, e.what());
+    distributed::abort_job(128 + e.signal());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "platalign: rank %d: internal error in %s: %s\n", rank, what, e.what());
+    distributed::abort_job(kExitInternal);
+  }
+}
+
 /// `mpirun -np N platalign run CASE`: every rank reads the case, rank 0 checks the output
 /// folder; bad input anywhere stops every rank before any work (rank 0's message, or the
 /// rank's own when rank 0 had none). Then the Monte Carlo over the ranks
@@ -453,15 +483,7 @@ int cmd_run_mpi(const RunArgs& a) {
     status = kExitInternal;
     error = std::string("internal error: ") + e.what();
   }
-  int rank0 = kExitOk;
-  const int all = distributed::agree(status, &rank0);
-  if (all != kExitOk) {
-    if (status != kExitOk && (job.rank == 0 || rank0 == kExitOk))
-      std::fprintf(stderr, "platalign: %serror: %s\n",
-                   job.rank == 0 ? "" : ("rank " + std::to_string(job.rank) + ": ").c_str(),
-                   error.c_str());
-    return all;
-  }
+  if (const int all = agree_on_setup(status, error)) return all;
   // The same Monte Carlo on every rank: the case as parsed, the seed, the runs, the engine.
   distributed::check_same(
       fnv1a64(c->echo.dump() + "|" + std::to_string(opt.seed) + "|" + std::to_string(opt.runs) +
@@ -472,17 +494,8 @@ int cmd_run_mpi(const RunArgs& a) {
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu, %d MPI ranks x %s thread(s)\n",
                  kVersion, c->name.c_str(), opt.runs, static_cast<unsigned long long>(opt.seed),
                  job.size, opt.threads > 0 ? std::to_string(opt.threads).c_str() : "all");
-  std::optional<McData> d;
-  try {
-    d = distributed::run_monte_carlo(*c, opt);
-  } catch (const Interrupted& e) {
-    std::fprintf(stderr, "platalign: rank %d: %s\n", job.rank, e.what());
-    distributed::abort_job(128 + e.signal());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "platalign: rank %d: internal error in the Monte Carlo: %s\n", job.rank,
-                 e.what());
-    distributed::abort_job(kExitInternal);
-  }
+  const std::optional<McData> d =
+      or_abort_job([&] { return distributed::run_monte_carlo(*c, opt); }, "the Monte Carlo");
   if (job.rank != 0) return kExitOk;
   return publish_monte_carlo(*c, *d, opt, a.case_file, dir, *pub, a.html, a.quiet, a.strict);
 }
@@ -968,15 +981,7 @@ int cmd_sweep_mpi(const SweepArgs& a) {
     status = kExitInternal;
     error = std::string("internal error: ") + e.what();
   }
-  int rank0 = kExitOk;
-  const int all = distributed::agree(status, &rank0);
-  if (all != kExitOk) {
-    if (status != kExitOk && (job.rank == 0 || rank0 == kExitOk))
-      std::fprintf(stderr, "platalign: %serror: %s\n",
-                   job.rank == 0 ? "" : ("rank " + std::to_string(job.rank) + ": ").c_str(),
-                   error.c_str());
-    return all;
-  }
+  if (const int all = agree_on_setup(status, error)) return all;
   distributed::check_same(study_fingerprint(*s) ^ fnv1a64(std::string(kVersion) + kGitRevision),
                           "study " + a.study_file + " (with its base case, runs, seed and build)");
   if (job.rank == 0 && !a.quiet)
@@ -984,17 +989,9 @@ int cmd_sweep_mpi(const SweepArgs& a) {
                  "platalign %s: study %s, %zu point(s) x %d runs, seed %llu, %d MPI ranks\n",
                  kVersion, s->name.c_str(), study_points(*s).size(), s->runs,
                  static_cast<unsigned long long>(s->seed), job.size);
-  std::optional<SweepResult> r;
-  try {
-    r = distributed::run_sweep(*s, monte_carlo_method(), a.threads.value_or(0));
-  } catch (const Interrupted& e) {
-    std::fprintf(stderr, "platalign: rank %d: %s\n", job.rank, e.what());
-    distributed::abort_job(128 + e.signal());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "platalign: rank %d: internal error in the sweep: %s\n", job.rank,
-                 e.what());
-    distributed::abort_job(kExitInternal);
-  }
+  const std::optional<SweepResult> r = or_abort_job(
+      [&] { return distributed::run_sweep(*s, monte_carlo_method(), a.threads.value_or(0)); },
+      "the sweep");
   if (job.rank != 0) return kExitOk;
   return publish_sweep(*s, *r, dir, *pub, a.html, a.quiet, a.strict);
 }
