@@ -9,7 +9,9 @@
 /// every rank's threads take part); the ranks' partial statistics are reduced over a
 /// binomial tree (McPartial::merge, whose fixed block tree makes the order irrelevant); rank
 /// 0 writes the outputs. The result is the single-process result bit for bit, for any N.
+#include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <optional>
 #include <string>
 
@@ -32,8 +34,18 @@ bool built_with_mpi();
 
 /// The rank and size an MPI launcher gave this process in its environment (mpirun's
 /// OMPI_COMM_WORLD_RANK/SIZE, or PMI_RANK/PMI_SIZE of srun and other launchers), whether or
-/// not MPI is initialised: rank 0 of 1 without a launcher.
-Job launcher_job();
+/// not MPI is initialised, and in a build without MPI too: rank 0 of 1 without a launcher.
+inline Job launcher_job() {
+  const auto env = [](const char* a, const char* b, int fallback) {
+    for (const char* v : {a, b})
+      if (const char* x = std::getenv(v)) return std::atoi(x);
+    return fallback;
+  };
+  Job j;
+  j.rank = env("OMPI_COMM_WORLD_RANK", "PMI_RANK", 0);
+  j.size = std::max(1, env("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", 1));
+  return j;
+}
 
 /// MPI for the life of the object when `wanted` (the command is distributed), the build has
 /// it and an MPI launcher started the process; nothing otherwise. One per process (main(),

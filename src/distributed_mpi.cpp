@@ -5,9 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
+#include <csignal>
 #include <cstdlib>
-#include <cstring>
 #include <thread>
 #include <vector>
 
@@ -28,12 +27,6 @@ bool launched_by_mpi() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
     if (std::getenv(v)) return true;
   return false;
-}
-
-int env_int(const char* a, const char* b, int fallback) {
-  for (const char* v : {a, b})
-    if (const char* x = std::getenv(v)) return std::atoi(x);
-  return fallback;
 }
 
 // --- Rank 0's table of the work in flight, for the note when the job is stopped ---------
@@ -72,7 +65,7 @@ char* put_text(char* p, const char* end, const char* s) {
 /// launcher stopped the job (mpirun stops every rank when one dies: its own message
 /// names the rank that died).
 /// Set once every work item is done (the ranks reduce their parts): the note says so.
-volatile bool g_reducing = false;
+volatile std::sig_atomic_t g_reducing = 0;
 
 void note_work_in_flight(int) {
   static char buf[8192];
@@ -119,11 +112,6 @@ void note_work_in_flight(int) {
   (void)ignored;
 }
 
-/// Worker threads per rank for `threads` (0: the cores).
-int resolved_threads(int threads) {
-  return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-}
-
 // --- The reduction ------------------------------------------------------------------------
 
 constexpr int kTagSize = 1, kTagBytes = 2;
@@ -150,13 +138,6 @@ std::string recv_bytes(int from) {
 }  // namespace
 
 bool built_with_mpi() { return true; }
-
-Job launcher_job() {
-  Job j;
-  j.rank = env_int("OMPI_COMM_WORLD_RANK", "PMI_RANK", 0);
-  j.size = std::max(1, env_int("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", 1));
-  return j;
-}
 
 Session::Session(int* argc, char*** argv, bool wanted) {
   if (!wanted || !launched_by_mpi()) return;
@@ -225,6 +206,9 @@ class WorkCounter {
     const std::int64_t share =
         items / (16 * static_cast<std::int64_t>(g_job.size) * std::max(1, threads));
     while (chunk_ * 2 <= std::min<std::int64_t>(share, 64)) chunk_ *= 2;
+    // Rank 0's: every rank must turn a counter value into the same items, whatever its
+    // own thread count.
+    MPI_Bcast(&chunk_, 1, MPI_INT64_T, 0, MPI_COMM_WORLD);
     const MPI_Aint cells =
         g_job.rank == 0 ? 1 + static_cast<MPI_Aint>(g_job.size) * kSlotsPerRank : 0;
     std::int64_t* base = nullptr;
@@ -246,11 +230,12 @@ class WorkCounter {
   /// afterwards (end_reduction()) that the ranks reduce.
   ~WorkCounter() {
     MPI_Win_unlock_all(win_);
-    MPI_Win_free(&win_);
+    MPI_Barrier(MPI_COMM_WORLD);  // every rank's work is done: no item is in flight
     if (g_job.rank == 0) {
-      g_reducing = true;
+      g_reducing = 1;
       g_table = nullptr;
     }
+    MPI_Win_free(&win_);
   }
   WorkCounter(const WorkCounter&) = delete;
   WorkCounter& operator=(const WorkCounter&) = delete;
@@ -286,7 +271,7 @@ class WorkCounter {
 void end_reduction() {
   if (g_job.rank != 0) return;
   set_interrupt_note(nullptr);
-  g_reducing = false;
+  g_reducing = 0;
 }
 
 /// Collective: the parts of one Monte Carlo (`mine`: this rank's, empty if it computed none)
@@ -330,7 +315,7 @@ std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt_in) {
   opt.progress = nullptr;
   // An MPI without MPI_THREAD_SERIALIZED: every MPI call from the main thread, one worker.
   if (g_job.funneled_only) opt.threads = 1;
-  const int blocks = (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
+  const int blocks = blocks_of(opt.runs);
   std::optional<McPart> part;
   {
     WorkCounter counter(blocks, resolved_threads(opt.threads), 0, nullptr);
@@ -338,7 +323,6 @@ std::optional<McData> run_monte_carlo(const Case& c, const McOptions& opt_in) {
       const std::int64_t b = counter.take(worker);
       return b < blocks ? static_cast<int>(b) : -1;
     }));
-    part->data.kept_computed = true;  // this rank's own kept run, until a lower one comes
   }
   const auto r0 = std::chrono::steady_clock::now();
   std::size_t largest = 0;
@@ -363,23 +347,25 @@ std::optional<SweepResult> run_sweep(const Study& s, const SweepMethod& method, 
     WorkCounter counter(items, resolved_threads(t), plan.blocks_per_point, plan.valid.data());
     parts = run_sweep_items(s, plan, t, [&](int worker) { return counter.take(worker); });
   }
-  // Point by point, in order: every rank takes part in each point's reduction.
+  // Point by point, in order: every rank takes part in each point's reduction, and rank 0
+  // finishes the point at once (it keeps its summary, not its statistics).
   const McOptions opt = sweep_point_options(s, threads);
-  std::vector<std::optional<McPart>> merged(plan.points.size());
+  std::vector<nlohmann::json> results(plan.points.size());
+  std::vector<double> wall(plan.points.size(), 0.0);
   for (const int p : plan.valid) {
-    const Case& c = *plan.cases[static_cast<std::size_t>(p)];
-    merged[static_cast<std::size_t>(p)] =
-        reduce_parts(std::move(parts[static_cast<std::size_t>(p)]), c, opt);
-    parts[static_cast<std::size_t>(p)].reset();
+    const auto i = static_cast<std::size_t>(p);
+    std::optional<McPart> all = reduce_parts(std::move(parts[i]), *plan.cases[i], opt);
+    parts[i].reset();
+    if (all) results[i] = finish_sweep_point(s, method, plan, p, std::move(*all), &wall[i]);
   }
   end_reduction();
   if (g_job.rank != 0) return std::nullopt;
   SweepLayout layout;
   layout.jobs = 1;
-  layout.threads_per_point = threads;
+  layout.threads_per_point = resolved_threads(threads);
   layout.mpi_ranks = g_job.size;
   layout.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return finish_sweep(s, method, plan, std::move(merged), layout);
+  return finish_sweep(s, method, plan, std::move(results), wall, layout);
 }
 
 }  // namespace platalign::distributed

@@ -11,7 +11,6 @@ const Job g_job;
 }  // namespace
 
 bool built_with_mpi() { return false; }
-Job launcher_job() { return {}; }
 Session::Session(int*, char***, bool) {}
 Session::~Session() = default;
 const Job& job() { return g_job; }

@@ -84,6 +84,12 @@ std::size_t exact_capacity(const StatsLayout& layout, std::size_t bytes) {
 
 }  // namespace
 
+int blocks_of(int runs) { return (runs + kStatsBlockRuns - 1) / kStatsBlockRuns; }
+
+int resolved_threads(int threads) {
+  return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
 McData start_monte_carlo(const Case& c, const McOptions& opt) {
   const Timeline tl = c.timeline();
   McData d;
@@ -109,8 +115,6 @@ void finish(McData& d, McPartial& p) {
   d.percentiles_exact = p.percentiles_exact();
   d.cvode = p.cvode();
 }
-
-int blocks_of(int runs) { return (runs + kStatsBlockRuns - 1) / kStatsBlockRuns; }
 
 Sampling sampling_of(McEngine e) {
   return e == McEngine::kStreamed ? Sampling::kRead : Sampling::kEvery;
@@ -256,6 +260,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
   if (failure) std::rethrow_exception(failure);
   throw_if_interrupted();
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  d.kept_computed = d.kept_run >= 0;  // `kept` holds it
   return {std::move(d), std::move(partial)};
 }
 
@@ -280,7 +285,6 @@ McData run_monte_carlo(const Case& c, const McOptions& opt) {
   int next = 0;
   McPart part = run_monte_carlo_part(
       c, opt, [&next, blocks](int) { return next < blocks ? next++ : -1; }, true);
-  part.data.kept_computed = true;
   return finish_monte_carlo(c, opt, std::move(part));
 }
 

@@ -127,6 +127,11 @@ void fill_run_row(const StatsLayout& layout, const RunResult& r, RunRow& row);
 /// own runs. No kept run.
 McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows, const McOptions& opt);
 
+/// The blocks of kStatsBlockRuns runs of a Monte Carlo of `runs` runs.
+int blocks_of(int runs);
+/// Worker threads for a `--threads` value: itself, or all cores for 0.
+int resolved_threads(int threads);
+
 /// The McData of a Monte Carlo before any run: its epochs, layout and percentile capacity.
 McData start_monte_carlo(const Case& c, const McOptions& opt);
 

@@ -3,12 +3,11 @@
 #include <algorithm>
 #include <bit>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
-#include <sstream>
 #include <thread>
 
-#include "io/binary.hpp"
 #include "io/json_reader.hpp"
 #include "version.hpp"
 
@@ -59,7 +58,7 @@ void merge_parts(McPart& into, McPart&& from) {
   const McData& o = from.data;
   if (o.kept_run >= 0 && (d.kept_run < 0 || o.kept_run < d.kept_run)) {
     d.kept_run = o.kept_run;
-    d.kept = o.kept;
+    d.kept = std::move(from.data.kept);
     d.kept_computed = o.kept_computed;
   }
   d.threads = std::max(d.threads, o.threads);
@@ -256,14 +255,16 @@ McOptions shard_options(const ShardIdentity& id, int threads) {
 namespace {
 
 /// Each shard's parts read and merged per point: `item(i)` is work item i's (point, block),
-/// `case_of(point)` the point's case and `opt` its options. A shard's parts must be exactly
-/// those of its item range.
+/// `case_of(point)` the point's case, `blocks` a point's block count and `opt` the options.
+/// A shard's parts must be exactly those of its item range. A point whose blocks are all
+/// in is handed to `done` at once and dropped: the merge holds the points that span the
+/// shard being read, not all of them.
 template <class ItemOf, class CaseOf>
-std::vector<std::optional<McPart>> merge_shard_parts(const std::vector<ShardFile>& shards,
-                                                     std::size_t points, const ItemOf& item,
-                                                     const CaseOf& case_of, const McOptions& opt) {
+void merge_shard_parts(const std::vector<const ShardFile*>& ordered, std::size_t points, int blocks,
+                       const ItemOf& item, const CaseOf& case_of, const McOptions& opt,
+                       const std::function<void(int point, McPart&&)>& done) {
   std::vector<std::optional<McPart>> merged(points);
-  for (const ShardFile* f : check_shard_set(shards)) {
+  for (const ShardFile* f : ordered) {
     const auto [a, b] = shard_range(f->id.items, {f->shard_index, f->id.shard_count});
     std::map<int, std::vector<int>> expected;
     for (std::int64_t i = a; i < b; ++i) {
@@ -284,15 +285,16 @@ std::vector<std::optional<McPart>> merge_shard_parts(const std::vector<ShardFile
       }
       if (!in.done()) throw BinaryFormatError("bytes after the statistics");
     } catch (const BinaryFormatError& e) {
-      bad(f->path, "", std::string("its statistics cannot be read: ") + e.what());
+      bad(f->path, "/payload_bytes", std::string("its statistics cannot be read: ") + e.what());
     }
     for (auto& [point, part] : got) {
       const auto want = expected.find(point);
       const int kept = part.data.kept_run;
-      const std::vector<int> blocks = part.partial.blocks();
-      if (kept >= 0 && !std::binary_search(blocks.begin(), blocks.end(), kept / kStatsBlockRuns))
-        bad(f->path, "", "its kept run " + std::to_string(kept) + " is not one of its runs");
-      if (want == expected.end() || blocks != want->second)
+      const std::vector<int> in = part.partial.blocks();
+      if (kept >= 0 && !std::binary_search(in.begin(), in.end(), kept / kStatsBlockRuns))
+        bad(f->path, "/payload_bytes",
+            "its kept run " + std::to_string(kept) + " is not one of its runs");
+      if (want == expected.end() || in != want->second)
         bad(f->path, "/items",
             "its statistics are not those of work items [" + std::to_string(a) + ", " +
                 std::to_string(b) + ") of shard " + std::to_string(f->shard_index) + "/" +
@@ -303,36 +305,41 @@ std::vector<std::optional<McPart>> merge_shard_parts(const std::vector<ShardFile
         m.emplace(std::move(part));
       else
         merge_parts(*m, std::move(part));
+      if (static_cast<int>(m->partial.blocks().size()) == blocks) {
+        done(point, std::move(*m));
+        m.reset();
+      }
     }
     if (!expected.empty())
       bad(f->path, "/items",
           "the statistics of point " + std::to_string(expected.begin()->first) + " are missing");
   }
-  return merged;
+  for (std::size_t p = 0; p < points; ++p)
+    if (merged[p])  // the shards are complete (check_shard_set): every item is in one
+      throw std::logic_error("merge: point " + std::to_string(p) + " has blocks missing");
 }
 
 }  // namespace
 
-McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const McOptions& opt) {
-  const ShardIdentity& id = check_shard_set(shards).front()->id;
-  if (id.kind != "run") bad(shards.front().path, "/identity/kind", "the shards of a sweep");
-  if (id.items != (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns)
-    bad(shards.front().path, "/identity/items", "not the blocks of the run count");
-  auto parts = merge_shard_parts(
-      shards, 1,
+McData merge_shards(const std::vector<const ShardFile*>& ordered, const Case& c,
+                    const McOptions& opt) {
+  const ShardFile& first = *ordered.front();
+  if (first.id.kind != "run") bad(first.path, "/identity/kind", "the shards of a sweep");
+  const int blocks = blocks_of(opt.runs);
+  if (first.id.items != blocks)
+    bad(first.path, "/identity/items", "not the blocks of the run count");
+  std::optional<McPart> all;
+  merge_shard_parts(
+      ordered, 1, blocks,
       [](std::int64_t i) {
         return SweepItem{0, static_cast<int>(i)};
       },
-      [&c](int) { return &c; }, opt);
-  if (!parts[0]) bad(shards.front().path, "/items", "no statistics in any shard");
-  McPart part = std::move(*parts[0]);
-  part.data.shards = static_cast<int>(shards.size());
+      [&c](int) { return &c; }, opt, [&all](int, McPart&& p) { all.emplace(std::move(p)); });
+  if (!all) bad(first.path, "/items", "no statistics in any shard");
+  all->data.shards = static_cast<int>(ordered.size());
   // The summaries on this process's threads (`merge --threads`), the same numbers at any.
-  part.data.threads = opt.threads > 0
-                          ? opt.threads
-                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  part.data.kept_computed = false;
-  return finish_monte_carlo(c, opt, std::move(part));
+  all->data.threads = resolved_threads(opt.threads);
+  return finish_monte_carlo(c, opt, std::move(*all));
 }
 
 std::uint64_t study_fingerprint(const Study& s) {
@@ -340,24 +347,25 @@ std::uint64_t study_fingerprint(const Study& s) {
                  std::to_string(s.seed));
 }
 
-std::vector<std::optional<McPart>> merge_sweep_shards(const std::vector<ShardFile>& shards,
-                                                      const Study& s, const SweepPlan& plan) {
-  const ShardIdentity& id = check_shard_set(shards).front()->id;
-  if (id.kind != "sweep") bad(shards.front().path, "/identity/kind", "the shards of a run");
-  if (id.study_fingerprint != study_fingerprint(s))
-    bad(shards.front().path, "/identity/study_fingerprint",
-        "the study " + id.study_file +
-            " (or its base case) now differs from the one the shards "
-            "were computed from");
-  if (id.items != plan.items())
-    bad(shards.front().path, "/identity/items", "not the work items of the study");
-  return merge_shard_parts(
-      shards, plan.points.size(), [&plan](std::int64_t i) { return plan.item(i); },
+void merge_sweep_shards(const std::vector<const ShardFile*>& ordered, const Study& s,
+                        const SweepPlan& plan,
+                        const std::function<void(int point, McPart&&)>& done) {
+  const ShardFile& first = *ordered.front();
+  if (first.id.kind != "sweep") bad(first.path, "/identity/kind", "the shards of a run");
+  if (first.id.study_fingerprint != study_fingerprint(s))
+    bad(first.path, "/identity/study_fingerprint",
+        "the study " + first.id.study_file +
+            " (or its base case) now differs from the one the shards were computed from");
+  if (first.id.items != plan.items())
+    bad(first.path, "/identity/items", "not the work items of the study");
+  merge_shard_parts(
+      ordered, plan.points.size(), plan.blocks_per_point,
+      [&plan](std::int64_t i) { return plan.item(i); },
       [&plan](int point) -> const Case* {
         const auto& c = plan.cases[static_cast<std::size_t>(point)];
         return c ? &*c : nullptr;
       },
-      sweep_point_options(s, 0));
+      sweep_point_options(s, 0), done);
 }
 
 }  // namespace platalign

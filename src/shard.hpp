@@ -11,6 +11,7 @@
 /// FNV-1a checksum /fnv1a64 (of the header without it and the payload): a count, then per part its
 /// point index and the part (write_part). The same part bytes are what MPI ranks send each other.
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -86,15 +87,19 @@ std::vector<const ShardFile*> check_shard_set(const std::vector<ShardFile>& shar
 Case shard_case(const ShardIdentity& id);
 McOptions shard_options(const ShardIdentity& id, int threads);
 
-/// The statistics of a run's shards (check_shard_set first): run_monte_carlo() of the
-/// unsharded run bit for bit (McData::shards = N).
-McData merge_shards(const std::vector<ShardFile>& shards, const Case& c, const McOptions& opt);
+/// The statistics of a run's shards, in the order check_shard_set() returns them:
+/// run_monte_carlo() of the unsharded run bit for bit (McData::shards = N; the summaries on
+/// opt.threads).
+McData merge_shards(const std::vector<const ShardFile*>& ordered, const Case& c,
+                    const McOptions& opt);
 
 /// What identifies a study's computation: its file as read, its base case as merged, its
 /// runs and seed.
 std::uint64_t study_fingerprint(const Study& s);
-/// Every point's part of a sweep's shards (check_shard_set first), for finish_sweep().
-std::vector<std::optional<McPart>> merge_sweep_shards(const std::vector<ShardFile>& shards,
-                                                      const Study& s, const SweepPlan& plan);
+/// A sweep's shards (check_shard_set() order) merged point by point: each point's part,
+/// once all its blocks are in, handed to `done` (for finish_sweep_point()).
+void merge_sweep_shards(const std::vector<const ShardFile*>& ordered, const Study& s,
+                        const SweepPlan& plan,
+                        const std::function<void(int point, McPart&&)>& done);
 
 }  // namespace platalign

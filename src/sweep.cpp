@@ -195,7 +195,6 @@ std::vector<std::optional<McPart>> run_sweep_items(
                                          ahead.pop_front();
                                          return plan.item(i).block;
                                        });
-    part.data.kept_computed = false;
     if (parts[static_cast<std::size_t>(point)])
       throw std::logic_error("run_sweep_items: point " + std::to_string(point) + " twice");
     parts[static_cast<std::size_t>(point)].emplace(std::move(part));
@@ -203,37 +202,31 @@ std::vector<std::optional<McPart>> run_sweep_items(
   return parts;
 }
 
-SweepResult finish_sweep(const Study& s, const SweepMethod& method, const SweepPlan& plan,
-                         std::vector<std::optional<McPart>>&& parts, const SweepLayout& layout) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<json> results(plan.points.size());
-  std::vector<double> wall(plan.points.size(), 0.0);
-  const McOptions opt = sweep_point_options(s, 0);
-  for (std::size_t i = 0; i < plan.points.size(); ++i) {
-    if (!plan.cases[i]) {
-      results[i] = failed_point(plan.reasons[i]);
-      continue;
-    }
-    if (!parts[i])
-      throw std::logic_error("finish_sweep: point " + std::to_string(i) + " has no statistics");
-    json r;
-    r["status"] = "ok";
-    try {
-      const Case& c = *plan.cases[i];
-      const McData d = finish_monte_carlo(c, opt, std::move(*parts[i]));
-      parts[i].reset();
-      wall[i] = d.wall_s;
-      add_summary(r, method, monte_carlo_point_summary(c, d, opt, plan.points[i].origin));
-    } catch (const Interrupted&) {
-      throw;
-    } catch (const std::exception& e) {
-      r = failed_point(e.what());
-    }
-    results[i] = std::move(r);
+json finish_sweep_point(const Study& s, const SweepMethod& method, const SweepPlan& plan, int point,
+                        McPart&& part, double* wall_s) {
+  const auto i = static_cast<std::size_t>(point);
+  json r;
+  r["status"] = "ok";
+  try {
+    const Case& c = *plan.cases[i];
+    const McOptions opt = sweep_point_options(s, 0);
+    const McData d = finish_monte_carlo(c, opt, std::move(part));
+    if (wall_s) *wall_s = d.wall_s;
+    add_summary(r, method, monte_carlo_point_summary(c, d, opt, plan.points[i].origin));
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const std::exception& e) {
+    r = failed_point(e.what());
   }
-  SweepLayout l = layout;
-  l.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return assemble_sweep(s, method, plan.points, std::move(results), wall, l);
+  return r;
+}
+
+SweepResult finish_sweep(const Study& s, const SweepMethod& method, const SweepPlan& plan,
+                         std::vector<json>&& results, const std::vector<double>& wall,
+                         const SweepLayout& layout) {
+  for (std::size_t i = 0; i < plan.points.size(); ++i)
+    if (!plan.cases[i]) results[i] = failed_point(plan.reasons[i]);
+  return assemble_sweep(s, method, plan.points, std::move(results), wall, layout);
 }
 
 SweepResult run_sweep(const Study& s, const SweepMethod& method, const SweepOptions& opt) {

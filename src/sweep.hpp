@@ -137,9 +137,15 @@ std::vector<std::optional<McPart>> run_sweep_items(
     const Study& s, const SweepPlan& plan, int threads,
     const std::function<std::int64_t(int worker)>& next_item);
 
-/// The study document from every point's part holding all its blocks.
+/// A point's result (as run_sweep records it) from its part holding all its blocks; its
+/// Monte Carlo wall time into *wall_s.
+nlohmann::json finish_sweep_point(const Study& s, const SweepMethod& method, const SweepPlan& plan,
+                                  int point, McPart&& part, double* wall_s = nullptr);
+/// The study document from the points' results (finish_sweep_point(); the failed points'
+/// reasons are filled in here).
 SweepResult finish_sweep(const Study& s, const SweepMethod& method, const SweepPlan& plan,
-                         std::vector<std::optional<McPart>>&& parts, const SweepLayout& layout);
+                         std::vector<nlohmann::json>&& results, const std::vector<double>& wall,
+                         const SweepLayout& layout);
 
 /// study.csv of a study document: one header line, one row per point, numbers only
 /// (NaN as nan; docs/study-schema.md "study.csv").

@@ -109,7 +109,7 @@ BOOST_AUTO_TEST_CASE(merged_shards_are_the_unsharded_run) {
     const test::TempDir dir;
     std::vector<ShardFile> shards = all_shards(identity(runs, n), dir);
     std::reverse(shards.begin(), shards.end());
-    const McData d = merge_shards(shards, c, o);
+    const McData d = merge_shards(check_shard_set(shards), c, o);
     BOOST_TEST(d.shards == n);
     BOOST_TEST(same_bits(whole.cells, d.cells), n << " shards");
     BOOST_TEST((whole.per_run.size() == d.per_run.size() &&
@@ -125,7 +125,7 @@ BOOST_AUTO_TEST_CASE(merged_shards_are_the_unsharded_run) {
   }
   // Another seed gives other numbers: the comparison can fail.
   const test::TempDir dir;
-  const McData other = merge_shards(all_shards(identity(runs, 2, 6), dir), c, o);
+  const McData other = merge_shards(check_shard_set(all_shards(identity(runs, 2, 6), dir)), c, o);
   BOOST_TEST(!same_bits(whole.cells, other.cells));
 }
 
@@ -139,33 +139,40 @@ BOOST_AUTO_TEST_CASE(shards_of_another_monte_carlo_are_refused) {
   const Case c = shard_case(id);
   const McOptions o = shard_options(id, 1);
   std::vector<ShardFile> s = all_shards(id, dir);
-  std::string m = input_error([&] { merge_shards({s[0], s[2]}, c, o); });
+  std::string m = input_error([&] { merge_shards(check_shard_set({s[0], s[2]}), c, o); });
   BOOST_TEST(contains(m, "1 of them missing (shard 1)"), m);
-  m = input_error([&] { merge_shards({s[0], s[1], s[1], s[2]}, c, o); });
+  m = input_error([&] { merge_shards(check_shard_set({s[0], s[1], s[1], s[2]}), c, o); });
   BOOST_TEST(contains(m, "shard 1/3 is given twice"), m);
   BOOST_TEST(contains(m, "/shard_index"), m);
 
   ShardIdentity seed = id;
   seed.seed = 9;
-  m = input_error([&] { merge_shards({s[0], shard(seed, 1, other), s[2]}, c, o); });
+  m = input_error([&] {
+    merge_shards(check_shard_set({s[0], shard(seed, 1, other), s[2]}), c, o);
+  });
   BOOST_TEST(contains(m, "/identity/seed"), m);
   BOOST_TEST(contains(m, (other.path / "shard-1").string()), m);
 
   ShardIdentity more = identity(runs - 1, 3);  // the same blocks, one run fewer
-  m = input_error([&] { merge_shards({s[0], shard(more, 1, other), s[2]}, c, o); });
+  m = input_error([&] {
+    merge_shards(check_shard_set({s[0], shard(more, 1, other), s[2]}), c, o);
+  });
   BOOST_TEST(contains(m, "/identity/runs"), m);
 
   ShardIdentity doc = id;
   doc.case_doc["timing"]["total_duration_s"] = 51.0;
-  m = input_error([&] { merge_shards({s[0], shard(doc, 1, other), s[2]}, c, o); });
+  m = input_error([&] { merge_shards(check_shard_set({s[0], shard(doc, 1, other), s[2]}), c, o); });
   BOOST_TEST(contains(m, "/identity/case"), m);
 
   ShardIdentity count = id;
   count.shard_count = 4;
-  m = input_error([&] { merge_shards({s[0], shard(count, 1, other), s[2]}, c, o); });
+  m = input_error([&] {
+    merge_shards(check_shard_set({s[0], shard(count, 1, other), s[2]}), c, o);
+  });
   BOOST_TEST(contains(m, "/identity/shard_count"), m);
 
-  BOOST_CHECK_NO_THROW(merge_shards(s, c, o));  // the refusals above were the changes'
+  BOOST_CHECK_NO_THROW(
+      merge_shards(check_shard_set(s), c, o));  // the refusals above were the changes'
 }
 
 // A file that is not a whole, undamaged shard of this build is bad input naming the file:

@@ -388,7 +388,7 @@ int cmd_run_shard(const RunArgs& a, const Case& c, const McOptions& opt) {
   id.keep_per_run = opt.keep_per_run;
   id.percentile_memory_bytes = opt.percentile_memory_bytes;
   id.shard_count = shard.count;
-  id.items = (opt.runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
+  id.items = blocks_of(opt.runs);
   const auto [first, last] = shard_blocks(opt.runs, shard);
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, shard %d/%d: blocks [%d, %d) of %d runs, seed %llu\n",
@@ -532,13 +532,14 @@ int cmd_run(const RunArgs& a) {
   return publish_monte_carlo(c, d, opt, a.case_file, dir, pub, a.html, a.quiet, a.strict);
 }
 
-int cmd_merge_sweep(const MergeArgs& a, const std::vector<ShardFile>& shards);
+int cmd_merge_sweep(const MergeArgs& a, const std::vector<const ShardFile*>& ordered);
 
 int cmd_merge(const MergeArgs& a) {
   std::vector<ShardFile> shards;
   for (const std::string& p : a.parts) shards.push_back(read_shard_file(p));
-  const ShardIdentity& id = check_shard_set(shards).front()->id;
-  if (id.kind == "sweep") return cmd_merge_sweep(a, shards);
+  const std::vector<const ShardFile*> ordered = check_shard_set(shards);
+  const ShardIdentity& id = ordered.front()->id;
+  if (id.kind == "sweep") return cmd_merge_sweep(a, ordered);
   Case c = [&] {
     try {
       return shard_case(id);
@@ -549,7 +550,7 @@ int cmd_merge(const MergeArgs& a) {
   const McOptions opt = shard_options(id, a.threads.value_or(0));
   const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
   // Every shard read and checked before the output folder is created.
-  McData d = merge_shards(shards, c, opt);
+  McData d = merge_shards(ordered, c, opt);
   std::vector<fs::path> outputs = case_page_outputs();
   outputs.push_back("report.json");
   Publication pub(dir, outputs, publish_options(a.record));
@@ -998,31 +999,39 @@ int cmd_sweep_mpi(const SweepArgs& a) {
 
 }  // namespace
 
-int cmd_merge_sweep(const MergeArgs& a, const std::vector<ShardFile>& shards) {
-  const ShardIdentity& id = shards.front().id;
+int cmd_merge_sweep(const MergeArgs& a, const std::vector<const ShardFile*>& ordered) {
+  const ShardIdentity& id = ordered.front()->id;
   Study s = [&] {
     try {
       return load_study(id.study_file);
     } catch (const InputError& e) {
-      throw InputError(shards.front().path + ": /identity/study_file: " + e.what());
+      throw InputError(ordered.front()->path + ": /identity/study_file: " + e.what());
     }
   }();
   s.runs = id.runs;
   const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
   const auto t0 = std::chrono::steady_clock::now();
   const SweepPlan plan = plan_sweep(s);
-  // Every shard read and checked before the output folder is created.
-  std::vector<std::optional<McPart>> parts = merge_sweep_shards(shards, s, plan);
+  // Every shard read and checked before the output folder is created; each point finished
+  // as soon as its blocks are in.
+  std::vector<json> results(plan.points.size());
+  std::vector<double> wall(plan.points.size(), 0.0);
+  merge_sweep_shards(ordered, s, plan, [&](int point, McPart&& part) {
+    const auto i = static_cast<std::size_t>(point);
+    results[i] =
+        finish_sweep_point(s, monte_carlo_method(), plan, point, std::move(part), &wall[i]);
+  });
   Publication pub(dir, sweep_outputs(), publish_options(a.record));
   SweepLayout layout;
-  layout.shards = static_cast<int>(shards.size());
-  layout.threads_per_point = a.threads.value_or(0);
-  for (const ShardFile& f : shards) layout.wall_s += f.wall_s;
+  layout.shards = static_cast<int>(ordered.size());
+  layout.threads_per_point = resolved_threads(a.threads.value_or(0));
+  for (const ShardFile* f : ordered) layout.wall_s += f->wall_s;
   layout.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const SweepResult r = finish_sweep(s, monte_carlo_method(), plan, std::move(parts), layout);
+  const SweepResult r =
+      finish_sweep(s, monte_carlo_method(), plan, std::move(results), wall, layout);
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: study %s, merged from %zu shards\n", kVersion,
-                 s.name.c_str(), shards.size());
+                 s.name.c_str(), ordered.size());
   return publish_sweep(s, r, dir, pub, a.html, a.quiet, a.strict);
 }
 

@@ -459,6 +459,15 @@ int main(int argc, char** argv) {
   const std::string command = app.get_subcommands().front()->get_name();
   const bool distributed = command == "run" || command == "sweep";
   const auto launcher = platalign::distributed::launcher_job();
+  if (launcher.size > 1 && !platalign::distributed::built_with_mpi()) {
+    if (launcher.rank == 0)
+      std::fprintf(stderr,
+                   "platalign: error: started by an MPI launcher with %d ranks, but this build "
+                   "has no MPI backend (configured with PLATALIGN_MPI OFF): every rank would do "
+                   "the whole work into the same folder; run one process, or use --shard\n",
+                   launcher.size);
+    return kExitBadInput;
+  }
   if (launcher.size > 1 && !distributed) {
     if (launcher.rank == 0)
       std::fprintf(stderr,
