@@ -147,13 +147,6 @@ json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 const char* const kAxes[3] = {"alpha", "beta", "gamma"};
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 /// Where a budget epoch's statistics sit in report.json.
 enum class At {
   kWindowEnd,  ///< /phases/coarse: the final coarse solution (double precision)
@@ -769,10 +762,7 @@ json build_budget(const Case& c, const BudgetOptions& opt) {
 
   json j;
   j["schema"] = kBudgetSchema;
-  j["tool"] = {{"name", "platalign"},
-               {"version", kVersion},
-               {"semantic_version", kProjectVersion},
-               {"git_revision", kGitRevision}};
+  j["tool"] = tool_json();
   j["generated_utc"] = utc_now();
   j["units"] = {{"angles", "arcsec"}, {"variance", "arcsec^2"}, {"time", "s"}};
   j["case"] = {

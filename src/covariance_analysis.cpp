@@ -142,6 +142,21 @@ NominalRun nominal_run(const Case& c, const Mat3& C_p_n0) {
   return n;
 }
 
+}  // namespace
+
+NominalFilter nominal_filter(const Case& c, const Mat3& C_p_n0) {
+  NominalRun n = nominal_run(c, C_p_n0);
+  NominalFilter f;
+  f.t0_s = n.sim.meas.timeline.coarse_end_s();
+  f.t_s = n.sim.meas.timeline.fine_epoch_times();
+  f.steps = std::move(n.steps);
+  f.P0 = n.P0;
+  f.R = measurement_covariance(c.fine);
+  return f;
+}
+
+namespace {
+
 /// The filter's gain sequence and covariance replayed from its steps (the recursion of
 /// fine.cpp in dense form): P- = Phi P Phi^T + Qd, K = P- H^T S^-1, Joseph update.
 struct FilterReplay {

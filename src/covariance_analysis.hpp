@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "case.hpp"
+#include "fine.hpp"
 #include "fine_model.hpp"
 #include "verdict.hpp"
 
@@ -107,6 +108,19 @@ CovarianceOptions covariance_options_for(const Case& c, int threads = 1);
 /// geometry is degenerate, std::invalid_argument for a case it cannot linearise
 /// (period-mean samples), std::runtime_error when the filter fails on a nominal run.
 CovarianceResult covariance_analysis(const Case& c, const CovarianceOptions& o = {});
+
+/// The fine filter's own recursion on the nominal run from C_p_n0 (the run the analysis
+/// linearises about): the epochs' times, what the filter used at each (its Phi, Qd, H),
+/// its P0 and R. The observability analysis (observability.hpp) reads its model from it.
+/// Throws as covariance_analysis does.
+struct NominalFilter {
+  double t0_s = 0.0;            ///< start of the fine phase, s
+  std::vector<double> t_s;      ///< [j-1]: fine epoch j, s
+  std::vector<FineStep> steps;  ///< [j-1]: fine epoch j
+  StateMat P0 = StateMat::Zero();
+  Mat3 R = Mat3::Zero();
+};
+NominalFilter nominal_filter(const Case& c, const Mat3& C_p_n0);
 
 /// 3-sigma envelopes of alpha, beta, gamma from a covariance series: each Summary holds
 /// 3 sigma and, as its interval, 3 sqrt(variance -+ 1.96 se) from the attitude sample's

@@ -16,13 +16,6 @@ namespace {
 
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-std::string utc_now() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 }  // namespace
 
 json build_covariance_report(const Case& c, const ReportContext& ctx, int threads) {
@@ -35,10 +28,7 @@ json build_covariance_report(const Case& c, const CovarianceResult& r, const Rep
   json j;
   j["schema"] = kReportSchema;
   j["method"] = "covariance";
-  j["tool"] = {{"name", "platalign"},
-               {"version", kVersion},
-               {"semantic_version", kProjectVersion},
-               {"git_revision", kGitRevision}};
+  j["tool"] = tool_json();
   j["generated_utc"] = utc_now();
   j["units"] = {{"angles", "arcsec"},
                 {"drift", "deg/h"},

@@ -67,13 +67,6 @@ json scaled(const std::vector<double>& v, double unit) {
   return a;
 }
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 const char* const kAbg[3] = {"alpha", "beta", "gamma"};
 
 /// "<block>_error_<axis>_<unit>", the report key of one state component's error.
@@ -566,13 +559,24 @@ json paper_table2() {
   return table;
 }
 
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+json tool_json() {
+  return {{"name", "platalign"},
+          {"version", kVersion},
+          {"semantic_version", kProjectVersion},
+          {"git_revision", kGitRevision}};
+}
+
 json build_report(const Case& c, const McData& d, const McOptions& opt, const ReportContext& ctx) {
   json j;
   j["schema"] = kReportSchema;
-  j["tool"] = {{"name", "platalign"},
-               {"version", kVersion},
-               {"semantic_version", kProjectVersion},
-               {"git_revision", kGitRevision}};
+  j["tool"] = tool_json();
   j["generated_utc"] = utc_now();
   j["units"] = {{"angles", "arcsec"},
                 {"drift", "deg/h"},

@@ -23,6 +23,12 @@ struct ReportContext {
   bool covariance_analysis = true;
 };
 
+/// The /tool block of every document platalign writes: name, version, semantic version and
+/// the git revision of the build.
+nlohmann::json tool_json();
+/// The time now, ISO 8601 UTC to the second ("2026-12-15T02:16:04Z"): /generated_utc.
+std::string utc_now();
+
 /// Build the report document.
 nlohmann::json build_report(const Case& c, const McData& d, const McOptions& opt,
                             const ReportContext& ctx);

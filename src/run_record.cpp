@@ -5,6 +5,7 @@
 #include <ostream>
 #include <sstream>
 
+#include "report.hpp"  // tool_json
 #include "units.hpp"
 #include "version.hpp"
 
@@ -42,10 +43,7 @@ json scaled3(const Vec3& v, double unit) {
 json build_run_json(const Case& c, const RunResult& r) {
   json j;
   j["schema"] = kRunSchema;
-  j["tool"] = {{"name", "platalign"},
-               {"version", kVersion},
-               {"semantic_version", kProjectVersion},
-               {"git_revision", kGitRevision}};
+  j["tool"] = tool_json();
   j["case"] = c.echo;
   j["seed"] = r.seed;
   j["run_index"] = r.run_index;

@@ -46,13 +46,6 @@ json summary_of(const json& s) {
           {"three_sigma_ci95", at_or_null(s, "/three_sigma_ci95")}};
 }
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 }  // namespace
 
 json point_summary(const json& report) {
@@ -330,10 +323,7 @@ SweepResult assemble_sweep(const Study& s, const SweepMethod& method,
   res.threads_per_point = layout.threads_per_point;
   json doc;
   doc["schema"] = kStudyReportSchema;
-  doc["tool"] = {{"name", "platalign"},
-                 {"version", kVersion},
-                 {"semantic_version", kProjectVersion},
-                 {"git_revision", kGitRevision}};
+  doc["tool"] = tool_json();
   doc["generated_utc"] = utc_now();
   doc["study"] = {{"name", s.name},
                   {"description", s.description},

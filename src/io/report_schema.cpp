@@ -24,4 +24,8 @@ JsonReader load_budget_json(const std::filesystem::path& file) {
   return load_with_schema(file, "budget", kBudgetSchema);
 }
 
+JsonReader load_observability_json(const std::filesystem::path& file) {
+  return load_with_schema(file, "observability", kObservabilitySchema);
+}
+
 }  // namespace platalign

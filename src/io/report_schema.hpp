@@ -12,11 +12,16 @@ namespace platalign {
 inline constexpr const char* kReportSchema = "platalign-report/1";
 /// The error budget's document, budget.json of `platalign budget` (docs/budget-schema.md).
 inline constexpr const char* kBudgetSchema = "platalign-budget/1";
+/// The observability analysis' document, observability.json of `platalign observability`
+/// (docs/observability-schema.md).
+inline constexpr const char* kObservabilitySchema = "platalign-observability/1";
 
 /// Read and parse a report.json and check that it is a JSON object whose /schema is
 /// kReportSchema. Throws InputError naming the file (and the key).
 JsonReader load_report_json(const std::filesystem::path& file);
 /// The same for a budget.json (/schema kBudgetSchema).
 JsonReader load_budget_json(const std::filesystem::path& file);
+/// The same for an observability.json (/schema kObservabilitySchema).
+JsonReader load_observability_json(const std::filesystem::path& file);
 
 }  // namespace platalign
