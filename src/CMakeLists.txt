@@ -68,11 +68,14 @@ add_library(platalign_core
   claims.cpp
   predictions.cpp
   covariance_analysis.cpp
+  observability.cpp
+  observability_report.cpp
   covariance_report.cpp
   tuning.cpp
   report.cpp
   run_record.cpp
   trace.cpp
+  recording.cpp
   bench.cpp
   study.cpp
   sweep.cpp
@@ -103,6 +106,7 @@ add_library(platalign_report
   report/html_report.cpp
   report/plots.cpp
   report/budget_page.cpp
+  report/observability_page.cpp
 )
 target_include_directories(platalign_report PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(platalign_report PUBLIC platalign_io PRIVATE platalign_warnings)

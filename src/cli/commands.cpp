@@ -29,10 +29,13 @@
 #include "io/publish.hpp"
 #include "io/report_schema.hpp"
 #include "montecarlo.hpp"
+#include "observability_report.hpp"
 #include "progress.hpp"
+#include "recording.hpp"
 #include "report.hpp"
 #include "report/budget_report.hpp"
 #include "report/html_report.hpp"
+#include "report/observability_report_page.hpp"
 #include "report/study_report.hpp"
 #include "run_record.hpp"
 #include "shard.hpp"
@@ -589,6 +592,39 @@ int cmd_run_one(const RunOneArgs& a) {
   }
   std::printf("wrote %s/run.json and %s/history.csv\n", dir.c_str(), dir.c_str());
   return r.ok ? kExitOk : kExitInternal;
+}
+
+int cmd_align(const AlignArgs& a) {
+  const Case c = load_case(a.case_file);
+  const std::string dir = a.out_dir.empty() ? default_out(c.name + "-align") : a.out_dir;
+  PublishOptions publish;
+  publish.force = a.force;
+  Publication pub(dir, {"run.json", "history.csv"}, publish);  // both or neither
+  const Recording rec =
+      load_recording(a.recording, c.timing.torque_period_s, c.gravity.magnitude(c.site));
+  const AlignedRecording al = align_recording(c, rec);
+  write_file_atomic((pub.dir() / "history.csv").string(), build_align_history_csv(al));
+  write_file_atomic((pub.dir() / "run.json").string(),
+                    build_align_run_json(c, a.case_file, rec, al).dump(1) + "\n");
+  pub.commit();
+  if (!a.quiet) {
+    std::printf("%s: %zu samples (%s), %d used, aligned with %s: %s\n", a.recording.c_str(),
+                rec.t_s.size(), rec.form.c_str(), al.meas.periods(), c.name.c_str(),
+                al.ok ? "ok" : al.failure.c_str());
+    auto print = [](const char* what, double t, const Mat3& C) {
+      const Vec3 ang = attitude_angles(C) / u::deg;
+      std::printf("  %s at %g s: roll %s deg, pitch %s deg, azimuth %s deg\n", what, t,
+                  fmt(ang(0)).c_str(), fmt(ang(1)).c_str(), fmt(ang(2)).c_str());
+    };
+    if (!al.coarse.history_t_s.empty() || al.ok)
+      print("coarse", al.meas.timeline.coarse_end_s(), al.coarse.C_p_n_end);
+    if (!al.fine.epochs.empty()) {
+      const FineEpoch& last = al.fine.epochs.back();
+      print("fine  ", last.t_s, last.C_c_n);
+    }
+    std::printf("wrote %s/run.json and %s/history.csv\n", dir.c_str(), dir.c_str());
+  }
+  return al.ok ? kExitOk : kExitInternal;
 }
 
 int cmd_check(const std::string& report_file) {
@@ -1166,6 +1202,75 @@ int cmd_budget(const BudgetArgs& a) {
     print_budget_summary(JsonReader(budget, "budget.json"));
     std::printf("wrote %s/budget.json, %s/budget.csv%s\n", dir.c_str(), dir.c_str(),
                 pages ? (", " + dir + "/index.html, " + dir + "/budget.md and plots").c_str() : "");
+  }
+  return kExitOk;
+}
+
+int cmd_observability(const ObservabilityArgs& a) {
+  std::vector<Case> cases;
+  for (const std::string& f : a.case_files) cases.push_back(load_case(f));
+  const std::string dir =
+      a.out_dir.empty() ? default_out(cases.front().name + "-observability") : a.out_dir;
+  std::vector<fs::path> outputs = observability_page_outputs();
+  outputs.push_back("observability.json");
+  outputs.push_back("observability.csv");
+  Publication pub(dir, outputs, publish_options(a.record));
+  std::vector<ObservabilityCase> analysed;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ObservabilityCase oc;
+    oc.c = &cases[i];
+    oc.file = a.case_files[i];
+    try {
+      oc.model = observability_model(cases[i]);
+    } catch (const std::invalid_argument& e) {  // a case the linearisation does not cover
+      throw CaseError(a.case_files[i] + ": " + e.what());
+    }
+    oc.result = analyse_observability(oc.model);
+    oc.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    analysed.push_back(std::move(oc));
+  }
+  const json doc = observability_document(analysed);
+  write_file_atomic((pub.dir() / "observability.json").string(), doc.dump(1) + "\n");
+  write_file_atomic((pub.dir() / "observability.csv").string(), observability_csv(doc));
+  if (a.html) {
+    try {
+      build_observability_pages(pub.dir());
+    } catch (const Interrupted&) {
+      throw;
+    } catch (...) {  // gnuplot missing...: the analysis is not lost
+      for (const auto& p : observability_page_outputs()) pub.drop(p);
+      try {
+        pub.commit();
+        std::fprintf(stderr,
+                     "platalign: wrote %s/observability.json and observability.csv only; the "
+                     "pages were not written\n",
+                     pub.target().c_str());
+      } catch (...) {
+      }
+      throw;
+    }
+  }
+  pub.commit();
+  if (!a.quiet) {
+    for (const ObservabilityCase& oc : analysed) {
+      const ObservabilityResult& r = oc.result;
+      std::printf(
+          "%s (%s): structural rank %d of %d, %d directions observable (lambda >= 1) in "
+          "%.0f s of fine alignment\n",
+          oc.c->name.c_str(), describe_schedule(oc.c->fine_schedule).c_str(), r.structural_rank,
+          oc.model.states(), r.observable_directions,
+          r.t_s.empty() ? 0.0 : r.t_s.back() - oc.model.t0_s);
+      for (auto it = r.directions.rbegin(); it != r.directions.rend(); ++it) {
+        if (it->lambda >= kObservableInformationRatio) break;
+        std::printf("  not observable: %s (lambda %s, sigma kept %s of the prior)\n",
+                    it->name.c_str(), format_number(it->lambda, 3).c_str(),
+                    format_number(it->sigma_ratio, 3).c_str());
+      }
+    }
+    std::printf(
+        "wrote %s/observability.json, %s/observability.csv%s\n", dir.c_str(), dir.c_str(),
+        a.html ? (", " + dir + "/index.html, " + dir + "/observability.md and plots").c_str() : "");
   }
   return kExitOk;
 }

@@ -71,6 +71,16 @@ struct RunOneArgs {
 };
 int cmd_run_one(const RunOneArgs& a);
 
+struct AlignArgs {
+  std::string recording;  ///< CSV or JSON (recording.hpp)
+  std::string case_file;  ///< the site, timing, coarse solver and filter tuning
+  std::string out_dir;    ///< default platalign-out/<case>-align
+  bool force = false;     ///< write into a validation record
+  bool quiet = false;
+};
+/// `align RECORDING --case CASE`: coarse + fine on recorded data: DIR/run.json, history.csv.
+int cmd_align(const AlignArgs& a);
+
 int cmd_check(const std::string& report_file);
 
 struct ReportArgs {
@@ -129,6 +139,17 @@ struct BudgetArgs {
 /// `budget CASE`: the Monte Carlo error budget (budget.hpp): DIR/budget.json, budget.csv,
 /// index.html, budget.md, plots/.
 int cmd_budget(const BudgetArgs& a);
+
+struct ObservabilityArgs {
+  std::vector<std::string> case_files;  ///< one section (and plot) per case: per schedule
+  std::string out_dir;                  ///< default platalign-out/<first case name>-observability
+  bool quiet = false;
+  bool html = true;  ///< also write index.html / observability.md / plots
+  RecordFlags record;
+};
+/// `observability CASE...` (observability.hpp): DIR/observability.json, observability.csv,
+/// index.html, observability.md, plots/.
+int cmd_observability(const ObservabilityArgs& a);
 
 struct SchemaArgs {
   bool json_schema = false;  ///< print docs/case.schema.json

@@ -274,6 +274,57 @@ Command add_budget(CLI::App& app) {
   return {sub, [=] { return cmd_budget(*b); }};
 }
 
+/// `align`: coarse + fine on recorded data.
+Command add_align(CLI::App& app) {
+  auto a = std::make_shared<AlignArgs>();
+  auto* sub = app.add_subcommand(
+      "align",
+      "coarse + fine alignment of recorded data (docs/recording.md: commanded rates and\n"
+      "accelerometer samples with timestamps, CSV or JSON; an exported trace too) with a case's\n"
+      "site, timing, coarse solver and filter tuning: DIR/run.json and DIR/history.csv (the\n"
+      "attitudes, estimates and filter sigmas; no truth)");
+  sub->add_option("recording", a->recording, "recorded data (CSV or JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--case", a->case_file,
+                  "case file: the site, timing, coarse solver and filter tuning (its schedule and "
+                  "truth-model errors are not used)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", a->out_dir,
+                  "output directory [default: platalign-out/<case name>-align, in the working "
+                  "directory]")
+      ->type_name("DIR");
+  sub->add_flag("--quiet", a->quiet, "no summary [default: off]");
+  add_force_flag(sub, a->force, "the outputs");
+  return {sub, [=] { return cmd_align(*a); }};
+}
+
+/// `observability`: the fine filter's observability over the case's schedule.
+Command add_observability(CLI::App& app) {
+  auto o = std::make_shared<ObservabilityArgs>();
+  auto* sub = app.add_subcommand(
+      "observability",
+      "observability of the fine filter's linearised error model over each case's schedule\n"
+      "(nominal run): the Gramian's generalised eigenvalues and named directions, per state the\n"
+      "degree of observability and the time it becomes observable; one section and plot per\n"
+      "case: DIR/observability.json, DIR/observability.csv, DIR/index.html, DIR/observability.md, "
+      "DIR/plots/");
+  sub->add_option("cases", o->case_files, "case files (cases/*.json), one section each")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", o->out_dir,
+                  "output directory [default: platalign-out/<first case name>-observability, in "
+                  "the working directory]")
+      ->type_name("DIR");
+  sub->add_flag("--quiet", o->quiet, "no summary [default: off]");
+  sub->add_flag_callback(
+      "--no-html", [o] { o->html = false; },
+      "write only observability.json and observability.csv [default: write the pages too]");
+  add_record_flags(sub, o->record);
+  return {sub, [=] { return cmd_observability(*o); }};
+}
+
 /// `export-trace`: one run for the Octave reference.
 Command add_export_trace(CLI::App& app) {
   auto ex = std::make_shared<ExportArgs>();
@@ -430,10 +481,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   const std::vector<Command> commands = {
-      add_run(app),     add_run_one(app),     add_check(app), add_report(app),
-      add_compare(app), add_bench_truth(app), add_bench(app), add_export_trace(app),
-      add_schema(app),  add_expand(app),      add_sweep(app), add_budget(app),
-      add_merge(app)};
+      add_run(app),           add_run_one(app),     add_check(app), add_report(app),
+      add_compare(app),       add_bench_truth(app), add_bench(app), add_export_trace(app),
+      add_schema(app),        add_expand(app),      add_sweep(app), add_budget(app),
+      add_observability(app), add_align(app),       add_merge(app)};
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();
