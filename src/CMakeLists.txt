@@ -70,6 +70,7 @@ add_library(platalign_core
   covariance_analysis.cpp
   observability.cpp
   observability_report.cpp
+  design.cpp
   covariance_report.cpp
   tuning.cpp
   report.cpp
@@ -107,6 +108,7 @@ add_library(platalign_report
   report/plots.cpp
   report/budget_page.cpp
   report/observability_page.cpp
+  report/design_page.cpp
 )
 target_include_directories(platalign_report PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(platalign_report PUBLIC platalign_io PRIVATE platalign_warnings)

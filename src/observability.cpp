@@ -99,8 +99,10 @@ std::string name_direction(const VecX& u_in, const std::vector<StateBlock>& bloc
     double w;
   };
   std::vector<Part> parts;
-  for (const StateBlock& b : blocks) parts.push_back({&b, u.segment(b.offset, b.size).squaredNorm()});
-  std::stable_sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) { return a.w > b.w; });
+  for (const StateBlock& b : blocks)
+    parts.push_back({&b, u.segment(b.offset, b.size).squaredNorm()});
+  std::stable_sort(parts.begin(), parts.end(),
+                   [](const Part& a, const Part& b) { return a.w > b.w; });
   auto part_name = [&](const Part& p) {
     std::string s = p.b->title;
     if (p.b->size == 3) s += " " + along(u.segment<3>(p.b->offset), axes);
@@ -164,7 +166,8 @@ ObservabilityResult analyse_observability(const ObservabilityModel& m) {
         ObservabilityDirection dir;
         dir.lambda = lam(k);
         dir.sigma_ratio = 1.0 / std::sqrt(1.0 + lam(k));
-        dir.u = k < null ? null_basis[null - 1 - k] : VecX((nz.L * es.eigenvectors().col(k)).normalized());
+        dir.u = k < null ? null_basis[null - 1 - k]
+                         : VecX((nz.L * es.eigenvectors().col(k)).normalized());
         dir.name = name_direction(dir.u, m.blocks, m.axes);
         if (k >= null) ++r.structural_rank;
         if (lam(k) >= kObservableInformationRatio) ++r.observable_directions;
@@ -196,8 +199,8 @@ std::string describe_schedule(const Schedule& s) {
 
 ObservabilityModel observability_model(const Case& c) {
   const auto& ia = c.initial_attitude;
-  const NominalFilter f =
-      nominal_filter(c, initial_attitude(ia.roll_center_rad, ia.pitch_center_rad, ia.azimuth_center_rad));
+  const NominalFilter f = nominal_filter(
+      c, initial_attitude(ia.roll_center_rad, ia.pitch_center_rad, ia.azimuth_center_rad));
   ObservabilityModel m;
   m.t0_s = f.t0_s;
   m.t_s = f.t_s;
@@ -214,7 +217,8 @@ ObservabilityModel observability_model(const Case& c) {
   for (const Segment& g : c.fine_schedule.segments) {
     if (g.w_cmd_p.norm() == 0.0) continue;
     const Vec3 u = g.w_cmd_p.normalized();
-    if (std::none_of(rot.begin(), rot.end(), [&](const Vec3& a) { return std::abs(a.dot(u)) > 1 - 1e-12; }))
+    if (std::none_of(rot.begin(), rot.end(),
+                     [&](const Vec3& a) { return std::abs(a.dot(u)) > 1 - 1e-12; }))
       rot.push_back(u);
   }
   for (std::size_t k = 0; k < rot.size(); ++k)
@@ -227,7 +231,8 @@ ObservabilityModel observability_model(const Case& c) {
     const Vec3 g_c(H(2, kPhi + 1), H(0, kPhi + 2), H(1, kPhi + 0));
     if (g_c.norm() > 0) m.axes.push_back({"the vertical", g_c.normalized()});
   }
-  for (int k = 0; k < 3; ++k) m.axes.push_back({std::string("platform ") + kAxisNames[k], Vec3::Unit(k)});
+  for (int k = 0; k < 3; ++k)
+    m.axes.push_back({std::string("platform ") + kAxisNames[k], Vec3::Unit(k)});
   return m;
 }
 

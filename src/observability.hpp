@@ -38,14 +38,14 @@ struct NamedAxis {
 
 /// A linear model over epochs: what the analysis needs, independent of where it came from.
 struct ObservabilityModel {
-  double t0_s = 0.0;              ///< time of x_0, s
-  std::vector<double> t_s;        ///< epoch j's time, s
-  std::vector<MatX> Phi;          ///< [j]: x_{j-1} -> x_j
-  std::vector<MatX> H;            ///< [j]: measurement Jacobian at epoch j
-  MatX R;                         ///< measurement covariance (the same at every epoch)
-  MatX P0;                        ///< prior covariance of x_0 (positive definite)
-  std::vector<StateBlock> blocks; ///< the state layout (ids, titles, offsets, units)
-  std::vector<NamedAxis> axes;    ///< named directions for the eigenvectors, most specific first
+  double t0_s = 0.0;               ///< time of x_0, s
+  std::vector<double> t_s;         ///< epoch j's time, s
+  std::vector<MatX> Phi;           ///< [j]: x_{j-1} -> x_j
+  std::vector<MatX> H;             ///< [j]: measurement Jacobian at epoch j
+  MatX R;                          ///< measurement covariance (the same at every epoch)
+  MatX P0;                         ///< prior covariance of x_0 (positive definite)
+  std::vector<StateBlock> blocks;  ///< the state layout (ids, titles, offsets, units)
+  std::vector<NamedAxis> axes;     ///< named directions for the eigenvectors, most specific first
   int states() const { return static_cast<int>(P0.rows()); }
 };
 
@@ -56,20 +56,20 @@ inline constexpr double kObservableInformationRatio = 1.0;
 
 /// One generalised eigen-direction of the Gramian at the end.
 struct ObservabilityDirection {
-  double lambda = 0.0;      ///< measurement information / prior information along it
-  double sigma_ratio = 1;   ///< posterior / prior sigma along it: 1 / sqrt(1 + lambda)
-  VecX u;                   ///< unit vector in prior-sigma units (x_i / sigma0_i)
-  std::string name;         ///< e.g. "gyro drift along the rotation axis (platform y)"
+  double lambda = 0.0;     ///< measurement information / prior information along it
+  double sigma_ratio = 1;  ///< posterior / prior sigma along it: 1 / sqrt(1 + lambda)
+  VecX u;                  ///< unit vector in prior-sigma units (x_i / sigma0_i)
+  std::string name;        ///< e.g. "gyro drift along the rotation axis (platform y)"
 };
 
 struct ObservabilityResult {
-  std::vector<double> t_s;            ///< epochs
-  std::vector<VecX> degree;           ///< [epoch]: d_i per state
-  std::vector<VecX> lambda;           ///< [epoch]: generalised eigenvalues, descending
-  std::vector<double> t_observable_s; ///< per state: first t with d_i >= 1/2; NaN: never
+  std::vector<double> t_s;             ///< epochs
+  std::vector<VecX> degree;            ///< [epoch]: d_i per state
+  std::vector<VecX> lambda;            ///< [epoch]: generalised eigenvalues, descending
+  std::vector<double> t_observable_s;  ///< per state: first t with d_i >= 1/2; NaN: never
   std::vector<ObservabilityDirection> directions;  ///< at the last epoch, lambda descending
-  int structural_rank = 0;            ///< lambda > kRankTolerance * lambda_max at the end
-  int observable_directions = 0;      ///< lambda >= kObservableInformationRatio at the end
+  int structural_rank = 0;        ///< lambda > kRankTolerance * lambda_max at the end
+  int observable_directions = 0;  ///< lambda >= kObservableInformationRatio at the end
   /// Names of the directions with lambda < kObservableInformationRatio (weakest first).
   std::vector<std::string> unobservable;
 };

@@ -28,15 +28,16 @@ json observability_case_json(const ObservabilityCase& oc) {
   for (const StateBlock& b : m.blocks)
     for (int i = 0; i < b.size; ++i) {
       const int k = b.offset + i;
-      states.push_back({{"id", state_id(b, i)},
-                        {"block", b.id},
-                        {"title", std::string(b.title) + " " + kAxisNames[i]},
-                        {"unit", b.unit},
-                        {"prior_sigma", std::sqrt(m.P0(k, k)) / b.unit_si},
-                        {"degree_end", r.degree.empty() ? json(nullptr) : json(r.degree.back()(k))},
-                        {"sigma_ratio_end", r.degree.empty() ? json(nullptr)
-                                                             : json(std::sqrt(1.0 - r.degree.back()(k)))},
-                        {"t_observable_s", num(r.t_observable_s[k])}});
+      states.push_back(
+          {{"id", state_id(b, i)},
+           {"block", b.id},
+           {"title", std::string(b.title) + " " + kAxisNames[i]},
+           {"unit", b.unit},
+           {"prior_sigma", std::sqrt(m.P0(k, k)) / b.unit_si},
+           {"degree_end", r.degree.empty() ? json(nullptr) : json(r.degree.back()(k))},
+           {"sigma_ratio_end",
+            r.degree.empty() ? json(nullptr) : json(std::sqrt(1.0 - r.degree.back()(k)))},
+           {"t_observable_s", num(r.t_observable_s[k])}});
     }
   json degree = json::array(), lambda = json::array();
   for (std::size_t j = 0; j < r.t_s.size(); ++j) {
@@ -65,11 +66,12 @@ json observability_case_json(const ObservabilityCase& oc) {
   return {{"case", {{"name", c.name}, {"file", oc.file}, {"description", c.description}}},
           {"schedule",
            {{"fine", describe_schedule(c.fine_schedule)},
-            {"fine_echo", c.echo.contains("schedule") ? c.echo["schedule"].value("fine", json())
-                                                      : json()}}},
+            {"fine_echo",
+             c.echo.contains("schedule") ? c.echo["schedule"].value("fine", json()) : json()}}},
           {"site", {{"latitude_deg", c.site.latitude_rad / units::deg}}},
-          {"attitude", "the centre of the initial-attitude dispersion (nominal run: no sensor "
-                       "error, no noise)"},
+          {"attitude",
+           "the centre of the initial-attitude dispersion (nominal run: no sensor "
+           "error, no noise)"},
           {"fine_start_s", m.t0_s},
           {"epochs", m.t_s.size()},
           {"axes", axes},
@@ -92,8 +94,9 @@ json observability_document(const std::vector<ObservabilityCase>& cases) {
   j["tool"] = tool_json();
   j["generated_utc"] = utc_now();
   j["definitions"] = {
-      {"state", "the fine filter's error state at the start of the fine phase (x_0), its "
-                "attitude block in computed (= platform) axes"},
+      {"state",
+       "the fine filter's error state at the start of the fine phase (x_0), its "
+       "attitude block in computed (= platform) axes"},
       {"lambda",
        "generalised eigenvalue of the observability Gramian against the prior information "
        "(W v = lambda P0^-1 v): the measurements' information along v relative to the prior's"},

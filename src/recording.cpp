@@ -43,8 +43,8 @@ constexpr std::array<UnitChoice, 2> kForceUnits = {{{"mps2", 1.0}, {"g", units::
 
 /// The factor of column `name` = stem + unit, or a message naming the column.
 template <std::size_t N>
-double column_unit(const std::string& file, int col, const std::string& name, const std::string& stem,
-                   const std::array<UnitChoice, N>& choices) {
+double column_unit(const std::string& file, int col, const std::string& name,
+                   const std::string& stem, const std::array<UnitChoice, N>& choices) {
   std::string allowed;
   for (const UnitChoice& u : choices) {
     if (name == stem + u.suffix) return u.si;
@@ -104,8 +104,7 @@ void read_csv(Recording& r, const std::string& text) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines
     const std::vector<std::string> f = split_csv(line);
     const std::string at = "line " + std::to_string(n);
-    if (f.size() != 7)
-      fail(r.file, at, "has " + std::to_string(f.size()) + " fields, expected 7");
+    if (f.size() != 7) fail(r.file, at, "has " + std::to_string(f.size()) + " fields, expected 7");
     std::array<double, 7> v{};
     for (int i = 0; i < 7; ++i) v[i] = parse_number(r.file, at + ", " + head[i], f[i]);
     r.t_s.push_back(v[0]);
@@ -129,7 +128,8 @@ void read_json(Recording& r, const std::string& text) {
   const std::size_t K = d.size("/samples/t_s");
   for (const char* key : {"/samples/w_cmd_rad_per_s", "/samples/f_p_mps2"})
     if (d.size(key) != K)
-      d.fail(key, "has " + std::to_string(d.size(key)) + " rows, /samples/t_s " + std::to_string(K));
+      d.fail(key,
+             "has " + std::to_string(d.size(key)) + " rows, /samples/t_s " + std::to_string(K));
   auto vec = [&](const std::string& p) {
     if (d.size(p) != 3) d.fail(p, "expected 3 numbers");
     Vec3 v;
@@ -155,15 +155,14 @@ void check_samples(const Recording& r, double T, double g) {
     const double t = r.t_s[k];
     if (std::abs(t - expected) > kRecordingTimeTolerance * T) {
       const std::string why =
-          k > 0 && t == r.t_s[k - 1] ? "duplicates the timestamp before it"
-          : k > 0 && t < r.t_s[k - 1]
-              ? "goes back from " + format_number(r.t_s[k - 1], 10) + " s"
+          k > 0 && t == r.t_s[k - 1]  ? "duplicates the timestamp before it"
+          : k > 0 && t < r.t_s[k - 1] ? "goes back from " + format_number(r.t_s[k - 1], 10) + " s"
           : k > 0 && t > expected ? "leaves a gap after " + format_number(r.t_s[k - 1], 10) + " s"
                                   : "is off the sample grid";
       fail(r.file, at,
            "timestamp " + format_number(t, 10) + " s " + why + "; sample " + std::to_string(k + 1) +
-               " is expected at " + format_number(expected, 10) + " s (k T, T = " +
-               format_number(T, 10) + " s from the case, within " +
+               " is expected at " + format_number(expected, 10) +
+               " s (k T, T = " + format_number(T, 10) + " s from the case, within " +
                format_number(kRecordingTimeTolerance, 2) + " T)");
     }
     const double w = r.w_cmd_p[k].norm();
@@ -278,7 +277,8 @@ json build_align_run_json(const Case& c, const std::string& case_file, const Rec
   if (!a.coarse.history_t_s.empty() || a.ok) {
     json hist = json::array();
     for (std::size_t i = 0; i < a.coarse.history_t_s.size(); ++i)
-      hist.push_back({{"t_s", a.coarse.history_t_s[i]}, {"C_p_n", mat_json(a.coarse.history_C_p_n[i])}});
+      hist.push_back(
+          {{"t_s", a.coarse.history_t_s[i]}, {"C_p_n", mat_json(a.coarse.history_C_p_n[i])}});
     j["coarse"] = {{"t_s", a.meas.timeline.coarse_end_s()},
                    {"solver", c.coarse.solver},
                    {"C_p_n", mat_json(a.coarse.C_p_n_end)},
@@ -288,9 +288,7 @@ json build_align_run_json(const Case& c, const std::string& case_file, const Rec
   }
   json epochs = json::array();
   for (const FineEpoch& ep : a.fine.epochs) {
-    json e = {{"t_s", ep.t_s},
-              {"C_p_n", mat_json(ep.C_c_n)},
-              {"attitude", angles_json(ep.C_c_n)}};
+    json e = {{"t_s", ep.t_s}, {"C_p_n", mat_json(ep.C_c_n)}, {"attitude", angles_json(ep.C_c_n)}};
     const Vec3 s = abg_sigma(ep);
     e["filter_sigma"] = {{"alpha_arcsec", s(0) / units::arcsec},
                          {"beta_arcsec", s(1) / units::arcsec},
@@ -316,11 +314,13 @@ std::string build_align_history_csv(const AlignedRecording& a) {
   csv << std::setprecision(15);
   csv << "phase_id,t_s,roll_deg,pitch_deg,azimuth_deg";
   for (const StateBlock& b : kStateLayout)
-    for (int i = 0; i < b.size; ++i) csv << "," << b.id << "_hat_" << kAxisNames[i] << "_" << b.unit;
+    for (int i = 0; i < b.size; ++i)
+      csv << "," << b.id << "_hat_" << kAxisNames[i] << "_" << b.unit;
   csv << ",sigma_alpha_arcsec,sigma_beta_arcsec,sigma_gamma_arcsec";
   for (const StateBlock& b : kStateLayout)
     if (!b.attitude)
-      for (int i = 0; i < b.size; ++i) csv << ",sigma_" << b.id << "_" << kAxisNames[i] << "_" << b.unit;
+      for (int i = 0; i < b.size; ++i)
+        csv << ",sigma_" << b.id << "_" << kAxisNames[i] << "_" << b.unit;
   csv << "\n";
   auto cell = [&](double v) -> std::ostream& {
     if (std::isnan(v)) return csv << ",nan";

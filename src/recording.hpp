@@ -73,8 +73,8 @@ Vec3 attitude_angles(const Mat3& C_p_n);
 /// run.json of `platalign align` (docs/recording.md): the case echo, the recording (file,
 /// form, checksum, samples), the coarse solution and every fine epoch's attitude (C_p_n
 /// and its angles), estimates and filter sigmas, full precision. No truth, no errors.
-nlohmann::json build_align_run_json(const Case& c, const std::string& case_file,
-                                    const Recording& r, const AlignedRecording& a);
+nlohmann::json build_align_run_json(const Case& c, const std::string& case_file, const Recording& r,
+                                    const AlignedRecording& a);
 /// history.csv of `platalign align`: one row per coarse history epoch and filter epoch:
 /// phase_id, t_s, roll/pitch/azimuth (deg), the state estimates, the filter sigmas.
 std::string build_align_history_csv(const AlignedRecording& a);

@@ -39,7 +39,7 @@ platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
 foreach(module rotation earth rng case case_reference timeline sensors sensor_noise tuning truth cvode
                coarse fine_model fine scoring alignment stats
                mc_stats montecarlo progress verdict claims predictions covariance_analysis observability report
-               run_record trace recording bench budget cli sweep sweep_cli shard)
+               run_record trace recording design bench budget cli sweep sweep_cli shard)
   platalign_add_test(test_${module} unit)
 endforeach()
 # docs/case.schema.json checked by an independent JSON Schema implementation

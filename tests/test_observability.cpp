@@ -25,8 +25,8 @@ namespace u = units;
 namespace {
 
 constexpr double kG = 9.8;
-constexpr double kT = 0.1;       // torque period, s
-constexpr int kPerFilter = 10;   // torque periods per 1 s filter epoch
+constexpr double kT = 0.1;      // torque period, s
+constexpr int kPerFilter = 10;  // torque periods per 1 s filter epoch
 constexpr double kRate = 6.0 * u::deg_per_s;
 
 const Vec3 kUp_n(0, 1, 0);  // n is N-U-E
@@ -124,8 +124,8 @@ MatX kalman_x0_posterior(const ObservabilityModel& m_si) {
 }
 
 int state(int block, int axis) { return kStateLayout[block].offset + axis; }
-const int kPhiY = state(0, 1), kDriftX = state(1, 0), kDriftY = state(1, 1),
-          kDriftZ = state(1, 2), kBiasX = state(2, 0), kBiasZ = state(2, 2);
+const int kPhiY = state(0, 1), kDriftX = state(1, 0), kDriftY = state(1, 1), kDriftZ = state(1, 2),
+          kBiasX = state(2, 0), kBiasZ = state(2, 2);
 
 bool lists(const ObservabilityResult& r, const std::string& name) {
   return std::find(r.unobservable.begin(), r.unobservable.end(), name) != r.unobservable.end();
@@ -137,7 +137,8 @@ std::string case_path(const char* name) {
 
 }  // namespace
 
-BOOST_AUTO_TEST_CASE(static_flat_earth_loses_the_azimuth_the_azimuth_drift_and_two_tilt_bias_pairs) {
+BOOST_AUTO_TEST_CASE(
+    static_flat_earth_loses_the_azimuth_the_azimuth_drift_and_two_tilt_bias_pairs) {
   // z = [g x](phi_0 + D t) + b with g fixed: phi_y, D_y invisible, b_x + g phi_z and
   // b_z - g phi_x seen only as sums: rank 9 - 4 = 5.
   const ObservabilityModel m = flat_earth_model(200, [](double) { return Vec3::Zero(); });
@@ -239,7 +240,8 @@ BOOST_AUTO_TEST_CASE(directions_are_named_by_block_and_axis) {
                                        {"platform z", Vec3::UnitZ()}};
   VecX e = VecX::Zero(9);
   e(kDriftY) = -1.0;  // the sign of a direction does not matter
-  BOOST_TEST(name_direction(e, blocks, axes) == "gyro drift along the rotation axis (platform y) = the vertical");
+  BOOST_TEST(name_direction(e, blocks, axes) ==
+             "gyro drift along the rotation axis (platform y) = the vertical");
   e.setZero();
   e(kBiasX) = 1.0;
   BOOST_TEST(name_direction(e, blocks, axes) == "accelerometer bias along platform x");

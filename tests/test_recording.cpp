@@ -70,7 +70,8 @@ BOOST_AUTO_TEST_CASE(attitude_angles_invert_the_initial_attitude) {
   for (int i = 0; i < 200; ++i) {
     const Vec3 a(any(gen), tilt(gen), any(gen));
     const Vec3 back = attitude_angles(initial_attitude(a(0), a(1), a(2)));
-    BOOST_TEST((back - a).cwiseAbs().maxCoeff() < 1e-12, a.transpose() << " -> " << back.transpose());
+    BOOST_TEST((back - a).cwiseAbs().maxCoeff() < 1e-12, a.transpose()
+                                                             << " -> " << back.transpose());
   }
 }
 
@@ -95,7 +96,8 @@ BOOST_FIXTURE_TEST_CASE(an_exported_trace_aligns_to_the_attitudes_of_its_run, Fi
 
 BOOST_FIXTURE_TEST_CASE(the_same_samples_as_csv_in_other_units_align_the_same, Fixture) {
   TempDir tmp;
-  const Recording rec = load_recording(tmp.write("rec.csv", csv_of(r)), c.timing.torque_period_s, g);
+  const Recording rec =
+      load_recording(tmp.write("rec.csv", csv_of(r)), c.timing.torque_period_s, g);
   BOOST_TEST(rec.form == "csv");
   BOOST_TEST(rec.t_s.size() == static_cast<std::size_t>(r.sim.periods()));
   const AlignedRecording a = align_recording(c, rec);
@@ -133,8 +135,8 @@ BOOST_FIXTURE_TEST_CASE(the_same_samples_as_csv_in_other_units_align_the_same, F
   // A recording that stops inside a filter period: its trailing samples are counted, not used.
   std::string text = csv_of(r);
   for (int cut = 0; cut < 4; ++cut) text.erase(text.rfind('\n', text.size() - 2) + 1);
-  const AlignedRecording cut = align_recording(c, load_recording(tmp.write("cut.csv", text),
-                                                                 c.timing.torque_period_s, g));
+  const AlignedRecording cut =
+      align_recording(c, load_recording(tmp.write("cut.csv", text), c.timing.torque_period_s, g));
   BOOST_TEST(cut.unused_samples == 6);
   BOOST_TEST(cut.fine.epochs.size() + 1 == r.fine.epochs.size());
 }
@@ -142,9 +144,11 @@ BOOST_FIXTURE_TEST_CASE(the_same_samples_as_csv_in_other_units_align_the_same, F
 BOOST_FIXTURE_TEST_CASE(command_writes_run_json_and_history_without_truth, Fixture) {
   TempDir tmp;
   const std::string trace = (tmp.path / "trace.json").string();
-  BOOST_REQUIRE(cli_status("export-trace " + case_path("paper_baseline") + " --run 3 --out " + trace) == 0);
+  BOOST_REQUIRE(
+      cli_status("export-trace " + case_path("paper_baseline") + " --run 3 --out " + trace) == 0);
   const std::string out = (tmp.path / "aligned").string();
-  const CliResult res = run_cli("align " + trace + " --case " + case_path("paper_baseline") + " --out " + out);
+  const CliResult res =
+      run_cli("align " + trace + " --case " + case_path("paper_baseline") + " --out " + out);
   BOOST_REQUIRE_MESSAGE(res.status == 0, res.output);
   std::ifstream tin(trace), rin(out + "/run.json");
   const json t = json::parse(tin), j = json::parse(rin);
@@ -155,7 +159,8 @@ BOOST_FIXTURE_TEST_CASE(command_writes_run_json_and_history_without_truth, Fixtu
   BOOST_REQUIRE(ep.size() == t.at("cpp").at("fine_C_c_n").size());
   double worst = angle_arcsec(mat(j.at("coarse").at("C_p_n")), mat(t.at("cpp").at("coarse_C_p_n")));
   for (std::size_t e = 0; e < ep.size(); ++e)
-    worst = std::max(worst, angle_arcsec(mat(ep[e].at("C_p_n")), mat(t.at("cpp").at("fine_C_c_n")[e])));
+    worst =
+        std::max(worst, angle_arcsec(mat(ep[e].at("C_p_n")), mat(t.at("cpp").at("fine_C_c_n")[e])));
   BOOST_TEST(worst <= 1e-9);
   std::ifstream hin(out + "/history.csv");
   std::string head;
@@ -189,7 +194,8 @@ BOOST_FIXTURE_TEST_CASE(malformed_recordings_are_bad_input_naming_the_line, Fixt
   {
     auto v = lines;
     v.insert(v.begin() + 21, v[20]);
-    bad.push_back({"duplicate", join(v), "line 22: timestamp 2 s duplicates the timestamp before it"});
+    bad.push_back(
+        {"duplicate", join(v), "line 22: timestamp 2 s duplicates the timestamp before it"});
   }
   {
     auto v = lines;
@@ -204,7 +210,9 @@ BOOST_FIXTURE_TEST_CASE(malformed_recordings_are_bad_input_naming_the_line, Fixt
   {
     auto v = lines;
     v[0] = "t_s,w_cmd_x_rpm,w_cmd_y_deg_per_s,w_cmd_z_deg_per_s,f_x_g,f_y_g,f_z_g";
-    bad.push_back({"unit", join(v), "line 1, column 2: is \"w_cmd_x_rpm\", expected w_cmd_x_rad_per_s or w_cmd_x_deg_per_s"});
+    bad.push_back(
+        {"unit", join(v),
+         "line 1, column 2: is \"w_cmd_x_rpm\", expected w_cmd_x_rad_per_s or w_cmd_x_deg_per_s"});
   }
   {
     auto v = lines;
@@ -221,14 +229,18 @@ BOOST_FIXTURE_TEST_CASE(malformed_recordings_are_bad_input_naming_the_line, Fixt
     v[7] += ",1";
     bad.push_back({"fields", join(v), "line 8: has 8 fields, expected 7"});
   }
-  bad.push_back({"short", join({lines.begin(), lines.begin() + 50}), "fewer than the case's coarse window"});
-  bad.push_back({"format", R"({"format": "platalign-other/1"})", "/format: is \"platalign-other/1\""});
+  bad.push_back(
+      {"short", join({lines.begin(), lines.begin() + 50}), "fewer than the case's coarse window"});
+  bad.push_back(
+      {"format", R"({"format": "platalign-other/1"})", "/format: is \"platalign-other/1\""});
   for (const Bad& b : bad) {
-    const std::string file = tmp.write(std::string(b.name) + (b.text[0] == '{' ? ".json" : ".csv"), b.text);
+    const std::string file =
+        tmp.write(std::string(b.name) + (b.text[0] == '{' ? ".json" : ".csv"), b.text);
     const std::string out = (tmp.path / (std::string("out_") + b.name)).string();
-    const CliResult res = run_cli("align " + file + " --case " + case_path("paper_baseline") + " --out " + out);
+    const CliResult res =
+        run_cli("align " + file + " --case " + case_path("paper_baseline") + " --out " + out);
     BOOST_TEST(res.status == 2, b.name << ": " << res.output);
-    BOOST_TEST(res.output.find(file + ": " ) != std::string::npos, b.name << ": " << res.output);
+    BOOST_TEST(res.output.find(file + ": ") != std::string::npos, b.name << ": " << res.output);
     BOOST_TEST(res.output.find(b.expect) != std::string::npos, b.name << ": " << res.output);
     BOOST_TEST(!std::filesystem::exists(out), b.name);
   }

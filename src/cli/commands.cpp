@@ -22,6 +22,7 @@
 #include "case_reference.hpp"
 #include "covariance_analysis.hpp"
 #include "covariance_report.hpp"
+#include "design.hpp"
 #include "distributed.hpp"
 #include "io/binary.hpp"
 #include "io/format.hpp"
@@ -34,6 +35,7 @@
 #include "recording.hpp"
 #include "report.hpp"
 #include "report/budget_report.hpp"
+#include "report/design_report_page.hpp"
 #include "report/html_report.hpp"
 #include "report/observability_report_page.hpp"
 #include "report/study_report.hpp"
@@ -1271,6 +1273,84 @@ int cmd_observability(const ObservabilityArgs& a) {
     std::printf(
         "wrote %s/observability.json, %s/observability.csv%s\n", dir.c_str(), dir.c_str(),
         a.html ? (", " + dir + "/index.html, " + dir + "/observability.md and plots").c_str() : "");
+  }
+  return kExitOk;
+}
+
+int cmd_design(const DesignArgs& a) {
+  const Case c = load_with_overrides(a.case_file, a.seed, a.runs);
+  const json base_doc = load_json_file(a.case_file, "case").doc();
+  const std::string dir = a.out_dir.empty() ? default_out(c.name + "-design") : a.out_dir;
+  std::vector<fs::path> outputs = design_page_outputs();
+  outputs.push_back("design.json");
+  outputs.push_back("designed_case.json");
+  Publication pub(dir, outputs, publish_options(a.record));
+  DesignOptions opt;
+  opt.max_rate_deg_per_s = a.max_rate_deg_per_s;
+  opt.confirm_runs = c.monte_carlo.runs;
+  opt.seed = c.monte_carlo.seed;
+  opt.threads = a.threads.value_or(0);
+  opt.case_file = a.case_file;
+  if (!a.quiet) {
+    std::fprintf(stderr, "platalign %s: schedule design for %s within %s deg/s\n", kVersion,
+                 c.name.c_str(), fmt(a.max_rate_deg_per_s).c_str());
+    opt.progress = [](const std::string& stage, int done, int total) {
+      if (done == total || done % 50 == 0)
+        std::fprintf(stderr, "  %s: %d/%d\n", stage.c_str(), done, total);
+    };
+  }
+  const json design = design_schedule(base_doc, opt);
+  write_file_atomic((pub.dir() / "design.json").string(), design.dump(1) + "\n");
+  write_file_atomic((pub.dir() / "designed_case.json").string(),
+                    designed_case(base_doc, design).dump(2) + "\n");
+  if (a.html) {
+    try {
+      build_design_pages(pub.dir());
+    } catch (const Interrupted&) {
+      throw;
+    } catch (...) {  // gnuplot missing...: the design is not lost
+      for (const auto& p : design_page_outputs()) pub.drop(p);
+      try {
+        pub.commit();
+        std::fprintf(stderr,
+                     "platalign: wrote %s/design.json and designed_case.json only; the pages "
+                     "were not written\n",
+                     pub.target().c_str());
+      } catch (...) {
+      }
+      throw;
+    }
+  }
+  pub.commit();
+  if (!a.quiet) {
+    auto line = [&](const char* role, const json& cand) {
+      const json& t = cand.at("time_to_bound_s");
+      std::printf("  %s: %s, fine claims by %s\n", role,
+                  cand.at("label").get<std::string>().c_str(),
+                  t.is_null() ? "never" : (fmt(t.get<double>()) + " s").c_str());
+    };
+    std::printf("%s: %d candidates within %s deg/s (covariance analysis)\n", c.name.c_str(),
+                design.at("family").at("candidates").get<int>(), fmt(a.max_rate_deg_per_s).c_str());
+    if (design.at("best").at("time_to_bound_s").is_null())
+      std::printf(
+          "  no candidate meets every fine claim; the closest (smallest margin / bound "
+          "%s):\n",
+          fmt(design.at("best").at("min_relative_margin").get<double>()).c_str());
+    line("designed", design.at("best"));
+    line("own     ", design.at("own"));
+    for (const char* which : {"best", "own"}) {
+      if (!design.at("confirmation").contains(which)) continue;
+      const json& m = design.at("confirmation").at(which);
+      std::printf("  Monte Carlo (%s, %d runs, %d failed):", which,
+                  m.at("runs").at("requested").get<int>(), m.at("runs").at("failed").get<int>());
+      for (const json& v : m.at("verdicts"))
+        std::printf(" %s %s;", v.at("id").get<std::string>().c_str(),
+                    v.at("verdict").get<std::string>().c_str());
+      std::printf("\n");
+    }
+    std::printf(
+        "wrote %s/design.json, %s/designed_case.json%s\n", dir.c_str(), dir.c_str(),
+        a.html ? (", " + dir + "/index.html, " + dir + "/design.md and plots").c_str() : "");
   }
   return kExitOk;
 }

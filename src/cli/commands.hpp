@@ -151,6 +151,21 @@ struct ObservabilityArgs {
 /// index.html, observability.md, plots/.
 int cmd_observability(const ObservabilityArgs& a);
 
+struct DesignArgs {
+  std::string case_file;
+  double max_rate_deg_per_s = 0.0;    ///< the platform's rate limit (required)
+  std::optional<int> runs;            ///< confirmation runs; empty: the case's monte_carlo.runs
+  std::optional<int> threads;         ///< empty or 0: all cores
+  std::optional<std::uint64_t> seed;  ///< empty: the case's monte_carlo.seed
+  std::string out_dir;                ///< default platalign-out/<case name>-design
+  bool quiet = false;
+  bool html = true;
+  RecordFlags record;
+};
+/// `design CASE --max-rate-deg-per-s R` (design.hpp): DIR/design.json, designed_case.json,
+/// index.html, design.md, plots/.
+int cmd_design(const DesignArgs& a);
+
 struct SchemaArgs {
   bool json_schema = false;  ///< print docs/case.schema.json
   bool markdown = false;     ///< print docs/case-reference.md

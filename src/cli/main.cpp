@@ -274,6 +274,51 @@ Command add_budget(CLI::App& app) {
   return {sub, [=] { return cmd_budget(*b); }};
 }
 
+/// `design`: the fine schedule that meets the fine claims soonest.
+Command add_design(CLI::App& app) {
+  auto d = std::make_shared<DesignArgs>();
+  auto* sub = app.add_subcommand(
+      "design",
+      "torque-schedule design: the fine schedule (single-axis or multi-axis: axis sequence,\n"
+      "rate, dwell) within the platform's rate limit that meets the case's fine claims soonest\n"
+      "at 3 sigma (linear covariance analysis), confirmed by a Monte Carlo of it and of the\n"
+      "case's own schedule: DIR/design.json, DIR/designed_case.json, DIR/index.html, "
+      "DIR/design.md, DIR/plots/");
+  sub->add_option("case", d->case_file, "case file (cases/*.json) with fine claims")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--max-rate-deg-per-s", d->max_rate_deg_per_s,
+                  "the platform's rate limit (deg/s): no candidate turns faster, in (0, 1000]")
+      ->required()
+      ->check([](const std::string& s) -> std::string {
+        try {
+          std::size_t used = 0;
+          const double v = std::stod(s, &used);
+          if (used == s.size() && v > 0.0 && v <= 1000.0) return "";
+        } catch (...) {
+        }
+        return "--max-rate-deg-per-s " + s + " is not in (0, 1000]";
+      });
+  add_integer_flag(
+      sub, "--runs", d->runs, kMinMonteCarloRuns, kMaxMonteCarloRuns,
+      "runs of each confirming Monte Carlo [default: the case's monte_carlo.runs], in");
+  add_integer_flag(sub, "--threads", d->threads, 0, platalign::kMaxMonteCarloThreads,
+                   "worker threads, 0 = all cores [default: 0], in");
+  add_integer_flag(
+      sub, "--seed", d->seed, 0, kMaxSeed,
+      "seed of the confirming Monte Carlos [default: the case's monte_carlo.seed], in");
+  sub->add_option("--out", d->out_dir,
+                  "output directory [default: platalign-out/<case name>-design, in the working "
+                  "directory]")
+      ->type_name("DIR");
+  sub->add_flag("--quiet", d->quiet, "no progress or summary [default: off]");
+  sub->add_flag_callback(
+      "--no-html", [d] { d->html = false; },
+      "write only design.json and designed_case.json [default: write the pages too]");
+  add_record_flags(sub, d->record);
+  return {sub, [=] { return cmd_design(*d); }};
+}
+
 /// `align`: coarse + fine on recorded data.
 Command add_align(CLI::App& app) {
   auto a = std::make_shared<AlignArgs>();
@@ -481,10 +526,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   const std::vector<Command> commands = {
-      add_run(app),           add_run_one(app),     add_check(app), add_report(app),
-      add_compare(app),       add_bench_truth(app), add_bench(app), add_export_trace(app),
-      add_schema(app),        add_expand(app),      add_sweep(app), add_budget(app),
-      add_observability(app), add_align(app),       add_merge(app)};
+      add_run(app),           add_run_one(app),     add_check(app),  add_report(app),
+      add_compare(app),       add_bench_truth(app), add_bench(app),  add_export_trace(app),
+      add_schema(app),        add_expand(app),      add_sweep(app),  add_budget(app),
+      add_observability(app), add_align(app),       add_design(app), add_merge(app)};
 
   set_command_line(argc, argv);
   platalign::install_interrupt_handlers();

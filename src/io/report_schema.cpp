@@ -28,4 +28,8 @@ JsonReader load_observability_json(const std::filesystem::path& file) {
   return load_with_schema(file, "observability", kObservabilitySchema);
 }
 
+JsonReader load_design_json(const std::filesystem::path& file) {
+  return load_with_schema(file, "design", kDesignSchema);
+}
+
 }  // namespace platalign

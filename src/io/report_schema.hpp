@@ -15,6 +15,8 @@ inline constexpr const char* kBudgetSchema = "platalign-budget/1";
 /// The observability analysis' document, observability.json of `platalign observability`
 /// (docs/observability-schema.md).
 inline constexpr const char* kObservabilitySchema = "platalign-observability/1";
+/// The schedule design's document, design.json of `platalign design` (docs/design-schema.md).
+inline constexpr const char* kDesignSchema = "platalign-design/1";
 
 /// Read and parse a report.json and check that it is a JSON object whose /schema is
 /// kReportSchema. Throws InputError naming the file (and the key).
@@ -23,5 +25,7 @@ JsonReader load_report_json(const std::filesystem::path& file);
 JsonReader load_budget_json(const std::filesystem::path& file);
 /// The same for an observability.json (/schema kObservabilitySchema).
 JsonReader load_observability_json(const std::filesystem::path& file);
+/// The same for a design.json (/schema kDesignSchema).
+JsonReader load_design_json(const std::filesystem::path& file);
 
 }  // namespace platalign

@@ -27,9 +27,10 @@ using report::Table;
 using report::text_span;
 
 /// One colour per state block, one dash per axis.
-const char* const kBlockColour[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e",
-                                    "#8c564b", "#e377c2", "#7f7f7f"};
-const plots::Style kAxisStyle[] = {plots::Style::kLine, plots::Style::kDashed, plots::Style::kDotted};
+const char* const kBlockColour[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                                    "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f"};
+const plots::Style kAxisStyle[] = {plots::Style::kLine, plots::Style::kDashed,
+                                   plots::Style::kDotted};
 
 std::string case_ptr(std::size_t i) { return json_child("/cases", i); }
 
@@ -109,8 +110,10 @@ void case_section(Page& page, const JsonReader& d, std::size_t i) {
              str_span(d, c + "/attitude"), text_span("; "), report::int_span(d, c + "/epochs"),
              text_span(" filter epochs from "), num_span(d, c + "/fine_start_s", 4),
              text_span(" s.")});
-  std::vector<Span> rank{text_span("Structural rank "), report::int_span(d, c + "/rank/structural"),
-                         text_span(" of "), report::int_span(d, c + "/rank/states"),
+  std::vector<Span> rank{text_span("Structural rank "),
+                         report::int_span(d, c + "/rank/structural"),
+                         text_span(" of "),
+                         report::int_span(d, c + "/rank/states"),
                          text_span(" (eigenvalues above "),
                          num_span(d, c + "/rank/tolerance", 2),
                          text_span(" of the largest); "),
@@ -127,7 +130,11 @@ void case_section(Page& page, const JsonReader& d, std::size_t i) {
     page.para(std::move(u), "note");
   }
   Table st;
-  st.head = {"state", "unit", "prior 1σ", "degree at the end", "σ kept at the end",
+  st.head = {"state",
+             "unit",
+             "prior 1σ",
+             "degree at the end",
+             "σ kept at the end",
              "observable from (s; n/a: not within the phase)"};
   for (std::size_t k = 0; k < d.size(c + "/states"); ++k) {
     const std::string s = json_child(c + "/states", k);
@@ -142,11 +149,11 @@ void case_section(Page& page, const JsonReader& d, std::size_t i) {
   dt.head = {"eigen-direction at the end", "lambda", "σ kept", "observable"};
   for (std::size_t k = 0; k < d.size(c + "/directions"); ++k) {
     const std::string s = json_child(c + "/directions", k);
-    dt.rows.push_back({cell({str_span(d, s + "/name")}), cell({num_span(d, s + "/lambda", 3)}),
-                       cell({num_span(d, s + "/sigma_ratio", 3)}),
-                       cell(d.doc().at(nlohmann::json::json_pointer(s + "/observable")).get<bool>()
-                                ? "yes"
-                                : "no")});
+    dt.rows.push_back(
+        {cell({str_span(d, s + "/name")}), cell({num_span(d, s + "/lambda", 3)}),
+         cell({num_span(d, s + "/sigma_ratio", 3)}),
+         cell(d.doc().at(nlohmann::json::json_pointer(s + "/observable")).get<bool>() ? "yes"
+                                                                                      : "no")});
   }
   page.table(std::move(dt));
   page.figures({{"observability_sigma_" + std::to_string(i),
@@ -179,10 +186,10 @@ Page observability_page(const JsonReader& d) {
       un.push_back(str_span(d, json_child(c + "/unobservable", k)));
     }
     if (un.empty()) un.push_back(text_span("none"));
-    t.rows.push_back({cell({str_span(d, c + "/case/name")}), cell({str_span(d, c + "/schedule/fine")}),
-                      cell({report::int_span(d, c + "/rank/structural")}),
-                      cell({report::int_span(d, c + "/rank/observable_directions")}),
-                      cell(std::move(un))});
+    t.rows.push_back(
+        {cell({str_span(d, c + "/case/name")}), cell({str_span(d, c + "/schedule/fine")}),
+         cell({report::int_span(d, c + "/rank/structural")}),
+         cell({report::int_span(d, c + "/rank/observable_directions")}), cell(std::move(un))});
   }
   page.table(std::move(t));
   for (std::size_t i = 0; i < d.size("/cases"); ++i) case_section(page, d, i);
