@@ -152,6 +152,8 @@ NominalFilter nominal_filter(const Case& c, const Mat3& C_p_n0) {
   f.steps = std::move(n.steps);
   f.P0 = n.P0;
   f.R = measurement_covariance(c.fine);
+  const Mat3 C_c_n0 = C_i_n(c.site, f.t0_s) * n.coarse.C_c_i_end;
+  f.g_c0 = C_c_n0.transpose() * f_static_n(NavSite::of(c).g_mps2);
   return f;
 }
 

@@ -119,6 +119,7 @@ struct NominalFilter {
   std::vector<FineStep> steps;  ///< [j-1]: fine epoch j
   StateMat P0 = StateMat::Zero();
   Mat3 R = Mat3::Zero();
+  Vec3 g_c0 = Vec3::Zero();  ///< the specific force in computed axes at t0, m/s^2 (up)
 };
 NominalFilter nominal_filter(const Case& c, const Mat3& C_p_n0);
 

@@ -29,11 +29,11 @@ struct Candidate {
   std::string label;
   bool ok = false;
   std::string failure;
-  double score_s = kNever;   ///< the largest time-to-bound over the fine claims
-  double margin = -kNever;   ///< the smallest margin / bound at the claims' times
-  int attitudes = 0;         ///< nominal trajectories of the analysis
+  double score_s = kNever;          ///< the largest time-to-bound over the fine claims
+  double margin = -kNever;          ///< the smallest margin / bound at the claims' times
+  int attitudes = 0;                ///< nominal trajectories of the analysis
   std::vector<ClaimResult> claims;  ///< the fine claims
-  CovarianceEnvelopes fine;  ///< kept for the winner and the case's own schedule
+  CovarianceEnvelopes fine;         ///< kept for the winner and the case's own schedule
 };
 
 bool better(const Candidate& a, const Candidate& b) {
@@ -78,7 +78,8 @@ std::vector<Candidate> family(const DesignOptions& o) {
           axes.push_back(axis_name(k));
           s += axis_name(k);
         }
-        c.schedule = {{"preset", "multi_axis"}, {"axes", axes}, {"rate_deg_per_s", r}, {"segment_s", d}};
+        c.schedule = {
+            {"preset", "multi_axis"}, {"axes", axes}, {"rate_deg_per_s", r}, {"segment_s", d}};
         c.label = "multi-axis " + s + " at " + format_number(r, 4) + " deg/s, " +
                   format_number(d, 4) + " s per axis";
         out.push_back(std::move(c));
@@ -125,13 +126,14 @@ void evaluate(const json& base_doc, const DesignOptions& o, int attitudes, Candi
 json claims_json(const std::vector<ClaimResult>& claims) {
   json a = json::array();
   for (const ClaimResult& v : claims)
-    a.push_back({{"id", v.claim.id},
-                 {"quantity", v.claim.quantity},
-                 {"bound_arcsec", v.claim.bound_rad / units::arcsec},
-                 {"by_time_s", v.claim.by_time_s},
-                 {"three_sigma_arcsec", num(v.three_sigma_rad / units::arcsec)},
-                 {"margin_arcsec", num(v.margin_rad / units::arcsec)},
-                 {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
+    a.push_back(
+        {{"id", v.claim.id},
+         {"quantity", v.claim.quantity},
+         {"bound_arcsec", v.claim.bound_rad / units::arcsec},
+         {"by_time_s", v.claim.by_time_s},
+         {"three_sigma_arcsec", num(v.three_sigma_rad / units::arcsec)},
+         {"margin_arcsec", num(v.margin_rad / units::arcsec)},
+         {"time_to_bound_s", v.time_to_bound_s ? json(*v.time_to_bound_s) : json(nullptr)}});
   return a;
 }
 
@@ -200,8 +202,9 @@ json design_schedule(const json& base_doc, const DesignOptions& o) {
   const Case base = parse_case(base_doc, o.case_file);
   if (std::none_of(base.claims.begin(), base.claims.end(),
                    [](const Claim& c) { return c.phase == "fine"; }))
-    throw CaseError(o.case_file + ": /claims: the case states no fine claim to design for (add "
-                                  "/requirements or /claims)");
+    throw CaseError(o.case_file +
+                    ": /claims: the case states no fine claim to design for (add "
+                    "/requirements or /claims)");
   if (base.accelerometer.sample != SampleKind::kInstantaneous)
     throw CaseError(o.case_file +
                     ": /accelerometer/sample: \"period_mean\" is not supported by the "
@@ -236,8 +239,9 @@ json design_schedule(const json& base_doc, const DesignOptions& o) {
   doc["family"] = {{"max_rate_deg_per_s", o.max_rate_deg_per_s},
                    {"rates_deg_per_s", o.rates_deg_per_s},
                    {"dwells_s", o.dwells_s},
-                   {"axes", "platform x, y, z; single-axis, and every ordered sequence of 2 or 3 "
-                            "distinct axes for multi-axis"},
+                   {"axes",
+                    "platform x, y, z; single-axis, and every ordered sequence of 2 or 3 "
+                    "distinct axes for multi-axis"},
                    {"candidates", n},
                    {"screen_attitudes", o.screen_attitudes},
                    {"final_attitudes", o.final_attitudes},
@@ -255,7 +259,8 @@ json design_schedule(const json& base_doc, const DesignOptions& o) {
                              {"by_time_s", c.by_time_s}});
   doc["fine_claims"] = fine_claims;
   json finals = json::array(), screened = json::array();
-  for (int i = 0; i < n; ++i) (i < finalists ? finals : screened).push_back(candidate_json(cands[i]));
+  for (int i = 0; i < n; ++i)
+    (i < finalists ? finals : screened).push_back(candidate_json(cands[i]));
   const Candidate& best = cands.front();
   doc["best"] = candidate_json(best);
   doc["best"]["envelope"] = envelope_json(best.fine);
@@ -292,9 +297,12 @@ json designed_case(const json& base_doc, const json& design) {
       "The fine schedule of " + design.at("case").at("file").get<std::string>() +
       " designed by `platalign design` (" + best.at("label").get<std::string>() +
       (met ? ", the fastest of " + family + " to the fine claims at 3 sigma"
-           : ": none of " + family + " meets the fine claims at 3 sigma; this is the closest, "
-             "smallest margin / bound " +
-                 format_number(best.at("min_relative_margin").get<double>(), 3)) +
+           : ": none of " + family +
+                 " meets the fine claims at 3 sigma; this is the closest, "
+                 "smallest margin / bound " +
+                 (best.at("min_relative_margin").is_number()
+                      ? format_number(best.at("min_relative_margin").get<double>(), 3)
+                      : std::string("n/a (every candidate failed)"))) +
       ", by the linear covariance analysis); otherwise the case as it was: " +
       base_doc.value("description", std::string());
   if (doc.contains("assumptions") && doc["assumptions"].is_array())
@@ -303,8 +311,8 @@ json designed_case(const json& base_doc, const json& design) {
       if (p.find("torque schedule") != std::string::npos && p.find("fine") != std::string::npos) {
         a["value"] = best.at("label");
         a["reason"] = met ? "Designed by `platalign design`: the fastest schedule of its family "
-                            "to the fine claims at 3 sigma (design.json), confirmed by a Monte "
-                            "Carlo."
+                            "to the fine claims at 3 sigma (design.json, with its Monte Carlo "
+                            "confirmation)."
                           : "Designed by `platalign design`: no schedule of its family meets the "
                             "fine claims at 3 sigma; the closest (design.json).";
       }

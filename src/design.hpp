@@ -38,11 +38,11 @@ struct DesignOptions {
   int screen_attitudes = 8;
   int final_attitudes = 64;
   int finalists = 8;
-  int runner_ups = 5;           ///< reported after the winner
-  int confirm_runs = 1000;      ///< Monte Carlo runs of the confirmation
-  std::uint64_t seed = 1;       ///< of the confirmation
-  int threads = 0;              ///< 0: all cores
-  std::string case_file;        ///< as given (echoed)
+  int runner_ups = 5;       ///< reported after the winner
+  int confirm_runs = 1000;  ///< Monte Carlo runs of the confirmation
+  std::uint64_t seed = 1;   ///< of the confirmation
+  int threads = 0;          ///< 0: all cores
+  std::string case_file;    ///< as given (echoed)
   /// Progress: stage ("screen", "final", "confirm"), done, total.
   std::function<void(const std::string&, int, int)> progress;
 };

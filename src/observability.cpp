@@ -92,8 +92,11 @@ std::vector<VecX> state_aligned_basis(const MatX& K) {
 }  // namespace
 
 std::string name_direction(const VecX& u_in, const std::vector<StateBlock>& blocks,
-                           const std::vector<NamedAxis>& axes) {
+                           const std::vector<NamedAxis>& axes, const VecX& prior_sigma) {
   const VecX u = u_in.normalized();
+  // The shares in prior-sigma units; the direction within a block in its physical units
+  // (the attitude's 10" level and 100" azimuth priors must not bend the geometry).
+  const VecX x = prior_sigma.size() == u.size() ? VecX(prior_sigma.cwiseProduct(u)) : u;
   struct Part {
     const StateBlock* b;
     double w;
@@ -105,7 +108,7 @@ std::string name_direction(const VecX& u_in, const std::vector<StateBlock>& bloc
                    [](const Part& a, const Part& b) { return a.w > b.w; });
   auto part_name = [&](const Part& p) {
     std::string s = p.b->title;
-    if (p.b->size == 3) s += " " + along(u.segment<3>(p.b->offset), axes);
+    if (p.b->size == 3) s += " " + along(x.segment<3>(p.b->offset), axes);
     return s;
   };
   if (parts.front().w >= 0.8) return part_name(parts.front());
@@ -136,12 +139,18 @@ ObservabilityResult analyse_observability(const ObservabilityModel& m) {
         m.H[j].rows() != m.R.rows())
       throw std::invalid_argument("observability: inconsistent sizes at epoch " +
                                   std::to_string(j + 1));
+    if (!m.Phi[j].allFinite() || !m.H[j].allFinite())
+      throw std::invalid_argument("observability: a non-finite Phi or H at epoch " +
+                                  std::to_string(j + 1));
     Psi = m.Phi[j] * Psi;
     // R^-1/2 H Psi S: this epoch's information in prior-sigma units.
     const MatX G = r_llt.matrixL().solve(m.H[j] * Psi * nz.S.asDiagonal());
     W_hat += G.transpose() * G;
     const MatX M = nz.L.transpose() * W_hat * nz.L;
     es.compute(0.5 * (M + M.transpose()));
+    if (es.info() != Eigen::Success)
+      throw std::runtime_error("observability: the eigen-decomposition failed at epoch " +
+                               std::to_string(j + 1));
     const VecX lam = es.eigenvalues().cwiseMax(0.0);
     // Normalised posterior L (I + M)^-1 L^T; its diagonal against the prior's (1).
     const MatX LV = nz.L * es.eigenvectors();
@@ -164,13 +173,21 @@ ObservabilityResult analyse_observability(const ObservabilityModel& m) {
       }
       for (int k = n - 1; k >= 0; --k) {
         ObservabilityDirection dir;
-        dir.lambda = lam(k);
-        dir.sigma_ratio = 1.0 / std::sqrt(1.0 + lam(k));
         dir.u = k < null ? null_basis[null - 1 - k]
                          : VecX((nz.L * es.eigenvectors().col(k)).normalized());
-        dir.name = name_direction(dir.u, m.blocks, m.axes);
+        // The sign of a direction is arbitrary: its largest component positive.
+        Eigen::Index big = 0;
+        dir.u.cwiseAbs().maxCoeff(&big);
+        if (dir.u(big) < 0) dir.u = -dir.u;
+        // A null vector rotated into the state-aligned basis carries its own information
+        // ratio (the Rayleigh quotient u'W u / u'C0^-1 u, ~0), not the eigenvalue it replaced.
+        const double info = dir.u.dot(W_hat * dir.u);
+        const double prior = nz.L.triangularView<Eigen::Lower>().solve(dir.u).squaredNorm();
+        dir.lambda = k < null ? std::max(0.0, info / prior) : lam(k);
+        dir.sigma_ratio = 1.0 / std::sqrt(1.0 + dir.lambda);
+        dir.name = name_direction(dir.u, m.blocks, m.axes, nz.S);
         if (k >= null) ++r.structural_rank;
-        if (lam(k) >= kObservableInformationRatio) ++r.observable_directions;
+        if (dir.lambda >= kObservableInformationRatio) ++r.observable_directions;
         r.directions.push_back(std::move(dir));
       }
       for (auto it = r.directions.rbegin(); it != r.directions.rend(); ++it)
@@ -187,7 +204,8 @@ std::string describe_schedule(const Schedule& s) {
     if (g.w_cmd_p.norm() == 0.0) continue;
     rate = std::max(rate, g.w_cmd_p.norm());
     const Vec3 u = g.w_cmd_p.normalized();
-    if (std::none_of(axes.begin(), axes.end(), [&](const Vec3& a) { return a.dot(u) > 1 - 1e-12; }))
+    if (std::none_of(axes.begin(), axes.end(),
+                     [&](const Vec3& a) { return std::abs(a.dot(u)) > 1 - 1e-12; }))
       axes.push_back(u);
   }
   if (axes.empty()) return "static (the platform held inertially still)";
@@ -212,7 +230,7 @@ ObservabilityModel observability_model(const Case& c) {
   m.P0 = f.P0;
   m.blocks.assign(kStateLayout.begin(), kStateLayout.end());
   // The rotation axes of the fine schedule (platform axes), then the vertical (the
-  // specific force in computed axes at the first epoch: H's attitude block is [g_c x]).
+  // specific force in computed axes at t_0, the start of the fine phase).
   std::vector<Vec3> rot;
   for (const Segment& g : c.fine_schedule.segments) {
     if (g.w_cmd_p.norm() == 0.0) continue;
@@ -226,11 +244,7 @@ ObservabilityModel observability_model(const Case& c) {
                                        : "rotation axis " + std::to_string(k + 1)) +
                           " (" + platform_direction(rot[k]) + ")",
                       rot[k]});
-  if (!f.steps.empty()) {
-    const MeasJacobian& H = f.steps.front().H;
-    const Vec3 g_c(H(2, kPhi + 1), H(0, kPhi + 2), H(1, kPhi + 0));
-    if (g_c.norm() > 0) m.axes.push_back({"the vertical", g_c.normalized()});
-  }
+  if (f.g_c0.norm() > 0) m.axes.push_back({"the vertical", f.g_c0.normalized()});
   for (int k = 0; k < 3; ++k)
     m.axes.push_back({std::string("platform ") + kAxisNames[k], Vec3::Unit(k)});
   return m;

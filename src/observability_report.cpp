@@ -100,9 +100,12 @@ json observability_document(const std::vector<ObservabilityCase>& cases) {
       {"lambda",
        "generalised eigenvalue of the observability Gramian against the prior information "
        "(W v = lambda P0^-1 v): the measurements' information along v relative to the prior's"},
-      {"sigma_ratio", "posterior / prior standard deviation along a direction: 1/sqrt(1 + lambda)"},
+      {"sigma_ratio",
+       "1/sqrt(1 + lambda): posterior / prior standard deviation along a direction in the "
+       "prior's whitened metric (the plain ratio when the prior is uncorrelated)"},
       {"degree", "1 - posterior / prior variance of one state, without process noise"},
-      {"t_observable_s", "first filter epoch at which degree >= 0.5; null: not within the phase"},
+      {"t_observable_s",
+       "first filter epoch (case time, s) at which degree >= 0.5; null: not within the phase"},
       {"observable", "lambda >= 1: the alignment learns at least as much as it knew"}};
   json list = json::array();
   for (const auto& oc : cases) list.push_back(observability_case_json(oc));
@@ -111,8 +114,9 @@ json observability_document(const std::vector<ObservabilityCase>& cases) {
 }
 
 std::string observability_csv(const json& doc) {
-  std::string s = "case,t_s,state,degree,sigma_ratio\n";
-  for (const json& c : doc.at("cases")) {
+  std::string s = "case_index,case,t_s,state,degree,sigma_ratio\n";
+  for (std::size_t ci = 0; ci < doc.at("cases").size(); ++ci) {
+    const json& c = doc.at("cases")[ci];
     const std::string name = c.at("case").at("name").get<std::string>();
     const json& t = c.at("series").at("t_s");
     const json& d = c.at("series").at("degree");
@@ -120,7 +124,7 @@ std::string observability_csv(const json& doc) {
     for (std::size_t j = 0; j < t.size(); ++j)
       for (std::size_t k = 0; k < states.size(); ++k) {
         const double dk = d[j][k].get<double>();
-        s += name + "," + format_number(t[j].get<double>(), 10) + "," +
+        s += std::to_string(ci) + "," + name + "," + format_number(t[j].get<double>(), 10) + "," +
              states[k].at("id").get<std::string>() + "," + format_number(dk, 10) + "," +
              format_number(std::sqrt(std::max(0.0, 1.0 - dk)), 10) + "\n";
       }

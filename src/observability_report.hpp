@@ -28,7 +28,8 @@ struct ObservabilityCase {
 nlohmann::json observability_case_json(const ObservabilityCase& oc);
 /// The whole document.
 nlohmann::json observability_document(const std::vector<ObservabilityCase>& cases);
-/// observability.csv of the document: case, t_s, state, degree, sigma_ratio.
+/// observability.csv of the document: case_index (the position in /cases), case, t_s,
+/// state, degree, sigma_ratio.
 std::string observability_csv(const nlohmann::json& doc);
 
 }  // namespace platalign

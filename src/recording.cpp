@@ -43,14 +43,14 @@ constexpr std::array<UnitChoice, 2> kForceUnits = {{{"mps2", 1.0}, {"g", units::
 
 /// The factor of column `name` = stem + unit, or a message naming the column.
 template <std::size_t N>
-double column_unit(const std::string& file, int col, const std::string& name,
+double column_unit(const std::string& file, const std::string& at, int col, const std::string& name,
                    const std::string& stem, const std::array<UnitChoice, N>& choices) {
   std::string allowed;
   for (const UnitChoice& u : choices) {
     if (name == stem + u.suffix) return u.si;
     allowed += (allowed.empty() ? "" : " or ") + stem + u.suffix;
   }
-  fail(file, "line 1, column " + std::to_string(col + 1),
+  fail(file, at + ", column " + std::to_string(col + 1),
        "is \"" + name + "\", expected " + allowed + " (the unit is part of the name)");
 }
 
@@ -79,7 +79,10 @@ double parse_number(const std::string& file, const std::string& where, const std
   errno = 0;
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
-  if (end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
+  // ERANGE with a finite result is an underflow (1e-310): a number, kept as strtod reads it;
+  // strtod's hexadecimal floats are not a CSV number.
+  if (end != text.c_str() + text.size() || !std::isfinite(v) ||
+      text.find_first_of("xX") != std::string::npos)
     fail(file, where, "is \"" + text + "\", expected a finite number");
   return v;
 }
@@ -88,19 +91,25 @@ void read_csv(Recording& r, const std::string& text) {
   static const char* const kStems[6] = {"w_cmd_x_", "w_cmd_y_", "w_cmd_z_", "f_x_", "f_y_", "f_z_"};
   std::istringstream in(text);
   std::string line;
-  if (!std::getline(in, line)) fail(r.file, "line 1", "no header line");
+  int header_line = 0;
+  do {  // blank lines before the header are skipped too
+    if (!std::getline(in, line)) fail(r.file, "line 1", "no header line");
+    ++header_line;
+  } while (line.find_first_not_of(" \t\r") == std::string::npos);
+  const std::string at_head = "line " + std::to_string(header_line);
   const std::vector<std::string> head = split_csv(line);
   if (head.size() != 7)
-    fail(r.file, "line 1",
+    fail(r.file, at_head,
          "has " + std::to_string(head.size()) +
              " columns, expected 7: t_s, w_cmd_x_rad_per_s, w_cmd_y_rad_per_s, "
              "w_cmd_z_rad_per_s, f_x_mps2, f_y_mps2, f_z_mps2 (docs/recording.md)");
-  if (head[0] != "t_s") fail(r.file, "line 1, column 1", "is \"" + head[0] + "\", expected t_s");
+  if (head[0] != "t_s")
+    fail(r.file, at_head + ", column 1", "is \"" + head[0] + "\", expected t_s");
   std::array<double, 6> si{};
   for (int i = 0; i < 6; ++i)
-    si[i] = i < 3 ? column_unit(r.file, i + 1, head[i + 1], kStems[i], kRateUnits)
-                  : column_unit(r.file, i + 1, head[i + 1], kStems[i], kForceUnits);
-  for (int n = 2; std::getline(in, line); ++n) {
+    si[i] = i < 3 ? column_unit(r.file, at_head, i + 1, head[i + 1], kStems[i], kRateUnits)
+                  : column_unit(r.file, at_head, i + 1, head[i + 1], kStems[i], kForceUnits);
+  for (int n = header_line + 1; std::getline(in, line); ++n) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines
     const std::vector<std::string> f = split_csv(line);
     const std::string at = "line " + std::to_string(n);
@@ -110,6 +119,7 @@ void read_csv(Recording& r, const std::string& text) {
     r.t_s.push_back(v[0]);
     r.w_cmd_p.emplace_back(v[1] * si[0], v[2] * si[1], v[3] * si[2]);
     r.f_p.emplace_back(v[4] * si[3], v[5] * si[4], v[6] * si[5]);
+    r.line.push_back(n);
   }
 }
 
@@ -143,14 +153,16 @@ void read_json(Recording& r, const std::string& text) {
   }
 }
 
-/// Where sample k (0-based) came from, for messages.
-std::string sample_at(const Recording& r, std::size_t k) {
-  return r.form == "csv" ? "line " + std::to_string(k + 2) : "/samples/t_s/" + std::to_string(k);
+/// Where field `json_key` (t_s, w_cmd_rad_per_s, f_p_mps2) of sample k (0-based) came
+/// from, for messages: its CSV line, or its JSON pointer.
+std::string sample_at(const Recording& r, std::size_t k, const char* json_key) {
+  return r.form == "csv" ? "line " + std::to_string(r.line[k])
+                         : std::string("/samples/") + json_key + "/" + std::to_string(k);
 }
 
 void check_samples(const Recording& r, double T, double g) {
   for (std::size_t k = 0; k < r.t_s.size(); ++k) {
-    const std::string at = sample_at(r, k);
+    const std::string at = sample_at(r, k, "t_s");
     const double expected = static_cast<double>(k + 1) * T;
     const double t = r.t_s[k];
     if (std::abs(t - expected) > kRecordingTimeTolerance * T) {
@@ -167,12 +179,12 @@ void check_samples(const Recording& r, double T, double g) {
     }
     const double w = r.w_cmd_p[k].norm();
     if (w > kRecordingMaxRate_deg_per_s * units::deg)
-      fail(r.file, at,
+      fail(r.file, sample_at(r, k, "w_cmd_rad_per_s"),
            "commanded rate " + format_number(w / units::deg, 6) + " deg/s is beyond " +
                format_number(kRecordingMaxRate_deg_per_s, 4) + " deg/s (wrong units?)");
     const double f = r.f_p[k].norm();
     if (std::abs(f / g - 1.0) > kRecordingGravityTolerance)
-      fail(r.file, at,
+      fail(r.file, sample_at(r, k, "f_p_mps2"),
            "specific force " + format_number(f, 6) + " m/s^2 is not the site's gravity " +
                format_number(g, 7) + " m/s^2 within " +
                format_number(100 * kRecordingGravityTolerance, 2) +
@@ -202,10 +214,11 @@ Vec3 abg_sigma(const FineEpoch& ep) {
 Recording load_recording(const std::string& file, double torque_period_s, double g_mps2) {
   Recording r;
   r.file = file;
-  const std::string text = read_bytes(file);
+  std::string text = read_bytes(file);
   r.fnv1a64 = fnv1a64(text);
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte-order mark
   const auto first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '{') {
+  if (first != std::string::npos && (text[first] == '{' || text[first] == '[')) {
     read_json(r, text);
   } else {
     r.form = "csv";
@@ -221,7 +234,7 @@ AlignedRecording align_recording(const Case& c, const Recording& r) {
   Timeline tl = c.timeline();
   const int K = static_cast<int>(r.t_s.size());
   if (K < tl.coarse_periods + tl.periods_per_filter)
-    fail(r.file, r.form == "csv" ? "line " + std::to_string(K + 1) : "/samples/t_s",
+    fail(r.file, r.form == "csv" ? "line " + std::to_string(r.line.back()) : "/samples/t_s",
          std::to_string(K) + " samples (" + format_number(K * tl.torque_period_s, 6) +
              " s) are fewer than the case's coarse window and one filter period (" +
              std::to_string(tl.coarse_periods + tl.periods_per_filter) + " samples)");

@@ -46,6 +46,7 @@ struct Recording {
   std::vector<double> t_s;    ///< [k-1]: t_k, s
   std::vector<Vec3> w_cmd_p;  ///< [k-1]: rad/s
   std::vector<Vec3> f_p;      ///< [k-1]: m/s^2
+  std::vector<int> line;      ///< CSV: [k-1]: the file line of sample k (for messages)
 };
 
 /// Read a recording; its timestamps are checked against the torque period T and its

@@ -151,6 +151,7 @@ BOOST_AUTO_TEST_CASE(shipped_designed_cases_are_their_committed_designs) {
     const json shipped = json::parse(a), designed = json::parse(b), design = json::parse(dj);
     BOOST_TEST(shipped == designed, c);
     BOOST_TEST(shipped.at("schedule").at("fine") == design.at("best").at("schedule"), c);
-    BOOST_TEST(std::filesystem::exists(root + "/reports/designs/" + c + "_designed/report.json"), c);
+    BOOST_TEST(std::filesystem::exists(root + "/reports/designs/" + c + "_designed/report.json"),
+               c);
   }
 }

@@ -166,7 +166,7 @@ BOOST_AUTO_TEST_CASE(
 BOOST_AUTO_TEST_CASE(rotation_about_the_vertical_loses_the_attitude_and_drift_along_it) {
   // phi_y' = D_y whatever the rate about y, and g_c stays on y: both stay unseen. The
   // rotation separates the bias from the tilt, but a horizontal drift D_h now holds the
-  // tilt at the constant (w x D_h)/|w|^2, which the bias b_h mimics: two more null
+  // tilt at the constant (D_h x w)/|w|^2, which the bias b_h mimics: two more null
   // directions, mostly drift (its prior is the tighter in bias units): rank 9 - 4 = 5.
   ObservabilityModel m = flat_earth_model(200, [](double) { return Vec3(0, kRate, 0); });
   m.axes.insert(m.axes.begin(), {"the rotation axis (platform y)", Vec3::UnitY()});
@@ -316,7 +316,7 @@ BOOST_AUTO_TEST_CASE(command_writes_the_document_csv_and_pages_and_refuses_bad_i
   std::ifstream csv(out + "/observability.csv");
   std::size_t lines = 0;
   for (std::string l; std::getline(csv, l);) ++lines;
-  BOOST_TEST(lines == 1 + 2 * 470 * 9u);
+  BOOST_TEST(lines == 1 + 2 * 470 * 9u);  // case_index,case,t_s,state,degree,sigma_ratio
 
   // A case the linearisation does not cover and a bad case: exit 2, file named, nothing written.
   const std::string text = [] {
@@ -338,4 +338,19 @@ BOOST_AUTO_TEST_CASE(command_writes_the_document_csv_and_pages_and_refuses_bad_i
   BOOST_TEST(bad2.status == 2, bad2.output);
   BOOST_TEST(bad2.output.find("/fine/R/sigma_ug") != std::string::npos, bad2.output);
   BOOST_TEST(!std::filesystem::exists(out2));
+}
+
+BOOST_AUTO_TEST_CASE(a_zero_prior_is_bad_input_naming_the_case) {
+  // A state known exactly (P0 sigma 0) cannot be weighed against its prior: exit 2, the
+  // case file and /fine/P0 named, nothing written.
+  TempDir tmp;
+  std::ifstream in(case_path("paper_baseline"));
+  nlohmann::json doc = nlohmann::json::parse(in);
+  doc["fine"]["P0"]["drift_sigma_deg_per_h"] = 0.0;
+  const std::string file = tmp.write("zero_p0.json", doc.dump());
+  const std::string out = (tmp.path / "out").string();
+  const CliResult r = run_cli("observability " + file + " --out " + out);
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find("zero_p0.json: /fine/P0: ") != std::string::npos, r.output);
+  BOOST_TEST(!std::filesystem::exists(out));
 }

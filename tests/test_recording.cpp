@@ -245,3 +245,38 @@ BOOST_FIXTURE_TEST_CASE(malformed_recordings_are_bad_input_naming_the_line, Fixt
     BOOST_TEST(!std::filesystem::exists(out), b.name);
   }
 }
+
+BOOST_FIXTURE_TEST_CASE(messages_name_the_real_line_and_field, Fixture) {
+  TempDir tmp;
+  std::vector<std::string> lines;
+  {
+    std::istringstream in(csv_of(r));
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  // Blank lines before the header and among the rows are skipped, and counted in the
+  // line numbers; a byte-order mark (a spreadsheet's "CSV UTF-8") is not part of t_s.
+  std::string text = "\xEF\xBB\xBF\n";
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    text += (i == 63 ? std::string("9.9") + lines[i].substr(lines[i].find(',')) : lines[i]) + "\n";
+    if (i == 50) text += "\n \n";
+  }
+  // file line: 1 blank, 2 header, data row k at line k + 2 up to k = 50, then +2.
+  const std::string file = tmp.write("blank.csv", text);
+  try {
+    (void)load_recording(file, c.timing.torque_period_s, g);
+    BOOST_ERROR("a gap was accepted");
+  } catch (const InputError& e) {
+    BOOST_TEST(std::string(e.what()).find(file + ": line 67: timestamp 9.9 s") == 0, e.what());
+  }
+  // In JSON, the field at fault is named by its pointer.
+  json trace = build_trace(c, r);
+  trace["samples"]["f_p_mps2"][10] = {0.0, 0.0, 0.0};
+  const std::string jf = tmp.write("dead.json", trace.dump());
+  try {
+    (void)load_recording(jf, c.timing.torque_period_s, g);
+    BOOST_ERROR("a dead accelerometer was accepted");
+  } catch (const InputError& e) {
+    BOOST_TEST(std::string(e.what()).find(jf + ": /samples/f_p_mps2/10: specific force 0") == 0,
+               e.what());
+  }
+}

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -201,6 +202,35 @@ ReportOutcome build_pages_or_publish_report_alone(Publication& pub, const JsonRe
     }
     throw;
   }
+}
+
+/// Build a document's pages into pub.dir() with `build` (when `html`), then publish. When
+/// the pages cannot be made (gnuplot missing...), the documents already written (named in
+/// `documents`, e.g. "budget.json and budget.csv") are published alone -- the work is not
+/// lost, and no page of an earlier run stays beside them -- and the error goes on.
+std::optional<ReportOutcome> publish_with_pages(Publication& pub, bool html,
+                                                const std::vector<fs::path>& page_outputs,
+                                                const std::function<ReportOutcome()>& build,
+                                                const std::string& documents) {
+  std::optional<ReportOutcome> pages;
+  if (html) {
+    try {
+      pages = build();
+    } catch (const Interrupted&) {
+      throw;  // nothing published
+    } catch (...) {
+      for (const auto& p : page_outputs) pub.drop(p);
+      try {
+        pub.commit();
+        std::fprintf(stderr, "platalign: wrote %s/%s only; the pages were not written\n",
+                     pub.target().c_str(), documents.c_str());
+      } catch (...) {  // interrupted or the rename failed: the first error is the one to tell
+      }
+      throw;
+    }
+  }
+  pub.commit();
+  return pages;
 }
 
 /// The fixed cost of a report: `run CASE --runs N` without its pages and with them, and
@@ -883,26 +913,9 @@ int publish_sweep(const Study& s, const SweepResult& r, const std::string& dir, 
                   bool html, bool quiet, bool strict) {
   write_file_atomic((pub.dir() / "study.json").string(), r.doc.dump(1) + "\n");
   write_file_atomic((pub.dir() / "study.csv").string(), build_study_csv(r.doc));
-  std::optional<ReportOutcome> pages;
-  if (html) {
-    try {
-      pages = build_study_pages(pub.dir());
-    } catch (const Interrupted&) {
-      throw;
-    } catch (...) {  // gnuplot missing...: the sweep is not lost
-      for (const auto& p : study_page_outputs()) pub.drop(p);
-      try {
-        pub.commit();
-        std::fprintf(stderr,
-                     "platalign: wrote %s/study.json and study.csv only; its pages were not "
-                     "written\n",
-                     pub.target().c_str());
-      } catch (...) {
-      }
-      throw;
-    }
-  }
-  pub.commit();
+  const auto pages = publish_with_pages(
+      pub, html, study_page_outputs(), [&] { return build_study_pages(pub.dir()); },
+      "study.json and study.csv");
   bool claim_failed = false;
   for (const json& p : r.doc.at("points"))
     if (p.contains("verdicts"))
@@ -1180,26 +1193,9 @@ int cmd_budget(const BudgetArgs& a) {
   const json budget = build_budget(c, opt);
   write_file_atomic((pub.dir() / "budget.json").string(), budget.dump(1) + "\n");
   write_file_atomic((pub.dir() / "budget.csv").string(), budget_csv(budget));
-  std::optional<ReportOutcome> pages;
-  if (a.html) {
-    try {
-      pages = build_budget_pages(pub.dir());
-    } catch (const Interrupted&) {
-      throw;
-    } catch (...) {  // gnuplot missing...: the Monte Carlos are not lost
-      for (const auto& p : budget_page_outputs()) pub.drop(p);
-      try {
-        pub.commit();
-        std::fprintf(stderr,
-                     "platalign: wrote %s/budget.json and budget.csv only; the pages were not "
-                     "written\n",
-                     pub.target().c_str());
-      } catch (...) {
-      }
-      throw;
-    }
-  }
-  pub.commit();
+  const auto pages = publish_with_pages(
+      pub, a.html, budget_page_outputs(), [&] { return build_budget_pages(pub.dir()); },
+      "budget.json and budget.csv");
   if (!a.quiet) {
     print_budget_summary(JsonReader(budget, "budget.json"));
     std::printf("wrote %s/budget.json, %s/budget.csv%s\n", dir.c_str(), dir.c_str(),
@@ -1228,32 +1224,22 @@ int cmd_observability(const ObservabilityArgs& a) {
     } catch (const std::invalid_argument& e) {  // a case the linearisation does not cover
       throw CaseError(a.case_files[i] + ": " + e.what());
     }
-    oc.result = analyse_observability(oc.model);
+    try {
+      oc.result = analyse_observability(oc.model);
+    } catch (const std::invalid_argument& e) {  // a zero prior sigma: the state is known exactly
+      throw CaseError(a.case_files[i] + ": /fine/P0: " + e.what() +
+                      " (the analysis weighs the measurements against each state's prior)");
+    }
     oc.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     analysed.push_back(std::move(oc));
   }
   const json doc = observability_document(analysed);
   write_file_atomic((pub.dir() / "observability.json").string(), doc.dump(1) + "\n");
   write_file_atomic((pub.dir() / "observability.csv").string(), observability_csv(doc));
-  if (a.html) {
-    try {
-      build_observability_pages(pub.dir());
-    } catch (const Interrupted&) {
-      throw;
-    } catch (...) {  // gnuplot missing...: the analysis is not lost
-      for (const auto& p : observability_page_outputs()) pub.drop(p);
-      try {
-        pub.commit();
-        std::fprintf(stderr,
-                     "platalign: wrote %s/observability.json and observability.csv only; the "
-                     "pages were not written\n",
-                     pub.target().c_str());
-      } catch (...) {
-      }
-      throw;
-    }
-  }
-  pub.commit();
+  publish_with_pages(
+      pub, a.html, observability_page_outputs(),
+      [&] { return build_observability_pages(pub.dir()); },
+      "observability.json and observability.csv");
   if (!a.quiet) {
     for (const ObservabilityCase& oc : analysed) {
       const ObservabilityResult& r = oc.result;
@@ -1295,7 +1281,7 @@ int cmd_design(const DesignArgs& a) {
     std::fprintf(stderr, "platalign %s: schedule design for %s within %s deg/s\n", kVersion,
                  c.name.c_str(), fmt(a.max_rate_deg_per_s).c_str());
     opt.progress = [](const std::string& stage, int done, int total) {
-      if (done == total || done % 50 == 0)
+      if (done == total || done % 50 == 0 || stage == "confirm")
         std::fprintf(stderr, "  %s: %d/%d\n", stage.c_str(), done, total);
     };
   }
@@ -1303,25 +1289,9 @@ int cmd_design(const DesignArgs& a) {
   write_file_atomic((pub.dir() / "design.json").string(), design.dump(1) + "\n");
   write_file_atomic((pub.dir() / "designed_case.json").string(),
                     designed_case(base_doc, design).dump(2) + "\n");
-  if (a.html) {
-    try {
-      build_design_pages(pub.dir());
-    } catch (const Interrupted&) {
-      throw;
-    } catch (...) {  // gnuplot missing...: the design is not lost
-      for (const auto& p : design_page_outputs()) pub.drop(p);
-      try {
-        pub.commit();
-        std::fprintf(stderr,
-                     "platalign: wrote %s/design.json and designed_case.json only; the pages "
-                     "were not written\n",
-                     pub.target().c_str());
-      } catch (...) {
-      }
-      throw;
-    }
-  }
-  pub.commit();
+  publish_with_pages(
+      pub, a.html, design_page_outputs(), [&] { return build_design_pages(pub.dir()); },
+      "design.json and designed_case.json");
   if (!a.quiet) {
     auto line = [&](const char* role, const json& cand) {
       const json& t = cand.at("time_to_bound_s");
@@ -1335,7 +1305,9 @@ int cmd_design(const DesignArgs& a) {
       std::printf(
           "  no candidate meets every fine claim; the closest (smallest margin / bound "
           "%s):\n",
-          fmt(design.at("best").at("min_relative_margin").get<double>()).c_str());
+          design.at("best").at("min_relative_margin").is_number()
+              ? fmt(design.at("best").at("min_relative_margin").get<double>()).c_str()
+              : "n/a: every candidate failed");
     line("designed", design.at("best"));
     line("own     ", design.at("own"));
     for (const char* which : {"best", "own"}) {

@@ -11,6 +11,7 @@
 #include "report/cells.hpp"
 #include "report/layout.hpp"
 #include "report/page.hpp"
+#include "report/pages.hpp"
 #include "report/plots.hpp"
 
 namespace platalign {
@@ -416,16 +417,7 @@ ReportOutcome build_budget_pages(const fs::path& dir, const ReportOptions& opt) 
   std::vector<plots::Plot> figures;
   for (std::size_t e = 0; e < d.size("/evaluations"); ++e) figures.push_back(share_plot(d, e));
   ReportOutcome outcome;
-  const fs::path plot_dir = dir / "plots";
-  if (opt.plots) {
-    plots::render(figures, plot_dir);
-    for (const auto& p : figures) outcome.files.push_back(plot_dir / (p.name + ".svg"));
-  }
-  const std::string html = report::render_html(page, plot_dir, opt.plots);
-  write_file_atomic((dir / "budget.md").string(), report::render_markdown(page, opt.plots));
-  outcome.files.push_back(dir / "budget.md");
-  write_file_atomic((dir / "index.html").string(), html);
-  outcome.files.push_back(dir / "index.html");
+  report::write_page(dir, page, figures, "budget.md", "index.html", opt, outcome);
   return outcome;
 }
 

@@ -8,6 +8,7 @@
 #include "report/cells.hpp"
 #include "report/design_report_page.hpp"
 #include "report/page.hpp"
+#include "report/pages.hpp"
 #include "report/plots.hpp"
 
 namespace platalign {
@@ -26,7 +27,8 @@ using report::text_span;
 
 /// One row per candidate at `ptr`: label, time-to-bound, each fine claim's 3 sigma,
 /// margin and time-to-bound.
-void candidate_rows(Table& t, const JsonReader& d, const std::string& ptr, const std::string& role) {
+void candidate_rows(Table& t, const JsonReader& d, const std::string& ptr,
+                    const std::string& role) {
   std::vector<report::Cell> row{cell(role), cell({str_span(d, ptr + "/label")}),
                                 cell({num_span(d, ptr + "/time_to_bound_s", 5)})};
   std::vector<Span> per;
@@ -52,21 +54,19 @@ void confirmation_table(Page& page, const JsonReader& d, const std::string& whic
              report::int_span(d, p + "/seed"), text_span("), "),
              report::int_span(d, p + "/runs/failed"), text_span(" failed.")});
   Table t;
-  t.head = {"claim", "bound (″)", "by (s)", "3σ [95 %] (″)", "margin (″)", "time to bound (s)",
-            "verdict", "reason"};
+  t.head = {"claim",      "bound (″)",         "by (s)",  "3σ [95 %] (″)",
+            "margin (″)", "time to bound (s)", "verdict", "reason"};
   for (std::size_t k = 0; k < d.size(p + "/verdicts"); ++k) {
     const std::string v = json_child(p + "/verdicts", k);
-    t.rows.push_back({cell({str_span(d, v + "/id")}), cell({num_span(d, v + "/bound_arcsec", 4)}),
-                      cell({num_span(d, v + "/by_time_s", 5)}),
-                      cell({num_span(d, v + "/three_sigma_arcsec", 4), text_span(" ["),
-                            num_span(d, json_child(v + "/three_sigma_ci95_arcsec", 0), 4),
-                            text_span(", "),
-                            num_span(d, json_child(v + "/three_sigma_ci95_arcsec", 1), 4),
-                            text_span("]")}),
-                      cell({num_span(d, v + "/margin_arcsec", 4)}),
-                      cell({num_span(d, v + "/time_to_bound_s", 5)}),
-                      report::verdict_cell(d, v),
-                      cell({str_span(d, v + "/reason")})});
+    t.rows.push_back(
+        {cell({str_span(d, v + "/id")}), cell({num_span(d, v + "/bound_arcsec", 4)}),
+         cell({num_span(d, v + "/by_time_s", 5)}),
+         cell({num_span(d, v + "/three_sigma_arcsec", 4), text_span(" ["),
+               num_span(d, json_child(v + "/three_sigma_ci95_arcsec", 0), 4), text_span(", "),
+               num_span(d, json_child(v + "/three_sigma_ci95_arcsec", 1), 4), text_span("]")}),
+         cell({num_span(d, v + "/margin_arcsec", 4)}),
+         cell({num_span(d, v + "/time_to_bound_s", 5)}), report::verdict_cell(d, v),
+         cell({str_span(d, v + "/reason")})});
   }
   page.table(std::move(t));
 }
@@ -122,29 +122,27 @@ Page design_page(const JsonReader& d) {
   page.title = "platalign schedule design: " + d.text("/case/name");
   page.heading("summary", "Summary");
   page.para({text_span("Case "), str_span(d, "/case/name"), text_span(" ("),
-             str_span(d, "/case/file"), text_span("): "),
-             report::int_span(d, "/family/candidates"),
+             str_span(d, "/case/file"), text_span("): "), report::int_span(d, "/family/candidates"),
              text_span(" fine schedules within the platform's rate limit of "),
              num_span(d, "/family/max_rate_deg_per_s", 4), text_span(" deg/s ("),
              str_span(d, "/family/axes"), text_span("), "),
-             report::int_span(d, "/failed_candidates"),
-             text_span(" of them failed. Ranking: "), str_span(d, "/ranking"), text_span(".")});
+             report::int_span(d, "/failed_candidates"), text_span(" of them failed. Ranking: "),
+             str_span(d, "/ranking"), text_span(".")});
   if (d.doc().at(nlohmann::json::json_pointer("/best/time_to_bound_s")).is_null()) {
-    page.para({text_span("No schedule of the family meets every fine claim within the "
-                         "alignment. The closest (the largest smallest margin / bound, "),
-               num_span(d, "/best/min_relative_margin", 3), text_span("): "),
-               str_span(d, "/best/label"), text_span("; the case's own schedule ("),
-               str_span(d, "/own/label"), text_span("): "),
-               num_span(d, "/own/min_relative_margin", 3),
-               text_span(". What limits it is in the per-claim 3σ below and in the Monte Carlo "
-                         "confirmation's reasons.")},
-              "note");
+    page.para(
+        {text_span("No schedule of the family meets every fine claim within the "
+                   "alignment. The closest (the largest smallest margin / bound, "),
+         num_span(d, "/best/min_relative_margin", 3), text_span("): "), str_span(d, "/best/label"),
+         text_span("; the case's own schedule ("), str_span(d, "/own/label"), text_span("): "),
+         num_span(d, "/own/min_relative_margin", 3),
+         text_span(". What limits it is in the per-claim 3σ below and in the Monte Carlo "
+                   "confirmation's reasons.")},
+        "note");
   } else {
     page.para({text_span("Designed: "), str_span(d, "/best/label"),
                text_span(", every fine claim by "), num_span(d, "/best/time_to_bound_s", 5),
                text_span(" s (covariance analysis); the case's own schedule ("),
-               str_span(d, "/own/label"), text_span("): "),
-               num_span(d, "/own/time_to_bound_s", 5),
+               str_span(d, "/own/label"), text_span("): "), num_span(d, "/own/time_to_bound_s", 5),
                text_span(" s (n/a: never within the alignment).")});
   }
   Table t;
@@ -164,8 +162,9 @@ Page design_page(const JsonReader& d) {
                  "claims' bounds (dotted)."}});
   page.heading("finalists", "Finalists and screened candidates");
   page.para({text_span("Screened on "), report::int_span(d, "/family/screen_attitudes"),
-             text_span(" nominal trajectories; the best "), report::int_span(d, "/family/finalists"),
-             text_span(" again on "), report::int_span(d, "/family/final_attitudes"),
+             text_span(" nominal trajectories; the best "),
+             report::int_span(d, "/family/finalists"), text_span(" again on "),
+             report::int_span(d, "/family/final_attitudes"),
              text_span(". Every candidate is in design.json (/finalists, /screened).")});
   Table f;
   f.head = {"", "schedule", "all fine claims by (s)", "per claim (covariance analysis)", "failure"};
@@ -184,16 +183,7 @@ ReportOutcome build_design_pages(const fs::path& dir, const ReportOptions& opt) 
   const Page page = design_page(d);
   const std::vector<plots::Plot> figures = {envelope_plot(d)};
   ReportOutcome outcome;
-  const fs::path plot_dir = dir / "plots";
-  if (opt.plots) {
-    plots::render(figures, plot_dir);
-    for (const auto& p : figures) outcome.files.push_back(plot_dir / (p.name + ".svg"));
-  }
-  const std::string html = report::render_html(page, plot_dir, opt.plots);
-  write_file_atomic((dir / "design.md").string(), report::render_markdown(page, opt.plots));
-  outcome.files.push_back(dir / "design.md");
-  write_file_atomic((dir / "index.html").string(), html);
-  outcome.files.push_back(dir / "index.html");
+  report::write_page(dir, page, figures, "design.md", "index.html", opt, outcome);
   return outcome;
 }
 

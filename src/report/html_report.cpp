@@ -70,17 +70,7 @@ ReportOutcome build_pages(const JsonReader& d, const fs::path& dir, const Report
   const CaseFigures figures = report::build_case_figures(d);
   ReportOutcome outcome;
   const report::Page page = report::case_page(d, figures, outcome);
-  const fs::path plot_dir = dir / "plots";
-  if (opt.plots) {
-    plots::render(figures.plots, plot_dir);
-    for (const auto& p : figures.plots) outcome.files.push_back(plot_dir / (p.name + ".svg"));
-  }
-  const std::string html = report::render_html(page, plot_dir, opt.plots);
-  const std::string md = report::render_markdown(page, opt.plots);
-  write_file_atomic((dir / "report.md").string(), md);
-  outcome.files.push_back(dir / "report.md");
-  write_file_atomic((dir / "index.html").string(), html);
-  outcome.files.push_back(dir / "index.html");
+  report::write_page(dir, page, figures.plots, "report.md", "index.html", opt, outcome);
   return outcome;
 }
 
@@ -126,18 +116,28 @@ ReportOutcome write_comparison(const std::vector<fs::path>& reports, const fs::p
   // Only the comparison's own files: OUT may also hold a case report.
   Publication pub(out_dir, {"compare.html", "compare.md", fs::path("plots") / (plot.name + ".svg")},
                   opt.publish);
-  const fs::path plot_dir = pub.dir() / "plots";
-  if (opt.plots) {
-    plots::render({plot}, plot_dir);
-    outcome.files.push_back(plot_dir / (plot.name + ".svg"));
-  }
-  const std::string html = report::render_html(page, plot_dir, opt.plots);
-  write_file_atomic((pub.dir() / "compare.md").string(), report::render_markdown(page, opt.plots));
-  outcome.files.push_back(pub.dir() / "compare.md");
-  write_file_atomic((pub.dir() / "compare.html").string(), html);
-  outcome.files.push_back(pub.dir() / "compare.html");
+  report::write_page(pub.dir(), page, {plot}, "compare.md", "compare.html", opt, outcome);
   pub.commit();
   return as_published(outcome, pub);
 }
+
+namespace report {
+
+void write_page(const fs::path& dir, const Page& page, const std::vector<plots::Plot>& figures,
+                const std::string& markdown_name, const std::string& html_name,
+                const ReportOptions& opt, ReportOutcome& outcome) {
+  const fs::path plot_dir = dir / "plots";
+  if (opt.plots) {
+    plots::render(figures, plot_dir);
+    for (const auto& p : figures) outcome.files.push_back(plot_dir / (p.name + ".svg"));
+  }
+  const std::string html = render_html(page, plot_dir, opt.plots);
+  write_file_atomic((dir / markdown_name).string(), render_markdown(page, opt.plots));
+  outcome.files.push_back(dir / markdown_name);
+  write_file_atomic((dir / html_name).string(), html);
+  outcome.files.push_back(dir / html_name);
+}
+
+}  // namespace report
 
 }  // namespace platalign

@@ -9,6 +9,7 @@
 #include "report/cells.hpp"
 #include "report/observability_report_page.hpp"
 #include "report/page.hpp"
+#include "report/pages.hpp"
 #include "report/plots.hpp"
 
 namespace platalign {
@@ -211,16 +212,7 @@ ReportOutcome build_observability_pages(const fs::path& dir, const ReportOptions
     figures.push_back(lambda_plot(d, i));
   }
   ReportOutcome outcome;
-  const fs::path plot_dir = dir / "plots";
-  if (opt.plots) {
-    plots::render(figures, plot_dir);
-    for (const auto& p : figures) outcome.files.push_back(plot_dir / (p.name + ".svg"));
-  }
-  const std::string html = report::render_html(page, plot_dir, opt.plots);
-  write_file_atomic((dir / "observability.md").string(), report::render_markdown(page, opt.plots));
-  outcome.files.push_back(dir / "observability.md");
-  write_file_atomic((dir / "index.html").string(), html);
-  outcome.files.push_back(dir / "index.html");
+  report::write_page(dir, page, figures, "observability.md", "index.html", opt, outcome);
   return outcome;
 }
 

@@ -23,4 +23,11 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
 plots::Plot compare_plot(const std::vector<JsonReader>& docs,
                          const std::vector<std::string>& labels);
 
+/// A finished page into `dir`: its plots rendered into dir/plots (unless !opt.plots), then
+/// dir/<markdown_name> and dir/<html_name>; each file written is appended to outcome.files.
+/// The page and the plots are built (every key read) before this is called.
+void write_page(const std::filesystem::path& dir, const Page& page,
+                const std::vector<plots::Plot>& figures, const std::string& markdown_name,
+                const std::string& html_name, const ReportOptions& opt, ReportOutcome& outcome);
+
 }  // namespace platalign::report

@@ -10,6 +10,7 @@
 #include "report/figures.hpp"
 #include "report/layout.hpp"
 #include "report/page.hpp"
+#include "report/pages.hpp"
 #include "report/plots.hpp"
 #include "report/study_report.hpp"
 
@@ -584,16 +585,7 @@ ReportOutcome build_study_pages(const fs::path& dir, const ReportOptions& opt) {
   figs.push_back({"Fine azimuth over time", {{plots.back().name, plots.back().title}}});
   ReportOutcome outcome;
   const Page page = study_page(s, figs, outcome);
-  const fs::path plot_dir = dir / "plots";
-  if (opt.plots) {
-    plots::render(plots, plot_dir);
-    for (const auto& p : plots) outcome.files.push_back(plot_dir / (p.name + ".svg"));
-  }
-  const std::string html = report::render_html(page, plot_dir, opt.plots);
-  write_file_atomic((dir / "study.md").string(), report::render_markdown(page, opt.plots));
-  outcome.files.push_back(dir / "study.md");
-  write_file_atomic((dir / "index.html").string(), html);
-  outcome.files.push_back(dir / "index.html");
+  report::write_page(dir, page, plots, "study.md", "index.html", opt, outcome);
   return outcome;
 }
 
