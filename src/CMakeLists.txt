@@ -56,6 +56,7 @@ add_library(platalign_core
   coarse.cpp
   fine_model.cpp
   fine.cpp
+  fine_augmented.cpp
   scoring.cpp
   alignment.cpp
   shard.cpp

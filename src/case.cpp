@@ -1,5 +1,6 @@
 #include "case.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -81,7 +82,8 @@ const char* const kDefaultsText = R"JSON(
           "acc_bias_rw_psd_ug2_per_s": "from_sensors"},
     "R": {"sigma_ug": "from_sensors"},
     "feedback_drift": false,
-    "feedback_sign": 1
+    "feedback_sign": 1,
+    "augment": []
   },
   "truth": {"integrator": "factored", "rtol": 1e-12, "atol_rad": 1e-14, "max_steps": 100000},
   "monte_carlo": {"seed": 1, "runs": 1000, "failed_run_allowance": 0.0},
@@ -97,9 +99,9 @@ const char* const kDefaultsText = R"JSON(
 )JSON";
 
 /// Keys whose value is replaced wholesale (polymorphic or list-valued).
-const std::set<std::string> kReplaceWhole = {"/schedule/coarse",  "/schedule/fine",
-                                             "/claims",           "/assumptions",
-                                             "/coarse/epoch_a_s", "/coarse/epoch_b_s"};
+const std::set<std::string> kReplaceWhole = {
+    "/schedule/coarse",  "/schedule/fine",    "/claims",      "/assumptions",
+    "/coarse/epoch_a_s", "/coarse/epoch_b_s", "/fine/augment"};
 
 /// The merge runs before there is a merged document to read: errors name the user's
 /// file and key path in the reader's format.
@@ -491,6 +493,36 @@ std::vector<CaseAlternativeForms> case_alternative_forms() {
 const char* to_string(SampleKind s) {
   return s == SampleKind::kInstantaneous ? "instantaneous" : "period_mean";
 }
+const char* to_string(AugmentKind k) {
+  switch (k) {
+    case AugmentKind::kTorquerScaleFactor:
+      return "torquer_scale_factor";
+    case AugmentKind::kTorquerMisalignment:
+      return "torquer_misalignment";
+    case AugmentKind::kGSensitiveDrift:
+      return "g_sensitive_drift";
+    case AugmentKind::kDriftCrossTerms:
+      return "drift_cross_terms";
+    case AugmentKind::kAccScaleFactor:
+      return "acc_scale_factor";
+    case AugmentKind::kAccAsymmetry:
+      return "acc_asymmetry";
+    case AugmentKind::kAccMisalignment:
+      return "acc_misalignment";
+  }
+  return "?";
+}
+int FineSpec::states() const {
+  int n = 9;
+  for (const AugmentSpec& a : augment) n += static_cast<int>(a.sigma.size());
+  return n;
+}
+int FineSpec::nees_dof() const {
+  int n = 9;
+  for (const AugmentSpec& a : augment)
+    for (double sigma : a.sigma) n += sigma > 0.0 ? 1 : 0;
+  return n;
+}
 const char* to_string(NoiseForm f) {
   return f == NoiseForm::kDensity ? "density" : "sigma_bandwidth";
 }
@@ -686,6 +718,82 @@ FineSpec parse_fine(const JsonReader& r) {
   if (f.feedback_sign != 1 && f.feedback_sign != -1)
     r.fail("/fine/feedback_sign", "must be 1 or -1");
   return f;
+}
+
+/// Where an augmented block's prior comes from: the sensor term it estimates.
+struct AugmentSource {
+  AugmentKind kind;
+  const char* term;  ///< its key in the case file
+};
+constexpr AugmentSource kAugmentSources[] = {
+    {AugmentKind::kTorquerScaleFactor, "/gyro/torquer_scale_factor_ppm"},
+    {AugmentKind::kTorquerMisalignment, "/gyro/torquer_misalignment_arcsec"},
+    {AugmentKind::kGSensitiveDrift, "/gyro/g_sensitive_deg_per_h_per_g"},
+    {AugmentKind::kDriftCrossTerms, "/gyro/cross_terms_deg_per_h_per_g2"},
+    {AugmentKind::kAccScaleFactor, "/accelerometer/scale_factor_ppm"},
+    {AugmentKind::kAccAsymmetry, "/accelerometer/asymmetry_ppm"},
+    {AugmentKind::kAccMisalignment, "/accelerometer/misalignment_arcsec"},
+};
+
+template <int N>
+AugmentSpec augment_from(AugmentKind kind, const RandomTerm<N>& t) {
+  AugmentSpec a;
+  a.kind = kind;
+  for (int i = 0; i < N; ++i) {
+    a.x0.push_back(t.mean(i));
+    a.sigma.push_back(t.sigma(i));
+  }
+  return a;
+}
+
+/// /fine/augment: each block's prior from its sensor term (a component of sigma 0 is held at
+/// its mean: known exactly); the model needs instantaneous samples (fine_augmented.hpp).
+void parse_augment(const JsonReader& r, Case& c) {
+  const json& list = r.at("/fine/augment");
+  if (!list.is_array()) r.fail("/fine/augment", "expected a list of block names");
+  std::vector<std::string> names;
+  for (const AugmentSource& s : kAugmentSources) names.emplace_back(to_string(s.kind));
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string p = json_child("/fine/augment", i);
+    const std::string name = choice(r, p, names);
+    if (!seen.insert(name).second) r.fail(p, "\"" + name + "\" is listed twice");
+    const AugmentSource& src =
+        kAugmentSources[std::find(names.begin(), names.end(), name) - names.begin()];
+    const auto& a = c.accelerometer;
+    const auto& g = c.gyro;
+    AugmentSpec spec;
+    switch (src.kind) {
+      case AugmentKind::kTorquerScaleFactor:
+        spec = augment_from(src.kind, g.torquer_scale_factor);
+        break;
+      case AugmentKind::kTorquerMisalignment:
+        spec = augment_from(src.kind, g.torquer_misalignment);
+        break;
+      case AugmentKind::kGSensitiveDrift:
+        spec = augment_from(src.kind, g.g_sensitive);
+        break;
+      case AugmentKind::kDriftCrossTerms:
+        spec = augment_from(src.kind, g.cross_terms);
+        break;
+      case AugmentKind::kAccScaleFactor:
+        spec = augment_from(src.kind, a.scale_factor);
+        break;
+      case AugmentKind::kAccAsymmetry:
+        spec = augment_from(src.kind, a.asymmetry);
+        break;
+      case AugmentKind::kAccMisalignment:
+        spec = augment_from(src.kind, a.misalignment);
+        break;
+    }
+    spec.source = src.term;
+    // A term off in the truth is estimated all the same, from its prior (the error budget
+    // switches terms off under a fixed filter); tuning_warnings() says so.
+    if (c.accelerometer.sample != SampleKind::kInstantaneous)
+      r.fail(p, "the augmented filter needs instantaneous samples (/accelerometer/sample is " +
+                    std::string(to_string(c.accelerometer.sample)) + ")");
+    c.fine.augment.push_back(std::move(spec));
+  }
 }
 
 TruthSpec parse_truth(const JsonReader& r) {
@@ -903,6 +1011,7 @@ Case parse_case(const json& doc, const std::string& origin) {
   c.coarse = parse_coarse(r, c.timing, c.site);
   c.fine = parse_fine(r);
   resolve_tuning(r, c);
+  parse_augment(r, c);
   c.truth = parse_truth(r);
   c.monte_carlo = parse_monte_carlo(r);
   parse_claims(r, c);

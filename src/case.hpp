@@ -104,6 +104,29 @@ struct CoarseSpec {
   double history_step_s = 0.5;      ///< s, spacing of the coarse error history
 };
 
+/// A sensor error the fine filter estimates beside Eq 20's states, selected by the case's
+/// /fine/augment (the model: fine_augmented.hpp): a random constant, as the truth draws it.
+enum class AugmentKind {
+  kTorquerScaleFactor,   ///< diag Delta K_G (Eq 16), 3
+  kTorquerMisalignment,  ///< C_sg_p = I + E, the 6 off-diagonals (Eq 16)
+  kGSensitiveDrift,      ///< k_g1, row-major 3x3 (Eq 17)
+  kDriftCrossTerms,      ///< k_g3, row-major 3x3 on [fx fy, fx fz, fy fz] (Eq 17)
+  kAccScaleFactor,       ///< diag K_a1 (Eq 8)
+  kAccAsymmetry,         ///< diag K_a1* (Eq 8)
+  kAccMisalignment,      ///< C_p_sa = I + E, the 6 off-diagonals (Eq 9)
+};
+/// The /fine/augment name of a block ("torquer_scale_factor", ...).
+const char* to_string(AugmentKind k);
+
+/// One estimated sensor-error block: its prior comes from the sensor model (/accelerometer,
+/// /gyro), so the filter is told what the data sheet says and nothing else.
+struct AugmentSpec {
+  AugmentKind kind = AugmentKind::kTorquerScaleFactor;
+  std::vector<double> x0;     ///< initial estimate: the term's mean, SI
+  std::vector<double> sigma;  ///< P0 1-sigma of each component: the term's sigma, SI
+  std::string source;  ///< the sensor term it comes from, e.g. /gyro/torquer_scale_factor_ppm
+};
+
 struct FineSpec {
   double P0_level_sigma_rad = 0.0;               ///< rad, about N and E
   double P0_azimuth_sigma_rad = 0.0;             ///< rad, about U
@@ -116,6 +139,14 @@ struct FineSpec {
   bool feedback_drift = false;
   /// +1: Eq 21 in the consistent form; -1 flips it (diagnostic for the convention test).
   int feedback_sign = 1;
+  /// The sensor-error blocks estimated beside phi, D_F, K_a0, in state order (empty: the
+  /// paper's 9-state filter).
+  std::vector<AugmentSpec> augment;
+  /// States of the filter: 9 plus the augmented blocks' components.
+  int states() const;
+  /// Degrees of freedom of its NEES: 9 plus the augmented components with a prior sigma
+  /// > 0 (one of sigma 0 stays at its mean with zero variance and zero error).
+  int nees_dof() const;
 };
 
 /// Initial attitude dispersion: C_p_n(0) = R_U(azimuth) R_E(pitch) R_N(roll),

@@ -435,6 +435,25 @@ std::vector<CaseKey> build_rows() {
                .type = T::kInteger,
                .meaning = "1: the Eq 21 feedback in its consistent form (docs/conventions.md); "
                           "-1 flips it, a diagnostic that shows the sign matters."});
+  r.push_back({.key = "/fine/augment",
+               .type = T::kList,
+               .meaning = "Sensor errors the filter estimates beside φ, D_F and K_a0, in state "
+                          "order (docs/algorithm.md §11); each a random constant whose prior, "
+                          "mean and σ, is the case's own sensor term, which must be on. Empty: "
+                          "the paper's 9-state filter. Needs instantaneous samples."});
+  r.push_back(
+      {.key = "/fine/augment/*",
+       .type = T::kChoice,
+       .choices = {"torquer_scale_factor", "torquer_misalignment", "g_sensitive_drift",
+                   "drift_cross_terms", "acc_scale_factor", "acc_asymmetry", "acc_misalignment"},
+       .example = "\"torquer_scale_factor\"",
+       .meaning = "One block: torquer_scale_factor ΔK_G (Eq 16, into φ through "
+                  "Γ·diag(ω_cmd)), torquer_misalignment (Eq 16, Γ·M(ω_cmd)), "
+                  "g_sensitive_drift k_g1 and drift_cross_terms k_g3 (Eq 17, the "
+                  "specific force along the computed frame integrated over each torque "
+                  "period), acc_scale_factor K_a1, acc_asymmetry K_a1* and "
+                  "acc_misalignment (Eq 8–9, in H through diag(g_c), diag(|g_c|), "
+                  "M(g_c))."});
 
   // Truth integration.
   r.push_back({.key = "/truth",
@@ -886,8 +905,8 @@ std::string case_reference_text() {
       facts.push_back(
           d == "required" || d == "optional" || d.rfind("absent", 0) == 0 ? d : "default " + d);
     if (const std::string a = case_key_applies_text(row); !a.empty()) facts.push_back(a);
-    out += "\n" + row.key + "\n" + wrap(join(facts, " | "), "    ", 96) +
-           wrap(row.meaning, "    ", 96);
+    // The facts on one line (type, unit, range, default), however long; the meaning wrapped.
+    out += "\n" + row.key + "\n    " + join(facts, " | ") + "\n" + wrap(row.meaning, "    ", 96);
     if (const std::string note = range_note(row); !note.empty()) out += wrap(note, "    ", 96);
   }
   return out;

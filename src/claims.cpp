@@ -30,7 +30,7 @@ std::vector<double> fine_series_mean(const McData& d, int k) {
 NeesSeries fine_nees(const McData& d) {
   NeesSeries n;
   n.t_s = d.fine_t_s;
-  n.dof = kStates;
+  n.dof = d.filter_states;
   for (int e = 0; e < d.fine_epochs; ++e) {
     // Over the successful runs; an infinite NEES is an inconsistent one (mean infinite).
     const Summary& s = d.fine(e, FineSeries::kNees);

@@ -123,6 +123,10 @@ NominalRun nominal_run(const Case& c, const Mat3& C_p_n0) {
     throw std::invalid_argument(
         "covariance analysis: /accelerometer/sample \"period_mean\" is not supported (the "
         "linearisation is written for instantaneous samples, docs/algorithm.md §9)");
+  if (!c.fine.augment.empty())
+    throw std::invalid_argument(
+        "covariance analysis: /fine/augment: the linear covariance analysis replays the 9-state "
+        "filter only; an augmented filter (docs/algorithm.md §11) is judged by its Monte Carlo");
   NominalRun n;
   RunDraws d;
   d.C_p_n0 = C_p_n0;

@@ -209,6 +209,10 @@ json design_schedule(const json& base_doc, const DesignOptions& o) {
     throw CaseError(o.case_file +
                     ": /accelerometer/sample: \"period_mean\" is not supported by the "
                     "covariance analysis the design ranks with (docs/algorithm.md §9)");
+  if (!base.fine.augment.empty())
+    throw CaseError(o.case_file +
+                    ": /fine/augment: the covariance analysis the design ranks with replays the "
+                    "9-state filter only (docs/algorithm.md §11)");
   std::vector<Candidate> cands = family(o);
   const int n = static_cast<int>(cands.size());
   for (int i = 0; i < n; ++i) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "fine_augmented.hpp"
 #include "fine_kernel.hpp"
 
 namespace platalign {
@@ -59,7 +60,7 @@ bool ekf_update(StateVec& x, StateMat& P, const Vec3& z, const MeasJacobian& H, 
   return true;
 }
 
-void Feedback::apply(StateVec& x, Mat3& C_c_i) {
+void Feedback::apply(Eigen::Ref<Eigen::VectorXd> x, Mat3& C_c_i) {
   C_c_i = C_c_i * exp_so3(sign * x.segment<3>(kPhi));
   x.segment<3>(kPhi).setZero();
   if (drift) {
@@ -118,6 +119,12 @@ const FilterTransition& propagate_filter_period(const Measurements& meas, int j,
 
 void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
                 FineResult& res, std::vector<FineStep>* steps) {
+  if (!setup.tuning.augment.empty()) {
+    if (steps)
+      throw std::logic_error("fine_align: the covariance replay models the 9-state filter only");
+    fine_align_augmented(setup, meas, C_c_i_start, res);
+    return;
+  }
   const Timeline& tl = meas.timeline;
   const double T = tl.torque_period_s;
   const Vec3 f_n = f_static_n(setup.nav.g_mps2);
@@ -128,6 +135,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
   res.epochs.clear();
   res.diverged = false;
   res.reason.clear();
+  res.augmented_kinds.clear();
   res.epochs.reserve(tl.fine_epochs);
   if (steps) {
     steps->clear();

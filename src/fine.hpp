@@ -58,7 +58,8 @@ struct Feedback {
   int sign = 1;  ///< +1 consistent; -1 flipped (the convention test)
   bool drift = false;
   Vec3 drift_rad_per_s = Vec3::Zero();  ///< drift fed back so far
-  void apply(StateVec& x, Mat3& C_c_i);
+  /// x: Eq 20's states first (the 9-state filter's, or the augmented filter's whole state).
+  void apply(Eigen::Ref<Eigen::VectorXd> x, Mat3& C_c_i);
 };
 
 /// One filter epoch's estimate (SI).
@@ -68,13 +69,19 @@ struct FineEpoch {
   Mat3 C_c_n = Mat3::Identity();  ///< corrected estimate of C_p_n
   Mat3 C_c_i = Mat3::Identity();  ///< the corrected computed frame in i
   StateVec x = StateVec::Zero();  ///< phi-hat before the reset; total D_F-hat; K_a0-hat
-  StateMat P = StateMat::Zero();  ///< covariance after the update
+  StateMat P = StateMat::Zero();  ///< covariance after the update (Eq 20's states)
+  /// The augmented filter (fine_augmented.hpp) only, else empty: the estimates of the
+  /// augmented blocks, and the whole covariance after the update.
+  Eigen::VectorXd x_aug;
+  Eigen::MatrixXd P_full;
 };
 
 struct FineResult {
   std::vector<FineEpoch> epochs;
   bool diverged = false;
   std::string reason;
+  /// The augmented filter's blocks in state order (empty: the 9-state filter).
+  std::vector<AugmentKind> augmented_kinds;
 };
 
 /// What the filter used at one epoch, recorded on request (the covariance analysis,

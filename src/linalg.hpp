@@ -4,6 +4,7 @@
 /// definite matrices (the 3x3 innovation covariance, the state covariance), written out
 /// for their sizes: Eigen's LLT takes its general blocked path even for a fixed 3x3 or 9x9,
 /// at several times the cost of the arithmetic (the profile of issue 13).
+#include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <cmath>
 
@@ -60,6 +61,13 @@ double inverse_quadratic_form(const Eigen::Matrix<double, N, N>& A,
   Eigen::Matrix<double, N, 1> y = e;
   solve_lower_in_place(L, y);
   return y.squaredNorm();
+}
+
+/// The same for a dynamic-size A (the augmented filter's), by Eigen's Cholesky.
+inline double inverse_quadratic_form(const Eigen::MatrixXd& A, const Eigen::VectorXd& e) {
+  const Eigen::LLT<Eigen::MatrixXd> llt(A);
+  if (llt.info() != Eigen::Success) return HUGE_VAL;
+  return llt.matrixL().solve(e).squaredNorm();
 }
 
 }  // namespace platalign

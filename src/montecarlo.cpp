@@ -17,7 +17,7 @@ namespace platalign {
 
 const char* engine_name(McEngine e) { return e == McEngine::kStreamed ? "streamed" : "reference"; }
 
-void FineSeries::fill(const FineEpochScore& s, double* row) {
+void FineSeries::fill(const FilterLayout& layout, const FineEpochScore& s, double* row) {
   for (int k = 0; k < 3; ++k) {
     row[kAbg + k] = s.abg(k);
     row[kAbgSigma + k] = s.abg_sigma(k);
@@ -30,15 +30,23 @@ void FineSeries::fill(const FineEpochScore& s, double* row) {
     }
   }
   row[kNees] = s.nees;
+  for (std::size_t bi = kStateLayout.size(); bi < layout.blocks.size(); ++bi) {
+    const StateBlock& b = layout.blocks[bi];
+    for (int i = 0; i < b.size; ++i) {
+      row[error(b) + i] = s.aug_error(b.offset - kStates + i);
+      row[sigma(b) + i] = s.aug_sigma(b.offset - kStates + i);
+    }
+  }
 }
 
 StatsLayout stats_layout(const Case& c) {
   const Timeline tl = c.timeline();
   // Percentiles for alpha, beta, gamma and the state errors; means only for the filter's
   // sigmas and the NEES.
-  std::vector<bool> quantiles(FineSeries::kWidth, false);
+  const FilterLayout filter = FilterLayout::of(c.fine);
+  std::vector<bool> quantiles(FineSeries::width(filter.n), false);
   for (int k = 0; k < 3; ++k) quantiles[FineSeries::kAbg + k] = true;
-  for (const StateBlock& b : kStateLayout)
+  for (const StateBlock& b : filter.blocks)
     if (!b.attitude)
       for (int i = 0; i < b.size; ++i) quantiles[FineSeries::error(b) + i] = true;
   return StatsLayout::make(static_cast<int>(tl.fine_epoch_times().size()), quantiles,
@@ -48,16 +56,19 @@ StatsLayout stats_layout(const Case& c) {
 
 void fill_run_row(const StatsLayout& layout, const RunResult& r, RunRow& row) {
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-  constexpr int W = FineSeries::kWidth;
+  const int W = layout.fine_width();
   row.ok = r.ok;
   row.failure = r.failure;
   row.cvode = r.sim.truth.cvode;
   if (!r.ok) return;  // counted as failed; its values are in no statistic
+  const FilterLayout filter = FilterLayout::of_kinds(r.fine.augmented_kinds);
+  if (W != FineSeries::width(filter.n))
+    throw std::logic_error("fill_run_row: the run's filter does not fit the statistics layout");
   const std::size_t E = layout.fine_epochs, J = layout.coarse_epochs;
   row.fine.resize(E * W);
   for (std::size_t e = 0; e < E; ++e)
     if (e < r.score.fine.size())
-      FineSeries::fill(r.score.fine[e], &row.fine[e * W]);
+      FineSeries::fill(filter, r.score.fine[e], &row.fine[e * W]);
     else
       std::fill(&row.fine[e * W], &row.fine[e * W] + W, nan);
   const auto& hist = r.score.coarse_history_abg;
@@ -100,6 +111,8 @@ McData start_monte_carlo(const Case& c, const McOptions& opt) {
   d.fine_epochs = static_cast<int>(d.fine_t_s.size());
   d.coarse_epochs = static_cast<int>(d.coarse_t_s.size());
   d.layout = stats_layout(c);
+  d.filter_layout = FilterLayout::of(c.fine);
+  d.filter_states = c.fine.nees_dof();
   d.percentile_capacity = exact_capacity(d.layout, opt.percentile_memory_bytes);
   return d;
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "alignment.hpp"
+#include "fine_augmented.hpp"
 #include "mc_stats.hpp"
 
 namespace platalign {
@@ -53,12 +54,20 @@ struct FineSeries {
   static constexpr int kAbg = 0;
   static constexpr int kAbgSigma = 3;
   static constexpr int kOtherStates = kStates - 3;  ///< states of the non-attitude blocks
-  static constexpr int error(const StateBlock& b) { return 6 + b.offset - 3; }
-  static constexpr int sigma(const StateBlock& b) { return 6 + kOtherStates + b.offset - 3; }
   static constexpr int kNees = 6 + 2 * kOtherStates;
-  static constexpr int kWidth = kNees + 1;
-  /// Fill one epoch's row (kWidth values) from its score.
-  static void fill(const FineEpochScore& s, double* row);
+  static constexpr int kWidth = kNees + 1;  ///< the row of the 9-state filter
+  /// The columns of a block's errors and sigmas. An augmented block (offset >= kStates,
+  /// fine_augmented.hpp) follows kWidth: its errors, then its sigmas, block by block.
+  static constexpr int error(const StateBlock& b) {
+    return b.offset < kStates ? 6 + b.offset - 3 : kWidth + 2 * (b.offset - kStates);
+  }
+  static constexpr int sigma(const StateBlock& b) {
+    return b.offset < kStates ? 6 + kOtherStates + b.offset - 3 : error(b) + b.size;
+  }
+  /// The row width for a filter of `states` states.
+  static constexpr int width(int states) { return kWidth + 2 * (states - kStates); }
+  /// Fill one epoch's row (width(states) values) from its score, for the filter `layout`.
+  static void fill(const FilterLayout& layout, const FineEpochScore& s, double* row);
 };
 
 /// The finished statistics of a Monte Carlo (mc_stats.hpp): a Summary per cell of the
@@ -77,6 +86,9 @@ struct McData {
   std::vector<double> fine_t_s;    ///< [E], Timeline::fine_epoch_times()
   std::vector<double> coarse_t_s;  ///< [J], Timeline::coarse_history_times()
   StatsLayout layout;
+  /// The NEES's degrees of freedom: the fine filter's estimated states (FineSpec::nees_dof).
+  int filter_states = kStates;
+  FilterLayout filter_layout;  ///< its blocks (fine_augmented.hpp)
   std::vector<Summary> cells;  ///< layout order (StatsLayout)
   int failed_runs = 0;
   std::map<int, std::string> failures;  ///< the lowest kMaxListedFailures failed runs

@@ -71,18 +71,18 @@ const char* const kAbg[3] = {"alpha", "beta", "gamma"};
 
 /// "<block>_error_<axis>_<unit>", the report key of one state component's error.
 std::string error_key(const StateBlock& b, int i) {
-  return std::string(b.id) + "_error_" + kAxisNames[i] + "_" + b.unit;
+  return std::string(b.id) + "_error_" + component_name(b.size, i) + "_" + b.unit;
 }
 /// "filter_sigma_<block>_<axis>_<unit>", the stem of its filter 1-sigma keys.
 std::string sigma_key(const StateBlock& b, int i) {
-  return std::string("filter_sigma_") + b.id + "_" + kAxisNames[i] + "_" + b.unit;
+  return std::string("filter_sigma_") + b.id + "_" + component_name(b.size, i) + "_" + b.unit;
 }
 
-json state_layout_json() {
+json state_layout_json(const FilterLayout& layout) {
   json a = json::array();
-  for (const StateBlock& b : kStateLayout) {
+  for (const StateBlock& b : layout.blocks) {
     json comps = json::array();
-    for (int i = 0; i < b.size; ++i) comps.push_back(kAxisNames[i]);
+    for (int i = 0; i < b.size; ++i) comps.push_back(component_name(b.size, i));
     a.push_back({{"id", b.id},
                  {"symbol", b.symbol},
                  {"title", b.title},
@@ -145,7 +145,7 @@ json phases_json(const Case& c, const McData& d) {
     fine["filter_sigma_" + a + "_arcsec_mean"] = num(sig.mean / u::arcsec);
     fine["filter_sigma_" + a + "_arcsec_rms"] = num(sig.rms / u::arcsec);
   }
-  for (const StateBlock& b : kStateLayout) {
+  for (const StateBlock& b : d.filter_layout.blocks) {
     if (b.attitude) continue;
     for (int i = 0; i < b.size; ++i) {
       fine[error_key(b, i)] = summary_json(d.final_fine(FineSeries::error(b) + i), b.unit_si);
@@ -156,9 +156,9 @@ json phases_json(const Case& c, const McData& d) {
   }
   const Summary& ns = d.final_fine(FineSeries::kNees);
   double lo = 0, hi = 0;
-  chi2_mean_band95(kStates, std::max(1, ns.n), &lo, &hi);
+  chi2_mean_band95(d.filter_states, std::max(1, ns.n), &lo, &hi);
   fine["nees"] = {{"mean", num(ns.mean)},
-                  {"dof", kStates},
+                  {"dof", d.filter_states},
                   {"band95", {lo, hi}},
                   {"consistent", ns.mean >= lo && ns.mean <= hi}};
   return {{"coarse", coarse}, {"fine", fine}};
@@ -225,7 +225,7 @@ json envelopes_json(const McData& d) {
     e["filter_sigma_mean"] = scaled(fine_series_mean(d, FineSeries::kAbgSigma + k), arcsec);
     env_f[std::string(kAbg[k]) + "_arcsec"] = e;
   }
-  for (const StateBlock& b : kStateLayout) {
+  for (const StateBlock& b : d.filter_layout.blocks) {
     if (b.attitude) continue;
     for (int i = 0; i < b.size; ++i) {
       json e = envelope_json(fine_series_envelope(d, FineSeries::error(b) + i), b.unit_si);
@@ -234,7 +234,7 @@ json envelopes_json(const McData& d) {
     }
   }
   double lo = 0, hi = 0;
-  chi2_mean_band95(kStates, std::max(1, d.runs - d.failed()), &lo, &hi);
+  chi2_mean_band95(d.filter_states, std::max(1, d.runs - d.failed()), &lo, &hi);
   env_f["nees"] = {{"mean", scaled(fine_series_mean(d, FineSeries::kNees), 1.0)},
                    {"band95", {lo, hi}}};
   return {{"coarse", env_c}, {"fine", env_f}};
@@ -599,7 +599,7 @@ json build_report(const Case& c, const McData& d, const McOptions& opt, const Re
   for (const auto& [run, reason] : d.failures) failed.push_back({{"run", run}, {"reason", reason}});
   j["failed_runs"] = failed;  // the lowest kMaxListedFailures; /runs/failed counts them all
   j["performance"] = performance_json(c, d, ctx);
-  j["state_layout"] = state_layout_json();
+  j["state_layout"] = state_layout_json(d.filter_layout);
   j["coarse_solvers"] = solvers_json();
   j["phases"] = phases_json(c, d);
   j["coarse_solver_comparison"] = solver_comparison_json(c, d);

@@ -5,6 +5,7 @@
 #include <ostream>
 #include <sstream>
 
+#include "fine_augmented.hpp"
 #include "report.hpp"  // tool_json
 #include "units.hpp"
 #include "version.hpp"
@@ -72,10 +73,31 @@ json build_run_json(const Case& c, const RunResult& r) {
       for (int i = 0; i < b.size; ++i) e.push_back(last.error(b.offset + i) / b.unit_si);
       fine[std::string(b.id) + "_error_" + b.unit] = e;
     }
+    // The augmented filter's blocks (fine_augmented.hpp): errors and the filter's sigmas.
+    const FilterLayout layout = FilterLayout::of_kinds(r.fine.augmented_kinds);
+    for (std::size_t bi = kStateLayout.size(); bi < layout.blocks.size(); ++bi) {
+      const StateBlock& b = layout.blocks[bi];
+      json e = json::array(), sg = json::array();
+      for (int i = 0; i < b.size; ++i) {
+        e.push_back(last.aug_error(b.offset - kStates + i) / b.unit_si);
+        sg.push_back(last.aug_sigma(b.offset - kStates + i) / b.unit_si);
+      }
+      fine[std::string(b.id) + "_error_" + b.unit] = e;
+      fine[std::string("filter_sigma_") + b.id + "_" + b.unit] = sg;
+    }
     j["fine"] = fine;
   }
   return j;
 }
+
+namespace {
+/// The report unit of augmented state i (0-based after Eq 20's nine).
+double aug_unit(const FilterLayout& layout, int i) {
+  for (const StateBlock& b : layout.blocks)
+    if (kStates + i >= b.offset && kStates + i < b.offset + b.size) return b.unit_si;
+  return 1.0;
+}
+}  // namespace
 
 std::vector<std::string> history_columns() {
   std::vector<std::string> cols = {"phase_id", "t_s"};
@@ -96,8 +118,23 @@ std::vector<std::string> history_columns() {
   return cols;
 }
 
+std::vector<std::string> history_columns(const FilterLayout& layout) {
+  std::vector<std::string> cols = history_columns();
+  for (const char* what : {"_hat_", "sigma_", "_error_"})
+    for (std::size_t bi = kStateLayout.size(); bi < layout.blocks.size(); ++bi) {
+      const StateBlock& b = layout.blocks[bi];
+      for (int i = 0; i < b.size; ++i) {
+        const std::string comp = std::string(component_name(b.size, i)) + "_" + b.unit;
+        cols.push_back(std::string(what) == "sigma_" ? "sigma_" + std::string(b.id) + "_" + comp
+                                                     : b.id + std::string(what) + comp);
+      }
+    }
+  return cols;
+}
+
 std::string build_history_csv(const RunResult& r) {
-  const std::vector<std::string> cols = history_columns();
+  const FilterLayout layout = FilterLayout::of_kinds(r.fine.augmented_kinds);
+  const std::vector<std::string> cols = history_columns(layout);
   std::ostringstream csv;
   csv << std::setprecision(10);
   for (std::size_t i = 0; i < cols.size(); ++i) csv << (i ? "," : "") << cols[i];
@@ -123,7 +160,12 @@ std::string build_history_csv(const RunResult& r) {
     for (const StateBlock& b : kStateLayout)
       if (!b.attitude)
         for (int i = 0; i < b.size; ++i) csv << "," << Cell{s.error(b.offset + i) / b.unit_si};
-    csv << "," << Cell{s.nees} << "\n";
+    csv << "," << Cell{s.nees};
+    const int m = layout.augmented();
+    for (int i = 0; i < m; ++i) csv << "," << Cell{ep.x_aug(i) / aug_unit(layout, i)};
+    for (int i = 0; i < m; ++i) csv << "," << Cell{s.aug_sigma(i) / aug_unit(layout, i)};
+    for (int i = 0; i < m; ++i) csv << "," << Cell{s.aug_error(i) / aug_unit(layout, i)};
+    csv << "\n";
   }
   return csv.str();
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "alignment.hpp"
+#include "fine_augmented.hpp"
 
 namespace platalign {
 
@@ -28,6 +29,9 @@ nlohmann::json build_run_json(const Case& c, const RunResult& r);
 
 /// The header of history.csv, in column order.
 std::vector<std::string> history_columns();
+/// The same, then for an augmented filter (fine_augmented.hpp) each block's estimates,
+/// sigmas and errors (<id>_hat_<component>_<unit>, sigma_<id>_..., <id>_error_...).
+std::vector<std::string> history_columns(const FilterLayout& layout);
 /// history.csv of one run (header line, then the rows).
 std::string build_history_csv(const RunResult& r);
 

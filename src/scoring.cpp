@@ -4,6 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "fine_augmented.hpp"
 #include "linalg.hpp"
 
 namespace platalign {
@@ -13,6 +14,37 @@ void true_state(const StateBlock& block, const SensorErrors& e, double* out) {
   const Vec3* v = id == "drift" ? &e.k_g0 : id == "bias" ? &e.K_a0 : nullptr;
   if (!v) throw std::logic_error(std::string("scoring: no true value for state block ") + block.id);
   for (int i = 0; i < 3; ++i) out[i] = (*v)(i);
+}
+
+void true_augmented_state(AugmentKind kind, const SensorErrors& e, double* out) {
+  const auto off_diagonals = [out](const Mat3& C) {  // (xy, xz, yx, yz, zx, zy) of I + E
+    const int idx[6][2] = {{0, 1}, {0, 2}, {1, 0}, {1, 2}, {2, 0}, {2, 1}};
+    for (int i = 0; i < 6; ++i) out[i] = C(idx[i][0], idx[i][1]);
+  };
+  const auto row_major = [out](const Mat3& K) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) out[3 * i + j] = K(i, j);
+  };
+  const auto vec3 = [out](const Vec3& v) {
+    for (int i = 0; i < 3; ++i) out[i] = v(i);
+  };
+  switch (kind) {
+    case AugmentKind::kTorquerScaleFactor:
+      return vec3(e.dK_G);
+    case AugmentKind::kTorquerMisalignment:
+      return off_diagonals(e.C_sg_p);
+    case AugmentKind::kGSensitiveDrift:
+      return row_major(e.K_g1);
+    case AugmentKind::kDriftCrossTerms:
+      return row_major(e.K_g3);
+    case AugmentKind::kAccScaleFactor:
+      return vec3(e.K_a1);
+    case AugmentKind::kAccAsymmetry:
+      return vec3(e.K_a1s);
+    case AugmentKind::kAccMisalignment:
+      return off_diagonals(e.C_p_sa);
+  }
+  throw std::logic_error("scoring: no true value for an augmented block");
 }
 
 void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseResult& coarse,
@@ -47,6 +79,17 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
   StateVec truth = StateVec::Zero();  // the true value of every non-attitude state
   for (const StateBlock& b : kStateLayout)
     if (!b.attitude) true_state(b, draws.errors, truth.data() + b.offset);
+  // The augmented blocks' true values, in state order (empty for the 9-state filter).
+  Eigen::VectorXd aug_truth;
+  if (!fine.epochs.empty() && fine.epochs.front().x_aug.size() > 0) {
+    aug_truth.resize(fine.epochs.front().x_aug.size());
+    int i = 0;
+    for (const AugmentKind k : fine.augmented_kinds) {
+      true_augmented_state(k, draws.errors, aug_truth.data() + i);
+      i += augment_info(k).size;
+    }
+    if (i != aug_truth.size()) throw std::logic_error("score_fine: augmented layout mismatch");
+  }
   for (const FineEpoch& ep : fine.epochs) {
     FineEpochScore& s = out.fine.emplace_back();  // in place
     s.t_s = ep.t_s;
@@ -65,7 +108,29 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
         for (int i = b.offset; i < b.offset + b.size; ++i) s.error(i) = truth(i) - ep.x(i);
       }
     }
-    s.nees = inverse_quadratic_form(ep.P, s.error);  // +inf if P is not positive definite
+    if (aug_truth.size() == 0) {
+      s.nees = inverse_quadratic_form(ep.P, s.error);  // +inf if P is not positive definite
+    } else {
+      s.aug_error = aug_truth - ep.x_aug;
+      s.aug_sigma = ep.P_full.diagonal().tail(aug_truth.size()).cwiseMax(0.0).cwiseSqrt();
+      // Over Eq 20's states and every augmented component with variance: one of prior
+      // sigma 0 keeps a zero row and column in P (nothing reaches it) and, held at the
+      // truth's mean, a zero error; one with an error and no variance is kept, and its
+      // NEES is infinite.
+      std::vector<int> kept;
+      for (int i = 0; i < kStates; ++i) kept.push_back(i);
+      for (int i = 0; i < aug_truth.size(); ++i)
+        if (ep.P_full(kStates + i, kStates + i) > 0.0 || s.aug_error(i) != 0.0)
+          kept.push_back(kStates + i);
+      const int n = static_cast<int>(kept.size());
+      Eigen::VectorXd e(n);
+      Eigen::MatrixXd P(n, n);
+      for (int a = 0; a < n; ++a) {
+        e(a) = kept[a] < kStates ? s.error(kept[a]) : s.aug_error(kept[a] - kStates);
+        for (int b = 0; b < n; ++b) P(a, b) = ep.P_full(kept[a], kept[b]);
+      }
+      s.nees = inverse_quadratic_form(P, e);
+    }
     if (!s.abg.allFinite() || s.abg.cwiseAbs().maxCoeff() > kSmallAngleLimitRad)
       return "fine filter diverged: attitude error beyond 0.1 rad (small-angle model broken) at t "
              "= " +

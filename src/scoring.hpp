@@ -20,7 +20,10 @@ struct FineEpochScore {
   Vec3 abg_sigma = Vec3::Zero();      ///< the filter's 1-sigma of alpha, beta, gamma
   StateVec error = StateVec::Zero();  ///< truth - estimate (attitude block: log(C_c^T C_p))
   StateVec sigma = StateVec::Zero();  ///< sqrt(diag P)
-  double nees = 0.0;                  ///< error^T P^-1 error
+  double nees = 0.0;                  ///< error^T P^-1 error, over every state of the filter
+  /// The augmented filter's blocks (fine_augmented.hpp), else empty: truth - estimate and
+  /// the filter's 1-sigma, in state order after Eq 20's nine.
+  Eigen::VectorXd aug_error, aug_sigma;
 };
 
 struct RunScore {
@@ -36,6 +39,10 @@ struct RunScore {
 /// against), written to out[0..size). Throws std::logic_error for a block it does not
 /// know: a new block must say here what it estimates.
 void true_state(const StateBlock& block, const SensorErrors& errors, double* out);
+
+/// The true value of an augmented block (fine_augmented.hpp) in a run, in its component
+/// order (fine_augmented.hpp component_name), written to out[0..size).
+void true_augmented_state(AugmentKind kind, const SensorErrors& errors, double* out);
 
 /// The attitude beyond which the filter's small-angle model is broken (rad).
 inline constexpr double kSmallAngleLimitRad = 0.1;

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "fine_augmented.hpp"
+
 namespace platalign {
 
 using nlohmann::json;
@@ -65,8 +67,19 @@ json build_trace(const Case& c, const RunResult& r) {
                           {"history_t_s", hist_t}};
   // P0 as the filter builds it (rotated into c at the start of the fine phase).
   const auto& fs = c.fine;
-  const StateMat P0 =
-      initial_covariance(fs, C_i_n(c.site, meas.timeline.coarse_end_s()) * r.coarse.C_c_i_end);
+  const Eigen::MatrixXd P0 = augmented_initial_covariance(
+      fs, C_i_n(c.site, meas.timeline.coarse_end_s()) * r.coarse.C_c_i_end);
+  // The augmented blocks (docs/algorithm.md §11), in state order after Eq 20's nine; P0
+  // above covers them. Empty for the 9-state filter.
+  json augment = json::array();
+  json aug_truth = json::array();
+  for (const AugmentSpec& a : fs.augment) {
+    augment.push_back(
+        {{"id", to_string(a.kind)}, {"size", a.sigma.size()}, {"x0", a.x0}, {"sigma", a.sigma}});
+    std::vector<double> t(a.sigma.size());
+    true_augmented_state(a.kind, r.draws.errors, t.data());
+    for (double v : t) aug_truth.push_back(v);
+  }
   j["fine_settings"] = {
       {"P0", matN(P0)},
       {"P0_n_sigma_rad", {fs.P0_level_sigma_rad, fs.P0_azimuth_sigma_rad, fs.P0_level_sigma_rad}},
@@ -75,7 +88,8 @@ json build_trace(const Case& c, const RunResult& r) {
       {"q_acc_bias", fs.Q_acc_bias_rw_psd},
       {"R", mat(measurement_covariance(fs))},
       {"feedback_drift", fs.feedback_drift},
-      {"feedback_sign", fs.feedback_sign}};
+      {"feedback_sign", fs.feedback_sign},
+      {"augment", augment}};
   json ct = json::array(), cC = json::array();
   const std::vector<int> hist_k = meas.timeline.coarse_history_periods();
   for (std::size_t i = 0; i < r.coarse.history_t_s.size(); ++i) {
@@ -83,7 +97,8 @@ json build_trace(const Case& c, const RunResult& r) {
     cC.push_back(mat(tr.C_p_n[hist_k[i]]));
   }
   json ft = json::array(), fC = json::array(), cft = json::array(), cfC = json::array(),
-       cx = json::array(), csig = json::array(), cabg = json::array();
+       cx = json::array(), csig = json::array(), cabg = json::array(), cxa = json::array(),
+       csa = json::array();
   for (std::size_t e = 0; e < r.fine.epochs.size(); ++e) {
     const FineEpoch& ep = r.fine.epochs[e];
     const FineEpochScore& sc = r.score.fine[e];
@@ -98,6 +113,13 @@ json build_trace(const Case& c, const RunResult& r) {
     cx.push_back(xs);
     csig.push_back(ss);
     cabg.push_back(vec(sc.abg));
+    json xa = json::array(), sa = json::array();
+    for (Eigen::Index i = 0; i < ep.x_aug.size(); ++i) {
+      xa.push_back(ep.x_aug(i));
+      sa.push_back(sc.aug_sigma(i));
+    }
+    cxa.push_back(xa);
+    csa.push_back(sa);
   }
   j["truth"] = {{"C_p_n_t0", mat(tr.C_p_n[0])},
                 {"coarse_t_s", ct},
@@ -106,6 +128,7 @@ json build_trace(const Case& c, const RunResult& r) {
                 {"fine_C_p_n", fC},
                 {"D_F_rad_per_s", vec(r.draws.errors.k_g0)},
                 {"K_a0_mps2", vec(r.draws.errors.K_a0)},
+                {"augmented", aug_truth},
                 {"f_p_clean_mps2", fc}};
   json chabg = json::array();
   for (const auto& a : r.score.coarse_history_abg)
@@ -117,7 +140,9 @@ json build_trace(const Case& c, const RunResult& r) {
               {"fine_C_c_n", cfC},
               {"fine_x", cx},
               {"fine_sigma", csig},
-              {"fine_abg_rad", cabg}};
+              {"fine_abg_rad", cabg},
+              {"fine_x_aug", cxa},
+              {"fine_sigma_aug", csa}};
   return j;
 }
 

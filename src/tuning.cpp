@@ -135,6 +135,8 @@ std::vector<std::string> unmodelled_terms(const Case& c) {
   const auto& a = c.accelerometer;
   const auto& g = c.gyro;
   auto add = [&](bool on, const char* key) {
+    for (const AugmentSpec& aug : c.fine.augment)
+      if (aug.source == key) return;  // estimated by the augmented filter
     if (on) out.emplace_back(key);
   };
   add(a.scale_factor.enabled, "/accelerometer/scale_factor_ppm");
@@ -155,6 +157,23 @@ std::vector<std::string> tuning_warnings(const Case& c) {
     out.push_back(key +
                   " is enabled in the truth model and not in the filter's state: the filter "
                   "cannot be consistent with it (see the NEES)");
+  const auto enabled = [&](const std::string& key) {
+    const auto& a = c.accelerometer;
+    const auto& g = c.gyro;
+    return key == "/accelerometer/scale_factor_ppm"      ? a.scale_factor.enabled
+           : key == "/accelerometer/asymmetry_ppm"       ? a.asymmetry.enabled
+           : key == "/accelerometer/misalignment_arcsec" ? a.misalignment.enabled
+           : key == "/gyro/g_sensitive_deg_per_h_per_g"  ? g.g_sensitive.enabled
+           : key == "/gyro/cross_terms_deg_per_h_per_g2" ? g.cross_terms.enabled
+           : key == "/gyro/torquer_misalignment_arcsec"  ? g.torquer_misalignment.enabled
+           : key == "/gyro/torquer_scale_factor_ppm"     ? g.torquer_scale_factor.enabled
+                                                         : true;
+  };
+  for (const AugmentSpec& aug : c.fine.augment)
+    if (!enabled(aug.source))
+      out.push_back(aug.source +
+                    " is off in the truth model and estimated by the filter (/fine/augment, prior "
+                    "from its mean and sigma): the filter is told of an error that is not there");
   return out;
 }
 

@@ -2,7 +2,7 @@
 #  * io/ includes only io/;
 #  * report/ includes only io/, report/ and version.hpp (it reads report.json, never the
 #    simulator);
-#  * the estimators (coarse, fine, fine_model, fine_kernel) include nothing of the simulator's truth:
+#  * the estimators (coarse, fine, fine_model, fine_kernel, fine_augmented) include nothing of the simulator's truth:
 #    not truth.hpp, sensors.hpp, rng.hpp, cvode.hpp, scoring.hpp, alignment.hpp.
 # Run as: cmake -DSRC=<repo>/src -P layering.cmake  (exit status 1 and the offending lines)
 if(NOT DEFINED SRC)
@@ -27,8 +27,8 @@ function(check_files glob allowed_regex)
 endfunction()
 check_files("io/*.[ch]pp" "^io/")
 check_files("report/*.[ch]pp" "^(io/|report/|version\\.hpp$)")
-foreach(est coarse fine fine_model fine_kernel)
-  check_files("${est}.[ch]pp" "^(case|coarse|earth|fine|fine_kernel|fine_model|linalg|measurements|quadrature|rotation|timeline|units)\\.hpp$")
+foreach(est coarse fine fine_model fine_kernel fine_augmented)
+  check_files("${est}.[ch]pp" "^(case|coarse|earth|fine|fine_augmented|fine_kernel|fine_model|linalg|measurements|quadrature|rotation|timeline|units)\\.hpp$")
 endforeach()
 if(violations)
   message(FATAL_ERROR "layering: includes across a layer boundary:${violations}")

@@ -773,3 +773,36 @@ BOOST_AUTO_TEST_CASE(shipped_cases_are_paper_references) {
     BOOST_TEST(!c.requirements.accept_inconsistent_filter, name);
   }
 }
+
+// /fine/augment: each block takes its prior from the case's own sensor term (mean and
+// sigma, SI), in list order; a component of sigma 0 is not counted in the NEES; unknown,
+// repeated and period-mean cases are refused naming the item.
+BOOST_AUTO_TEST_CASE(augmented_blocks_take_their_prior_from_the_sensors) {
+  json doc =
+      with({{"gyro",
+             {{"torquer_scale_factor_ppm",
+               {{"enabled", true}, {"mean", {1.0, 2.0, 3.0}}, {"sigma", {10.0, 0.0, 10.0}}}}}},
+            {"accelerometer",
+             {{"misalignment_arcsec", {{"enabled", true}, {"mean", 0.0}, {"sigma", 5.0}}}}},
+            {"fine", {{"augment", {"acc_misalignment", "torquer_scale_factor"}}}}});
+  const Case c = parse_case(doc, "doc.json");
+  BOOST_REQUIRE(c.fine.augment.size() == 2u);
+  BOOST_TEST(std::string(to_string(c.fine.augment[0].kind)) == "acc_misalignment");
+  BOOST_TEST(c.fine.augment[0].sigma.size() == 6u);
+  BOOST_TEST(rel_close(c.fine.augment[0].sigma[5], 5.0 * units::arcsec));
+  BOOST_TEST(c.fine.augment[1].source == "/gyro/torquer_scale_factor_ppm");
+  BOOST_TEST(rel_close(c.fine.augment[1].x0[2], 3.0 * units::ppm));
+  BOOST_TEST(c.fine.augment[1].sigma[1] == 0.0);
+  BOOST_TEST(c.fine.states() == 18);
+  BOOST_TEST(c.fine.nees_dof() == 17);
+  BOOST_TEST(parse_case(with(json::object()), "doc.json").fine.states() == 9);
+
+  expect_rejected(with({{"fine", {{"augment", {"torquer_scale"}}}}}),
+                  {"/fine/augment/0", "torquer_scale_factor"});
+  expect_rejected(with({{"fine", {{"augment", {"acc_scale_factor", "acc_scale_factor"}}}}}),
+                  {"/fine/augment/1", "listed twice"});
+  expect_rejected(with({{"fine", {{"augment", "acc_scale_factor"}}}}), {"/fine/augment"});
+  expect_rejected(with({{"accelerometer", {{"sample", "period_mean"}}},
+                        {"fine", {{"augment", {"acc_scale_factor"}}}}}),
+                  {"/fine/augment/0", "instantaneous"});
+}
