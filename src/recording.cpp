@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "fine_augmented.hpp"
 #include "io/binary.hpp"  // fnv1a64
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
@@ -204,6 +205,15 @@ json angles_json(const Mat3& C_p_n) {
 }
 
 /// The filter's 1-sigma of alpha, beta, gamma (n axes) at one epoch.
+/// State i of an epoch's estimate and its 1-sigma: Eq 20's nine from x and P, an
+/// augmented one (fine_augmented.hpp) from x_aug and P_full.
+double estimate(const FineEpoch& ep, int i) {
+  return i < kStates ? ep.x(i) : ep.x_aug(i - kStates);
+}
+double sigma(const FineEpoch& ep, int i) {
+  return std::sqrt(std::max(0.0, i < kStates ? ep.P(i, i) : ep.P_full(i, i)));
+}
+
 Vec3 abg_sigma(const FineEpoch& ep) {
   const Mat3 P_n = ep.C_c_n * ep.P.block<3, 3>(kPhi, kPhi) * ep.C_c_n.transpose();
   return P_n.diagonal().cwiseMax(0.0).cwiseSqrt();
@@ -300,18 +310,19 @@ json build_align_run_json(const Case& c, const std::string& case_file, const Rec
                    {"history", hist}};
   }
   json epochs = json::array();
+  const FilterLayout layout = FilterLayout::of_kinds(a.fine.augmented_kinds);
   for (const FineEpoch& ep : a.fine.epochs) {
     json e = {{"t_s", ep.t_s}, {"C_p_n", mat_json(ep.C_c_n)}, {"attitude", angles_json(ep.C_c_n)}};
     const Vec3 s = abg_sigma(ep);
     e["filter_sigma"] = {{"alpha_arcsec", s(0) / units::arcsec},
                          {"beta_arcsec", s(1) / units::arcsec},
                          {"gamma_arcsec", s(2) / units::arcsec}};
-    for (const StateBlock& b : kStateLayout) {
+    for (const StateBlock& b : layout.blocks) {
       if (b.attitude) continue;
       json est = json::array(), sig = json::array();
       for (int i = 0; i < b.size; ++i) {
-        est.push_back(ep.x(b.offset + i) / b.unit_si);
-        sig.push_back(std::sqrt(std::max(0.0, ep.P(b.offset + i, b.offset + i))) / b.unit_si);
+        est.push_back(estimate(ep, b.offset + i) / b.unit_si);
+        sig.push_back(sigma(ep, b.offset + i) / b.unit_si);
       }
       e[std::string(b.id) + "_hat_" + b.unit] = est;
       e[std::string(b.id) + "_sigma_" + b.unit] = sig;
@@ -325,22 +336,23 @@ json build_align_run_json(const Case& c, const std::string& case_file, const Rec
 std::string build_align_history_csv(const AlignedRecording& a) {
   std::ostringstream csv;
   csv << std::setprecision(15);
+  const FilterLayout layout = FilterLayout::of_kinds(a.fine.augmented_kinds);
   csv << "phase_id,t_s,roll_deg,pitch_deg,azimuth_deg";
-  for (const StateBlock& b : kStateLayout)
+  for (const StateBlock& b : layout.blocks)
     for (int i = 0; i < b.size; ++i)
-      csv << "," << b.id << "_hat_" << kAxisNames[i] << "_" << b.unit;
+      csv << "," << b.id << "_hat_" << component_name(b.size, i) << "_" << b.unit;
   csv << ",sigma_alpha_arcsec,sigma_beta_arcsec,sigma_gamma_arcsec";
-  for (const StateBlock& b : kStateLayout)
+  for (const StateBlock& b : layout.blocks)
     if (!b.attitude)
       for (int i = 0; i < b.size; ++i)
-        csv << ",sigma_" << b.id << "_" << kAxisNames[i] << "_" << b.unit;
+        csv << ",sigma_" << b.id << "_" << component_name(b.size, i) << "_" << b.unit;
   csv << "\n";
   auto cell = [&](double v) -> std::ostream& {
     if (std::isnan(v)) return csv << ",nan";
     return csv << "," << v;
   };
   int per_row = 0;
-  for (const StateBlock& b : kStateLayout) per_row += b.size + (b.attitude ? 3 : b.size);
+  for (const StateBlock& b : layout.blocks) per_row += b.size + (b.attitude ? 3 : b.size);
   for (std::size_t i = 0; i < a.coarse.history_t_s.size(); ++i) {
     csv << 0 << "," << a.coarse.history_t_s[i];
     const Vec3 ang = attitude_angles(a.coarse.history_C_p_n[i]) / units::deg;
@@ -352,14 +364,13 @@ std::string build_align_history_csv(const AlignedRecording& a) {
     csv << 1 << "," << ep.t_s;
     const Vec3 ang = attitude_angles(ep.C_c_n) / units::deg;
     for (int k = 0; k < 3; ++k) cell(ang(k));
-    for (const StateBlock& b : kStateLayout)
-      for (int i = 0; i < b.size; ++i) cell(ep.x(b.offset + i) / b.unit_si);
+    for (const StateBlock& b : layout.blocks)
+      for (int i = 0; i < b.size; ++i) cell(estimate(ep, b.offset + i) / b.unit_si);
     const Vec3 s = abg_sigma(ep);
     for (int k = 0; k < 3; ++k) cell(s(k) / units::arcsec);
-    for (const StateBlock& b : kStateLayout)
+    for (const StateBlock& b : layout.blocks)
       if (!b.attitude)
-        for (int i = 0; i < b.size; ++i)
-          cell(std::sqrt(std::max(0.0, ep.P(b.offset + i, b.offset + i))) / b.unit_si);
+        for (int i = 0; i < b.size; ++i) cell(sigma(ep, b.offset + i) / b.unit_si);
     csv << "\n";
   }
   return csv.str();

@@ -280,3 +280,29 @@ BOOST_FIXTURE_TEST_CASE(messages_name_the_real_line_and_field, Fixture) {
                e.what());
   }
 }
+
+// The augmented filter (fine_augmented.hpp) on recorded data: an exported run of
+// full_error_model_augmented aligned through `align` gives its attitudes and its sensor-
+// error estimates bit for bit, and run.json carries each block's estimate and sigma.
+BOOST_AUTO_TEST_CASE(an_augmented_case_aligns_a_trace_with_its_sensor_error_estimates) {
+  const Case c = load_case(case_path("full_error_model_augmented"));
+  const RunResult r = run_alignment(c, c.monte_carlo.seed, 1);
+  BOOST_REQUIRE(r.ok);
+  TempDir tmp;
+  const std::string file = tmp.write("trace.json", build_trace(c, r).dump());
+  const Recording rec = load_recording(file, c.timing.torque_period_s, c.gravity.magnitude(c.site));
+  const AlignedRecording a = align_recording(c, rec);
+  BOOST_REQUIRE(a.ok);
+  BOOST_REQUIRE(a.fine.epochs.size() == r.fine.epochs.size());
+  for (std::size_t e = 0; e < a.fine.epochs.size(); ++e) {
+    BOOST_TEST((a.fine.epochs[e].C_c_n - r.fine.epochs[e].C_c_n).cwiseAbs().maxCoeff() == 0.0);
+    BOOST_TEST((a.fine.epochs[e].x_aug - r.fine.epochs[e].x_aug).cwiseAbs().maxCoeff() == 0.0);
+  }
+  const json run = build_align_run_json(c, case_path("full_error_model_augmented"), rec, a);
+  const json& last = run.at("fine").at("epochs").back();
+  BOOST_TEST(last.at("torquer_scale_factor_hat_ppm").size() == 3u);
+  BOOST_TEST(last.at("acc_misalignment_sigma_arcsec").size() == 6u);
+  BOOST_TEST(last.at("torquer_scale_factor_sigma_ppm").at(1).get<double>() < 10.0);  // prior 10
+  const std::string csv = build_align_history_csv(a);
+  BOOST_TEST(csv.find(",g_sensitive_drift_hat_zz_deg_per_h_per_g,") != std::string::npos);
+}
