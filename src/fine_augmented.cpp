@@ -43,21 +43,30 @@ Vec3 cross_products(const Vec3& f) { return {f.x() * f.y(), f.x() * f.z(), f.y()
 /// The block's columns of the attitude error rate (gyro blocks) at (w_cmd, f_c).
 Eigen::MatrixXd block_rate(AugmentKind k, const Vec3& w_cmd, const Vec3& f_c) {
   switch (k) {
-    case AugmentKind::kTorquerScaleFactor: return Mat3(w_cmd.asDiagonal());
-    case AugmentKind::kTorquerMisalignment: return installation_jacobian(w_cmd);
-    case AugmentKind::kGSensitiveDrift: return matrix_jacobian(f_c);
-    case AugmentKind::kDriftCrossTerms: return matrix_jacobian(cross_products(f_c));
-    default: return Eigen::MatrixXd::Zero(3, augment_info(k).size);
+    case AugmentKind::kTorquerScaleFactor:
+      return Mat3(w_cmd.asDiagonal());
+    case AugmentKind::kTorquerMisalignment:
+      return installation_jacobian(w_cmd);
+    case AugmentKind::kGSensitiveDrift:
+      return matrix_jacobian(f_c);
+    case AugmentKind::kDriftCrossTerms:
+      return matrix_jacobian(cross_products(f_c));
+    default:
+      return Eigen::MatrixXd::Zero(3, augment_info(k).size);
   }
 }
 
 /// The block's columns of H (accelerometer blocks) at the prediction g_c.
 Eigen::MatrixXd block_measurement(AugmentKind k, const Vec3& g_c) {
   switch (k) {
-    case AugmentKind::kAccScaleFactor: return Mat3(g_c.asDiagonal());
-    case AugmentKind::kAccAsymmetry: return Mat3(g_c.cwiseAbs().asDiagonal());
-    case AugmentKind::kAccMisalignment: return installation_jacobian(g_c);
-    default: return Eigen::MatrixXd::Zero(3, augment_info(k).size);
+    case AugmentKind::kAccScaleFactor:
+      return Mat3(g_c.asDiagonal());
+    case AugmentKind::kAccAsymmetry:
+      return Mat3(g_c.cwiseAbs().asDiagonal());
+    case AugmentKind::kAccMisalignment:
+      return installation_jacobian(g_c);
+    default:
+      return Eigen::MatrixXd::Zero(3, augment_info(k).size);
   }
 }
 
@@ -196,8 +205,8 @@ Eigen::VectorXd augmented_initial_state(const FineSpec& f) {
   return x;
 }
 
-void fine_align_augmented(const FineSetup& setup, const Measurements& meas,
-                          const Mat3& C_c_i_start, FineResult& res) {
+void fine_align_augmented(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
+                          FineResult& res) {
   if (meas.sample != SampleKind::kInstantaneous)
     throw std::logic_error("fine_align_augmented: instantaneous samples only (case.cpp refuses)");
   const Timeline& tl = meas.timeline;
@@ -217,8 +226,8 @@ void fine_align_augmented(const FineSetup& setup, const Measurements& meas,
   res.epochs.reserve(tl.fine_epochs);
   Mat3 C_c_i = C_c_i_start;
   Eigen::VectorXd x = augmented_initial_state(setup.tuning);  // §4.1 and the blocks' means
-  Eigen::MatrixXd P = augmented_initial_covariance(
-      setup.tuning, C_i_n(setup.nav.site, tl.coarse_end_s()) * C_c_i);
+  Eigen::MatrixXd P =
+      augmented_initial_covariance(setup.tuning, C_i_n(setup.nav.site, tl.coarse_end_s()) * C_c_i);
   P = (0.5 * (P + P.transpose())).eval();
   Feedback fb{setup.tuning.feedback_sign, setup.tuning.feedback_drift, Vec3::Zero()};
   Eigen::MatrixXd Phi_top(3, n), Rows(3, n), H(3, n), HP(3, n), Kt(3, n), KHP(n, n);
@@ -247,7 +256,7 @@ void fine_align_augmented(const FineSetup& setup, const Measurements& meas,
     Phi_top.rightCols(m) = B;
     const Vec3 x_phi = Phi_top * x;
     x.segment<3>(kPhi) = x_phi;
-    Rows.noalias() = Phi_top * P;                 // phi rows of Phi P
+    Rows.noalias() = Phi_top * P;                  // phi rows of Phi P
     const Mat3 P_pp = Rows * Phi_top.transpose();  // Phi P Phi^T, phi-phi
     P.topRows(3) = Rows;
     P.leftCols(3) = Rows.transpose();

@@ -86,7 +86,7 @@ Eigen::VectorXd augmented_initial_state(const FineSpec& f);
 /// The augmented filter over the fine phase (instantaneous samples only; the case refuses
 /// the other kind). Fills each FineEpoch's x, P (Eq 20's states: the estimate and the
 /// marginal covariance) and x_aug, P_full.
-void fine_align_augmented(const FineSetup& setup, const Measurements& meas,
-                          const Mat3& C_c_i_start, FineResult& out);
+void fine_align_augmented(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
+                          FineResult& out);
 
 }  // namespace platalign

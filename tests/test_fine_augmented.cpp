@@ -192,8 +192,8 @@ BOOST_AUTO_TEST_CASE(with_a_zero_prior_block_it_is_the_nine_state_filter) {
     const StateVec sy = y.P.diagonal().cwiseSqrt();
     sig = std::max(sig, ((x.P.diagonal().cwiseSqrt() - sy).array() / sy.array()).abs().maxCoeff());
     est = std::max(est, ((x.x - y.x).tail<6>().array() / sy.tail<6>().array()).abs().maxCoeff());
-    nees = std::max(nees, std::abs(a.score.fine[j].nees - b.score.fine[j].nees) /
-                              b.score.fine[j].nees);
+    nees = std::max(nees,
+                    std::abs(a.score.fine[j].nees - b.score.fine[j].nees) / b.score.fine[j].nees);
     BOOST_TEST(x.x_aug.cwiseAbs().maxCoeff() == 0.0);  // held at its mean, exactly
     BOOST_TEST(x.P_full.rightCols(3).cwiseAbs().maxCoeff() == 0.0);
   }
@@ -227,8 +227,8 @@ BOOST_AUTO_TEST_CASE(augmented_filter_is_consistent_where_the_nine_state_is_not)
   chi2_mean_band95(48, o.runs, &lo, &hi);
   const double nees_a = da.final_fine(FineSeries::kNees).mean;
   const double nees_n = dn.final_fine(FineSeries::kNees).mean;
-  BOOST_TEST_MESSAGE("NEES: augmented " << nees_a << " in [" << lo << ", " << hi
-                                        << "], 9-state " << nees_n << " (dof 9)");
+  BOOST_TEST_MESSAGE("NEES: augmented " << nees_a << " in [" << lo << ", " << hi << "], 9-state "
+                                        << nees_n << " (dof 9)");
   BOOST_TEST(nees_a >= lo);
   BOOST_TEST(nees_a <= hi);
   BOOST_TEST(nees_n > 100.0 * 9);
