@@ -14,7 +14,8 @@
 %     --alt-numerics        expm/inv instead of Rodrigues/mrdivide on the Octave side
 %     --no-truth            skip the truth checks
 %     --tol-sigma=auto      1-sigma tolerance = 10 x the reference's own disagreement
-%                           under other rounding (expm/inv), floor 1e-9
+%                           under other rounding (expm/inv), floor 1e-9 (augmented
+%                           trace: the augmented 1-sigma values included)
 %     --tol-attitude=X --tol-state=X --tol-sigma=X   override tolerances (arcsec,
 %                           posterior sigma, rel)
 %
@@ -75,6 +76,10 @@ try
     cc_alt = cc_opts; cc_alt.alt_numerics = true;
     cc_refalt = pa_run_reference(cc_trp, cc_alt);
     cc_self = max(max(abs(cc_refalt.fine_sigma - cc_ref.fine_sigma) ./ abs(cc_ref.fine_sigma)));
+    if ~isempty(cc_ref.fine_sigma_aug)      % augmented filter: its 1-sigma values too
+      cc_self = max(cc_self, max(max(abs(cc_refalt.fine_sigma_aug - cc_ref.fine_sigma_aug) ...
+                                     ./ abs(cc_ref.fine_sigma_aug))));
+    end
     cc_tol.sigma_rel = max(1e-9, 10 * cc_self);
     printf('1-sigma tolerance (auto): reference vs itself with other rounding %.3e rel -> tol %.3e\n', ...
            cc_self, cc_tol.sigma_rel);

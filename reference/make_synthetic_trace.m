@@ -4,6 +4,9 @@
 %   octave-cli --no-gui reference/make_synthetic_trace.m OUT.json [options]
 %     --seed=N  --total=S (60)  --coarse=S (10)  --solver=paper|triad|optimal (optimal)
 %     --sample=instantaneous|period_mean  --still  --feedback-drift  --rate=DEG_S (6)
+%     --augment=all|ID,ID,...  augmented filter blocks (pa_augment; truth drawn from the
+%                            sigmas of cases/full_error_model_augmented.json)
+%     --aug-scale=X          those sigmas times X (1)
 %     --cpp-variant=alt      fill cpp with expm/inv numerics (to measure the round-off-level
 %                            agreement two independent implementations can reach)
 %     --cpp-variant=svd      fill cpp with the plain SVD 'optimal' coarse solver, without the
@@ -33,6 +36,10 @@ for ms_i = 1:numel(ms_args)
       ms_o.still = true;
     case 'feedback_drift'
       ms_o.feedback_drift = true;
+    case 'augment'
+      ms_o.augment = ms_v;
+    case 'aug_scale'
+      ms_o.aug_scale = str2double(ms_v);
     case 'cpp_variant'
       if strcmp(ms_v, 'alt'), ms_cpp.alt_numerics = true;
       elseif strcmp(ms_v, 'svd'), ms_cpp.gn_steps = 0;

@@ -23,6 +23,9 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
 %       4.5e-4 sigma (K_a0^), a 1e-9 rad/s bump of one command by 9e-5 sigma, a feedback
 %       sign error by 2e7 sigma.
 %     fine sigma (sqrt diag P): |a - b| / |b|
+%     augmented states (trace with fine_settings.augment, cpp.fine_x_aug/fine_sigma_aug):
+%       per block |a_i - b_i| / sigma_i (C++ posterior sigma, tol.state_sigma) and their
+%       1-sigma relative (tol.sigma_rel); skipped for a 9-state trace
 %   Coarse history conditioning: the solve at history epoch t_j uses reference directions
 %   separated by only sep(t_j) (angle between r at epoch a, or the first optimal sample,
 %   and r at t_j).  Its rounding sensitivity is ~eps/sep(t_j), so the allowed difference at
@@ -142,6 +145,7 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
   [w, j, ax] = relmax(ref.fine_sigma, c.fine_sigma, realmin * ones(1, 9));
   [ok, rep.fine_sigma] = line_(ok, quiet, 'fine 1-sigma, 9 states (rel)', w, 'rel', ...
        sprintf('%s state %d', at_t(t, j), ax), tol.sigma_rel);
+  [ok, rep] = aug_check(ok, rep, quiet, tr, ref, c, t, tol);
   A = ref.fine_abg_rad; B = c.fine_abg_rad;
   if ~isequal(isnan(A), isnan(B))
     pr(quiet, 'fine abg vs truth: NaN pattern differs                                  FAIL\n');
@@ -150,6 +154,56 @@ function [ok, rep] = pa_crosscheck(tr, ref, tol, quiet)
     D = abs(A - B); D(isnan(D)) = 0;
     [w, j] = max(max(D, [], 2) * as ./ allow);
     [ok, rep.fine_abg] = line_(ok, quiet, 'fine abg vs truth / allowed', w, 'ratio', at_t(t, j), 1.0);
+  end
+end
+
+function [ok, rep] = aug_check(ok, rep, quiet, tr, ref, c, t, tol)
+  % Augmented states (fine_settings.augment): theta^ per block in units of the C++
+  % posterior sigma of the same state and epoch (tol.state_sigma, as D_F^ and K_a0^),
+  % their 1-sigma relative (tol.sigma_rel).  Nothing is printed for a 9-state trace.
+  E = numel(t);
+  if isfield(ref, 'fine_x_aug'), m = size(ref.fine_x_aug, 2); else, m = 0; end
+  has_c = isfield(c, 'fine_x_aug') && size(c.fine_x_aug, 2) > 0;
+  if m == 0 && ~has_c, return; end
+  if ~has_c || ~isfield(c, 'fine_sigma_aug') || ~isequal(size(c.fine_x_aug), [E m]) ...
+     || ~isequal(size(c.fine_sigma_aug), [E m]) || ~isequal(size(ref.fine_sigma_aug), [E m])
+    if isfield(c, 'fine_x_aug'), sz = mat2str(size(c.fine_x_aug)); else, sz = 'missing'; end
+    pr(quiet, 'fine augmented states: cpp.fine_x_aug %s, Octave [%d %d]              FAIL\n', ...
+       sz, E, m);
+    ok = false; rep.fine_aug_sizes = false;
+    return;
+  end
+  if isfield(tr.fine_settings, 'augment')
+    blk = pa_augment('layout', tr.fine_settings.augment);
+  else
+    blk = struct('id', {}, 'idx', {});
+  end
+  if isempty(blk) || blk(end).idx(end) ~= m
+    blk = struct('id', 'augmented', 'idx', 1:m);     % no layout in the trace: one block
+  end
+  rep.fine_aug = struct();
+  rep.fine_aug_x = 0;
+  for b = 1:numel(blk)
+    ii = blk(b).idx;
+    r = abs(ref.fine_x_aug(:,ii) - c.fine_x_aug(:,ii)) ./ max(c.fine_sigma_aug(:,ii), realmin);
+    r(isnan(r)) = Inf;
+    [mx, jj] = max(r(:)); [jr, ax] = ind2sub(size(r), jj);
+    [ok, rep.fine_aug.(blk(b).id)] = line_(ok, quiet, sprintf('aug %s |diff|/sigma', blk(b).id), ...
+         mx, 'sigma', sprintf('%s comp %d', at_t(t, jr), ax), tol.state_sigma);
+    rep.fine_aug_x = max(rep.fine_aug_x, mx);
+    if ~quiet
+      d = abs(ref.fine_x_aug(:,ii) - c.fine_x_aug(:,ii));
+      rel = d ./ abs(c.fine_x_aug(:,ii));
+      printf('    (INFO: worst |diff| %.3e, worst plain relative %.3e; |x^|/sigma at the end up to %.2g)\n', ...
+             max(d(:)), max(rel(:)), max(abs(c.fine_x_aug(end,ii)) ./ c.fine_sigma_aug(end,ii)));
+    end
+  end
+  [w, j, ax] = relmax(ref.fine_sigma_aug, c.fine_sigma_aug, realmin * ones(1, m));
+  [ok, rep.fine_sigma_aug] = line_(ok, quiet, sprintf('fine 1-sigma, %d augmented (rel)', m), ...
+       w, 'rel', sprintf('%s state %d', at_t(t, j), 9 + ax), tol.sigma_rel);
+  if ~quiet && ax > 0
+    b = find(arrayfun(@(z) any(z.idx == ax), blk), 1);
+    printf('    (state %d = %s component %d)\n', 9 + ax, blk(b).id, find(blk(b).idx == ax));
   end
 end
 
@@ -243,3 +297,26 @@ end
 %! % 2e-6 arcsec at the window end is caught
 %! r2 = ref; r2.coarse_history_abg_rad(end, 1) += 2e-6 / (180/pi*3600);
 %! assert (! pa_crosscheck (tr, r2, [], true));
+%!test
+%! % augmented trace: agrees with itself; a 2e-6 posterior-sigma difference of one
+%! % augmented estimate, a 3e-9 relative one of its sigma, or missing cpp fields fail
+%! ta = pa_make_synthetic (struct ("total_s", 20, "seed", 2, "augment", "all"));
+%! ref = pa_run_reference (ta);
+%! [ok, rep] = pa_crosscheck (ta, ref, [], true);
+%! assert (ok); assert (rep.fine_aug_x, 0); assert (rep.fine_sigma_aug, 0);
+%! assert (isfield (rep.fine_aug, "drift_cross_terms"));
+%! for ii = [2 17 36]
+%!   r2 = ref; r2.fine_x_aug(7, ii) += 2e-6 * ta.cpp.fine_sigma_aug(7, ii);
+%!   assert (! pa_crosscheck (ta, r2, [], true));
+%!   r2 = ref; r2.fine_x_aug(7, ii) += 5e-7 * ta.cpp.fine_sigma_aug(7, ii);
+%!   assert (pa_crosscheck (ta, r2, [], true));
+%! end
+%! r2 = ref; r2.fine_sigma_aug(4, 30) *= 1 + 3e-9;
+%! assert (! pa_crosscheck (ta, r2, [], true));
+%! t2 = ta; t2.cpp = rmfield (t2.cpp, "fine_x_aug");
+%! assert (! pa_crosscheck (t2, ref, [], true));
+%! t2 = ta; t2.cpp.fine_x_aug = zeros (10, 0);          % a 9-state C++ result
+%! assert (! pa_crosscheck (t2, ref, [], true));
+%! % a 9-state trace against an Octave result without augmented states: no aug lines
+%! [ok, rep] = pa_crosscheck (tr, pa_run_reference (tr), [], true);
+%! assert (ok); assert (! isfield (rep, "fine_aug"));

@@ -4,7 +4,12 @@ function tr = pa_read_trace(filename)
 %     lists of 3x3 matrices -> 3x3xN (C(:,:,k) is matrix k; JSON row i col j = C(i,j,k));
 %       jsondecode itself returns N x 3 x 3 with element (k,i,j) = row i, col j of matrix k;
 %     single matrices       -> as decoded (row i of the JSON = row i of the matrix);
-%     lists of vectors      -> N x 3 rows;   1-D arrays -> column vectors.
+%     lists of vectors      -> N x 3 rows;   1-D arrays -> column vectors;
+%     augmented lists (cpp.fine_x_aug, cpp.fine_sigma_aug) -> E x m, E x 0 for a 9-state
+%       trace (jsondecode gives a cell of E empty arrays for [[], [], ...]);
+%     fine_settings.augment -> 1 x nb struct array {id, size, x0, sigma} (columns), 0 x 0
+%       for []; truth.augmented -> column (0 x 1 if []).  An old trace without these keys
+%       is read as it is (pa_fine then runs the 9-state filter).
 %   Numbers: Octave 7's jsondecode (RapidJSON default flags) does not parse decimal
 %   numbers exactly (measured: ~20% of %.17g values are off by 1-2 ulp).  All numeric
 %   tokens are therefore re-parsed with str2double (strtod, correctly rounded) and put back
@@ -16,7 +21,7 @@ function tr = pa_read_trace(filename)
   if ~isfield(s, 'format') || ~strcmp(s.format, 'platalign-trace/1')
     error('pa_read_trace: %s is not a platalign-trace/1 file', filename);
   end
-  [mats, rows, vecs] = pa_trace_schema();
+  [mats, rows, vecs, lists] = pa_trace_schema();
   for i = 1:numel(mats)
     [sec, key] = split_name(mats{i});
     if isfield(s, sec) && isfield(s.(sec), key)
@@ -45,7 +50,53 @@ function tr = pa_read_trace(filename)
       s.(sec).(key) = v(:);
     end
   end
+  for i = 1:numel(lists)
+    [sec, key] = split_name(lists{i});
+    if isfield(s, sec) && isfield(s.(sec), key)
+      s.(sec).(key) = aug_list(s.(sec).(key), lists{i});
+    end
+  end
+  if isfield(s, 'fine_settings') && isfield(s.fine_settings, 'augment')
+    s.fine_settings.augment = aug_blocks(s.fine_settings.augment);
+  end
   tr = s;
+end
+
+function A = aug_list(v, name)
+  % E vectors of one length m >= 0 -> E x m
+  if iscell(v)
+    n = cellfun(@numel, v(:));
+    if isempty(v)
+      A = zeros(0, 0);
+    elseif all(n == n(1))
+      A = zeros(numel(v), n(1));
+      for e = 1:numel(v), A(e,:) = v{e}(:)'; end
+    else
+      error('pa_read_trace: %s: rows of different lengths', name);
+    end
+  elseif isempty(v)
+    A = zeros(0, 0);
+  else
+    A = double(v);          % E x m (jsondecode: [[..]] is 1 x m, [[a],[b]] is E x 1)
+  end
+end
+
+function b = aug_blocks(a)
+  % fine_settings.augment: [] or a list of {id, size, x0, sigma} -> 1 x nb struct array
+  b = struct('id', {}, 'size', {}, 'x0', {}, 'sigma', {});
+  if isempty(a), return; end
+  if isstruct(a), a = num2cell(a(:)'); end
+  if ~iscell(a)
+    error('pa_read_trace: fine_settings.augment must be a list of objects');
+  end
+  for i = 1:numel(a)
+    e = a{i};
+    if ~isstruct(e) || ~all(isfield(e, {'id', 'size', 'x0', 'sigma'}))
+      error('pa_read_trace: fine_settings.augment(%d) needs id, size, x0, sigma', i);
+    end
+    b(end+1) = struct('id', e.id, 'size', double(e.size), 'x0', double(e.x0(:)), ...
+                      'sigma', double(e.sigma(:))); %#ok<AGROW>
+  end
 end
 
 function [sec, key] = split_name(n)
@@ -148,3 +199,40 @@ end
 %! tr2 = pa_read_trace (f); delete (f);
 %! assert (isequal (tr2.samples.f_p_mps2, x));
 %! assert (any (jd.samples.f_p_mps2(:) != x(:)));   % documents the jsondecode problem
+%!test
+%! % augmented fields: lists of empty lists (9-state trace), [] and absent keys; a 1-epoch
+%! % list, a 1-block augment list, and a trace with two blocks (exact numbers kept)
+%! f = [tempname() ".json"];
+%! fid = fopen (f, "w");
+%! fprintf (fid, ['{"format": "platalign-trace/1", "fine_settings": {"augment": [], "P0": [[1]]}, ' ...
+%!   '"truth": {"augmented": []}, "cpp": {"fine_x_aug": [[], [], []], "fine_sigma_aug": [[]]}}']);
+%! fclose (fid);
+%! tr = pa_read_trace (f);
+%! assert (size (tr.cpp.fine_x_aug), [3 0]); assert (size (tr.cpp.fine_sigma_aug), [1 0]);
+%! assert (numel (tr.fine_settings.augment), 0); assert (size (tr.truth.augmented), [0 1]);
+%! fid = fopen (f, "w");
+%! fprintf (fid, '{"format": "platalign-trace/1", "fine_settings": {"P0": [[1]]}, "cpp": {}}');
+%! fclose (fid);
+%! tr = pa_read_trace (f);
+%! assert (! isfield (tr.fine_settings, "augment")); assert (! isfield (tr.cpp, "fine_x_aug"));
+%! fid = fopen (f, "w");
+%! fprintf (fid, ['{"format": "platalign-trace/1", "fine_settings": {"augment": ' ...
+%!   '[{"id": "acc_scale_factor", "size": 3, "x0": [0, 0, 0.1], "sigma": [0.1, 0.2, 0.30000000000000004]}]}, ' ...
+%!   '"truth": {"augmented": [1e-5, 2e-5, 3e-5]}, ' ...
+%!   '"cpp": {"fine_x_aug": [[1, 2, 3]], "fine_sigma_aug": [[4, 5, 6], [7, 8, 9]]}}']);
+%! fclose (fid);
+%! tr = pa_read_trace (f);
+%! a = tr.fine_settings.augment;
+%! assert (numel (a), 1); assert (a.id, "acc_scale_factor"); assert (a.x0, [0; 0; 0.1]);
+%! assert (a.sigma(3), 0.30000000000000004);
+%! assert (tr.cpp.fine_x_aug, [1 2 3]); assert (tr.cpp.fine_sigma_aug, [4 5 6; 7 8 9]);
+%! assert (tr.truth.augmented, [1e-5; 2e-5; 3e-5]);
+%! fid = fopen (f, "w");
+%! fprintf (fid, ['{"format": "platalign-trace/1", "fine_settings": {"augment": [' ...
+%!   '{"id": "acc_scale_factor", "size": 3, "x0": [0, 0, 0], "sigma": [1, 2, 3]}, ' ...
+%!   '{"id": "acc_misalignment", "size": 6, "x0": [0, 0, 0, 0, 0, 0], "sigma": [1, 2, 3, 4, 5, 6]}]}}']);
+%! fclose (fid);
+%! tr = pa_read_trace (f); delete (f);
+%! a = tr.fine_settings.augment;
+%! assert (size (a), [1 2]); assert (a(2).sigma, (1:6)'); assert (a(2).size, 6);
+%! blk = pa_augment ("layout", a); assert (blk(2).idx, 4:9);

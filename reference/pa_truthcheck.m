@@ -11,7 +11,10 @@ function [ok, rep] = pa_truthcheck(tr, quiet)
 %             angle(r_i, i z-axis) = 90 deg - L                                (1e-12 rad)
 %       INFO: g vs WGS-84 Somigliana; truth C_p_i vs the product of exponentials of
 %             w_cmd + D_F (0 if the gyro error is the bias D_F alone); rms of
-%             f~ - f_p_clean - K_a0 in units of the accelerometer noise sigma.
+%             f~ - f_p_clean - K_a0 in units of the accelerometer noise sigma;
+%             augmented trace (truth.augmented): the same two with the true augmented
+%             sensor errors through the full sensor model (conventions of the truth vs
+%             the filter's blocks, pa_augment).
 %   (b) still platform (all w_cmd = 0) with D_F = K_a0 = 0:
 %       C_p_n(t) = C_i_n(t) C_n_i(0) C_p_n(t0) vs truth at coarse and fine epochs (1e-6 arcsec)
 %       f_p(t_k) = C_n_p(t_k) f_n vs f_p_clean (1e-12 rel) and vs the samples
@@ -133,6 +136,27 @@ function [ok, rep] = pa_truthcheck(tr, quiet)
     info(quiet, 'max |f~ - f_clean - K_a0| (noise 0)', max(abs(res(:))), 'm/s^2', '');
   end
 
+  % (a) INFO, augmented filter (truth.augmented = the true values of the estimated sensor
+  %     errors): the truth's attitude and samples rebuilt with them through the sensor
+  %     model of spec §4 written out in full (not the filter's linear columns):
+  %     w_ip_p = (I + E_G + diag(dK_G)) w_cmd + D_F + k_g1 f_p + k_g3 u(f_p),
+  %     Z = K_a0 + (I + diag(K_a1)) (I + E_a) f_p + diag(K_a1*) |(I + E_a) f_p|.
+  %     If every sensor term of the truth is augmented, the gyro line falls to the
+  %     held gyro noise's random walk (~sigma_g T sqrt(K), 0.01" here) and the accelerometer
+  %     rms to ~1 sigma; a sign or index convention of the truth that differs from the
+  %     filter's (e.g. E transposed) leaves tens of arcsec / hundreds of sigma.
+  if isfield(tru, 'augmented') && ~isempty(tru.augmented) && isfield(tr.fine_settings, 'augment') ...
+     && ~isempty(tr.fine_settings.augment)
+    [wg, ra] = aug_truth_model(tr, fc, kf);
+    rep.aug_gyro_arcsec = wg * as; rep.aug_accel_rms = ra;
+    info(quiet, 'truth C_p_i vs gyro model + truth.augmented', wg * as, 'arcsec', ...
+         '(~gyro-noise random walk if every gyro term is augmented)');
+    if sa > 0
+      info(quiet, 'rms(f~ - accel model + augmented) / sigma', ra / sa, '', ...
+           '(~1 if every accelerometer term is augmented)');
+    end
+  end
+
   % (b) still platform without sensor errors
   still = all(wcmd(:) == 0) && all(D_F == 0) && all(tru.K_a0_mps2(:) == 0);
   rep.still = still;
@@ -190,6 +214,63 @@ function [ok, rep] = pa_truthcheck(tr, quiet)
   [ok, rep.still_cone] = line_(ok, quiet, '(b) cone of the predicted r_i', wa, 'rad', tol_pass(wa, 1e-12));
 end
 
+function [wg, ra] = aug_truth_model(tr, fc, kf)
+  % gyro: per period C <- C exp([w(t_mid) x] T), the rate at the period mid-point from the
+  % attitude half a step ahead (2nd order; the f-dependent drift changes by ~1e-2 relative
+  % over a period, so the rule's error is far below the noise); accelerometer: all samples
+  % (instantaneous only; for period_mean the rms is not computed)
+  site = tr.site; tru = tr.truth; T = tr.timing.torque_period_s;
+  f_n = [0; site.g_mps2; 0];
+  blk = pa_augment('layout', tr.fine_settings.augment);
+  th = tru.augmented(:);
+  dK = zeros(3, 1); EG = zeros(3); Kg1 = zeros(3); Kg3 = zeros(3);
+  Ka1 = zeros(3, 1); Kas = zeros(3, 1); EA = zeros(3);
+  offd = @(e) [0 e(1) e(2); e(3) 0 e(4); e(5) e(6) 0];
+  for b = 1:numel(blk)
+    v = th(blk(b).idx);
+    switch blk(b).id
+      case 'torquer_scale_factor', dK = v;
+      case 'torquer_misalignment', EG = offd(v);
+      case 'g_sensitive_drift',    Kg1 = reshape(v, 3, 3)';      % row-major
+      case 'drift_cross_terms',    Kg3 = reshape(v, 3, 3)';
+      case 'acc_scale_factor',     Ka1 = v;
+      case 'acc_asymmetry',        Kas = v;
+      case 'acc_misalignment',     EA = offd(v);
+    end
+  end
+  wcmd = tr.samples.w_cmd_rad_per_s; D_F = tru.D_F_rad_per_s(:);
+  K = size(wcmd, 1);
+  fdep = any(Kg1(:) ~= 0) || any(Kg3(:) ~= 0);
+  C = pa_C_i_n(0, site)' * tru.C_p_n_t0;           % C_p_i(0)
+  wg = 0; jf = 1;
+  for k = 1:K
+    w0 = (eye(3) + EG + diag(dK)) * wcmd(k,:)' + D_F;
+    if fdep
+      t0 = (k - 1) * T;
+      w1 = w0 + fdrift(C, t0, site, f_n, Kg1, Kg3);
+      Cm = C * pa_expso3(w1 * T/2);
+      w0 = w0 + fdrift(Cm, t0 + T/2, site, f_n, Kg1, Kg3);
+    end
+    C = C * pa_expso3(w0 * T);
+    while jf <= numel(kf) && kf(jf) == k
+      wg = max(wg, norm(pa_logso3(C' * (pa_C_i_n(k*T, site)' * tru.fine_C_p_n(:,:,jf)))));
+      jf = jf + 1;
+    end
+  end
+  ra = NaN;
+  if strcmp(tr.accelerometer.sample, 'instantaneous')
+    a = ((eye(3) + EA) * fc')';
+    Z = tru.K_a0_mps2(:)' + a .* (1 + Ka1') + abs(a) .* Kas';
+    r = tr.samples.f_p_mps2 - Z;
+    ra = sqrt(mean(r(:).^2));
+  end
+end
+
+function w = fdrift(C_p_i, t, site, f_n, Kg1, Kg3)
+  f = (pa_C_i_n(t, site) * C_p_i)' * f_n;
+  w = Kg1 * f + Kg3 * [f(1)*f(2); f(1)*f(3); f(2)*f(3)];
+end
+
 function tp = tol_pass(w, tol)
   tp = [w, tol];
 end
@@ -236,3 +317,18 @@ end
 %! assert (! pa_truthcheck (t2, true));
 %! t2 = tr; t2.site.latitude_rad += 1e-6;     % wrong site: the closed form (b) fails
 %! assert (! pa_truthcheck (t2, true));
+%!test
+%! % augmented synthetic trace: the truth rebuilt with truth.augmented through the full
+%! % sensor model (INFO values in rep); a transposed misalignment convention shows up
+%! tr = pa_make_synthetic (struct ("total_s", 20, "fill_cpp", false, "augment", "all", "aug_scale", 3));
+%! [ok, rep] = pa_truthcheck (tr, true);
+%! assert (ok);
+%! assert (rep.aug_gyro_arcsec < 1e-6);            % same truth model, no gyro noise
+%! sa = tr.accelerometer.noise_sigma_mps2;
+%! assert (rep.aug_accel_rms / sa > 0.85 && rep.aug_accel_rms / sa < 1.15);
+%! t2 = tr; ii = [3 5 1 6 2 4];                     % E transposed: xy<->yx, xz<->zx, yz<->zy
+%! t2.truth.augmented(4:9) = tr.truth.augmented(3 + ii);          % torquer misalignment
+%! t2.truth.augmented(34:39) = tr.truth.augmented(33 + ii);       % accelerometer misalignment
+%! [~, r2] = pa_truthcheck (t2, true);
+%! assert (r2.aug_gyro_arcsec > 0.1);
+%! assert (r2.aug_accel_rms / sa > 3);

@@ -4,7 +4,10 @@ function pa_write_trace(tr, filename)
 %   Numbers are written with sprintf('%.17g') (round-trip exact; Octave 7's jsonencode
 %   writes only 15-16 significant digits).  NaN is written as null (JSON has no NaN);
 %   Inf is an error.  Lists of 3x3 matrices (3x3xN) are written as N arrays of 3 rows.
-  [mats, rows, vecs] = pa_trace_schema();
+%   Struct arrays (fine_settings.augment) are written as arrays of objects ([] if empty);
+%   the augmented lists (E x m, m may be 0) as E rows ([[], [], ...] for m = 0).
+  [mats, rows, vecs, lists] = pa_trace_schema();
+  rows = [rows, lists];
   fid = fopen(filename, 'w');
   if fid < 0, error('pa_write_trace: cannot open %s', filename); end
   c = onCleanup(@() fclose(fid));
@@ -23,7 +26,11 @@ function s = enc_struct(st, path, mats, rows, vecs, ind)
 end
 
 function s = enc_value(v, p, mats, rows, vecs, ind)
-  if isstruct(v)
+  if isstruct(v) && (numel(v) ~= 1 || strcmp(p, 'fine_settings.augment'))
+    parts = cell(1, numel(v));
+    for e = 1:numel(v), parts{e} = enc_struct(v(e), p, mats, rows, vecs, [ind '  ']); end
+    s = ['[' strjoin(parts, ', ') ']'];
+  elseif isstruct(v)
     s = enc_struct(v, p, mats, rows, vecs, ind);
   elseif ischar(v)
     s = ['"' strrep(strrep(v, '\', '\\'), '"', '\"') '"'];
@@ -78,3 +85,23 @@ end
 %! assert (isequal (tr2.site, tr.site));
 %! assert (any (isnan (tr2.cpp.coarse_history_abg_rad(:))));
 %! assert (tr2.fine_settings.feedback_drift, false);
+%!test
+%! % augmented trace: the augment list (struct array, also with one block), the full P0,
+%! % truth.augmented and the E x m lists survive the round trip exactly
+%! for ids = {"all", {"acc_asymmetry"}}
+%!   tr = pa_make_synthetic (struct ("total_s", 13, "augment", ids{1}));
+%!   f = [tempname() ".json"];
+%!   pa_write_trace (tr, f);
+%!   tr2 = pa_read_trace (f);
+%!   delete (f);
+%!   assert (isequaln (tr2.cpp, tr.cpp));
+%!   assert (isequal (tr2.fine_settings, tr.fine_settings));
+%!   assert (isequal (tr2.truth, tr.truth));
+%! end
+%! assert (size (tr2.cpp.fine_x_aug), [3 3]); assert (numel (tr2.fine_settings.augment), 1);
+%! % a 9-state trace writes E empty rows, read back as E x 0
+%! tr = pa_make_synthetic (struct ("total_s", 13));
+%! f = [tempname() ".json"]; pa_write_trace (tr, f);
+%! assert (! isempty (strfind (fileread (f), '"fine_x_aug": [[],')));
+%! tr2 = pa_read_trace (f); delete (f);
+%! assert (size (tr2.cpp.fine_x_aug), [3 0]);

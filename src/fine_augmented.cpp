@@ -206,7 +206,7 @@ Eigen::VectorXd augmented_initial_state(const FineSpec& f) {
 }
 
 void fine_align_augmented(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
-                          FineResult& res) {
+                          FineResult& res, std::vector<AugmentedStep>* steps) {
   if (meas.sample != SampleKind::kInstantaneous)
     throw std::logic_error("fine_align_augmented: instantaneous samples only (case.cpp refuses)");
   const Timeline& tl = meas.timeline;
@@ -223,6 +223,7 @@ void fine_align_augmented(const FineSetup& setup, const Measurements& meas, cons
   res.diverged = false;
   res.reason.clear();
   res.augmented_kinds = layout.kinds;
+  if (steps) steps->clear();
   res.epochs.reserve(tl.fine_epochs);
   Mat3 C_c_i = C_c_i_start;
   Eigen::VectorXd x = augmented_initial_state(setup.tuning);  // §4.1 and the blocks' means
@@ -273,6 +274,12 @@ void fine_align_augmented(const FineSetup& setup, const Measurements& meas, cons
     H.block<3, 3>(0, ka) = Mat3::Identity();
     H.rightCols(m) = measurement_columns(layout, g_c);
     const Vec3 z = meas.f_meas_p[k_e - 1] - g_c;
+    if (steps) {
+      AugmentedStep& st = steps->emplace_back();
+      st.Phi = Eigen::MatrixXd::Identity(n, n);
+      st.Phi.topRows(3) = Phi_top;
+      st.H = H;
+    }
 
     // Joseph-form update, as fine_kernel.hpp: P - K HP - (K HP)^T + K S K^T.
     HP.noalias() = H * P;

@@ -86,7 +86,12 @@ Eigen::VectorXd augmented_initial_state(const FineSpec& f);
 /// The augmented filter over the fine phase (instantaneous samples only; the case refuses
 /// the other kind). Fills each FineEpoch's x, P (Eq 20's states: the estimate and the
 /// marginal covariance) and x_aug, P_full.
+/// What the augmented filter used at one epoch (the observability analysis replays it):
+/// the filter period's dense transition and the epoch's measurement Jacobian.
+struct AugmentedStep {
+  Eigen::MatrixXd Phi, H;
+};
 void fine_align_augmented(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
-                          FineResult& out);
+                          FineResult& out, std::vector<AugmentedStep>* steps = nullptr);
 
 }  // namespace platalign

@@ -6,7 +6,9 @@
 #include <limits>
 #include <stdexcept>
 
+#include "coarse.hpp"
 #include "covariance_analysis.hpp"
+#include "fine_augmented.hpp"
 #include "io/format.hpp"
 #include "truth.hpp"
 #include "units.hpp"
@@ -215,20 +217,63 @@ std::string describe_schedule(const Schedule& s) {
          ", up to " + format_number(rate / units::deg_per_s, 4) + " deg/s";
 }
 
+namespace {
+
+/// The augmented filter (docs/algorithm.md §11) on the nominal run, as nominal_filter()
+/// runs the 9-state one: the centre of the initial-attitude dispersion, no sensor error,
+/// no noise; its Phi and H recorded at every epoch.
+ObservabilityModel augmented_model(const Case& c, const Mat3& C_p_n0, Vec3& g_c0) {
+  RunDraws d;
+  d.C_p_n0 = C_p_n0;
+  const int K = c.torque_periods();
+  d.gyro_noise_rad_per_s.assign(K, Vec3::Zero());
+  d.accel_noise_mps2.assign(K, Vec3::Zero());
+  Trajectory sim;
+  simulate_truth(c, d, sim);
+  const CoarseResult coarse = coarse_align(CoarseSetup::of(c), sim.meas);
+  FineResult fine;
+  std::vector<AugmentedStep> steps;
+  fine_align_augmented(FineSetup::of(c), sim.meas, coarse.C_c_i_end, fine, &steps);
+  ObservabilityModel m;
+  m.t0_s = sim.meas.timeline.coarse_end_s();
+  m.t_s = sim.meas.timeline.fine_epoch_times();
+  for (AugmentedStep& s : steps) {
+    m.Phi.push_back(std::move(s.Phi));
+    m.H.push_back(std::move(s.H));
+  }
+  if (m.Phi.size() != m.t_s.size())
+    throw std::runtime_error("observability: the nominal augmented filter diverged");
+  m.R = measurement_covariance(c.fine);
+  const Mat3 C_c_n0 = C_i_n(c.site, m.t0_s) * coarse.C_c_i_end;
+  m.P0 = augmented_initial_covariance(c.fine, C_c_n0);
+  m.blocks = FilterLayout::of(c.fine).blocks;
+  g_c0 = C_c_n0.transpose() * f_static_n(NavSite::of(c).g_mps2);
+  return m;
+}
+
+}  // namespace
+
 ObservabilityModel observability_model(const Case& c) {
   const auto& ia = c.initial_attitude;
-  const NominalFilter f = nominal_filter(
-      c, initial_attitude(ia.roll_center_rad, ia.pitch_center_rad, ia.azimuth_center_rad));
+  const Mat3 C_p_n0 =
+      initial_attitude(ia.roll_center_rad, ia.pitch_center_rad, ia.azimuth_center_rad);
   ObservabilityModel m;
-  m.t0_s = f.t0_s;
-  m.t_s = f.t_s;
-  for (const FineStep& s : f.steps) {
-    m.Phi.emplace_back(s.ft.Phi());
-    m.H.emplace_back(s.H);
+  Vec3 g_c0 = Vec3::Zero();
+  if (!c.fine.augment.empty()) {
+    m = augmented_model(c, C_p_n0, g_c0);
+  } else {
+    const NominalFilter f = nominal_filter(c, C_p_n0);
+    m.t0_s = f.t0_s;
+    m.t_s = f.t_s;
+    for (const FineStep& s : f.steps) {
+      m.Phi.emplace_back(s.ft.Phi());
+      m.H.emplace_back(s.H);
+    }
+    m.R = f.R;
+    m.P0 = f.P0;
+    m.blocks.assign(kStateLayout.begin(), kStateLayout.end());
+    g_c0 = f.g_c0;
   }
-  m.R = f.R;
-  m.P0 = f.P0;
-  m.blocks.assign(kStateLayout.begin(), kStateLayout.end());
   // The rotation axes of the fine schedule (platform axes), then the vertical (the
   // specific force in computed axes at t_0, the start of the fine phase).
   std::vector<Vec3> rot;
@@ -244,7 +289,7 @@ ObservabilityModel observability_model(const Case& c) {
                                        : "rotation axis " + std::to_string(k + 1)) +
                           " (" + platform_direction(rot[k]) + ")",
                       rot[k]});
-  if (f.g_c0.norm() > 0) m.axes.push_back({"the vertical", f.g_c0.normalized()});
+  if (g_c0.norm() > 0) m.axes.push_back({"the vertical", g_c0.normalized()});
   for (int k = 0; k < 3; ++k)
     m.axes.push_back({std::string("platform ") + kAxisNames[k], Vec3::Unit(k)});
   return m;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "fine_augmented.hpp"
 #include "io/format.hpp"
 #include "report.hpp"  // tool_json, utc_now
 
@@ -15,7 +16,7 @@ json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 /// "<block>_<axis>": the state's id, e.g. "drift_y".
 std::string state_id(const StateBlock& b, int i) {
-  return std::string(b.id) + "_" + (b.size == 3 ? kAxisNames[i] : std::to_string(i));
+  return std::string(b.id) + "_" + component_name(b.size, i);
 }
 
 }  // namespace
@@ -31,7 +32,7 @@ json observability_case_json(const ObservabilityCase& oc) {
       states.push_back(
           {{"id", state_id(b, i)},
            {"block", b.id},
-           {"title", std::string(b.title) + " " + kAxisNames[i]},
+           {"title", std::string(b.title) + " " + component_name(b.size, i)},
            {"unit", b.unit},
            {"prior_sigma", std::sqrt(m.P0(k, k)) / b.unit_si},
            {"degree_end", r.degree.empty() ? json(nullptr) : json(r.degree.back()(k))},

@@ -54,7 +54,8 @@ set(XC_CASES
   baseline   ${PROJECT_SOURCE_DIR}/cases/paper_baseline.json
   multi_axis ${PROJECT_SOURCE_DIR}/cases/multi_axis.json
   full_error ${PROJECT_SOURCE_DIR}/cases/full_error_model.json
-  period_mean ${PROJECT_SOURCE_DIR}/tests/cases/period_mean_rotating.json)
+  period_mean ${PROJECT_SOURCE_DIR}/tests/cases/period_mean_rotating.json
+  augmented  ${PROJECT_SOURCE_DIR}/cases/full_error_model_augmented.json)
 list(LENGTH XC_CASES xc_n)
 math(EXPR xc_last "${xc_n} - 1")
 foreach(i RANGE 0 ${xc_last} 2)
@@ -72,6 +73,10 @@ foreach(i RANGE 0 ${xc_last} 2)
   set_tests_properties(crosscheck_${name} PROPERTIES
            LABELS crosscheck FIXTURES_REQUIRED trace_${name} TIMEOUT 120)
 endforeach()
+# The augmented (48-state) trace is the slow one: measured 30 s on one core with
+# --tol-sigma=auto (two reference runs, the second with expm: 6 s + 20 s, truth checks 4 s),
+# 10 s with a numeric tolerance.  The others take 1-4 s.
+set_tests_properties(crosscheck_augmented PROPERTIES TIMEOUT 300)
 
 # 3. the cross-check must be able to fail: perturbed Octave side on the baseline trace,
 #    exit status exactly 1 required (wrapper = this file in script mode)

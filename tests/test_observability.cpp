@@ -354,3 +354,80 @@ BOOST_AUTO_TEST_CASE(a_zero_prior_is_bad_input_naming_the_case) {
   BOOST_TEST(r.output.find("zero_p0.json: /fine/P0: ") != std::string::npos, r.output);
   BOOST_TEST(!std::filesystem::exists(out));
 }
+
+// The augmented filter's model (docs/algorithm.md §11) on the rotating earth, y, x, z at
+// 6 deg/s: two symmetries of the sensors make exact null directions of its Gramian.
+//  1. A common rotation delta of the accelerometer triad and the torquer axes: E_a = [d x],
+//     E_G = -[d x] and phi = d is a perfect platform in the frame the sensors define.
+//  2. A drift along axis a and, in every segment, the torquer error that adds a constant
+//     rate about a: dK_a about a itself, E_ab about each other axis b (E_G w_cmd), all
+//     -D_a / w: the rate about a is unchanged in every segment.
+// Both are checked as W v = 0 with W = sum Psi^T H^T R^-1 H Psi built here from the
+// model's Phi and H (not the analysis' eigensolver), against W's own scale; a wrong sign of
+// either part leaves v far from the null space.
+BOOST_AUTO_TEST_CASE(augmented_model_has_the_two_symmetries_of_the_sensors) {
+  nlohmann::json d = nlohmann::json::parse(
+      R"({"name": "aug", "site": {"latitude_deg": 28.2, "longitude_deg": 112.9},
+    "timing": {"coarse_duration_s": 10.0, "total_duration_s": 190.0},
+    "accelerometer": {"misalignment_arcsec": {"enabled": true, "mean": 0.0, "sigma": 5.0}},
+    "gyro": {"torquer_misalignment_arcsec": {"enabled": true, "mean": 0.0, "sigma": 5.0},
+             "torquer_scale_factor_ppm": {"enabled": true, "mean": 0.0, "sigma": 10.0}},
+    "schedule": {"coarse": {"preset": "static"},
+                 "fine": {"preset": "multi_axis", "axes": ["y", "x", "z"], "rate_deg_per_s": 6.0,
+                          "segment_s": 60.0}},
+    "fine": {"augment": ["torquer_scale_factor", "torquer_misalignment", "acc_misalignment"]},
+    "claims": []})");
+  const Case c = parse_case(d, "aug.json");
+  const ObservabilityModel m = observability_model(c);
+  const int n = m.states();
+  BOOST_REQUIRE(n == 9 + 3 + 6 + 6);
+  const MatX Rinv = m.R.inverse();
+  MatX Psi = MatX::Identity(n, n), W = MatX::Zero(n, n);
+  for (std::size_t j = 0; j < m.Phi.size(); ++j) {
+    Psi = (m.Phi[j] * Psi).eval();
+    const MatX HP = m.H[j] * Psi;
+    W += HP.transpose() * Rinv * HP;
+  }
+  // The scale: W in the prior's units (so that every state counts alike).
+  const VecX s = m.P0.diagonal().cwiseSqrt();
+  const MatX Ws = s.asDiagonal() * W * s.asDiagonal();
+  const double lmax = Eigen::SelfAdjointEigenSolver<MatX>(Ws).eigenvalues().maxCoeff();
+  auto rayleigh = [&](const VecX& v) {  // of v in physical units, relative to lambda_max
+    const VecX vs = v.cwiseQuotient(s);
+    return (v.transpose() * W * v).value() / (lmax * vs.squaredNorm());
+  };
+  const int kG = 9 + 3, kA = 9 + 3 + 6;  // torquer misalignment, accelerometer misalignment
+  const auto skew_components = [](const Vec3& dl) {  // (xy, xz, yx, yz, zx, zy) of [d x]
+    return Eigen::Matrix<double, 6, 1>(-dl.z(), dl.y(), dl.z(), -dl.x(), -dl.y(), dl.x());
+  };
+  for (int a = 0; a < 3; ++a) {
+    const Vec3 dl = 5.0 * u::arcsec * Vec3::Unit(a);
+    VecX v = VecX::Zero(n);
+    v.segment<3>(kPhi) = dl;
+    v.segment<6>(kG) = -skew_components(dl);
+    v.segment<6>(kA) = skew_components(dl);
+    VecX wrong = v;
+    wrong.segment<6>(kG) = skew_components(dl);
+    BOOST_TEST_MESSAGE("rotation about " << a << ": " << rayleigh(v) << " (wrong sign "
+                                         << rayleigh(wrong) << ")");
+    BOOST_TEST(rayleigh(v) < 1e-9);
+    BOOST_TEST(rayleigh(wrong) > 1e-7);  // nine orders above the null
+  }
+  const double w = 6.0 * u::deg_per_s;
+  // E_ab index in (xy, xz, yx, yz, zx, zy): row a, column b.
+  const int idx[3][3] = {{-1, 0, 1}, {2, -1, 3}, {4, 5, -1}};
+  for (int a = 0; a < 3; ++a) {
+    VecX v = VecX::Zero(n);
+    const double D = 0.003 * u::deg_per_h;
+    v(kDrift + a) = D;
+    v(9 + a) = -D / w;  // dK_a
+    for (int b = 0; b < 3; ++b)
+      if (b != a) v(kG + idx[a][b]) = -D / w;
+    VecX drift_only = VecX::Zero(n);
+    drift_only(kDrift + a) = D;
+    BOOST_TEST_MESSAGE("drift about " << a << ": " << rayleigh(v) << " (drift alone "
+                                      << rayleigh(drift_only) << ")");
+    BOOST_TEST(rayleigh(v) < 1e-9);
+    BOOST_TEST(rayleigh(drift_only) > 1e-7);
+  }
+}
