@@ -439,8 +439,9 @@ std::vector<CaseKey> build_rows() {
                .type = T::kList,
                .meaning = "Sensor errors the filter estimates beside φ, D_F and K_a0, in state "
                           "order (docs/algorithm.md §11); each a random constant whose prior, "
-                          "mean and σ, is the case's own sensor term, which must be on. Empty: "
-                          "the paper's 9-state filter. Needs instantaneous samples."});
+                          "mean and σ, is the case's own sensor term (a term off in the truth "
+                          "is estimated all the same, with a warning). Empty: the paper's "
+                          "9-state filter. Needs instantaneous samples."});
   r.push_back(
       {.key = "/fine/augment/*",
        .type = T::kChoice,

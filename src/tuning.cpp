@@ -1,5 +1,6 @@
 #include "tuning.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "case_ranges.hpp"
@@ -169,6 +170,43 @@ std::vector<std::string> tuning_warnings(const Case& c) {
            : key == "/gyro/torquer_scale_factor_ppm"     ? g.torquer_scale_factor.enabled
                                                          : true;
   };
+  // The augmented filter's first-order model (docs/algorithm.md §11) drops the products of
+  // phi with a sensor error and of two sensor errors. Measured on full_error_model_augmented
+  // (|mean| + 3 sigma of a block times the largest command, over a filter period): its own
+  // torquer misalignment, 1.6", keeps the NEES in band at the end; a 100 ppm torquer scale
+  // mean, 2.8", does not (NEES 55 against [45.3, 50.8] at 50 runs); so a warning above 2",
+  // and when two accelerometer blocks' product with g exceeds a tenth of the sample noise.
+  double max_rate = 0.0;
+  for (const Vec3& w : c.commands) max_rate = std::max(max_rate, w.cwiseAbs().maxCoeff());
+  const double g = c.gravity.magnitude(c.site);
+  std::vector<double> acc_extent;
+  for (const AugmentSpec& aug : c.fine.augment) {
+    double extent = 0.0;
+    for (std::size_t i = 0; i < aug.sigma.size(); ++i)
+      extent = std::max(extent, std::abs(aug.x0[i]) + 3.0 * aug.sigma[i]);
+    const bool torquer = aug.kind == AugmentKind::kTorquerScaleFactor ||
+                         aug.kind == AugmentKind::kTorquerMisalignment;
+    const bool g_terms =
+        aug.kind == AugmentKind::kGSensitiveDrift || aug.kind == AugmentKind::kDriftCrossTerms;
+    const double rate = torquer   ? extent * max_rate
+                        : g_terms ? extent * (aug.kind == AugmentKind::kGSensitiveDrift ? g : g * g)
+                                  : 0.0;
+    if (rate * c.timing.filter_period_s > 2.0 * units::arcsec)
+      out.push_back(aug.source + ": |mean| + 3 sigma turns the computed frame by " +
+                    format_number(rate * c.timing.filter_period_s / units::arcsec, 3) +
+                    "\" per filter period, beyond the augmented filter's first-order model "
+                    "(~2\"; its estimates are not fed back into the frame): expect the NEES "
+                    "out of its band");
+    if (!torquer && !g_terms) acc_extent.push_back(extent);
+  }
+  std::sort(acc_extent.rbegin(), acc_extent.rend());
+  if (acc_extent.size() >= 2 && acc_extent[0] * acc_extent[1] * g > 0.1 * c.fine.R_sigma_mps2)
+    out.push_back(
+        "/fine/augment: the two largest accelerometer blocks' |mean| + 3 sigma times g "
+        "is " +
+        format_number(acc_extent[0] * acc_extent[1] * g / units::micro_g, 3) +
+        " ug, above a tenth of R (products of two sensor errors are not in the "
+        "augmented filter's first-order model): expect the NEES out of its band");
   for (const AugmentSpec& aug : c.fine.augment)
     if (!enabled(aug.source))
       out.push_back(aug.source +

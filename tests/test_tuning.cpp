@@ -3,6 +3,7 @@
 // ("from_sensors", the default) against the closed forms it is made of, the warnings on
 // explicit values, and the consistency (NEES in its band) it buys on site/grade cases
 // that nobody tuned by hand.
+#include <algorithm>
 #include <boost/test/unit_test.hpp>
 #include <cmath>
 
@@ -208,4 +209,30 @@ BOOST_AUTO_TEST_CASE(from_sensors_is_consistent_on_site_grade_cases) {
     BOOST_TEST(s.mean >= lo, name << ": NEES " << s.mean << " below " << lo);
     BOOST_TEST(s.mean <= hi, name << ": NEES " << s.mean << " above " << hi);
   }
+}
+
+// The augmented filter's first-order model (docs/algorithm.md §11) is said to be stretched
+// when a block's |mean| + 3 sigma turns the uncompensated frame by more than 2" per filter
+// period: not for the shipped case (1.6"), for a 100 ppm torquer scale mean (2.8"); an
+// estimated term that is off in the truth is said too.
+BOOST_AUTO_TEST_CASE(augmented_blocks_beyond_the_first_order_model_are_said) {
+  const std::string path =
+      std::string(PLATALIGN_SOURCE_DIR) + "/cases/full_error_model_augmented.json";
+  const auto count = [](const std::vector<std::string>& w, const std::string& what) {
+    return std::count_if(w.begin(), w.end(),
+                         [&](const std::string& s) { return s.find(what) != std::string::npos; });
+  };
+  const Case shipped = load_case(path);
+  BOOST_TEST(count(tuning_warnings(shipped), "first-order model") == 0);
+  BOOST_TEST(count(tuning_warnings(shipped), "not in the filter's state") == 0);
+  json doc = load_json_file(path, "case").doc();
+  doc["gyro"]["torquer_scale_factor_ppm"]["mean"] = 100.0;
+  doc["accelerometer"]["asymmetry_ppm"]["enabled"] = false;
+  const Case big = parse_case(doc, "big.json");
+  const std::vector<std::string> w = tuning_warnings(big);
+  BOOST_TEST(
+      count(w,
+            "/gyro/torquer_scale_factor_ppm: |mean| + 3 sigma turns the computed frame by 2.81") ==
+      1);
+  BOOST_TEST(count(w, "/accelerometer/asymmetry_ppm is off in the truth model and estimated") == 1);
 }

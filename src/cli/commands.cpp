@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <chrono>
@@ -1094,6 +1095,21 @@ int cmd_sweep(const SweepArgs& a) {
     if (a.method == "covariance")
       throw InputError("--shard: the covariance method has no runs to share out");
     return cmd_sweep_shard(a, s);
+  }
+  if (a.method == "covariance") {
+    // The linear covariance analysis replays the 9-state filter: an augmented base case
+    // whose study does not vary /fine/augment has no point it could analyse.
+    const nlohmann::json& aug =
+        s.base_echo.contains("fine") && s.base_echo["fine"].contains("augment")
+            ? s.base_echo["fine"]["augment"]
+            : nlohmann::json::array();
+    const bool varied = std::any_of(s.axes.begin(), s.axes.end(), [](const auto& ax) {
+      return ax.key.rfind("/fine/augment", 0) == 0 || ax.key == "/fine";
+    });
+    if (aug.is_array() && !aug.empty() && !varied)
+      throw InputError(s.base_case_path.string() +
+                       ": /fine/augment: --method covariance replays the 9-state filter only "
+                       "(docs/algorithm.md §11); sweep an augmented case by Monte Carlo");
   }
   const SweepMethod method = a.method == "covariance" ? covariance_method() : monte_carlo_method();
   const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
