@@ -739,6 +739,7 @@ template <int N>
 AugmentSpec augment_from(AugmentKind kind, const RandomTerm<N>& t) {
   AugmentSpec a;
   a.kind = kind;
+  a.truth_enabled = t.enabled;
   for (int i = 0; i < N; ++i) {
     a.x0.push_back(t.mean(i));
     a.sigma.push_back(t.sigma(i));

@@ -125,6 +125,7 @@ struct AugmentSpec {
   std::vector<double> x0;     ///< initial estimate: the term's mean, SI
   std::vector<double> sigma;  ///< P0 1-sigma of each component: the term's sigma, SI
   std::string source;  ///< the sensor term it comes from, e.g. /gyro/torquer_scale_factor_ppm
+  bool truth_enabled = true;  ///< whether that term is on in the truth model
 };
 
 struct FineSpec {

@@ -158,18 +158,6 @@ std::vector<std::string> tuning_warnings(const Case& c) {
     out.push_back(key +
                   " is enabled in the truth model and not in the filter's state: the filter "
                   "cannot be consistent with it (see the NEES)");
-  const auto enabled = [&](const std::string& key) {
-    const auto& a = c.accelerometer;
-    const auto& g = c.gyro;
-    return key == "/accelerometer/scale_factor_ppm"      ? a.scale_factor.enabled
-           : key == "/accelerometer/asymmetry_ppm"       ? a.asymmetry.enabled
-           : key == "/accelerometer/misalignment_arcsec" ? a.misalignment.enabled
-           : key == "/gyro/g_sensitive_deg_per_h_per_g"  ? g.g_sensitive.enabled
-           : key == "/gyro/cross_terms_deg_per_h_per_g2" ? g.cross_terms.enabled
-           : key == "/gyro/torquer_misalignment_arcsec"  ? g.torquer_misalignment.enabled
-           : key == "/gyro/torquer_scale_factor_ppm"     ? g.torquer_scale_factor.enabled
-                                                         : true;
-  };
   // The augmented filter's first-order model (docs/algorithm.md §11) drops the products of
   // phi with a sensor error and of two sensor errors. Measured on full_error_model_augmented
   // (|mean| + 3 sigma of a block times the largest command, over a filter period): its own
@@ -208,7 +196,7 @@ std::vector<std::string> tuning_warnings(const Case& c) {
         " ug, above a tenth of R (products of two sensor errors are not in the "
         "augmented filter's first-order model): expect the NEES out of its band");
   for (const AugmentSpec& aug : c.fine.augment)
-    if (!enabled(aug.source))
+    if (!aug.truth_enabled)
       out.push_back(aug.source +
                     " is off in the truth model and estimated by the filter (/fine/augment, prior "
                     "from its mean and sigma): the filter is told of an error that is not there");
