@@ -51,8 +51,29 @@ if(PLATALIGN_SYSTEM_PYTHON3)
            COMMAND ${PLATALIGN_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/case_schema_check.py
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(test_case_schema_jsonschema PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+  # The HTML report rendered by headless Chromium (tests/report/page_render_check.py) and
+  # checked as a reader sees it at 1400 and 412 px: height, size, figures inside their cells,
+  # captions, smallest text, figures side by side / stacked. The baseline page is written
+  # afresh from the committed report.json; the fixture tests prove the checker can fail.
+  # All skip (exit 77, with a message) without chromium.
+  set(PLATALIGN_RENDER_CHECK ${PLATALIGN_SYSTEM_PYTHON3}
+                             ${CMAKE_CURRENT_SOURCE_DIR}/report/page_render_check.py)
+  add_test(NAME test_report_render
+           COMMAND ${PLATALIGN_RENDER_CHECK} --platalign $<TARGET_FILE:platalign>
+                   --report-json ${PROJECT_SOURCE_DIR}/reports/paper_baseline/report.json
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/report-render --min-figures 24)
+  add_test(NAME test_report_render_rejects_bad_page
+           COMMAND ${PLATALIGN_RENDER_CHECK}
+                   --html ${CMAKE_CURRENT_SOURCE_DIR}/report/fixtures/bad_page.html --max-height 3000
+                   --expect-fail overflow,phone_overflow,caption,text,height)
+  add_test(NAME test_report_render_accepts_good_page
+           COMMAND ${PLATALIGN_RENDER_CHECK}
+                   --html ${CMAKE_CURRENT_SOURCE_DIR}/report/fixtures/good_page.html --max-height 3000)
+  set_tests_properties(test_report_render test_report_render_rejects_bad_page
+                       test_report_render_accepts_good_page
+                       PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300)
 else()
-  message(STATUS "no /usr/bin/python3: test_case_schema_jsonschema is not registered")
+  message(STATUS "no /usr/bin/python3: test_case_schema_jsonschema and test_report_render* are not registered")
 endif()
 if(PLATALIGN_CROSSCHECK)
   include(${CMAKE_CURRENT_SOURCE_DIR}/crosscheck.cmake)

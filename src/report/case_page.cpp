@@ -88,9 +88,87 @@ Cell consistency_cell(const JsonReader& d, const std::string& v) {
               ok ? "" : "v-fail");
 }
 
+/// "2 pass 1 fail 0 indeterminate" as badges.
+std::vector<Span> verdict_count_badges(const JsonReader& d) {
+  std::map<std::string, int> counts;
+  for (std::size_t i = 0; i < d.size("/verdicts"); ++i)
+    ++counts[d.text(json_child("/verdicts", i) + "/verdict")];
+  std::vector<Span> badges;
+  for (const char* v : {"pass", "fail", "indeterminate"}) {
+    Span s{std::to_string(counts[v]) + " " + v};
+    s.cls = std::string("badge v-") + v;
+    s.md_text =
+        std::string(verdict_style(v).md_symbol) + " " + std::to_string(counts[v]) + " " + v + "  ";
+    badges.push_back(s);
+  }
+  return badges;
+}
+
+/// The fine filter's consistency at the end of the run, in one line.
+void consistency_headline(Page& page, const JsonReader& d) {
+  const std::string n = "/phases/fine/nees";
+  if (!d.has(n + "/consistent") || !d.at(n + "/consistent").is_boolean()) {
+    page.para({text_span("Filter consistency: not evaluated (no NEES at the end of the run).")},
+              "summary");
+    return;
+  }
+  const bool ok = d.boolean(n + "/consistent");
+  Span badge{ok ? "consistent" : "inconsistent"};
+  badge.cls = std::string("badge ") + (ok ? "v-pass" : "v-fail");
+  page.para({text_span("Filter: "), badge, text_span("mean NEES "), num_span(d, n + "/mean"),
+             text_span(ok ? " in its 95 % band [" : " outside its 95 % band ["),
+             num_span(d, n + "/band95/0"), text_span(", "), num_span(d, n + "/band95/1"),
+             text_span("] for "), int_span(d, n + "/dof"),
+             text_span(" states at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) +
+                       " s" + (ok ? "." : ": the filter's σ does not describe its errors."))},
+            "summary");
+}
+
+/// What a reviewer reads first: every verdict with its margin and time to bound, the
+/// failed runs, the filter's consistency, and the headline figure.
+void summary_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
+  page.heading("summary", "Summary");
+  page.open("glance");
+  page.open("glance-text");
+  if (d.size("/verdicts") == 0) {
+    page.para("No requirements given: nothing is judged.", "summary");
+  } else {
+    page.para(verdict_count_badges(d), "summary");
+    Table t;
+    t.head = {"claim", "verdict", "our 3σ / bound (″)", "margin (″)", "time to bound (s)"};
+    for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
+      const std::string v = json_child("/verdicts", i);
+      Cell ttb = d.at(v + "/time_to_bound_s").is_null()
+                     ? cell({Span{"never", v + "/time_to_bound_s"}})
+                     : cell({num_span(d, v + "/time_to_bound_s")});
+      ttb.spans.push_back(text_span(" (by "));
+      ttb.spans.push_back(num_span(d, v + "/by_time_s"));
+      ttb.spans.push_back(text_span(")"));
+      t.rows.push_back({cell({str_span(d, v + "/id")}), verdict_cell(d, v),
+                        cell({num_span(d, v + "/three_sigma_arcsec"), text_span(" / "),
+                              num_span(d, v + "/bound_arcsec")}),
+                        cell({num_span(d, v + "/margin_arcsec")}), ttb});
+    }
+    page.table(std::move(t), "verdicts-summary");
+  }
+  failed_runs_headline(page, d);
+  consistency_headline(page, d);
+  if (d.has("/tuning/warnings") && d.size("/tuning/warnings") > 0)
+    page.para({text_span("\u26A0 " + std::to_string(d.size("/tuning/warnings")) +
+                         " filter tuning warning(s): listed under Verdicts.")},
+              "summary");
+  page.para(
+      "Margin: bound − our 3σ (negative: over the bound). Time to bound: the first "
+      "epoch after which 3σ stays below the bound. The figure shows both quantities over "
+      "the whole alignment; details and the rule of each verdict follow.",
+      "note");
+  page.close();
+  page.figures(figures.in(figure_block::kHeadline));
+  page.close();
+}
+
 void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   page.heading("verdicts", "Verdicts");
-  failed_runs_headline(page, d);
   if (d.size("/verdicts") == 0) {
     page.para(
         "No requirements given: the case states no bounds (/requirements), so nothing is "
@@ -135,15 +213,6 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   outcome.claims += static_cast<int>(d.size("/verdicts"));
   outcome.failed += counts["fail"];
   outcome.indeterminate += counts["indeterminate"];
-  std::vector<Span> summary;
-  for (const char* v : {"pass", "fail", "indeterminate"}) {
-    Span s{std::to_string(counts[v]) + " " + v};
-    s.cls = std::string("badge v-") + v;
-    s.md_text =
-        std::string(verdict_style(v).md_symbol) + " " + std::to_string(counts[v]) + " " + v + "  ";
-    summary.push_back(s);
-  }
-  page.para(summary, "summary");
   page.table(std::move(t), "verdicts");
   failure_reasons(page, d);
   page.para(
@@ -357,25 +426,26 @@ void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) 
     page.para(why, "summary");
   }
   page.para(
-      "The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine), drawn as \u03B1, \u03B2, \u03B3: "
-      "the errors of the kept "
-      "run (the first successful one) about N, U (azimuth), E. The paper's \u00A74.2 calls its "
-      "\u03C6_z the azimuth, so its "
-      "figure order may "
-      "differ; here Fig 3/4/5 (6/7/8) = \u03B1/\u03B2/\u03B3. Fine plots carry the filter's "
-      "\u00B13\u03C3 "
-      "(clipped: the y range frames the error).",
+      "The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine), drawn as |\u03B1|, |\u03B2|, "
+      "|\u03B3| on a log axis: the errors of the kept run (the first successful one) about N, U "
+      "(azimuth), E, with the claim bounds (red dashed) and, in the fine phase, the filter's "
+      "3\u03C3 "
+      "(black dashed). The paper's \u00A74.2 calls its \u03C6_z the azimuth, so its figure order "
+      "may differ; here Fig 3/4/5 (6/7/8) = \u03B1/\u03B2/\u03B3. A signed error passing "
+      "through zero dips on a log axis; the axis stops four decades below the largest error.",
       "note");
   page.figures(figures.in(fb::kSampleRun));
   page.heading("envelopes", "Monte Carlo 3\u03C3 envelopes");
   page.para(
-      "3\u03C3 over the runs at each epoch (log scale) with its 95 % interval, the claim bounds "
-      "(red dashed), the "
-      "analytic coarse floors (grey dotted) and, in the fine phase, the filter's predicted 3\u03C3 "
-      "(black dashed).",
+      "3\u03C3 over the runs at each epoch (log scale) with its 95 % interval (shaded), the claim "
+      "bounds (red dashed, labelled above at the left), the analytic coarse floors (grey dotted, "
+      "labelled below at the right) and, in the fine phase, the filter's predicted 3\u03C3 "
+      "(3 \u00D7 the mean of the filter's \u03C3, black dashed).",
       "note");
   page.figures(figures.in(fb::kEnvelopesCoarse));
   page.figures(figures.in(fb::kEnvelopesFine));
+  page.heading("covariance", "Linear covariance analysis against the Monte Carlo");
+  page.figures(figures.in(fb::kCovariance));
   page.heading("histograms", "Final errors over the runs");
   if (d.has("/per_run"))
     page.figures(figures.in(fb::kHistograms));
@@ -399,6 +469,8 @@ void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
   Table t;
   t.head = {"mean NEES at t = " + format_number(d.number_or_nan("/phases/fine/t_s")) + " s", "dof",
             "95 % band for the mean of N \u03C7\u00B2(dof)", "consistent"};
+  page.open("glance");
+  page.open("glance-text");
   Span c{consistent ? "yes" : "NO", "/phases/fine/nees/consistent"};
   t.rows.push_back(
       {cell({num_span(d, "/phases/fine/nees/mean")}), cell({int_span(d, "/phases/fine/nees/dof")}),
@@ -411,11 +483,18 @@ void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
       "verdict table): outside the band a fine verdict is indeterminate unless the case sets "
       "/requirements/accept_inconsistent_filter.",
       "note");
+  page.close();
   page.figures(figures.in(figure_block::kNees));
+  page.close();
 }
 
 void run_section(Page& page, const JsonReader& d) {
   page.heading("run", "Run: tool, seed, runs, performance");
+  page.para({text_span("platalign "), str_span(d, "/tool/version"), text_span(", seed "),
+             int_span(d, "/seed"), text_span(", "), int_span(d, "/runs/succeeded"),
+             text_span(" of "), int_span(d, "/runs/requested"), text_span(" runs succeeded in "),
+             num_span(d, "/performance/wall_s"), text_span(" s.")});
+  page.open("", "Tool, seed, runs, wall time, memory and the CVODE statistics");
   Table t;
   t.head = {"item", "value"};
   auto row = [&](const std::string& label, std::vector<Span> v) {
@@ -443,6 +522,7 @@ void run_section(Page& page, const JsonReader& d) {
            {"solves", "CVODE solves"}})
     if (d.has(cv + "/" + key)) row(label + " (summed over runs)", {int_span(d, cv + "/" + key)});
   page.table(std::move(t));
+  page.close();
 
   const std::size_t failed = d.size("/failed_runs");
   if (failed == 0) {
@@ -491,6 +571,8 @@ void sensors_section(Page& page, const JsonReader& d) {
     g.push_back(text_span("."));
     page.para(g, "note");
   }
+  page.open("", "The " + std::to_string(d.size("/sensors/terms")) +
+                    " sensor terms and the two noises (mean, 1\u03C3, 3\u03C3, unit, source)");
   Table t;
   t.head = {"term", "key", "on", "mean", "1\u03C3", "3\u03C3", "unit", "given as"};
   for (std::size_t i = 0; i < d.size("/sensors/terms"); ++i) {
@@ -530,6 +612,7 @@ void sensors_section(Page& page, const JsonReader& d) {
       "\u03C3_T = N/\u221AT; an accelerometer's per-sample \u03C3 is used as given, or N/\u221AT "
       "from a VRW.",
       "note");
+  page.close();
 }
 
 /// The tuning warnings, where a reader of the verdicts sees them.
@@ -554,6 +637,11 @@ void tuning_section(Page& page, const JsonReader& d) {
              num_span(d, "/tuning/warning_factor"),
              text_span(" (in \u03C3) from the truth model's is a warning.")},
             "note");
+  std::size_t warned = 0;
+  for (std::size_t i = 0; i < d.size("/tuning/entries"); ++i)
+    warned += d.text(json_child("/tuning/entries", i) + "/warning").empty() ? 0 : 1;
+  page.open("", "The " + std::to_string(d.size("/tuning/entries")) + " P0, Q, R values (" +
+                    std::to_string(warned) + " disagreeing with the truth model)");
   Table t;
   t.head = {"key", "used", "truth model", "unit", "source", "truth model from", "warning"};
   for (std::size_t i = 0; i < d.size("/tuning/entries"); ++i) {
@@ -565,6 +653,7 @@ void tuning_section(Page& page, const JsonReader& d) {
                       cell({text_span(warn ? "\u26A0 disagrees" : "")}, warn ? "v-fail" : "")});
   }
   page.table(std::move(t));
+  page.close();
 }
 
 void assumptions_section(Page& page, const JsonReader& d) {
@@ -575,6 +664,7 @@ void assumptions_section(Page& page, const JsonReader& d) {
     return;
   }
   page.para("Every parameter the paper leaves unstated, with the value used and why.", "note");
+  page.open("", "The " + std::to_string(n) + " assumptions");
   Table t;
   t.head = {"parameter", "value", "reason"};
   for (std::size_t i = 0; i < n; ++i) {
@@ -583,12 +673,61 @@ void assumptions_section(Page& page, const JsonReader& d) {
                       cell({str_span(d, p + "/reason")})});
   }
   page.table(std::move(t));
+  page.close();
+}
+
+/// One line of JSON with a space after each ':' and ','.
+std::string json_line(const nlohmann::json& j) {
+  if (j.is_object()) {
+    std::string out = "{";
+    for (auto it = j.begin(); it != j.end(); ++it)
+      out += (it == j.begin() ? "" : ", ") + nlohmann::json(it.key()).dump() + ": " +
+             json_line(it.value());
+    return out + "}";
+  }
+  if (j.is_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < j.size(); ++i) out += (i ? ", " : "") + json_line(j[i]);
+    return out + "]";
+  }
+  return j.dump();
+}
+
+/// JSON as a person writes it: a value that fits in the line's remaining width on one
+/// line (a vector, a small object), else one member per line, indented by two.
+void compact_json(const nlohmann::json& j, std::size_t indent, std::size_t used, std::string& out) {
+  constexpr std::size_t kWidth = 100;
+  const std::string one = json_line(j);
+  if ((!j.is_object() && !j.is_array()) || j.empty() || used + one.size() <= kWidth) {
+    out += one;
+    return;
+  }
+  const std::string pad(indent + 2, ' ');
+  out += j.is_object() ? "{\n" : "[\n";
+  std::size_t i = 0;
+  for (auto it = j.begin(); it != j.end(); ++it, ++i) {
+    out += pad;
+    std::size_t u = pad.size();
+    if (j.is_object()) {
+      const std::string key = nlohmann::json(it.key()).dump() + ": ";
+      out += key;
+      u += key.size();
+    }
+    compact_json(it.value(), indent + 2, u + 1, out);
+    out += i + 1 < j.size() ? ",\n" : "\n";
+  }
+  out += std::string(indent, ' ') + (j.is_object() ? "}" : "]");
 }
 
 void case_section(Page& page, const JsonReader& d) {
   page.heading("case", "Case echo");
   page.para("The complete merged case (file + defaults), in the file's units:", "note");
-  page.pre(d.at("/case/echo").dump(2));
+  std::string echo;
+  compact_json(d.at("/case/echo"), 0, 0, echo);
+  page.open("", "The case, " + std::to_string(std::count(echo.begin(), echo.end(), '\n') + 1) +
+                    " lines of JSON");
+  page.pre(echo);
+  page.close();
 }
 
 }  // namespace
@@ -603,6 +742,7 @@ Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& o
              int_span(d, "/seed"), text_span(", "), int_span(d, "/runs/succeeded"),
              text_span(" of "), int_span(d, "/runs/requested"), text_span(" runs succeeded.")},
             "note");
+  summary_section(page, d, figures);
   verdict_section(page, d, outcome);
   tuning_warnings_headline(page, d);
   if (paper_reference(d))

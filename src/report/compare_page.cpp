@@ -1,6 +1,7 @@
 // The comparison page: several reports in one table and one envelope plot.
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "io/format.hpp"
@@ -10,6 +11,142 @@
 #include "report/pages.hpp"
 
 namespace platalign::report {
+
+namespace {
+
+/// Every leaf of a case echo (objects are descended into; an array is one value) by its
+/// JSON pointer below /case/echo.
+void flatten(const nlohmann::json& j, const std::string& ptr,
+             std::map<std::string, const nlohmann::json*>& out) {
+  if (j.is_object() && !j.empty()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      std::string key = it.key();  // RFC 6901: ~ and / escaped
+      std::string esc;
+      for (char ch : key) esc += ch == '~' ? "~0" : ch == '/' ? "~1" : std::string(1, ch);
+      flatten(it.value(), ptr + "/" + esc, out);
+    }
+    return;
+  }
+  out[ptr] = &j;
+}
+
+/// One value of the echo on one line as JSON, a space after each ':' and ','; a string
+/// alone without its quotes, null alone as n/a.
+std::string one_line(const nlohmann::json& j, bool top = true) {
+  if (j.is_object()) {
+    std::string out = "{";
+    for (auto it = j.begin(); it != j.end(); ++it)
+      out += (it == j.begin() ? "" : ", ") + nlohmann::json(it.key()).dump() + ": " +
+             one_line(it.value(), false);
+    return out + "}";
+  }
+  if (j.is_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < j.size(); ++i) out += (i ? ", " : "") + one_line(j[i], false);
+    return out + "]";
+  }
+  if (top && j.is_string()) return j.get<std::string>();
+  if (top && j.is_null()) return "n/a";
+  return j.dump();
+}
+
+/// The inputs that differ between the cases: every key of the merged cases (/case/echo)
+/// whose value is not the same in all of them, with each case's value.
+void varied_keys_section(Page& page, const std::vector<JsonReader>& docs,
+                         const std::vector<std::string>& labels) {
+  page.heading("varied", "What differs between the cases");
+  std::vector<std::map<std::string, const nlohmann::json*>> leaves(docs.size());
+  std::set<std::string> keys;
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    if (docs[i].has("/case/echo")) flatten(docs[i].at("/case/echo"), "", leaves[i]);
+    for (const auto& [k, v] : leaves[i]) keys.insert(k);
+  }
+  std::vector<std::string> varied;
+  for (const std::string& k : keys) {
+    if (k == "/name" || k == "/description") continue;  // in the table of cases
+    bool same = true;
+    for (std::size_t i = 1; i < docs.size() && same; ++i) {
+      const auto a = leaves[0].find(k), b = leaves[i].find(k);
+      same = (a == leaves[0].end()) == (b == leaves[i].end()) &&
+             (a == leaves[0].end() || *a->second == *b->second);
+    }
+    if (!same) varied.push_back(k);
+  }
+  if (varied.empty()) {
+    page.para(docs.size() < 2 ? "One case: nothing to compare."
+                              : "The cases' inputs are the same (their merged case files agree "
+                                "key by key); they differ only in seed, run count or tool version.",
+              "note");
+    return;
+  }
+  page.para(std::to_string(varied.size()) + " of the " + std::to_string(keys.size()) +
+                " input keys of the merged cases (file + defaults, in the files' units) differ:",
+            "note");
+  constexpr std::size_t kMaxRows = 80;
+  Table t;
+  t.head = {"key (/case/echo)"};
+  for (const std::string& l : labels) t.head.push_back(l);
+  for (std::size_t r = 0; r < std::min(varied.size(), kMaxRows); ++r) {
+    const std::string& k = varied[r];
+    std::vector<Cell> row{cell(k)};
+    for (std::size_t i = 0; i < docs.size(); ++i) {
+      const auto it = leaves[i].find(k);
+      if (it == leaves[i].end()) {
+        row.push_back(cell({text_span("absent")}, "v-absent"));
+        continue;
+      }
+      Span v{one_line(*it->second), "/case/echo" + k};
+      v.report = static_cast<int>(i);
+      row.push_back(cell({v}));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  page.table(std::move(t));
+  if (varied.size() > kMaxRows)
+    page.para("\u2026 and " + std::to_string(varied.size() - kMaxRows) +
+                  " more (each case's echo is on its own page).",
+              "note");
+}
+
+/// Each claim's time to bound per case: the first epoch after which its 3σ stays below
+/// the bound, or never.
+void time_to_bound_table(Page& page, const std::vector<JsonReader>& docs,
+                         const std::vector<std::string>& labels,
+                         const std::vector<std::string>& claim_ids) {
+  if (claim_ids.empty()) return;
+  page.para(
+      "Time to bound (s): the first epoch after which the claim's 3\u03C3 stays below its "
+      "bound, and the time it is required by; coloured by the claim's verdict.",
+      "note");
+  Table t;
+  t.head = {"case"};
+  for (const auto& id : claim_ids) t.head.push_back(id + ": time to bound (s)");
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    const JsonReader& d = docs[i];
+    const int r = static_cast<int>(i);
+    std::vector<Cell> row{cell(labels[i])};
+    for (const auto& id : claim_ids) {
+      std::string vptr;
+      for (std::size_t k = 0; k < d.size("/verdicts"); ++k)
+        if (d.text(json_child("/verdicts", k) + "/id") == id) vptr = json_child("/verdicts", k);
+      if (vptr.empty()) {
+        row.push_back(cell({text_span("\u2014")}, "v-absent"));
+        continue;
+      }
+      Span ttb = d.at(vptr + "/time_to_bound_s").is_null()
+                     ? Span{"never", vptr + "/time_to_bound_s"}
+                     : num_span(d, vptr + "/time_to_bound_s", 4, r);
+      ttb.report = r;
+      row.push_back(
+          cell({ttb, text_span(" (by "), num_span(d, vptr + "/by_time_s", 4, r), text_span(")")},
+               "v-" + d.text(vptr + "/verdict")));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  page.table(std::move(t), "time-to-bound");
+}
+
+}  // namespace
 
 Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::string>& labels,
                   ReportOutcome& outcome) {
@@ -35,6 +172,8 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
       "Each case is judged on its own requirements; none is compared with the paper's Table 2 "
       "here (a case with \"reference\": \"paper\" shows it on its own page).",
       "note");
+
+  varied_keys_section(page, docs, labels);
 
   page.heading("three-sigma", "3\u03C3 at the end of each phase");
   Table s;
@@ -98,6 +237,7 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
     v.rows.push_back(std::move(row));
   }
   page.table(std::move(v));
+  time_to_bound_table(page, docs, labels, claim_ids);
 
   page.heading("envelopes", "Fine 3\u03C3 envelopes");
   page.figures({{"compare_fine_envelopes",

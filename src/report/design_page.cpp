@@ -109,10 +109,13 @@ plots::Plot envelope_plot(const JsonReader& d) {
   }
   for (std::size_t k = 0; k < d.size("/fine_claims"); ++k) {
     const std::string c = json_child("/fine_claims", k);
-    p.hlines.push_back({d.number(c + "/bound_arcsec"),
-                        "bound " + d.text(c + "/id") + " (" + d.text(c + "/quantity") + ")",
-                        d.text(c + "/quantity") == "azimuth" ? "#d62728" : "#1f77b4",
-                        plots::Style::kDotted});
+    p.hlines.push_back(
+        {.y = d.number(c + "/bound_arcsec"),
+         .title = "bound " + d.text(c + "/id") + " (" + d.text(c + "/quantity") + ")",
+         .color = d.text(c + "/quantity") == "azimuth" ? "#d62728" : "#1f77b4",
+         .style = plots::Style::kDotted,
+         .label = "",
+         .label_side = plots::LabelSide::kAboveLeft});
   }
   return p;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 
 #include "io/format.hpp"
@@ -21,6 +22,22 @@ std::vector<double> scaled(std::vector<double> v, double k) {
 
 bool is_fine(const std::string& phase) { return phase == "fine"; }
 
+plots::Plot small_plot() {
+  plots::Plot p;
+  p.width_px = kSmallWidth;
+  p.height_px = kSmallHeight;
+  p.title_on_canvas = false;
+  return p;
+}
+
+plots::Plot large_plot() {
+  plots::Plot p;
+  p.width_px = kLargeWidth;
+  p.height_px = kLargeHeight;
+  p.title_on_canvas = false;
+  return p;
+}
+
 /// The claim bounds that apply to one angle of one phase, as horizontal lines.
 std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& phase,
                                       const std::string& angle) {
@@ -33,7 +50,7 @@ std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& ph
     if (!applies) continue;
     plots::HLine h;
     h.y = d.number_or_nan(v + "/bound_arcsec");
-    h.title = "claim " + d.text(v + "/id") + ": 3\u03C3 < " + format_number(h.y) + "\u2033 by " +
+    h.label = "claim " + d.text(v + "/id") + ": " + format_number(h.y) + "\u2033 by " +
               format_number(d.number_or_nan(v + "/by_time_s")) + " s";
     h.color = kBoundColor;
     out.push_back(h);
@@ -41,37 +58,39 @@ std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& ph
   return out;
 }
 
-/// Figs 3-8: the sample run's error angle vs time; fine with the filter's ±3σ.
+/// Figs 3-8: the sample run's |error angle| vs time (log), with the claim bounds; fine
+/// with the filter's 3σ.
 plots::Plot sample_run_plot(const JsonReader& d, const std::string& phase, const Angle& a,
                             int fig) {
   const std::string base = "/sample_run/" + phase;
-  plots::Plot p;
+  plots::Plot p = small_plot();
   const bool kept = sample_run_kept(d);
-  p.title = "Fig " + std::to_string(fig) + ": " + phase + " alignment error " + a.symbol + " (" +
-            a.about + "), " +
-            (kept ? "run " + int_span(d, "/sample_run/run").text : "no run succeeded");
+  p.title = "Fig " + std::to_string(fig) + ": " + phase + " |" + a.symbol + "| (" + a.about +
+            "), " + (kept ? "run " + int_span(d, "/sample_run/run").text : "no run succeeded");
   p.x_label = kTimeLabel;
-  p.y_label = std::string(a.symbol) + " error (arcsec)";
+  p.y_label = "|" + std::string(a.symbol) + " error| (arcsec)";
+  p.log_y = true;
   if (!kept) return p;  // drawn as "no data"
   auto [t, y] = xy(d, base + "/t_s", base + "/" + a.key + "_arcsec");
-  p.series.push_back(
-      line(std::string(a.symbol) + " (estimate vs truth: log(C_est C_true\u1D40))", t, y, a.color));
-  if (!is_fine(phase)) return p;
-  // The filter's initial ±3σ is far wider than the error; frame the error.
-  double max_abs = 0.0;
-  for (double v : y)
-    if (std::isfinite(v)) max_abs = std::max(max_abs, std::abs(v));
-  if (max_abs > 0.0) {
-    p.y_min = -1.25 * max_abs;
-    p.y_max = 1.25 * max_abs;
+  double max_abs = 0.0, min_abs = INFINITY;
+  for (double& v : y) {
+    v = std::abs(v);
+    if (std::isfinite(v) && v > 0.0) {
+      max_abs = std::max(max_abs, v);
+      min_abs = std::min(min_abs, v);
+    }
   }
+  // A signed error passes through zero: on a log axis |error| dips without limit there;
+  // four decades below its largest value is what the eye can use.
+  if (max_abs > 0.0 && min_abs < 1e-4 * max_abs) p.y_min = 1e-4 * max_abs;
+  p.series.push_back(line("|" + std::string(a.symbol) + "|", t, y, a.color));
+  p.hlines = claim_lines(d, phase, a.key);
+  if (!is_fine(phase)) return p;
   const std::string sig_ptr = base + "/" + a.key + "_sigma_arcsec";
   if (d.has(sig_ptr)) {
     auto [t2, sigma] = xy(d, base + "/t_s", sig_ptr);
     p.series.push_back(
-        line("filter +3\u03C3", t2, scaled(sigma, 3.0), kFilterColor, plots::Style::kDashed));
-    p.series.push_back(
-        line("filter \u22123\u03C3", t2, scaled(sigma, -3.0), kFilterColor, plots::Style::kDashed));
+        line("filter 3\u03C3", t2, scaled(sigma, 3.0), kFilterColor, plots::Style::kDashed));
   }
   return p;
 }
@@ -82,7 +101,7 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
   const bool fine = is_fine(phase);
   const std::string env = "/envelopes/" + phase + "/" + a.key + "_arcsec";
   const std::string t_ptr = "/envelopes/" + phase + "/t_s";
-  plots::Plot p;
+  plots::Plot p = small_plot();
   p.title = std::string(fine ? "Fine" : "Coarse") + " " + a.symbol + " (" + a.about +
             "): Monte Carlo 3\u03C3 over " + int_span(d, "/runs/succeeded").text + " runs";
   p.x_label = kTimeLabel;
@@ -90,7 +109,7 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
   p.log_y = true;
   auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
   plots::Series band;
-  band.title = "95 % interval of 3\u03C3";
+  band.title = "95 % interval";
   band.style = plots::Style::kBand;
   band.color = a.color;
   band.x = t;
@@ -99,17 +118,47 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
   p.series.push_back(band);
   p.series.push_back(line("Monte Carlo 3\u03C3", t, three_sigma, a.color));
   if (fine && d.has(env + "/filter_sigma_mean"))
-    p.series.push_back(line("filter 3\u03C3 (3 \u00D7 mean of the filter's \u03C3)", t,
+    p.series.push_back(line("filter 3\u03C3", t,
                             scaled(xy(d, t_ptr, env + "/filter_sigma_mean").second, 3.0),
                             kFilterColor, plots::Style::kDashed));
   p.hlines = claim_lines(d, phase, a.key);
+  // Framed on what is judged: from below the lowest of the interval, the bounds and the
+  // filter's 3σ up to ten times the final interval (or three times the highest bound), so
+  // the 95 % interval is a visible ribbon; the first seconds' descent from the prior runs
+  // off the top (the summary's figure and Figs 3-8 show it whole).
+  {
+    double lo = INFINITY, hi = 0.0, final_hi = NAN;
+    const auto take = [&](const std::vector<double>& v) {
+      for (double x : v)
+        if (std::isfinite(x) && x > 0.0) lo = std::min(lo, x);
+    };
+    take(p.series[0].y);
+    if (p.series.size() > 2) take(p.series[2].y);
+    for (const plots::HLine& h : p.hlines) {
+      if (std::isfinite(h.y) && h.y > 0.0) {
+        lo = std::min(lo, h.y);
+        hi = std::max(hi, 3.0 * h.y);
+      }
+    }
+    for (auto it = p.series[0].y_hi.rbegin(); it != p.series[0].y_hi.rend(); ++it)
+      if (std::isfinite(*it)) {
+        final_hi = *it;
+        break;
+      }
+    if (std::isfinite(final_hi)) hi = std::max(hi, 10.0 * final_hi);
+    if (std::isfinite(lo) && hi > lo) {
+      p.y_min = 0.6 * lo;
+      p.y_max = hi;
+    }
+  }
   if (!fine) {
     const std::string floor_key = a.key == std::string("beta")
                                       ? "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec"
                                       : "/predictions/coarse_level_three_sigma_bias_floor_arcsec";
     plots::HLine h;
     h.y = d.number_or_nan(floor_key);
-    h.title = "analytic 3\u03C3 floor " + format_number(h.y) + "\u2033";
+    h.label = "analytic 3\u03C3 floor " + format_number(h.y) + "\u2033";
+    h.label_side = plots::LabelSide::kBelowRight;
     h.color = kFloorColor;
     h.style = plots::Style::kDotted;
     p.hlines.push_back(h);
@@ -129,7 +178,7 @@ plots::Plot histogram_plot(const JsonReader& d, const std::string& phase, const 
   plots::Series h = plots::histogram(v, bins, &w);
   h.title = "runs per bin";
   h.color = a.color;
-  plots::Plot p;
+  plots::Plot p = small_plot();
   p.title = "Final " + phase + " " + a.symbol +
             " error at t = " + format_number(d.number_or_nan("/phases/" + phase + "/t_s")) +
             " s, " + std::to_string(n) + " runs";
@@ -141,7 +190,7 @@ plots::Plot histogram_plot(const JsonReader& d, const std::string& phase, const 
   const double mean = d.number_or_nan(summary + "/mean");
   const double sd = d.number_or_nan(summary + "/std");
   if (std::isfinite(mean) && std::isfinite(sd) && sd > 0.0 && w > 0.0 && !p.series[0].x.empty()) {
-    plots::Series g = line("normal(mean, std) \u00D7 runs \u00D7 bin width", {}, {}, kFilterColor);
+    plots::Series g = line("normal(mean, std)", {}, {}, kFilterColor);
     const double lo = std::min(p.series[0].x.front() - w, mean - 4 * sd);
     const double hi = std::max(p.series[0].x.back() + w, mean + 4 * sd);
     for (int k = 0; k <= 200; ++k) {
@@ -159,7 +208,7 @@ plots::Plot histogram_plot(const JsonReader& d, const std::string& phase, const 
 /// One estimated state block: estimation-error 3σ vs time per component, with the
 /// filter's 3σ.
 plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
-  plots::Plot p;
+  plots::Plot p = large_plot();
   p.title =
       "Fine: " + b.title + " " + b.symbol + " estimation error (truth \u2212 estimate), 3\u03C3";
   p.x_label = kTimeLabel;
@@ -184,7 +233,7 @@ plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
 /// The mean NEES over the runs against its 95 % band and the dof (the state count).
 plots::Plot nees_plot(const JsonReader& d) {
   const std::string dof = int_span(d, "/phases/fine/nees/dof").text;
-  plots::Plot p;
+  plots::Plot p = large_plot();
   p.title = "Fine: mean NEES over the runs (" + dof + " states) and its 95 % band";
   p.x_label = kTimeLabel;
   p.y_label = "mean NEES (dimensionless)";
@@ -212,7 +261,7 @@ plots::Plot nees_plot(const JsonReader& d) {
 /// covariance analysis.
 plots::Plot covariance_plot(const JsonReader& d, const std::string& phase) {
   const bool fine = is_fine(phase);
-  plots::Plot p;
+  plots::Plot p = large_plot();
   const bool have =
       d.has("/covariance_analysis/available") && d.boolean("/covariance_analysis/available");
   p.title = std::string(fine ? "Fine" : "Coarse") +
@@ -227,7 +276,7 @@ plots::Plot covariance_plot(const JsonReader& d, const std::string& phase) {
     const std::string env = "/envelopes/" + phase + "/" + a.key + "_arcsec";
     auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
     plots::Series band;
-    band.title = std::string(a.symbol) + ": Monte Carlo 95 % interval";
+    band.title = std::string(a.symbol) + ": 95 % interval";
     band.style = plots::Style::kBand;
     band.color = a.color;
     band.x = t;
@@ -245,7 +294,108 @@ plots::Plot covariance_plot(const JsonReader& d, const std::string& phase) {
   return p;
 }
 
+/// The summary's figure: level (max of α, γ) and azimuth (β) Monte Carlo 3σ over the
+/// whole alignment, coarse then fine, on log axes, each with its 95 % interval; every
+/// claim's bound over its phase and its time to bound (or "never") marked.
+plots::Plot headline_plot(const JsonReader& d) {
+  plots::Plot p = large_plot();
+  p.title = "Level and azimuth Monte Carlo 3\u03C3 over the whole alignment (" +
+            int_span(d, "/runs/succeeded").text +
+            " runs), against every claim's bound; dots: time to bound";
+  p.x_label = "time since start of alignment (s, log scale)";
+  p.y_label = "3\u03C3 (arcsec)";
+  p.log_x = true;
+  p.log_y = true;
+  p.key_position = "top right";
+  struct Quantity {
+    const char* id;
+    const char* legend;
+    const char* color;
+  };
+  constexpr Quantity kLevel{"level", "level 3\u03C3 = max(\u03B1, \u03B3)", "#1f77b4"};
+  constexpr Quantity kAzimuth{"azimuth", "azimuth 3\u03C3 = \u03B2", "#ff7f0e"};
+  std::map<std::string, std::pair<double, double>> phase_span;  // first and last epoch
+  plots::Series level = line(kLevel.legend, {}, {}, kLevel.color);
+  plots::Series azimuth = line(kAzimuth.legend, {}, {}, kAzimuth.color);
+  plots::Series level_band, azimuth_band;
+  for (plots::Series* b : {&level_band, &azimuth_band}) b->style = plots::Style::kBand;
+  level_band.color = kLevel.color;
+  azimuth_band.color = kAzimuth.color;
+  level_band.title = "95 % intervals";
+  for (const std::string phase : {"coarse", "fine"}) {
+    const std::string e = "/envelopes/" + phase;
+    const std::vector<double> t = d.numbers_or_nan(e + "/t_s");
+    const auto get = [&](const char* angle, const char* stat) {
+      return xy(d, e + "/t_s", e + "/" + angle + "_arcsec/" + stat).second;
+    };
+    const auto a3 = get("alpha", "three_sigma"), a_lo = get("alpha", "three_sigma_ci95_lo"),
+               a_hi = get("alpha", "three_sigma_ci95_hi");
+    const auto b3 = get("beta", "three_sigma"), b_lo = get("beta", "three_sigma_ci95_lo"),
+               b_hi = get("beta", "three_sigma_ci95_hi");
+    const auto g3 = get("gamma", "three_sigma"), g_lo = get("gamma", "three_sigma_ci95_lo"),
+               g_hi = get("gamma", "three_sigma_ci95_hi");
+    if (!t.empty()) phase_span[phase] = {t.front(), t.back()};
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      // The level is the larger angle, its interval that angle's (the verdicts' rule).
+      const bool alpha_decides = !(g3[k] > a3[k]);
+      level.x.push_back(t[k]);
+      level.y.push_back(alpha_decides ? a3[k] : g3[k]);
+      level_band.x.push_back(t[k]);
+      level_band.y.push_back(alpha_decides ? a_lo[k] : g_lo[k]);
+      level_band.y_hi.push_back(alpha_decides ? a_hi[k] : g_hi[k]);
+      azimuth.x.push_back(t[k]);
+      azimuth.y.push_back(b3[k]);
+      azimuth_band.x.push_back(t[k]);
+      azimuth_band.y.push_back(b_lo[k]);
+      azimuth_band.y_hi.push_back(b_hi[k]);
+    }
+    // A gap between the phases: the coarse and the fine estimates are different solutions.
+    for (plots::Series* s : {&level, &azimuth, &level_band, &azimuth_band}) {
+      s->x.push_back(NAN);
+      s->y.push_back(NAN);
+      if (s->style == plots::Style::kBand) s->y_hi.push_back(NAN);
+    }
+  }
+  p.series = {level_band, azimuth_band, level, azimuth};
+  for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
+    const std::string v = json_child("/verdicts", i);
+    const std::string phase = d.text(v + "/phase");
+    const bool is_level = d.text(v + "/quantity") == "level";
+    const Quantity& q = is_level ? kLevel : kAzimuth;
+    const double bound = d.number_or_nan(v + "/bound_arcsec");
+    const double by = d.number_or_nan(v + "/by_time_s");
+    const auto span = phase_span.find(phase);
+    if (span == phase_span.end() || !std::isfinite(bound)) continue;
+    plots::Series seg = line(i == 0 ? "claim bounds (over their phase)" : "",
+                             {span->second.first, std::max(span->second.first, by)}, {bound, bound},
+                             q.color, plots::Style::kDashed);
+    seg.width = 2.0;
+    p.series.push_back(seg);
+    plots::Marker m;
+    m.text_left = !is_fine(phase);  // the coarse window is left of the fine phase
+    const std::string id = d.text(v + "/id");
+    if (d.at(v + "/time_to_bound_s").is_null()) {
+      m.x = by;
+      m.y = bound;
+      m.point_type = 2;
+      m.color = kBoundColor;
+      m.text = id + " < " + format_number(bound) + "\u2033: never";
+    } else {
+      m.x = d.number_or_nan(v + "/time_to_bound_s");
+      m.y = bound;
+      m.color = q.color;
+      m.text = id + " < " + format_number(bound) + "\u2033 at " + format_number(m.x) + " s";
+    }
+    p.markers.push_back(m);
+  }
+  if (const auto c = phase_span.find("coarse"); c != phase_span.end())
+    p.vlines.push_back({c->second.second, "coarse | fine", kFloorColor});
+  return p;
+}
+
 }  // namespace
+
+bool is_small(const plots::Plot& p) { return p.width_px <= kSmallWidth; }
 
 bool sample_run_kept(const JsonReader& d) {
   // Reports before the first-successful-run rule kept run 0 even when it failed.
@@ -277,6 +427,7 @@ plots::Series line(std::string title, std::vector<double> x, std::vector<double>
 std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout, bool per_run) {
   namespace fb = figure_block;
   std::vector<FigureSpec> t;
+  t.push_back({"headline", fb::kHeadline, [](const JsonReader& d) { return headline_plot(d); }});
   int fig = 3;  // the paper's Figs 3-5 (coarse) and 6-8 (fine)
   for (const std::string phase : {"coarse", "fine"})
     for (const Angle& a : kAngles) {
@@ -298,7 +449,7 @@ std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout,
     t.push_back({"envelope_fine_" + b.id, fb::kStates,
                  [b](const JsonReader& d) { return state_plot(d, b); }});
   for (const std::string phase : {"coarse", "fine"})
-    t.push_back({"lincov_" + phase, is_fine(phase) ? fb::kEnvelopesFine : fb::kEnvelopesCoarse,
+    t.push_back({"lincov_" + phase, fb::kCovariance,
                  [phase](const JsonReader& d) { return covariance_plot(d, phase); }});
   t.push_back({"nees_fine", fb::kNees, [](const JsonReader& d) { return nees_plot(d); }});
   return t;
@@ -307,7 +458,7 @@ std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout,
 std::vector<FigureRef> CaseFigures::in(const std::string& block) const {
   std::vector<FigureRef> out;
   for (std::size_t i = 0; i < specs.size(); ++i)
-    if (specs[i].block == block) out.push_back({plots[i].name, plots[i].title});
+    if (specs[i].block == block) out.push_back({plots[i].name, plots[i].title, is_small(plots[i])});
   return out;
 }
 

@@ -18,9 +18,11 @@ namespace platalign::report {
 
 /// The figure blocks of the case page, in page order.
 namespace figure_block {
+inline constexpr const char* kHeadline = "headline";                 ///< the summary's figure
 inline constexpr const char* kSampleRun = "sample_run";              ///< Figs 3-8, one run
 inline constexpr const char* kEnvelopesCoarse = "envelopes_coarse";  ///< coarse α β γ 3σ
 inline constexpr const char* kEnvelopesFine = "envelopes_fine";      ///< fine α β γ 3σ
+inline constexpr const char* kCovariance = "covariance";             ///< linear covariance
 inline constexpr const char* kHistograms = "histograms";             ///< final errors
 inline constexpr const char* kStates = "states";                     ///< estimated state blocks
 inline constexpr const char* kNees = "nees";                         ///< filter consistency
@@ -43,11 +45,17 @@ std::vector<FigureSpec> case_figure_table(const std::vector<StateBlock>& layout,
 struct CaseFigures {
   std::vector<FigureSpec> specs;
   std::vector<plots::Plot> plots;
-  /// The figures of one block, captioned with their titles.
+  /// The figures of one block, captioned with their titles (and the caption's note).
   std::vector<FigureRef> in(const std::string& block) const;
 };
 /// Builds every figure before anything is written: a bad key throws InputError.
 CaseFigures build_case_figures(const JsonReader& d);
+
+/// Canvas sizes: a small figure is shown three to a row on a wide screen, a large one two
+/// (report/page.cpp's grid); text is plots::Plot::font_px either way.
+inline constexpr int kSmallWidth = 440, kSmallHeight = 300;
+inline constexpr int kLargeWidth = 640, kLargeHeight = 380;
+bool is_small(const plots::Plot& p);
 
 // Plot vocabulary shared with the comparison page.
 inline constexpr const char* kBoundColor = "#d62728";

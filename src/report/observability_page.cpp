@@ -74,7 +74,12 @@ plots::Plot sigma_plot(const JsonReader& d, std::size_t i) {
     ser.style = kAxisStyle[axis++ % 3];
     p.series.push_back(std::move(ser));
   }
-  p.hlines.push_back({std::sqrt(0.5), "observable (degree 1/2)", "#555555", plots::Style::kDotted});
+  p.hlines.push_back({.y = std::sqrt(0.5),
+                      .title = "observable (degree 1/2)",
+                      .color = "#555555",
+                      .style = plots::Style::kDotted,
+                      .label = "",
+                      .label_side = plots::LabelSide::kAboveLeft});
   return p;
 }
 
@@ -98,7 +103,12 @@ plots::Plot lambda_plot(const JsonReader& d, std::size_t i) {
     ser.color = kBlockColour[k % 8];
     p.series.push_back(std::move(ser));
   }
-  p.hlines.push_back({1.0, "lambda = 1 (as much as the prior)", "#d62728", plots::Style::kDashed});
+  p.hlines.push_back({.y = 1.0,
+                      .title = "lambda = 1 (as much as the prior)",
+                      .color = "#d62728",
+                      .style = plots::Style::kDashed,
+                      .label = "",
+                      .label_side = plots::LabelSide::kAboveLeft});
   return p;
 }
 

@@ -1,9 +1,11 @@
 #include "report/page.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string_view>
+#include <vector>
 
 #include "io/format.hpp"
 #include "version.hpp"
@@ -82,11 +84,13 @@ std::string render_spans_md(const std::vector<Span>& spans) {
 }
 
 constexpr const char* kCss = R"(
-body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 1.5em auto; max-width: 1500px; padding: 0 1em; color: #1b1b1b; line-height: 1.4; }
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 1.2em auto; max-width: 1500px; padding: 0 1em; color: #1b1b1b; line-height: 1.4; }
 h1 { font-size: 1.6em; margin-bottom: 0.2em; }
-h2 { border-bottom: 2px solid #ccd; padding-bottom: 0.15em; margin-top: 1.8em; }
-table { border-collapse: collapse; margin: 0.6em 0 1em; font-size: 0.92em; }
-th, td { border: 1px solid #c8c8d0; padding: 0.25em 0.55em; vertical-align: top; }
+h2 { border-bottom: 2px solid #ccd; padding-bottom: 0.15em; margin: 1.4em 0 0.5em; }
+p { margin: 0.5em 0; }
+div.table-wrap { overflow-x: auto; max-width: 100%; }
+table { border-collapse: collapse; margin: 0.4em 0 0.8em; font-size: 0.92em; }
+th, td { border: 1px solid #c8c8d0; padding: 0.2em 0.5em; vertical-align: top; }
 th { background: #eef0f6; text-align: left; }
 td { font-variant-numeric: tabular-nums; }
 tr:nth-child(even) td { background: #fafafc; }
@@ -97,13 +101,20 @@ td.v-indeterminate, span.v-indeterminate { background: #fff1c4 !important; color
 span.badge { padding: 0.15em 0.6em; border-radius: 0.8em; margin-right: 0.5em; }
 td.v-absent { color: #888; }
 .note { color: #555; font-size: 0.9em; }
-.summary { font-size: 1.1em; }
-pre { background: #f4f4f8; border: 1px solid #ddd; padding: 0.8em; overflow-x: auto; font-size: 0.82em; max-height: 40em; }
-nav ol { columns: 2; font-size: 0.92em; }
-div.figures { display: flex; flex-wrap: wrap; gap: 1em; }
-figure { margin: 0; border: 1px solid #e2e2e8; padding: 0.4em; background: #fff; }
-figure svg { max-width: 100%; height: auto; display: block; }
-figcaption { font-size: 0.85em; color: #333; max-width: 720px; }
+.summary { font-size: 1.05em; }
+pre { background: #f4f4f8; border: 1px solid #ddd; padding: 0.6em; overflow-x: auto; font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-size: 0.8em; max-height: 36em; }
+nav ol { display: flex; flex-wrap: wrap; gap: 0.1em 1.4em; padding: 0; margin: 0.4em 0; list-style: none; font-size: 0.9em; }
+details { margin: 0.4em 0; }
+details > summary { cursor: pointer; color: #234; font-size: 0.95em; }
+div.glance { display: grid; grid-template-columns: repeat(auto-fit, minmax(min(100%, 560px), 1fr)); gap: 1em; align-items: start; }
+div.glance > div.figures { margin: 0; }
+div.figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(min(100%, 600px), 1fr)); gap: 0.8em; margin: 0.5em 0 0.8em; }
+div.figures.small { grid-template-columns: repeat(auto-fill, minmax(min(100%, 410px), 1fr)); }
+div.figures.single { grid-template-columns: minmax(0, 1fr); }
+div.figures.single figure { justify-self: start; max-width: 100%; }
+figure { margin: 0; border: 1px solid #e2e2e8; padding: 0.3em; background: #fff; min-width: 0; }
+figure svg { width: 100%; height: auto; display: block; }
+figcaption { font-size: 0.85em; color: #333; }
 )";
 
 /// gnuplot's SVG inlined into the page: no XML prolog, ids prefixed (several plots in
@@ -113,6 +124,11 @@ std::string inline_svg(const std::string& svg, const std::string& prefix,
   const auto start = svg.find("<svg");
   if (start == std::string::npos) return "";
   std::string s = svg.substr(start);
+  // Never drawn wider than its canvas: the text stays at the size it was set in.
+  if (const auto w = s.find(" width=\""); w != std::string::npos && w < s.find('>')) {
+    const auto e = s.find('"', w + 8);
+    s.insert(4, " style=\"max-width: " + s.substr(w + 8, e - (w + 8)) + "px\"");
+  }
   const std::string gp_title = "<title>Gnuplot</title>";
   if (auto t = s.find(gp_title); t != std::string::npos)
     s.replace(t, gp_title.size(), "<title>" + html_escape(title) + "</title>");
@@ -181,9 +197,14 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
       o << "<li><a href=\"#" << html_escape(b.id) << "\">" << html_escape(b.text) << "</a></li>\n";
   o << "</ol></nav>\n";
   bool open_section = false;
+  std::vector<std::string> containers;  // the closing tags of the open kOpen blocks
   for (const Block& b : page.blocks) {
     switch (b.kind) {
       case Block::Kind::kHeading:
+        while (!containers.empty()) {  // a section closes what was opened in it
+          o << containers.back();
+          containers.pop_back();
+        }
         if (open_section) o << "</section>\n";
         o << "<section id=\"" << html_escape(b.id) << "\">\n<h2>" << html_escape(b.text)
           << "</h2>\n";
@@ -194,8 +215,9 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
           << render_spans_html(b.spans) << "</p>\n";
         break;
       case Block::Kind::kTable: {
-        o << "<table" << (b.cls.empty() ? "" : " class=\"" + html_escape(b.cls) + "\"")
-          << ">\n<thead><tr>";
+        // In a scrolling wrapper: a wide table never widens the page (a phone scrolls it).
+        o << "<div class=\"table-wrap\"><table"
+          << (b.cls.empty() ? "" : " class=\"" + html_escape(b.cls) + "\"") << ">\n<thead><tr>";
         for (const std::string& h : b.table.head) o << "<th>" << html_escape(h) << "</th>";
         o << "</tr></thead>\n<tbody>\n";
         for (const auto& row : b.table.rows) {
@@ -208,11 +230,14 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
           }
           o << "</tr>\n";
         }
-        o << "</tbody>\n</table>\n";
+        o << "</tbody>\n</table></div>\n";
         break;
       }
-      case Block::Kind::kFigures:
-        o << "<div class=\"figures\">\n";
+      case Block::Kind::kFigures: {
+        const bool small = std::all_of(b.figures.begin(), b.figures.end(),
+                                       [](const FigureRef& f) { return f.small; });
+        o << "<div class=\"figures" << (small ? " small" : "")
+          << (b.figures.size() == 1 ? " single" : "") << "\">\n";
         for (const FigureRef& f : b.figures) {
           o << "<figure id=\"fig-" << html_escape(f.plot) << "\">\n";
           std::string svg;
@@ -231,10 +256,31 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
         }
         o << "</div>\n";
         break;
+      }
       case Block::Kind::kPre:
         o << "<pre>" << html_escape(b.text) << "</pre>\n";
         break;
+      case Block::Kind::kOpen:
+        if (b.text.empty()) {
+          o << "<div class=\"" << html_escape(b.cls) << "\">\n";
+          containers.push_back("</div>\n");
+        } else {
+          o << "<details" << (b.cls.empty() ? "" : " class=\"" + html_escape(b.cls) + "\"")
+            << "><summary>" << html_escape(b.text) << "</summary>\n";
+          containers.push_back("</details>\n");
+        }
+        break;
+      case Block::Kind::kClose:
+        if (!containers.empty()) {
+          o << containers.back();
+          containers.pop_back();
+        }
+        break;
     }
+  }
+  while (!containers.empty()) {  // a page that forgot a close()
+    o << containers.back();
+    containers.pop_back();
   }
   if (open_section) o << "</section>\n";
   o << "<footer><p class=\"note\">Generated by platalign " << html_escape(kVersion)
@@ -285,6 +331,9 @@ std::string render_markdown(const Page& page, bool with_plots) {
       case Block::Kind::kPre:
         o << "```json\n" << b.text << "\n```\n\n";
         break;
+      case Block::Kind::kOpen:
+      case Block::Kind::kClose:
+        break;  // HTML layout only
     }
   }
   o << "---\nGenerated by platalign " << kVersion << ".\n";

@@ -40,10 +40,14 @@ struct Table {
 struct FigureRef {
   std::string plot;
   std::string caption;
+  bool small = false;  ///< three to a row on a wide screen (else two)
 };
 
 struct Block {
-  enum class Kind { kHeading, kPara, kTable, kFigures, kPre } kind = Kind::kPara;
+  /// kOpen/kClose: a container around the blocks between them (HTML only): a <div> of
+  /// class `cls`, or, with `text`, a <details> element whose summary line is `text`
+  /// (collapsed reference material).
+  enum class Kind { kHeading, kPara, kTable, kFigures, kPre, kOpen, kClose } kind = Kind::kPara;
   std::string id;  ///< heading anchor
   std::string text;
   std::vector<Span> spans;
@@ -84,6 +88,18 @@ struct Page {
     Block b;
     b.kind = Block::Kind::kFigures;
     b.figures = std::move(f);
+    blocks.push_back(std::move(b));
+  }
+  void open(const std::string& cls, const std::string& details_summary = "") {
+    Block b;
+    b.kind = Block::Kind::kOpen;
+    b.cls = cls;
+    b.text = details_summary;
+    blocks.push_back(std::move(b));
+  }
+  void close() {
+    Block b;
+    b.kind = Block::Kind::kClose;
     blocks.push_back(std::move(b));
   }
   void pre(const std::string& text) {

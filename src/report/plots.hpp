@@ -46,12 +46,35 @@ struct Series {
   int point_type = 7;             ///< kPoints: gnuplot pt (7 filled circle, 2 cross, 9 triangle)
 };
 
+/// Where a reference line's own label is written on the plot: two lines a few per cent
+/// apart (a claim bound and an analytic floor) stay told apart by their labels, one above
+/// its line at the left, the other below its line at the right.
+enum class LabelSide { kAboveLeft, kBelowRight };
+
 /// A horizontal reference line across the whole plot (a claim bound, a prediction).
 struct HLine {
   double y = 0.0;
-  std::string title;
+  std::string title;  ///< legend entry; empty: none
   std::string color = "#d62728";
   Style style = Style::kDashed;
+  std::string label;  ///< written on the plot beside the line; empty: none
+  LabelSide label_side = LabelSide::kAboveLeft;
+};
+
+/// A vertical reference line (a phase boundary), labelled at its top.
+struct VLine {
+  double x = 0.0;
+  std::string label;
+  std::string color = "#7f7f7f";
+};
+
+/// A marked point with its text (a time to bound).
+struct Marker {
+  double x = 0.0, y = 0.0;
+  std::string text;
+  std::string color = "#111111";
+  int point_type = 7;      ///< gnuplot pt
+  bool text_left = false;  ///< the text ends left of the point (else starts right of it)
 };
 
 struct Plot {
@@ -72,7 +95,8 @@ struct Plot {
   double cb_max = std::numeric_limits<double>::quiet_NaN();
   double box_width = 0.0;                  ///< kBoxes bar width in x units; 0: gnuplot's choice
   std::string key_position = "top right";  ///< gnuplot `set key` placement
-  /// Fixed y range (axis units); NaN: autoscale. Curves outside are clipped.
+  /// Fixed y range (axis units); NaN: autoscale (either end alone). Curves outside are
+  /// clipped.
   double y_min = std::numeric_limits<double>::quiet_NaN();
   double y_max = std::numeric_limits<double>::quiet_NaN();
   /// Fixed x range (axis units); NaN: autoscale.
@@ -80,13 +104,25 @@ struct Plot {
   double x_max = std::numeric_limits<double>::quiet_NaN();
   std::vector<Series> series;
   std::vector<HLine> hlines;
-  int width_px = 720, height_px = 420;
+  std::vector<VLine> vlines;
+  std::vector<Marker> markers;
+  /// The SVG canvas. A page shows it at about this width (report/page.cpp's grid), so
+  /// font_px is the size a reader sees at 100 % zoom: every text of the plot (title, axis
+  /// labels, tics, legend, labels) is set in it.
+  int width_px = 640, height_px = 380;
+  int font_px = 12;
+  /// false: the title is not drawn (a page captions the figure with it instead).
+  bool title_on_canvas = true;
 };
 
 /// The gnuplot executable used: $PLATALIGN_GNUPLOT or "gnuplot".
 std::string gnuplot_executable();
 
 /// Render every plot to out_dir/<name>.svg (out_dir is created). Throws PlotError.
+/// Each line and band is thinned to what its canvas can show (points within a quarter of
+/// a pixel of the line through their neighbours are dropped: a peak is never lost), and
+/// gnuplot's SVG is compacted (empty groups removed, coordinates to 0.1 px), so a page
+/// that inlines twenty plots stays small.
 void render(const std::vector<Plot>& plots, const std::filesystem::path& out_dir);
 
 /// Histogram of the finite values: `bins` equal bins over [min, max]. Returns the bin

@@ -18,6 +18,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -178,7 +179,15 @@ std::map<std::string, std::string> check_keyed_values(const Node& root,
     } else if (v.is_string()) {
       BOOST_TEST(text == v.get<std::string>(), key << ": '" << text << "' vs " << v.dump());
     } else if (v.is_boolean()) {
-      BOOST_TEST(text == (v.get<bool>() ? "yes" : "NO"), key << ": '" << text << "'");
+      // A verdict-like flag reads yes/NO; a case input (the comparison's varied keys) as JSON.
+      BOOST_TEST((text == (v.get<bool>() ? "yes" : "NO") || text == v.dump()),
+                 key << ": '" << text << "'");
+    } else if (v.is_array() || v.is_object()) {
+      // A case input printed as JSON (the comparison's varied keys): it must parse back to
+      // the very value.
+      const json printed = json::parse(text, nullptr, false);
+      BOOST_TEST((!printed.is_discarded() && printed == v),
+                 key << ": '" << text << "' vs " << v.dump());
     } else {
       BOOST_ERROR(key << ": a " << v.type_name() << " printed as '" << text << "'");
     }
@@ -240,8 +249,9 @@ BOOST_AUTO_TEST_CASE(html_is_well_formed_self_contained_and_complete) {
   for (const auto& [id, count] : ids)
     BOOST_TEST(count == 1, "id " << id << " used " << count << " times");
 
-  for (const char* section : {"verdicts", "table2", "solvers", "predictions", "figs", "envelopes",
-                              "histograms", "states", "nees", "run", "assumptions", "case"}) {
+  for (const char* section :
+       {"summary", "verdicts", "table2", "solvers", "predictions", "figs", "envelopes",
+        "covariance", "histograms", "states", "nees", "run", "assumptions", "case"}) {
     const Node* s = find_by_attr(root, "id", section);
     BOOST_TEST_REQUIRE(s != nullptr, "section " << section);
     BOOST_TEST(s->tag == "section");
@@ -267,6 +277,65 @@ BOOST_AUTO_TEST_CASE(html_is_well_formed_self_contained_and_complete) {
   BOOST_TEST(json::parse(pre->all_text()) == r.pass_json["case"]["echo"]);
   // Text with markup characters arrives escaped and decodes back.
   BOOST_TEST(root.all_text().find("<&> \"quoted\"") != std::string::npos);
+}
+
+// The summary at the top: every verdict with its margin and time to bound, the runs,
+// the filter's consistency and the headline figure; the case echo compact.
+BOOST_AUTO_TEST_CASE(summary_reads_first_and_the_echo_is_compact) {
+  for (const auto* dir : {&reports().pass_dir, &reports().fail_dir}) {
+    const json doc = json::parse(read(*dir / "report.json"));
+    const Node root = XmlParser(read(*dir / "index.html")).parse();
+    const Node* summary = find_by_attr(root, "id", "summary");
+    BOOST_TEST_REQUIRE(summary != nullptr);
+    // It is the page's first section.
+    const Node* first = nullptr;
+    root.visit([&](const Node& n) {
+      if (!first && n.tag == "section") first = &n;
+    });
+    BOOST_TEST(first == summary);
+    const auto seen = check_keyed_values(*summary, {&doc});
+    for (std::size_t i = 0; i < doc["verdicts"].size(); ++i) {
+      const std::string v = "/verdicts/" + std::to_string(i);
+      for (const char* k : {"/id", "/margin_arcsec", "/time_to_bound_s", "/three_sigma_arcsec",
+                            "/bound_arcsec", "/by_time_s"})
+        BOOST_TEST(seen.count(v + k) == 1u, v + k);
+      const std::string id = doc["verdicts"][i]["id"].get<std::string>();
+      const Node* c = find_by_attr(*summary, "data-claim", id);
+      BOOST_TEST_REQUIRE(c != nullptr, id);
+      BOOST_TEST(c->attr("class") ==
+                 "verdict v-" + doc["verdicts"][i]["verdict"].get<std::string>());
+    }
+    for (const char* k : {"/runs/requested", "/phases/fine/nees/mean", "/phases/fine/nees/dof"})
+      BOOST_TEST(seen.count(k) == 1u, k);
+    const bool consistent = doc["phases"]["fine"]["nees"]["consistent"].get<bool>();
+    BOOST_TEST(summary->all_text().find(consistent ? "consistent" : "inconsistent") !=
+               std::string::npos);
+    BOOST_TEST(find_by_attr(*summary, "id", "fig-headline") != nullptr);
+    // The echo: one member per line only where a value does not fit in 100 columns.
+    const Node* pre = nullptr;
+    root.visit([&](const Node& n) {
+      if (!pre && n.tag == "pre") pre = &n;
+    });
+    BOOST_TEST_REQUIRE(pre != nullptr);
+    const std::string echo = pre->all_text();
+    const std::string pretty = doc["case"]["echo"].dump(2);
+    const auto lines = [](const std::string& t) { return std::count(t.begin(), t.end(), '\n'); };
+    BOOST_TEST(lines(echo) * 2 < lines(pretty), lines(echo) << " vs " << lines(pretty));
+    // Not one number per line: a vector of numbers is on one line.
+    std::istringstream in(echo);
+    for (std::string l; std::getline(in, l);) {
+      const auto b = l.find_first_not_of(' ');
+      BOOST_TEST(!(b != std::string::npos &&
+                   (std::isdigit(static_cast<unsigned char>(l[b])) || l[b] == '-')),
+                 "a line that is a lone number: '" << l << "'");
+    }
+    std::size_t widest = 0, start = 0;
+    for (std::size_t k = echo.find('\n'); k != std::string::npos; k = echo.find('\n', start)) {
+      widest = std::max(widest, k - start);
+      start = k + 1;
+    }
+    BOOST_TEST(widest <= 100u + 40u);  // a long string value may run past the width
+  }
 }
 
 BOOST_AUTO_TEST_CASE(printed_numbers_equal_the_report) {
@@ -372,6 +441,34 @@ BOOST_AUTO_TEST_CASE(comparison_of_two_cases) {
       for (const char* a : {"alpha", "beta", "gamma"})
         BOOST_TEST(seen.count(std::string(rep) + "/phases/" + phase + "/" + a +
                               "_arcsec/three_sigma") == 1u);
+  // What differs between the cases: a key is listed exactly when its values differ.
+  const Node* varied = find_by_attr(root, "id", "varied");
+  BOOST_TEST_REQUIRE(varied != nullptr);
+  std::set<std::string> listed;
+  varied->visit([&](const Node& n) {
+    const std::string k = n.attr("data-key");
+    if (!k.starts_with("/case/echo")) return;
+    listed.insert(k);
+  });
+  BOOST_TEST(!listed.empty());
+  for (const std::string& k : listed) {
+    const json::json_pointer p(k);
+    const bool in0 = r.pass_json.contains(p), in1 = r.fail_json.contains(p);
+    BOOST_TEST((in0 != in1 || r.pass_json[p] != r.fail_json[p]), k << " is listed but equal");
+  }
+  // ...and every differing scalar of the echo is listed (or sits inside a listed value).
+  const json flat0 = r.pass_json["case"]["echo"].flatten();
+  const json flat1 = r.fail_json["case"]["echo"].flatten();
+  for (auto it = flat0.begin(); it != flat0.end(); ++it) {
+    if (it.key() == "/name" || it.key() == "/description") continue;
+    if (flat1.contains(it.key()) && flat1[it.key()] == it.value()) continue;
+    bool covered = false;
+    for (const std::string& k : listed) covered |= ("/case/echo" + it.key()).starts_with(k);
+    BOOST_TEST(covered, it.key() << " differs but is not listed");
+  }
+  // Time to bound per claim, per case, from the report.
+  for (std::size_t i = 0; i < r.fail_json["verdicts"].size(); ++i)
+    BOOST_TEST(seen.count("1:/verdicts/" + std::to_string(i) + "/time_to_bound_s") == 1u);
   const Node* tiny = find_by_attr(root, "data-claim", "tiny_fine_level");
   BOOST_TEST_REQUIRE(tiny != nullptr);
   BOOST_TEST(tiny->attr("class") == "verdict v-fail");
@@ -474,6 +571,93 @@ BOOST_AUTO_TEST_CASE(missing_gnuplot_is_a_clear_error_and_leaves_the_old_page) {
   else
     ::unsetenv("PLATALIGN_GNUPLOT");
   BOOST_TEST(XmlParser(read(dir / "index.html")).parse().tag == "html");
+  fs::remove_all(dir);
+}
+
+namespace {
+
+/// The vertices of every line drawn in `stroke` (gnuplot's spelling, "rgb(200,   0,   0)"),
+/// one list per line (a move in a path starts a new one).
+std::vector<std::vector<std::pair<double, double>>> svg_paths(const std::string& svg,
+                                                              const std::string& stroke) {
+  std::vector<std::vector<std::pair<double, double>>> paths;
+  for (std::size_t at = svg.find(" d='", svg.find("</defs>")); at != std::string::npos;
+       at = svg.find(" d='", at + 1)) {
+    const std::size_t tag = svg.rfind('<', at);
+    if (svg.substr(tag, at - tag).find(stroke) == std::string::npos) continue;
+    const std::size_t end = svg.find('\'', at + 4);
+    std::istringstream in(svg.substr(at + 4, end - at - 4));
+    std::string tok;
+    while (in >> tok) {
+      if (tok[0] == 'M') paths.emplace_back();  // a move starts a new line
+      if (tok[0] == 'M' || tok[0] == 'L') tok.erase(0, 1);
+      const auto comma = tok.find(',');
+      if (comma == std::string::npos || paths.empty()) continue;
+      paths.back().emplace_back(std::stod(tok.substr(0, comma)), std::stod(tok.substr(comma + 1)));
+    }
+  }
+  return paths;
+}
+
+}  // namespace
+
+// A line is thinned to what its canvas shows: 2000 collinear points become a handful, a
+// one-point spike stays, a gap stays a gap; the SVG is compacted and still well formed.
+BOOST_AUTO_TEST_CASE(plots_are_thinned_and_compacted_without_losing_a_peak) {
+  const fs::path dir = fresh_dir("thin");
+  plots::Plot p;
+  p.name = "thin";
+  p.hlines.push_back({.y = 500.0,
+                      .title = "",
+                      .color = "#7f7f7f",
+                      .style = plots::Style::kDotted,
+                      .label = "a labelled line",
+                      .label_side = plots::LabelSide::kBelowRight});
+  plots::Series line;
+  line.color = "#c80000";
+  for (int i = 0; i < 2000; ++i) {
+    line.x.push_back(i);
+    line.y.push_back(i == 700 ? 5000.0 : i);  // a straight line and one spike
+  }
+  line.y[1500] = NAN;  // a gap
+  p.series.push_back(line);
+  plots::render({p}, dir);
+  const std::string svg = read(dir / "thin.svg");
+  BOOST_REQUIRE_NO_THROW(XmlParser(svg).parse());
+  BOOST_TEST(svg.find("a labelled line") != std::string::npos);
+  // The data: the line either side of the gap.
+  auto paths = svg_paths(svg, "rgb(200,   0,   0)");
+  std::sort(paths.begin(), paths.end(),
+            [](const auto& a, const auto& b) { return a.front().first < b.front().first; });
+  BOOST_TEST_REQUIRE(paths.size() == 2u);
+  const auto& before = paths[0];
+  const auto& after = paths[1];
+  BOOST_TEST(before.size() <= 8u, before.size() << " vertices before the gap");
+  BOOST_TEST(after.size() <= 4u, after.size() << " vertices after the gap");
+  BOOST_TEST(after.front().first > before.back().first);
+  // The spike: one vertex far above its neighbours (SVG y grows downwards).
+  double top = 1e9, next = 1e9;
+  for (const auto& [x, y] : before) {
+    if (y < top) {
+      next = top;
+      top = y;
+    } else {
+      next = std::min(next, y);
+    }
+  }
+  BOOST_TEST(next - top > 100.0, "spike at " << top << ", next highest " << next);
+  // Compacted: coordinates to 0.1 px, no empty group, no spelled-out default.
+  for (const auto& v : paths)
+    for (const auto& [x, y] : v) {
+      BOOST_TEST(std::abs(x * 10 - std::round(x * 10)) < 1e-9);
+      BOOST_TEST(std::abs(y * 10 - std::round(y * 10)) < 1e-9);
+    }
+  BOOST_TEST(svg.find("stroke-linecap=\"butt\"") == std::string::npos);
+  for (std::size_t g = svg.find("<g "); g != std::string::npos; g = svg.find("<g ", g + 1)) {
+    std::size_t k = svg.find('>', g) + 1;
+    while (std::isspace(static_cast<unsigned char>(svg[k]))) ++k;
+    BOOST_TEST(svg.compare(k, 4, "</g>") != 0, "empty group at " << g);
+  }
   fs::remove_all(dir);
 }
 
@@ -623,13 +807,14 @@ BOOST_AUTO_TEST_CASE(state_blocks_and_solvers_come_from_the_document) {
 
 BOOST_AUTO_TEST_CASE(default_plot_names_are_todays) {
   const std::vector<std::string> names = report_plot_names();
-  BOOST_TEST(names.size() == 23u);
-  BOOST_TEST(names.front() == "fig3_coarse_alpha");
-  BOOST_TEST(names[17] == "hist_fine_gamma");
-  BOOST_TEST(names[18] == "envelope_fine_drift");
-  BOOST_TEST(names[19] == "envelope_fine_bias");
-  BOOST_TEST(names[20] == "lincov_coarse");
-  BOOST_TEST(names[21] == "lincov_fine");
+  BOOST_TEST(names.size() == 24u);
+  BOOST_TEST(names.front() == "headline");  // the summary's figure
+  BOOST_TEST(names[1] == "fig3_coarse_alpha");
+  BOOST_TEST(names[18] == "hist_fine_gamma");
+  BOOST_TEST(names[19] == "envelope_fine_drift");
+  BOOST_TEST(names[20] == "envelope_fine_bias");
+  BOOST_TEST(names[21] == "lincov_coarse");
+  BOOST_TEST(names[22] == "lincov_fine");
   BOOST_TEST(names.back() == "nees_fine");
 }
 
@@ -679,13 +864,13 @@ BOOST_AUTO_TEST_CASE(failed_runs_are_in_the_headline_with_each_reason) {
   for (const char* k : {"/runs/failed", "/runs/failed_fraction", "/runs/failed_run_allowance",
                         "/verdicts/0/reason", "/verdicts/1/reason"})
     BOOST_TEST(seen.count(k) == 1u, "not printed once: " << k);
-  // The count comes first in the verdicts section, marked as a failure.
-  const Node* verdicts = find_by_attr(root, "id", "verdicts");
-  BOOST_REQUIRE(verdicts != nullptr);
-  const Node* count = find_by_attr(*verdicts, "data-key", "/runs/failed");
+  // The count is in the summary at the top, marked as a failure.
+  const Node* summary = find_by_attr(root, "id", "summary");
+  BOOST_REQUIRE(summary != nullptr);
+  const Node* count = find_by_attr(*summary, "data-key", "/runs/failed");
   BOOST_REQUIRE(count != nullptr);
   BOOST_TEST(count->attr("class").find("v-fail") != std::string::npos);
-  BOOST_TEST(verdicts->all_text().find("runs failed") != std::string::npos);
+  BOOST_TEST(summary->all_text().find("runs failed") != std::string::npos);
   const std::string md = read(dir / "report.md");
   const std::string n = std::to_string(doc["runs"]["failed"].get<int>());
   BOOST_TEST(md.find(n + " of " + std::to_string(doc["runs"]["requested"].get<int>()) +
@@ -697,10 +882,10 @@ BOOST_AUTO_TEST_CASE(failed_runs_are_in_the_headline_with_each_reason) {
 
 BOOST_AUTO_TEST_CASE(no_failed_run_says_so) {
   const Node root = XmlParser(read(reports().pass_dir / "index.html")).parse();
-  const Node* verdicts = find_by_attr(root, "id", "verdicts");
-  BOOST_REQUIRE(verdicts != nullptr);
-  BOOST_TEST(verdicts->all_text().find(" runs succeeded.") != std::string::npos);
-  BOOST_TEST(find_by_attr(*verdicts, "data-key", "/runs/requested") != nullptr);
+  const Node* summary = find_by_attr(root, "id", "summary");
+  BOOST_REQUIRE(summary != nullptr);
+  BOOST_TEST(summary->all_text().find(" runs succeeded.") != std::string::npos);
+  BOOST_TEST(find_by_attr(*summary, "data-key", "/runs/requested") != nullptr);
   BOOST_TEST(read(reports().pass_dir / "report.md").find("All 20 runs succeeded.") !=
              std::string::npos);
   BOOST_TEST(reports().pass_json["sample_run"]["run"] == 0);
