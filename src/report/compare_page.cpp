@@ -14,10 +14,19 @@ namespace platalign::report {
 
 namespace {
 
-/// Every leaf of a case echo (objects are descended into; an array is one value) by its
-/// JSON pointer below /case/echo.
+/// Every leaf of a case echo by its JSON pointer below /case/echo: objects are descended
+/// into, and so are lists of objects (the claims, the augmented blocks); a list of numbers
+/// or strings (a vector, a schedule's axes) is one value.
 void flatten(const nlohmann::json& j, const std::string& ptr,
              std::map<std::string, const nlohmann::json*>& out) {
+  const bool list_of_records =
+      j.is_array() && std::any_of(j.begin(), j.end(), [](const nlohmann::json& e) {
+        return e.is_object() || e.is_array();
+      });
+  if (list_of_records) {
+    for (std::size_t i = 0; i < j.size(); ++i) flatten(j[i], ptr + "/" + std::to_string(i), out);
+    return;
+  }
   if (j.is_object() && !j.empty()) {
     for (auto it = j.begin(); it != j.end(); ++it) {
       std::string key = it.key();  // RFC 6901: ~ and / escaped
@@ -63,7 +72,9 @@ void varied_keys_section(Page& page, const std::vector<JsonReader>& docs,
   }
   std::vector<std::string> varied;
   for (const std::string& k : keys) {
-    if (k == "/name" || k == "/description") continue;  // in the table of cases
+    // The name is in the table of cases; the description and the assumptions ledger are
+    // prose about the inputs, not inputs.
+    if (k == "/name" || k == "/description" || k.starts_with("/assumptions/")) continue;
     bool same = true;
     for (std::size_t i = 1; i < docs.size() && same; ++i) {
       const auto a = leaves[0].find(k), b = leaves[i].find(k);
@@ -95,7 +106,17 @@ void varied_keys_section(Page& page, const std::vector<JsonReader>& docs,
         row.push_back(cell({text_span("absent")}, "v-absent"));
         continue;
       }
-      Span v{one_line(*it->second), "/case/echo" + k};
+      const std::string text = one_line(*it->second);
+      constexpr std::size_t kMaxChars = 160;
+      if (text.size() > kMaxChars) {  // a long list: its size, the whole on the case's page
+        row.push_back(cell({text_span(
+            it->second->is_array() ? std::to_string(it->second->size()) + " entries (the case echo "
+                                                                          "on its page)"
+                                   : std::to_string(text.size()) + " characters (the case echo "
+                                                                   "on its page)")}));
+        continue;
+      }
+      Span v{text, "/case/echo" + k};
       v.report = static_cast<int>(i);
       row.push_back(cell({v}));
     }

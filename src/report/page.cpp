@@ -1,6 +1,7 @@
 #include "report/page.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -180,6 +181,14 @@ std::string inline_svg(const std::string& svg, const std::string& prefix,
   return out;
 }
 
+/// The canvas width of an inlined SVG (its width attribute), 0 if none.
+int svg_width(const std::string& svg) {
+  const auto open_end = svg.find('>');
+  const auto w = svg.find(" width=\"");
+  if (w == std::string::npos || w > open_end) return 0;
+  return std::atoi(svg.c_str() + w + 8);
+}
+
 }  // namespace
 
 std::string render_html(const Page& page, const fs::path& plot_dir, bool with_plots) {
@@ -234,12 +243,11 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
         break;
       }
       case Block::Kind::kFigures: {
-        const bool small = std::all_of(b.figures.begin(), b.figures.end(),
-                                       [](const FigureRef& f) { return f.small; });
-        o << "<div class=\"figures" << (small ? " small" : "")
-          << (b.figures.size() == 1 ? " single" : "") << "\">\n";
+        // Every figure's SVG first: the grid is chosen from the canvases' widths (a canvas
+        // wider than a half-page cell gets a row of its own, so its text is not shrunk).
+        std::vector<std::string> svgs;
+        int widest = 0;
         for (const FigureRef& f : b.figures) {
-          o << "<figure id=\"fig-" << html_escape(f.plot) << "\">\n";
           std::string svg;
           if (with_plots) {
             std::ifstream in(plot_dir / (f.plot + ".svg"));
@@ -247,10 +255,21 @@ std::string render_html(const Page& page, const fs::path& plot_dir, bool with_pl
             s << in.rdbuf();
             svg = inline_svg(s.str(), f.plot + "-", f.caption);
           }
-          if (svg.empty())
+          widest = std::max(widest, svg_width(svg));
+          svgs.push_back(std::move(svg));
+        }
+        constexpr int kHalfCellPx = 680;  // a cell of the two-column grid on a 1400 px screen
+        const bool small = std::all_of(b.figures.begin(), b.figures.end(),
+                                       [](const FigureRef& f) { return f.small; });
+        o << "<div class=\"figures" << (small ? " small" : "")
+          << (b.figures.size() == 1 || widest > kHalfCellPx ? " single" : "") << "\">\n";
+        for (std::size_t i = 0; i < b.figures.size(); ++i) {
+          const FigureRef& f = b.figures[i];
+          o << "<figure id=\"fig-" << html_escape(f.plot) << "\">\n";
+          if (svgs[i].empty())
             o << "<p class=\"note\">(plot not generated: --no-plots)</p>\n";
           else
-            o << svg << "\n";
+            o << svgs[i] << "\n";
           o << "<figcaption>" << html_escape(f.caption) << " <span class=\"note\">(plots/"
             << html_escape(f.plot) << ".svg)</span></figcaption>\n</figure>\n";
         }

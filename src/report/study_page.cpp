@@ -159,8 +159,8 @@ plots::Plot axis_plot(const Study& s, std::size_t a, const std::string& name) {
   p.name = name;
   p.x_label = s.axes[a].title();
   p.log_x = s.axes[a].spacing == "log";
-  p.width_px = 900;
-  p.height_px = 520;
+  p.width_px = 640;  // two to a row (report/page.cpp): text at its drawn size
+  p.height_px = 440;
   p.key_position = "below";
   if (!s.axes[a].numeric)
     for (std::size_t k = 0; k < s.axes[a].x.size(); ++k)
@@ -293,8 +293,8 @@ plots::Plot map_plot(const Study& s, const std::string& name) {
   p.name = name;
   p.x_label = s.axes[0].title();
   p.y_label = s.axes[1].title();
-  p.width_px = 900;
-  p.height_px = 520;
+  p.width_px = 640;  // two to a row (report/page.cpp): text at its drawn size
+  p.height_px = 440;
   p.key_position = "below";
   for (std::size_t k = 0; k < s.axes[0].x.size(); ++k)
     p.x_tics.push_back({static_cast<double>(k), s.axes[0].labels[k]});

@@ -460,7 +460,8 @@ BOOST_AUTO_TEST_CASE(comparison_of_two_cases) {
   const json flat0 = r.pass_json["case"]["echo"].flatten();
   const json flat1 = r.fail_json["case"]["echo"].flatten();
   for (auto it = flat0.begin(); it != flat0.end(); ++it) {
-    if (it.key() == "/name" || it.key() == "/description") continue;
+    if (it.key() == "/name" || it.key() == "/description" || it.key().starts_with("/assumptions"))
+      continue;
     if (flat1.contains(it.key()) && flat1[it.key()] == it.value()) continue;
     bool covered = false;
     for (const std::string& k : listed) covered |= ("/case/echo" + it.key()).starts_with(k);
