@@ -179,14 +179,11 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
   Table t;
   t.head = {"claim",
             "source",
-            "phase",
-            "quantity",
-            "bound (\u2033)",
-            "by (s)",
+            "phase, quantity",
+            "bound (\u2033) by (s)",
             "evaluated at (s)",
             "decisive",
-            "our 3\u03C3 (\u2033)",
-            "95 % interval of 3\u03C3 (\u2033)",
+            "our 3\u03C3 [95 % interval] (\u2033)",
             "margin (\u2033)",
             "time to bound (s)",
             "filter NEES [95 % band]",
@@ -200,12 +197,12 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
                    ? cell({Span{"never", v + "/time_to_bound_s"}})
                    : cell({num_span(d, v + "/time_to_bound_s")});
     t.rows.push_back(
-        {cell({str_span(d, v + "/id")}), cell({str_span(d, v + "/source")}),
-         cell({str_span(d, v + "/phase")}), cell({str_span(d, v + "/quantity")}),
-         cell({num_span(d, v + "/bound_arcsec")}), cell({num_span(d, v + "/by_time_s")}),
+        {cell({str_span(d, v + "/id")}), cell({str_span(d, v + "/source")}, "source"),
+         cell({str_span(d, v + "/phase"), text_span(" "), str_span(d, v + "/quantity")}),
+         cell({num_span(d, v + "/bound_arcsec"), text_span(" by "), num_span(d, v + "/by_time_s")}),
          cell({num_span(d, v + "/evaluated_at_s")}), cell({str_span(d, v + "/decisive_component")}),
-         cell({num_span(d, v + "/three_sigma_arcsec")}),
-         cell({text_span("["), num_span(d, v + "/three_sigma_ci95_arcsec/0"), text_span(", "),
+         cell({num_span(d, v + "/three_sigma_arcsec"), text_span(" ["),
+               num_span(d, v + "/three_sigma_ci95_arcsec/0"), text_span(", "),
                num_span(d, v + "/three_sigma_ci95_arcsec/1"), text_span("]")}),
          cell({num_span(d, v + "/margin_arcsec")}), ttb, consistency_cell(d, v),
          verdict_cell(d, v)});
@@ -362,8 +359,11 @@ void predictions_section(Page& page, const JsonReader& d) {
     t.rows.push_back(std::move(row));
   }
   page.table(std::move(t));
-  if (d.has("/predictions/explanation"))
+  if (d.has("/predictions/explanation")) {
+    page.open("", "Where the predictions come from");
     page.para({str_span(d, "/predictions/explanation")}, "note");
+    page.close();
+  }
 }
 
 /// The filter's own prediction of its error against the Monte Carlo scatter: the angles,
@@ -426,13 +426,11 @@ void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) 
     page.para(why, "summary");
   }
   page.para(
-      "The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine), drawn as |\u03B1|, |\u03B2|, "
-      "|\u03B3| on a log axis: the errors of the kept run (the first successful one) about N, U "
-      "(azimuth), E, with the claim bounds (red dashed) and, in the fine phase, the filter's "
-      "3\u03C3 "
-      "(black dashed). The paper's \u00A74.2 calls its \u03C6_z the azimuth, so its figure order "
-      "may differ; here Fig 3/4/5 (6/7/8) = \u03B1/\u03B2/\u03B3. A signed error passing "
-      "through zero dips on a log axis; the axis stops four decades below the largest error.",
+      "The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine) as |\u03B1|, |\u03B2|, |\u03B3| "
+      "(about N, U, E; the paper's \u00A74.2 calls its \u03C6_z the azimuth, so its order may "
+      "differ) of the first successful run on a log axis, with the claim bounds (red dashed) and "
+      "the filter's 3\u03C3 (black dashed). A signed error dips where it crosses zero; the axis "
+      "stops four decades below its largest value.",
       "note");
   page.figures(figures.in(fb::kSampleRun));
   page.heading("envelopes", "Monte Carlo 3\u03C3 envelopes");
@@ -445,6 +443,21 @@ void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) 
   page.figures(figures.in(fb::kEnvelopesCoarse));
   page.figures(figures.in(fb::kEnvelopesFine));
   page.heading("covariance", "Linear covariance analysis against the Monte Carlo");
+  const std::string lc = "/covariance_analysis";
+  if (d.has(lc + "/available") && !d.boolean(lc + "/available")) {
+    std::vector<Span> why{text_span("No linear covariance analysis in this report")};
+    if (d.has(lc + "/reason"))
+      why.insert(why.end(), {text_span(": "), str_span(d, lc + "/reason")});
+    why.push_back(text_span(". The figures show the Monte Carlo alone."));
+    page.para(why, "summary");
+  } else {
+    page.para(
+        "The first-order propagation of the true errors (docs/algorithm.md \u00A79, dashed) on "
+        "the Monte Carlo's 3\u03C3 (solid) and its 95 % interval (shaded): where they agree the "
+        "errors are linear and the covariance analysis can stand in for the Monte Carlo (sweeps, "
+        "designs).",
+        "note");
+  }
   page.figures(figures.in(fb::kCovariance));
   page.heading("histograms", "Final errors over the runs");
   if (d.has("/per_run"))
@@ -463,7 +476,7 @@ void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) 
 }
 
 void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
-  page.heading("nees", "Filter consistency (NEES)");
+  page.heading("nees", "Filter consistency (NEES, and the filter's 3\u03C3 against the scatter)");
   const bool consistent = d.at("/phases/fine/nees/consistent").is_boolean() &&
                           d.at("/phases/fine/nees/consistent").get<bool>();
   Table t;
@@ -483,6 +496,7 @@ void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
       "verdict table): outside the band a fine verdict is indeterminate unless the case sets "
       "/requirements/accept_inconsistent_filter.",
       "note");
+  filter_honesty_table(page, d);
   page.close();
   page.figures(figures.in(figure_block::kNees));
   page.close();
@@ -753,7 +767,6 @@ Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& o
   predictions_section(page, d);
   sensors_section(page, d);
   tuning_section(page, d);
-  filter_honesty_table(page, d);
   plots_section(page, d, figures);
   nees_section(page, d, figures);
   run_section(page, d);

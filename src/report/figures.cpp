@@ -267,7 +267,7 @@ plots::Plot covariance_plot(const JsonReader& d, const std::string& phase) {
   p.title = std::string(fine ? "Fine" : "Coarse") +
             ": linear covariance analysis 3\u03C3 (dashed) on the Monte Carlo 3\u03C3 and its "
             "95 % band" +
-            (have ? "" : " (this report has no covariance analysis)");
+            (have ? "" : " (no covariance analysis: the Monte Carlo alone)");
   p.x_label = kTimeLabel;
   p.y_label = "3\u03C3 (arcsec)";
   p.log_y = true;

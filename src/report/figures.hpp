@@ -53,8 +53,8 @@ CaseFigures build_case_figures(const JsonReader& d);
 
 /// Canvas sizes: a small figure is shown three to a row on a wide screen, a large one two
 /// (report/page.cpp's grid); text is plots::Plot::font_px either way.
-inline constexpr int kSmallWidth = 440, kSmallHeight = 300;
-inline constexpr int kLargeWidth = 640, kLargeHeight = 380;
+inline constexpr int kSmallWidth = 440, kSmallHeight = 280;
+inline constexpr int kLargeWidth = 640, kLargeHeight = 360;
 bool is_small(const plots::Plot& p);
 
 // Plot vocabulary shared with the comparison page.

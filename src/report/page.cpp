@@ -94,6 +94,7 @@ table { border-collapse: collapse; margin: 0.4em 0 0.8em; font-size: 0.92em; }
 th, td { border: 1px solid #c8c8d0; padding: 0.2em 0.5em; vertical-align: top; }
 th { background: #eef0f6; text-align: left; }
 td { font-variant-numeric: tabular-nums; }
+td.source { min-width: 16em; }
 tr:nth-child(even) td { background: #fafafc; }
 td.verdict, span.badge { font-weight: bold; text-transform: uppercase; white-space: nowrap; }
 td.v-pass, span.v-pass { background: #d8f5d8 !important; color: #0b5d0b; }

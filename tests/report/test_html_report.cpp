@@ -414,9 +414,9 @@ BOOST_AUTO_TEST_CASE(verdicts_are_marked_and_failures_shown) {
 BOOST_AUTO_TEST_CASE(markdown_twin_has_every_section_and_plot) {
   const Reports& r = reports();
   const std::string md = read(r.pass_dir / "report.md");
-  for (const char* h :
-       {"## Verdicts", "## Table 2", "## Coarse solver comparison", "## Analytic predictions",
-        "## Filter consistency (NEES)", "## Assumptions ledger", "## Case echo", "```json"})
+  for (const char* h : {"## Summary", "## Verdicts", "## Table 2", "## Coarse solver comparison",
+                        "## Analytic predictions", "## Filter consistency (NEES",
+                        "## Assumptions ledger", "## Case echo", "```json"})
     BOOST_TEST(md.find(h) != std::string::npos, h);
   for (const std::string& name : report_plot_names())
     BOOST_TEST(md.find("](plots/" + name + ".svg)") != std::string::npos, name);
