@@ -690,23 +690,6 @@ void assumptions_section(Page& page, const JsonReader& d) {
   page.close();
 }
 
-/// One line of JSON with a space after each ':' and ','.
-std::string json_line(const nlohmann::json& j) {
-  if (j.is_object()) {
-    std::string out = "{";
-    for (auto it = j.begin(); it != j.end(); ++it)
-      out += (it == j.begin() ? "" : ", ") + nlohmann::json(it.key()).dump() + ": " +
-             json_line(it.value());
-    return out + "}";
-  }
-  if (j.is_array()) {
-    std::string out = "[";
-    for (std::size_t i = 0; i < j.size(); ++i) out += (i ? ", " : "") + json_line(j[i]);
-    return out + "]";
-  }
-  return j.dump();
-}
-
 /// JSON as a person writes it: a value that fits in the line's remaining width on one
 /// line (a vector, a small object), else one member per line, indented by two.
 void compact_json(const nlohmann::json& j, std::size_t indent, std::size_t used, std::string& out) {

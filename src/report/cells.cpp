@@ -74,4 +74,25 @@ Cell verdict_cell(const JsonReader& d, const std::string& vptr, int report) {
   return c;
 }
 
+std::string verdict_of(const JsonReader& d, const std::string& id) {
+  for (std::size_t k = 0; k < d.size("/verdicts"); ++k)
+    if (d.text(json_child("/verdicts", k) + "/id") == id) return json_child("/verdicts", k);
+  return "";
+}
+
+std::string json_line(const json& j) {
+  if (j.is_object()) {
+    std::string out = "{";
+    for (auto it = j.begin(); it != j.end(); ++it)
+      out += (it == j.begin() ? "" : ", ") + json(it.key()).dump() + ": " + json_line(it.value());
+    return out + "}";
+  }
+  if (j.is_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < j.size(); ++i) out += (i ? ", " : "") + json_line(j[i]);
+    return out + "]";
+  }
+  return j.dump();
+}
+
 }  // namespace platalign::report

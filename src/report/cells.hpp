@@ -29,5 +29,11 @@ struct VerdictStyle {
 VerdictStyle verdict_style(const std::string& v);
 /// The verdict of the claim at `vptr` (pass, fail, indeterminate), marked with its claim id.
 Cell verdict_cell(const JsonReader& d, const std::string& vptr, int report = -1);
+/// The pointer of the verdict of claim `id` ("/verdicts/2"), empty if the report has none.
+std::string verdict_of(const JsonReader& d, const std::string& id);
+
+/// A JSON value on one line, a space after each ':' and ',' (the case echo, the
+/// comparison's varied keys).
+std::string json_line(const nlohmann::json& j);
 
 }  // namespace platalign::report

@@ -39,24 +39,12 @@ void flatten(const nlohmann::json& j, const std::string& ptr,
   out[ptr] = &j;
 }
 
-/// One value of the echo on one line as JSON, a space after each ':' and ','; a string
-/// alone without its quotes, null alone as n/a.
-std::string one_line(const nlohmann::json& j, bool top = true) {
-  if (j.is_object()) {
-    std::string out = "{";
-    for (auto it = j.begin(); it != j.end(); ++it)
-      out += (it == j.begin() ? "" : ", ") + nlohmann::json(it.key()).dump() + ": " +
-             one_line(it.value(), false);
-    return out + "}";
-  }
-  if (j.is_array()) {
-    std::string out = "[";
-    for (std::size_t i = 0; i < j.size(); ++i) out += (i ? ", " : "") + one_line(j[i], false);
-    return out + "]";
-  }
-  if (top && j.is_string()) return j.get<std::string>();
-  if (top && j.is_null()) return "n/a";
-  return j.dump();
+/// One value of the echo as printed: a string alone without its quotes, null as n/a,
+/// anything else as one line of JSON.
+std::string echo_value(const nlohmann::json& j) {
+  if (j.is_string()) return j.get<std::string>();
+  if (j.is_null()) return "n/a";
+  return json_line(j);
 }
 
 /// The inputs that differ between the cases: every key of the merged cases (/case/echo)
@@ -106,7 +94,7 @@ void varied_keys_section(Page& page, const std::vector<JsonReader>& docs,
         row.push_back(cell({text_span("absent")}, "v-absent"));
         continue;
       }
-      const std::string text = one_line(*it->second);
+      const std::string text = echo_value(*it->second);
       constexpr std::size_t kMaxChars = 160;
       if (text.size() > kMaxChars) {  // a long list: its size, the whole on the case's page
         row.push_back(cell({text_span(
@@ -147,9 +135,7 @@ void time_to_bound_table(Page& page, const std::vector<JsonReader>& docs,
     const int r = static_cast<int>(i);
     std::vector<Cell> row{cell(labels[i])};
     for (const auto& id : claim_ids) {
-      std::string vptr;
-      for (std::size_t k = 0; k < d.size("/verdicts"); ++k)
-        if (d.text(json_child("/verdicts", k) + "/id") == id) vptr = json_child("/verdicts", k);
+      const std::string vptr = verdict_of(d, id);
       if (vptr.empty()) {
         row.push_back(cell({text_span("\u2014")}, "v-absent"));
         continue;
@@ -237,9 +223,7 @@ Page compare_page(const std::vector<JsonReader>& docs, const std::vector<std::st
       continue;
     }
     for (const auto& id : claim_ids) {
-      std::string vptr;
-      for (std::size_t k = 0; k < d.size("/verdicts"); ++k)
-        if (d.text(json_child("/verdicts", k) + "/id") == id) vptr = json_child("/verdicts", k);
+      const std::string vptr = verdict_of(d, id);
       if (vptr.empty()) {
         row.push_back(cell({text_span("\u2014")}, "v-absent"));
         continue;
