@@ -115,7 +115,7 @@ void consistency_headline(Page& page, const JsonReader& d) {
   const bool ok = d.boolean(n + "/consistent");
   Span badge{ok ? "consistent" : "inconsistent"};
   badge.cls = std::string("badge ") + (ok ? "v-pass" : "v-fail");
-  page.para({text_span("Filter: "), badge, text_span("mean NEES "), num_span(d, n + "/mean"),
+  page.para({text_span("Filter: "), badge, text_span(" mean NEES "), num_span(d, n + "/mean"),
              text_span(ok ? " in its 95 % band [" : " outside its 95 % band ["),
              num_span(d, n + "/band95/0"), text_span(", "), num_span(d, n + "/band95/1"),
              text_span("] for "), int_span(d, n + "/dof"),
@@ -428,9 +428,10 @@ void plots_section(Page& page, const JsonReader& d, const CaseFigures& figures) 
   page.para(
       "The paper's Figs 3\u20135 (coarse) and 6\u20138 (fine) as |\u03B1|, |\u03B2|, |\u03B3| "
       "(about N, U, E; the paper's \u00A74.2 calls its \u03C6_z the azimuth, so its order may "
-      "differ) of the first successful run on a log axis, with the claim bounds (red dashed) and "
-      "the filter's 3\u03C3 (black dashed). A signed error dips where it crosses zero; the axis "
-      "stops four decades below its largest value.",
+      "differ) of the first successful run on a log axis, with the filter's 3\u03C3 (black "
+      "dashed) and, for scale, the bound each claim puts on the 3\u03C3 over the runs (red "
+      "dashed: one run is not judged against it). A signed error dips where it crosses zero; "
+      "the axis stops four decades below its largest value.",
       "note");
   page.figures(figures.in(fb::kSampleRun));
   page.heading("envelopes", "Monte Carlo 3\u03C3 envelopes");

@@ -71,10 +71,18 @@ void varied_keys_section(Page& page, const std::vector<JsonReader>& docs,
     }
     if (!same) varied.push_back(k);
   }
+  std::size_t without_echo = 0;
+  for (const JsonReader& d : docs) without_echo += d.has("/case/echo") ? 0 : 1;
+  if (without_echo > 0) {
+    page.para(std::to_string(without_echo) +
+                  " of the reports carry no case echo (/case/echo): their inputs cannot be "
+                  "compared key by key, and their column reads absent.",
+              "note");
+  }
   if (varied.empty()) {
     page.para(docs.size() < 2 ? "One case: nothing to compare."
-                              : "The cases' inputs are the same (their merged case files agree "
-                                "key by key); they differ only in seed, run count or tool version.",
+                              : "The cases' inputs are the same: their merged case files (seed "
+                                "and runs included) agree key by key.",
               "note");
     return;
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <set>
 
 #include "io/format.hpp"
 #include "report/cells.hpp"
@@ -27,6 +28,7 @@ plots::Plot small_plot() {
   p.width_px = kSmallWidth;
   p.height_px = kSmallHeight;
   p.title_on_canvas = false;
+  p.key_position = "below horizontal";  // never over a curve or a labelled bound
   return p;
 }
 
@@ -40,7 +42,7 @@ plots::Plot large_plot() {
 
 /// The claim bounds that apply to one angle of one phase, as horizontal lines.
 std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& phase,
-                                      const std::string& angle) {
+                                      const std::string& angle, bool single_run = false) {
   std::vector<plots::HLine> out;
   for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
@@ -50,8 +52,11 @@ std::vector<plots::HLine> claim_lines(const JsonReader& d, const std::string& ph
     if (!applies) continue;
     plots::HLine h;
     h.y = d.number_or_nan(v + "/bound_arcsec");
-    h.label = "claim " + d.text(v + "/id") + ": " + format_number(h.y) + "\u2033 by " +
-              format_number(d.number_or_nan(v + "/by_time_s")) + " s";
+    // On one run's error the bound is a scale, not a test: the claim is on the 3σ over
+    // the runs.
+    h.label = (single_run ? "3\u03C3 over the runs < " : "claim " + d.text(v + "/id") + ": ") +
+              format_number(h.y) + "\u2033 by " + format_number(d.number_or_nan(v + "/by_time_s")) +
+              " s" + (single_run ? " (claim " + d.text(v + "/id") + ")" : "");
     h.color = kBoundColor;
     out.push_back(h);
   }
@@ -84,7 +89,7 @@ plots::Plot sample_run_plot(const JsonReader& d, const std::string& phase, const
   // four decades below its largest value is what the eye can use.
   if (max_abs > 0.0 && min_abs < 1e-4 * max_abs) p.y_min = 1e-4 * max_abs;
   p.series.push_back(line("|" + std::string(a.symbol) + "|", t, y, a.color));
-  p.hlines = claim_lines(d, phase, a.key);
+  p.hlines = claim_lines(d, phase, a.key, true);
   if (!is_fine(phase)) return p;
   const std::string sig_ptr = base + "/" + a.key + "_sigma_arcsec";
   if (d.has(sig_ptr)) {
@@ -122,8 +127,21 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
                             scaled(xy(d, t_ptr, env + "/filter_sigma_mean").second, 3.0),
                             kFilterColor, plots::Style::kDashed));
   p.hlines = claim_lines(d, phase, a.key);
-  // Framed on what is judged: from below the lowest of the interval, the bounds and the
-  // filter's 3σ up to ten times the final interval (or three times the highest bound), so
+  if (!fine) {
+    const std::string floor_key = a.key == std::string("beta")
+                                      ? "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec"
+                                      : "/predictions/coarse_level_three_sigma_bias_floor_arcsec";
+    plots::HLine h;
+    h.y = d.number_or_nan(floor_key);
+    h.label = "analytic 3\u03C3 floor " + format_number(h.y) + "\u2033";
+    h.label_side = plots::LabelSide::kBelowRight;
+    h.color = kFloorColor;
+    h.style = plots::Style::kDotted;
+    p.hlines.push_back(h);
+  }
+  // Framed on what is judged: from below the lowest of the interval, the bounds, the
+  // floors and the filter's 3σ up to ten times the final interval (or three times the
+  // highest bound or floor), so
   // the 95 % interval is a visible ribbon; the first seconds' descent from the prior runs
   // off the top (the summary's figure and Figs 3-8 show it whole).
   {
@@ -150,18 +168,6 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
       p.y_min = 0.6 * lo;
       p.y_max = hi;
     }
-  }
-  if (!fine) {
-    const std::string floor_key = a.key == std::string("beta")
-                                      ? "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec"
-                                      : "/predictions/coarse_level_three_sigma_bias_floor_arcsec";
-    plots::HLine h;
-    h.y = d.number_or_nan(floor_key);
-    h.label = "analytic 3\u03C3 floor " + format_number(h.y) + "\u2033";
-    h.label_side = plots::LabelSide::kBelowRight;
-    h.color = kFloorColor;
-    h.style = plots::Style::kDotted;
-    p.hlines.push_back(h);
   }
   return p;
 }
@@ -209,8 +215,10 @@ plots::Plot histogram_plot(const JsonReader& d, const std::string& phase, const 
 /// filter's 3σ.
 plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
   plots::Plot p = large_plot();
-  p.title =
-      "Fine: " + b.title + " " + b.symbol + " estimation error (truth \u2212 estimate), 3\u03C3";
+  p.title = "Fine: " + b.title + " " + b.symbol +
+            " estimation error (truth \u2212 estimate): Monte Carlo 3\u03C3 (solid, 95 % "
+            "interval shaded) and the filter's 3\u03C3 (dashed)";
+  p.key_position = "top right opaque";
   p.x_label = kTimeLabel;
   p.y_label = b.symbol + " error 3\u03C3 (" + b.unit_label + ")";
   p.log_y = true;
@@ -218,14 +226,22 @@ plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
     const std::string& c = b.components[k];
     const std::string color = kComponentColors[k % std::size(kComponentColors)];
     const std::string env = "/envelopes/fine/" + b.summary_key(c);
-    auto [t, three_sigma] = xy(d, "/envelopes/fine/t_s", env + "/three_sigma");
+    const std::string t_ptr = "/envelopes/fine/t_s";
+    auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
+    if (d.has(env + "/three_sigma_ci95_lo")) {
+      plots::Series band;
+      band.style = plots::Style::kBand;
+      band.color = color;
+      band.x = t;
+      band.y = xy(d, t_ptr, env + "/three_sigma_ci95_lo").second;
+      band.y_hi = xy(d, t_ptr, env + "/three_sigma_ci95_hi").second;
+      p.series.push_back(std::move(band));
+    }
     if (d.has(env + "/filter_sigma_mean"))
-      p.series.push_back(
-          line(c + ": filter 3\u03C3", t,
-               scaled(xy(d, "/envelopes/fine/t_s", env + "/filter_sigma_mean").second, 3.0), color,
-               plots::Style::kDashed));
-    p.series.push_back(
-        line(c + ": Monte Carlo 3\u03C3", std::move(t), std::move(three_sigma), color));
+      p.series.push_back(line("", t, scaled(xy(d, t_ptr, env + "/filter_sigma_mean").second, 3.0),
+                              color, plots::Style::kDashed));
+    // One legend entry per component; the styles are in the caption.
+    p.series.push_back(line(b.symbol + "," + c, std::move(t), std::move(three_sigma), color));
   }
   return p;
 }
@@ -271,24 +287,24 @@ plots::Plot covariance_plot(const JsonReader& d, const std::string& phase) {
   p.x_label = kTimeLabel;
   p.y_label = "3\u03C3 (arcsec)";
   p.log_y = true;
+  p.key_position = "top right opaque";
   const std::string t_ptr = "/envelopes/" + phase + "/t_s";
   for (const Angle& a : kAngles) {
     const std::string env = "/envelopes/" + phase + "/" + a.key + "_arcsec";
     auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
     plots::Series band;
-    band.title = std::string(a.symbol) + ": 95 % interval";
+    band.title = "";  // one legend entry per angle: the styles are in the title
     band.style = plots::Style::kBand;
     band.color = a.color;
     band.x = t;
     band.y = xy(d, t_ptr, env + "/three_sigma_ci95_lo").second;
     band.y_hi = xy(d, t_ptr, env + "/three_sigma_ci95_hi").second;
     p.series.push_back(band);
-    p.series.push_back(line(std::string(a.symbol) + ": Monte Carlo", t, three_sigma, a.color));
+    p.series.push_back(line(std::string(a.symbol) + " (" + a.about + ")", t, three_sigma, a.color));
     if (have) {
       const std::string lc = "/covariance_analysis/" + phase;
       auto [tl, yl] = xy(d, lc + "/t_s", lc + "/" + a.key + "_arcsec/three_sigma");
-      p.series.push_back(line(std::string(a.symbol) + ": covariance analysis", tl, yl, a.color,
-                              plots::Style::kDashed));
+      p.series.push_back(line("", tl, yl, a.color, plots::Style::kDashed));
     }
   }
   return p;
@@ -306,7 +322,8 @@ plots::Plot headline_plot(const JsonReader& d) {
   p.y_label = "3\u03C3 (arcsec)";
   p.log_x = true;
   p.log_y = true;
-  p.key_position = "top right";
+  // Bottom left: before the first second and below the finest 3σ there is nothing to hide.
+  p.key_position = "bottom left";
   struct Quantity {
     const char* id;
     const char* legend;
@@ -357,6 +374,18 @@ plots::Plot headline_plot(const JsonReader& d) {
     }
   }
   p.series = {level_band, azimuth_band, level, azimuth};
+  // The time axis (log): a marker's text goes to the left of its point in the right part
+  // of the plot, so it stays on the canvas.
+  double t_first = INFINITY, t_last = 0.0;
+  for (const auto& [phase, span] : phase_span) {
+    if (span.first > 0.0) t_first = std::min(t_first, span.first);
+    t_last = std::max(t_last, span.second);
+  }
+  const auto text_left = [&](double x) {
+    if (!(x > 0.0) || !(t_last > t_first)) return false;
+    return std::log(x / t_first) > 0.8 * std::log(t_last / t_first);
+  };
+  std::set<std::string> legend_done;
   for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
     const std::string v = json_child("/verdicts", i);
     const std::string phase = d.text(v + "/phase");
@@ -366,13 +395,14 @@ plots::Plot headline_plot(const JsonReader& d) {
     const double by = d.number_or_nan(v + "/by_time_s");
     const auto span = phase_span.find(phase);
     if (span == phase_span.end() || !std::isfinite(bound)) continue;
-    plots::Series seg = line(i == 0 ? "claim bounds (over their phase)" : "",
-                             {span->second.first, std::max(span->second.first, by)}, {bound, bound},
-                             q.color, plots::Style::kDashed);
+    const bool first_of_quantity = legend_done.insert(q.id).second;
+    plots::Series seg =
+        line(first_of_quantity ? std::string(q.id) + " bounds (over their phase)" : "",
+             {span->second.first, std::max(span->second.first, by)}, {bound, bound}, q.color,
+             plots::Style::kDashed);
     seg.width = 2.0;
     p.series.push_back(seg);
     plots::Marker m;
-    m.text_left = !is_fine(phase);  // the coarse window is left of the fine phase
     const std::string id = d.text(v + "/id");
     if (d.at(v + "/time_to_bound_s").is_null()) {
       m.x = by;
@@ -386,6 +416,8 @@ plots::Plot headline_plot(const JsonReader& d) {
       m.color = q.color;
       m.text = id + " < " + format_number(bound) + "\u2033 at " + format_number(m.x) + " s";
     }
+    // Coarse text to the left: the coarse window's end is where the fine phase begins.
+    m.text_left = !is_fine(phase) || text_left(m.x);
     p.markers.push_back(m);
   }
   if (const auto c = phase_span.find("coarse"); c != phase_span.end())

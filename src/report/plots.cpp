@@ -310,7 +310,20 @@ std::string plot_commands(const Plot& p, std::size_t index, const fs::path& dir)
   if (std::isfinite(p.x_min) && std::isfinite(p.x_max) && p.x_max > p.x_min)
     g << "set xrange [" << p.x_min << ":" << p.x_max << "]\n";
   if (!p.x_tics.empty()) g << "set grid noxtics\n";
-  if (p.log_y) g << "set logscale y\nset format y '%g'\n";
+  if (p.log_y) {
+    g << "set logscale y\nset format y '%g'\n";
+    // Under a decade and a half a log axis has one or two labelled tics: label 2 and 5
+    // of every decade too, so a value can be read off.
+    if (screen.y1 - screen.y0 < 1.5) {
+      std::vector<double> extra;
+      for (int k = static_cast<int>(std::floor(screen.y0));
+           k < static_cast<int>(std::ceil(screen.y1)); ++k)  // the decades the data span
+        for (double m : {2.0, 5.0}) extra.push_back(m * std::pow(10.0, k));
+      g << "set ytics add (";
+      for (std::size_t i = 0; i < extra.size(); ++i) g << (i ? ", " : "") << extra[i];
+      g << ")\n";
+    }
+  }
   if (p.log_x) g << "set logscale x\nset format x '%g'\n";
   const auto tics = [&g](const char* axis, const std::vector<std::pair<double, std::string>>& t) {
     if (t.empty()) return;
@@ -497,6 +510,13 @@ std::string compact_svg(const std::string& svg) {
       }
     }
     if (at == std::string::npos) break;
+    // Only an attribute of a tag: the same letters in a text (a label, a legend entry)
+    // are the text's.
+    const std::size_t open = s.rfind('<', at), close = s.rfind('>', at);
+    if (open == std::string::npos || (close != std::string::npos && close > open)) {
+      i = at + len;
+      continue;
+    }
     const std::size_t v0 = at + len;
     const std::size_t v1 = s.find('\'', v0);
     if (v1 == std::string::npos) break;

@@ -191,7 +191,7 @@ def rows(r):
             else:
                 counts.append(1)
                 row_top = t
-        res.append((name, counts))
+        res.append((f"{k}: {name}", counts))  # by index: two blocks can share a label
     return res
 
 

@@ -612,7 +612,7 @@ BOOST_AUTO_TEST_CASE(plots_are_thinned_and_compacted_without_losing_a_peak) {
                       .title = "",
                       .color = "#7f7f7f",
                       .style = plots::Style::kDotted,
-                      .label = "a labelled line",
+                      .label = "a labelled line d='9.87654' points = '3.14159'",
                       .label_side = plots::LabelSide::kBelowRight});
   plots::Series line;
   line.color = "#c80000";
@@ -625,7 +625,9 @@ BOOST_AUTO_TEST_CASE(plots_are_thinned_and_compacted_without_losing_a_peak) {
   plots::render({p}, dir);
   const std::string svg = read(dir / "thin.svg");
   BOOST_REQUIRE_NO_THROW(XmlParser(svg).parse());
-  BOOST_TEST(svg.find("a labelled line") != std::string::npos);
+  // A label's text is its own, whatever it holds (the coordinates are rounded only in
+  // the tags' d= and points= attributes).
+  BOOST_TEST(svg.find("a labelled line d='9.87654' points = '3.14159'") != std::string::npos);
   // The data: the line either side of the gap.
   auto paths = svg_paths(svg, "rgb(200,   0,   0)");
   std::sort(paths.begin(), paths.end(),
