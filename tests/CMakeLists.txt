@@ -62,6 +62,14 @@ if(PLATALIGN_SYSTEM_PYTHON3)
            COMMAND ${PLATALIGN_RENDER_CHECK} --platalign $<TARGET_FILE:platalign>
                    --report-json ${PROJECT_SOURCE_DIR}/reports/paper_baseline/report.json
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/report-render --min-figures 24)
+  # A second page, another case's (its long name, its designed schedule): the layout
+  # checks only (the height and size limits are the baseline's).
+  add_test(NAME test_report_render_designed
+           COMMAND ${PLATALIGN_RENDER_CHECK} --platalign $<TARGET_FILE:platalign>
+                   --report-json
+                   ${PROJECT_SOURCE_DIR}/reports/designs/full_error_model_designed/report.json
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/report-render-designed
+                   --max-height 100000 --max-bytes 100000000 --min-figures 24)
   add_test(NAME test_report_render_rejects_bad_page
            COMMAND ${PLATALIGN_RENDER_CHECK}
                    --html ${CMAKE_CURRENT_SOURCE_DIR}/report/fixtures/bad_page.html --max-height 3000
@@ -69,7 +77,8 @@ if(PLATALIGN_SYSTEM_PYTHON3)
   add_test(NAME test_report_render_accepts_good_page
            COMMAND ${PLATALIGN_RENDER_CHECK}
                    --html ${CMAKE_CURRENT_SOURCE_DIR}/report/fixtures/good_page.html --max-height 3000)
-  set_tests_properties(test_report_render test_report_render_rejects_bad_page
+  set_tests_properties(test_report_render test_report_render_designed
+                       test_report_render_rejects_bad_page
                        test_report_render_accepts_good_page
                        PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300)
 else()

@@ -218,7 +218,8 @@ plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
   p.title = "Fine: " + b.title + " " + b.symbol +
             " estimation error (truth \u2212 estimate): Monte Carlo 3\u03C3 (solid, 95 % "
             "interval shaded) and the filter's 3\u03C3 (dashed)";
-  p.key_position = "top right opaque";
+  // Three entries sit in a corner; a 3 x 3 block's nine go below, off the curves.
+  p.key_position = b.components.size() <= 3 ? "top right opaque" : "below horizontal";
   p.x_label = kTimeLabel;
   p.y_label = b.symbol + " error 3\u03C3 (" + b.unit_label + ")";
   p.log_y = true;

@@ -86,9 +86,9 @@ std::string render_spans_md(const std::vector<Span>& spans) {
 
 constexpr const char* kCss = R"(
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 1.2em auto; max-width: 1500px; padding: 0 1em; color: #1b1b1b; line-height: 1.4; }
-h1 { font-size: 1.6em; margin-bottom: 0.2em; }
-h2 { border-bottom: 2px solid #ccd; padding-bottom: 0.15em; margin: 1.4em 0 0.5em; }
-p { margin: 0.5em 0; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; overflow-wrap: anywhere; }
+h2 { border-bottom: 2px solid #ccd; padding-bottom: 0.15em; margin: 1.4em 0 0.5em; overflow-wrap: anywhere; }
+p { margin: 0.5em 0; overflow-wrap: anywhere; }
 div.table-wrap { overflow-x: auto; max-width: 100%; }
 table { border-collapse: collapse; margin: 0.4em 0 0.8em; font-size: 0.92em; }
 th, td { border: 1px solid #c8c8d0; padding: 0.2em 0.5em; vertical-align: top; }
