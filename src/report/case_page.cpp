@@ -138,12 +138,8 @@ void summary_section(Page& page, const JsonReader& d, const CaseFigures& figures
     t.head = {"claim", "verdict", "our 3σ / bound (″)", "margin (″)", "time to bound (s)"};
     for (std::size_t i = 0; i < d.size("/verdicts"); ++i) {
       const std::string v = json_child("/verdicts", i);
-      Cell ttb = d.at(v + "/time_to_bound_s").is_null()
-                     ? cell({Span{"never", v + "/time_to_bound_s"}})
-                     : cell({num_span(d, v + "/time_to_bound_s")});
-      ttb.spans.push_back(text_span(" (by "));
-      ttb.spans.push_back(num_span(d, v + "/by_time_s"));
-      ttb.spans.push_back(text_span(")"));
+      Cell ttb = cell({time_to_bound_span(d, v), text_span(" (by "), num_span(d, v + "/by_time_s"),
+                       text_span(")")});
       t.rows.push_back({cell({str_span(d, v + "/id")}), verdict_cell(d, v),
                         cell({num_span(d, v + "/three_sigma_arcsec"), text_span(" / "),
                               num_span(d, v + "/bound_arcsec")}),
@@ -193,9 +189,7 @@ void verdict_section(Page& page, const JsonReader& d, ReportOutcome& outcome) {
     const std::string v = json_child("/verdicts", i);
     const std::string verdict = d.text(v + "/verdict");
     ++counts[verdict];
-    Cell ttb = d.at(v + "/time_to_bound_s").is_null()
-                   ? cell({Span{"never", v + "/time_to_bound_s"}})
-                   : cell({num_span(d, v + "/time_to_bound_s")});
+    const Cell ttb = cell({time_to_bound_span(d, v)});
     t.rows.push_back(
         {cell({str_span(d, v + "/id")}), cell({str_span(d, v + "/source")}, "source"),
          cell({str_span(d, v + "/phase"), text_span(" "), str_span(d, v + "/quantity")}),
@@ -503,12 +497,25 @@ void nees_section(Page& page, const JsonReader& d, const CaseFigures& figures) {
   page.close();
 }
 
+/// "platalign 1.0.0 (git …), seed S, N of M runs succeeded": the page's provenance line.
+std::vector<Span> provenance_spans(const JsonReader& d) {
+  return {text_span("platalign "),
+          str_span(d, "/tool/version"),
+          text_span(", seed "),
+          int_span(d, "/seed"),
+          text_span(", "),
+          int_span(d, "/runs/succeeded"),
+          text_span(" of "),
+          int_span(d, "/runs/requested"),
+          text_span(" runs succeeded")};
+}
+
 void run_section(Page& page, const JsonReader& d) {
   page.heading("run", "Run: tool, seed, runs, performance");
-  page.para({text_span("platalign "), str_span(d, "/tool/version"), text_span(", seed "),
-             int_span(d, "/seed"), text_span(", "), int_span(d, "/runs/succeeded"),
-             text_span(" of "), int_span(d, "/runs/requested"), text_span(" runs succeeded in "),
-             num_span(d, "/performance/wall_s"), text_span(" s.")});
+  std::vector<Span> line = provenance_spans(d);
+  line.insert(line.end(),
+              {text_span(" in "), num_span(d, "/performance/wall_s"), text_span(" s.")});
+  page.para(line);
   page.open("", "Tool, seed, runs, wall time, memory and the CVODE statistics");
   Table t;
   t.head = {"item", "value"};
@@ -736,10 +743,9 @@ Page case_page(const JsonReader& d, const CaseFigures& figures, ReportOutcome& o
   std::vector<Span> intro;
   if (d.has("/case/description")) intro.push_back(str_span(d, "/case/description"));
   if (!intro.empty()) page.para(intro);
-  page.para({text_span("platalign "), str_span(d, "/tool/version"), text_span(", seed "),
-             int_span(d, "/seed"), text_span(", "), int_span(d, "/runs/succeeded"),
-             text_span(" of "), int_span(d, "/runs/requested"), text_span(" runs succeeded.")},
-            "note");
+  std::vector<Span> provenance = provenance_spans(d);
+  provenance.push_back(text_span("."));
+  page.para(provenance, "note");
   summary_section(page, d, figures);
   verdict_section(page, d, outcome);
   tuning_warnings_headline(page, d);

@@ -74,6 +74,13 @@ Cell verdict_cell(const JsonReader& d, const std::string& vptr, int report) {
   return c;
 }
 
+Span time_to_bound_span(const JsonReader& d, const std::string& vptr, int report) {
+  const std::string ptr = vptr + "/time_to_bound_s";
+  Span s = d.at(ptr).is_null() ? Span{"never", ptr} : num_span(d, ptr, 4, report);
+  s.report = report;
+  return s;
+}
+
 std::string verdict_of(const JsonReader& d, const std::string& id) {
   for (std::size_t k = 0; k < d.size("/verdicts"); ++k)
     if (d.text(json_child("/verdicts", k) + "/id") == id) return json_child("/verdicts", k);

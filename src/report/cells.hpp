@@ -29,6 +29,8 @@ struct VerdictStyle {
 VerdictStyle verdict_style(const std::string& v);
 /// The verdict of the claim at `vptr` (pass, fail, indeterminate), marked with its claim id.
 Cell verdict_cell(const JsonReader& d, const std::string& vptr, int report = -1);
+/// The time to bound of the verdict at `vptr`: its number, or "never" (null).
+Span time_to_bound_span(const JsonReader& d, const std::string& vptr, int report = -1);
 /// The pointer of the verdict of claim `id` ("/verdicts/2"), empty if the report has none.
 std::string verdict_of(const JsonReader& d, const std::string& id);
 

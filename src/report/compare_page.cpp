@@ -148,13 +148,9 @@ void time_to_bound_table(Page& page, const std::vector<JsonReader>& docs,
         row.push_back(cell({text_span("\u2014")}, "v-absent"));
         continue;
       }
-      Span ttb = d.at(vptr + "/time_to_bound_s").is_null()
-                     ? Span{"never", vptr + "/time_to_bound_s"}
-                     : num_span(d, vptr + "/time_to_bound_s", 4, r);
-      ttb.report = r;
-      row.push_back(
-          cell({ttb, text_span(" (by "), num_span(d, vptr + "/by_time_s", 4, r), text_span(")")},
-               "v-" + d.text(vptr + "/verdict")));
+      row.push_back(cell({time_to_bound_span(d, vptr, r), text_span(" (by "),
+                          num_span(d, vptr + "/by_time_s", 4, r), text_span(")")},
+                         "v-" + d.text(vptr + "/verdict")));
     }
     t.rows.push_back(std::move(row));
   }

@@ -32,6 +32,20 @@ plots::Plot small_plot() {
   return p;
 }
 
+/// The 95 % interval of the Monte Carlo 3σ of the envelope at `env` (a summary with
+/// three_sigma_ci95_lo/hi over t_ptr) as a shaded band.
+plots::Series band_series(const JsonReader& d, const std::string& t_ptr, const std::string& env,
+                          const std::string& color, std::string title = "") {
+  plots::Series band;
+  band.title = std::move(title);
+  band.style = plots::Style::kBand;
+  band.color = color;
+  band.x = d.numbers_or_nan(t_ptr);
+  band.y = xy(d, t_ptr, env + "/three_sigma_ci95_lo").second;
+  band.y_hi = xy(d, t_ptr, env + "/three_sigma_ci95_hi").second;
+  return band;
+}
+
 plots::Plot large_plot() {
   plots::Plot p;
   p.width_px = kLargeWidth;
@@ -113,14 +127,7 @@ plots::Plot envelope_plot(const JsonReader& d, const std::string& phase, const A
   p.y_label = std::string(a.symbol) + " 3\u03C3 (arcsec)";
   p.log_y = true;
   auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
-  plots::Series band;
-  band.title = "95 % interval";
-  band.style = plots::Style::kBand;
-  band.color = a.color;
-  band.x = t;
-  band.y = xy(d, t_ptr, env + "/three_sigma_ci95_lo").second;
-  band.y_hi = xy(d, t_ptr, env + "/three_sigma_ci95_hi").second;
-  p.series.push_back(band);
+  p.series.push_back(band_series(d, t_ptr, env, a.color, "95 % interval"));
   p.series.push_back(line("Monte Carlo 3\u03C3", t, three_sigma, a.color));
   if (fine && d.has(env + "/filter_sigma_mean"))
     p.series.push_back(line("filter 3\u03C3", t,
@@ -229,15 +236,7 @@ plots::Plot state_plot(const JsonReader& d, const StateBlock& b) {
     const std::string env = "/envelopes/fine/" + b.summary_key(c);
     const std::string t_ptr = "/envelopes/fine/t_s";
     auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
-    if (d.has(env + "/three_sigma_ci95_lo")) {
-      plots::Series band;
-      band.style = plots::Style::kBand;
-      band.color = color;
-      band.x = t;
-      band.y = xy(d, t_ptr, env + "/three_sigma_ci95_lo").second;
-      band.y_hi = xy(d, t_ptr, env + "/three_sigma_ci95_hi").second;
-      p.series.push_back(std::move(band));
-    }
+    if (d.has(env + "/three_sigma_ci95_lo")) p.series.push_back(band_series(d, t_ptr, env, color));
     if (d.has(env + "/filter_sigma_mean"))
       p.series.push_back(line("", t, scaled(xy(d, t_ptr, env + "/filter_sigma_mean").second, 3.0),
                               color, plots::Style::kDashed));
@@ -293,14 +292,8 @@ plots::Plot covariance_plot(const JsonReader& d, const std::string& phase) {
   for (const Angle& a : kAngles) {
     const std::string env = "/envelopes/" + phase + "/" + a.key + "_arcsec";
     auto [t, three_sigma] = xy(d, t_ptr, env + "/three_sigma");
-    plots::Series band;
-    band.title = "";  // one legend entry per angle: the styles are in the title
-    band.style = plots::Style::kBand;
-    band.color = a.color;
-    band.x = t;
-    band.y = xy(d, t_ptr, env + "/three_sigma_ci95_lo").second;
-    band.y_hi = xy(d, t_ptr, env + "/three_sigma_ci95_hi").second;
-    p.series.push_back(band);
+    // No legend entry: one per angle, on its line; the styles are in the title.
+    p.series.push_back(band_series(d, t_ptr, env, a.color));
     p.series.push_back(line(std::string(a.symbol) + " (" + a.about + ")", t, three_sigma, a.color));
     if (have) {
       const std::string lc = "/covariance_analysis/" + phase;
