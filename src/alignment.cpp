@@ -39,9 +39,12 @@ RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_ind
   return r;
 }
 
-void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r,
-                   Sampling sampling, PhaseTimes* times) {
-  Laps laps(times);
+namespace {
+
+/// Everything before the fine filter: draws, truth, coarse alignment and its score.
+/// False (r.failure set) if the run failed on the way.
+bool run_until_fine(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r,
+                    Sampling sampling, Laps& laps) {
   r.seed = seed;
   r.run_index = run_index;
   r.ok = false;
@@ -56,7 +59,7 @@ void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, R
     simulate_truth(c, r.draws, r.sim, sampling);
   } catch (const CvodeError& e) {
     r.failure = std::string("truth integration: ") + e.what();
-    return;
+    return false;
   }
   laps.lap(&PhaseTimes::truth_s);
   const CoarseSetup coarse = CoarseSetup::of(c);
@@ -64,19 +67,64 @@ void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, R
     r.coarse = coarse_align(coarse, r.sim.meas);
   } catch (const AlignmentError& e) {
     r.failure = e.what();
-    return;
+    return false;
   }
   score_coarse(coarse, r.sim, r.coarse, r.score);
   laps.lap(&PhaseTimes::coarse_s);
-  fine_align(FineSetup::of(c), r.sim.meas, r.coarse.C_c_i_end, r.fine);
-  laps.lap(&PhaseTimes::fine_s);
+  return true;
+}
+
+/// The fine epochs against the truth, and the run's verdict.
+void score_after_fine(RunResult& r) {
   // The scoring's finding comes first: it concerns an epoch the filter completed, so it
   // precedes any failure the filter itself ran into later.
   r.failure = score_fine(r.sim, r.draws, r.fine, r.score);
-  laps.lap(&PhaseTimes::scoring_s);
   if (r.failure.empty() && r.fine.diverged) r.failure = "fine filter diverged: " + r.fine.reason;
   if (!r.failure.empty()) return;
   r.ok = true;
+}
+
+}  // namespace
+
+void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r,
+                   Sampling sampling, PhaseTimes* times) {
+  Laps laps(times);
+  if (!run_until_fine(c, seed, run_index, r, sampling, laps)) return;
+  fine_align(FineSetup::of(c), r.sim.meas, r.coarse.C_c_i_end, r.fine);
+  laps.lap(&PhaseTimes::fine_s);
+  score_after_fine(r);
+  laps.lap(&PhaseTimes::scoring_s);
+}
+
+void run_alignment_lanes(const Case& c, std::uint64_t seed, std::uint64_t first,
+                         RunResult* const r[kFineLanes], Sampling sampling, PhaseTimes* times) {
+  Laps laps(times);
+  bool reached[kFineLanes];
+  bool all = true;
+  for (int l = 0; l < kFineLanes; ++l) {
+    reached[l] =
+        run_until_fine(c, seed, first + static_cast<std::uint64_t>(l), *r[l], sampling, laps);
+    all = all && reached[l];
+  }
+  const FineSetup setup = FineSetup::of(c);
+  if (all && setup.tuning.augment.empty()) {
+    const Measurements* meas[kFineLanes];
+    Mat3 start[kFineLanes];
+    FineResult* out[kFineLanes];
+    for (int l = 0; l < kFineLanes; ++l) {
+      meas[l] = &r[l]->sim.meas;
+      start[l] = r[l]->coarse.C_c_i_end;
+      out[l] = &r[l]->fine;
+    }
+    fine_align_lanes(setup, meas, start, out);
+  } else {
+    for (int l = 0; l < kFineLanes; ++l)
+      if (reached[l]) fine_align(setup, r[l]->sim.meas, r[l]->coarse.C_c_i_end, r[l]->fine);
+  }
+  laps.lap(&PhaseTimes::fine_s);
+  for (int l = 0; l < kFineLanes; ++l)
+    if (reached[l]) score_after_fine(*r[l]);
+  laps.lap(&PhaseTimes::scoring_s);
 }
 
 }  // namespace platalign

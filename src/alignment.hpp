@@ -46,4 +46,12 @@ RunResult run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_ind
 void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunResult& r,
                    Sampling sampling = Sampling::kEvery, PhaseTimes* times = nullptr);
 
+/// Runs first, first + 1, ... first + kFineLanes - 1 into r[0], r[1], ...: each as
+/// run_alignment would, their 9-state fine filters side by side (fine_align_lanes), so
+/// each result is run_alignment's bit for bit. The augmented filter, or a lane whose run
+/// failed before the fine phase, has its filter run on its own.
+void run_alignment_lanes(const Case& c, std::uint64_t seed, std::uint64_t first,
+                         RunResult* const r[kFineLanes], Sampling sampling = Sampling::kEvery,
+                         PhaseTimes* times = nullptr);
+
 }  // namespace platalign

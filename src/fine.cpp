@@ -188,4 +188,182 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
   }
 }
 
+namespace {
+
+/// L doubles side by side, a GCC vector (its operators act lane by lane).
+template <int L>
+struct LaneVector;
+template <>
+struct LaneVector<2> {
+  typedef double type __attribute__((vector_size(2 * sizeof(double))));
+};
+template <>
+struct LaneVector<4> {
+  typedef double type __attribute__((vector_size(4 * sizeof(double))));
+};
+
+/// A 3x3 block row by row into lane l.
+template <class V, class M>
+void rows_to_lane(const M& m, V* out, int l) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out[3 * i + j][l] = m(i, j);
+}
+
+/// The update's arithmetic of one lane on its own (fine_kernel.hpp on doubles): for the
+/// epoch where the lanes' H_D structure differs (the kernel skips a zero H_D's products).
+template <class V>
+bool update_one_lane(V* x, V* P, const fine_kernel::Measurement<V>& m, bool has_H_D, int l) {
+  double xs[fine_kernel::N], Ps[fine_kernel::N * fine_kernel::N];
+  for (int i = 0; i < fine_kernel::N; ++i) xs[i] = x[i][l];
+  for (int i = 0; i < fine_kernel::N * fine_kernel::N; ++i) Ps[i] = P[i][l];
+  fine_kernel::Measurement<double> ms;
+  for (int i = 0; i < 9; ++i) {
+    ms.H_phi[i] = m.H_phi[i][l];
+    ms.H_D[i] = m.H_D[i][l];
+    ms.R[i] = m.R[i][l];
+  }
+  for (int i = 0; i < 3; ++i) ms.z[i] = m.z[i][l];
+  ms.has_H_D = has_H_D;
+  fine_kernel::Gain<double> g;
+  fine_kernel::innovation_covariance(Ps, ms, g);
+  if (!(g.d[0] > 0.0 && g.d[1] > 0.0 && g.d[2] > 0.0)) return false;
+  fine_kernel::apply_update(xs, Ps, ms, g);
+  for (int i = 0; i < fine_kernel::N; ++i) x[i][l] = xs[i];
+  for (int i = 0; i < fine_kernel::N * fine_kernel::N; ++i) P[i][l] = Ps[i];
+  return true;
+}
+
+template <int L>
+void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const meas[L],
+                           const Mat3 C_c_i_start[L], FineResult* const res[L]) {
+  using V = typename LaneVector<L>::type;
+  constexpr int N = fine_kernel::N;
+  if (!setup.tuning.augment.empty())
+    throw std::logic_error("fine_align_lanes: for the 9-state filter only");
+  const Timeline& tl = meas[0]->timeline;
+  for (int l = 1; l < L; ++l)
+    if (!(meas[l]->timeline == tl))
+      throw std::logic_error("fine_align_lanes: the runs must share the timeline");
+  const double T = tl.torque_period_s;
+  const Vec3 f_n = f_static_n(setup.nav.g_mps2);
+  const Mat3 C_e_n_site = C_e_n(setup.nav.site);
+  const ProcessNoise q = ProcessNoise::of(setup.tuning);
+  const Mat3 R = measurement_covariance(setup.tuning);
+  const Mat3 C_i_n_start = C_i_n(setup.nav.site, tl.coarse_end_s());
+
+  // Each lane's state as fine_align keeps it; x and P packed, lane l being run l.
+  Mat3 C_c_i[L];
+  Feedback fb[L];
+  TransitionCache cache[L];
+  FilterTransition ft[L];
+  bool live[L];
+  V x[N], P[N * N];
+  for (int l = 0; l < L; ++l) {
+    FineResult& r = *res[l];
+    r.epochs.clear();
+    r.diverged = false;
+    r.reason.clear();
+    r.augmented_kinds.clear();
+    r.epochs.reserve(tl.fine_epochs);
+    C_c_i[l] = C_c_i_start[l];
+    fb[l] = Feedback{setup.tuning.feedback_sign, setup.tuning.feedback_drift, Vec3::Zero()};
+    live[l] = true;
+    StateMat P0 = initial_covariance(setup.tuning, C_i_n_start * C_c_i[l]);
+    P0 = 0.5 * (P0 + P0.transpose()).eval();
+    for (int i = 0; i < N; ++i) x[i][l] = 0.0;
+    for (int i = 0; i < N * N; ++i) P[i][l] = P0.data()[i];
+  }
+  fine_kernel::Transition<V> t{};
+  fine_kernel::Measurement<V> m{};
+  for (int l = 0; l < L; ++l) rows_to_lane(R, m.R, l);
+  fine_kernel::Gain<V> g;
+  const auto fail = [&](int l, std::string reason) {
+    res[l]->diverged = true;
+    res[l]->reason = std::move(reason);
+    live[l] = false;
+  };
+
+  for (int j = 1; j <= tl.fine_epochs; ++j) {
+    Mat3 C_c_i_last_start[L];
+    Vec3 w_last[L];
+    for (int l = 0; l < L; ++l) {
+      if (!live[l]) continue;  // its lanes keep the last values: computed, never read
+      const FilterTransition& ft_j = propagate_filter_period(
+          *meas[l], j, fb[l], q, cache[l], C_c_i[l], C_c_i_last_start[l], ft[l], w_last[l]);
+      rows_to_lane(ft_j.A, t.A, l);
+      rows_to_lane(ft_j.G, t.G, l);
+      rows_to_lane(ft_j.Qd().block<3, 3>(kPhi, kPhi), t.Q_pp, l);
+      rows_to_lane(ft_j.Qd().block<3, 3>(kPhi, kDrift), t.Q_pd, l);
+      rows_to_lane(ft_j.Qd().block<3, 3>(kDrift, kDrift), t.Q_dd, l);
+      rows_to_lane(ft_j.Qd().block<3, 3>(kAccBias, kAccBias), t.Q_kk, l);
+    }
+    fine_kernel::predict(x, P, t);
+
+    const int k_e = tl.fine_epoch_period(j);
+    const double t_e = tl.t(k_e);
+    const Mat3 C_i_n_e = C_e_n_site * C_i_e(t_e);  // C_i_n(t_e), Eq 4
+    bool has_H_D[L];
+    for (int l = 0; l < L; ++l) {
+      has_H_D[l] = false;
+      if (!live[l]) continue;
+      const MeasurementModel mm =
+          meas[l]->sample == SampleKind::kInstantaneous
+              ? instantaneous_measurement(C_i_n_e * C_c_i[l], f_n)
+              : period_mean_measurement(C_e_n_site, C_c_i_last_start[l], w_last[l], t_e, T, f_n);
+      if (mm.H.block<3, 3>(0, kAccBias) != Mat3::Identity())
+        throw std::invalid_argument("ekf_update: H's accelerometer-bias block must be I (Eq 19)");
+      const Vec3 z = meas[l]->f_meas_p[k_e - 1] - mm.f_pred_p;  // Eq 19
+      rows_to_lane(mm.H.block<3, 3>(0, kPhi), m.H_phi, l);
+      rows_to_lane(mm.H.block<3, 3>(0, kDrift), m.H_D, l);
+      has_H_D[l] = mm.H.block<3, 3>(0, kDrift).any();
+      for (int i = 0; i < 3; ++i) m.z[i][l] = z(i);
+    }
+    bool uniform = true, any_H_D = false;
+    for (int l = 0; l < L; ++l)
+      if (live[l]) any_H_D = any_H_D || has_H_D[l];
+    for (int l = 0; l < L; ++l) uniform = uniform && (!live[l] || has_H_D[l] == any_H_D);
+    if (uniform) {
+      m.has_H_D = any_H_D;
+      fine_kernel::innovation_covariance(P, m, g);
+      fine_kernel::apply_update(x, P, m, g);  // a lane that failed is never read again
+      for (int l = 0; l < L; ++l)
+        if (live[l] && !(g.d[0][l] > 0.0 && g.d[1][l] > 0.0 && g.d[2][l] > 0.0))
+          fail(l,
+               "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s");
+    } else {
+      for (int l = 0; l < L; ++l)
+        if (live[l] && !update_one_lane(x, P, m, has_H_D[l], l))
+          fail(l,
+               "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s");
+    }
+    for (int l = 0; l < L; ++l) {
+      if (!live[l]) continue;
+      StateVec xl;
+      for (int i = 0; i < N; ++i) xl(i) = x[i][l];
+      FineEpoch& ep = res[l]->epochs.emplace_back();
+      ep.t_s = t_e;
+      ep.period = k_e;
+      ep.x = xl;
+      ep.x.segment<3>(kDrift) += fb[l].drift_rad_per_s;  // total drift estimate
+      fb[l].apply(xl, C_c_i[l]);                         // Eq 21
+      for (int i = 0; i < N; ++i) x[i][l] = xl(i);
+      ep.C_c_n = C_i_n_e * C_c_i[l];
+      ep.C_c_i = C_c_i[l];
+      for (int i = 0; i < N * N; ++i) ep.P.data()[i] = P[i][l];
+      if (!xl.allFinite() || !ep.P.allFinite())
+        fail(l, "state or covariance not finite at t = " + std::to_string(t_e) + " s");
+    }
+    bool any_live = false;
+    for (int l = 0; l < L; ++l) any_live = any_live || live[l];
+    if (!any_live) return;
+  }
+}
+
+}  // namespace
+
+void fine_align_lanes(const FineSetup& setup, const Measurements* const meas[kFineLanes],
+                      const Mat3 C_c_i_start[kFineLanes], FineResult* const out[kFineLanes]) {
+  fine_align_lanes_impl<kFineLanes>(setup, meas, C_c_i_start, out);
+}
+
 }  // namespace platalign

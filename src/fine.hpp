@@ -99,4 +99,16 @@ FineResult fine_align(const FineSetup& setup, const Measurements& meas, const Ma
 void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_c_i_start,
                 FineResult& out, std::vector<FineStep>* steps = nullptr);
 
+/// Runs filtered side by side (fine_align_lanes).
+inline constexpr int kFineLanes = 2;
+
+/// The 9-state filter of kFineLanes runs at once: one run per lane of the covariance
+/// arithmetic (fine_kernel.hpp), the rest of each run's recursion on its own. Every
+/// result is fine_align's bit for bit (tests/test_fine.cpp); the runs share the setup and
+/// the timeline (std::logic_error otherwise, and for an augmented filter). An epoch whose
+/// lanes differ in H_D's structure (instantaneous and period-mean samples side by side)
+/// is updated lane by lane.
+void fine_align_lanes(const FineSetup& setup, const Measurements* const meas[kFineLanes],
+                      const Mat3 C_c_i_start[kFineLanes], FineResult* const out[kFineLanes]);
+
 }  // namespace platalign

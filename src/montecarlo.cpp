@@ -189,7 +189,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
   std::atomic<bool> stop{false};  // a thread could not start, a worker failed, or a signal
   std::exception_ptr failure;     // the first exception of a worker, rethrown after join
   auto work = [&](int worker) {
-    RunResult r;  // this thread's workspace: its buffers are reused run after run
+    RunResult lanes[kFineLanes];  // this thread's workspace: its buffers are reused
     RunRow row;
     BlockStats block;
     PhaseTimes times;  // this thread's, added to d.phase_times when it stops
@@ -218,8 +218,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
                                std::to_string(blocks));
       block.reset(d.layout, b, opt.keep_per_run);
       const int end = std::min(opt.runs, (b + 1) * kStatsBlockRuns);
-      for (int run = b * kStatsBlockRuns; run < end; ++run) {
-        if (stop.load() || interrupt_signal() != 0) return;
+      const auto one_run = [&](int run, RunResult& r) {
         try {
           run_alignment(c, opt.seed, static_cast<std::uint64_t>(run), r, sampling, &times);
         } catch (const std::exception& e) {
@@ -227,18 +226,42 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
           r.ok = false;
           r.failure = std::string("internal error: ") + e.what();
         }
-        const auto s0 = std::chrono::steady_clock::now();
-        fill_run_row(d.layout, r, row);
-        block.add_run(d.layout, run, row, opt.keep_per_run);
-        stats_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
-        std::lock_guard<std::mutex> lock(merge);
-        // The lowest successful index wins, whichever thread finishes first; blocks are
-        // handed out in order, so this copies a handful of runs at most.
-        if (r.ok && (d.kept_run < 0 || run < d.kept_run)) {
-          d.kept = r;
-          d.kept_run = run;
+      };
+      for (int first = b * kStatsBlockRuns; first < end;) {
+        if (stop.load() || interrupt_signal() != 0) return;
+        // The streamed engine filters kFineLanes runs side by side (the same numbers); the
+        // reference engine, its check, one run at a time.
+        const int n =
+            opt.engine == McEngine::kStreamed && end - first >= kFineLanes ? kFineLanes : 1;
+        if (n == 1) {
+          one_run(first, lanes[0]);
+        } else {
+          RunResult* r[kFineLanes];
+          for (int l = 0; l < kFineLanes; ++l) r[l] = &lanes[l];
+          try {
+            run_alignment_lanes(c, opt.seed, static_cast<std::uint64_t>(first), r, sampling,
+                                &times);
+          } catch (const std::exception&) {
+            for (int l = 0; l < n; ++l) one_run(first + l, lanes[l]);  // whose it was
+          }
         }
-        if (opt.progress) opt.progress(++done);  // under the lock: 1, 2, ... in order
+        for (int l = 0; l < n; ++l) {
+          const int run = first + l;
+          RunResult& r = lanes[l];
+          const auto s0 = std::chrono::steady_clock::now();
+          fill_run_row(d.layout, r, row);
+          block.add_run(d.layout, run, row, opt.keep_per_run);
+          stats_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+          std::lock_guard<std::mutex> lock(merge);
+          // The lowest successful index wins, whichever thread finishes first; blocks are
+          // handed out in order, so this copies a handful of runs at most.
+          if (r.ok && (d.kept_run < 0 || run < d.kept_run)) {
+            d.kept = r;
+            d.kept_run = run;
+          }
+          if (opt.progress) opt.progress(++done);  // under the lock: 1, 2, ... in order
+        }
+        first += n;
       }
       const auto s0 = std::chrono::steady_clock::now();
       block.summarise(d.layout, sketched.load());  // outside the lock

@@ -110,6 +110,39 @@ struct TruthContext {
   }
 };
 
+/// dq[k] = quat_from_rotvec(u[k-1] T) for k = 1..K (dq[0] untouched), with the very
+/// operations of quat_from_rotvec, so the same bits: the series branch for every period
+/// at once, structure of arrays so that the compiler vectorises it across periods, then
+/// sin and cos for the periods turning by 0.5 rad or more (none in a real schedule).
+void period_increments(const std::vector<Vec3>& u, double T, std::vector<Quat>& dq) {
+  using namespace rotation_detail;
+  const std::size_t K = u.size();
+  static thread_local std::vector<double> soa;  // x, y, z, theta^2: K each
+  soa.resize(4 * K);
+  double* px = soa.data();
+  double* py = px + K;
+  double* pz = py + K;
+  double* th2 = pz + K;
+  for (std::size_t k = 0; k < K; ++k) {
+    px[k] = u[k].x() * T;
+    py[k] = u[k].y() * T;
+    pz[k] = u[k].z() * T;
+    th2[k] = px[k] * px[k] + py[k] * py[k] + pz[k] * pz[k];  // Eigen's squaredNorm order
+  }
+  for (std::size_t k = 0; k < K; ++k) {
+    const double half2 = 0.25 * th2[k];
+    const double c = horner(kCos, half2);
+    const double s = 0.5 * horner(kSinc, half2);
+    double* q = dq[k + 1].coeffs().data();  // x, y, z, w
+    q[0] = s * px[k];
+    q[1] = s * py[k];
+    q[2] = s * pz[k];
+    q[3] = c;
+  }
+  for (std::size_t k = 0; k < K; ++k)
+    if (!(th2[k] < kSeriesTheta2)) dq[k + 1] = quat_from_rotvec(Vec3(px[k], py[k], pz[k]));
+}
+
 /// Sample-time bookkeeping common to both integrators.
 class Sampler {
  public:
@@ -259,8 +292,11 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
     // on the chain's critical path are what this loop would otherwise wait for.
     static thread_local std::vector<Quat> Ub;  // workspace, reused across runs
     Ub.resize(K + 1);
-    Ub[0] = Quat::Identity();
-    for (int k = 1; k <= K; ++k) Ub[k] = Ub[k - 1] * quat_from_rotvec(tc.u[k - 1] * tc.T);
+    period_increments(tc.u, tc.T, Ub);  // Ub[k] = exp(u_k T), k = 1..K
+    // The chain in a register: each product waits only for the one before it.
+    Quat q = Quat::Identity();
+    Ub[0] = q;
+    for (int k = 1; k <= K; ++k) Ub[k] = q = q * Ub[k];
     FactoredSystem sys(tc, Ub, C_p_i0);
     Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
     cv.set_step_budget(truth_step_budget(c.truth));

@@ -245,3 +245,75 @@ BOOST_AUTO_TEST_CASE(filter_needs_only_measurements) {
                                      << (e1 / u::arcsec).transpose() << "\"");
   BOOST_TEST(std::hypot(e1(0), e1(2)) < 0.2 * std::hypot(e0(0), e0(2)));
 }
+
+namespace {
+
+/// Every epoch's numbers, and the verdict, of two filter results compared bit for bit.
+void require_same_bits(const FineResult& a, const FineResult& b) {
+  BOOST_TEST(a.diverged == b.diverged);
+  BOOST_TEST(a.reason == b.reason);
+  BOOST_REQUIRE_EQUAL(a.epochs.size(), b.epochs.size());
+  for (std::size_t j = 0; j < a.epochs.size(); ++j) {
+    const FineEpoch &x = a.epochs[j], &y = b.epochs[j];
+    BOOST_TEST(x.t_s == y.t_s);
+    BOOST_TEST(x.period == y.period);
+    BOOST_TEST(std::memcmp(x.x.data(), y.x.data(), sizeof(double) * kStates) == 0);
+    BOOST_TEST(std::memcmp(x.P.data(), y.P.data(), sizeof(double) * kStates * kStates) == 0);
+    BOOST_TEST(std::memcmp(x.C_c_i.data(), y.C_c_i.data(), sizeof(double) * 9) == 0);
+    BOOST_TEST(std::memcmp(x.C_c_n.data(), y.C_c_n.data(), sizeof(double) * 9) == 0);
+  }
+}
+
+}  // namespace
+
+// The runs filtered side by side (the Monte Carlo's path) give each run's filter bit for
+// bit: instantaneous and period-mean samples (and one of each side by side, updated lane
+// by lane), the paper's schedule, drift feedback, and a lane that dies (non-finite state;
+// an innovation covariance that is not positive at the first update) while the other
+// goes on.
+BOOST_AUTO_TEST_CASE(lanes_are_each_runs_filter_bit_for_bit) {
+  static_assert(kFineLanes >= 2);
+  for (const char* sample : {"instantaneous", "period_mean"})
+    for (const bool drift : {false, true}) {
+      json o = json::object();
+      o["accelerometer"]["sample"] = sample;
+      o["fine"]["feedback_drift"] = drift;
+      o["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}};
+      const Case c = test::make_case(o);
+      const FineSetup setup = FineSetup::of(c);
+      o["accelerometer"]["sample"] =
+          std::string(sample) == "instantaneous" ? "period_mean" : "instantaneous";
+      const Case other = test::make_case(o);
+      for (int variant = 0; variant < 4; ++variant) {
+        RunResult runs[kFineLanes];
+        const Measurements* meas[kFineLanes];
+        Mat3 start[kFineLanes];
+        FineResult lanes[kFineLanes];
+        FineResult* out[kFineLanes];
+        for (int l = 0; l < kFineLanes; ++l) {
+          // variant 3: lane 1 samples the other way (its own case, the same timeline)
+          runs[l] =
+              run_alignment(variant == 3 && l == 1 ? other : c, 7, static_cast<std::uint64_t>(l));
+          BOOST_REQUIRE(runs[l].ok);
+          start[l] = runs[l].coarse.C_c_i_end;
+          out[l] = &lanes[l];
+        }
+        const Timeline& tl = runs[1].sim.meas.timeline;
+        if (variant == 1)  // lane 1's sample at epoch 5 is NaN: its state is not finite
+          runs[1].sim.meas.f_meas_p[tl.fine_epoch_period(5) - 1].setConstant(std::nan(""));
+        if (variant == 2)  // lane 1 starts from a NaN attitude: S is not positive at once
+          start[1](0, 0) = std::nan("");
+        for (int l = 0; l < kFineLanes; ++l) meas[l] = &runs[l].sim.meas;
+        fine_align_lanes(setup, meas, start, out);
+        for (int l = 0; l < kFineLanes; ++l) {
+          BOOST_TEST_CONTEXT(sample << ", drift feedback " << drift << ", variant " << variant
+                                    << ", lane " << l) {
+            const FineResult alone = fine_align(setup, *meas[l], start[l]);
+            const bool dies = (variant == 1 || variant == 2) && l == 1;
+            BOOST_TEST(alone.diverged == dies);
+            require_same_bits(lanes[l], alone);
+          }
+        }
+      }
+    }
+}
