@@ -74,11 +74,12 @@ bool run_until_fine(const Case& c, std::uint64_t seed, std::uint64_t run_index, 
   return true;
 }
 
-/// The fine epochs against the truth, and the run's verdict.
-void score_after_fine(RunResult& r) {
+/// The fine epochs against the truth, and the run's verdict (with `defer_nees`, the NEES
+/// is left to score_nees_lanes).
+void score_after_fine(RunResult& r, bool defer_nees = false) {
   // The scoring's finding comes first: it concerns an epoch the filter completed, so it
   // precedes any failure the filter itself ran into later.
-  r.failure = score_fine(r.sim, r.draws, r.fine, r.score);
+  r.failure = score_fine(r.sim, r.draws, r.fine, r.score, defer_nees);
   if (r.failure.empty() && r.fine.diverged) r.failure = "fine filter diverged: " + r.fine.reason;
   if (!r.failure.empty()) return;
   r.ok = true;
@@ -107,7 +108,8 @@ void run_alignment_lanes(const Case& c, std::uint64_t seed, std::uint64_t first,
     all = all && reached[l];
   }
   const FineSetup setup = FineSetup::of(c);
-  if (all && setup.tuning.augment.empty()) {
+  const bool side_by_side = all && setup.tuning.augment.empty();
+  if (side_by_side) {
     const Measurements* meas[kFineLanes];
     Mat3 start[kFineLanes];
     FineResult* out[kFineLanes];
@@ -123,7 +125,16 @@ void run_alignment_lanes(const Case& c, std::uint64_t seed, std::uint64_t first,
   }
   laps.lap(&PhaseTimes::fine_s);
   for (int l = 0; l < kFineLanes; ++l)
-    if (reached[l]) score_after_fine(*r[l]);
+    if (reached[l]) score_after_fine(*r[l], side_by_side);
+  if (side_by_side) {
+    const FineResult* fine[kFineLanes];
+    RunScore* score[kFineLanes];
+    for (int l = 0; l < kFineLanes; ++l) {
+      fine[l] = &r[l]->fine;
+      score[l] = &r[l]->score;
+    }
+    score_nees_lanes(fine, score);
+  }
   laps.lap(&PhaseTimes::scoring_s);
 }
 

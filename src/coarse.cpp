@@ -82,7 +82,8 @@ std::vector<VectorPair> coarse_pairs(const NavSite& nav, const Measurements& mea
       p.t_s = k * T;
       p.z_ip0 = C_p_ip0 * meas.f_meas_p[k - 1];  // Z_a^ip0 = C_p_ip0 Z_a
     }
-    p.r_i = C_i_n(nav.site, p.t_s).transpose() * f_n;  // Eq 13: C_n_i (-g_n)
+    const Mat3 C_i_n_t = mean ? C_i_n(nav.site, p.t_s) : C_i_n_at_period(nav.site, T, k);
+    p.r_i = C_i_n_t.transpose() * f_n;  // Eq 13: C_n_i (-g_n)
     pairs.push_back(p);
   }
   return pairs;
@@ -193,7 +194,8 @@ Mat3 coarse_solve_C_p_n(const CoarseSetup& setup, const CoarseResult& r, const T
   double sep = 0.0;
   const Mat3 C_ip0_i = kSolvers[solver_index].solve(setup.spec, r.pairs, r.pairs.size() - 1,
                                                     tl.torque_period_s, &sep);
-  return C_i_n(setup.nav.site, tl.coarse_end_s()) * C_ip0_i * r.C_p_ip0_end;
+  return C_i_n_at_period(setup.nav.site, tl.torque_period_s, tl.coarse_periods) * C_ip0_i *
+         r.C_p_ip0_end;
 }
 
 CoarseResult coarse_align(const CoarseSetup& setup, const Measurements& meas) {
@@ -213,7 +215,7 @@ CoarseResult coarse_align(const CoarseSetup& setup, const Measurements& meas) {
       double sep = 0.0;
       const Mat3 C_ip0_i = solver.solve(setup.spec, pairs, static_cast<std::size_t>(k - 1),
                                         tl.torque_period_s, &sep);
-      C_p_n = C_i_n(setup.nav.site, t) * C_ip0_i * C_p_ip0[k];
+      C_p_n = C_i_n_at_period(setup.nav.site, tl.torque_period_s, k) * C_ip0_i * C_p_ip0[k];
     } catch (const AlignmentError&) {
       // too early in the window to separate two gravity directions: left NaN
     }
@@ -224,8 +226,9 @@ CoarseResult coarse_align(const CoarseSetup& setup, const Measurements& meas) {
   res.C_ip0_i =
       solver.solve(setup.spec, pairs, pairs.size() - 1, tl.torque_period_s, &res.separation_rad);
   res.C_p_ip0_end = C_p_ip0.back();
-  res.C_c_i_end = res.C_ip0_i * res.C_p_ip0_end;                             // Eq 5
-  res.C_p_n_end = C_i_n(setup.nav.site, tl.coarse_end_s()) * res.C_c_i_end;  // Eq 1
+  res.C_c_i_end = res.C_ip0_i * res.C_p_ip0_end;  // Eq 5
+  res.C_p_n_end = C_i_n_at_period(setup.nav.site, tl.torque_period_s, tl.coarse_periods) *
+                  res.C_c_i_end;  // Eq 1
   return res;
 }
 

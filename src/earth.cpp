@@ -1,6 +1,8 @@
 #include "earth.hpp"
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 namespace platalign {
 
@@ -25,6 +27,35 @@ Mat3 C_i_e(double t_s) {
 }
 
 Mat3 C_i_n(const Site& site, double t_s) { return C_e_n(site) * C_i_e(t_s); }
+
+Mat3 C_i_n_at_period(const Site& site, double T, int k) {
+  struct Table {
+    Site site;
+    double T = -1.0;
+    std::vector<Mat3> C;
+    std::vector<unsigned char> have;
+    bool serves(const Site& s, double t) const {
+      return s.latitude_rad == site.latitude_rad && s.longitude_rad == site.longitude_rad && t == T;
+    }
+  };
+  thread_local Table tables[2];  // [0]: the one used last
+  if (!tables[0].serves(site, T)) {
+    std::swap(tables[0], tables[1]);
+    if (!tables[0].serves(site, T)) tables[0] = Table{site, T, {}, {}};
+  }
+  Table& t = tables[0];
+  if (k < 0) return C_i_n(site, k * T);
+  const auto i = static_cast<std::size_t>(k);
+  if (i >= t.C.size()) {
+    t.C.resize(i + 1);
+    t.have.resize(i + 1, 0);
+  }
+  if (!t.have[i]) {
+    t.C[i] = C_i_n(site, k * T);
+    t.have[i] = 1;
+  }
+  return t.C[i];
+}
 
 Vec3 w_ie_i() { return Vec3(0.0, 0.0, kOmegaIe); }
 

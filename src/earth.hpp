@@ -24,6 +24,12 @@ Mat3 C_i_e(double t_s);
 /// Eq 4: C_i_n(t) = C_e_n C_i_e(t).
 Mat3 C_i_n(const Site& site, double t_s);
 
+/// C_i_n(site, k * T), k >= 0, remembered: every run of a Monte Carlo reads the same
+/// sample times, and each thread computes each value once for the last two sites and
+/// periods it was asked for (the truth's site and the computer's). The same bits as
+/// C_i_n(site, k * T).
+Mat3 C_i_n_at_period(const Site& site, double T, int k);
+
 /// Earth rate in i (and e) axes: [0, 0, Omega_ie].
 Vec3 w_ie_i();
 

@@ -158,7 +158,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
 
     const int k_e = tl.fine_epoch_period(j);
     const double t_e = tl.t(k_e);
-    const Mat3 C_i_n_e = C_e_n_site * C_i_e(t_e);  // C_i_n(t_e), Eq 4
+    const Mat3 C_i_n_e = C_i_n_at_period(setup.nav.site, T, k_e);  // C_i_n(t_e), Eq 4
     const MeasurementModel m =
         meas.sample == SampleKind::kInstantaneous
             ? instantaneous_measurement(C_i_n_e * C_c_i, f_n)
@@ -301,7 +301,7 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
 
     const int k_e = tl.fine_epoch_period(j);
     const double t_e = tl.t(k_e);
-    const Mat3 C_i_n_e = C_e_n_site * C_i_e(t_e);  // C_i_n(t_e), Eq 4
+    const Mat3 C_i_n_e = C_i_n_at_period(setup.nav.site, T, k_e);  // C_i_n(t_e), Eq 4
     bool has_H_D[L];
     for (int l = 0; l < L; ++l) {
       has_H_D[l] = false;

@@ -63,6 +63,50 @@ double inverse_quadratic_form(const Eigen::Matrix<double, N, N>& A,
   return y.squaredNorm();
 }
 
+/// inverse_quadratic_form<9> of several pairs (A, e) at once, one per lane of the GCC
+/// vector type V (L doubles): every lane goes through the scalar function's operations in
+/// its order, Eigen's squaredNorm included, so each result is its bit for bit
+/// (tests/test_scoring.cpp). A[l] and e[l]: column-major 9x9 and 9-vector of lane l.
+template <class V, int L>
+void inverse_quadratic_form_lanes(const double* const A[L], const double* const e[L],
+                                  double out[L]) {
+  constexpr int N = 9;
+  V a[N * N], Lc[N * N], y[N];  // column-major, as the scalar function's matrices
+  for (int i = 0; i < N * N; ++i)
+    for (int l = 0; l < L; ++l) a[i][l] = A[l][i];
+  for (int i = 0; i < N; ++i)
+    for (int l = 0; l < L; ++l) y[i][l] = e[l][i];
+  bool positive[L];
+  for (int l = 0; l < L; ++l) positive[l] = true;
+  for (int j = 0; j < N; ++j) {  // cholesky_lower
+    V d = a[j + N * j];
+    for (int k = 0; k < j; ++k) d -= Lc[j + N * k] * Lc[j + N * k];
+    V ljj;
+    for (int l = 0; l < L; ++l) {
+      positive[l] = positive[l] && d[l] > 0.0;
+      ljj[l] = std::sqrt(d[l]);
+    }
+    Lc[j + N * j] = ljj;
+    const V inv = 1.0 / ljj;
+    for (int i = j + 1; i < N; ++i) {
+      V s = a[i + N * j];
+      for (int k = 0; k < j; ++k) s -= Lc[i + N * k] * Lc[j + N * k];
+      Lc[i + N * j] = s * inv;
+    }
+  }
+  for (int i = 0; i < N; ++i) {  // solve_lower_in_place
+    for (int k = 0; k < i; ++k) y[i] -= Lc[i + N * k] * y[k];
+    y[i] /= Lc[i + N * i];
+  }
+  // Eigen's squaredNorm of a 9-vector with 2-double packets: the packets summed as
+  // (p0 + p1) + (p2 + p3), their two halves added, then the ninth square.
+  V q[N];
+  for (int i = 0; i < N; ++i) q[i] = y[i] * y[i];
+  const V even = (q[0] + q[2]) + (q[4] + q[6]), odd = (q[1] + q[3]) + (q[5] + q[7]);
+  const V sum = (even + odd) + q[8];
+  for (int l = 0; l < L; ++l) out[l] = positive[l] ? sum[l] : HUGE_VAL;
+}
+
 /// The same for a dynamic-size A (the augmented filter's), by Eigen's Cholesky.
 inline double inverse_quadratic_form(const Eigen::MatrixXd& A, const Eigen::VectorXd& e) {
   const Eigen::LLT<Eigen::MatrixXd> llt(A);

@@ -1,5 +1,6 @@
 #include "scoring.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -73,7 +74,7 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
 }
 
 std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
-                       RunScore& out) {
+                       RunScore& out, bool defer_nees) {
   out.fine.clear();
   out.fine.reserve(fine.epochs.size());
   StateVec truth = StateVec::Zero();  // the true value of every non-attitude state
@@ -109,7 +110,8 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
       }
     }
     if (aug_truth.size() == 0) {
-      s.nees = inverse_quadratic_form(ep.P, s.error);  // +inf if P is not positive definite
+      s.nees = defer_nees ? std::numeric_limits<double>::quiet_NaN()
+                          : inverse_quadratic_form(ep.P, s.error);  // +inf: P not positive
     } else {
       s.aug_error = aug_truth - ep.x_aug;
       s.aug_sigma = ep.P_full.diagonal().tail(aug_truth.size()).cwiseMax(0.0).cwiseSqrt();
@@ -137,6 +139,30 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
              std::to_string(ep.t_s) + " s";
   }
   return "";
+}
+
+void score_nees_lanes(const FineResult* const fine[kFineLanes], RunScore* const out[kFineLanes]) {
+  typedef double V __attribute__((vector_size(kFineLanes * sizeof(double))));
+  std::size_t common = out[0]->fine.size();
+  for (int l = 0; l < kFineLanes; ++l) {
+    if (!fine[l]->augmented_kinds.empty())
+      throw std::logic_error("score_nees_lanes: for the 9-state filter only");
+    common = std::min(common, out[l]->fine.size());
+  }
+  for (std::size_t e = 0; e < common; ++e) {
+    const double* P[kFineLanes];
+    const double* err[kFineLanes];
+    double nees[kFineLanes];
+    for (int l = 0; l < kFineLanes; ++l) {
+      P[l] = fine[l]->epochs[e].P.data();
+      err[l] = out[l]->fine[e].error.data();
+    }
+    inverse_quadratic_form_lanes<V, kFineLanes>(P, err, nees);
+    for (int l = 0; l < kFineLanes; ++l) out[l]->fine[e].nees = nees[l];
+  }
+  for (int l = 0; l < kFineLanes; ++l)  // a run's epochs beyond the shortest run's
+    for (std::size_t e = common; e < out[l]->fine.size(); ++e)
+      out[l]->fine[e].nees = inverse_quadratic_form(fine[l]->epochs[e].P, out[l]->fine[e].error);
 }
 
 }  // namespace platalign

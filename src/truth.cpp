@@ -170,7 +170,8 @@ class Sampler {
         f_meas += kGauss5Weights[j] * accelerometer_output(e, f_p);
       }
     }
-    out_.truth.C_p_n[k] = tc_.Cen * C_i_e(ts.back()) * C_p_i_at.back();
+    // C_i_n(t_k) C_p_i(t_k), t_k = ts.back() = k T (Eq 1, 4)
+    out_.truth.C_p_n[k] = C_i_n_at_period(tc_.c.site, tc_.T, k) * C_p_i_at.back();
     if (tc_.c.accelerometer.sample == SampleKind::kInstantaneous) {
       // f_p = C_n_p f_n = g * (row U of C_p_n)^T
       f_true = tc_.g * out_.truth.C_p_n[k].row(1).transpose();

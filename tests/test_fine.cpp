@@ -248,6 +248,15 @@ BOOST_AUTO_TEST_CASE(filter_needs_only_measurements) {
 
 namespace {
 
+/// n doubles equal bit for bit, a NaN matching any NaN (which of two NaN operands an
+/// instruction passes on depends on operand order, not on the arithmetic).
+bool same_bits(const double* a, const double* b, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!(std::isnan(a[i]) && std::isnan(b[i])) && std::memcmp(a + i, b + i, sizeof(double)) != 0)
+      return false;
+  return true;
+}
+
 /// Every epoch's numbers, and the verdict, of two filter results compared bit for bit.
 void require_same_bits(const FineResult& a, const FineResult& b) {
   BOOST_TEST(a.diverged == b.diverged);
@@ -257,10 +266,10 @@ void require_same_bits(const FineResult& a, const FineResult& b) {
     const FineEpoch &x = a.epochs[j], &y = b.epochs[j];
     BOOST_TEST(x.t_s == y.t_s);
     BOOST_TEST(x.period == y.period);
-    BOOST_TEST(std::memcmp(x.x.data(), y.x.data(), sizeof(double) * kStates) == 0);
-    BOOST_TEST(std::memcmp(x.P.data(), y.P.data(), sizeof(double) * kStates * kStates) == 0);
-    BOOST_TEST(std::memcmp(x.C_c_i.data(), y.C_c_i.data(), sizeof(double) * 9) == 0);
-    BOOST_TEST(std::memcmp(x.C_c_n.data(), y.C_c_n.data(), sizeof(double) * 9) == 0);
+    BOOST_TEST(same_bits(x.x.data(), y.x.data(), kStates));
+    BOOST_TEST(same_bits(x.P.data(), y.P.data(), kStates * kStates));
+    BOOST_TEST(same_bits(x.C_c_i.data(), y.C_c_i.data(), 9));
+    BOOST_TEST(same_bits(x.C_c_n.data(), y.C_c_n.data(), 9));
   }
 }
 
