@@ -50,7 +50,7 @@ bool run_until_fine(const Case& c, std::uint64_t seed, std::uint64_t run_index, 
   r.ok = false;
   r.failure.clear();
   r.coarse = CoarseResult{};
-  r.fine.epochs.clear();
+  // r.fine.epochs is left to the filter (which reuses its elements), or cleared below.
   r.score.coarse_history_abg.clear();
   r.score.fine.clear();
   draw_run(c, seed, run_index, r.draws, sampling);
@@ -59,6 +59,7 @@ bool run_until_fine(const Case& c, std::uint64_t seed, std::uint64_t run_index, 
     simulate_truth(c, r.draws, r.sim, sampling);
   } catch (const CvodeError& e) {
     r.failure = std::string("truth integration: ") + e.what();
+    r.fine.epochs.clear();
     return false;
   }
   laps.lap(&PhaseTimes::truth_s);
@@ -67,6 +68,7 @@ bool run_until_fine(const Case& c, std::uint64_t seed, std::uint64_t run_index, 
     r.coarse = coarse_align(coarse, r.sim.meas);
   } catch (const AlignmentError& e) {
     r.failure = e.what();
+    r.fine.epochs.clear();
     return false;
   }
   score_coarse(coarse, r.sim, r.coarse, r.score);

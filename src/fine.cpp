@@ -80,7 +80,8 @@ namespace {
 /// Propagate the computed frame over the torque periods of filter epoch j and compose
 /// the filter period's transition (the cache's, or composed into `ft`); returns it. Sets
 /// w_last to the rate of its last torque period and C_c_i_last_start to the computed
-/// frame at the start of that period.
+/// frame at the start of that period (for a period-mean sample: an instantaneous one's
+/// model does not read it, and on a constant-rate period it is then left unset).
 const FilterTransition& propagate_filter_period(const Measurements& meas, int j, const Feedback& fb,
                                                 const ProcessNoise& q, TransitionCache& cache,
                                                 Mat3& C_c_i, Mat3& C_c_i_last_start,
@@ -97,7 +98,8 @@ const FilterTransition& propagate_filter_period(const Measurements& meas, int j,
     // One rate over the period: the computed frame turns by the composed rotation,
     // C_c_i exp([w x] T)^P = C_c_i A^T (A = A_P ... A_1, fine_model.hpp), in one product.
     C_c_i = C_c_i * cached->A.transpose();
-    C_c_i_last_start = C_c_i * cache.period(w_first, T).A;  // undo the last period's turn
+    if (meas.sample == SampleKind::kPeriodMean)  // only its measurement model reads it
+      C_c_i_last_start = C_c_i * cache.period(w_first, T).A;  // undo the last period's turn
     w_last = w_first;
     return *cached;
   }
@@ -257,14 +259,15 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
   TransitionCache cache[L];
   FilterTransition ft[L];
   bool live[L];
+  std::size_t used[L];  // epochs recorded per lane
   V x[N], P[N * N];
   for (int l = 0; l < L; ++l) {
     FineResult& r = *res[l];
-    r.epochs.clear();
     r.diverged = false;
     r.reason.clear();
     r.augmented_kinds.clear();
     r.epochs.reserve(tl.fine_epochs);
+    used[l] = 0;  // the workspace's epochs are overwritten, then the rest dropped
     C_c_i[l] = C_c_i_start[l];
     fb[l] = Feedback{setup.tuning.feedback_sign, setup.tuning.feedback_drift, Vec3::Zero()};
     live[l] = true;
@@ -340,7 +343,13 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       if (!live[l]) continue;
       StateVec xl;
       for (int i = 0; i < N; ++i) xl(i) = x[i][l];
-      FineEpoch& ep = res[l]->epochs.emplace_back();
+      // The workspace's epoch is overwritten field by field (a new one would first be
+      // zeroed and set to the identity).
+      std::vector<FineEpoch>& eps = res[l]->epochs;
+      FineEpoch& ep = used[l] < eps.size() ? eps[used[l]] : eps.emplace_back();
+      ++used[l];
+      ep.x_aug.resize(0);
+      ep.P_full.resize(0, 0);
       ep.t_s = t_e;
       ep.period = k_e;
       ep.x = xl;
@@ -355,8 +364,9 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
     }
     bool any_live = false;
     for (int l = 0; l < L; ++l) any_live = any_live || live[l];
-    if (!any_live) return;
+    if (!any_live) break;
   }
+  for (int l = 0; l < L; ++l) res[l]->epochs.resize(used[l]);
 }
 
 }  // namespace

@@ -293,11 +293,13 @@ BOOST_AUTO_TEST_CASE(lanes_are_each_runs_filter_bit_for_bit) {
       o["accelerometer"]["sample"] =
           std::string(sample) == "instantaneous" ? "period_mean" : "instantaneous";
       const Case other = test::make_case(o);
+      // The outputs are reused from variant to variant, as the Monte Carlo's workspaces
+      // are: a lane's epochs are overwritten, grown or cut to the new run's.
+      FineResult lanes[kFineLanes];
       for (int variant = 0; variant < 4; ++variant) {
         RunResult runs[kFineLanes];
         const Measurements* meas[kFineLanes];
         Mat3 start[kFineLanes];
-        FineResult lanes[kFineLanes];
         FineResult* out[kFineLanes];
         for (int l = 0; l < kFineLanes; ++l) {
           // variant 3: lane 1 samples the other way (its own case, the same timeline)
