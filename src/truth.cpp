@@ -192,7 +192,7 @@ class Sampler {
 class FactoredSystem : public OdeSystem {
  public:
   FactoredSystem(const TruthContext& tc, const std::vector<Quat>& U_at_boundary, const Mat3& D0)
-      : tc_(tc), Ub_(U_at_boundary), D0_(D0) {}
+      : tc_(tc), Ub_(U_at_boundary), D0_(D0), D0_rest_(D0 * exp_so3(Vec3::Zero())) {}
   Mat3 U(double t) const {
     const int k = tc_.period_of(t);
     const double tau = t - (k - 1) * tc_.T;
@@ -200,6 +200,8 @@ class FactoredSystem : public OdeSystem {
     return (Ub_[k - 1] * quat_from_rotvec(tc_.u[k - 1] * tau)).normalized().toRotationMatrix();
   }
   Mat3 C_p_i(double t, const Vec3& rho) const { return D0_ * exp_so3(rho) * U(t); }
+  /// C_p_i(t, 0), its first product formed once (the same bits).
+  Mat3 C_p_i_at_rest(double t) const { return D0_rest_ * U(t); }
   void rhs(double t, const double* y, double* ydot) override {
     const Vec3 rho(y[0], y[1], y[2]);
     const Mat3 Ut = U(t);
@@ -215,6 +217,7 @@ class FactoredSystem : public OdeSystem {
   const TruthContext& tc_;
   const std::vector<Quat>& Ub_;
   Mat3 D0_;
+  Mat3 D0_rest_;  // D0 exp(0)
 };
 
 /// Direct form over one period: drho/dt = Jr^-1(rho) (u_k + eps_f(f_p(t))),
@@ -320,7 +323,8 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
           while (t_n < tau) t_n = cv.step(T_end);
           cv.dense(tau, rho);
         }
-        C_at.push_back(sys.C_p_i(tau, Vec3(rho[0], rho[1], rho[2])));
+        C_at.push_back(residual ? sys.C_p_i(tau, Vec3(rho[0], rho[1], rho[2]))
+                                : sys.C_p_i_at_rest(tau));
       }
       sampler.record(k, C_at);
     }
