@@ -42,6 +42,11 @@ endif()
 
 add_library(platalign_warnings INTERFACE)
 target_compile_options(platalign_warnings INTERFACE -Wall -Wextra -Wpedantic)
+# No fused multiply-adds formed by the compiler, whatever -march a builder adds: the runs
+# side by side in vector registers (src/fine_kernel.hpp, src/linalg.hpp) give each run's
+# scalar numbers bit for bit only if both paths round every product (GCC contracts by
+# default once FMA instructions are enabled, even with -std=c++20).
+target_compile_options(platalign_warnings INTERFACE -ffp-contract=off)
 if(PLATALIGN_SANITIZE)
   target_compile_options(platalign_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(platalign_warnings INTERFACE -fsanitize=address,undefined)

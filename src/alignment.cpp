@@ -1,6 +1,7 @@
 #include "alignment.hpp"
 
 #include <chrono>
+#include <utility>
 
 namespace platalign {
 
@@ -50,6 +51,7 @@ bool run_until_fine(const Case& c, std::uint64_t seed, std::uint64_t run_index, 
   r.ok = false;
   r.failure.clear();
   r.coarse = CoarseResult{};
+  r.sim.truth.cvode = CvodeStats{};  // a run that fails before its solve reports none
   // r.fine.epochs is left to the filter (which reuses its elements), or cleared below.
   r.score.coarse_history_abg.clear();
   r.score.fine.clear();
@@ -76,12 +78,11 @@ bool run_until_fine(const Case& c, std::uint64_t seed, std::uint64_t run_index, 
   return true;
 }
 
-/// The fine epochs against the truth, and the run's verdict (with `defer_nees`, the NEES
-/// is left to score_nees_lanes).
-void score_after_fine(RunResult& r, bool defer_nees = false) {
+/// The run's verdict from its scoring's finding (score_fine's).
+void verdict_after_fine(RunResult& r, std::string scoring_failure) {
   // The scoring's finding comes first: it concerns an epoch the filter completed, so it
   // precedes any failure the filter itself ran into later.
-  r.failure = score_fine(r.sim, r.draws, r.fine, r.score, defer_nees);
+  r.failure = std::move(scoring_failure);
   if (r.failure.empty() && r.fine.diverged) r.failure = "fine filter diverged: " + r.fine.reason;
   if (!r.failure.empty()) return;
   r.ok = true;
@@ -95,7 +96,7 @@ void run_alignment(const Case& c, std::uint64_t seed, std::uint64_t run_index, R
   if (!run_until_fine(c, seed, run_index, r, sampling, laps)) return;
   fine_align(FineSetup::of(c), r.sim.meas, r.coarse.C_c_i_end, r.fine);
   laps.lap(&PhaseTimes::fine_s);
-  score_after_fine(r);
+  verdict_after_fine(r, score_fine(r.sim, r.draws, r.fine, r.score));
   laps.lap(&PhaseTimes::scoring_s);
 }
 
@@ -126,16 +127,24 @@ void run_alignment_lanes(const Case& c, std::uint64_t seed, std::uint64_t first,
       if (reached[l]) fine_align(setup, r[l]->sim.meas, r[l]->coarse.C_c_i_end, r[l]->fine);
   }
   laps.lap(&PhaseTimes::fine_s);
-  for (int l = 0; l < kFineLanes; ++l)
-    if (reached[l]) score_after_fine(*r[l], side_by_side);
   if (side_by_side) {
+    const Trajectory* sim[kFineLanes];
+    const RunDraws* draws[kFineLanes];
     const FineResult* fine[kFineLanes];
     RunScore* score[kFineLanes];
     for (int l = 0; l < kFineLanes; ++l) {
+      sim[l] = &r[l]->sim;
+      draws[l] = &r[l]->draws;
       fine[l] = &r[l]->fine;
       score[l] = &r[l]->score;
     }
-    score_nees_lanes(fine, score);
+    std::string failure[kFineLanes];
+    score_fine_lanes(sim, draws, fine, score, failure);
+    for (int l = 0; l < kFineLanes; ++l) verdict_after_fine(*r[l], std::move(failure[l]));
+  } else {
+    for (int l = 0; l < kFineLanes; ++l)
+      if (reached[l])
+        verdict_after_fine(*r[l], score_fine(r[l]->sim, r[l]->draws, r[l]->fine, r[l]->score));
   }
   laps.lap(&PhaseTimes::scoring_s);
 }

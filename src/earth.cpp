@@ -1,6 +1,9 @@
 #include "earth.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -29,32 +32,29 @@ Mat3 C_i_e(double t_s) {
 Mat3 C_i_n(const Site& site, double t_s) { return C_e_n(site) * C_i_e(t_s); }
 
 Mat3 C_i_n_at_period(const Site& site, double T, int k) {
+  if (k < 0) return C_i_n(site, k * T);
   struct Table {
-    Site site;
-    double T = -1.0;
-    std::vector<Mat3> C;
-    std::vector<unsigned char> have;
-    bool serves(const Site& s, double t) const {
-      return s.latitude_rad == site.latitude_rad && s.longitude_rad == site.longitude_rad && t == T;
-    }
+    // The key by bit pattern: a NaN site is served by its own table, and -0 and +0 (whose
+    // sines differ in sign) by two.
+    std::uint64_t latitude = 0, longitude = 0, period = 0;
+    std::vector<std::optional<Mat3>> C;
+  };
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  const auto serves = [&](const Table& t) {
+    return !t.C.empty() && t.latitude == bits(site.latitude_rad) &&
+           t.longitude == bits(site.longitude_rad) && t.period == bits(T);
   };
   thread_local Table tables[2];  // [0]: the one used last
-  if (!tables[0].serves(site, T)) {
+  if (!serves(tables[0])) {
     std::swap(tables[0], tables[1]);
-    if (!tables[0].serves(site, T)) tables[0] = Table{site, T, {}, {}};
+    if (!serves(tables[0]))
+      tables[0] = Table{bits(site.latitude_rad), bits(site.longitude_rad), bits(T), {}};
   }
   Table& t = tables[0];
-  if (k < 0) return C_i_n(site, k * T);
   const auto i = static_cast<std::size_t>(k);
-  if (i >= t.C.size()) {
-    t.C.resize(i + 1);
-    t.have.resize(i + 1, 0);
-  }
-  if (!t.have[i]) {
-    t.C[i] = C_i_n(site, k * T);
-    t.have[i] = 1;
-  }
-  return t.C[i];
+  if (i >= t.C.size()) t.C.resize(i + 1);
+  if (!t.C[i]) t.C[i] = C_i_n(site, k * T);
+  return *t.C[i];
 }
 
 Vec3 w_ie_i() { return Vec3(0.0, 0.0, kOmegaIe); }

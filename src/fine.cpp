@@ -98,7 +98,7 @@ const FilterTransition& propagate_filter_period(const Measurements& meas, int j,
     // One rate over the period: the computed frame turns by the composed rotation,
     // C_c_i exp([w x] T)^P = C_c_i A^T (A = A_P ... A_1, fine_model.hpp), in one product.
     C_c_i = C_c_i * cached->A.transpose();
-    if (meas.sample == SampleKind::kPeriodMean)  // only its measurement model reads it
+    if (meas.sample == SampleKind::kPeriodMean)               // only its measurement model reads it
       C_c_i_last_start = C_c_i * cache.period(w_first, T).A;  // undo the last period's turn
     w_last = w_first;
     return *cached;
@@ -286,6 +286,14 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
     live[l] = false;
   };
 
+  // On every way out, exceptions included, each lane holds exactly the epochs it recorded.
+  struct Trim {
+    FineResult* const* res;
+    const std::size_t* used;
+    ~Trim() {
+      for (int l = 0; l < L; ++l) res[l]->epochs.resize(used[l]);
+    }
+  } trim{res, used};
   for (int j = 1; j <= tl.fine_epochs; ++j) {
     Mat3 C_c_i_last_start[L];
     Vec3 w_last[L];
@@ -366,7 +374,6 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
     for (int l = 0; l < L; ++l) any_live = any_live || live[l];
     if (!any_live) break;
   }
-  for (int l = 0; l < L; ++l) res[l]->epochs.resize(used[l]);
 }
 
 }  // namespace

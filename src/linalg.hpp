@@ -66,7 +66,7 @@ double inverse_quadratic_form(const Eigen::Matrix<double, N, N>& A,
 /// inverse_quadratic_form<9> of several pairs (A, e) at once, one per lane of the GCC
 /// vector type V (L doubles): every lane goes through the scalar function's operations in
 /// its order, Eigen's squaredNorm included, so each result is its bit for bit
-/// (tests/test_scoring.cpp). A[l] and e[l]: column-major 9x9 and 9-vector of lane l.
+/// (tests/test_linalg.cpp). A[l] and e[l]: column-major 9x9 and 9-vector of lane l.
 template <class V, int L>
 void inverse_quadratic_form_lanes(const double* const A[L], const double* const e[L],
                                   double out[L]) {

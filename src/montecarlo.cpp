@@ -225,6 +225,7 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
           // Anything else escaping a run is recorded, never crashes the batch.
           r.ok = false;
           r.failure = std::string("internal error: ") + e.what();
+          r.sim.truth.cvode = CvodeStats{};  // nothing of another run's is counted
         }
       };
       for (int first = b * kStatsBlockRuns; first < end;) {

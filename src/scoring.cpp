@@ -73,8 +73,12 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
   }
 }
 
-std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
-                       RunScore& out, bool defer_nees) {
+namespace {
+
+/// score_fine; with `defer_nees`, the 9-state filter's NEES is left NaN (for
+/// score_nees_lanes).
+std::string score_fine_impl(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
+                            RunScore& out, bool defer_nees) {
   out.fine.clear();
   out.fine.reserve(fine.epochs.size());
   StateVec truth = StateVec::Zero();  // the true value of every non-attitude state
@@ -141,14 +145,26 @@ std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineR
   return "";
 }
 
-void score_nees_lanes(const FineResult* const fine[kFineLanes], RunScore* const out[kFineLanes]) {
-  typedef double V __attribute__((vector_size(kFineLanes * sizeof(double))));
-  std::size_t common = out[0]->fine.size();
+}  // namespace
+
+std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
+                       RunScore& out) {
+  return score_fine_impl(sim, draws, fine, out, false);
+}
+
+void score_fine_lanes(const Trajectory* const sim[kFineLanes],
+                      const RunDraws* const draws[kFineLanes],
+                      const FineResult* const fine[kFineLanes], RunScore* const out[kFineLanes],
+                      std::string failure[kFineLanes]) {
   for (int l = 0; l < kFineLanes; ++l) {
     if (!fine[l]->augmented_kinds.empty())
-      throw std::logic_error("score_nees_lanes: for the 9-state filter only");
-    common = std::min(common, out[l]->fine.size());
+      throw std::logic_error("score_fine_lanes: for the 9-state filter only");
+    failure[l] = score_fine_impl(*sim[l], *draws[l], *fine[l], *out[l], true);
   }
+  // The NEES deferred above, the runs' epochs side by side.
+  typedef double V __attribute__((vector_size(kFineLanes * sizeof(double))));
+  std::size_t common = out[0]->fine.size();
+  for (int l = 0; l < kFineLanes; ++l) common = std::min(common, out[l]->fine.size());
   for (std::size_t e = 0; e < common; ++e) {
     const double* P[kFineLanes];
     const double* err[kFineLanes];

@@ -52,11 +52,13 @@ void score_coarse(const CoarseSetup& setup, const Trajectory& sim, const CoarseR
                   RunScore& out);
 /// Score the fine epochs. Returns a failure reason (empty if none): the first epoch whose
 /// true attitude error leaves the small-angle model (the filter has then diverged).
-/// With `defer_nees`, the 9-state filter's NEES is left NaN for score_nees_lanes.
 std::string score_fine(const Trajectory& sim, const RunDraws& draws, const FineResult& fine,
-                       RunScore& out, bool defer_nees = false);
-/// The deferred NEES of kFineLanes scored 9-state runs, their epochs side by side
-/// (inverse_quadratic_form_lanes): each value score_fine's bit for bit.
-void score_nees_lanes(const FineResult* const fine[kFineLanes], RunScore* const out[kFineLanes]);
+                       RunScore& out);
+/// score_fine of kFineLanes runs of the 9-state filter, their NEES side by side
+/// (inverse_quadratic_form_lanes): each score and failure score_fine's bit for bit.
+void score_fine_lanes(const Trajectory* const sim[kFineLanes],
+                      const RunDraws* const draws[kFineLanes],
+                      const FineResult* const fine[kFineLanes], RunScore* const out[kFineLanes],
+                      std::string failure[kFineLanes]);
 
 }  // namespace platalign

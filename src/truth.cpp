@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "quadrature.hpp"
 
@@ -117,6 +118,7 @@ struct TruthContext {
 void period_increments(const std::vector<Vec3>& u, double T, std::vector<Quat>& dq) {
   using namespace rotation_detail;
   const std::size_t K = u.size();
+  if (dq.size() < K + 1) throw std::logic_error("period_increments: dq holds fewer than K + 1");
   static thread_local std::vector<double> soa;  // x, y, z, theta^2: K each
   soa.resize(4 * K);
   double* px = soa.data();

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <future>
 
 #include "alignment.hpp"
@@ -111,4 +112,49 @@ BOOST_AUTO_TEST_CASE(the_step_budget_counts_every_solve_of_the_run) {
   const RunResult fb = run_alignment(f, 1, 0);
   BOOST_TEST(!fb.ok);
   BOOST_TEST(fb.failure.find("step budget exhausted") != std::string::npos, fb.failure);
+}
+
+// Runs side by side (the streamed Monte Carlo's path) are each run alone, bit for bit:
+// verdicts, failure reasons, scores and NEES, CVODE counters, with workspaces reused as
+// the Monte Carlo reuses them, on a case noisy enough that most runs diverge, so that
+// pairs of two good runs, of two failed ones and mixed pairs all occur.
+BOOST_AUTO_TEST_CASE(runs_side_by_side_are_each_run_alone_bit_for_bit) {
+  const Case c = test::make_case(nlohmann::json::parse(R"({
+      "timing": {"coarse_duration_s": 10.0, "total_duration_s": 60.0},
+      "accelerometer": {"noise": {"enabled": true, "sigma_ug": 60.0, "bandwidth_hz": 10.0}},
+      "schedule": {"fine": {"preset": "single_axis", "axis": "y", "rate_deg_per_s": 6.0}},
+      "claims": []})"));
+  RunResult lanes[kFineLanes];
+  RunResult* r[kFineLanes];
+  for (int l = 0; l < kFineLanes; ++l) r[l] = &lanes[l];
+  int failed = 0, mixed_pairs = 0;
+  for (std::uint64_t first = 0; first < 24; first += kFineLanes) {
+    run_alignment_lanes(c, 5, first, r, Sampling::kRead);
+    int failed_here = 0;
+    for (int l = 0; l < kFineLanes; ++l) {
+      const RunResult alone = run_alignment(c, 5, first + static_cast<std::uint64_t>(l));
+      const RunResult& x = lanes[l];
+      BOOST_TEST_CONTEXT("run " << first + static_cast<std::uint64_t>(l)) {
+        BOOST_TEST(x.ok == alone.ok);
+        BOOST_TEST(x.failure == alone.failure);
+        BOOST_TEST(x.sim.truth.cvode.steps == alone.sim.truth.cvode.steps);
+        BOOST_TEST(x.sim.truth.cvode.rhs_evals == alone.sim.truth.cvode.rhs_evals);
+        BOOST_REQUIRE_EQUAL(x.score.fine.size(), alone.score.fine.size());
+        for (std::size_t e = 0; e < x.score.fine.size(); ++e) {
+          const FineEpochScore &a = x.score.fine[e], &b = alone.score.fine[e];
+          BOOST_TEST(std::memcmp(a.abg.data(), b.abg.data(), sizeof(double) * 3) == 0);
+          BOOST_TEST(std::memcmp(a.error.data(), b.error.data(), sizeof(double) * kStates) == 0);
+          BOOST_TEST(std::memcmp(a.sigma.data(), b.sigma.data(), sizeof(double) * kStates) == 0);
+          BOOST_TEST(std::memcmp(&a.nees, &b.nees, sizeof(double)) == 0);
+        }
+      }
+      failed_here += !alone.ok;
+    }
+    failed += failed_here;
+    mixed_pairs += failed_here > 0 && failed_here < kFineLanes;
+  }
+  BOOST_TEST_MESSAGE(failed << " of 24 runs failed, " << mixed_pairs << " mixed pairs");
+  BOOST_TEST(failed > 0);
+  BOOST_TEST(failed < 24);
+  BOOST_TEST(mixed_pairs > 0);
 }
