@@ -19,6 +19,14 @@ const PeriodTransition& TransitionCache::period(const Vec3& w, double T) {
 
 namespace {
 
+/// The filter's two ways to stop, worded once for fine_align and fine_align_lanes.
+std::string not_positive_reason(double t_e) {
+  return "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s";
+}
+std::string not_finite_reason(double t_e) {
+  return "state or covariance not finite at t = " + std::to_string(t_e) + " s";
+}
+
 static_assert(fine_kernel::N == kStates && kPhi == 0 && kDrift == 3 && kAccBias == 6,
               "fine_kernel.hpp is written for the layout [phi, D_F, K_a0]");
 
@@ -169,8 +177,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
     if (steps) steps->push_back({ft_j, m.H});
     if (!ekf_update(x, P, z, m.H, R)) {
       res.diverged = true;
-      res.reason =
-          "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s";
+      res.reason = not_positive_reason(t_e);
       return;
     }
     FineEpoch& ep = res.epochs.emplace_back();  // in place: no copy of its P
@@ -184,25 +191,13 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
     ep.P = P;
     if (!x.allFinite() || !P.allFinite()) {
       res.diverged = true;
-      res.reason = "state or covariance not finite at t = " + std::to_string(t_e) + " s";
+      res.reason = not_finite_reason(t_e);
       return;
     }
   }
 }
 
 namespace {
-
-/// L doubles side by side, a GCC vector (its operators act lane by lane).
-template <int L>
-struct LaneVector;
-template <>
-struct LaneVector<2> {
-  typedef double type __attribute__((vector_size(2 * sizeof(double))));
-};
-template <>
-struct LaneVector<4> {
-  typedef double type __attribute__((vector_size(4 * sizeof(double))));
-};
 
 /// A 3x3 block row by row into lane l.
 template <class V, class M>
@@ -238,7 +233,7 @@ bool update_one_lane(V* x, V* P, const fine_kernel::Measurement<V>& m, bool has_
 template <int L>
 void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const meas[L],
                            const Mat3 C_c_i_start[L], FineResult* const res[L]) {
-  using V = typename LaneVector<L>::type;
+  using V = typename fine_kernel::LaneVector<L>::type;
   constexpr int N = fine_kernel::N;
   if (!setup.tuning.augment.empty())
     throw std::logic_error("fine_align_lanes: for the 9-state filter only");
@@ -339,13 +334,10 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       fine_kernel::apply_update(x, P, m, g);  // a lane that failed is never read again
       for (int l = 0; l < L; ++l)
         if (live[l] && !(g.d[0][l] > 0.0 && g.d[1][l] > 0.0 && g.d[2][l] > 0.0))
-          fail(l,
-               "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s");
+          fail(l, not_positive_reason(t_e));
     } else {
       for (int l = 0; l < L; ++l)
-        if (live[l] && !update_one_lane(x, P, m, has_H_D[l], l))
-          fail(l,
-               "innovation covariance not positive definite at t = " + std::to_string(t_e) + " s");
+        if (live[l] && !update_one_lane(x, P, m, has_H_D[l], l)) fail(l, not_positive_reason(t_e));
     }
     for (int l = 0; l < L; ++l) {
       if (!live[l]) continue;
@@ -367,8 +359,7 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       ep.C_c_n = C_i_n_e * C_c_i[l];
       ep.C_c_i = C_c_i[l];
       for (int i = 0; i < N * N; ++i) ep.P.data()[i] = P[i][l];
-      if (!xl.allFinite() || !ep.P.allFinite())
-        fail(l, "state or covariance not finite at t = " + std::to_string(t_e) + " s");
+      if (!xl.allFinite() || !ep.P.allFinite()) fail(l, not_finite_reason(t_e));
     }
     bool any_live = false;
     for (int l = 0; l < L; ++l) any_live = any_live || live[l];

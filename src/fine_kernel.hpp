@@ -17,6 +17,15 @@ namespace platalign::fine_kernel {
 
 inline constexpr int N = 9;  ///< states (fine_model.hpp kStates; checked in fine.cpp)
 
+/// L doubles side by side, a GCC vector (its operators act lane by lane): the lane type of
+/// runs computed together (fine.cpp's filters, scoring.cpp's NEES).
+template <int L>
+struct LaneVector;
+template <>
+struct LaneVector<2> {
+  typedef double type __attribute__((vector_size(2 * sizeof(double))));
+};
+
 inline double lane_sqrt(double a) { return std::sqrt(a); }
 template <class T>
 T lane_sqrt(const T& a) {

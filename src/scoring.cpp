@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "fine_augmented.hpp"
+#include "fine_kernel.hpp"
 #include "linalg.hpp"
 
 namespace platalign {
@@ -162,7 +163,7 @@ void score_fine_lanes(const Trajectory* const sim[kFineLanes],
     failure[l] = score_fine_impl(*sim[l], *draws[l], *fine[l], *out[l], true);
   }
   // The NEES deferred above, the runs' epochs side by side.
-  typedef double V __attribute__((vector_size(kFineLanes * sizeof(double))));
+  using V = fine_kernel::LaneVector<kFineLanes>::type;
   std::size_t common = out[0]->fine.size();
   for (int l = 0; l < kFineLanes; ++l) common = std::min(common, out[l]->fine.size());
   for (std::size_t e = 0; e < common; ++e) {
