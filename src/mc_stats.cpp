@@ -504,34 +504,68 @@ void BlockStats::summarise(const StatsLayout& layout, bool keys) {
   constexpr std::size_t kTile = 256;
   const std::size_t cells = static_cast<std::size_t>(layout.cells());
   moments.assign(cells, Moments{});
-  double sum[kTile];
+  double sum[kTile], max_abs[kTile], mean[kTile], m2[kTile];
   for (std::size_t c0 = 0; c0 < cells; c0 += kTile) {
     const std::size_t n = std::min(kTile, cells - c0);
     Moments* m = &moments[c0];
+    const auto value = [&](int r, std::size_t c) { return values[r * cells + c0 + c]; };
+    // A tile whose every value is finite (all of them, but for a run that stopped early or
+    // a cell that is NaN by definition) takes the branch-free passes below; the others the
+    // general ones. The same operations on each value in the same order: the same bits.
+    std::size_t non_finite = 0;
+    for (int r = 0; r < ok_runs; ++r)
+      for (std::size_t c = 0; c < n; ++c)
+        non_finite += !(std::abs(value(r, c)) <= std::numeric_limits<double>::max());
     std::fill(sum, sum + n, 0.0);
-    for (int r = 0; r < ok_runs; ++r) {
-      const double* row = &values[r * cells + c0];
-      for (std::size_t c = 0; c < n; ++c) {
-        const double x = row[c];
-        if (std::isnan(x)) continue;
-        ++m[c].n;
-        const double a = std::abs(x);
-        if (a > m[c].max_abs) m[c].max_abs = a;
-        if (std::isinf(x))
-          (x > 0 ? m[c].pos_inf : m[c].neg_inf) += 1;
-        else
-          sum[c] += x;
+    std::fill(max_abs, max_abs + n, 0.0);
+    std::fill(m2, m2 + n, 0.0);
+    if (non_finite == 0) {
+      for (int r = 0; r < ok_runs; ++r) {
+        const double* row = &values[r * cells + c0];
+        for (std::size_t c = 0; c < n; ++c) {
+          const double a = std::abs(row[c]);
+          max_abs[c] = a > max_abs[c] ? a : max_abs[c];
+          sum[c] += row[c];
+        }
       }
-    }
-    for (std::size_t c = 0; c < n; ++c) {
-      const std::int64_t nf = m[c].n - m[c].pos_inf - m[c].neg_inf;
-      if (nf > 0) m[c].mean = sum[c] / static_cast<double>(nf);
-    }
-    for (int r = 0; r < ok_runs; ++r) {
-      const double* row = &values[r * cells + c0];
       for (std::size_t c = 0; c < n; ++c) {
-        const double x = row[c];
-        if (std::isfinite(x)) m[c].m2 += (x - m[c].mean) * (x - m[c].mean);
+        m[c].n = ok_runs;
+        m[c].max_abs = max_abs[c];
+        mean[c] = ok_runs > 0 ? sum[c] / static_cast<double>(ok_runs) : 0.0;
+      }
+      for (int r = 0; r < ok_runs; ++r) {
+        const double* row = &values[r * cells + c0];
+        for (std::size_t c = 0; c < n; ++c) m2[c] += (row[c] - mean[c]) * (row[c] - mean[c]);
+      }
+      for (std::size_t c = 0; c < n; ++c) {
+        m[c].mean = mean[c];
+        m[c].m2 = m2[c];
+      }
+    } else {
+      for (int r = 0; r < ok_runs; ++r) {
+        const double* row = &values[r * cells + c0];
+        for (std::size_t c = 0; c < n; ++c) {
+          const double x = row[c];
+          if (std::isnan(x)) continue;
+          ++m[c].n;
+          const double a = std::abs(x);
+          if (a > m[c].max_abs) m[c].max_abs = a;
+          if (std::isinf(x))
+            (x > 0 ? m[c].pos_inf : m[c].neg_inf) += 1;
+          else
+            sum[c] += x;
+        }
+      }
+      for (std::size_t c = 0; c < n; ++c) {
+        const std::int64_t nf = m[c].n - m[c].pos_inf - m[c].neg_inf;
+        if (nf > 0) m[c].mean = sum[c] / static_cast<double>(nf);
+      }
+      for (int r = 0; r < ok_runs; ++r) {
+        const double* row = &values[r * cells + c0];
+        for (std::size_t c = 0; c < n; ++c) {
+          const double x = row[c];
+          if (std::isfinite(x)) m[c].m2 += (x - m[c].mean) * (x - m[c].mean);
+        }
       }
     }
     // Each percentile cell's values in run order.
@@ -539,9 +573,12 @@ void BlockStats::summarise(const StatsLayout& layout, bool keys) {
       const int q = layout.quantile_cell(static_cast<int>(c0 + c));
       if (q < 0) continue;
       AbsQuantiles& aq = quantiles[static_cast<std::size_t>(q)];
-      for (int r = 0; r < ok_runs; ++r) {
-        const double x = values[r * cells + c0 + c];
-        if (!std::isnan(x)) aq.append(std::abs(x));
+      if (non_finite == 0) {
+        float* out = aq.extend(static_cast<std::size_t>(ok_runs));
+        for (int r = 0; r < ok_runs; ++r) out[r] = static_cast<float>(std::abs(value(r, c)));
+      } else {
+        for (int r = 0; r < ok_runs; ++r)
+          if (!std::isnan(value(r, c))) aq.append(std::abs(value(r, c)));
       }
     }
   }

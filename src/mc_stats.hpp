@@ -124,6 +124,12 @@ class AbsQuantiles {
   /// Kept in single precision (7 significant digits, ample for a percentile; half the
   /// memory).
   void append(double abs_x) { exact_.push_back(static_cast<float>(abs_x)); }
+  /// Room for n more exact values at the end, returned for the caller to write (as n
+  /// append() calls would store them).
+  float* extend(std::size_t n) {
+    exact_.resize(exact_.size() + n);
+    return exact_.data() + exact_.size() - n;
+  }
   /// Room for n exact values, allocated once (no doubling growth), from `arena` if given
   /// (the cell then must not outlive it).
   void reserve(std::size_t n, FloatArena* arena = nullptr) {

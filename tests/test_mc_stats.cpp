@@ -525,6 +525,93 @@ BOOST_AUTO_TEST_CASE(infinities_through_the_block_path) {
   BOOST_TEST(sum[static_cast<std::size_t>(cp)].p99_abs == HUGE_VAL);  // 3 of 47 infinite
 }
 
+// A block's moments and percentile buffers, whichever path its tiles take (tiles of only
+// finite values: the branch-free passes; tiles with a NaN or an infinity: the general
+// ones), are each cell's two-pass statistics over its runs in run order, bit for bit:
+// n, max |x|, mean = sum / n, m2 = sum (x - mean)^2 of the finite values, and the |x| of
+// its non-NaN values.
+BOOST_AUTO_TEST_CASE(block_cells_are_their_two_pass_statistics_in_every_tile) {
+  std::vector<bool> q(FineSeries::kWidth, false);
+  for (int k = 0; k < FineSeries::kWidth; k += 3) q[static_cast<std::size_t>(k)] = true;
+  const StatsLayout layout = StatsLayout::make(60, q, 5, 3);  // > 4 tiles of 256 cells
+  BOOST_REQUIRE(layout.cells() > 4 * 256);
+  const int cells = layout.cells();
+  std::mt19937_64 g(5);
+  std::normal_distribution<double> d(0.0, 1.0);
+  std::vector<RunRow> rows(kStatsBlockRuns);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    RunRow& row = rows[r];
+    row.ok = r != 6;  // one failed run: not in any cell
+    row.fine.resize(static_cast<std::size_t>(60 * FineSeries::kWidth));
+    for (double& x : row.fine) x = d(g) * 1e-4 + 3e-4;
+    row.coarse.resize(15);
+    for (double& x : row.coarse) x = d(g);
+    for (double& x : row.coarse_final) x = d(g);
+    row.by_solver.resize(9);
+    for (double& x : row.by_solver) x = d(g);
+  }
+  // Non-finite values in the second tile only (cells 256..511) and at the very end.
+  rows[2].fine[300] = std::nan("");
+  rows[9].fine[301] = HUGE_VAL;
+  rows[11].fine[480] = -HUGE_VAL;
+  rows[4].by_solver[8] = std::nan("");
+  BlockStats block;
+  block.reset(layout, 0, false);
+  for (int r = 0; r < kStatsBlockRuns; ++r)
+    block.add_run(layout, r, rows[static_cast<std::size_t>(r)], false);
+  block.summarise(layout);
+  const auto value = [&](const RunRow& row, int cell) {
+    const int fine = layout.fine_epochs * layout.fine_width();
+    if (cell < fine) return row.fine[static_cast<std::size_t>(cell)];
+    if (cell < layout.coarse_final_cell(0))
+      return row.coarse[static_cast<std::size_t>(cell - layout.coarse_cell(0, 0))];
+    if (cell < layout.solver_cell(0, 0))
+      return row.coarse_final[cell - layout.coarse_final_cell(0)];
+    return row.by_solver[static_cast<std::size_t>(cell - layout.solver_cell(0, 0))];
+  };
+  int checked_finite = 0, checked_other = 0;
+  for (int cell = 0; cell < cells; ++cell) {
+    std::int64_t n = 0, inf = 0;
+    double max_abs = 0.0, sum = 0.0;
+    for (const RunRow& row : rows) {
+      const double x = value(row, cell);
+      if (!row.ok || std::isnan(x)) continue;
+      ++n;
+      max_abs = std::max(max_abs, std::abs(x));
+      if (std::isinf(x))
+        ++inf;
+      else
+        sum += x;
+    }
+    const double mean = n - inf > 0 ? sum / static_cast<double>(n - inf) : 0.0;
+    double m2 = 0.0;
+    std::vector<double> abs_values;
+    for (const RunRow& row : rows) {
+      const double x = value(row, cell);
+      if (!row.ok) continue;
+      if (std::isfinite(x)) m2 += (x - mean) * (x - mean);
+      if (!std::isnan(x)) abs_values.push_back(std::abs(x));
+    }
+    const Moments& m = block.moments[static_cast<std::size_t>(cell)];
+    BOOST_TEST(m.n == n, "cell " << cell);
+    BOOST_TEST(m.pos_inf + m.neg_inf == inf, "cell " << cell);
+    BOOST_TEST(same(m.max_abs, max_abs), "cell " << cell);
+    BOOST_TEST(same(m.mean, mean), "cell " << cell);
+    BOOST_TEST(same(m.m2, m2), "cell " << cell);
+    (n == kStatsBlockRuns - 1 && inf == 0 ? checked_finite : checked_other)++;
+    const int qc = layout.quantile_cell(cell);
+    if (qc < 0) continue;
+    AbsQuantiles want;
+    for (double a : abs_values) want.append(a);
+    const AbsQuantiles& got = block.quantiles[static_cast<std::size_t>(qc)];
+    BOOST_TEST(got.count() == want.count(), "cell " << cell);
+    for (double p : {0.0, 0.3, 0.5, 0.95, 1.0})
+      BOOST_TEST(same(got.percentile(p), want.percentile(p)), "cell " << cell << " p " << p);
+  }
+  BOOST_TEST(checked_other == 4);
+  BOOST_TEST(checked_finite == cells - 4);
+}
+
 // More failures than are listed: all counted, the lowest kMaxListedFailures listed, the
 // same from shards that each trimmed their own list.
 BOOST_AUTO_TEST_CASE(failures_beyond_the_list_are_counted) {
