@@ -13,6 +13,8 @@
 /// kPhi = 0, kDrift = 3, kAccBias = 6.
 #include <cmath>
 
+#include "linalg.hpp"  // lane_sqrt
+
 namespace platalign::fine_kernel {
 
 inline constexpr int N = 9;  ///< states (fine_model.hpp kStates; checked in fine.cpp)
@@ -25,14 +27,6 @@ template <>
 struct LaneVector<2> {
   typedef double type __attribute__((vector_size(2 * sizeof(double))));
 };
-
-inline double lane_sqrt(double a) { return std::sqrt(a); }
-template <class T>
-T lane_sqrt(const T& a) {
-  T r = a;
-  for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) r[l] = std::sqrt(a[l]);
-  return r;
-}
 
 /// The filter period's transition and process noise, 3x3 blocks row by row.
 template <class T>

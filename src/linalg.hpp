@@ -7,8 +7,26 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <cmath>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace platalign {
+
+/// The square root of each lane of a GCC vector of doubles (or of a double). IEEE square
+/// roots are correctly rounded, so each lane's is std::sqrt's bit for bit (a negative or
+/// NaN lane gives NaN, without errno); a pair of lanes takes one SSE2 instruction.
+inline double lane_sqrt(double a) { return std::sqrt(a); }
+template <class T>
+T lane_sqrt(const T& a) {
+#ifdef __SSE2__
+  if constexpr (sizeof(T) == sizeof(__m128d))
+    return reinterpret_cast<T>(_mm_sqrt_pd(reinterpret_cast<__m128d>(a)));
+#endif
+  T r = a;
+  for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) r[l] = std::sqrt(a[l]);
+  return r;
+}
 
 /// A = L L^T, L lower triangular (the upper triangle of `L` is left as it was). Reads the
 /// lower triangle of A. False, L unspecified, if a pivot is not positive (A not positive
@@ -71,9 +89,10 @@ template <class V, int L>
 void inverse_quadratic_form_lanes(const double* const A[L], const double* const e[L],
                                   double out[L]) {
   constexpr int N = 9;
-  V a[N * N], Lc[N * N], y[N];  // column-major, as the scalar function's matrices
-  for (int i = 0; i < N * N; ++i)
-    for (int l = 0; l < L; ++l) a[i][l] = A[l][i];
+  V a[N * N], Lc[N * N], y[N];  // column-major, as the scalar function's (a: its lower triangle)
+  for (int j = 0; j < N; ++j)   // the lower triangle: all that the factorisation reads
+    for (int i = j; i < N; ++i)
+      for (int l = 0; l < L; ++l) a[i + N * j][l] = A[l][i + N * j];
   for (int i = 0; i < N; ++i)
     for (int l = 0; l < L; ++l) y[i][l] = e[l][i];
   bool positive[L];
@@ -81,11 +100,8 @@ void inverse_quadratic_form_lanes(const double* const A[L], const double* const 
   for (int j = 0; j < N; ++j) {  // cholesky_lower
     V d = a[j + N * j];
     for (int k = 0; k < j; ++k) d -= Lc[j + N * k] * Lc[j + N * k];
-    V ljj;
-    for (int l = 0; l < L; ++l) {
-      positive[l] = positive[l] && d[l] > 0.0;
-      ljj[l] = std::sqrt(d[l]);
-    }
+    for (int l = 0; l < L; ++l) positive[l] = positive[l] && d[l] > 0.0;
+    const V ljj = lane_sqrt(d);
     Lc[j + N * j] = ljj;
     const V inv = 1.0 / ljj;
     for (int i = j + 1; i < N; ++i) {
