@@ -7,6 +7,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <cmath>
+#include <type_traits>
+#include <utility>
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
@@ -18,7 +20,8 @@ namespace platalign {
 /// NaN lane gives NaN, without errno); a pair of lanes takes one SSE2 instruction.
 inline double lane_sqrt(double a) { return std::sqrt(a); }
 template <class T>
-T lane_sqrt(const T& a) {
+requires std::is_same_v < std::remove_cvref_t<decltype(std::declval<const T&>()[0])>,
+double > &&(sizeof(T) % sizeof(double) == 0) T lane_sqrt(const T& a) {
 #ifdef __SSE2__
   if constexpr (sizeof(T) == sizeof(__m128d))
     return reinterpret_cast<T>(_mm_sqrt_pd(reinterpret_cast<__m128d>(a)));
@@ -84,7 +87,8 @@ double inverse_quadratic_form(const Eigen::Matrix<double, N, N>& A,
 /// inverse_quadratic_form<9> of several pairs (A, e) at once, one per lane of the GCC
 /// vector type V (L doubles): every lane goes through the scalar function's operations in
 /// its order, Eigen's squaredNorm included, so each result is its bit for bit
-/// (tests/test_linalg.cpp). A[l] and e[l]: column-major 9x9 and 9-vector of lane l.
+/// (tests/test_linalg.cpp). A[l] and e[l]: column-major 9x9 and 9-vector of lane l; only
+/// the lower triangle of A[l] is read, as by the scalar function.
 template <class V, int L>
 void inverse_quadratic_form_lanes(const double* const A[L], const double* const e[L],
                                   double out[L]) {

@@ -124,8 +124,8 @@ class AbsQuantiles {
   /// Kept in single precision (7 significant digits, ample for a percentile; half the
   /// memory).
   void append(double abs_x) { exact_.push_back(static_cast<float>(abs_x)); }
-  /// Room for n more exact values at the end, returned for the caller to write (as n
-  /// append() calls would store them).
+  /// Room for n more exact values at the end, returned for the caller to write: the same
+  /// values in the same places as n append() calls (the buffer's capacity may differ).
   float* extend(std::size_t n) {
     exact_.resize(exact_.size() + n);
     return exact_.data() + exact_.size() - n;

@@ -550,7 +550,14 @@ BOOST_AUTO_TEST_CASE(block_cells_are_their_two_pass_statistics_in_every_tile) {
     row.by_solver.resize(9);
     for (double& x : row.by_solver) x = d(g);
   }
-  // Non-finite values in the second tile only (cells 256..511) and at the very end.
+  // Finite extremes in the first tile (zeros, -0, subnormals, values whose squares
+  // overflow), non-finite values in the second tile only (cells 256..511) and at the end.
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    rows[r].fine[10] = 0.0;
+    rows[r].fine[11] = r % 2 ? -0.0 : 0.0;
+    rows[r].fine[12] = (r % 3 ? 1.0 : -1.0) * 4.9e-324 * static_cast<double>(r + 1);
+    rows[r].fine[13] = (r % 2 ? 1.0 : -1.0) * 1e200 * static_cast<double>(r + 1);
+  }
   rows[2].fine[300] = std::nan("");
   rows[9].fine[301] = HUGE_VAL;
   rows[11].fine[480] = -HUGE_VAL;
@@ -571,17 +578,19 @@ BOOST_AUTO_TEST_CASE(block_cells_are_their_two_pass_statistics_in_every_tile) {
   };
   int checked_finite = 0, checked_other = 0;
   for (int cell = 0; cell < cells; ++cell) {
-    std::int64_t n = 0, inf = 0;
+    std::int64_t n = 0, inf = 0, pos_inf = 0;
     double max_abs = 0.0, sum = 0.0;
     for (const RunRow& row : rows) {
       const double x = value(row, cell);
       if (!row.ok || std::isnan(x)) continue;
       ++n;
       max_abs = std::max(max_abs, std::abs(x));
-      if (std::isinf(x))
+      if (std::isinf(x)) {
         ++inf;
-      else
+        pos_inf += x > 0;
+      } else {
         sum += x;
+      }
     }
     const double mean = n - inf > 0 ? sum / static_cast<double>(n - inf) : 0.0;
     double m2 = 0.0;
@@ -594,7 +603,8 @@ BOOST_AUTO_TEST_CASE(block_cells_are_their_two_pass_statistics_in_every_tile) {
     }
     const Moments& m = block.moments[static_cast<std::size_t>(cell)];
     BOOST_TEST(m.n == n, "cell " << cell);
-    BOOST_TEST(m.pos_inf + m.neg_inf == inf, "cell " << cell);
+    BOOST_TEST(m.pos_inf == pos_inf, "cell " << cell);
+    BOOST_TEST(m.neg_inf == inf - pos_inf, "cell " << cell);
     BOOST_TEST(same(m.max_abs, max_abs), "cell " << cell);
     BOOST_TEST(same(m.mean, mean), "cell " << cell);
     BOOST_TEST(same(m.m2, m2), "cell " << cell);
@@ -605,11 +615,28 @@ BOOST_AUTO_TEST_CASE(block_cells_are_their_two_pass_statistics_in_every_tile) {
     for (double a : abs_values) want.append(a);
     const AbsQuantiles& got = block.quantiles[static_cast<std::size_t>(qc)];
     BOOST_TEST(got.count() == want.count(), "cell " << cell);
-    for (double p : {0.0, 0.3, 0.5, 0.95, 1.0})
-      BOOST_TEST(same(got.percentile(p), want.percentile(p)), "cell " << cell << " p " << p);
+    // Every order statistic (type 7 at p = i / (n - 1) is the i-th value exactly).
+    const std::int64_t count = want.count();
+    for (std::int64_t i = 0; i < count; ++i) {
+      const double p = count > 1 ? static_cast<double>(i) / static_cast<double>(count - 1) : 0.0;
+      BOOST_TEST(same(got.percentile(p), want.percentile(p)), "cell " << cell << " rank " << i);
+    }
   }
   BOOST_TEST(checked_other == 4);
   BOOST_TEST(checked_finite == cells - 4);
+  BOOST_TEST(block.moments[13].m2 == HUGE_VAL);  // (1e200 ...)^2 overflows on either path
+  // A block of failed runs only: every cell empty, every percentile buffer empty.
+  BlockStats failed;
+  failed.reset(layout, 0, false);
+  RunRow bad;
+  bad.failure = "test";
+  for (int r = 0; r < kStatsBlockRuns; ++r) failed.add_run(layout, r, bad, false);
+  failed.summarise(layout);
+  for (int cell = 0; cell < cells; ++cell) {
+    const Moments& m = failed.moments[static_cast<std::size_t>(cell)];
+    BOOST_TEST((m.n == 0 && m.mean == 0.0 && m.m2 == 0.0 && m.max_abs == 0.0), "cell " << cell);
+  }
+  for (const AbsQuantiles& q : failed.quantiles) BOOST_TEST(q.count() == 0);
 }
 
 // More failures than are listed: all counted, the lowest kMaxListedFailures listed, the
