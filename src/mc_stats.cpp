@@ -509,9 +509,9 @@ void BlockStats::summarise(const StatsLayout& layout, bool keys) {
     const std::size_t n = std::min(kTile, cells - c0);
     Moments* m = &moments[c0];
     const auto value = [&](int r, std::size_t c) { return values[r * cells + c0 + c]; };
-    // A tile whose every value is finite (all of them, but for a run that stopped early or
-    // a cell that is NaN by definition) takes the branch-free passes below; the others the
-    // general ones. The same operations on each value in the same order: the same bits.
+    // A tile whose values are all finite (every tile, unless a run stopped early or a cell
+    // is NaN by definition) takes the branch-free passes below, any other the general ones:
+    // the same operations on each value in the same order, so the same bits.
     std::size_t non_finite = 0;
     for (int r = 0; r < ok_runs; ++r)
       for (std::size_t c = 0; c < n; ++c)
