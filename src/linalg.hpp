@@ -15,13 +15,16 @@
 
 namespace platalign {
 
+/// The element type of a GCC vector (or of anything indexable).
+template <class T>
+using LaneElement = std::remove_cvref_t<decltype(std::declval<const T&>()[0])>;
+
 /// The square root of each lane of a GCC vector of doubles (or of a double). IEEE square
 /// roots are correctly rounded, so each lane's is std::sqrt's bit for bit (a negative or
 /// NaN lane gives NaN, without errno); a pair of lanes takes one SSE2 instruction.
 inline double lane_sqrt(double a) { return std::sqrt(a); }
-template <class T>
-requires std::is_same_v < std::remove_cvref_t<decltype(std::declval<const T&>()[0])>,
-double > &&(sizeof(T) % sizeof(double) == 0) T lane_sqrt(const T& a) {
+template <class T, std::enable_if_t<std::is_same_v<LaneElement<T>, double>, int> = 0>
+T lane_sqrt(const T& a) {
 #ifdef __SSE2__
   if constexpr (sizeof(T) == sizeof(__m128d))
     return reinterpret_cast<T>(_mm_sqrt_pd(reinterpret_cast<__m128d>(a)));
