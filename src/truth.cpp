@@ -145,6 +145,38 @@ void period_increments(const std::vector<Vec3>& u, double T, std::vector<Quat>& 
     if (!(th2[k] < kSeriesTheta2)) dq[k + 1] = quat_from_rotvec(Vec3(px[k], py[k], pz[k]));
 }
 
+/// Ub[k] = dq_1 dq_2 ... dq_k for k = 1..K, from dq_k held in Ub[k] (Ub[0] = 1). A single
+/// chain waits at every period for the product before it (its latency, not its
+/// arithmetic, sets the time), so the periods are split into kSegments runs of periods
+/// multiplied side by side, each in a register; then each later segment is turned by the
+/// product of all before it, Ub[k] = Ub[start] (dq_start+1 ... dq_k). Exact to rounding
+/// like the single chain (the grouping of the products differs).
+void chain_boundaries(std::vector<Quat>& Ub) {
+  constexpr int kSegments = 4;
+  const int K = static_cast<int>(Ub.size()) - 1;
+  Ub[0] = Quat::Identity();
+  const int len = K / kSegments;  // segment s: periods s len + 1 .. (s + 1) len, the last to K
+  if (len < 16) {
+    Quat q = Quat::Identity();
+    for (int k = 1; k <= K; ++k) Ub[k] = q = q * Ub[k];
+    return;
+  }
+  Quat q[kSegments];
+  for (Quat& qs : q) qs = Quat::Identity();
+  for (int i = 1; i <= len; ++i)
+    for (int s = 0; s < kSegments; ++s) {
+      Quat& x = Ub[s * len + i];
+      x = q[s] = q[s] * x;
+    }
+  for (int k = kSegments * len + 1; k <= K; ++k)
+    Ub[k] = q[kSegments - 1] = q[kSegments - 1] * Ub[k];
+  for (int s = 1; s < kSegments; ++s) {
+    const Quat start = Ub[s * len];  // whole: segment s - 1 is turned already
+    const int end = s + 1 == kSegments ? K : (s + 1) * len;
+    for (int k = s * len + 1; k <= end; ++k) Ub[k] = start * Ub[k];
+  }
+}
+
 /// Sample-time bookkeeping common to both integrators.
 class Sampler {
  public:
@@ -201,9 +233,14 @@ class FactoredSystem : public OdeSystem {
     if (tau == tc_.T) return Ub_[k].normalized().toRotationMatrix();  // a sample boundary
     return (Ub_[k - 1] * quat_from_rotvec(tc_.u[k - 1] * tau)).normalized().toRotationMatrix();
   }
+  /// U at the end of period k, t = k T: the chain's own product. (U(k T) would compose
+  /// exp(u_k tau) onto the start of period k when the rounded tau = k T - (k-1) T is not T.)
+  Mat3 U_at_end(int k) const { return Ub_[k].normalized().toRotationMatrix(); }
   Mat3 C_p_i(double t, const Vec3& rho) const { return D0_ * exp_so3(rho) * U(t); }
-  /// C_p_i(t, 0), its first product formed once (the same bits).
+  Mat3 C_p_i_at_end(int k, const Vec3& rho) const { return D0_ * exp_so3(rho) * U_at_end(k); }
+  /// C_p_i(t, 0) and C_p_i(k T, 0), the first product formed once (the same bits).
   Mat3 C_p_i_at_rest(double t) const { return D0_rest_ * U(t); }
+  Mat3 C_p_i_at_rest_end(int k) const { return D0_rest_ * U_at_end(k); }
   void rhs(double t, const double* y, double* ydot) override {
     const Vec3 rho(y[0], y[1], y[2]);
     const Mat3 Ut = U(t);
@@ -299,10 +336,7 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
     static thread_local std::vector<Quat> Ub;  // workspace, reused across runs
     Ub.resize(K + 1);
     period_increments(tc.u, tc.T, Ub);  // Ub[k] = exp(u_k T), k = 1..K
-    // The chain in a register: each product waits only for the one before it.
-    Quat q = Quat::Identity();
-    Ub[0] = q;
-    for (int k = 1; k <= K; ++k) Ub[k] = q = q * Ub[k];
+    chain_boundaries(Ub);               // Ub[k] = exp(u_1 T) ... exp(u_k T)
     FactoredSystem sys(tc, Ub, C_p_i0);
     Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
     cv.set_step_budget(truth_step_budget(c.truth));
@@ -320,13 +354,17 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
       if (!formed(k)) continue;
       const auto& ts = sampler.times_for(k);
       C_at.clear();
-      for (double tau : ts) {
+      for (std::size_t j = 0; j < ts.size(); ++j) {
+        const double tau = ts[j];
+        const bool end = j + 1 == ts.size();  // times_for(k)'s last time is k T
         if (residual) {
           while (t_n < tau) t_n = cv.step(T_end);
           cv.dense(tau, rho);
+          const Vec3 r(rho[0], rho[1], rho[2]);
+          C_at.push_back(end ? sys.C_p_i_at_end(k, r) : sys.C_p_i(tau, r));
+        } else {
+          C_at.push_back(end ? sys.C_p_i_at_rest_end(k) : sys.C_p_i_at_rest(tau));
         }
-        C_at.push_back(residual ? sys.C_p_i(tau, Vec3(rho[0], rho[1], rho[2]))
-                                : sys.C_p_i_at_rest(tau));
       }
       sampler.record(k, C_at);
     }
