@@ -5,7 +5,18 @@
 namespace platalign {
 
 Vec3 log_so3(const Mat3& C) {
-  // Via the quaternion: robust near 0 and near pi.
+  // Small angles (every attitude error the alignment scores): the antisymmetric part
+  // a = vee(C - C^T)/2 = sin(theta) n, and theta/sin(theta) = asin(s)/s by its series in
+  // s^2 = |a|^2 <= kLogSeriesS2 (the next term, 35 s^8/1152, is below 4e-22). The trace
+  // test keeps theta < pi/2, where |a| determines theta.
+  const double tr = C.trace();
+  if (tr > 1.0) {
+    const Vec3 a(0.5 * (C(2, 1) - C(1, 2)), 0.5 * (C(0, 2) - C(2, 0)), 0.5 * (C(1, 0) - C(0, 1)));
+    const double s2 = a.squaredNorm();
+    if (s2 <= kLogSeriesS2)
+      return (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0)))) * a;
+  }
+  // Otherwise via the quaternion: robust up to pi.
   Quat q(C);
   q.normalize();
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();

@@ -19,6 +19,8 @@ Mat3 exp_so3(const Vec3& phi);
 
 /// Principal logarithm: the rotation vector phi with exp_so3(phi) == C, |phi| <= pi.
 Vec3 log_so3(const Mat3& C);
+/// log_so3's series switch: |sin(theta)|^2 below it (theta below 3.2e-3 rad, 11 arcmin).
+inline constexpr double kLogSeriesS2 = 1e-5;
 
 /// Unit quaternion of a rotation vector (same rotation as exp_so3).
 Quat quat_from_rotvec(const Vec3& phi);

@@ -110,6 +110,25 @@ BOOST_AUTO_TEST_CASE(exp_log_round_trip) {
   BOOST_TEST(back.norm() <= units::pi);
 }
 
+BOOST_AUTO_TEST_CASE(log_of_small_rotations_to_full_relative_precision) {
+  // The series branch (sin^2 theta <= kLogSeriesS2, theta <= 3.16e-3 rad) and the
+  // quaternion route either side of the switch: log(exp(phi)) == phi to a few eps of
+  // |phi| (exp_so3 carries phi in its off-diagonal entries to full relative precision).
+  // A wrong series coefficient (1/6 -> 1/5) is 3e-7 relative at the switch.
+  const double switch_theta = std::asin(std::sqrt(kLogSeriesS2));
+  double worst = 0.0;
+  for (double th : {1e-12, 1e-9, 4.8e-6, 1e-4, 1e-3, 0.999 * switch_theta, switch_theta,
+                    1.001 * switch_theta, 1e-2, 0.1})
+    for (int i = 0; i < 200; ++i) {
+      const Vec3 phi = th * random_unit();
+      const Vec3 back = log_so3(exp_so3(phi));
+      worst = std::max(worst, (back - phi).norm() / th);
+      BOOST_TEST((back - phi).norm() <= 8 * kEps * th,
+                 "theta=" << th << " error/theta=" << (back - phi).norm() / th);
+    }
+  BOOST_TEST_MESSAGE("small-angle log: worst |log(exp(phi)) - phi| / |phi| = " << worst);
+}
+
 BOOST_AUTO_TEST_CASE(quaternion_same_rotation_as_exp) {
   std::vector<Vec3> phis = test_rotvecs();
   // Either side of the series switch at 1e-4 rad.
