@@ -27,11 +27,59 @@ Vec3 log_so3(const Mat3& C) {
   return (theta / s) * v;
 }
 
-Mat3 nearest_rotation(const Mat3& M) {
+namespace {
+
+/// The nearest rotation by the SVD: M = U S V^T, R = U diag(1, 1, det(U V^T)) V^T.
+Mat3 nearest_rotation_svd(const Mat3& M) {
   Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 D = Mat3::Identity();
   D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
   return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+}  // namespace
+
+namespace rotation_detail {
+
+int polar_factor_newton(const Mat3& M, Mat3& R) {
+  // Newton's iteration X <- (g X + X^-T / g) / 2 (Higham 1986), with the scaling
+  // g = sqrt(|X^-1|_F / |X|_F) while X is far from orthogonal. Its error squares at every
+  // step (e' ~ e^2 / 2), so once a step moves X by at most 1e-8 the result is orthogonal
+  // to rounding.
+  constexpr int kMaxSteps = 40;
+  Mat3 X = M;
+  bool scaled = true;
+  for (int step = 1; step <= kMaxSteps; ++step) {
+    Mat3 X_invT;  // X^-T = cofactors / det
+    X_invT.col(0) = X.col(1).cross(X.col(2));
+    X_invT.col(1) = X.col(2).cross(X.col(0));
+    X_invT.col(2) = X.col(0).cross(X.col(1));
+    const double det = X.col(0).dot(X_invT.col(0));
+    if (!(det > 0.0)) return 0;
+    X_invT /= det;
+    const double g = scaled ? std::sqrt(std::sqrt(X_invT.squaredNorm() / X.squaredNorm())) : 1.0;
+    const Mat3 next = 0.5 * (g * X + X_invT / g);
+    const double moved = (next - X).norm();
+    X = next;
+    scaled = moved > 1e-2;
+    if (moved <= 1e-8) {
+      R = X;
+      return step;
+    }
+  }
+  return 0;
+}
+
+}  // namespace rotation_detail
+
+Mat3 nearest_rotation(const Mat3& M) {
+  // For det M > 0 the nearest rotation is the orthogonal factor of the polar decomposition
+  // M = R S. A reflection (det M <= 0), or an iteration that has not converged, takes the
+  // SVD.
+  Mat3 R;
+  if (M.allFinite() && M.determinant() > 0.0 && rotation_detail::polar_factor_newton(M, R) > 0)
+    return R;
+  return nearest_rotation_svd(M);
 }
 
 Mat3 axis_rotation(int axis, double angle_rad) {

@@ -27,6 +27,12 @@ Quat quat_from_rotvec(const Vec3& phi);
 
 /// Nearest rotation matrix (Frobenius) to M, by SVD (polar decomposition, det = +1).
 Mat3 nearest_rotation(const Mat3& M);
+namespace rotation_detail {
+/// The orthogonal polar factor R of M (M = R S, S symmetric positive definite) by Newton's
+/// iteration, for det M > 0: the number of steps it took, or 0 if it did not converge
+/// (R then unset). nearest_rotation's fast path.
+int polar_factor_newton(const Mat3& M, Mat3& R);
+}  // namespace rotation_detail
 
 /// Active rotation by angle about a coordinate axis (0, 1, 2): exp_so3(angle * e_axis).
 Mat3 axis_rotation(int axis, double angle_rad);

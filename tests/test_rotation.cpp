@@ -186,6 +186,36 @@ BOOST_AUTO_TEST_CASE(nearest_rotation_properties) {
   }
 }
 
+BOOST_AUTO_TEST_CASE(nearest_rotation_is_the_polar_factor_at_any_conditioning) {
+  // M = R S with S symmetric positive definite of condition kappa: the nearest rotation is
+  // R (closed form), whatever the method. Newton's iteration reaches it to rounding
+  // relative to kappa; S = Q diag(1, sqrt(kappa), kappa) Q^T with a random Q.
+  double worst = 0.0;
+  int max_steps = 0;
+  for (double kappa : {1.0, 1.0 + 1e-6, 1.003, 1.5, 10.0, 1e3, 1e6})
+    for (int i = 0; i < 100; ++i) {
+      const Mat3 R = exp_so3(random_rotvec(units::pi));
+      const Mat3 Q = exp_so3(random_rotvec(units::pi));
+      const double scale = std::pow(10.0, urand(-3.0, 3.0));  // units of the input
+      const Mat3 S = scale * Q * Vec3(1.0, std::sqrt(kappa), kappa).asDiagonal() * Q.transpose();
+      const Mat3 got = nearest_rotation(R * S);
+      // The fast path itself, not the SVD it falls back to: quadratic convergence from
+      // the scaled start takes few steps at any of these conditionings.
+      Mat3 newton;
+      const int steps = rotation_detail::polar_factor_newton(R * S, newton);
+      BOOST_TEST((steps >= 1 && steps <= 10), "kappa=" << kappa << " steps=" << steps);
+      BOOST_TEST(max_abs(newton - got) == 0.0);
+      max_steps = std::max(max_steps, steps);
+      const double err = max_abs(got - R) / kappa;
+      worst = std::max(worst, err);
+      BOOST_TEST(err <= 64 * kEps, "kappa=" << kappa << " |got - R| / kappa = " << err);
+      BOOST_TEST(orthonormality_error(got) <= 8 * kEps);
+      BOOST_TEST(std::abs(got.determinant() - 1.0) <= 8 * kEps);
+    }
+  BOOST_TEST_MESSAGE("nearest rotation of R S: worst |got - R| / cond(S) = "
+                     << worst << ", at most " << max_steps << " Newton steps");
+}
+
 BOOST_AUTO_TEST_CASE(orthonormality_error_definition) {
   Mat3 D = Mat3::Identity();
   D(0, 0) = 1.0 + 1e-3;
