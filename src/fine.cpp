@@ -275,6 +275,10 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
   fine_kernel::Measurement<V> m{};
   for (int l = 0; l < L; ++l) rows_to_lane(R, m.R, l);
   fine_kernel::Gain<V> g;
+  // The lanes of `t` hold a lane's cached filter period as long as the cache stores no
+  // other: a constant-rate schedule packs it once, not at every epoch.
+  bool packed[L] = {};
+  unsigned long packed_at[L] = {};
   const auto fail = [&](int l, std::string reason) {
     res[l]->diverged = true;
     res[l]->reason = std::move(reason);
@@ -296,6 +300,9 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       if (!live[l]) continue;  // its lanes keep the last values: computed, never read
       const FilterTransition& ft_j = propagate_filter_period(
           *meas[l], j, fb[l], q, cache[l], C_c_i[l], C_c_i_last_start[l], ft[l], w_last[l]);
+      if (packed[l] && cache[l].is_stored(&ft_j, packed_at[l])) continue;
+      packed[l] = cache[l].is_stored(&ft_j, cache[l].stores());
+      packed_at[l] = cache[l].stores();
       rows_to_lane(ft_j.A, t.A, l);
       rows_to_lane(ft_j.G, t.G, l);
       rows_to_lane(ft_j.Qd().block<3, 3>(kPhi, kPhi), t.Q_pp, l);
@@ -339,6 +346,14 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       for (int l = 0; l < L; ++l)
         if (live[l] && !update_one_lane(x, P, m, has_H_D[l], l)) fail(l, not_positive_reason(t_e));
     }
+    // P finite in every lane, the lanes at once: x - x is 0 for a finite x and NaN for an
+    // infinite or NaN one, and a sum of zeros is 0 (as P.allFinite() per lane).
+    static_assert((N * N - 1) % 4 == 0);
+    V P_nan[4] = {};
+    for (int i = 0; i < N * N - 1; i += 4)
+      for (int a = 0; a < 4; ++a) P_nan[a] += P[i + a] - P[i + a];
+    P_nan[0] += P[N * N - 1] - P[N * N - 1];
+    const V P_check = (P_nan[0] + P_nan[1]) + (P_nan[2] + P_nan[3]);
     for (int l = 0; l < L; ++l) {
       if (!live[l]) continue;
       StateVec xl;
@@ -359,7 +374,7 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       ep.C_c_n = C_i_n_e * C_c_i[l];
       ep.C_c_i = C_c_i[l];
       for (int i = 0; i < N * N; ++i) ep.P.data()[i] = P[i][l];
-      if (!xl.allFinite() || !ep.P.allFinite()) fail(l, not_finite_reason(t_e));
+      if (!xl.allFinite() || !(P_check[l] == 0.0)) fail(l, not_finite_reason(t_e));
     }
     bool any_live = false;
     for (int l = 0; l < L; ++l) any_live = any_live || live[l];

@@ -33,11 +33,18 @@ class TransitionCache {
     filter_ = ft;
     w_filter_ = w_all;
     valid_ = true;
+    ++stores_;
   }
   void clear() { valid_ = have_period_ = false; }
+  /// Whether `ft` is the stored filter period, unchanged since `stores()` returned `n`.
+  bool is_stored(const FilterTransition* ft, unsigned long n) const {
+    return ft == &filter_ && n == stores_;
+  }
+  unsigned long stores() const { return stores_; }
 
  private:
   bool have_period_ = false, valid_ = false;
+  unsigned long stores_ = 0;  ///< how many filter periods were stored
   Vec3 w_period_ = Vec3::Zero(), w_filter_ = Vec3::Zero();
   PeriodTransition period_{};
   FilterTransition filter_;
