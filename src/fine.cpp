@@ -276,7 +276,9 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
   for (int l = 0; l < L; ++l) rows_to_lane(R, m.R, l);
   fine_kernel::Gain<V> g;
   // The lanes of `t` hold a lane's cached filter period as long as the cache stores no
-  // other: a constant-rate schedule packs it once, not at every epoch.
+  // other: a constant-rate schedule packs it at the epoch that composes it and at the first
+  // that reuses it, not at every epoch. (A store hands back the lane's own `ft`, which
+  // clears `packed`; the store count guards the cached copy all the same.)
   bool packed[L] = {};
   unsigned long packed_at[L] = {};
   const auto fail = [&](int l, std::string reason) {

@@ -278,80 +278,90 @@ void require_same_bits(const FineResult& a, const FineResult& b) {
 
 // The runs filtered side by side (the Monte Carlo's path) give each run's filter bit for
 // bit: instantaneous and period-mean samples (and one of each side by side, updated lane
-// by lane), the paper's schedule, drift feedback, and lanes that die (a non-finite state;
-// an innovation covariance that is not positive at the first update): either lane while
-// the other goes on, in either update path, and both at different epochs.
+// by lane), the paper's schedule and a multi-axis one whose 2.5 s segments change the rate
+// within filter periods and between them (a lane's cached transition stored anew and
+// packed again), drift feedback, and lanes that die (a non-finite state; an innovation
+// covariance that is not positive at the first update): either lane while the other goes
+// on, in either update path, and both at different epochs.
 BOOST_AUTO_TEST_CASE(lanes_are_each_runs_filter_bit_for_bit) {
   static_assert(kFineLanes >= 2);
-  for (const char* sample : {"instantaneous", "period_mean"})
-    for (const bool drift : {false, true}) {
-      json o = json::object();
-      o["accelerometer"]["sample"] = sample;
-      o["fine"]["feedback_drift"] = drift;
-      o["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}};
-      const Case c = test::make_case(o);
-      const FineSetup setup = FineSetup::of(c);
-      o["accelerometer"]["sample"] =
-          std::string(sample) == "instantaneous" ? "period_mean" : "instantaneous";
-      const Case other = test::make_case(o);
-      // How each lane dies in a variant: at the NaN sample of a filter epoch (its state is
-      // then not finite), or from a NaN start (S is not positive at the first update).
-      struct Death {
-        int nan_sample_epoch = 0;  // 0: none
-        bool nan_start = false;
-      };
-      struct Variant {
-        bool mixed;  // lane 1 samples the other way: the update goes lane by lane
-        Death lane[2];
-      };
-      const Variant variants[] = {
-          {false, {{}, {}}},
-          {false, {{}, {5, false}}},
-          {false, {{}, {0, true}}},
-          {true, {{}, {}}},
-          {true, {{}, {0, true}}},
-          {true, {{}, {4, false}}},
-          {false, {{3, false}, {8, false}}},  // both die, at different epochs
-          {false, {{0, true}, {}}},           // lane 0 dies, lane 1 goes on
-          {false, {{6, false}, {}}},
-      };
-      // The outputs are reused from variant to variant, as the Monte Carlo's workspaces
-      // are: a lane's epochs are overwritten, grown or cut to the new run's.
-      FineResult lanes[kFineLanes];
-      for (std::size_t variant = 0; variant < std::size(variants); ++variant) {
-        const Variant& v = variants[variant];
-        RunResult runs[kFineLanes];
-        const Measurements* meas[kFineLanes];
-        Mat3 start[kFineLanes];
-        FineResult* out[kFineLanes];
-        for (int l = 0; l < kFineLanes; ++l) {
-          // the other case for lane 1 of a mixed variant (the same timeline)
-          runs[l] = run_alignment(v.mixed && l == 1 ? other : c, 7, static_cast<std::uint64_t>(l));
-          BOOST_REQUIRE(runs[l].ok);
-          start[l] = runs[l].coarse.C_c_i_end;
-          out[l] = &lanes[l];
-          const Death& d = v.lane[l < 2 ? l : 0];
-          const Timeline& tl = runs[l].sim.meas.timeline;
-          if (l < 2 && d.nan_sample_epoch > 0)
-            runs[l].sim.meas.f_meas_p[tl.fine_epoch_period(d.nan_sample_epoch) - 1].setConstant(
-                std::nan(""));
-          if (l < 2 && d.nan_start) start[l](0, 0) = std::nan("");
-        }
-        for (int l = 0; l < kFineLanes; ++l) meas[l] = &runs[l].sim.meas;
-        fine_align_lanes(setup, meas, start, out);
-        for (int l = 0; l < kFineLanes; ++l) {
-          BOOST_TEST_CONTEXT(sample << ", drift feedback " << drift << ", variant " << variant
-                                    << ", lane " << l) {
-            const FineResult alone = fine_align(setup, *meas[l], start[l]);
-            const bool dies = l < 2 && (v.lane[l].nan_sample_epoch > 0 || v.lane[l].nan_start);
-            BOOST_TEST(alone.diverged == dies);
-            if (dies && v.lane[l].nan_sample_epoch > 0)  // that epoch is recorded, then it stops
-              BOOST_TEST(alone.epochs.size() ==
-                         static_cast<std::size_t>(v.lane[l].nan_sample_epoch));
-            if (dies && v.lane[l].nan_start) BOOST_TEST(alone.epochs.empty());
-            require_same_bits(lanes[l], alone);
+  for (const bool multi_axis : {false, true})
+    for (const char* sample : {"instantaneous", "period_mean"})
+      for (const bool drift : {false, true}) {
+        json o = json::object();
+        if (multi_axis)
+          o["schedule"]["fine"] = {{"preset", "multi_axis"},
+                                   {"axes", {"y", "x", "z"}},
+                                   {"rate_deg_per_s", 6.0},
+                                   {"segment_s", 2.5}};
+        o["accelerometer"]["sample"] = sample;
+        o["fine"]["feedback_drift"] = drift;
+        o["timing"] = {{"coarse_duration_s", 10.0}, {"total_duration_s", 60.0}};
+        const Case c = test::make_case(o);
+        const FineSetup setup = FineSetup::of(c);
+        o["accelerometer"]["sample"] =
+            std::string(sample) == "instantaneous" ? "period_mean" : "instantaneous";
+        const Case other = test::make_case(o);
+        // How each lane dies in a variant: at the NaN sample of a filter epoch (its state is
+        // then not finite), or from a NaN start (S is not positive at the first update).
+        struct Death {
+          int nan_sample_epoch = 0;  // 0: none
+          bool nan_start = false;
+        };
+        struct Variant {
+          bool mixed;  // lane 1 samples the other way: the update goes lane by lane
+          Death lane[2];
+        };
+        const Variant variants[] = {
+            {false, {{}, {}}},
+            {false, {{}, {5, false}}},
+            {false, {{}, {0, true}}},
+            {true, {{}, {}}},
+            {true, {{}, {0, true}}},
+            {true, {{}, {4, false}}},
+            {false, {{3, false}, {8, false}}},  // both die, at different epochs
+            {false, {{0, true}, {}}},           // lane 0 dies, lane 1 goes on
+            {false, {{6, false}, {}}},
+        };
+        // The outputs are reused from variant to variant, as the Monte Carlo's workspaces
+        // are: a lane's epochs are overwritten, grown or cut to the new run's.
+        FineResult lanes[kFineLanes];
+        for (std::size_t variant = 0; variant < std::size(variants); ++variant) {
+          const Variant& v = variants[variant];
+          RunResult runs[kFineLanes];
+          const Measurements* meas[kFineLanes];
+          Mat3 start[kFineLanes];
+          FineResult* out[kFineLanes];
+          for (int l = 0; l < kFineLanes; ++l) {
+            // the other case for lane 1 of a mixed variant (the same timeline)
+            runs[l] =
+                run_alignment(v.mixed && l == 1 ? other : c, 7, static_cast<std::uint64_t>(l));
+            BOOST_REQUIRE(runs[l].ok);
+            start[l] = runs[l].coarse.C_c_i_end;
+            out[l] = &lanes[l];
+            const Death& d = v.lane[l < 2 ? l : 0];
+            const Timeline& tl = runs[l].sim.meas.timeline;
+            if (l < 2 && d.nan_sample_epoch > 0)
+              runs[l].sim.meas.f_meas_p[tl.fine_epoch_period(d.nan_sample_epoch) - 1].setConstant(
+                  std::nan(""));
+            if (l < 2 && d.nan_start) start[l](0, 0) = std::nan("");
+          }
+          for (int l = 0; l < kFineLanes; ++l) meas[l] = &runs[l].sim.meas;
+          fine_align_lanes(setup, meas, start, out);
+          for (int l = 0; l < kFineLanes; ++l) {
+            BOOST_TEST_CONTEXT((multi_axis ? "multi-axis, " : "single axis, ")
+                               << sample << ", drift feedback " << drift << ", variant " << variant
+                               << ", lane " << l) {
+              const FineResult alone = fine_align(setup, *meas[l], start[l]);
+              const bool dies = l < 2 && (v.lane[l].nan_sample_epoch > 0 || v.lane[l].nan_start);
+              BOOST_TEST(alone.diverged == dies);
+              if (dies && v.lane[l].nan_sample_epoch > 0)  // that epoch is recorded, then it stops
+                BOOST_TEST(alone.epochs.size() ==
+                           static_cast<std::size_t>(v.lane[l].nan_sample_epoch));
+              if (dies && v.lane[l].nan_start) BOOST_TEST(alone.epochs.empty());
+              require_same_bits(lanes[l], alone);
+            }
           }
         }
       }
-    }
 }
