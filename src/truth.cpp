@@ -72,6 +72,41 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
   }
 }
 
+namespace truth_detail {
+
+// A single chain waits at every period for the product before it (its latency, not its
+// arithmetic, sets the time), so the periods are split into kSegments runs of periods
+// multiplied side by side, each in a register; then each later segment is turned by the
+// product of all before it, Ub[k] = Ub[start] (dq_start+1 ... dq_k). Exact to rounding
+// like the single chain (the grouping of the products differs).
+void chain_boundaries(std::vector<Quat>& Ub) {
+  constexpr int kSegments = 4;
+  const int K = static_cast<int>(Ub.size()) - 1;
+  Ub[0] = Quat::Identity();
+  const int len = K / kSegments;  // segment s: periods s len + 1 .. (s + 1) len, the last to K
+  if (len < 16) {
+    Quat q = Quat::Identity();
+    for (int k = 1; k <= K; ++k) Ub[k] = q = q * Ub[k];
+    return;
+  }
+  Quat q[kSegments];
+  for (Quat& qs : q) qs = Quat::Identity();
+  for (int i = 1; i <= len; ++i)
+    for (int s = 0; s < kSegments; ++s) {
+      Quat& x = Ub[s * len + i];
+      x = q[s] = q[s] * x;
+    }
+  for (int k = kSegments * len + 1; k <= K; ++k)
+    Ub[k] = q[kSegments - 1] = q[kSegments - 1] * Ub[k];
+  for (int s = 1; s < kSegments; ++s) {
+    const Quat start = Ub[s * len];  // whole: segment s - 1 is turned already
+    const int end = s + 1 == kSegments ? K : (s + 1) * len;
+    for (int k = s * len + 1; k <= end; ++k) Ub[k] = start * Ub[k];
+  }
+}
+
+}  // namespace truth_detail
+
 namespace {
 
 /// Shared pieces of both integrators.
@@ -143,38 +178,6 @@ void period_increments(const std::vector<Vec3>& u, double T, std::vector<Quat>& 
   }
   for (std::size_t k = 0; k < K; ++k)
     if (!(th2[k] < kSeriesTheta2)) dq[k + 1] = quat_from_rotvec(Vec3(px[k], py[k], pz[k]));
-}
-
-/// Ub[k] = dq_1 dq_2 ... dq_k for k = 1..K, from dq_k held in Ub[k] (Ub[0] = 1). A single
-/// chain waits at every period for the product before it (its latency, not its
-/// arithmetic, sets the time), so the periods are split into kSegments runs of periods
-/// multiplied side by side, each in a register; then each later segment is turned by the
-/// product of all before it, Ub[k] = Ub[start] (dq_start+1 ... dq_k). Exact to rounding
-/// like the single chain (the grouping of the products differs).
-void chain_boundaries(std::vector<Quat>& Ub) {
-  constexpr int kSegments = 4;
-  const int K = static_cast<int>(Ub.size()) - 1;
-  Ub[0] = Quat::Identity();
-  const int len = K / kSegments;  // segment s: periods s len + 1 .. (s + 1) len, the last to K
-  if (len < 16) {
-    Quat q = Quat::Identity();
-    for (int k = 1; k <= K; ++k) Ub[k] = q = q * Ub[k];
-    return;
-  }
-  Quat q[kSegments];
-  for (Quat& qs : q) qs = Quat::Identity();
-  for (int i = 1; i <= len; ++i)
-    for (int s = 0; s < kSegments; ++s) {
-      Quat& x = Ub[s * len + i];
-      x = q[s] = q[s] * x;
-    }
-  for (int k = kSegments * len + 1; k <= K; ++k)
-    Ub[k] = q[kSegments - 1] = q[kSegments - 1] * Ub[k];
-  for (int s = 1; s < kSegments; ++s) {
-    const Quat start = Ub[s * len];  // whole: segment s - 1 is turned already
-    const int end = s + 1 == kSegments ? K : (s + 1) * len;
-    for (int k = s * len + 1; k <= end; ++k) Ub[k] = start * Ub[k];
-  }
 }
 
 /// Sample-time bookkeeping common to both integrators.
@@ -335,8 +338,8 @@ void simulate_truth(const Case& c, const RunDraws& d, Trajectory& out, Sampling 
     // on the chain's critical path are what this loop would otherwise wait for.
     static thread_local std::vector<Quat> Ub;  // workspace, reused across runs
     Ub.resize(K + 1);
-    period_increments(tc.u, tc.T, Ub);  // Ub[k] = exp(u_k T), k = 1..K
-    chain_boundaries(Ub);               // Ub[k] = exp(u_1 T) ... exp(u_k T)
+    period_increments(tc.u, tc.T, Ub);   // Ub[k] = exp(u_k T), k = 1..K
+    truth_detail::chain_boundaries(Ub);  // Ub[k] = exp(u_1 T) ... exp(u_k T)
     FactoredSystem sys(tc, Ub, C_p_i0);
     Cvode cv(sys, 3, c.truth.rtol, c.truth.atol_rad, c.truth.max_steps);
     cv.set_step_budget(truth_step_budget(c.truth));

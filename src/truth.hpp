@@ -89,4 +89,10 @@ Trajectory simulate_truth(const Case& c, const RunDraws& draws);
 void simulate_truth(const Case& c, const RunDraws& draws, Trajectory& out,
                     Sampling sampling = Sampling::kEvery);
 
+namespace truth_detail {
+/// Ub[k] = dq_1 dq_2 ... dq_k for k = 1..K, from dq_k held in Ub[k] (Ub[0] set to 1):
+/// simulate_truth's chain of period boundaries, in segments side by side (truth.cpp).
+void chain_boundaries(std::vector<Quat>& Ub);
+}  // namespace truth_detail
+
 }  // namespace platalign

@@ -4,6 +4,7 @@
 #include <boost/test/unit_test.hpp>
 #include <chrono>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "case.hpp"
@@ -166,6 +167,34 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 
 }  // namespace
+
+// The boundary chain in segments side by side (truth_detail::chain_boundaries) is the
+// single chain's product to rounding at every period, for every K: below the segmented
+// threshold, at it, and with leftover periods (K not a multiple of the segment count).
+// Each product rounds at ~2 eps, so the two groupings differ by a few eps per period.
+BOOST_AUTO_TEST_CASE(boundary_chain_in_segments_is_the_single_chain) {
+  std::mt19937_64 gen(42);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr double kEps = 2.220446049250313e-16;
+  double worst = 0.0;  // |difference| / (k eps)
+  for (int K : {0, 1, 2, 3, 63, 64, 65, 66, 67, 79, 80, 100, 257, 4800, 4803}) {
+    std::vector<Quat> dq(static_cast<std::size_t>(K) + 1, Quat::Identity());
+    for (int k = 1; k <= K; ++k)  // turns of up to 0.02 rad about random axes
+      dq[k] = quat_from_rotvec(0.02 * Vec3(u(gen), u(gen), u(gen)));
+    std::vector<Quat> single = dq, segmented = dq;
+    Quat q = Quat::Identity();
+    for (int k = 1; k <= K; ++k) single[k] = q = q * single[k];
+    single[0] = Quat::Identity();
+    truth_detail::chain_boundaries(segmented);
+    BOOST_TEST(segmented[0].coeffs() == Quat::Identity().coeffs());
+    for (int k = 1; k <= K; ++k) {
+      const double d = (segmented[k].coeffs() - single[k].coeffs()).norm();
+      worst = std::max(worst, d / (k * kEps));
+      BOOST_TEST(d <= 8.0 * k * kEps, "K=" << K << " k=" << k << " |difference|=" << d);
+    }
+  }
+  BOOST_TEST_MESSAGE("boundary chain in segments: worst |difference| / (k eps) = " << worst);
+}
 
 BOOST_AUTO_TEST_CASE(initial_attitude_is_RU_RE_RN) {
   const double r = 3 * kDeg, p = -4 * kDeg, a = 70 * kDeg;
