@@ -5,7 +5,8 @@
 namespace platalign {
 
 Vec3 log_so3(const Mat3& C) {
-  // Small angles (every attitude error the alignment scores): the antisymmetric part
+  // C is a rotation to rounding (as every caller's is). Small angles (every attitude
+  // error the alignment scores): the antisymmetric part
   // a = vee(C - C^T)/2 = sin(theta) n, and theta/sin(theta) = asin(s)/s by its series in
   // s^2 = |a|^2 <= kLogSeriesS2 (the next term, 35 s^8/1152, is below 4e-22). The trace
   // test keeps theta < pi/2, where |a| determines theta.
@@ -47,7 +48,14 @@ int polar_factor_newton(const Mat3& M, Mat3& R) {
   // step (e' ~ e^2 / 2), so once a step moves X by at most 1e-8 the result is orthogonal
   // to rounding.
   constexpr int kMaxSteps = 40;
-  Mat3 X = M;
+  // The scaling's ratio of squared norms over- or underflows for |M| outside about
+  // 1e-77 .. 1e77: such an M is first scaled by a power of two (exact; the polar factor
+  // is that of M). Inside that range M is taken as it is.
+  const double largest = M.cwiseAbs().maxCoeff();
+  const bool extreme =
+      std::isfinite(largest) && largest > 0.0 && (largest > 0x1p200 || largest < 0x1p-200);
+  const int e = extreme ? std::ilogb(largest) : 0;
+  Mat3 X = extreme ? Mat3(M.unaryExpr([e](double v) { return std::scalbn(v, -e); })) : M;
   bool scaled = true;
   for (int step = 1; step <= kMaxSteps; ++step) {
     Mat3 X_invT;  // X^-T = cofactors / det

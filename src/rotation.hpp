@@ -25,7 +25,8 @@ inline constexpr double kLogSeriesS2 = 1e-5;
 /// Unit quaternion of a rotation vector (same rotation as exp_so3).
 Quat quat_from_rotvec(const Vec3& phi);
 
-/// Nearest rotation matrix (Frobenius) to M, by SVD (polar decomposition, det = +1).
+/// Nearest rotation matrix (Frobenius) to M: for det M > 0 the orthogonal polar factor,
+/// by Newton's iteration; otherwise (and if it does not converge) by the SVD, det = +1.
 Mat3 nearest_rotation(const Mat3& M);
 namespace rotation_detail {
 /// The orthogonal polar factor R of M (M = R S, S symmetric positive definite) by Newton's

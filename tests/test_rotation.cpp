@@ -212,6 +212,16 @@ BOOST_AUTO_TEST_CASE(nearest_rotation_is_the_polar_factor_at_any_conditioning) {
       BOOST_TEST(orthonormality_error(got) <= 8 * kEps);
       BOOST_TEST(std::abs(got.determinant() - 1.0) <= 8 * kEps);
     }
+  // Inputs whose squared norms over- or underflow take the fast path too (scaled first).
+  for (double scale : {1e-300, 1e-150, 1e-80, 1e80, 1e150, 1e300}) {
+    const Mat3 R = exp_so3(random_rotvec(units::pi));
+    const Mat3 Q = exp_so3(random_rotvec(units::pi));
+    const Mat3 S = scale * Q * Vec3(1.0, 1.2, 1.5).asDiagonal() * Q.transpose();
+    Mat3 newton;
+    const int steps = rotation_detail::polar_factor_newton(R * S, newton);
+    BOOST_TEST((steps >= 1 && steps <= 10), "scale=" << scale << " steps=" << steps);
+    BOOST_TEST(max_abs(nearest_rotation(R * S) - R) <= 64 * kEps * 1.5, "scale=" << scale);
+  }
   BOOST_TEST_MESSAGE("nearest rotation of R S: worst |got - R| / cond(S) = "
                      << worst << ", at most " << max_steps << " Newton steps");
 }
