@@ -1,7 +1,6 @@
 #include "rng.hpp"
 
 #include <cmath>
-#include <vector>
 
 namespace platalign {
 
@@ -13,8 +12,88 @@ std::uint64_t splitmix64(std::uint64_t& state) {
 }
 
 namespace {
+
 std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+/// The triple (seed, run index, source) mixed through SplitMix64, so that neighbouring
+/// indices give unrelated states.
+std::uint64_t stream_key(std::uint64_t seed, std::uint64_t run_index, NoiseSource source) {
+  std::uint64_t sm = seed;
+  std::uint64_t h = splitmix64(sm);
+  sm = h ^ (run_index * 0xD1B54A32D192ED03ULL);
+  h = splitmix64(sm);
+  sm = h ^ (static_cast<std::uint64_t>(source) * 0x8CB92BA72F3D8DD7ULL);
+  return splitmix64(sm);
+}
+
+/// Uniform in [0, 1) from the 53 high bits of a draw.
+double unit(std::uint64_t u) { return static_cast<double>(u >> 11) * 0x1.0p-53; }
+
+/// The abscissa a 64-bit draw proposes: the low 8 bits pick the layer `i`, the high 53 the
+/// signed fraction of the layer's width (disjoint bits, Doornik 2005).
+struct Proposal {
+  int i;
+  double x;
+};
+inline Proposal propose(std::uint64_t u, const rng_detail::ZigguratTables& z) {
+  const int i = static_cast<int>(u & 0xFF);
+  return {i, static_cast<double>(static_cast<std::int64_t>(u) >> 11) * 0x1.0p-52 * z.x[i]};
+}
+
+/// The rest of ziggurat() for a proposal outside its layer's rectangle: kept from the
+/// wedge with probability (f(x) - f_low) / (f_high - f_low), or taken from the tail beyond
+/// r by Marsaglia's (1964) method for the base strip; on a rejection, new proposals as
+/// ziggurat() makes them. Out of line: about 1 % of the draws come here.
+template <class Next>
+[[gnu::noinline]] double ziggurat_beyond_rectangle(Proposal p, Next& next) {
+  const auto& z = rng_detail::ziggurat_tables();
+  constexpr double r = rng_detail::ZigguratTables::kR;
+  for (;;) {
+    if (p.i == 0) {  // the tail beyond r
+      double a, b;
+      do {
+        a = -std::log(1.0 - unit(next())) / r;  // 1 - U in (0, 1]
+        b = -std::log(1.0 - unit(next()));
+      } while (b + b < a * a);
+      return p.x < 0.0 ? -(r + a) : r + a;
+    }
+    const double y = z.f[p.i] + unit(next()) * (z.f[p.i + 1] - z.f[p.i]);
+    if (y < std::exp(-0.5 * p.x * p.x)) return p.x;
+    p = propose(next(), z);
+    if (std::fabs(p.x) < z.x[p.i + 1]) return p.x;
+  }
+}
+
+/// One standard normal by the ziggurat (Marsaglia & Tsang 2000) on 64-bit draws of
+/// `next`: a proposal inside its layer's rectangle is returned at once (about 99 %), any
+/// other goes on in ziggurat_beyond_rectangle().
+template <class Next>
+inline double ziggurat(Next& next, const rng_detail::ZigguratTables& z) {
+  const Proposal p = propose(next(), z);
+  if (std::fabs(p.x) < z.x[p.i + 1]) return p.x;
+  return ziggurat_beyond_rectangle(p, next);
+}
+
 }  // namespace
+
+namespace rng_detail {
+
+const ZigguratTables& ziggurat_tables() {
+  static const ZigguratTables t = [] {
+    ZigguratTables z;
+    const auto f = [](double x) { return std::exp(-0.5 * x * x); };
+    constexpr double r = ZigguratTables::kR, v = ZigguratTables::kV;
+    z.x[0] = v / f(r);
+    z.x[1] = r;
+    for (int i = 1; i < 255; ++i) z.x[i + 1] = std::sqrt(-2.0 * std::log(v / z.x[i] + f(z.x[i])));
+    z.x[256] = 0.0;
+    for (int i = 0; i <= 256; ++i) z.f[i] = f(z.x[i]);
+    return z;
+  }();
+  return t;
+}
+
+}  // namespace rng_detail
 
 Rng::Rng(std::uint64_t seed) {
   std::uint64_t sm = seed;
@@ -22,142 +101,59 @@ Rng::Rng(std::uint64_t seed) {
 }
 
 Rng::Rng(std::uint64_t seed, std::uint64_t run_index, NoiseSource source) {
-  // Mix the triple through SplitMix64 so neighbouring indices give unrelated states.
-  std::uint64_t sm = seed;
-  std::uint64_t h = splitmix64(sm);
-  sm = h ^ (run_index * 0xD1B54A32D192ED03ULL);
-  h = splitmix64(sm);
-  sm = h ^ (static_cast<std::uint64_t>(source) * 0x8CB92BA72F3D8DD7ULL);
-  h = splitmix64(sm);
-  sm = h;
+  std::uint64_t sm = stream_key(seed, run_index, source);
   for (auto& w : s_) w = splitmix64(sm);
 }
 
-std::uint64_t Rng::next_u64() {
-  // xoshiro256** 1.0
-  const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-  const std::uint64_t t = s_[1] << 17;
-  s_[2] ^= s_[0];
-  s_[3] ^= s_[1];
-  s_[1] ^= s_[2];
-  s_[0] ^= s_[3];
-  s_[2] ^= t;
-  s_[3] = rotl(s_[3], 45);
+namespace {
+/// xoshiro256** 1.0 on a state of four words.
+inline std::uint64_t xoshiro256ss(std::array<std::uint64_t, 4>& s) {
+  const std::uint64_t result = rotl(s[1] * 5, 7) * 9;
+  const std::uint64_t t = s[1] << 17;
+  s[2] ^= s[0];
+  s[3] ^= s[1];
+  s[1] ^= s[2];
+  s[0] ^= s[3];
+  s[2] ^= t;
+  s[3] = rotl(s[3], 45);
   return result;
 }
+}  // namespace
 
-double Rng::uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
+std::uint64_t Rng::next_u64() { return xoshiro256ss(s_); }
 
-void Rng::draw_pair(double& u, double& v, double& s) {
-  do {
-    u = 2.0 * uniform() - 1.0;
-    v = 2.0 * uniform() - 1.0;
-    s = u * u + v * v;
-  } while (!accept(s));
-}
+double Rng::uniform() { return unit(next_u64()); }
 
 double Rng::normal() {
-  if (has_spare_) {
-    has_spare_ = false;
-    if (spare_pending_) {
-      spare_pending_ = false;
-      return spare_v_ * std::sqrt(-2.0 * std::log(spare_s_) / spare_s_);
-    }
-    return spare_;
-  }
-  double u, v, s;
-  draw_pair(u, v, s);
-  const double m = std::sqrt(-2.0 * std::log(s) / s);
-  spare_ = v * m;
-  has_spare_ = true;
-  return u * m;
-}
-
-void Rng::draw_pairs(std::vector<double>& uvs, std::size_t pairs) {
-  // Written unconditionally and kept by advancing the count only on acceptance: no branch
-  // on the rejection test, which would stall the pipeline once in five pairs.
-  uvs.resize(3 * (pairs + 1));
-  std::size_t accepted = 0;
-  while (accepted < pairs) {
-    const double u = 2.0 * uniform() - 1.0;
-    const double v = 2.0 * uniform() - 1.0;
-    const double s = u * u + v * v;
-    double* p = &uvs[3 * accepted];
-    p[0] = u;
-    p[1] = v;
-    p[2] = s;
-    accepted += static_cast<std::size_t>(accept(s));
-  }
+  auto next = [this] { return xoshiro256ss(s_); };
+  return ziggurat(next, rng_detail::ziggurat_tables());
 }
 
 void Rng::fill_normals(double* out, std::size_t n) {
-  std::size_t i = 0;
-  if (n > 0 && has_spare_) out[i++] = normal();
-  const std::size_t pairs = (n - i + 1) / 2;
-  // Pass 1: the accepted pairs, the uniforms in exactly normal()'s order.
-  thread_local std::vector<double> uvs;
-  draw_pairs(uvs, pairs);
-  // Pass 2: the values, as normal() forms them.
-  for (std::size_t a = 0; a < pairs; ++a) {
-    const double* p = &uvs[3 * a];
-    const double m = std::sqrt(-2.0 * std::log(p[2]) / p[2]);
-    out[i++] = p[0] * m;
-    if (i < n) {
-      out[i++] = p[1] * m;
-    } else {  // n odd: the pair's second value is the spare, as after normal()
-      spare_ = p[1] * m;
-      spare_pending_ = false;
-      has_spare_ = true;
-    }
-  }
-}
-
-void Rng::fill_normals(double* out, std::size_t n, const unsigned char* wanted) {
-  std::size_t i = 0;
-  if (n > 0 && has_spare_) {
-    if (wanted[0])
-      out[0] = normal();
-    else
-      skip_normal();
-    i = 1;
-  }
-  const std::size_t pairs = (n - i + 1) / 2;
-  thread_local std::vector<double> uvs;
-  draw_pairs(uvs, pairs);
-  for (std::size_t a = 0; a < pairs; ++a, i += 2) {
-    const double* p = &uvs[3 * a];
-    const bool second = i + 1 < n;  // else the pair's second value is the spare
-    if (wanted[i] || (second && wanted[i + 1])) {
-      const double m = std::sqrt(-2.0 * std::log(p[2]) / p[2]);  // as normal() forms it
-      if (wanted[i]) out[i] = p[0] * m;
-      if (second && wanted[i + 1]) out[i + 1] = p[1] * m;
-    }
-    if (!second) {  // as after skip_normal(): the spare formed when it is read, same bits
-      spare_v_ = p[1];
-      spare_s_ = p[2];
-      spare_pending_ = true;
-      has_spare_ = true;
-    }
-  }
-}
-
-void Rng::skip_normal() {
-  if (has_spare_) {
-    has_spare_ = spare_pending_ = false;
-    return;
-  }
-  double u, v, s;
-  draw_pair(u, v, s);
-  spare_v_ = v;
-  spare_s_ = s;
-  spare_pending_ = true;
-  has_spare_ = true;
+  // The state in locals (registers) for the whole fill, the rectangle test inline: the
+  // same draws in the same order as n calls of normal().
+  std::array<std::uint64_t, 4> s = s_;
+  auto next = [&s] { return xoshiro256ss(s); };
+  const auto& z = rng_detail::ziggurat_tables();
+  for (std::size_t i = 0; i < n; ++i) out[i] = ziggurat(next, z);
+  s_ = s;
 }
 
 Eigen::Vector3d Rng::normal3(const Eigen::Vector3d& mean, const Eigen::Vector3d& sigma) {
   Eigen::Vector3d x;
   for (int i = 0; i < 3; ++i) x(i) = mean(i) + sigma(i) * normal();
   return x;
+}
+
+CounterNormals::CounterNormals(std::uint64_t seed, std::uint64_t run_index, NoiseSource source)
+    : key_(stream_key(seed, run_index, source)) {}
+
+void CounterNormals::draw(std::uint64_t k, double* out, int n) const {
+  std::uint64_t start = key_ ^ (k * 0xD6E8FEB86659FD93ULL);
+  std::uint64_t state = splitmix64(start);  // index k's own place in the sequence
+  auto next = [&state] { return splitmix64(state); };
+  const auto& z = rng_detail::ziggurat_tables();
+  for (int i = 0; i < n; ++i) out[i] = ziggurat(next, z);
 }
 
 }  // namespace platalign

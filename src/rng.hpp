@@ -6,12 +6,14 @@
 /// Stream of a run: state = SplitMix64 expansion of
 ///   mix(case seed, run index, noise source)
 /// so each (seed, run, source) triple has its own independent stream, whatever thread
-/// or order the run is computed in. Normals: Marsaglia polar method on 53-bit uniforms
-/// (own code; std::normal_distribution differs between standard libraries).
+/// or order the run is computed in. Normals: the ziggurat of Marsaglia & Tsang (2000) with
+/// 256 layers on 64-bit draws (own code; std::normal_distribution differs between
+/// standard libraries). Per-sample noise (the accelerometer's) comes from CounterNormals:
+/// index k's values depend on (seed, run, source, k) only, so a sample's noise is the same
+/// whichever other samples are formed.
 #include <Eigen/Dense>
 #include <array>
 #include <cstdint>
-#include <vector>
 
 namespace platalign {
 
@@ -26,6 +28,18 @@ enum class NoiseSource : std::uint64_t {
 /// SplitMix64 step (Steele, Lea, Flood 2014); also the seed mixer.
 std::uint64_t splitmix64(std::uint64_t& state);
 
+namespace rng_detail {
+/// The ziggurat's 256 layers: x[0] = v / f(r) (the base strip's width, tail included),
+/// x[1] = r, x[i + 1] = f^-1(v / x[i] + f(x[i])), x[256] = 0, and f[i] = f(x[i]) with
+/// f(x) = exp(-x^2 / 2); every layer has the area v.
+struct ZigguratTables {
+  static constexpr double kR = 3.6541528853610088;  ///< the base strip's edge
+  static constexpr double kV = 0.00492867323399;    ///< each layer's area
+  std::array<double, 257> x{}, f{};
+};
+const ZigguratTables& ziggurat_tables();
+}  // namespace rng_detail
+
 class Rng {
  public:
   /// Stream for (seed, run index, source).
@@ -38,36 +52,28 @@ class Rng {
   double uniform();
   /// Uniform in [lo, hi).
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  /// Standard normal.
+  /// Standard normal (ziggurat).
   double normal();
-  /// n standard normals into out[0..n): bit for bit n calls of normal(), in two passes
-  /// (the pairs accepted without a branch, then their logarithms) so that the rejection
-  /// test does not stall the pipeline.
+  /// n standard normals into out[0..n): n calls of normal().
   void fill_normals(double* out, std::size_t n);
-  /// n normals of which only those with `wanted[i]` are formed into out[i] (the others
-  /// are not written): bit for bit n calls of normal() where wanted and skip_normal()
-  /// where not, the stream after it included; the pairs' uniforms are drawn in one
-  /// branch-free pass and a logarithm is taken only for a pair with a wanted value.
-  void fill_normals(double* out, std::size_t n, const unsigned char* wanted);
-  /// Advance the stream past one normal without computing it: the values that follow
-  /// are bit for bit those after a call of normal() (the polar method's pair is drawn;
-  /// its logarithm is taken only if the pair's second value is read).
-  void skip_normal();
   /// Componentwise mean + sigma .* N(0, 1).
   Eigen::Vector3d normal3(const Eigen::Vector3d& mean, const Eigen::Vector3d& sigma);
 
  private:
   std::array<std::uint64_t, 4> s_{};
-  bool has_spare_ = false;
-  bool spare_pending_ = false;  ///< spare_ not formed yet: it is v sqrt(-2 ln s / s)
-  double spare_ = 0.0;
-  double spare_v_ = 0.0, spare_s_ = 0.0;
-  /// The polar method's acceptance of a pair with s = u^2 + v^2.
-  static bool accept(double s) { return s < 1.0 && s != 0.0; }
-  /// One accepted pair of the polar method.
-  void draw_pair(double& u, double& v, double& s);
-  /// `pairs` accepted pairs (u, v, s) into uvs[3a..3a+3), in draw_pair()'s order.
-  void draw_pairs(std::vector<double>& uvs, std::size_t pairs);
+};
+
+/// Counter-based normals: the values of index k come from a SplitMix64 sequence started at
+/// mix(key, k), key = mix(seed, run, source), by the same ziggurat. Drawing index k needs no
+/// other index, and gives the same values whichever others are drawn.
+class CounterNormals {
+ public:
+  CounterNormals(std::uint64_t seed, std::uint64_t run_index, NoiseSource source);
+  /// n standard normals of index k into out[0..n).
+  void draw(std::uint64_t k, double* out, int n) const;
+
+ private:
+  std::uint64_t key_;
 };
 
 }  // namespace platalign

@@ -45,29 +45,24 @@ void draw_run(const Case& c, std::uint64_t seed, std::uint64_t run_index, RunDra
     const double s = d.errors.sigma_g_rad_per_s;
     static_assert(sizeof(Vec3) == 3 * sizeof(double));
     double* x = d.gyro_noise_rad_per_s.front().data();
-    rng.fill_normals(x, 3 * static_cast<std::size_t>(K));  // normal() for every component
+    rng.fill_normals(x, 3 * static_cast<std::size_t>(K));
     for (std::size_t i = 0; i < 3 * static_cast<std::size_t>(K); ++i) x[i] *= s;
   }
   {
-    Rng rng(seed, run_index, NoiseSource::kAccelNoise);
+    // Sample k's noise from its own counter-based stream: only the samples formed are
+    // drawn, and each has the values it would have if every sample were formed.
+    const CounterNormals accel(seed, run_index, NoiseSource::kAccelNoise);
     const double s = d.errors.sigma_a_mps2;
     const Timeline tl = c.timeline();
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-    // normal() for the components of the samples formed, skip_normal() for the others,
-    // in one pass (Rng::fill_normals with a mask).
-    thread_local std::vector<unsigned char> wanted;
-    wanted.resize(3 * static_cast<std::size_t>(K));
-    for (int k = 1; k <= K; ++k)
-      std::fill_n(&wanted[3 * static_cast<std::size_t>(k - 1)], 3,
-                  static_cast<unsigned char>(forms(sampling, tl, k)));
-    double* x = d.accel_noise_mps2.front().data();
-    rng.fill_normals(x, 3 * static_cast<std::size_t>(K), wanted.data());
     for (int k = 1; k <= K; ++k) {
       Vec3& v = d.accel_noise_mps2[k - 1];
-      if (wanted[3 * static_cast<std::size_t>(k - 1)])
+      if (forms(sampling, tl, k)) {
+        accel.draw(static_cast<std::uint64_t>(k), v.data(), 3);
         v *= s;
-      else
+      } else {
         v.setConstant(nan);
+      }
     }
   }
 }
