@@ -61,6 +61,7 @@ add_library(platalign_core
   alignment.cpp
   shard.cpp
   stats.cpp
+  heap.cpp
   mc_stats.cpp
   montecarlo.cpp
   montecarlo_memory.cpp

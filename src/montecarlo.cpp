@@ -11,6 +11,7 @@
 #include <system_error>
 #include <thread>
 
+#include "heap.hpp"
 #include "io/publish.hpp"  // interrupt_signal
 
 namespace platalign {
@@ -96,6 +97,27 @@ std::size_t exact_capacity(const StatsLayout& layout, std::size_t bytes) {
 }  // namespace
 
 int blocks_of(int runs) { return (runs + kStatsBlockRuns - 1) / kStatsBlockRuns; }
+
+std::size_t worker_heap_bytes(const Case& c, const StatsLayout& layout) {
+  // Per torque period and run: the draws (gyro and accelerometer noise), the measurements
+  // (commands, specific forces), the truth (C_p_n, the true specific force): 5 Vec3 and a
+  // Mat3. Per period and thread: the truth's workspace (rates, the chain, the C_i_n table,
+  // the sample rotations), about as much again. Per fine epoch and run: the filter's epoch
+  // (its 9x9 and more) and its score. Per cell: a block's values and moments; per
+  // percentile cell its buffer. The constants round the types' sizes up (the measured
+  // first-touch faults of a baseline worker, about 7.5 MB, are below the 8.7 MB this gives).
+  constexpr std::size_t kPerPeriodRun = 5 * sizeof(Vec3) + sizeof(Mat3);
+  constexpr std::size_t kPerPeriodThread = 256;
+  constexpr std::size_t kPerEpochRun = 1536;
+  constexpr std::size_t kSlack = std::size_t{1} << 20;
+  const auto K = static_cast<std::size_t>(std::max(0, c.torque_periods()));
+  const auto E = static_cast<std::size_t>(std::max(0, layout.fine_epochs));
+  const auto cells = static_cast<std::size_t>(layout.cells());
+  const auto quantile_cells = static_cast<std::size_t>(layout.quantile_cells());
+  return kFineLanes * (K * kPerPeriodRun + E * kPerEpochRun) + K * kPerPeriodThread +
+         cells * (kStatsBlockRuns * sizeof(double) + sizeof(Moments)) +
+         quantile_cells * (kStatsBlockRuns * sizeof(float) + sizeof(AbsQuantiles)) + kSlack;
+}
 
 int resolved_threads(int threads) {
   return threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -188,7 +210,10 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
   std::atomic<bool> sketched{false};
   std::atomic<bool> stop{false};  // a thread could not start, a worker failed, or a signal
   std::exception_ptr failure;     // the first exception of a worker, rethrown after join
+  const std::size_t heap_bytes = worker_heap_bytes(c, d.layout);
   auto work = [&](int worker) {
+    // Before its workspace exists: the workspace then lands on resident pages (heap.hpp).
+    heap::populate_arena(heap_bytes);
     RunResult lanes[kFineLanes];  // this thread's workspace: its buffers are reused
     RunRow row;
     BlockStats block;

@@ -143,6 +143,12 @@ McData monte_carlo_statistics(const Case& c, const std::vector<RunRow>& rows, co
 int blocks_of(int runs);
 /// Worker threads for a `--threads` value: itself, or all cores for 0.
 int resolved_threads(int threads);
+/// What one worker's workspace takes on the heap, estimated from the case and the layout:
+/// kFineLanes runs' per-period and per-epoch buffers, the thread's truth workspace and a
+/// block's statistics. The bytes each worker populates before its first run
+/// (heap::populate_arena): an estimate, not a bound; a workspace beyond it faults the rest
+/// in on first touch, as without it.
+std::size_t worker_heap_bytes(const Case& c, const StatsLayout& layout);
 
 /// The McData of a Monte Carlo before any run: its epochs, layout and percentile capacity.
 McData start_monte_carlo(const Case& c, const McOptions& opt);
