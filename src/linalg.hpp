@@ -74,59 +74,83 @@ void solve_lower_transpose_in_place(const Eigen::Matrix<double, N, N>& L,
   }
 }
 
-/// e^T A^-1 e for symmetric positive definite A, as |L^-1 e|^2 (one factorisation, one
-/// forward substitution); +infinity when A is not positive definite (an inconsistency
-/// without bound, never a silently wrong number).
+/// The sum of q[0..9) in a fixed order, (q0 + q2) + (q4 + q6), (q1 + q3) + (q5 + q7), their
+/// sum, then q8: the same in the scalar and the lanes forms below.
+template <class T>
+T pairwise_sum9(const T q[9]) {
+  const T even = (q[0] + q[2]) + (q[4] + q[6]), odd = (q[1] + q[3]) + (q[5] + q[7]);
+  return (even + odd) + q[8];
+}
+
+/// e^T A^-1 e for symmetric positive definite A, from A = L D L^T (L unit lower
+/// triangular, D diagonal; left-looking, no square root): L y = e by forward substitution
+/// without divisions, then the sum of y_i^2 / d_i, each as y_i (y_i / d_i) with 1 / d_i
+/// formed once. One division per column, where the Cholesky form takes a square root and
+/// two divisions (the chain that bounded it). +infinity when a pivot is not positive (A not
+/// positive definite, or NaN): an inconsistency without bound, never a silently wrong
+/// number. Reads the lower triangle of A.
 template <int N>
 double inverse_quadratic_form(const Eigen::Matrix<double, N, N>& A,
                               const Eigen::Matrix<double, N, 1>& e) {
-  Eigen::Matrix<double, N, N> L;
-  if (!cholesky_lower(A, L)) return HUGE_VAL;
-  Eigen::Matrix<double, N, 1> y = e;
-  solve_lower_in_place(L, y);
-  return y.squaredNorm();
+  static_assert(N == 9, "the pairwise sum is written for 9");
+  double L[N * N], D[N], inv_d[N], W[N], y[N], q[N];  // L row-major: L[i * N + k], k < i
+  for (int j = 0; j < N; ++j) {
+    for (int k = 0; k < j; ++k) W[k] = L[j * N + k] * D[k];  // L_jk d_k
+    double d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j * N + k] * W[k];
+    if (!(d > 0.0)) return HUGE_VAL;
+    D[j] = d;
+    inv_d[j] = 1.0 / d;
+    for (int i = j + 1; i < N; ++i) {
+      double s = A(i, j);
+      for (int k = 0; k < j; ++k) s -= L[i * N + k] * W[k];
+      L[i * N + j] = s * inv_d[j];
+    }
+  }
+  for (int i = 0; i < N; ++i) {
+    double v = e(i);
+    for (int k = 0; k < i; ++k) v -= L[i * N + k] * y[k];
+    y[i] = v;
+    q[i] = v * (v * inv_d[i]);
+  }
+  return pairwise_sum9(q);
 }
 
 /// inverse_quadratic_form<9> of several pairs (A, e) at once, one per lane of the GCC
 /// vector type V (L doubles): every lane goes through the scalar function's operations in
-/// its order, Eigen's squaredNorm included, so each result is its bit for bit
-/// (tests/test_linalg.cpp). A[l] and e[l]: column-major 9x9 and 9-vector of lane l; only
-/// the lower triangle of A[l] is read, as by the scalar function.
+/// its order, so each result is its bit for bit (tests/test_linalg.cpp). A[l] and e[l]:
+/// column-major 9x9 and 9-vector of lane l; only the lower triangle of A[l] is read, as by
+/// the scalar function.
 template <class V, int L>
 void inverse_quadratic_form_lanes(const double* const A[L], const double* const e[L],
                                   double out[L]) {
   constexpr int N = 9;
-  V a[N * N], Lc[N * N], y[N];  // column-major, as the scalar function's (a: its lower triangle)
-  for (int j = 0; j < N; ++j)   // the lower triangle: all that the factorisation reads
-    for (int i = j; i < N; ++i)
-      for (int l = 0; l < L; ++l) a[i + N * j][l] = A[l][i + N * j];
-  for (int i = 0; i < N; ++i)
-    for (int l = 0; l < L; ++l) y[i][l] = e[l][i];
+  V Lr[N * N], D[N], inv_d[N], W[N], y[N], q[N];
   bool positive[L];
   for (int l = 0; l < L; ++l) positive[l] = true;
-  for (int j = 0; j < N; ++j) {  // cholesky_lower
-    V d = a[j + N * j];
-    for (int k = 0; k < j; ++k) d -= Lc[j + N * k] * Lc[j + N * k];
+  for (int j = 0; j < N; ++j) {
+    for (int k = 0; k < j; ++k) W[k] = Lr[j * N + k] * D[k];
+    V d;
+    for (int l = 0; l < L; ++l) d[l] = A[l][j + N * j];
+    for (int k = 0; k < j; ++k) d -= Lr[j * N + k] * W[k];
     for (int l = 0; l < L; ++l) positive[l] = positive[l] && d[l] > 0.0;
-    const V ljj = lane_sqrt(d);
-    Lc[j + N * j] = ljj;
-    const V inv = 1.0 / ljj;
+    D[j] = d;
+    inv_d[j] = 1.0 / d;
     for (int i = j + 1; i < N; ++i) {
-      V s = a[i + N * j];
-      for (int k = 0; k < j; ++k) s -= Lc[i + N * k] * Lc[j + N * k];
-      Lc[i + N * j] = s * inv;
+      V s;
+      for (int l = 0; l < L; ++l) s[l] = A[l][i + N * j];
+      for (int k = 0; k < j; ++k) s -= Lr[i * N + k] * W[k];
+      Lr[i * N + j] = s * inv_d[j];
     }
   }
-  for (int i = 0; i < N; ++i) {  // solve_lower_in_place
-    for (int k = 0; k < i; ++k) y[i] -= Lc[i + N * k] * y[k];
-    y[i] /= Lc[i + N * i];
+  for (int i = 0; i < N; ++i) {
+    V v;
+    for (int l = 0; l < L; ++l) v[l] = e[l][i];
+    for (int k = 0; k < i; ++k) v -= Lr[i * N + k] * y[k];
+    y[i] = v;
+    q[i] = v * (v * inv_d[i]);
   }
-  // Eigen's squaredNorm of a 9-vector with 2-double packets: the packets summed as
-  // (p0 + p1) + (p2 + p3), their two halves added, then the ninth square.
-  V q[N];
-  for (int i = 0; i < N; ++i) q[i] = y[i] * y[i];
-  const V even = (q[0] + q[2]) + (q[4] + q[6]), odd = (q[1] + q[3]) + (q[5] + q[7]);
-  const V sum = (even + odd) + q[8];
+  const V sum = pairwise_sum9(q);
   for (int l = 0; l < L; ++l) out[l] = positive[l] ? sum[l] : HUGE_VAL;
 }
 
