@@ -109,52 +109,76 @@ Summary summary_of(const Moments& m, const AbsQuantiles* q) {
 
 void select_order_statistics(const float* v, std::size_t n, const std::size_t* ranks,
                              std::size_t count, float* out) {
-  // Non-negative floats order as their bit patterns do. Pass 1: a histogram of the top 12
-  // bits (the sign, the exponent and 3 mantissa bits); the bucket of each rank then
-  // follows from the running count, and pass 2 gathers only those buckets' values, in which
-  // the rank is selected. No comparison of the bulk depends on the data: no mispredicted
-  // branches, unlike a partition.
-  constexpr int kShift = 20, kBuckets = 1 << (32 - kShift);  // any bit pattern: in range
-  // The magnitude's bits: -0 orders as 0 (a negative value, outside the contract, as its
-  // magnitude).
-  const auto key = [](float f) { return std::bit_cast<std::uint32_t>(f) & 0x7FFFFFFFu; };
-  std::uint32_t hist[kBuckets] = {};
-  std::uint32_t lo_bucket = kBuckets - 1;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t b = key(v[i]) >> kShift;
-    ++hist[b];
-    lo_bucket = std::min(lo_bucket, b);
-  }
-  // Each rank's bucket and its rank within it.
-  struct Need {
-    std::uint32_t bucket;
-    std::size_t below;  ///< values in lower buckets
-  };
-  Need need_local[16];
-  std::vector<Need> need_heap;
-  Need* need =
-      count <= std::size(need_local) ? need_local : (need_heap.resize(count), need_heap.data());
-  std::size_t cum = 0;
-  std::uint32_t b = lo_bucket;
   for (std::size_t k = 0; k < count; ++k) {
     if (ranks[k] >= n) throw std::logic_error("select_order_statistics: rank beyond the values");
     if (k > 0 && ranks[k] <= ranks[k - 1])
       throw std::logic_error("select_order_statistics: ranks not ascending and distinct");
+  }
+  if (count == 0) return;
+  // Non-negative floats order as their bit patterns do. Pass 0 finds the keys' range; pass
+  // 1 histograms the keys over it in at most kBuckets buckets of 2^shift keys each, and the
+  // bucket of each rank follows from the running count; pass 2 gathers the needed buckets'
+  // values, each bucket into its own stretch of one buffer, in which the ranks are then
+  // selected. No comparison of the bulk depends on the data: no mispredicted branches,
+  // unlike a partition; and only the range's buckets are cleared and scanned.
+  constexpr std::uint32_t kBuckets = 1024;
+  // The magnitude's bits: -0 orders as 0 (a negative value, outside the contract, as its
+  // magnitude).
+  const auto key = [](float f) { return std::bit_cast<std::uint32_t>(f) & 0x7FFFFFFFu; };
+  std::uint32_t lo = 0x7FFFFFFFu, hi = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    lo = std::min(lo, key(v[i]));
+    hi = std::max(hi, key(v[i]));
+  }
+  int shift = 0;
+  while ((hi >> shift) - (lo >> shift) >= kBuckets) ++shift;
+  const std::uint32_t base = lo >> shift;
+  const std::uint32_t buckets = (hi >> shift) - base + 1;
+  const auto bucket_of = [&](float f) { return (key(f) >> shift) - base; };
+  std::uint32_t hist[kBuckets];
+  std::fill_n(hist, buckets, 0u);
+  for (std::size_t i = 0; i < n; ++i) ++hist[bucket_of(v[i])];
+  // Each rank's bucket and its rank within it; the distinct needed buckets (ascending,
+  // as the ranks are), each with its stretch [start, start + hist) of the buffer.
+  struct Need {
+    std::uint32_t bucket;
+    std::size_t below;  ///< values in lower buckets
+  };
+  struct Stretch {
+    std::uint32_t bucket;
+    std::size_t start, fill;
+  };
+  thread_local std::vector<Need> need;
+  thread_local std::vector<Stretch> stretch;
+  need.resize(count);
+  stretch.clear();
+  std::size_t cum = 0, gathered = 0;
+  std::uint32_t b = 0;
+  for (std::size_t k = 0; k < count; ++k) {
     while (cum + hist[b] <= ranks[k]) cum += hist[b++];
     need[k] = {b, cum};
+    if (stretch.empty() || stretch.back().bucket != b) {
+      stretch.push_back({b, gathered, gathered});
+      gathered += hist[b];
+    }
   }
-  // Pass 2: the values of the needed (distinct, ascending) buckets, bucket by bucket.
+  // slot[bucket]: 1 + its stretch's index, 0 for a bucket not needed.
+  std::uint32_t slot[kBuckets];
+  std::fill_n(slot, buckets, 0u);
+  for (std::size_t s = 0; s < stretch.size(); ++s)
+    slot[stretch[s].bucket] = static_cast<std::uint32_t>(s + 1);
   thread_local std::vector<float> cand;
+  cand.resize(gathered);
+  for (std::size_t i = 0; i < n; ++i)
+    if (const std::uint32_t s = slot[bucket_of(v[i])]) cand[stretch[s - 1].fill++] = v[i];
   std::size_t k = 0;
-  while (k < count) {
-    const std::uint32_t bucket = need[k].bucket;
-    cand.clear();
-    for (std::size_t i = 0; i < n; ++i)
-      if ((key(v[i]) >> kShift) == bucket) cand.push_back(v[i]);
-    auto from = cand.begin();
-    for (; k < count && need[k].bucket == bucket; ++k) {
-      const auto at = cand.begin() + static_cast<std::ptrdiff_t>(ranks[k] - need[k].below);
-      std::nth_element(from, at, cand.end());
+  for (const Stretch& st : stretch) {
+    const auto first = cand.begin() + static_cast<std::ptrdiff_t>(st.start);
+    const auto last = cand.begin() + static_cast<std::ptrdiff_t>(st.fill);
+    auto from = first;
+    for (; k < count && need[k].bucket == st.bucket; ++k) {
+      const auto at = first + static_cast<std::ptrdiff_t>(ranks[k] - need[k].below);
+      std::nth_element(from, at, last);
       out[k] = *at;
       from = at + 1;
     }
