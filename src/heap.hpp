@@ -8,8 +8,8 @@
 /// machines this project is measured on, one fault costs about 8 us, so a fresh process
 /// spent about 16 ms a thread faulting its workspace in (2000 faults), and more when two
 /// threads fault at once. The same memory populated in one call costs about 1 us a 4 KiB
-/// page, or a fraction of a millisecond a 2 MiB huge page (docs/performance.md,
-/// "First touch"). So each worker populates its malloc arena once, and malloc is told to
+/// page, or a fraction of a millisecond a 2 MiB huge page (README, "Performance"). So
+/// each worker populates its malloc arena once, and malloc is told to
 /// keep freed memory, so that those pages stay the arena's between runs.
 ///
 /// Nothing here changes a number: only where and when the pages are faulted in.
