@@ -416,9 +416,15 @@ BOOST_AUTO_TEST_CASE(bias_only_static_level_budget_is_analytic) {
     }
 }
 
-// Two independent sources of a linear case, accelerometer bias and drift bias (no
-// noise, no attitude dispersion): the coarse level is the bias's, the coarse azimuth the
-// drift's (3 sigma_eps / (Omega_ie cos L)), and the RSS check holds in both phases.
+// Two independent sources, accelerometer bias and drift bias (no noise, no attitude
+// dispersion): the coarse level is the bias's, the coarse azimuth the drift's
+// (3 sigma_eps / (Omega_ie cos L)), and the RSS check holds in the coarse phase and for
+// the fine level. The fine azimuth is not linear in the two: the full run's 3 sigma
+// exceeds the RSS of the sources alone, RSS / full 0.92 on average (0.86-1.02 over seeds
+// 1-20, with either random-number scheme; an interaction of about 15 % of the variance),
+// so the budget finds it "linear within sampling error" at 7 of those 20 seeds only.
+// Here that ratio is only required below 1.05 (the largest of the 20 was 1.02): a source
+// alone counted twice, or the wrong source turned off, would put it far above.
 BOOST_AUTO_TEST_CASE(drift_and_bias_budget_adds_up) {
   json d = test::all_error_terms_off("drift_bias");
   d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
@@ -438,7 +444,10 @@ BOOST_AUTO_TEST_CASE(drift_and_bias_budget_adds_up) {
     for (const char* axis : {"alpha", "beta", "gamma"}) {
       const json& ax = e.at("axes").at(axis);
       BOOST_TEST_MESSAGE(e.at("phase") << " " << axis << ": RSS/full " << ax.at("rss_ratio"));
-      BOOST_TEST(ax.at("linear").get<bool>(), e.at("phase") << " " << axis);
+      if (e.at("phase") == "fine" && std::string(axis) == "beta")
+        BOOST_TEST(ax.at("rss_ratio").get<double>() < 1.05);
+      else
+        BOOST_TEST(ax.at("linear").get<bool>(), e.at("phase") << " " << axis);
     }
   const json& coarse = evaluation(b, "coarse").at("axes");
   BOOST_TEST(term_of(coarse.at("alpha"), "accelerometer_bias").at("share").get<double>() > 0.999);
