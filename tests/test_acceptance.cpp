@@ -93,10 +93,33 @@ BOOST_AUTO_TEST_CASE(coarse_level_claim_fails_and_why) {
 // drift limit 3 sigma_eps / (Omega cos L) = 155.6" adds in quadrature to the two-sample
 // noise term 3 sqrt(2) sigma_a / (g Omega cos L dt) = 137.8" (dt = 9.9 s): 207.8".
 // The optimal solver (all 100 samples) removes most of the noise term and meets it.
+// 207.8" is 4 % above the bound, and 1000 runs' 95 % interval on the 3 sigma is about
+// +-4.5 %: at 1000 runs the verdict is "fail" or "indeterminate" depending on the seed
+// (README Finding 3). So the 1000-run baseline must not pass and its estimate must lie
+// above the bound; the verdict itself is settled by 10^4 runs of the same case and seed
+// (interval +-1.4 %), which must fail.
 BOOST_AUTO_TEST_CASE(coarse_azimuth_claim_and_its_budget) {
   const json& r = baseline().report;
   const json& v = verdict("coarse_azimuth");
-  BOOST_TEST(v["verdict"] == "fail");
+  BOOST_TEST(v["verdict"] != "pass");
+  BOOST_TEST(v["three_sigma_arcsec"].get<double>() > 200.0);
+  {
+    McOptions o = baseline().opt;
+    o.runs = 10000;
+    const McData d = run_monte_carlo(baseline().c, o);
+    const json r4 = build_report(baseline().c, d, o, {"cases/paper_baseline.json", 0.0});
+    const json* v4 = nullptr;
+    for (const auto& x : r4["verdicts"])
+      if (x["id"] == "coarse_azimuth") v4 = &x;
+    BOOST_REQUIRE(v4 != nullptr);
+    BOOST_TEST_MESSAGE("10^4 runs: coarse azimuth 3sigma "
+                       << (*v4)["three_sigma_arcsec"] << " "
+                       << r4["phases"]["coarse"]["beta_arcsec"]["three_sigma_ci95"]);
+    BOOST_TEST((*v4)["verdict"] == "fail");
+    BOOST_TEST(r4["phases"]["coarse"]["beta_arcsec"]["three_sigma_ci95"][0].get<double>() > 200.0);
+    BOOST_TEST(inside_ci(at(r4, "/predictions/coarse_azimuth_three_sigma_two_epoch_arcsec"),
+                         r4["phases"]["coarse"]["beta_arcsec"]));
+  }
   const double L = at(r, "/case/echo/site/latitude_deg") * u::deg;
   const double g = baseline().c.gravity.magnitude(baseline().c.site);
   const double drift = at(r, "/predictions/coarse_azimuth_three_sigma_drift_floor_arcsec");
