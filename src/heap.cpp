@@ -3,6 +3,7 @@
 #include <malloc.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
 #include <mutex>
@@ -17,20 +18,30 @@ constexpr int kPopulateWrite = MADV_POPULATE_WRITE;
 constexpr int kPopulateWrite = 23;
 #endif
 constexpr std::size_t kPage = 4096;
-constexpr int kMmapThreshold = 64 << 20;  // glibc's largest (HEAP_MAX_SIZE / 2 on 64-bit)
+// HEAP_MAX_SIZE / 2 on 64-bit: the largest mmap threshold every glibc accepts (2.31-2.34
+// refuse more), and a block below it fits a thread's 64 MiB heap.
+constexpr int kMmapThreshold = 32 << 20;
 constexpr int kTrimThreshold = 1 << 30;
+bool keeping = false;  // both settings took (set once, under the call_once)
 }  // namespace
 
-void keep_freed_memory() {
+bool keep_freed_memory() {
   static std::once_flag once;
   std::call_once(once, [] {
-    ::mallopt(M_MMAP_THRESHOLD, kMmapThreshold);
-    ::mallopt(M_TRIM_THRESHOLD, kTrimThreshold);
+    // The trim threshold only after the mmap threshold took: setting it alone fixes the
+    // mmap threshold at its 128 KiB default, and every larger block would be unmapped on
+    // its free, worse than glibc's dynamic threshold.
+    keeping = ::mallopt(M_MMAP_THRESHOLD, kMmapThreshold) == 1 &&
+              ::mallopt(M_TRIM_THRESHOLD, kTrimThreshold) == 1;
   });
+  return keeping;
 }
 
 bool populate_arena(std::size_t bytes) {
-  keep_freed_memory();
+  if (!keep_freed_memory()) return false;
+  // A block at or above the mmap threshold would be a mapping of its own, unmapped by its
+  // free: the arena would keep nothing. Larger workspaces are populated this far.
+  bytes = std::min<std::size_t>(bytes, kMaxPopulatedBytes);
   if (bytes < 2 * kPage) return false;
   void* block = std::malloc(bytes);
   if (!block) return false;

@@ -18,18 +18,26 @@
 namespace platalign::heap {
 
 /// Keep freed memory in the process: malloc's trim threshold raised (freed memory at the
-/// top of an arena is not returned to the kernel) and its mmap threshold fixed high
-/// (blocks up to 64 MiB come from the arenas, not from mappings of their own that a free
-/// unmaps). Process-wide, idempotent, thread-safe. Peak RSS is unchanged by it: memory is
-/// kept, not added (`bench --scaling` measures it).
-void keep_freed_memory();
+/// top of an arena is not returned to the kernel) and its mmap threshold fixed at 32 MiB
+/// (blocks below it come from the arenas, not from mappings of their own that a free
+/// unmaps). Process-wide (it applies to the whole program, not only to the Monte Carlo),
+/// idempotent, thread-safe. Returns whether malloc took both settings (false with another
+/// allocator, e.g. under AddressSanitizer: then nothing is changed). Peak RSS grows by at
+/// most what is kept: measured, a 1000-run baseline process at 2 threads 42 -> 43 MB, and
+/// `bench`'s in-process peak 44 -> 53 MB.
+bool keep_freed_memory();
 
-/// Populate `bytes` of the calling thread's malloc arena: one block allocated, advised as
-/// transparent huge pages where the kernel offers them, populated for writing
-/// (MADV_POPULATE_WRITE) and freed again, so that the thread's next allocations reuse
-/// resident pages. Calls keep_freed_memory() first. Returns whether the kernel populated
-/// the block (false on a kernel without MADV_POPULATE_WRITE, or when the allocation
-/// failed: nothing else differs then, the pages are faulted in on first touch as before).
+/// The most populate_arena() populates: below the mmap threshold, with room for malloc's
+/// own header.
+inline constexpr std::size_t kMaxPopulatedBytes = std::size_t{30} << 20;
+
+/// Populate min(`bytes`, kMaxPopulatedBytes) of the calling thread's malloc arena: one
+/// block allocated, advised as transparent huge pages where the kernel offers them,
+/// populated for writing (MADV_POPULATE_WRITE) and freed again, so that the thread's next
+/// allocations reuse resident pages. Calls keep_freed_memory() first, and does nothing when
+/// it did not take. Returns whether the kernel populated the block (false on a kernel
+/// without MADV_POPULATE_WRITE, when the allocation failed or malloc keeps nothing: nothing
+/// else differs then, the pages are faulted in on first touch as before).
 bool populate_arena(std::size_t bytes);
 
 }  // namespace platalign::heap

@@ -124,6 +124,7 @@ double inverse_quadratic_form(const Eigen::Matrix<double, N, N>& A,
 template <class V, int L>
 void inverse_quadratic_form_lanes(const double* const A[L], const double* const e[L],
                                   double out[L]) {
+  static_assert(sizeof(V) == L * sizeof(double), "one double a lane, every lane loaded");
   constexpr int N = 9;
   V Lr[N * N], D[N], inv_d[N], W[N], y[N], q[N];
   bool positive[L];

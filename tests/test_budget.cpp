@@ -423,8 +423,11 @@ BOOST_AUTO_TEST_CASE(bias_only_static_level_budget_is_analytic) {
 // exceeds the RSS of the sources alone, RSS / full 0.92 on average (0.86-1.02 over seeds
 // 1-20, with either random-number scheme; an interaction of about 15 % of the variance),
 // so the budget finds it "linear within sampling error" at 7 of those 20 seeds only.
-// Here that ratio is only required below 1.05 (the largest of the 20 was 1.02): a source
-// alone counted twice, or the wrong source turned off, would put it far above.
+// The interaction is of second order: the residual full - alone - alone of each run
+// scales with the square of the error sizes (its RMS 6.9e-6 rad at these sigmas, 6.8e-8
+// rad at 0.1x), so at 0.1x the fine azimuth is linear too (RSS / full 0.99999), and that
+// is checked below. At 1x the ratio is required inside [0.75, 1.05] (measured 0.86-1.02):
+// a source alone counted twice, lost, or the wrong source turned off would leave it.
 BOOST_AUTO_TEST_CASE(drift_and_bias_budget_adds_up) {
   json d = test::all_error_terms_off("drift_bias");
   d["accelerometer"]["bias_ug"] = {{"enabled", true}, {"mean", 0.0}, {"sigma", 20.0}};
@@ -444,9 +447,10 @@ BOOST_AUTO_TEST_CASE(drift_and_bias_budget_adds_up) {
     for (const char* axis : {"alpha", "beta", "gamma"}) {
       const json& ax = e.at("axes").at(axis);
       BOOST_TEST_MESSAGE(e.at("phase") << " " << axis << ": RSS/full " << ax.at("rss_ratio"));
-      if (e.at("phase") == "fine" && std::string(axis) == "beta")
+      if (e.at("phase") == "fine" && std::string(axis) == "beta") {
+        BOOST_TEST(ax.at("rss_ratio").get<double>() > 0.75);
         BOOST_TEST(ax.at("rss_ratio").get<double>() < 1.05);
-      else
+      } else
         BOOST_TEST(ax.at("linear").get<bool>(), e.at("phase") << " " << axis);
     }
   const json& coarse = evaluation(b, "coarse").at("axes");
@@ -460,6 +464,21 @@ BOOST_AUTO_TEST_CASE(drift_and_bias_budget_adds_up) {
                                                      << "\", expected " << expect << "\"");
   BOOST_TEST(az.at("alone_three_sigma_ci95_arcsec").at(0).get<double>() <= expect);
   BOOST_TEST(expect <= az.at("alone_three_sigma_ci95_arcsec").at(1).get<double>());
+  {
+    // The same two sources at 0.1x their sigmas: the second-order interaction 100x smaller
+    // relative to the first-order terms, every axis of both phases linear.
+    json d01 = d;
+    d01["accelerometer"]["bias_ug"]["sigma"] = 2.0;
+    d01["gyro"]["drift_bias_deg_per_h"]["sigma"] = 0.001;
+    const json b01 = build_budget(parse_case(d01, "drift_bias_small"), opt);
+    for (const json& e : b01.at("evaluations"))
+      for (const char* axis : {"alpha", "beta", "gamma"}) {
+        const json& ax = e.at("axes").at(axis);
+        BOOST_TEST_MESSAGE("0.1x: " << e.at("phase") << " " << axis << ": RSS/full "
+                                    << ax.at("rss_ratio"));
+        BOOST_TEST(ax.at("linear").get<bool>(), "0.1x: " << e.at("phase") << " " << axis);
+      }
+  }
   // With two sources, all but one is the other alone: the same Monte Carlo, the same numbers.
   for (const char* axis : {"alpha", "beta", "gamma"}) {
     const json& ax = coarse.at(axis);

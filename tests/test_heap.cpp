@@ -65,7 +65,8 @@ BOOST_AUTO_TEST_CASE(a_populated_arena_serves_allocations_without_faults) {
 // Memory freed is kept: a block freed and allocated again in the same thread is served
 // from resident pages (malloc's trim and mmap thresholds, keep_freed_memory()).
 BOOST_AUTO_TEST_CASE(freed_memory_stays_resident) {
-  heap::keep_freed_memory();
+  const bool kept = heap::keep_freed_memory();
+  if (kGlibcMalloc) BOOST_TEST(kept);
   long faults = -1;
   std::thread t([&] {
     // Larger than anything the arena held before (so first touched here), and far above
@@ -79,6 +80,21 @@ BOOST_AUTO_TEST_CASE(freed_memory_stays_resident) {
   t.join();
   BOOST_TEST_MESSAGE("faults on allocating again: " << faults);
   if (kGlibcMalloc) BOOST_TEST(faults <= 16);
+}
+
+// A request beyond the mmap threshold is populated up to kMaxPopulatedBytes, not served by
+// a mapping of its own that its free would unmap (which would leave the arena with
+// nothing): 28 MiB touched after asking for 1 GiB, more than any earlier test's thread
+// held, fault nothing.
+BOOST_AUTO_TEST_CASE(a_request_beyond_the_cap_populates_the_cap) {
+  constexpr std::size_t MiB = std::size_t{1} << 20;
+  static_assert(heap::kMaxPopulatedBytes >= 28 * MiB);
+  bool populated = false;
+  const long faults = faults_of_fresh_thread(1024 * MiB, 28 * MiB, populated);
+  BOOST_TEST_MESSAGE("faults after asking for 1 GiB: " << faults << " (populated " << populated
+                                                       << ")");
+  if (!kGlibcMalloc || !populated) return;
+  BOOST_TEST(faults <= 16);
 }
 
 // Degenerate sizes do nothing and say so.

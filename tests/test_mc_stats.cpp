@@ -4,6 +4,7 @@
 // and mergeability: shards of a Monte Carlo, merged in any order, equal the unsplit one
 // bit for bit.
 #include <algorithm>
+#include <bit>
 #include <boost/test/unit_test.hpp>
 #include <cmath>
 #include <limits>
@@ -208,6 +209,23 @@ BOOST_AUTO_TEST_CASE(order_statistics_are_those_of_a_sort) {
     for (int i = 0; i < 5; ++i) {
       BOOST_TEST(got[i] == percentile_sorted(sd, p[i]), "p " << p[i] << ", n " << n);
       BOOST_TEST(!std::isnan(got[i]));  // an order statistic beside an infinity: no 0 * inf
+    }
+  }
+  // Key ranges at the histogram's bucket-count boundaries (1024 buckets): n consecutive
+  // floats from a base span n keys, so the shift changes between 1024 and 1025.
+  for (const std::uint32_t span : {1023u, 1024u, 1025u, 2047u, 2048u, 2049u}) {
+    for (const float base : {1.0f, 3.7e-3f, 1.0e-40f}) {
+      std::vector<float> w(span);
+      std::uint32_t bits = std::bit_cast<std::uint32_t>(base);
+      for (std::uint32_t i = 0; i < span; ++i)
+        w[(i * 7919u) % span] = std::bit_cast<float>(bits + i);
+      std::vector<float> sorted = w;
+      std::sort(sorted.begin(), sorted.end());
+      std::vector<std::size_t> ranks(span);
+      for (std::size_t r = 0; r < span; ++r) ranks[r] = r;
+      std::vector<float> out(span);
+      select_order_statistics(w.data(), span, ranks.data(), span, out.data());
+      BOOST_TEST(out == sorted, "span " << span << " from " << base);
     }
   }
   float v[3] = {1.0f, 2.0f, -0.0f};
