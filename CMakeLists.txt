@@ -11,6 +11,14 @@ endif()
 option(PLATALIGN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(PLATALIGN_CROSSCHECK "Register the GNU Octave cross-check tests (label crosscheck; needs octave-cli)" ON)
 
+# ccache, where installed (scripts/setup does): a rebuild of unchanged sources, in this
+# checkout or another clone, is a cache hit. PLATALIGN_CCACHE=OFF builds without it.
+find_program(PLATALIGN_CCACHE_PROGRAM ccache)
+option(PLATALIGN_CCACHE "Compile through ccache when it is installed" ON)
+if(PLATALIGN_CCACHE AND PLATALIGN_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${PLATALIGN_CCACHE_PROGRAM})
+endif()
+
 include(CTest)
 include(GNUInstallDirs)
 
