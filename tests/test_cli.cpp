@@ -617,8 +617,8 @@ BOOST_AUTO_TEST_CASE(a_thread_that_cannot_be_created_is_an_error_not_an_abort) {
 
 namespace {
 
-/// The outputs of an "earlier run" in dir, the scratch of a killed process, and a file of
-/// the user's.
+/// The outputs of an "earlier run" in dir (with a scratch folder of a killed gnuplot in its
+/// plots/), a file of the user's named like scratch, and a file of the user's.
 void write_old_outputs(const fs::path& dir) {
   fs::create_directories(dir / "plots" / ".gnuplot-tmp-4242-0");
   for (const char* f : {"report.json", "index.html", "report.md", "plots/old_plot.svg",
@@ -627,16 +627,15 @@ void write_old_outputs(const fs::path& dir) {
   std::ofstream(dir / "notes.txt") << "mine\n";
 }
 
-/// Scratch or staging left anywhere under root (root's own siblings included).
+/// Scratch or staging of platalign left anywhere under root: its staging folders and
+/// temporaries (`.platalign-*`), gnuplot's scratch. (A user's `report.json.tmp.4242` is
+/// the user's: kept.)
 std::vector<std::string> scratch_under(const fs::path& root) {
   std::vector<std::string> found;
   for (const auto& e : fs::recursive_directory_iterator(root)) {
     const std::string name = e.path().filename().string();
-    const auto tmp = name.rfind(".tmp.");
     if (name.find(".gnuplot-tmp-") != std::string::npos ||
-        name.find(".platalign-") != std::string::npos ||
-        (tmp != std::string::npos && tmp + 5 < name.size() &&
-         name.find_first_not_of("0123456789", tmp + 5) == std::string::npos))
+        name.find(".platalign-") != std::string::npos)
       found.push_back(e.path().string());
   }
   return found;
@@ -968,12 +967,13 @@ int interrupted_run(const std::string& case_file, const fs::path& out, int signa
   pid_t pid = 0;
   BOOST_REQUIRE(posix_spawn(&pid, cli.c_str(), &actions, nullptr, argv.data(), environ) == 0);
   posix_spawn_file_actions_destroy(&actions);
-  std::string prefix = ".";  // appended: GCC 12 warns falsely on `"." + ...` (-Wrestrict)
-  prefix += out.filename().string();
-  prefix += ".platalign-new-";
+  // The staging folder `.platalign-*`: inside an existing OUT, beside a new one.
   const auto started = [&] {
-    for (const auto& e : fs::directory_iterator(out.parent_path()))
-      if (e.path().filename().string().rfind(prefix, 0) == 0) return true;
+    for (const fs::path& dir : {out, out.parent_path()}) {
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().filename().string().rfind(".platalign-", 0) == 0) return true;
+    }
     return false;
   };
   int status = 0;
@@ -1015,7 +1015,7 @@ BOOST_AUTO_TEST_CASE(sigint_and_sigterm_stop_cleanly_with_nothing_published) {
     BOOST_TEST(slurp(out / "notes.txt") == "mine\n");
     // The earlier run's scratch is the only scratch: none of the interrupted run's.
     fs::remove_all(out / "plots" / ".gnuplot-tmp-4242-0");
-    fs::remove(out / "report.json.tmp.4242");
+    BOOST_TEST(slurp(out / "report.json.tmp.4242") == "OLD\n");  // the user's: kept
     expect_no_scratch(d.path);
     // A folder that did not exist before stays absent.
     const fs::path fresh = d.path / ("fresh" + std::to_string(sig));

@@ -1,7 +1,10 @@
 #include "io/files.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -15,24 +18,41 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   throw_if_interrupted();
   const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
-  const fs::path tmp = target.string() + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(tmp);
-      throw std::runtime_error("write failed: " + tmp.string());
+  const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (target.has_parent_path()) fs::create_directories(folder, ec);
+  if (ec)
+    throw OutputError("cannot create the folder of " + shown_output_path(target) + ": " +
+                      describe_errno(ec.value()));
+  // A short temporary name: a legal 255-byte file name must not fail on its temporary's.
+  static std::atomic<unsigned> counter{0};
+  const fs::path tmp = folder / (".platalign-" + std::to_string(::getpid()) + "-" +
+                                 std::to_string(counter++) + ".tmp");
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw OutputError("cannot write " + shown_output_path(target) + ": " + describe_errno(errno));
+  const char* p = text.data();
+  std::size_t left = text.size();
+  int error = 0;
+  while (left > 0 && error == 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      error = n < 0 ? errno : EIO;
+    } else {
+      p += n;
+      left -= static_cast<std::size_t>(n);
     }
   }
-  std::error_code ec;
+  if (::close(fd) != 0 && error == 0) error = errno;  // NFS reports a full disk here
+  if (error != 0) {
+    ::unlink(tmp.c_str());  // nothing half written left behind
+    throw OutputError("cannot write " + shown_output_path(target) + ": " + describe_errno(error) +
+                      "; nothing was published");
+  }
   fs::rename(tmp, target, ec);
   if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);  // no report.json.tmp.PID left behind
+    ::unlink(tmp.c_str());  // no temporary left behind
     throw fs::filesystem_error("cannot rename", tmp, target, ec);
   }
 }

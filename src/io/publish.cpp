@@ -1,13 +1,24 @@
 #include "io/publish.hpp"
 
-#include <fcntl.h>  // AT_FDCWD
+#include <dirent.h>
+#include <fcntl.h>  // AT_FDCWD, openat, statx
+#include <sys/file.h>
+#include <sys/random.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/utsname.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>  // renameat2, RENAME_EXCHANGE (glibc >= 2.28)
 #include <cstring>
+#include <fstream>
+#include <mutex>
+#include <sstream>
 #include <system_error>
+#include <utility>
 
 #include "io/files.hpp"
 
@@ -35,99 +46,214 @@ std::string signal_name(int signal) {
   return "signal " + std::to_string(signal);
 }
 
-/// `*.tmp.<digits>` (write_file_atomic) or `.gnuplot-tmp-*` (plots::render): scratch of a
-/// process killed before it could remove it.
-bool is_scratch(const std::string& name) {
-  if (name.rfind(".gnuplot-tmp-", 0) == 0) return true;
-  const auto k = name.rfind(".tmp.");
-  if (k == std::string::npos || k + 5 >= name.size()) return false;
-  return name.find_first_not_of("0123456789", k + 5) == std::string::npos;
-}
+constexpr const char* kStagingPrefix = ".platalign-";  // + kTokenChars hex digits
+constexpr std::size_t kTokenChars = 16;
+constexpr const char* kMarkerName = "owner";
+constexpr const char* kMarkerMagic = "platalign staging folder 1";
 
-enum class Ownership { kNone, kOwned, kHoldsOwned };
-
-/// Whether rel is one of the owned paths, a folder holding one, or neither.
-Ownership ownership(const fs::path& rel, const std::vector<fs::path>& owned) {
-  Ownership result = Ownership::kNone;
-  for (const fs::path& o : owned) {
-    if (rel == o) return Ownership::kOwned;
-    auto r = rel.begin(), p = o.begin();
-    while (r != rel.end() && p != o.end() && *r == *p) ++r, ++p;
-    if (r == rel.end()) result = Ownership::kHoldsOwned;  // rel is a proper prefix of o
+/// A file descriptor closed on scope exit.
+struct Fd {
+  int fd = -1;
+  Fd() = default;
+  explicit Fd(int f) : fd(f) {}
+  Fd(Fd&& o) noexcept : fd(std::exchange(o.fd, -1)) {}
+  Fd& operator=(Fd&& o) noexcept {
+    if (this != &o) {
+      reset();
+      fd = std::exchange(o.fd, -1);
+    }
+    return *this;
   }
-  return result;
+  ~Fd() { reset(); }
+  void reset() {
+    if (fd >= 0) ::close(fd);
+    fd = -1;
+  }
+  explicit operator bool() const { return fd >= 0; }
+};
+
+/// What lstat says of an entry, with the mount it is on (statx STATX_MNT_ID, Linux 5.8;
+/// without it the device alone, which misses a bind mount of the same file system).
+struct Node {
+  bool exists = false;
+  mode_t mode = 0;
+  dev_t dev = 0;
+  ino_t ino = 0;
+  std::uint64_t mnt = 0;
+  bool mnt_known = false;
+};
+
+/// lstat of dirfd/name (name "" : dirfd itself). errno kept when it does not exist.
+Node node_at(int dirfd, const char* name) {
+  Node n;
+  struct statx sx {};
+  const int flags = AT_SYMLINK_NOFOLLOW | AT_NO_AUTOMOUNT | (*name ? 0 : AT_EMPTY_PATH);
+  if (::statx(dirfd, name, flags, STATX_TYPE | STATX_INO | STATX_MNT_ID, &sx) != 0) return n;
+  n.exists = true;
+  n.mode = sx.stx_mode;
+  n.dev = makedev(sx.stx_dev_major, sx.stx_dev_minor);
+  n.ino = sx.stx_ino;
+  n.mnt_known = (sx.stx_mask & STATX_MNT_ID) != 0;
+  n.mnt = sx.stx_mnt_id;
+  return n;
 }
 
-void link_or_copy(const fs::path& from, const fs::path& to) {
-  using fs::copy_options;
-  std::error_code ec;
-  fs::copy(from, to,
-           copy_options::recursive | copy_options::copy_symlinks | copy_options::create_hard_links,
-           ec);
-  if (!ec) return;
-  fs::remove_all(to, ec);  // hard links refused (another owner, protected_hardlinks): copy
-  fs::copy(from, to, copy_options::recursive | copy_options::copy_symlinks, ec);
-  if (ec)
-    throw OutputError("cannot carry " + from.string() +
-                      " into the new output folder: " + ec.message());
+bool same_mount(const Node& a, const Node& b) {
+  return a.dev == b.dev && (!a.mnt_known || !b.mnt_known || a.mnt == b.mnt);
 }
 
-/// Everything of from/rel that is neither owned nor scratch, into to/rel.
-void carry_over(const fs::path& from, const fs::path& to, const fs::path& rel,
-                const std::vector<fs::path>& owned) {
-  for (const fs::directory_entry& e : fs::directory_iterator(from / rel)) {
-    const std::string name = e.path().filename().string();
-    const fs::path r = rel / name;
-    if (is_scratch(name)) continue;
-    switch (ownership(r, owned)) {
-      case Ownership::kOwned:
-        break;
-      case Ownership::kHoldsOwned:
-        // A folder holding an owned path: carry its other entries. (Anything else in
-        // the way of an owned path is replaced by it.)
-        if (e.is_directory() && !e.is_symlink()) {
-          fs::create_directory(to / r, from / r);
-          carry_over(from, to, r, owned);
-        }
-        break;
-      case Ownership::kNone:
-        link_or_copy(e.path(), to / r);
-        break;
+std::string errno_text(int e) {
+  std::string s = std::strerror(e);
+  if (const char* name = ::strerrorname_np(e)) s += std::string(" (") + name + ")";
+  return s;
+}
+
+Fd open_dir_at(int dirfd, const char* name) {
+  return Fd(::openat(dirfd, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC));
+}
+
+/// The names in the folder open at fd (not . and ..).
+std::vector<std::string> names_in(int fd) {
+  std::vector<std::string> names;
+  const int dup = ::fcntl(fd, F_DUPFD_CLOEXEC, 0);
+  if (dup < 0) return names;
+  DIR* d = ::fdopendir(dup);
+  if (!d) {
+    ::close(dup);
+    return names;
+  }
+  while (const dirent* e = ::readdir(d)) {
+    const std::string n = e->d_name;
+    if (n != "." && n != "..") names.push_back(n);
+  }
+  ::closedir(d);
+  return names;
+}
+
+/// Remove dirfd/name and, a folder, everything in it that is on the mount of `root`, no
+/// symbolic link followed (a link is removed itself). An entry on another mount (a mount
+/// point) is left, with the folders holding it. True when all of it is gone.
+bool remove_tree_at(int dirfd, const std::string& name, const Node& root) {
+  const Node n = node_at(dirfd, name.c_str());
+  if (!n.exists) return true;
+  if (!same_mount(n, root)) return false;
+  if (!S_ISDIR(n.mode)) return ::unlinkat(dirfd, name.c_str(), 0) == 0 || errno == ENOENT;
+  const Fd fd = open_dir_at(dirfd, name.c_str());
+  if (!fd) return false;
+  const Node self = node_at(fd.fd, "");
+  if (self.ino != n.ino || !same_mount(self, root)) return false;  // swapped under us
+  bool all = true;
+  for (const std::string& child : names_in(fd.fd)) all = remove_tree_at(fd.fd, child, root) && all;
+  if (!all) return false;
+  return ::unlinkat(dirfd, name.c_str(), AT_REMOVEDIR) == 0 || errno == ENOENT;
+}
+
+/// The first entry at or under dirfd/name (shown as `shown`) on another mount than
+/// `root`, or "" when there is none. Symbolic links are not followed.
+std::string foreign_mount_under(int dirfd, const std::string& name, const Node& root,
+                                const std::string& shown) {
+  const Node n = node_at(dirfd, name.c_str());
+  if (!n.exists) return "";
+  if (!same_mount(n, root)) return shown;
+  if (!S_ISDIR(n.mode)) return "";
+  const Fd fd = open_dir_at(dirfd, name.c_str());
+  if (!fd) return "";
+  for (const std::string& child : names_in(fd.fd)) {
+    const std::string f = foreign_mount_under(fd.fd, child, root, shown + "/" + child);
+    if (!f.empty()) return f;
+  }
+  return "";
+}
+
+std::string read_first_line(const char* file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+/// This kernel's boot: the same for every process of every container of this host, another
+/// after a reboot. A lock is only proof of life between processes of one boot.
+const std::string& boot_id() {
+  static const std::string id = read_first_line("/proc/sys/kernel/random/boot_id");
+  return id;
+}
+
+std::string random_token() {
+  unsigned char bytes[kTokenChars / 2];
+  std::size_t got = 0;
+  while (got < sizeof bytes) {
+    const ssize_t r = ::getrandom(bytes + got, sizeof bytes - got, 0);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) throw OutputError(std::string("cannot draw a random name: ") + errno_text(errno));
+    got += static_cast<std::size_t>(r);
+  }
+  static const char* hex = "0123456789abcdef";
+  std::string t;
+  for (const unsigned char b : bytes) t += std::string{hex[b >> 4], hex[b & 15]};
+  return t;
+}
+
+/// The marker a staging folder's owner writes (and keeps locked): what it is, the token of
+/// the folder's name, and who wrote it.
+std::string marker_text(const std::string& token) {
+  struct utsname u {};
+  ::uname(&u);
+  struct stat ns {};
+  const unsigned long long pidns = ::stat("/proc/self/ns/pid", &ns) == 0 ? ns.st_ino : 0;
+  std::ostringstream s;
+  s << kMarkerMagic << "\ntoken " << token << "\nboot_id " << boot_id() << "\nhost " << u.nodename
+    << "\npid_namespace " << pidns << "\npid " << ::getpid() << "\n";
+  return s.str();
+}
+
+/// `key value` of a marker's text ("" when missing).
+std::string marker_field(const std::string& text, const std::string& key) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind(key + " ", 0) == 0) return line.substr(key.size() + 1);
+  return "";
+}
+
+bool is_staging_name(const std::string& name) {
+  const std::size_t p = std::strlen(kStagingPrefix);
+  return name.size() == p + kTokenChars && name.rfind(kStagingPrefix, 0) == 0 &&
+         name.find_first_not_of("0123456789abcdef", p) == std::string::npos;
+}
+
+/// A staging folder in `dir` (open at dirfd, on mount `root`) is removed only when it is
+/// proven to be a dead platalign's: a marker naming the folder and written under this boot,
+/// and nobody holding its lock (a live owner holds it, from any PID namespace or container
+/// of this host). A folder of another host or boot, or without a readable marker, is left.
+void sweep_stale_staging(const fs::path& dir, int dirfd, const Node& root) {
+  for (const std::string& name : names_in(dirfd)) {
+    if (!is_staging_name(name)) continue;
+    const Node n = node_at(dirfd, name.c_str());
+    if (!n.exists || !S_ISDIR(n.mode) || !same_mount(n, root)) continue;
+    const Fd folder = open_dir_at(dirfd, name.c_str());
+    if (!folder) continue;
+    const Fd marker(::openat(folder.fd, kMarkerName, O_RDWR | O_NOFOLLOW | O_CLOEXEC));
+    if (!marker) continue;                                     // no marker (yet): not provably ours
+    if (::flock(marker.fd, LOCK_EX | LOCK_NB) != 0) continue;  // its owner is alive
+    char buf[1024];
+    const ssize_t len = ::pread(marker.fd, buf, sizeof buf, 0);
+    const std::string text = len > 0 ? std::string(buf, static_cast<std::size_t>(len)) : "";
+    const bool ours = text.rfind(std::string(kMarkerMagic) + "\n", 0) == 0 &&
+                      marker_field(text, "token") == name.substr(std::strlen(kStagingPrefix));
+    if (ours && !boot_id().empty() && marker_field(text, "boot_id") == boot_id()) {
+      remove_tree_at(dirfd, name, root);  // under its lock: no other sweeper at once
+    } else if (ours) {
+      std::fprintf(stderr,
+                   "platalign: note: %s is the staging folder of a platalign on host %s (pid %s, "
+                   "boot %s), not this boot: left as it is (remove it once no run uses it)\n",
+                   (dir / name).c_str(), marker_field(text, "host").c_str(),
+                   marker_field(text, "pid").c_str(), marker_field(text, "boot_id").c_str());
     }
   }
 }
 
-std::string sibling_prefix(const fs::path& target) {
-  std::string prefix = ".";  // appended, not `"." + ...`: GCC 12 warns falsely (-Wrestrict)
-  prefix += target.filename().string();
-  prefix += ".platalign-";
-  return prefix;
-}
-
-/// Siblings (new or set-aside folders) of target left by processes that no longer exist.
-void sweep_stale_siblings(const fs::path& target) {
-  const std::string prefix = sibling_prefix(target);
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(target.parent_path(), ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind(prefix, 0) != 0) continue;
-    const std::string rest = name.substr(prefix.size());  // new-<pid>-<n> or old-<pid>-<n>
-    if (rest.rfind("new-", 0) != 0 && rest.rfind("old-", 0) != 0) continue;
-    const long pid = std::strtol(rest.c_str() + 4, nullptr, 10);
-    if (pid <= 0 || pid == ::getpid()) continue;
-    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive
-    std::error_code ignored;
-    fs::remove_all(e.path(), ignored);
-  }
-}
-
-fs::path sibling(const fs::path& target, const char* kind) {
-  static std::atomic<unsigned> counter{0};
-  return target.parent_path() / (sibling_prefix(target) + kind + "-" + std::to_string(::getpid()) +
-                                 "-" + std::to_string(counter++));
-}
-
-/// The target as an absolute, normal path naming a folder that may be swapped.
+/// The target as an absolute, normal path naming a folder that may be published into.
 fs::path resolve_target(const fs::path& target) {
   std::error_code ec;
   fs::path p = fs::weakly_canonical(fs::absolute(target), ec);
@@ -144,6 +270,92 @@ fs::path resolve_target(const fs::path& target) {
                         ": is the working directory or holds it (choose a folder below it)");
   }
   return p;
+}
+
+/// Staging paths and the targets they stand for, for messages (write_file_atomic).
+std::mutex g_shown_mutex;
+std::vector<std::pair<fs::path, fs::path>> g_shown;
+
+}  // namespace
+
+std::string shown_output_path(const fs::path& path) {
+  std::lock_guard<std::mutex> lock(g_shown_mutex);
+  for (const auto& [staged, target] : g_shown) {
+    const fs::path rel = path.lexically_relative(staged);
+    if (!rel.empty() && *rel.begin() != "..") return (rel == "." ? target : target / rel).string();
+  }
+  return path.string();
+}
+
+std::string describe_errno(int error) { return errno_text(error); }
+
+namespace {
+
+/// The folder `rel`'s parent inside the folder open at tfd (on mount root), every component
+/// a real folder (no symbolic link) on that mount; created when missing and `create`, else
+/// an empty Fd (errno ENOENT) when one is missing. Throws OutputError naming `shown`/... .
+Fd parent_in(int tfd, const fs::path& rel, const Node& root, const fs::path& shown, bool create) {
+  Fd cur(::fcntl(tfd, F_DUPFD_CLOEXEC, 0));
+  fs::path so_far = shown;
+  for (const fs::path& comp : rel.parent_path()) {
+    so_far /= comp;
+    Node n = node_at(cur.fd, comp.c_str());
+    if (!n.exists) {
+      if (!create) {
+        errno = ENOENT;
+        return Fd();
+      }
+      if (::mkdirat(cur.fd, comp.c_str(), 0777) != 0 && errno != EEXIST)
+        throw OutputError("cannot create " + so_far.string() + ": " + errno_text(errno));
+      n = node_at(cur.fd, comp.c_str());
+    }
+    if (!S_ISDIR(n.mode))
+      throw OutputError(so_far.string() + ": is not a folder (platalign writes " +
+                        (shown / rel).string() + "); not replaced: move it away");
+    if (!same_mount(n, root))
+      throw OutputError(so_far.string() +
+                        ": is a mount point; platalign never writes into a mount point inside "
+                        "its output folder (unmount it or choose another --out)");
+    Fd next = open_dir_at(cur.fd, comp.c_str());
+    if (!next) throw OutputError("cannot open " + so_far.string() + ": " + errno_text(errno));
+    cur = std::move(next);
+  }
+  return cur;
+}
+
+const char* kind_of(mode_t m) {
+  if (S_ISREG(m)) return "file";
+  if (S_ISDIR(m)) return "folder";
+  if (S_ISLNK(m)) return "symbolic link";
+  return "special file";
+}
+
+/// The entry at target/rel may be replaced (or removed, `staged` absent) by this command:
+/// on the target's mount with nothing of another mount inside, of the kind it writes (a
+/// symbolic link is replaced itself, what it points to is not touched). OutputError else.
+void check_replaceable(int tfd, const Node& root, const fs::path& rel, const Node& staged,
+                       const fs::path& shown) {
+  const fs::path entry = shown / rel;
+  const Fd parent = parent_in(tfd, rel, root, shown, false);
+  if (!parent) return;  // nothing there to replace
+  const Node n = node_at(parent.fd, rel.filename().c_str());
+  if (!n.exists) return;
+  const std::string mount = S_ISDIR(n.mode) || !same_mount(n, root)
+                                ? foreign_mount_under(parent.fd, rel.filename(), root, entry)
+                                : "";
+  if (!mount.empty())
+    throw OutputError(
+        mount + ": is a mount point; platalign never replaces or empties a mount " + "point" +
+        (mount == entry.string() ? std::string()
+                                 : " (it would have to replace " + entry.string() + ")") +
+        ": unmount it or choose another --out");
+  const bool ok = !staged.exists         ? S_ISREG(n.mode) || S_ISDIR(n.mode) || S_ISLNK(n.mode)
+                  : S_ISDIR(staged.mode) ? S_ISDIR(n.mode) || S_ISLNK(n.mode)
+                                         : S_ISREG(n.mode) || S_ISLNK(n.mode);
+  if (!ok)
+    throw OutputError(entry.string() + ": is a " + kind_of(n.mode) + " where platalign writes a " +
+                      (staged.exists ? kind_of(staged.mode) : "file or folder") +
+                      "; not replaced: move it away");
 }
 
 }  // namespace
@@ -199,11 +411,12 @@ void check_file_writable(const fs::path& file, bool force) {
   if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
   if (ec) throw OutputError("cannot create the folder of " + file.string() + ": " + ec.message());
   if (fs::is_directory(file, ec)) throw OutputError(file.string() + ": is a folder");
-  const fs::path probe = file.string() + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
-  if (fd < 0) throw OutputError("cannot write " + file.string() + ": " + std::strerror(errno));
+  // A short name beside it: a legal 255-byte file name must not fail on its probe's.
+  const fs::path probe = folder / (kStagingPrefix + random_token() + ".probe");
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) throw OutputError("cannot write " + file.string() + ": " + errno_text(errno));
   ::close(fd);
-  fs::remove(probe, ec);
+  ::unlink(probe.c_str());
 }
 
 Publication::Publication(const fs::path& target, std::vector<fs::path> owned,
@@ -212,36 +425,87 @@ Publication::Publication(const fs::path& target, std::vector<fs::path> owned,
   check_not_protected(target_, opt.force, target.string());  // before anything is written
   if (!opt.record.empty()) owned_.push_back(kValidationRecordFile);
   std::error_code ec;
-  fs::create_directories(target_.parent_path(), ec);
-  if (ec) throw OutputError("cannot create output folder " + target.string() + ": " + ec.message());
   const fs::file_status st = fs::status(target_, ec);
   if (fs::exists(st) && !fs::is_directory(st))
     throw OutputError("output folder " + target.string() + ": exists and is not a folder");
-  sweep_stale_siblings(target_);
-  staging_ = sibling(target_, "new");
-  if (!fs::create_directory(staging_, ec) || ec)
-    throw OutputError("cannot write output folder " + target.string() + ": " +
-                      (ec ? ec.message() : "a stale " + staging_.string() + " is in the way"));
+  fresh_ = !fs::exists(st);
+  // A new folder is built beside where it goes and renamed into place; an existing one
+  // (perhaps a mount point) gets the staging folder inside, on its own file system.
+  home_ = fresh_ ? target_.parent_path() : target_;
+  for (fs::path p = home_; fresh_ && !fs::exists(fs::symlink_status(p, ec)); p = p.parent_path())
+    created_.insert(created_.begin(), p);
+  for (const fs::path& p : created_)
+    if (::mkdir(p.c_str(), 0777) != 0 && errno != EEXIST) {
+      const int e = errno;
+      remove_created();
+      throw OutputError("cannot create output folder " + target.string() + ": " + p.string() +
+                        ": " + errno_text(e));
+    }
   try {
-    if (fs::is_directory(st)) {
-      fs::permissions(staging_, st.permissions(), ec);
-      carry_over(target_, staging_, {}, owned_);
+    const Fd home(::open(home_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+    if (!home)
+      throw OutputError("cannot open output folder " + target.string() + ": " + errno_text(errno));
+    const Node root = node_at(home.fd, "");
+    if (!fresh_)
+      for (const fs::path& rel : owned_) check_replaceable(home.fd, root, rel, Node{}, target_);
+    sweep_stale_staging(home_, home.fd, root);
+    stage_name_ = kStagingPrefix + random_token();
+    if (::mkdirat(home.fd, stage_name_.c_str(), 0700) != 0)
+      throw OutputError("cannot write output folder " + target.string() + ": " + errno_text(errno));
+    const Fd stage = open_dir_at(home.fd, stage_name_.c_str());
+    // Locked before it says anything: a sweeper that takes the lock first reads no valid
+    // marker and leaves the folder.
+    marker_fd_ = stage ? ::openat(stage.fd, kMarkerName,
+                                  O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644)
+                       : -1;
+    if (marker_fd_ < 0 || ::flock(marker_fd_, LOCK_EX) != 0)
+      throw OutputError("cannot write output folder " + target.string() + ": " + errno_text(errno));
+    const std::string text = marker_text(stage_name_.substr(std::strlen(kStagingPrefix)));
+    if (::pwrite(marker_fd_, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size()))
+      throw OutputError("cannot write output folder " + target.string() + ": " + errno_text(errno));
+    if (::mkdirat(stage.fd, "new", 0777) != 0)
+      throw OutputError("cannot write output folder " + target.string() + ": " + errno_text(errno));
+    staging_ = home_ / stage_name_ / "new";
+    {
+      std::lock_guard<std::mutex> lock(g_shown_mutex);
+      g_shown.emplace_back(staging_, target_);
     }
     if (!opt.record.empty())
       write_file_atomic((staging_ / kValidationRecordFile).string(), opt.record);
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(staging_, ec);
-    throw OutputError("cannot read output folder " + target.string() + ": " + e.what());
   } catch (...) {
-    fs::remove_all(staging_, ec);
+    discard();
     throw;
   }
 }
 
 Publication::~Publication() {
-  if (committed_) return;
-  std::error_code ec;
-  fs::remove_all(staging_, ec);
+  if (!finished_) discard();
+}
+
+void Publication::remove_created() noexcept {
+  for (auto it = created_.rbegin(); it != created_.rend(); ++it) ::rmdir(it->c_str());
+  created_.clear();
+}
+
+void Publication::finish() noexcept {
+  if (!staging_.empty()) {
+    std::lock_guard<std::mutex> lock(g_shown_mutex);
+    g_shown.erase(std::remove_if(g_shown.begin(), g_shown.end(),
+                                 [&](const auto& p) { return p.first == staging_; }),
+                  g_shown.end());
+  }
+  if (!stage_name_.empty()) {
+    const Fd home(::open(home_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+    if (home) remove_tree_at(home.fd, stage_name_, node_at(home.fd, ""));
+  }
+  if (marker_fd_ >= 0) ::close(marker_fd_);  // the lock goes with it, after the folder
+  marker_fd_ = -1;
+  finished_ = true;
+}
+
+void Publication::discard() noexcept {
+  finish();
+  if (!committed_) remove_created();  // only folders it made, and only when empty
 }
 
 fs::path Publication::published(const fs::path& path) const {
@@ -251,41 +515,126 @@ fs::path Publication::published(const fs::path& path) const {
 }
 
 void Publication::drop(const fs::path& relative) {
-  std::error_code ec;
-  fs::remove_all(staging_ / relative, ec);
+  const fs::path p = staging_ / relative;
+  const Fd parent(::open(p.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (parent) remove_tree_at(parent.fd, p.filename(), node_at(parent.fd, ""));
 }
 
 void Publication::commit() {
   throw_if_interrupted();
-  std::error_code ec;
-  if (!fs::exists(fs::symlink_status(target_, ec))) {
-    fs::rename(staging_, target_);
-    committed_ = true;
-    return;
+  if (fresh_) {
+    // The new folder renamed into place whole, unless one appeared meanwhile.
+    int r = ::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE);
+    if (r != 0 && errno == EINVAL && !fs::exists(fs::symlink_status(target_)))
+      r = ::rename(staging_.c_str(), target_.c_str());
+    if (r == 0) {
+      committed_ = true;
+      finish();
+      return;
+    }
+    if (errno != EEXIST && errno != ENOTEMPTY && errno != EINVAL)
+      throw fs::filesystem_error("cannot publish", staging_, target_,
+                                 std::error_code(errno, std::generic_category()));
   }
-#ifdef RENAME_EXCHANGE
-  // One atomic exchange: the target is the old folder, then the new one; never absent.
-  if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) == 0) {
-    committed_ = true;
-    fs::remove_all(staging_, ec);  // now the old outputs
-    return;
-  }
-  if (errno != EINVAL && errno != ENOSYS && errno != ENOTSUP)
-    throw fs::filesystem_error("cannot publish", staging_, target_,
-                               std::error_code(errno, std::generic_category()));
-#endif
-  // No exchange on this file system: the old folder aside, the new one in (between the
-  // two renames the target is absent, never mixed), then the old one removed.
-  const fs::path aside = sibling(target_, "old");
-  fs::rename(target_, aside);
+  commit_entries();
+  committed_ = true;
+  finish();
+}
+
+namespace {
+
+/// One owned entry's move at commit, to undo it if a later one fails.
+struct Move {
+  enum Kind { kExchanged, kMovedIn, kMovedOut } kind;
+  fs::path rel;
+  std::string aside;  // kMovedOut: its name in the staging folder
+};
+
+int exchange_or_replace(int sfd, const fs::path& rel, int pfd, const std::string& leaf,
+                        const Node& staged, const Node& old) {
+  if (::renameat2(sfd, rel.c_str(), pfd, leaf.c_str(), RENAME_EXCHANGE) == 0) return 0;
+  if (errno != EINVAL && errno != ENOSYS && errno != ENOTSUP) return -1;
+  // No exchange on this file system: a file replaces a file in one rename (the old one is
+  // then gone, not swapped out: it cannot be restored by a later failure).
+  if (S_ISDIR(staged.mode) || S_ISDIR(old.mode)) return 2;  // the old one aside, then in
+  return ::renameat(sfd, rel.c_str(), pfd, leaf.c_str()) == 0 ? 1 : -1;
+}
+
+}  // namespace
+
+void Publication::commit_entries() {
+  const Fd tfd(::open(target_.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC));
+  if (!tfd)
+    throw OutputError("cannot open output folder " + target_.string() + ": " + errno_text(errno));
+  ::flock(tfd.fd, LOCK_EX);  // concurrent publications of one folder commit one at a time
+  const Node root = node_at(tfd.fd, "");
+  const Fd sfd(::open(staging_.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC));
+  if (!sfd) throw OutputError("cannot open " + staging_.string() + ": " + errno_text(errno));
+  // Entries not written this time first (their pages disappear), then folders (plots), then
+  // files, the validation stamp last.
+  std::vector<std::pair<fs::path, Node>> steps;
+  for (const fs::path& rel : owned_) steps.emplace_back(rel, node_at(sfd.fd, rel.c_str()));
+  auto rank = [](const std::pair<fs::path, Node>& s) {
+    if (s.first == kValidationRecordFile) return 3;
+    return !s.second.exists ? 0 : S_ISDIR(s.second.mode) ? 1 : 2;
+  };
+  std::stable_sort(steps.begin(), steps.end(),
+                   [&](const auto& a, const auto& b) { return rank(a) < rank(b); });
+  for (const auto& [rel, staged] : steps) check_replaceable(tfd.fd, root, rel, staged, target_);
+  throw_if_interrupted();
+  std::vector<Move> done;
+  auto undo = [&] {
+    for (auto it = done.rbegin(); it != done.rend(); ++it) {
+      const Fd p = parent_in(tfd.fd, it->rel, root, target_, false);
+      const std::string leaf = it->rel.filename();
+      if (!p) continue;
+      if (it->kind == Move::kExchanged)
+        ::renameat2(sfd.fd, it->rel.c_str(), p.fd, leaf.c_str(), RENAME_EXCHANGE);
+      else if (it->kind == Move::kMovedIn)
+        ::renameat(p.fd, leaf.c_str(), sfd.fd, it->rel.c_str());
+      else
+        ::renameat(sfd.fd, it->aside.c_str(), p.fd, leaf.c_str());
+    }
+  };
   try {
-    fs::rename(staging_, target_);
+    int n = 0;
+    for (const auto& [rel, staged] : steps) {
+      const std::string leaf = rel.filename();
+      const Fd p = parent_in(tfd.fd, rel, root, target_, staged.exists);
+      const Node old = p ? node_at(p.fd, leaf.c_str()) : Node{};
+      int r = 0;
+      Move m{Move::kMovedIn, rel, {}};
+      if (staged.exists && old.exists) {
+        r = exchange_or_replace(sfd.fd, rel, p.fd, leaf, staged, old);
+        m.kind = Move::kExchanged;
+        if (r == 1) continue;  // replaced for good: nothing to undo
+        if (r == 2) {          // between the two renames the entry is absent, never mixed
+          Move out{Move::kMovedOut, rel, ".gone-" + std::to_string(n++)};
+          if (::renameat(p.fd, leaf.c_str(), sfd.fd, out.aside.c_str()) != 0)
+            throw fs::filesystem_error("cannot publish", target_ / rel, staging_ / out.aside,
+                                       std::error_code(errno, std::generic_category()));
+          done.push_back(std::move(out));
+          r = ::renameat(sfd.fd, rel.c_str(), p.fd, leaf.c_str());
+          m.kind = Move::kMovedIn;
+        }
+      } else if (staged.exists) {
+        r = ::renameat2(sfd.fd, rel.c_str(), p.fd, leaf.c_str(), RENAME_NOREPLACE);
+        if (r != 0 && errno == EINVAL) r = ::renameat(sfd.fd, rel.c_str(), p.fd, leaf.c_str());
+      } else if (old.exists) {
+        m = {Move::kMovedOut, rel, ".gone-" + std::to_string(n++)};
+        r = ::renameat(p.fd, leaf.c_str(), sfd.fd, m.aside.c_str());
+      } else {
+        continue;
+      }
+      if (r != 0)
+        throw fs::filesystem_error("cannot publish", staging_ / rel, target_ / rel,
+                                   std::error_code(errno, std::generic_category()));
+      done.push_back(std::move(m));
+    }
   } catch (...) {
-    fs::rename(aside, target_, ec);
+    undo();
     throw;
   }
-  committed_ = true;
-  fs::remove_all(aside, ec);
 }
 
 }  // namespace platalign

@@ -3,24 +3,45 @@
 /// The one way a command publishes its output folder, and the interrupt flag every
 /// long step checks.
 ///
-/// A command's outputs are published as one unit: a `Publication` builds them in a
-/// hidden sibling folder of the target (same parent, so renames are atomic), then
-/// `commit()` swaps it into place. Readers of the target see the old outputs or the new
-/// ones, never a mix:
-///  * the swap is one renameat2(RENAME_EXCHANGE) where the file system supports it (no
-///    window at all), else two renames (old aside, new in) with a window of one rename
-///    during which the target is absent, never mixed;
-///  * the command's own outputs (`owned`, e.g. report.json, index.html, plots/) are
-///    never carried over: an output it does not write this time (--no-html, --no-plots)
-///    disappears instead of standing stale beside the new ones;
-///  * anything else already in the target (a user's notes, benchmark.json, report.json
-///    for `report DIR`) is carried into the new folder by hard links, except our own
-///    scratch (`*.tmp.<pid>`, `.gnuplot-tmp-*`) left by a killed process;
+/// A command's outputs are published as one unit, and publishing removes nothing it
+/// cannot prove it made. A `Publication` builds the outputs in a hidden staging folder
+/// `.platalign-<16 hex digits>` (a short name: any legal output name works), then
+/// `commit()` puts them in place:
+///  * a target that does not exist yet is built beside it (same parent) and renamed into
+///    place whole: it appears complete or not at all;
+///  * into an existing target (perhaps a mount point: the container's `--out /out`) the
+///    staging folder is made inside it, on its own file system, and only the command's own
+///    entries (`owned`, e.g. report.json, index.html, report.md, plots/) are swapped in, one
+///    renameat2(RENAME_EXCHANGE) each: every owned entry is the old one or the new one,
+///    whole, never absent, never half written. Between the first and the last exchange (a
+///    few renames, microseconds) a reader can see some owned entries new and others old;
+///    concurrent publications of one folder commit one after the other (flock on it), so
+///    two runs never mix. Where the file system has no exchange, a file replaces a file in
+///    one rename and a folder is moved aside, then the new one in (absent in between);
+///  * an owned entry not written this time (--no-html, --no-plots) is removed instead of
+///    standing stale beside the new ones;
+///  * nothing else in the target is moved, copied, linked or removed: the user's files and
+///    folders, whatever their names, and mount points. An owned entry that is (or holds) a
+///    mount point, or is a folder where a file goes (or the reverse), or a special file, is
+///    refused (OutputError): at construction, before any work, and again at commit. A
+///    symbolic link at an owned path is replaced itself; what it points to is not touched;
+///  * removing (the swapped-out old entries, the staging folder) never crosses a mount:
+///    every entry is checked for its device and mount (statx) before it is unlinked or
+///    descended into, by openat/unlinkat, no symbolic link followed;
 ///  * if the command fails or is interrupted before commit(), the destructor removes the
-///    sibling and the target is untouched. A sibling left by a SIGKILLed process is
-///    removed by the next publication of the same target (its process is gone).
-/// The sibling is created (and the target checked) when the Publication is constructed,
-/// so an unwritable output location is reported before any work.
+///    staging folder (and the folders it created for a new target): the target is as it was.
+/// Proof of ownership: the staging folder holds a marker `owner` (a fixed first line, the
+/// token of the folder's name, this kernel's boot id from /proc/sys/kernel/random/boot_id,
+/// host name, PID namespace, pid) that the process locks (flock) for the Publication's
+/// life. Another publication removes a staging folder only when the marker is valid, names
+/// the same boot, and its lock can be taken: a live owner in any PID namespace or container
+/// of this host holds it. A staging folder of another host or boot (flock over NFS is not
+/// reliable across hosts) or without a valid marker is never removed (a note names it). A
+/// SIGKILLed process's folder is removed by the next publication into the same folder.
+/// The staging folder is created (and the target and its owned entries checked) when the
+/// Publication is constructed, so an unwritable output location is reported before any
+/// work; the target's missing parents are created then (construct it after the inputs are
+/// read and accepted, see io/output_guard.hpp).
 ///
 /// A folder holding a `VALIDATION_RECORD` file is a committed validation record (e.g.
 /// reports/paper_baseline): publishing into it is refused (ProtectedOutputError, before
@@ -105,6 +126,13 @@ void check_not_protected(const std::filesystem::path& folder, bool force, const 
 /// long work.
 void check_file_writable(const std::filesystem::path& file, bool force = false);
 
+/// For a message: `path` inside a Publication's staging folder as it will be named once
+/// published (other paths unchanged).
+std::string shown_output_path(const std::filesystem::path& path);
+
+/// strerror(error) and its symbolic name: "No space left on device (ENOSPC)".
+std::string describe_errno(int error);
+
 class Publication {
  public:
   /// Prepare to publish `target` (created with its parents if missing). `owned`: the
@@ -126,16 +154,28 @@ class Publication {
   std::filesystem::path published(const std::filesystem::path& path) const;
   /// Remove an owned output from dir() (a step that failed: publish without it).
   void drop(const std::filesystem::path& relative);
-  /// Swap dir() into place as the target. Throws Interrupted (nothing published) if a
-  /// signal arrived, std::filesystem::filesystem_error if a rename fails (the old target
-  /// is then restored).
+  /// Put dir()'s owned entries into place. Throws Interrupted (nothing published) if a
+  /// signal arrived, OutputError if an owned entry cannot be replaced (nothing published),
+  /// std::filesystem::filesystem_error if a rename fails (the entries already moved are
+  /// then moved back).
   void commit();
 
  private:
+  void commit_entries();
+  void finish() noexcept;   // the staging folder removed, its lock released
+  void discard() noexcept;  // finish(), and the folders made for a new target removed
+  void remove_created() noexcept;
+
   std::filesystem::path target_;
-  std::filesystem::path staging_;
+  std::filesystem::path home_;     // the folder holding the staging folder
+  std::string stage_name_;         // .platalign-<token>
+  std::filesystem::path staging_;  // home_/stage_name_/new: dir()
   std::vector<std::filesystem::path> owned_;
+  std::vector<std::filesystem::path> created_;  // target's parents made here, outermost first
+  int marker_fd_ = -1;
+  bool fresh_ = false;  // no target at construction: built beside it, renamed into place
   bool committed_ = false;
+  bool finished_ = false;
 };
 
 }  // namespace platalign

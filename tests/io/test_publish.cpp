@@ -1,6 +1,8 @@
 #define BOOST_TEST_MODULE publish
 // io/publish: a folder published as one unit, and write_file_atomic
 // leaving no temporary behind.
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <boost/test/unit_test.hpp>
@@ -54,11 +56,15 @@ BOOST_AUTO_TEST_CASE(a_new_folder_appears_only_at_commit) {
   BOOST_TEST(listing(d.path) == "out ");
 }
 
-BOOST_AUTO_TEST_CASE(owned_outputs_are_replaced_others_kept_scratch_dropped) {
+// Owned entries are replaced (or removed when not written this time); everything else is
+// left as it was, names that look like scratch (`*.tmp.<digits>`, `.gnuplot-tmp-*`)
+// included: a name proves nothing about who made it.
+BOOST_AUTO_TEST_CASE(owned_outputs_are_replaced_everything_else_kept) {
   TempDir d;
   const fs::path target = d.path / "out";
-  for (const char* f : {"a.txt", "b.txt", "plots/p.svg", "plots/.gnuplot-tmp-1-0/x.dat",
-                        "a.txt.tmp.4242", "sub/mine.txt", "cmp/keep.svg", "cmp/c.svg"})
+  for (const char* f :
+       {"a.txt", "b.txt", "plots/p.svg", "plots/.gnuplot-tmp-1-0/x.dat", "a.txt.tmp.4242",
+        ".gnuplot-tmp-9/u.dat", "sub/mine.txt", "cmp/keep.svg", "cmp/c.svg"})
     put(target / f, "OLD");
   put(target / "notes.txt", "mine");
   {
@@ -68,11 +74,14 @@ BOOST_AUTO_TEST_CASE(owned_outputs_are_replaced_others_kept_scratch_dropped) {
     pub.commit();
   }
   BOOST_TEST(slurp(target / "a.txt") == "new");
-  BOOST_TEST(listing(target) == "a.txt cmp notes.txt sub ");  // b.txt and plots not rewritten
+  // b.txt and plots not rewritten: removed; the rest as it was.
+  BOOST_TEST(listing(target) == ".gnuplot-tmp-9 a.txt a.txt.tmp.4242 cmp notes.txt sub ");
   BOOST_TEST(listing(target / "cmp") == "keep.svg ");
   BOOST_TEST(slurp(target / "notes.txt") == "mine");
+  BOOST_TEST(slurp(target / "a.txt.tmp.4242") == "OLD");
+  BOOST_TEST(slurp(target / ".gnuplot-tmp-9" / "u.dat") == "OLD");
   BOOST_TEST(slurp(target / "sub" / "mine.txt") == "OLD");
-  BOOST_TEST(listing(d.path) == "out ");  // no sibling left
+  BOOST_TEST(listing(d.path) == "out ");  // no staging folder left
 }
 
 BOOST_AUTO_TEST_CASE(without_commit_nothing_changes_and_nothing_is_left) {
@@ -103,18 +112,56 @@ BOOST_AUTO_TEST_CASE(a_location_that_cannot_be_written_is_refused_up_front) {
   BOOST_TEST(fs::is_empty(d.path / "new"));
 }
 
-BOOST_AUTO_TEST_CASE(siblings_of_a_killed_process_are_removed) {
+namespace {
+
+/// A staging folder `.platalign-<token>` in dir with the marker its owner writes.
+fs::path staging_folder(const fs::path& dir, const std::string& token, const std::string& boot) {
+  const fs::path f = dir / (".platalign-" + token);
+  put(f / "new" / "report.json", "half");
+  put(f / "owner", "platalign staging folder 1\ntoken " + token + "\nboot_id " + boot +
+                       "\nhost elsewhere\npid_namespace 1\npid 999999999\n");
+  return f;
+}
+
+std::string this_boot() {
+  std::ifstream in("/proc/sys/kernel/random/boot_id");
+  std::string id;
+  std::getline(in, id);
+  return id;
+}
+
+}  // namespace
+
+// A staging folder is removed only when proven a dead platalign's of this boot: valid
+// marker, lock free. Its pid (999999999, beyond any pid_max) proves nothing: a live owner
+// in another PID namespace holds the lock; another boot's or host's is never removed.
+BOOST_AUTO_TEST_CASE(only_a_dead_owners_staging_is_removed) {
   TempDir d;
-  const fs::path stale = d.path / ".out.platalign-new-999999999-0";  // beyond any pid_max
-  put(stale / "report.json", "half");
-  const fs::path live = d.path / (".out.platalign-new-" + std::to_string(::getppid()) + "-0");
-  put(live / "report.json", "a live process's");
+  const fs::path target = d.path / "out";
+  put(target / "keep.txt", "mine");
+  const fs::path dead = staging_folder(target, "00000000000000d1", this_boot());
+  const fs::path live = staging_folder(target, "00000000000000a1", this_boot());
+  const fs::path other_boot = staging_folder(target, "00000000000000b1", "not-this-boot");
+  const fs::path forged = staging_folder(target, "00000000000000f1", this_boot());
+  put(forged / "owner", "platalign staging folder 1\ntoken 0000000000000000\n");  // not its name
+  put(target / ".platalign-00000000000000e1" / "x", "no marker");
+  put(d.path / ".out.platalign-new-999999999-0" / "x", "an old version's: not provably ours");
+  // The live owner's lock (flock is per open file: this open stands for another process).
+  const int held = ::open((live / "owner").c_str(), O_RDWR);
+  BOOST_REQUIRE(held >= 0);
+  BOOST_REQUIRE(::flock(held, LOCK_EX) == 0);
   {
-    Publication pub(d.path / "out", {"a"});
+    Publication pub(target, {"a"});
     pub.commit();
   }
-  BOOST_TEST(!fs::exists(stale));
-  BOOST_TEST(fs::exists(live));
+  ::close(held);
+  BOOST_TEST(!fs::exists(dead));
+  BOOST_TEST(slurp(live / "new" / "report.json") == "half");
+  BOOST_TEST(fs::exists(other_boot / "owner"));
+  BOOST_TEST(fs::exists(forged / "owner"));
+  BOOST_TEST(fs::exists(target / ".platalign-00000000000000e1" / "x"));
+  BOOST_TEST(fs::exists(d.path / ".out.platalign-new-999999999-0" / "x"));
+  BOOST_TEST(slurp(target / "keep.txt") == "mine");
 }
 
 BOOST_AUTO_TEST_CASE(write_file_atomic_leaves_no_temporary_when_the_rename_fails) {

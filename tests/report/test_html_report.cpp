@@ -690,7 +690,7 @@ using test::cli_status;
 
 // A comparison published into a folder that already holds a case report: only its own
 // files are replaced (the case's pages and plots stay); --no-plots removes its old plot;
-// no scratch of a killed process survives.
+// entries merely named like scratch are not its own: kept.
 BOOST_AUTO_TEST_CASE(comparison_is_published_as_a_unit_beside_other_files) {
   const Reports& r = reports();
   const fs::path out = edited_report("compare_unit", [](json&) {});
@@ -710,11 +710,10 @@ BOOST_AUTO_TEST_CASE(comparison_is_published_as_a_unit_beside_other_files) {
   BOOST_TEST(read(out / "plots" / "fig3_coarse_alpha.svg") == "OLD");     // not its own
   BOOST_TEST(read(out / "index.html") == case_page);
   BOOST_TEST(fs::exists(out / "report.json"));
-  BOOST_TEST(!fs::exists(out / "compare.html.tmp.4242"));
-  BOOST_TEST(!fs::exists(out / "plots" / ".gnuplot-tmp-4242-0"));
-  const std::string sibling = "." + out.filename().string() + ".platalign-";
-  for (const auto& e : fs::directory_iterator(out.parent_path()))
-    BOOST_TEST(e.path().filename().string().rfind(sibling, 0) != 0, e.path());
+  BOOST_TEST(read(out / "compare.html.tmp.4242") == "OLD");
+  BOOST_TEST(fs::is_directory(out / "plots" / ".gnuplot-tmp-4242-0"));
+  for (const auto& e : fs::directory_iterator(out))  // no staging folder left
+    BOOST_TEST(e.path().filename().string().rfind(".platalign-", 0) != 0, e.path());
   fs::remove_all(out);
 }
 
