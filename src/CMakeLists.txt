@@ -35,6 +35,7 @@ add_library(platalign_io
   io/json_reader.cpp
   io/format.cpp
   io/files.cpp
+  io/output_guard.cpp
   io/publish.cpp
   io/report_schema.cpp
 )

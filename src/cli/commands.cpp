@@ -29,6 +29,7 @@
 #include "io/binary.hpp"
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
+#include "io/output_guard.hpp"
 #include "io/publish.hpp"
 #include "io/report_schema.hpp"
 #include "montecarlo.hpp"
@@ -326,6 +327,7 @@ void set_command_line(int argc, const char* const* argv) {
 
 /// `run --method covariance`: report.json from the linear covariance analysis alone.
 int cmd_run_covariance(const RunArgs& a, const Case& c, const std::string& dir) {
+  OutputGuard().input(a.case_file).folder(dir, {"report.json"}).check();
   Publication pub(dir, {"report.json"}, publish_options(a.record));
   ReportContext ctx;
   ctx.case_file = a.case_file;
@@ -386,6 +388,7 @@ void check_shard_out(const std::string& out, const std::string& input, bool forc
     throw InputError("--out " + out + ": is the input file itself");
   if (fs::path(out).filename() == kValidationRecordFile)
     throw InputError("--out " + out + ": would overwrite a validation record's stamp");
+  OutputGuard().input(input).file(out).check();
   check_file_writable(out, force);
 }
 
@@ -510,6 +513,7 @@ int cmd_run_mpi(const RunArgs& a) {
     if (job.rank == 0) {
       std::vector<fs::path> outputs = case_page_outputs();
       outputs.push_back("report.json");
+      OutputGuard().input(a.case_file).folder(dir, outputs).check();
       pub.emplace(dir, outputs, publish_options(a.record));
     }
   } catch (const InputError& e) {
@@ -554,6 +558,7 @@ int cmd_run(const RunArgs& a) {
   // published together at the end, or none is.
   std::vector<fs::path> outputs = case_page_outputs();
   outputs.push_back("report.json");
+  OutputGuard().input(a.case_file).folder(dir, outputs).check();
   Publication pub(dir, outputs, publish_options(a.record));
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu\n", kVersion, c.name.c_str(),
@@ -589,6 +594,7 @@ int cmd_merge(const MergeArgs& a) {
   McData d = merge_shards(ordered, c, opt);
   std::vector<fs::path> outputs = case_page_outputs();
   outputs.push_back("report.json");
+  OutputGuard().inputs(a.parts).folder(dir, outputs).check();
   Publication pub(dir, outputs, publish_options(a.record));
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu, merged from %d shards\n", kVersion,
@@ -603,6 +609,7 @@ int cmd_run_one(const RunOneArgs& a) {
       a.out_dir.empty() ? default_out(c.name + "-run" + std::to_string(index)) : a.out_dir;
   PublishOptions publish;
   publish.force = a.force;
+  OutputGuard().input(a.case_file).folder(dir, {"run.json", "history.csv"}).check();
   Publication pub(dir, {"run.json", "history.csv"}, publish);  // both or neither
   const RunResult r = run_alignment(c, c.monte_carlo.seed, index);
   const json j = build_run_json(c, r);
@@ -630,11 +637,16 @@ int cmd_run_one(const RunOneArgs& a) {
 int cmd_align(const AlignArgs& a) {
   const Case c = load_case(a.case_file);
   const std::string dir = a.out_dir.empty() ? default_out(c.name + "-align") : a.out_dir;
+  const Recording rec =  // read and accepted before the output folder is created
+      load_recording(a.recording, c.timing.torque_period_s, c.gravity.magnitude(c.site));
+  OutputGuard()
+      .input(a.case_file)
+      .input(a.recording)
+      .folder(dir, {"run.json", "history.csv"})
+      .check();
   PublishOptions publish;
   publish.force = a.force;
   Publication pub(dir, {"run.json", "history.csv"}, publish);  // both or neither
-  const Recording rec =
-      load_recording(a.recording, c.timing.torque_period_s, c.gravity.magnitude(c.site));
   const AlignedRecording al = align_recording(c, rec);
   write_file_atomic((pub.dir() / "history.csv").string(), build_align_history_csv(al));
   write_file_atomic((pub.dir() / "run.json").string(),
@@ -735,6 +747,7 @@ int cmd_report(const ReportArgs& a) {
   ReportOptions opt;
   opt.plots = a.plots;
   opt.publish = publish_options(a.record);
+  OutputGuard().input(fs::path(a.dir) / "report.json").folder(a.dir, case_page_outputs()).check();
   const ReportOutcome o = write_html_report(a.dir, opt);
   print_pages_outcome(a.dir, o, a.plots);
   return a.strict && o.failed ? kExitVerdictFailed : kExitOk;
@@ -746,6 +759,9 @@ int cmd_compare(const CompareArgs& a) {
   ReportOptions opt;
   opt.plots = a.plots;
   opt.publish = publish_options(a.record);
+  OutputGuard guard;
+  for (const fs::path& r : reports) guard.input(resolve_report_file(r));
+  guard.folder(dir, comparison_outputs()).check();
   const ReportOutcome o = write_comparison(reports, dir, opt);
   std::printf("%zu case(s), %d claim(s): %d fail, %d indeterminate\n", reports.size(), o.claims,
               o.failed, o.indeterminate);
@@ -771,7 +787,13 @@ int cmd_bench(const BenchArgs& a) {
   const Case c = load_case(a.case_file);
   const int runs = a.runs.value_or(1000);
   check_monte_carlo_memory(c, static_cast<std::uint64_t>(runs), false, "--runs");
-  if (!a.out_file.empty()) check_file_writable(a.out_file, a.force);  // before the work
+  if (!a.out_file.empty()) {  // before the work
+    OutputGuard guard;
+    guard.input(a.case_file).file(a.out_file);
+    if (!a.versus_exe.empty()) guard.input(a.versus_exe);
+    guard.check();
+    check_file_writable(a.out_file, a.force);
+  }
   std::printf(
       "Monte Carlo benchmark: %s, %d runs, %d pair(s) of reference and streamed "
       "engine back to back\n",
@@ -893,6 +915,7 @@ int cmd_bench(const BenchArgs& a) {
 
 int cmd_export_trace(const ExportArgs& a) {
   const Case c = load_with_overrides(a.case_file, a.seed, std::nullopt);
+  OutputGuard().input(a.case_file).file(a.out_file).check();
   check_file_writable(a.out_file, a.force);
   const RunResult r = run_alignment(c, c.monte_carlo.seed, a.run_index.value_or(0));
   if (!r.ok) {
@@ -971,6 +994,7 @@ std::vector<fs::path> sweep_outputs() {
 /// `sweep STUDY --shard I/N --out PART`: shard I's share of the (point, block) work items.
 int cmd_sweep_shard(const SweepArgs& a, const Study& s) {
   const McShard shard = parse_shard(*a.shard);
+  OutputGuard().input(s.base_case_path).file(a.out_dir).check();
   check_shard_out(a.out_dir, a.study_file, a.record.force);
   if (a.record.record) throw InputError("--record: a shard file is not a validation record");
   const SweepPlan plan = plan_sweep(s);
@@ -1026,7 +1050,14 @@ int cmd_sweep_mpi(const SweepArgs& a) {
     s = load_study(a.study_file);
     if (a.runs) s->runs = *a.runs;
     dir = a.out_dir.empty() ? default_out(s->name) : a.out_dir;
-    if (job.rank == 0) pub.emplace(dir, sweep_outputs(), publish_options(a.record));
+    if (job.rank == 0) {
+      OutputGuard()
+          .input(a.study_file)
+          .input(s->base_case_path)
+          .folder(dir, sweep_outputs())
+          .check();
+      pub.emplace(dir, sweep_outputs(), publish_options(a.record));
+    }
   } catch (const InputError& e) {
     status = kExitBadInput;
     error = e.what();
@@ -1073,6 +1104,12 @@ int cmd_merge_sweep(const MergeArgs& a, const std::vector<const ShardFile*>& ord
     results[i] =
         finish_sweep_point(s, monte_carlo_method(), plan, point, std::move(part), &wall[i]);
   });
+  OutputGuard()
+      .inputs(a.parts)
+      .input(id.study_file)
+      .input(s.base_case_path)
+      .folder(dir, sweep_outputs())
+      .check();
   Publication pub(dir, sweep_outputs(), publish_options(a.record));
   SweepLayout layout;
   layout.shards = static_cast<int>(ordered.size());
@@ -1113,6 +1150,7 @@ int cmd_sweep(const SweepArgs& a) {
   }
   const SweepMethod method = a.method == "covariance" ? covariance_method() : monte_carlo_method();
   const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
+  OutputGuard().input(a.study_file).input(s.base_case_path).folder(dir, sweep_outputs()).check();
   Publication pub(dir, sweep_outputs(), publish_options(a.record));
   SweepOptions opt;
   opt.jobs = a.jobs.value_or(0);
@@ -1188,6 +1226,7 @@ int cmd_budget(const BudgetArgs& a) {
   std::vector<fs::path> outputs = budget_page_outputs();
   outputs.push_back("budget.json");
   outputs.push_back("budget.csv");
+  OutputGuard().input(a.case_file).folder(dir, outputs).check();
   Publication pub(dir, outputs, publish_options(a.record));
   BudgetOptions opt;
   opt.runs = c.monte_carlo.runs;
@@ -1228,6 +1267,7 @@ int cmd_observability(const ObservabilityArgs& a) {
   std::vector<fs::path> outputs = observability_page_outputs();
   outputs.push_back("observability.json");
   outputs.push_back("observability.csv");
+  OutputGuard().inputs(a.case_files).folder(dir, outputs).check();
   Publication pub(dir, outputs, publish_options(a.record));
   std::vector<ObservabilityCase> analysed;
   for (std::size_t i = 0; i < cases.size(); ++i) {
@@ -1286,6 +1326,7 @@ int cmd_design(const DesignArgs& a) {
   std::vector<fs::path> outputs = design_page_outputs();
   outputs.push_back("design.json");
   outputs.push_back("designed_case.json");
+  OutputGuard().input(a.case_file).folder(dir, outputs).check();
   Publication pub(dir, outputs, publish_options(a.record));
   DesignOptions opt;
   opt.max_rate_deg_per_s = a.max_rate_deg_per_s;

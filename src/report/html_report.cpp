@@ -84,6 +84,10 @@ ReportOutcome as_published(ReportOutcome o, const Publication& pub) {
 
 std::vector<fs::path> case_page_outputs() { return {"index.html", "report.md", "plots"}; }
 
+std::vector<fs::path> comparison_outputs() {
+  return {"compare.html", "compare.md", fs::path("plots") / "compare_fine_envelopes.svg"};
+}
+
 ReportOutcome build_html_report(const fs::path& dir, const JsonReader& report,
                                 const ReportOptions& opt) {
   require_case_report_keys(report);
@@ -114,8 +118,7 @@ ReportOutcome write_comparison(const std::vector<fs::path>& reports, const fs::p
   const report::Page page = report::compare_page(docs, labels, outcome);
   const plots::Plot plot = report::compare_plot(docs, labels);
   // Only the comparison's own files: OUT may also hold a case report.
-  Publication pub(out_dir, {"compare.html", "compare.md", fs::path("plots") / (plot.name + ".svg")},
-                  opt.publish);
+  Publication pub(out_dir, comparison_outputs(), opt.publish);
   report::write_page(pub.dir(), page, {plot}, "compare.md", "compare.html", opt, outcome);
   pub.commit();
   return as_published(outcome, pub);

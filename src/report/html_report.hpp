@@ -74,6 +74,9 @@ std::filesystem::path resolve_report_file(const std::filesystem::path& report);
 /// Several reports in one table and one envelope plot (fine β and level 3σ vs time):
 /// out_dir/compare.html, out_dir/compare.md, out_dir/plots/compare_fine_envelopes.svg,
 /// published as one unit (the rest of out_dir is kept).
+/// The outputs write_comparison() owns, relative to OUT.
+std::vector<std::filesystem::path> comparison_outputs();
+
 ReportOutcome write_comparison(const std::vector<std::filesystem::path>& reports,
                                const std::filesystem::path& out_dir, const ReportOptions& opt = {});
 
