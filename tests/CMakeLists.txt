@@ -104,6 +104,11 @@ platalign_add_test(test_robustness robustness)
 if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable
 endif()
+# The output folder and files (issue 33: ownership, mount points, inputs never replaced).
+platalign_add_test(test_robustness_outputs robustness)
+if(TARGET test_robustness_outputs)
+  add_dependencies(test_robustness_outputs platalign)
+endif()
 platalign_add_test(test_acceptance acceptance)
 # Shards, merge and (with the MPI backend) mpirun -np 1, 2, 3 through the executable.
 platalign_add_test(test_distributed distributed)
