@@ -61,8 +61,8 @@ bool can_mount() {
     return false;
   }
   TempDir d;
-  const CliResult r = run_shell("mount -t tmpfs -o size=64k tmpfs " + q(d.path) + " && umount " +
-                                q(d.path));
+  const CliResult r =
+      run_shell("mount -t tmpfs -o size=64k tmpfs " + q(d.path) + " && umount " + q(d.path));
   if (r.status != 0) BOOST_TEST_MESSAGE("mount not permitted here (" << r.output << "): skipped");
   return r.status == 0;
 }
@@ -261,8 +261,8 @@ BOOST_AUTO_TEST_CASE(a_live_staging_folder_of_another_pid_namespace_is_kept) {
   const std::string token = "0123456789abcdef";
   const fs::path staging = out / (".platalign-" + token);
   put(staging / "new" / "report.json", "a live run's outputs\n");
-  put(staging / "owner", "platalign staging folder 1\ntoken " + token + "\nboot_id " +
-                             this_boot() + "\nhost elsewhere\npid_namespace 1\npid 999999999\n");
+  put(staging / "owner", "platalign staging folder 1\ntoken " + token + "\nboot_id " + this_boot() +
+                             "\nhost elsewhere\npid_namespace 1\npid 999999999\n");
   {
     LockHolder a(old_style / "owner"), b(staging / "owner");
     const CliResult r = run_cli("run " + q(file) + " --quiet --no-html --out " + q(out));
@@ -374,7 +374,8 @@ BOOST_AUTO_TEST_CASE(no_output_folder_is_created_when_the_input_is_bad) {
   for (const std::string& cmd :
        {"run " + q(bad_case), "run-one " + q(bad_case), "export-trace " + q(bad_case),
         "align " + q(rec) + " --case " + q(bad_case)}) {
-    const CliResult r = run_cli(cmd + " --out " + q(cmd.rfind("export", 0) == 0 ? out / "t.json" : out));
+    const CliResult r =
+        run_cli(cmd + " --out " + q(cmd.rfind("export", 0) == 0 ? out / "t.json" : out));
     BOOST_TEST(r.status == 2, cmd << ": " << r.output);
   }
   BOOST_TEST(!fs::exists(d.path / "new"), "an output folder was created for bad input");
@@ -406,7 +407,8 @@ BOOST_AUTO_TEST_CASE(a_250_character_output_name_works) {
   const CliResult r = run_cli("run " + q(file) + " --quiet --out " + q(d.path / name));
   BOOST_TEST(r.status == 0, r.output);
   BOOST_TEST(fs::exists(d.path / name / "report.json"));
-  const CliResult again = run_cli("run " + q(file) + " --quiet --no-html --out " + q(d.path / name));
+  const CliResult again =
+      run_cli("run " + q(file) + " --quiet --no-html --out " + q(d.path / name));
   BOOST_TEST(again.status == 0, again.output);
   const std::string trace = std::string(250, 't') + ".json";  // 255 bytes: NAME_MAX
   const CliResult t = run_cli("export-trace " + q(file) + " --out " + q(d.path / trace));
@@ -415,9 +417,10 @@ BOOST_AUTO_TEST_CASE(a_250_character_output_name_works) {
   expect_no_staging(d.path);
 }
 
-// A case, recording or output path that is not UTF-8 (byte 0xFF) is refused up front (the
-// old code crashed after the whole run dumping it into JSON), nothing written.
-BOOST_AUTO_TEST_CASE(a_path_that_is_not_utf8_is_refused_before_the_work) {
+// A case or recording path that is not UTF-8 (byte 0xFF) is refused up front: it goes into
+// the JSON documents (the old code crashed after the whole run dumping it). An output path
+// is never recorded: any bytes work, end to end.
+BOOST_AUTO_TEST_CASE(a_path_that_is_not_utf8) {
   TempDir d;
   const fs::path bad_case = d.write("case\xff.json", tiny_case().dump());
   const fs::path good_case = d.write("case.json", tiny_case().dump());
@@ -431,14 +434,18 @@ BOOST_AUTO_TEST_CASE(a_path_that_is_not_utf8_is_refused_before_the_work) {
   };
   expect("run " + q(bad_case) + " --quiet --out " + q(out), "case path");
   expect("run-one " + q(bad_case) + " --out " + q(out), "case path (run-one)");
-  expect("run " + q(good_case) + " --quiet --out " + q(d.path / "out\xff"), "output path");
-  expect("export-trace " + q(good_case) + " --out " + q(d.path / "t\xff.json"), "output file");
   const fs::path rec = d.path / "rec\xff.json";
-  BOOST_REQUIRE(run_cli("export-trace " + q(good_case) + " --out " + q(d.path / "rec.json")).status ==
-                0);
-  fs::rename(d.path / "rec.json", rec);
+  BOOST_REQUIRE(run_cli("export-trace " + q(good_case) + " --out " + q(rec)).status == 0);
   expect("align " + q(rec) + " --case " + q(good_case) + " --out " + q(out), "recording path");
   BOOST_TEST(!fs::exists(out));
-  BOOST_TEST(!fs::exists(d.path / "out\xff"));
-  BOOST_TEST(!fs::exists(d.path / "t\xff.json"));
+  // Output paths: a folder and a file.
+  const fs::path odd = d.path / "out\xff";
+  const CliResult r = run_cli("run " + q(good_case) + " --quiet --out " + q(odd));
+  BOOST_TEST(r.status == 0, r.output);
+  BOOST_TEST(fs::exists(odd / "report.json"));
+  BOOST_TEST(fs::exists(odd / "index.html"));
+  const CliResult again = run_cli("run " + q(good_case) + " --quiet --no-html --out " + q(odd));
+  BOOST_TEST(again.status == 0, again.output);
+  BOOST_TEST(fs::exists(rec));
+  expect_no_staging(d.path);
 }

@@ -553,7 +553,7 @@ int cmd_run(const RunArgs& a) {
   check_memory(c, a.case_file, per_run);
   McOptions opt = run_options(a, c, per_run);
   if (a.shard) return cmd_run_shard(a, c, opt);
-  // The new outputs are built in a sibling of DIR, created now: an unwritable location is
+  // The new outputs are built in a staging folder, created now: an unwritable location is
   // reported before the Monte Carlo. Every one of them (report.json, pages, plots) is
   // published together at the end, or none is.
   std::vector<fs::path> outputs = case_page_outputs();

@@ -47,19 +47,18 @@ std::vector<Identity> folders_holding(const fs::path& input) {
 
 std::string shown(const fs::path& p) { return utf8_escaped(p.string()); }
 
-void require_utf8(const fs::path& p, bool is_input) {
+/// An input's path goes into the documents (/case/file, a shard's identity, run.json): JSON
+/// cannot hold a byte that is not UTF-8 (an output's path is never recorded).
+void require_utf8(const fs::path& p) {
   const std::string s = p.string();
   const std::size_t at = invalid_utf8_at(s);
   if (at == std::string::npos) return;
   char byte[8];
   std::snprintf(byte, sizeof byte, "\\x%02X", static_cast<unsigned char>(s[at]));
-  const std::string m = (is_input ? "input " : "output ") + shown(p) +
-                        ": the path is not valid UTF-8 (byte " + byte + " at offset " +
-                        std::to_string(at) +
-                        "); platalign records paths in its JSON documents: rename it or "
-                        "name it through a link whose path is UTF-8";
-  if (is_input) throw InputError(m);
-  throw OutputError(m);
+  throw InputError("input " + shown(p) + ": the path is not valid UTF-8 (byte " + byte +
+                   " at offset " + std::to_string(at) +
+                   "); platalign records paths in its JSON documents: rename it or "
+                   "name it through a link whose path is UTF-8");
 }
 
 }  // namespace
@@ -71,11 +70,16 @@ std::size_t invalid_utf8_at(const std::string& text) {
     const unsigned char c = s[i];
     std::size_t len = 0;
     unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
-    if (c < 0x80) len = 1;
-    else if (c >= 0xC2 && c <= 0xDF) len = 2;
-    else if (c >= 0xE0 && c <= 0xEF) len = 3, lo = c == 0xE0 ? 0xA0 : 0x80, hi = c == 0xED ? 0x9F : 0xBF;
-    else if (c >= 0xF0 && c <= 0xF4) len = 4, lo = c == 0xF0 ? 0x90 : 0x80, hi = c == 0xF4 ? 0x8F : 0xBF;
-    else return i;
+    if (c < 0x80)
+      len = 1;
+    else if (c >= 0xC2 && c <= 0xDF)
+      len = 2;
+    else if (c >= 0xE0 && c <= 0xEF)
+      len = 3, lo = c == 0xE0 ? 0xA0 : 0x80, hi = c == 0xED ? 0x9F : 0xBF;
+    else if (c >= 0xF0 && c <= 0xF4)
+      len = 4, lo = c == 0xF0 ? 0x90 : 0x80, hi = c == 0xF4 ? 0x8F : 0xBF;
+    else
+      return i;
     if (i + len > n) return i;
     for (std::size_t k = 1; k < len; ++k) {
       const unsigned b = s[i + k];
@@ -127,9 +131,7 @@ OutputGuard& OutputGuard::file(const fs::path& path) {
 }
 
 void OutputGuard::check() const {
-  for (const fs::path& p : inputs_) require_utf8(p, true);
-  for (const Folder& f : folders_) require_utf8(f.dir, false);
-  for (const fs::path& p : files_) require_utf8(p, false);
+  for (const fs::path& p : inputs_) require_utf8(p);
   struct Read {
     const fs::path* path;
     Identity id;
@@ -161,7 +163,8 @@ void OutputGuard::check() const {
       Identity id;
       if (!identity_of(entry, id)) continue;
       for (const Read& r : read) {
-        if (r.id == id) refuse("output ", entry, " (this command replaces it) is the input ", *r.path);
+        if (r.id == id)
+          refuse("output ", entry, " (this command replaces it) is the input ", *r.path);
         for (const Identity& h : r.holders)
           if (h == id)
             refuse("output folder ", entry, " (this command replaces it whole) holds the input ",

@@ -15,9 +15,11 @@
 ///  * an output folder that is an input.
 /// Entries of the output folder the command does not own are never touched
 /// (`report DIR` reads DIR/report.json and writes DIR/index.html beside it).
-/// Paths go into the JSON documents (/case/file, a shard's identity): a path that is not
-/// valid UTF-8 is refused (JSON cannot hold it), with its bad byte shown as \xNN.
-/// Refusals are OutputError (InputError for an input's path): CLI exit 2, nothing written.
+/// Input paths go into the JSON documents (/case/file, a shard's identity, run.json): an
+/// input path that is not valid UTF-8 is refused (JSON cannot hold it; the old code crashed
+/// after the whole run), its bad byte shown as \xNN. Output paths are never recorded: any
+/// bytes work. Refusals are OutputError (InputError for an input's path): CLI exit 2,
+/// nothing written.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -34,8 +36,8 @@ class OutputGuard {
                       const std::vector<std::filesystem::path>& owned);
   /// A single output file the command writes or replaces.
   OutputGuard& file(const std::filesystem::path& path);
-  /// Throws OutputError (InputError for a bad input path) when an output would replace an
-  /// input or a path is not valid UTF-8.
+  /// Throws OutputError when an output would replace an input, InputError when an input's
+  /// path is not valid UTF-8.
   void check() const;
 
  private:

@@ -50,7 +50,7 @@ std::vector<std::string> report_plot_names();
 std::vector<std::string> report_plot_names(const JsonReader& report);
 
 /// Read DIR/report.json; publish DIR/plots/*.svg, DIR/report.md and DIR/index.html as
-/// one unit beside it (io/publish.hpp: built in a sibling folder, then swapped in; the
+/// one unit beside it (io/publish.hpp: built in a staging folder, then swapped in; the
 /// rest of DIR, report.json included, is kept). Nothing changes unless the document is
 /// valid and every plot rendered; with opt.plots false, old plots are removed. Throws
 /// ReportInputError (bad input), plots::PlotError (gnuplot), OutputError (DIR not
