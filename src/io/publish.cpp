@@ -203,7 +203,8 @@ std::string marker_text(const std::string& token) {
   const unsigned long long pidns = ::stat("/proc/self/ns/pid", &ns) == 0 ? ns.st_ino : 0;
   std::ostringstream s;
   s << kMarkerMagic << "\ntoken " << token << "\nboot_id " << boot_id() << "\nhost " << u.nodename
-    << "\npid_namespace " << pidns << "\npid " << ::getpid() << "\n";
+    << "\nmachine_id " << read_first_line("/etc/machine-id") << "\npid_namespace " << pidns
+    << "\npid " << ::getpid() << "\n";
   return s.str();
 }
 

@@ -32,7 +32,7 @@
 ///    staging folder (and the folders it created for a new target): the target is as it was.
 /// Proof of ownership: the staging folder holds a marker `owner` (a fixed first line, the
 /// token of the folder's name, this kernel's boot id from /proc/sys/kernel/random/boot_id,
-/// host name, PID namespace, pid) that the process locks (flock) for the Publication's
+/// host name, machine id, PID namespace, pid) that the process locks (flock) for the Publication's
 /// life. Another publication removes a staging folder only when the marker is valid, names
 /// the same boot, and its lock can be taken: a live owner in any PID namespace or container
 /// of this host holds it. A staging folder of another host or boot (flock over NFS is not
