@@ -35,6 +35,7 @@ endfunction()
 
 platalign_add_test(test_json_reader unit SOURCE io/test_json_reader.cpp LIBS platalign_io)
 platalign_add_test(test_publish unit SOURCE io/test_publish.cpp LIBS platalign_io)
+platalign_add_test(test_output_guard unit SOURCE io/test_output_guard.cpp LIBS platalign_io)
 platalign_add_test(test_html_report unit SOURCE report/test_html_report.cpp)
 foreach(module rotation earth rng heap case case_reference timeline sensors sensor_noise tuning truth cvode
                linalg coarse fine_model fine fine_augmented scoring alignment stats
