@@ -103,10 +103,14 @@ class ByteReader {
   std::size_t at_ = 0;
 };
 
-/// FNV-1a, 64 bits: the shard payload's checksum (against truncated or damaged files, not
-/// against tampering).
-inline std::uint64_t fnv1a64(std::string_view s) {
-  std::uint64_t h = 1469598103934665603ull;
+/// FNV-1a, 64 bits (offset basis 14695981039346656037, prime 2^40 + 2^8 + 0xb3, as
+/// published: "" -> cbf29ce484222325): the shard payload's checksum (against truncated or
+/// damaged files, not against tampering), /recording/fnv1a64, the run fingerprints. It
+/// seeds no random numbers (rng.cpp has its own scheme).
+inline constexpr std::uint64_t kFnv1a64OffsetBasis = 14695981039346656037ull;
+/// `h`: the hash of the bytes before `s` (the offset basis for none), so that a stream
+/// hashed chunk by chunk has the hash of its whole.
+inline std::uint64_t fnv1a64(std::string_view s, std::uint64_t h = kFnv1a64OffsetBasis) {
   for (const unsigned char c : s) {
     h ^= c;
     h *= 1099511628211ull;
