@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -188,6 +189,24 @@ std::string malformed_message(const std::string& what, const std::string& contai
 }
 
 }  // namespace
+
+std::string escape_control_bytes(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto b = static_cast<unsigned char>(ch);
+    if (b == 0) {
+      out += "\\0";
+    } else if ((b < 0x20 && ch != '\n' && ch != '\t') || b == 0x7f) {
+      char hex[5];
+      std::snprintf(hex, sizeof hex, "\\x%02x", b);
+      out += hex;
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
 
 JsonReader::JsonReader(json doc, std::string origin)
     : doc_(std::move(doc)), origin_(std::move(origin)) {}

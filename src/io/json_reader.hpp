@@ -17,11 +17,18 @@
 
 namespace platalign {
 
+/// `text` with its control bytes shown: NUL as \0, the others but tab and newline (and
+/// DEL) as \xNN, so that a message quoting a field of an input file is never cut at a NUL
+/// byte nor moves the terminal. Other bytes (UTF-8 included) are kept as they are.
+std::string escape_control_bytes(const std::string& text);
+
 /// Bad input: unreadable file, malformed JSON, a missing key, a wrong type or value.
-/// The message names the file and the key path.
+/// The message names the file and the key path; its control bytes are escaped here, once
+/// for every message (escape_control_bytes), since it quotes field text.
 class InputError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit InputError(const std::string& what) : std::runtime_error(escape_control_bytes(what)) {}
+  explicit InputError(const char* what) : InputError(std::string(what)) {}
 };
 
 class JsonReader {
