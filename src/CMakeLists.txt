@@ -79,6 +79,7 @@ add_library(platalign_core
   run_record.cpp
   trace.cpp
   recording.cpp
+  recording_consistency.cpp
   bench.cpp
   study.cpp
   sweep.cpp

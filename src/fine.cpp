@@ -175,7 +175,8 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
             : period_mean_measurement(C_e_n_site, C_c_i_last_start, w_last, t_e, T, f_n);
     const Vec3 z = meas.f_meas_p[k_e - 1] - m.f_pred_p;  // Eq 19
     if (steps) steps->push_back({ft_j, m.H});
-    if (!ekf_update(x, P, z, m.H, R)) {
+    double nis = 0.0;
+    if (!ekf_update(x, P, z, m.H, R, &nis)) {
       res.diverged = true;
       res.reason = not_positive_reason(t_e);
       return;
@@ -183,6 +184,7 @@ void fine_align(const FineSetup& setup, const Measurements& meas, const Mat3& C_
     FineEpoch& ep = res.epochs.emplace_back();  // in place: no copy of its P
     ep.t_s = t_e;
     ep.period = k_e;
+    ep.nis = nis;
     ep.x = x;
     ep.x.segment<3>(kDrift) += fb.drift_rad_per_s;  // total drift estimate
     fb.apply(x, C_c_i);                             // Eq 21
@@ -209,7 +211,8 @@ void rows_to_lane(const M& m, V* out, int l) {
 /// The update's arithmetic of one lane on its own (fine_kernel.hpp on doubles): for the
 /// epoch where the lanes' H_D structure differs (the kernel skips a zero H_D's products).
 template <class V>
-bool update_one_lane(V* x, V* P, const fine_kernel::Measurement<V>& m, bool has_H_D, int l) {
+bool update_one_lane(V* x, V* P, V& nis, const fine_kernel::Measurement<V>& m, bool has_H_D,
+                     int l) {
   double xs[fine_kernel::N], Ps[fine_kernel::N * fine_kernel::N];
   for (int i = 0; i < fine_kernel::N; ++i) xs[i] = x[i][l];
   for (int i = 0; i < fine_kernel::N * fine_kernel::N; ++i) Ps[i] = P[i][l];
@@ -224,7 +227,9 @@ bool update_one_lane(V* x, V* P, const fine_kernel::Measurement<V>& m, bool has_
   fine_kernel::Gain<double> g;
   fine_kernel::innovation_covariance(Ps, ms, g);
   if (!(g.d[0] > 0.0 && g.d[1] > 0.0 && g.d[2] > 0.0)) return false;
-  fine_kernel::apply_update(xs, Ps, ms, g);
+  double nis_l = 0.0;
+  fine_kernel::apply_update(xs, Ps, ms, g, &nis_l);
+  nis[l] = nis_l;
   for (int i = 0; i < fine_kernel::N; ++i) x[i][l] = xs[i];
   for (int i = 0; i < fine_kernel::N * fine_kernel::N; ++i) P[i][l] = Ps[i];
   return true;
@@ -333,6 +338,7 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       has_H_D[l] = mm.H.block<3, 3>(0, kDrift).any();
       for (int i = 0; i < 3; ++i) m.z[i][l] = z(i);
     }
+    V nis{};
     bool uniform = true, any_H_D = false;
     for (int l = 0; l < L; ++l)
       if (live[l]) any_H_D = any_H_D || has_H_D[l];
@@ -340,13 +346,14 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
     if (uniform) {
       m.has_H_D = any_H_D;
       fine_kernel::innovation_covariance(P, m, g);
-      fine_kernel::apply_update(x, P, m, g);  // a lane that failed is never read again
+      fine_kernel::apply_update(x, P, m, g, &nis);  // a lane that failed is never read again
       for (int l = 0; l < L; ++l)
         if (live[l] && !(g.d[0][l] > 0.0 && g.d[1][l] > 0.0 && g.d[2][l] > 0.0))
           fail(l, not_positive_reason(t_e));
     } else {
       for (int l = 0; l < L; ++l)
-        if (live[l] && !update_one_lane(x, P, m, has_H_D[l], l)) fail(l, not_positive_reason(t_e));
+        if (live[l] && !update_one_lane(x, P, nis, m, has_H_D[l], l))
+          fail(l, not_positive_reason(t_e));
     }
     // P finite in every lane, the lanes at once: x - x is 0 for a finite x and NaN for an
     // infinite or NaN one, and a sum of zeros is 0 (as P.allFinite() per lane).
@@ -369,6 +376,7 @@ void fine_align_lanes_impl(const FineSetup& setup, const Measurements* const mea
       ep.P_full.resize(0, 0);
       ep.t_s = t_e;
       ep.period = k_e;
+      ep.nis = nis[l];
       ep.x = xl;
       ep.x.segment<3>(kDrift) += fb[l].drift_rad_per_s;  // total drift estimate
       fb[l].apply(xl, C_c_i[l]);                         // Eq 21

@@ -77,6 +77,10 @@ struct FineEpoch {
   Mat3 C_c_i = Mat3::Identity();  ///< the corrected computed frame in i
   StateVec x = StateVec::Zero();  ///< phi-hat before the reset; total D_F-hat; K_a0-hat
   StateMat P = StateMat::Zero();  ///< covariance after the update (Eq 20's states)
+  /// The normalised innovation squared nu^T S^-1 nu of the epoch's update (nu = z - H x
+  /// before it, S = H P H^T + R): chi2(3) for a filter whose model describes the data
+  /// (recording_consistency.hpp). The filter's own quantity: no truth.
+  double nis = 0.0;
   /// The augmented filter (fine_augmented.hpp) only, else empty: the estimates of the
   /// augmented blocks, and the whole covariance after the update.
   Eigen::VectorXd x_aug;

@@ -294,6 +294,7 @@ void fine_align_augmented(const FineSetup& setup, const Measurements& meas, cons
     }
     Kt = llt.solve(HP);  // K^T = S^-1 H P
     const Vec3 innovation = z - H * x;
+    const double nis = innovation.dot(llt.solve(innovation));
     x.noalias() += Kt.transpose() * innovation;
     KHP.noalias() = Kt.transpose() * HP;
     const Eigen::MatrixXd SKt = S * Kt;
@@ -305,6 +306,7 @@ void fine_align_augmented(const FineSetup& setup, const Measurements& meas, cons
     FineEpoch& ep = res.epochs.emplace_back();
     ep.t_s = t_e;
     ep.period = k_e;
+    ep.nis = nis;
     ep.x = x.head<kStates>();
     ep.x.segment<3>(kDrift) += fb.drift_rad_per_s;  // total drift estimate
     ep.x_aug = x.tail(m);

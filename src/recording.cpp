@@ -1,9 +1,11 @@
 #include "recording.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -12,7 +14,8 @@
 #include "io/binary.hpp"  // fnv1a64
 #include "io/format.hpp"
 #include "io/json_reader.hpp"
-#include "report.hpp"  // tool_json
+#include "montecarlo.hpp"  // monte_carlo_memory_limit
+#include "report.hpp"      // tool_json
 #include "units.hpp"
 
 namespace platalign {
@@ -25,13 +28,86 @@ namespace {
   throw InputError(file + ": " + where + ": " + what);
 }
 
-std::string read_bytes(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file + ": cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw InputError(file + ": cannot be read");
-  return s.str();
+/// The file read in chunks: whole lines (up to kRecordingMaxLineBytes) for the CSV reader,
+/// or everything for the JSON one; the FNV-1a of every byte read.
+class ChunkReader {
+ public:
+  explicit ChunkReader(const std::string& file) : file_(file), in_(file, std::ios::binary) {
+    if (!in_) throw InputError(file + ": cannot be read");
+  }
+  /// The next line without its '\n' (false at the end); line_ counts them.
+  bool line(std::string& out) {
+    out.clear();
+    for (;;) {
+      if (pos_ == buf_.size() && !fill()) {
+        if (out.empty() && !partial_) return false;
+        partial_ = false;
+        ++line_;
+        return true;
+      }
+      const auto nl = buf_.find('\n', pos_);
+      const std::size_t end = nl == std::string::npos ? buf_.size() : nl;
+      if (out.size() + (end - pos_) > kRecordingMaxLineBytes)
+        fail(file_, "line " + std::to_string(line_ + 1),
+             "is longer than " + std::to_string(kRecordingMaxLineBytes) +
+                 " bytes: not a recording's row (a binary or damaged file?)");
+      out.append(buf_, pos_, end - pos_);
+      partial_ = true;
+      if (nl == std::string::npos) {
+        pos_ = buf_.size();
+        continue;
+      }
+      pos_ = nl + 1;
+      partial_ = false;
+      ++line_;
+      return true;
+    }
+  }
+  /// The rest of the file (after what line() returned).
+  std::string rest() {
+    std::string out = buf_.substr(pos_);
+    pos_ = buf_.size();
+    while (fill()) {
+      out += buf_;
+      pos_ = buf_.size();
+    }
+    return out;
+  }
+  /// The first bytes, not consumed (to tell the form).
+  const std::string& peek() {
+    if (pos_ == buf_.size()) fill();
+    return buf_;
+  }
+  int line_number() const { return line_; }
+  std::uint64_t hash() const { return hash_; }
+
+ private:
+  bool fill() {
+    buf_.resize(1 << 16);
+    in_.read(buf_.data(), static_cast<std::streamsize>(buf_.size()));
+    buf_.resize(static_cast<std::size_t>(in_.gcount()));
+    if (in_.bad()) throw InputError(file_ + ": cannot be read");
+    pos_ = 0;
+    hash_ = fnv1a64(buf_, hash_);
+    return !buf_.empty();
+  }
+  std::string file_;
+  std::ifstream in_;
+  std::string buf_;
+  std::size_t pos_ = 0;
+  bool partial_ = false;
+  int line_ = 0;
+  std::uint64_t hash_ = kFnv1a64OffsetBasis;
+};
+
+std::string gib(double bytes) {
+  return format_number(bytes / (1024.0 * 1024.0 * 1024.0), 3) + " GiB";
+}
+
+std::string limit_text(std::uint64_t limit) {
+  return gib(static_cast<double>(limit)) + (std::getenv("PLATALIGN_MAX_MEMORY_MB")
+                                                ? " (PLATALIGN_MAX_MEMORY_MB)"
+                                                : " (physical memory)");
 }
 
 /// A column's unit suffix and its factor to SI.
@@ -88,15 +164,15 @@ double parse_number(const std::string& file, const std::string& where, const std
   return v;
 }
 
-void read_csv(Recording& r, const std::string& text) {
+void read_csv(Recording& r, ChunkReader& in, std::uint64_t limit) {
   static const char* const kStems[6] = {"w_cmd_x_", "w_cmd_y_", "w_cmd_z_", "f_x_", "f_y_", "f_z_"};
-  std::istringstream in(text);
   std::string line;
-  int header_line = 0;
   do {  // blank lines before the header are skipped too
-    if (!std::getline(in, line)) fail(r.file, "line 1", "no header line");
-    ++header_line;
+    if (!in.line(line)) fail(r.file, "line 1", "no header line");
+    if (in.line_number() == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0)
+      line.erase(0, 3);  // a UTF-8 byte-order mark
   } while (line.find_first_not_of(" \t\r") == std::string::npos);
+  const int header_line = in.line_number();
   const std::string at_head = "line " + std::to_string(header_line);
   const std::vector<std::string> head = split_csv(line);
   if (head.size() != 7)
@@ -110,17 +186,45 @@ void read_csv(Recording& r, const std::string& text) {
   for (int i = 0; i < 6; ++i)
     si[i] = i < 3 ? column_unit(r.file, at_head, i + 1, head[i + 1], kStems[i], kRateUnits)
                   : column_unit(r.file, at_head, i + 1, head[i + 1], kStems[i], kForceUnits);
-  for (int n = header_line + 1; std::getline(in, line); ++n) {
+  while (in.line(line)) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines
     const std::vector<std::string> f = split_csv(line);
-    const std::string at = "line " + std::to_string(n);
+    const std::string at = "line " + std::to_string(in.line_number());
     if (f.size() != 7) fail(r.file, at, "has " + std::to_string(f.size()) + " fields, expected 7");
     std::array<double, 7> v{};
     for (int i = 0; i < 7; ++i) v[i] = parse_number(r.file, at + ", " + head[i], f[i]);
+    if (r.t_s.size() == r.t_s.capacity()) {
+      // Before the vectors grow: the samples read so far, doubled, must fit (the estimate of
+      // the whole alignment follows in align_recording, with the case's filter period).
+      const double need = 2.0 * static_cast<double>(r.t_s.size() + 1) * kRecordingBytesPerSample;
+      if (need > static_cast<double>(limit))
+        fail(r.file, at,
+             "the recording holds more than " + std::to_string(r.t_s.size()) +
+                 " samples: reading it needs more than " + gib(need) + " of memory, above " +
+                 limit_text(limit));
+    }
     r.t_s.push_back(v[0]);
     r.w_cmd_p.emplace_back(v[1] * si[0], v[2] * si[1], v[3] * si[2]);
     r.f_p.emplace_back(v[4] * si[3], v[5] * si[4], v[6] * si[5]);
-    r.line.push_back(n);
+    r.line.push_back(in.line_number());
+  }
+}
+
+/// The keys a JSON recording may hold (an exported trace: those trace.cpp writes, its
+/// truth and results being ignored); any other is refused, as in a case file.
+const std::vector<std::string> kRecordingKeys = {"format", "samples"};
+const std::vector<std::string> kTraceKeys = {
+    "format",        "case_name",       "seed",          "run_index", "site", "timing", "samples",
+    "accelerometer", "coarse_settings", "fine_settings", "truth",     "cpp"};
+const std::vector<std::string> kSampleKeys = {"t_s", "w_cmd_rad_per_s", "f_p_mps2"};
+
+void refuse_unknown_keys(const JsonReader& d, const std::string& at,
+                         const std::vector<std::string>& allowed) {
+  for (auto it = d.at(at).begin(); it != d.at(at).end(); ++it) {
+    if (std::find(allowed.begin(), allowed.end(), it.key()) != allowed.end()) continue;
+    std::string list;
+    for (const std::string& k : allowed) list += (list.empty() ? "" : ", ") + k;
+    d.fail(json_child(at, it.key()), "unknown key (expected one of: " + list + ")");
   }
 }
 
@@ -136,6 +240,9 @@ void read_json(Recording& r, const std::string& text) {
     d.fail("/format", "is \"" + format + "\", expected \"" + kRecordingFormat +
                           "\" (or an exported trace, \"platalign-trace/1\")");
   }
+  refuse_unknown_keys(d, "", r.form == "recording" ? kRecordingKeys : kTraceKeys);
+  if (!d.at("/samples").is_object()) d.fail("/samples", "expected an object");
+  refuse_unknown_keys(d, "/samples", kSampleKeys);
   const std::size_t K = d.size("/samples/t_s");
   for (const char* key : {"/samples/w_cmd_rad_per_s", "/samples/f_p_mps2"})
     if (d.size(key) != K)
@@ -162,11 +269,12 @@ std::string sample_at(const Recording& r, std::size_t k, const char* json_key) {
 }
 
 void check_samples(const Recording& r, double T, double g) {
+  const double tol_s = recording_time_tolerance_s(T);
   for (std::size_t k = 0; k < r.t_s.size(); ++k) {
     const std::string at = sample_at(r, k, "t_s");
     const double expected = static_cast<double>(k + 1) * T;
     const double t = r.t_s[k];
-    if (std::abs(t - expected) > kRecordingTimeTolerance * T) {
+    if (std::abs(t - expected) > tol_s) {
       const std::string why =
           k > 0 && t == r.t_s[k - 1]  ? "duplicates the timestamp before it"
           : k > 0 && t < r.t_s[k - 1] ? "goes back from " + format_number(r.t_s[k - 1], 10) + " s"
@@ -176,7 +284,7 @@ void check_samples(const Recording& r, double T, double g) {
            "timestamp " + format_number(t, 10) + " s " + why + "; sample " + std::to_string(k + 1) +
                " is expected at " + format_number(expected, 10) +
                " s (k T, T = " + format_number(T, 10) + " s from the case, within " +
-               format_number(kRecordingTimeTolerance, 2) + " T)");
+               format_number(tol_s * 1e6, 4) + " us: max(5 us, 1e-3 T))");
     }
     const double w = r.w_cmd_p[k].norm();
     if (w > kRecordingMaxRate_deg_per_s * units::deg)
@@ -224,24 +332,56 @@ Vec3 abg_sigma(const FineEpoch& ep) {
 Recording load_recording(const std::string& file, double torque_period_s, double g_mps2) {
   Recording r;
   r.file = file;
-  std::string text = read_bytes(file);
-  r.fnv1a64 = fnv1a64(text);
-  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte-order mark
-  const auto first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && (text[first] == '{' || text[first] == '[')) {
+  const std::uint64_t limit = monte_carlo_memory_limit();
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(file, ec);  // not for a pipe
+  ChunkReader in(file);
+  const std::string& head = in.peek();
+  std::size_t first = head.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+  first = head.find_first_not_of(" \t\r\n", first);
+  if (first != std::string::npos && (head[first] == '{' || head[first] == '[')) {
+    // A JSON recording is parsed as a document (up to kRecordingJsonBytesPerByte of memory per
+    // byte of text): refused from its size before it is read. CSV is streamed.
+    const double need = static_cast<double>(ec ? 0 : bytes) * (1.0 + kRecordingJsonBytesPerByte);
+    if (need > static_cast<double>(limit))
+      fail(file, "/",
+           "a JSON recording of " + std::to_string(bytes) + " bytes needs up to " + gib(need) +
+               " of memory to parse, above " + limit_text(limit) +
+               "; give large recordings as CSV (read as a stream)");
+    std::string text = in.rest();
+    if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte-order mark
     read_json(r, text);
   } else {
     r.form = "csv";
-    read_csv(r, text);
+    read_csv(r, in, limit);
   }
+  r.fnv1a64 = in.hash();
   if (r.t_s.empty()) fail(file, r.form == "csv" ? "line 2" : "/samples/t_s", "no samples");
   check_samples(r, torque_period_s, g_mps2);
   return r;
 }
 
+std::uint64_t align_memory_bytes(const Case& c, std::size_t samples) {
+  const Timeline tl = c.timeline();
+  const int n = c.fine.states();
+  const double epochs = static_cast<double>(samples) / std::max(1, tl.periods_per_filter) + 1.0;
+  const double per_epoch = kAlignBytesPerEpoch + (n > kStates ? 8.0 * n * (n + 1) * 1.5 : 0.0) +
+                           kAlignBytesPerEpochState * n;
+  return static_cast<std::uint64_t>(static_cast<double>(samples) * kAlignBytesPerSample +
+                                    epochs * per_epoch);
+}
+
 AlignedRecording align_recording(const Case& c, const Recording& r) {
   AlignedRecording a;
   Timeline tl = c.timeline();
+  const std::uint64_t need = align_memory_bytes(c, r.t_s.size()),
+                      limit = monte_carlo_memory_limit();
+  if (need > limit)
+    fail(r.file, r.form == "csv" ? "line " + std::to_string(r.line.back()) : "/samples/t_s",
+         std::to_string(r.t_s.size()) +
+             " samples: aligning them with the case's filter period "
+             "and writing the outputs needs an estimated " +
+             gib(static_cast<double>(need)) + " of memory, above " + limit_text(limit));
   const int K = static_cast<int>(r.t_s.size());
   if (K < tl.coarse_periods + tl.periods_per_filter)
     fail(r.file, r.form == "csv" ? "line " + std::to_string(r.line.back()) : "/samples/t_s",
@@ -264,9 +404,11 @@ AlignedRecording align_recording(const Case& c, const Recording& r) {
   fine_align(FineSetup::of(c), a.meas, a.coarse.C_c_i_end, a.fine);
   if (a.fine.diverged) {
     a.failure = "fine filter diverged: " + a.fine.reason;
+    a.consistency = check_recording_consistency(c.fine, a.fine);
     return a;
   }
   a.ok = true;
+  a.consistency = judge_consistency(c.fine, a.fine, a.ok, a.failure);
   return a;
 }
 
@@ -297,6 +439,7 @@ json build_align_run_json(const Case& c, const std::string& case_file, const Rec
   j["truth"] = "none: recorded data; the errors against the truth are not known";
   j["ok"] = a.ok;
   j["failure"] = a.failure;
+  if (a.consistency.checked) j["consistency"] = a.consistency.to_json();
   if (!a.coarse.history_t_s.empty() || a.ok) {
     json hist = json::array();
     for (std::size_t i = 0; i < a.coarse.history_t_s.size(); ++i)

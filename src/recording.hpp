@@ -28,6 +28,7 @@
 
 #include "coarse.hpp"
 #include "fine.hpp"
+#include "recording_consistency.hpp"
 
 namespace platalign {
 
@@ -36,8 +37,34 @@ inline constexpr const char* kAlignRunSchema = "platalign-align-run/1";
 /// Stated ranges of a recording's values.
 inline constexpr double kRecordingMaxRate_deg_per_s = 1000.0;
 inline constexpr double kRecordingGravityTolerance = 0.05;  ///< | |f| / g - 1 | at most
-/// A timestamp is k T within this fraction of T.
-inline constexpr double kRecordingTimeTolerance = 1e-6;
+/// A timestamp is k T within max(kRecordingTimeTolerance_s, kRecordingTimeToleranceFraction T)
+/// (docs/recording.md): 5 us covers a logger's microsecond rounding (0.5 us) and a few us
+/// of scheduling jitter at 100-1000 Hz; 1e-3 T lets a slower logger's jitter scale with its
+/// period. Both are far below T / 2, so a lost sample (every later timestamp one T late), a
+/// duplicate or a step back is still refused; and the sample-time error they admit turns a
+/// platform rotating at 10 deg/s by at most 1e-3 T x 10 deg/s (0.36" at T = 0.01 s), which the
+/// filter does not model.
+inline constexpr double kRecordingTimeTolerance_s = 5e-6;
+inline constexpr double kRecordingTimeToleranceFraction = 1e-3;
+inline double recording_time_tolerance_s(double torque_period_s) {
+  return kRecordingTimeTolerance_s > kRecordingTimeToleranceFraction * torque_period_s
+             ? kRecordingTimeTolerance_s
+             : kRecordingTimeToleranceFraction * torque_period_s;
+}
+
+/// Memory guards (docs/recording.md): a CSV row is at most this long (a file of NUL bytes
+/// or a binary file is refused at its first 4 KiB, not read);
+inline constexpr std::size_t kRecordingMaxLineBytes = 4096;
+/// a sample in memory (Recording and Measurements, 108 bytes, with the vectors' growth);
+inline constexpr double kRecordingBytesPerSample = 108.0;
+inline constexpr double kAlignBytesPerSample = 2 * kRecordingBytesPerSample;
+/// a filter epoch (FineEpoch, its run.json object and text, its history.csv row), and per
+/// state of the filter, measured (tests/test_robustness_recording.cpp);
+inline constexpr double kAlignBytesPerEpoch = 8192.0;
+inline constexpr double kAlignBytesPerEpochState = 256.0;
+/// a byte of JSON text parsed (the document: 16 bytes per value, twice for the arrays'
+/// growth, for "0," of two bytes).
+inline constexpr double kRecordingJsonBytesPerByte = 24.0;
 
 struct Recording {
   std::string file;
@@ -61,11 +88,18 @@ struct AlignedRecording {
   CoarseResult coarse;
   FineResult fine;
   bool ok = false;
-  std::string failure;  ///< degenerate coarse geometry, diverged filter
+  std::string failure;  ///< degenerate coarse geometry, diverged filter, inconsistent filter
   int unused_samples = 0;
+  /// The filter's consistency with the recording (recording_consistency.hpp): a filter
+  /// inconsistent with the data is not ok (its alignment is not a valid one).
+  RecordingConsistency consistency;
 };
-/// Throws InputError (naming the recording) for too few samples.
+/// Throws InputError (naming the recording) for too few samples, and for more than the
+/// memory limit can hold (align_memory_bytes against monte_carlo_memory_limit()).
 AlignedRecording align_recording(const Case& c, const Recording& r);
+/// The estimated peak memory of aligning `samples` samples with the case (and writing
+/// run.json and history.csv).
+std::uint64_t align_memory_bytes(const Case& c, std::size_t samples);
 
 /// (roll, pitch, azimuth) of C_p_n = R_U(azimuth) R_E(pitch) R_N(roll), rad: the angles of
 /// /initial_attitude (docs/conventions.md).

@@ -104,6 +104,12 @@ platalign_add_test(test_robustness robustness)
 if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable
 endif()
+# Recordings a careless user or a real logger gives to align and run-one (issue 33).
+platalign_add_test(test_recording_consistency unit)
+platalign_add_test(test_robustness_recording robustness)
+if(TARGET test_robustness_recording)
+  add_dependencies(test_robustness_recording platalign)  # it runs the executable
+endif()
 platalign_add_test(test_acceptance acceptance)
 # Shards, merge and (with the MPI backend) mpirun -np 1, 2, 3 through the executable.
 platalign_add_test(test_distributed distributed)

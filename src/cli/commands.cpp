@@ -604,8 +604,11 @@ int cmd_run_one(const RunOneArgs& a) {
   PublishOptions publish;
   publish.force = a.force;
   Publication pub(dir, {"run.json", "history.csv"}, publish);  // both or neither
-  const RunResult r = run_alignment(c, c.monte_carlo.seed, index);
-  const json j = build_run_json(c, r);
+  RunResult r = run_alignment(c, c.monte_carlo.seed, index);
+  // The filter's consistency on its own quantities (no truth), as `align` tests it.
+  const RecordingConsistency consistency = judge_consistency(c.fine, r.fine, r.ok, r.failure);
+  json j = build_run_json(c, r);
+  if (consistency.checked) j["consistency"] = consistency.to_json();
   write_file_atomic((pub.dir() / "history.csv").string(), build_history_csv(r));
   write_file_atomic((pub.dir() / "run.json").string(), j.dump(1) + "\n");
   pub.commit();
