@@ -365,8 +365,8 @@ std::uint64_t align_memory_bytes(const Case& c, std::size_t samples) {
   const Timeline tl = c.timeline();
   const int n = c.fine.states();
   const double epochs = static_cast<double>(samples) / std::max(1, tl.periods_per_filter) + 1.0;
-  const double per_epoch = kAlignBytesPerEpoch + (n > kStates ? 8.0 * n * (n + 1) * 1.5 : 0.0) +
-                           kAlignBytesPerEpochState * n;
+  const double per_epoch =
+      kAlignBytesPerEpoch + (n > kStates ? 8.0 * n * (n + 1) : 0.0) + kAlignBytesPerEpochState * n;
   return static_cast<std::uint64_t>(static_cast<double>(samples) * kAlignBytesPerSample +
                                     epochs * per_epoch);
 }

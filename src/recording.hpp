@@ -58,9 +58,12 @@ inline constexpr std::size_t kRecordingMaxLineBytes = 4096;
 /// a sample in memory (Recording and Measurements, 108 bytes, with the vectors' growth);
 inline constexpr double kRecordingBytesPerSample = 108.0;
 inline constexpr double kAlignBytesPerSample = 2 * kRecordingBytesPerSample;
-/// a filter epoch (FineEpoch, its run.json object and text, its history.csv row), and per
-/// state of the filter, measured (tests/test_robustness_recording.cpp);
-inline constexpr double kAlignBytesPerEpoch = 8192.0;
+/// a filter epoch (FineEpoch, its run.json object and text, its history.csv row), per state
+/// of the filter, and 8 n (n + 1) for the augmented filter's x_aug and P_full. Against the
+/// peak RSS measured: paper_baseline over 30000 s (3e5 samples) 8.8 KB per epoch measured,
+/// 10.6 KB estimated; full_error_model_augmented (48 states) over 2000 s 36.7 KB measured,
+/// 39.3 KB estimated;
+inline constexpr double kAlignBytesPerEpoch = 6144.0;
 inline constexpr double kAlignBytesPerEpochState = 256.0;
 /// a byte of JSON text parsed (the document: 16 bytes per value, twice for the arrays'
 /// growth, for "0," of two bytes).

@@ -96,22 +96,20 @@ struct PriorCheck {
   const char* unit;
 };
 
-/// The epoch's estimates beside their priors (sigma grown by the states' random walks
-/// and, for the attitude, by the drift and gyro noise the prior admits since t = 0).
+/// The epoch's estimates beside their priors (sigma grown by the states' random walks). The
+/// attitude is judged at the first epoch only: its correction there is the estimate of the
+/// coarse solution's error (prior P0); later corrections carry the attitude the gyro terms
+/// turn (drift, scale factors) as the filter predicts it, which P0 alone does not bound.
 std::vector<PriorCheck> prior_checks(const FineSpec& f, const FilterLayout& layout,
-                                     const FineEpoch& ep, const Vec3& att_n0) {
+                                     const FineEpoch& ep, bool first) {
   std::vector<PriorCheck> out;
   const double t = ep.t_s;
-  const double T = ep.period > 0 ? ep.t_s / ep.period : 0.0;
-  const double drift0 = f.P0_drift_sigma_rad_per_s.norm();
-  const double att_growth = drift0 * drift0 * t * t + f.Q_drift_rw_psd * t * t * t / 3.0 +
-                            f.Q_gyro_noise_sigma_rad_per_s * f.Q_gyro_noise_sigma_rad_per_s * T * t;
   const char* axes[3] = {"N", "U", "E"};
-  for (int i = 0; i < 3; ++i) {
-    const double s0 = i == 1 ? f.P0_azimuth_sigma_rad : f.P0_level_sigma_rad;
-    out.push_back({std::string("attitude_corrected_") + axes[i], att_n0(i), 0.0,
-                   std::sqrt(s0 * s0 + att_growth), units::arcsec, "arcsec"});
-  }
+  const Vec3 att_n = ep.C_c_n * ep.x.segment<3>(kPhi);
+  for (int i = 0; i < 3 && first; ++i)
+    out.push_back({std::string("attitude_first_correction_") + axes[i], att_n(i), 0.0,
+                   i == 1 ? f.P0_azimuth_sigma_rad : f.P0_level_sigma_rad, units::arcsec,
+                   "arcsec"});
   for (int i = 0; i < 3; ++i) {
     const double sd = f.P0_drift_sigma_rad_per_s(i), sb = f.P0_acc_bias_sigma_mps2(i);
     out.push_back({std::string("drift_hat_") + component_name(3, i), ep.x(kDrift + i), 0.0,
@@ -133,15 +131,10 @@ std::vector<PriorCheck> prior_checks(const FineSpec& f, const FilterLayout& layo
 /// (c): every estimate within kPriorSigmas of its prior.
 void prior_test(const FineSpec& tuning, const FineResult& fine, RecordingConsistency& out) {
   const FilterLayout layout = FilterLayout::of(tuning);
-  // The attitude corrected since the coarse solution: the corrections summed in i axes
-  // (where a constant attitude error stays put), seen in the n axes of the first epoch.
-  const Mat3 C_i_n0 = fine.epochs.front().C_c_n * fine.epochs.front().C_c_i.transpose();
-  Vec3 att_i = Vec3::Zero();
   bool failed = false;
   for (std::size_t j = 0; j < fine.epochs.size() && !failed; ++j) {
     const FineEpoch& ep = fine.epochs[j];
-    att_i += ep.C_c_i * ep.x.segment<3>(kPhi);
-    for (const PriorCheck& c : prior_checks(tuning, layout, ep, C_i_n0 * att_i)) {
+    for (const PriorCheck& c : prior_checks(tuning, layout, ep, j == 0)) {
       if (!(c.sigma > 0.0)) continue;  // a state with no prior sigma is never updated
       const double ratio = std::abs(c.value - c.mean) / c.sigma;
       out.max_prior_ratio = std::max(out.max_prior_ratio, ratio);

@@ -15,8 +15,10 @@
 ///      the first order of exp([phi x]) = I + [phi x] + [phi x]^2 / 2 + ...: its relative
 ///      error is |phi| / 2; at kMaxCorrection_rad = 0.01 rad (34.4') that is 0.5 %, and a
 ///      correction beyond it is an update the linear model does not describe.
-///  (c) prior: an estimate (the attitude corrected since the coarse solution in n axes,
-///      the gyro drift, the accelerometer bias, every augmented block) must stay within
+///  (c) prior: an estimate (the first epoch's attitude correction in n axes -- the estimate
+///      of the coarse solution's error --, the gyro drift and the accelerometer bias at every
+///      epoch, their prior sigmas grown by their random walks, every augmented block at
+///      every epoch) must stay within
 ///      kPriorSigmas = 6 prior sigmas of its prior mean: an estimate x-hat = E[x | z] has
 ///      the variance P0 - P <= P0, and the path of a Gaussian martingale leaves +-k sigma
 ///      with probability <= 4 Phi(-k) (reflection), 3.9e-9 per state at k = 6.

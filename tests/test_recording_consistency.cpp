@@ -108,10 +108,16 @@ BOOST_AUTO_TEST_CASE(corrections_and_estimates_beyond_the_model_are_named) {
   BOOST_TEST(k.failures.front().test == "correction");
   BOOST_TEST(k.failures.front().epoch == 5);
   BOOST_TEST(k.failures.front().hi == 0.01 / units::arcsec, boost::test_tools::tolerance(1e-12));
-  // it is also 0.02 rad = 41 azimuth prior sigmas of attitude corrected since the coarse.
-  BOOST_TEST(k.failures.back().test == "prior");
-  BOOST_TEST(k.failures.back().quantity == "attitude_corrected_U_arcsec");
+  BOOST_TEST(k.failures.size() == 1u);
   fine.epochs[4].x.setZero();
+  // (c) the first correction, the coarse solution's error, 1031" in azimuth: 10 prior sigmas.
+  fine.epochs[0].x(kPhi + 1) = 0.005;
+  k = check_recording_consistency(tuning, fine);
+  BOOST_REQUIRE(k.failures.size() == 1u);
+  BOOST_TEST(k.failures.front().test == "prior");
+  BOOST_TEST(k.failures.front().quantity == "attitude_first_correction_U_arcsec");
+  BOOST_TEST(k.failures.front().epoch == 1);
+  fine.epochs[0].x.setZero();
   // (c) a drift of 7 prior sigmas at epoch 12.
   for (int j = 11; j < 20; ++j) fine.epochs[j].x(kDrift + 2) = 0.07 * units::deg_per_h;
   k = check_recording_consistency(tuning, fine);
