@@ -67,6 +67,7 @@ add_library(platalign_core
   montecarlo_memory.cpp
   progress.cpp
   verdict.cpp
+  report_check.cpp
   claims.cpp
   predictions.cpp
   covariance_analysis.cpp

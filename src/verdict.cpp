@@ -110,6 +110,16 @@ Judgement judge(Verdict statistical, const std::string& statistical_reason,
   return {statistical, statistical_reason + runs};
 }
 
+Decision decide(const ClaimEvidence& e) {
+  Decision d;
+  d.statistical = classify(e.bound, e.ci_lo, e.ci_hi);
+  const Judgement j = judge(d.statistical, statistical_reason(d.statistical, e.ci_lo <= e.ci_hi),
+                            e.failures, e.consistency, e.accept_inconsistent);
+  d.verdict = j.verdict;
+  d.reason = j.reason;
+  return d;
+}
+
 ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Envelope& beta,
                            const Envelope& gamma, const RunFailures& failures,
                            const ConsistencyRule& rule) {
@@ -134,7 +144,6 @@ ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Enve
   r.ci_lo_rad = s->three_sigma_ci_lo;
   r.ci_hi_rad = s->three_sigma_ci_hi;
   r.margin_rad = claim.bound_rad - s->three_sigma;
-  r.statistical_verdict = classify(claim.bound_rad, r.ci_lo_rad, r.ci_hi_rad);
   r.failures = failures;
   r.accept_inconsistent = rule.accept_inconsistent;
   if (rule.nees) {
@@ -148,11 +157,11 @@ ClaimResult evaluate_claim(const Claim& claim, const Envelope& alpha, const Enve
                                format_number(r.evaluated_at_s) + " s");
     r.consistency = consistency_at(n, k);
   }
-  const Judgement judged = judge(
-      r.statistical_verdict, statistical_reason(r.statistical_verdict, r.ci_lo_rad <= r.ci_hi_rad),
-      failures, r.consistency, rule.accept_inconsistent);
-  r.verdict = judged.verdict;
-  r.reason = judged.reason;
+  const Decision decided = decide({claim.bound_rad, r.three_sigma_rad, r.ci_lo_rad, r.ci_hi_rad,
+                                   failures, r.consistency, rule.accept_inconsistent});
+  r.statistical_verdict = decided.statistical;
+  r.verdict = decided.verdict;
+  r.reason = decided.reason;
   if (claim.quantity == "azimuth") {
     r.time_to_bound_s = time_to_bound(beta, claim.bound_rad, claim.by_time_s);
   } else {

@@ -105,6 +105,32 @@ Judgement judge(Verdict statistical, const std::string& statistical_reason,
                 const std::optional<FilterConsistency>& consistency = std::nullopt,
                 bool accept_inconsistent = false);
 
+/// Everything a claim's verdict is decided on, as the report stores it beside the verdict
+/// (/verdicts/i: three_sigma_arcsec, its interval, bound_arcsec, failed_runs of
+/// /runs/requested, failed_run_allowance, consistency, accept_inconsistent_filter). The
+/// angles in any one unit (the run's are rad, the report's arcsec: classify() compares
+/// them only with each other). NaN: the statistic is undefined (null in the report).
+struct ClaimEvidence {
+  double bound = 0.0;
+  double three_sigma = 0.0;
+  double ci_lo = 0.0, ci_hi = 0.0;
+  RunFailures failures;
+  std::optional<FilterConsistency> consistency;  ///< fine claims only
+  bool accept_inconsistent = false;
+};
+
+/// The statistical verdict and the verdict with its reason.
+struct Decision {
+  Verdict statistical = Verdict::kIndeterminate;
+  Verdict verdict = Verdict::kIndeterminate;
+  std::string reason;
+};
+
+/// The one decision of a claim: classify() on the interval, then judge() with the failed
+/// runs and the filter's consistency. evaluate_claim() (the run) and `platalign check`
+/// (report_check.hpp, re-judging a stored report) both call it, on the same inputs.
+Decision decide(const ClaimEvidence& e);
+
 /// Evaluate one claim. `alpha, beta, gamma` are the phase's envelopes over the successful
 /// runs; `failures` the runs they leave out; `rule` the filter consistency it rests on
 /// (fine claims: the NEES series of the same epochs, read at the evaluation epoch). A

@@ -41,6 +41,7 @@
 #include "report/html_report.hpp"
 #include "report/observability_report_page.hpp"
 #include "report/study_report.hpp"
+#include "report_check.hpp"
 #include "run_record.hpp"
 #include "shard.hpp"
 #include "study.hpp"
@@ -667,6 +668,7 @@ int cmd_check(const std::string& report_file) {
   const std::string name = rep.text("/case/name");
   const long long requested = rep.integer("/runs/requested");
   const std::uint64_t seed = rep.uint64("/seed");
+  verify_report(rep);  // counts, types and every verdict re-judged (report_check.hpp)
   std::string out = report_file + " (" + name + ", " + std::to_string(requested) + " runs, seed " +
                     std::to_string(seed) + ")\n";
   out += runs_and_consistency(rep, requested);
