@@ -21,6 +21,34 @@ constexpr const char* kMagic = "platalign-shard/1";
 
 const char* byte_order() { return std::endian::native == std::endian::little ? "little" : "big"; }
 
+/// The header's content hash field (docs/distributed.md, "What a shard's hash detects").
+constexpr const char* kHashKey = "keyed_fnv1a64";
+
+/// FNV-1a-64 (the standard offset basis 14695981039346656037 and prime) of `s`, started
+/// from the basis xor `key`, its result mixed with the key again: a plain FNV-1a-64 of the
+/// same bytes, as a hand editor recomputes it, is not this hash.
+std::uint64_t keyed_fnv1a64(std::uint64_t key, std::string_view s) {
+  std::uint64_t h = 14695981039346656037ull ^ key;
+  for (const unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  h ^= (key << 29) | (key >> 35);
+  h *= 1099511628211ull;
+  return h ^ (h >> 32);
+}
+
+/// The hash of a shard: its key from the computation's identity (the case or study, seed,
+/// runs, this build), over the magic line, the header without the hash and the payload.
+std::uint64_t shard_hash(const json& header_without_hash, const std::string& payload) {
+  const std::string id = header_without_hash.contains("identity")
+                             ? header_without_hash.at("identity").dump()
+                             : std::string();
+  const std::uint64_t key = keyed_fnv1a64(0x706c6174616c6967ull, "platalign-shard-key/1|" + id);
+  return keyed_fnv1a64(key,
+                       std::string(kMagic) + "\n" + header_without_hash.dump() + "\n" + payload);
+}
+
 [[noreturn]] void bad(const std::string& path, const std::string& field, const std::string& what) {
   throw InputError(path + (field.empty() ? "" : ": " + field) + ": " + what);
 }
@@ -112,9 +140,10 @@ std::string shard_file_bytes(const ShardIdentity& id, int index,
             {"shard_index", index}, {"items", {first, last}},
             {"runs_done", runs},    {"failed_runs", failed},
             {"wall_s", wall},       {"payload_bytes", payload.size()}};
-  // The checksum covers the header (without itself) and the statistics: an edited seed or
-  // case is as damaged as a flipped statistic.
-  h["fnv1a64"] = fnv1a64(h.dump() + "\n" + payload);
+  // The hash covers the header (without itself) and the statistics: an edited seed or
+  // case is as damaged as a flipped statistic, and a plain FNV-1a recomputed after an edit
+  // does not match it (keyed_fnv1a64).
+  h[kHashKey] = shard_hash(h, payload);
   return std::string(kMagic) + "\n" + h.dump() + "\n" + payload;
 }
 
@@ -180,11 +209,19 @@ ShardFile read_shard_file(const std::string& path) {
               "its header says " + std::to_string(size) + " (a truncated or appended file)");
     f.payload = bytes.substr(l2 + 1);
     json unsummed = h;
-    unsummed.erase("fnv1a64");
-    if (!h.contains("fnv1a64") || !h.at("fnv1a64").is_number_unsigned() ||
-        fnv1a64(unsummed.dump() + "\n" + f.payload) != h.at("fnv1a64").get<std::uint64_t>())
-      bad(path, "/fnv1a64",
-          "the header and statistics do not match their checksum (a damaged or edited file)");
+    unsummed.erase(kHashKey);
+    const std::string hash_field = std::string("/") + kHashKey;
+    if (!h.contains(kHashKey) || !h.at(kHashKey).is_number_unsigned())
+      bad(path, hash_field, "missing: not a shard file of this build");
+    // The header as this build writes it, byte for byte: an edit that parses to the same
+    // value (1.5 as 1.50, spaces) is an edit too.
+    if (bytes.compare(l1 + 1, l2 - l1 - 1, h.dump()) != 0)
+      bad(path, "", "the header is not the one platalign wrote (an edited file)");
+    if (shard_hash(unsummed, f.payload) != h.at(kHashKey).get<std::uint64_t>())
+      bad(path, hash_field,
+          "the header and statistics do not match their content hash (a damaged or edited "
+          "file; the hash detects an edit by anyone who does not recompute it: it is not a "
+          "signature)");
     f.wall_s = h.at("wall_s").get<double>();
   } catch (const json::exception& e) {
     bad(path, "", std::string("malformed shard header: ") + e.what());
@@ -198,6 +235,12 @@ std::vector<const ShardFile*> check_shard_set(const std::vector<ShardFile>& shar
   const json id0 = first.id.to_json();
   const int n = first.id.shard_count;
   std::map<int, const ShardFile*> by_index;
+  // The case or study file's name is not the computation's identity (its document, its
+  // study fingerprint are): `./cases/x.json`, `cases/x.json`, an absolute path or a
+  // symbolic link name the same computation. The merged report names the first shard's.
+  const auto spelled = [](const std::string& key) {
+    return key == "case_file" || key == "study_file";
+  };
   for (const ShardFile& f : shards) {
     const json id = f.id.to_json();
     if (f.id.kind != first.id.kind)
@@ -205,7 +248,7 @@ std::vector<const ShardFile*> check_shard_set(const std::vector<ShardFile>& shar
           "a " + f.id.kind + "'s shard, " + first.path + " is a " + first.id.kind +
               "'s: the shards of another computation");
     for (const auto& [key, value] : id0.items())
-      if (!id.contains(key) || id.at(key) != value)
+      if (!spelled(key) && (!id.contains(key) || id.at(key) != value))
         bad(f.path, "/identity/" + key,
             "differs from " + first.path + "'s: the shards of another computation (" +
                 (key == "case" ? std::string("another case document")
