@@ -43,16 +43,39 @@ std::string html_escape(const std::string& s) {
 }
 
 std::string md_escape(const std::string& s) {
+  // What html_escape() makes text in index.html, this makes text in report.md: no tag, no
+  // entity, no table cell or line of its own, no emphasis, code span, link or image. `&`
+  // as an entity (Markdown renders &amp; as &); the other punctuation backslash-escaped
+  // (CommonMark: any ASCII punctuation), the backslash itself too (else `\|` would end a
+  // cell), `]` where a link or image would follow (`](`, `][`); line breaks as spaces.
   std::string out;
-  for (char ch : s) {
-    if (ch == '|')
-      out += "\\|";
-    else if (ch == '\n')
-      out += ' ';
-    else if (ch == '*' || ch == '_' || ch == '`' || ch == '<')
-      out += std::string("\\") + ch;
-    else
-      out += ch;
+  out.reserve(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const char ch = s[i];
+    switch (ch) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '\n':
+      case '\r':
+        out += ' ';
+        break;
+      case ']':
+        if (i + 1 < s.size() && (s[i + 1] == '(' || s[i + 1] == '[')) out += '\\';
+        out += ch;
+        break;
+      case '\\':
+      case '|':
+      case '*':
+      case '_':
+      case '`':
+      case '<':
+        out += '\\';
+        out += ch;
+        break;
+      default:
+        out += ch;
+    }
   }
   return out;
 }
@@ -348,9 +371,14 @@ std::string render_markdown(const Page& page, bool with_plots) {
           o << "*" << md_escape(f.caption) << "*\n\n";
         }
         break;
-      case Block::Kind::kPre:
-        o << "```json\n" << b.text << "\n```\n\n";
+      case Block::Kind::kPre: {
+        // A fence longer than any run of backticks in the text: the text cannot close it.
+        std::size_t run = 0, longest = 0;
+        for (const char ch : b.text) longest = std::max(longest, run = ch == '`' ? run + 1 : 0);
+        const std::string fence(std::max<std::size_t>(3, longest + 1), '`');
+        o << fence << "json\n" << b.text << "\n" << fence << "\n\n";
         break;
+      }
       case Block::Kind::kOpen:
       case Block::Kind::kClose:
         break;  // HTML layout only
