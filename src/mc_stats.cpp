@@ -75,11 +75,12 @@ Summary summary_of(const Moments& m, const AbsQuantiles* q) {
   const bool inf = m.pos_inf + m.neg_inf > 0;
   if (inf) {
     s.mean = m.pos_inf && m.neg_inf ? kNan : (m.pos_inf ? 1.0 : -1.0) * HUGE_VAL;
-    s.std = s.n > 1 ? kNan : 0.0;
+    s.std = kNan;
     s.rms = HUGE_VAL;
   } else {
     s.mean = m.mean;
-    s.std = s.n > 1 ? std::sqrt(m.m2 / (s.n - 1)) : 0.0;
+    // One run has no sample standard deviation (n - 1 = 0): undefined, null in the report.
+    s.std = s.n > 1 ? std::sqrt(m.m2 / (s.n - 1)) : kNan;
     s.rms =
         std::sqrt((m.m2 + static_cast<double>(m.n) * m.mean * m.mean) / static_cast<double>(m.n));
   }

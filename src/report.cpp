@@ -157,9 +157,10 @@ json phases_json(const Case& c, const McData& d) {
   const Summary& ns = d.final_fine(FineSeries::kNees);
   double lo = 0, hi = 0;
   chi2_mean_band95(d.filter_states, std::max(1, ns.n), &lo, &hi);
+  // No run with a NEES: no mean and no band of it (null, not the band of one run).
   fine["nees"] = {{"mean", num(ns.mean)},
                   {"dof", d.filter_states},
-                  {"band95", {lo, hi}},
+                  {"band95", ns.n > 0 ? json{lo, hi} : json{nullptr, nullptr}},
                   {"consistent", ns.mean >= lo && ns.mean <= hi}};
   return {{"coarse", coarse}, {"fine", fine}};
 }
@@ -236,7 +237,7 @@ json envelopes_json(const McData& d) {
   double lo = 0, hi = 0;
   chi2_mean_band95(d.filter_states, std::max(1, d.runs - d.failed()), &lo, &hi);
   env_f["nees"] = {{"mean", scaled(fine_series_mean(d, FineSeries::kNees), 1.0)},
-                   {"band95", {lo, hi}}};
+                   {"band95", d.runs > d.failed() ? json{lo, hi} : json{nullptr, nullptr}}};
   return {{"coarse", env_c}, {"fine", env_f}};
 }
 

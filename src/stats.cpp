@@ -94,7 +94,8 @@ Summary summarize(const std::vector<double>& x) {
   s.mean = sum / s.n;
   double ss = 0.0;
   for (double e : v) ss += (e - s.mean) * (e - s.mean);
-  s.std = s.n > 1 ? std::sqrt(ss / (s.n - 1)) : 0.0;
+  // One sample has no sample standard deviation (n - 1 = 0): undefined (null in a report).
+  s.std = s.n > 1 ? std::sqrt(ss / (s.n - 1)) : std::nan("");
   double sq = 0.0;
   for (double e : v) sq += e * e;
   s.rms = std::sqrt(sq / s.n);
