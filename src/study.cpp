@@ -211,6 +211,10 @@ Study parse_study(const JsonReader& r, const fs::path& file) {
   s.base_case_path = fs::path(s.base_case).is_absolute() ? fs::path(s.base_case)
                                                          : file.parent_path() / s.base_case;
   JsonReader base(json(), "");
+  std::error_code dir_error;
+  if (fs::is_directory(s.base_case_path, dir_error))
+    r.fail("/base_case", s.base_case_path.string() +
+                             ": a folder, not a case file (base_case names one case file)");
   try {
     base = load_json_file(s.base_case_path, "base case file");
   } catch (const InputError& e) {
