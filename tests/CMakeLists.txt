@@ -101,6 +101,10 @@ add_test(NAME test_install COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR
                                    -P ${CMAKE_CURRENT_SOURCE_DIR}/install.cmake)
 set_tests_properties(test_install PROPERTIES LABELS unit TIMEOUT 120)
 platalign_add_test(test_robustness robustness)
+platalign_add_test(test_robustness_reports robustness)
+if(TARGET test_robustness_reports)
+  add_dependencies(test_robustness_reports platalign)  # it runs the executable
+endif()
 if(TARGET test_robustness)
   add_dependencies(test_robustness platalign)  # it runs the executable
 endif()
