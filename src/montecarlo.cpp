@@ -98,6 +98,14 @@ std::size_t exact_capacity(const StatsLayout& layout, std::size_t bytes) {
 
 int blocks_of(int runs) { return (runs + kStatsBlockRuns - 1) / kStatsBlockRuns; }
 
+std::size_t run_buffer_bytes(const Case& c, const StatsLayout& layout) {
+  // See worker_heap_bytes(): a run's per-period and per-epoch buffers.
+  constexpr std::size_t kPerPeriodRun = 5 * sizeof(Vec3) + sizeof(Mat3);
+  constexpr std::size_t kPerEpochRun = 1536;
+  return static_cast<std::size_t>(std::max(0, c.torque_periods())) * kPerPeriodRun +
+         static_cast<std::size_t>(std::max(0, layout.fine_epochs)) * kPerEpochRun;
+}
+
 std::size_t worker_heap_bytes(const Case& c, const StatsLayout& layout) {
   // Per torque period and run: the draws (gyro and accelerometer noise), the measurements
   // (commands, specific forces), the truth (C_p_n, the true specific force): 5 Vec3 and a
@@ -106,15 +114,12 @@ std::size_t worker_heap_bytes(const Case& c, const StatsLayout& layout) {
   // (its 9x9 and more) and its score. Per cell: a block's values and moments; per
   // percentile cell its buffer. The constants round the types' sizes up (the measured
   // first-touch faults of a baseline worker, about 7.5 MB, are below the 8.7 MB this gives).
-  constexpr std::size_t kPerPeriodRun = 5 * sizeof(Vec3) + sizeof(Mat3);
   constexpr std::size_t kPerPeriodThread = 256;
-  constexpr std::size_t kPerEpochRun = 1536;
   constexpr std::size_t kSlack = std::size_t{1} << 20;
   const auto K = static_cast<std::size_t>(std::max(0, c.torque_periods()));
-  const auto E = static_cast<std::size_t>(std::max(0, layout.fine_epochs));
   const auto cells = static_cast<std::size_t>(layout.cells());
   const auto quantile_cells = static_cast<std::size_t>(layout.quantile_cells());
-  return kFineLanes * (K * kPerPeriodRun + E * kPerEpochRun) + K * kPerPeriodThread +
+  return kFineLanes * run_buffer_bytes(c, layout) + K * kPerPeriodThread +
          cells * (kStatsBlockRuns * sizeof(double) + sizeof(Moments)) +
          quantile_cells * (kStatsBlockRuns * sizeof(float) + sizeof(AbsQuantiles)) + kSlack;
 }

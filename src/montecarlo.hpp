@@ -149,6 +149,9 @@ int resolved_threads(int threads);
 /// (heap::populate_arena): an estimate, not a bound; a workspace beyond it faults the rest
 /// in on first touch, as without it.
 std::size_t worker_heap_bytes(const Case& c, const StatsLayout& layout);
+/// One run's per-period (draws, measurements, truth) and per-epoch (filter epoch, score)
+/// buffers: what each lane of a worker and the kept run hold.
+std::size_t run_buffer_bytes(const Case& c, const StatsLayout& layout);
 
 /// The McData of a Monte Carlo before any run: its epochs, layout and percentile capacity.
 McData start_monte_carlo(const Case& c, const McOptions& opt);
@@ -197,11 +200,30 @@ McData run_monte_carlo(const Case& c, const McOptions& opt);
 // the report's /per_run arrays), so a run count whose estimate cannot fit is refused
 // before any work.
 
-/// The estimated peak memory of a Monte Carlo of `runs` runs of `c`: the statistics (the
-/// merge tree's pending nodes for every level and worker, the percentile buffers up to
-/// their capacity or the sketch's buckets) plus, when `keep_per_run`, the per-run values as
-/// doubles, as JSON values and as text. `threads` and `percentile_bytes` as
-/// McOptions::threads (0: all cores) and McOptions::percentile_memory_bytes.
+/// The parts of the estimated peak memory of a Monte Carlo (docs/case-reference.md,
+/// "Memory"; measured against peak RSS there).
+struct McMemoryEstimate {
+  std::uint64_t tree = 0;         ///< the partial and the merge tree's pending nodes
+  std::uint64_t percentiles = 0;  ///< exact buffers up to their capacity, else the sketch
+  std::uint64_t workspaces = 0;   ///< every worker's lanes, truth workspace and block
+  std::uint64_t kept_run = 0;     ///< the sample run's copy
+  std::uint64_t failures = 0;     ///< the listed failed runs
+  std::uint64_t per_run = 0;      ///< per-run finals as doubles, JSON values and text
+  std::uint64_t process = 0;      ///< the executable and its libraries
+  std::uint64_t total() const {
+    return tree + percentiles + workspaces + kept_run + failures + per_run + process;
+  }
+};
+/// The sketch buckets a percentile cell of `runs` values typically spans: its keys run from
+/// the smallest to the largest |x| (about 1.25 sigma / n and sigma sqrt(2 ln n) for n
+/// Gaussian values), one per factor (1 + a) / (1 - a), at most kSketchMaxBuckets.
+std::uint64_t typical_sketch_buckets(std::uint64_t runs);
+McMemoryEstimate monte_carlo_memory(const Case& c, std::uint64_t runs, bool keep_per_run,
+                                    int threads = 0,
+                                    std::size_t percentile_bytes = kDefaultPercentileMemoryBytes);
+/// monte_carlo_memory().total(): the estimated peak memory of a Monte Carlo of `runs` runs
+/// of `c`. `threads` and `percentile_bytes` as McOptions::threads (0: all cores) and
+/// McOptions::percentile_memory_bytes.
 std::uint64_t monte_carlo_memory_bytes(
     const Case& c, std::uint64_t runs, bool keep_per_run, int threads = 0,
     std::size_t percentile_bytes = kDefaultPercentileMemoryBytes);

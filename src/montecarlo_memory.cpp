@@ -1,6 +1,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -19,6 +20,9 @@ constexpr std::uint64_t kPerRunBytes =
     McPartial::kPerRunValues * sizeof(double) + (McPartial::kPerRunValues + 1) * (16 + 28);
 /// A listed failure: its map node and reason.
 constexpr std::uint64_t kFailureBytes = 160;
+/// The executable, its libraries and their data before any work (peak RSS of a 20 s run:
+/// 7.8 MB).
+constexpr std::uint64_t kProcessBytes = 8ull << 20;
 
 std::string gib(std::uint64_t bytes) {
   return format_number(static_cast<double>(bytes) / (1024.0 * 1024.0 * 1024.0), 3) + " GiB";
@@ -26,38 +30,57 @@ std::string gib(std::uint64_t bytes) {
 
 }  // namespace
 
-std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs, bool keep_per_run,
-                                       int threads, std::size_t percentile_bytes) {
+std::uint64_t typical_sketch_buckets(std::uint64_t runs) {
+  const double n = static_cast<double>(std::max<std::uint64_t>(runs, 2));
+  const double gamma = (1.0 + kSketchRelativeAccuracy) / (1.0 - kSketchRelativeAccuracy);
+  const double span = std::log(2.0 * n * std::sqrt(2.0 * std::log(n))) / std::log(gamma);
+  return std::min<std::uint64_t>(kSketchMaxBuckets, static_cast<std::uint64_t>(std::ceil(span)));
+}
+
+McMemoryEstimate monte_carlo_memory(const Case& c, std::uint64_t runs, bool keep_per_run,
+                                    int threads, std::size_t percentile_bytes) {
   const StatsLayout layout = stats_layout(c);
   const std::uint64_t blocks = (runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
   std::uint64_t levels = 1;
   while ((1ull << levels) < blocks) ++levels;
   const std::uint64_t cells = static_cast<std::uint64_t>(layout.cells());
   const std::uint64_t qcells = static_cast<std::uint64_t>(layout.quantile_cells());
-  // Pending tree nodes: the binary decomposition of the finished prefix (one per level)
-  // and of the blocks finished out of order behind the unfinished ones (up to two per
-  // level each side of a gap), and one per worker in hand: 3 levels + workers nodes of a
-  // Moments per cell.
   const std::uint64_t hw = std::max(1u, std::thread::hardware_concurrency());
   const std::uint64_t workers =
       std::max<std::uint64_t>(1, std::min<std::uint64_t>(blocks, threads > 0 ? threads : hw));
-  const std::uint64_t tree = (3 * levels + workers) * cells * sizeof(Moments);
-  // Each worker's block: its buffered runs (every cell for kStatsBlockRuns runs), the
-  // block's moments, percentile buffers and a run row.
-  const std::uint64_t block_bytes =
-      cells * (kStatsBlockRuns * sizeof(double) + sizeof(Moments) + sizeof(double)) +
-      qcells * (sizeof(AbsQuantiles) + kStatsBlockRuns * sizeof(float));
-  // Percentiles: exact single-precision buffers up to their capacity, then the sketch (at
-  // most kSketchMaxBuckets 4-byte counts per cell).
+  McMemoryEstimate m;
+  // The partial and the pending tree nodes: the binary decomposition of the finished
+  // prefix (one per level) and of the blocks finished out of order behind the unfinished
+  // ones (up to two per level each side of a gap), and one per worker in hand -- never
+  // more nodes than blocks (one block: the partial alone). A Moments per cell each.
+  const std::uint64_t nodes = std::min<std::uint64_t>(blocks, 3 * levels + workers);
+  m.tree = std::max<std::uint64_t>(1, nodes) * cells * sizeof(Moments);
+  // Percentiles: exact single-precision buffers up to their capacity, then the sketch:
+  // the buckets a cell of `runs` values typically spans (typical_sketch_buckets; at most
+  // kSketchMaxBuckets), 4 bytes each; the exact buffers' arena stays.
   const std::uint64_t capacity =
       percentile_bytes / (std::max<std::uint64_t>(1, qcells) * sizeof(float));
   const std::uint64_t exact = qcells * std::min(runs, capacity) * sizeof(float);
-  const std::uint64_t sketch = runs > capacity ? qcells * kSketchMaxBuckets * 4 : 0;
-  // Freed buffers are reused by the buckets only in part: count both.
-  const std::uint64_t percentiles = exact + sketch + qcells * sizeof(AbsQuantiles);
-  const std::uint64_t failures = std::min<std::uint64_t>(runs, kMaxListedFailures) * kFailureBytes;
-  return tree + workers * block_bytes + percentiles + failures +
-         (keep_per_run ? runs * kPerRunBytes : 0);
+  const std::uint64_t sketch = runs > capacity ? qcells * typical_sketch_buckets(runs) * 4 : 0;
+  m.percentiles = exact + sketch + qcells * sizeof(AbsQuantiles);
+  // Each worker's workspace (worker_heap_bytes: its lanes' run buffers, the truth's
+  // workspace, a block's statistics), with one lane in use when there is one run only;
+  // and the kept run, a copy of the first successful one.
+  const std::uint64_t run = run_buffer_bytes(c, layout);
+  const std::uint64_t idle_lanes = runs < static_cast<std::uint64_t>(kFineLanes)
+                                       ? static_cast<std::uint64_t>(kFineLanes) - runs
+                                       : 0;
+  m.workspaces = workers * (worker_heap_bytes(c, layout) - idle_lanes * run);
+  m.kept_run = run;
+  m.failures = std::min<std::uint64_t>(runs, kMaxListedFailures) * kFailureBytes;
+  m.per_run = keep_per_run ? runs * kPerRunBytes : 0;
+  m.process = kProcessBytes;
+  return m;
+}
+
+std::uint64_t monte_carlo_memory_bytes(const Case& c, std::uint64_t runs, bool keep_per_run,
+                                       int threads, std::size_t percentile_bytes) {
+  return monte_carlo_memory(c, runs, keep_per_run, threads, percentile_bytes).total();
 }
 
 std::uint64_t monte_carlo_memory_limit() {

@@ -136,16 +136,61 @@ BOOST_AUTO_TEST_CASE(memory_estimate_bounds_the_statistics) {
     BOOST_TEST(d.stats_peak_bytes > 0u);
     BOOST_TEST(monte_carlo_memory_bytes(c, runs, true) >= d.stats_peak_bytes, runs << " runs");
   }
+  // The statistics' parts (the estimate's total also counts the workspaces, the kept run
+  // and the process, which do not grow with the runs either).
   const Case base = test::make_case(nlohmann::json::object());
-  const std::uint64_t at_1e4 = monte_carlo_memory_bytes(base, 10000, false);
-  const std::uint64_t at_1e7 = monte_carlo_memory_bytes(base, 10000000, false);
+  const auto statistics = [&base](std::uint64_t runs) {
+    const McMemoryEstimate m = monte_carlo_memory(base, runs, false);
+    return m.tree + m.percentiles + m.failures;
+  };
+  const std::uint64_t at_1e4 = statistics(10000);
+  const std::uint64_t at_1e7 = statistics(10000000);
   BOOST_TEST_MESSAGE("baseline statistics: " << at_1e4 / 1e6 << " MB at 1e4 runs, " << at_1e7 / 1e6
                                              << " MB at 1e7 runs");
   BOOST_TEST(at_1e7 < 100e6);          // the bound on the peak RSS at 1e6 runs
   BOOST_TEST(at_1e7 < at_1e4 + 50e6);  // the sketch replaces the buffers; a few tree levels
   // Per-run output grows: at least its doubles per run.
   BOOST_TEST(monte_carlo_memory_bytes(base, 10000000, true) >
-             at_1e7 + 10000000ull * McPartial::kPerRunValues * sizeof(double));
+             monte_carlo_memory_bytes(base, 10000000, false) +
+                 10000000ull * McPartial::kPerRunValues * sizeof(double));
+}
+
+// The estimate is the sum of its parts, each the formula docs/case-reference.md states:
+// one lane in use for one run, kFineLanes beyond; the kept run one run's buffers; the
+// sketch at the typical span of its cells' keys (rising with the runs, capped); the tree
+// never more nodes than blocks.
+BOOST_AUTO_TEST_CASE(memory_estimate_is_the_sum_of_its_parts) {
+  const Case c = test::make_case(nlohmann::json::object());
+  const StatsLayout layout = stats_layout(c);
+  const std::uint64_t run = run_buffer_bytes(c, layout);
+  const std::uint64_t worker = worker_heap_bytes(c, layout);
+  BOOST_TEST(run > 0u);
+  BOOST_TEST(worker > kFineLanes * run);
+  for (const std::uint64_t runs : {1ull, 2ull, 16ull, 17ull, 100000ull}) {
+    const McMemoryEstimate m = monte_carlo_memory(c, runs, false, 1);
+    BOOST_TEST(m.total() == monte_carlo_memory_bytes(c, runs, false, 1));
+    BOOST_TEST(m.total() == m.tree + m.percentiles + m.workspaces + m.kept_run + m.failures +
+                                m.per_run + m.process);
+    BOOST_TEST(m.kept_run == run);
+    BOOST_TEST(m.workspaces == (runs == 1 ? worker - run : worker), runs);
+    const std::uint64_t blocks = (runs + kStatsBlockRuns - 1) / kStatsBlockRuns;
+    BOOST_TEST(m.tree <= blocks * static_cast<std::uint64_t>(layout.cells()) * sizeof(Moments));
+    BOOST_TEST(m.per_run == 0u);
+  }
+  // Two workers: two workspaces once there are two blocks.
+  BOOST_TEST(monte_carlo_memory(c, 32, false, 2).workspaces == 2 * worker);
+  BOOST_TEST(monte_carlo_memory(c, 16, false, 2).workspaces == worker);
+  // The sketch's typical span: about 430 keys for 16 values (measured: 386 per cell at
+  // 86400 s), growing with the count, never above the cap.
+  BOOST_TEST(typical_sketch_buckets(16) > 380u);
+  BOOST_TEST(typical_sketch_buckets(16) < 480u);
+  BOOST_TEST(typical_sketch_buckets(1000) > typical_sketch_buckets(16));
+  BOOST_TEST(typical_sketch_buckets(~0ull >> 8) == static_cast<std::uint64_t>(kSketchMaxBuckets));
+  const std::uint64_t q = static_cast<std::uint64_t>(layout.quantile_cells());
+  const McMemoryEstimate big = monte_carlo_memory(c, 100000, false, 1);
+  BOOST_TEST(big.percentiles ==
+             kDefaultPercentileMemoryBytes / (q * sizeof(float)) * q * sizeof(float) +
+                 q * typical_sketch_buckets(100000) * 4 + q * sizeof(AbsQuantiles));
 }
 
 // A run count whose per-run output cannot fit is refused before any work, with the
@@ -169,8 +214,10 @@ BOOST_AUTO_TEST_CASE(a_monte_carlo_that_cannot_fit_is_refused) {
   }
   check_monte_carlo_memory(c, 1000, true, "c.json: /monte_carlo/runs");  // the baseline fits
   {
-    ScopedEnv small("PLATALIGN_MAX_MEMORY_MB", "8");
-    BOOST_TEST(monte_carlo_memory_limit() == 8u << 20);
+    // 24 MiB: above 10 baseline runs' estimated peak (19 MB: the process, a worker's
+    // workspace and the statistics), below 1000 runs' (53 MB, the recorded peak RSS).
+    ScopedEnv small("PLATALIGN_MAX_MEMORY_MB", "24");
+    BOOST_TEST(monte_carlo_memory_limit() == 24u << 20);
     BOOST_CHECK_THROW(check_monte_carlo_memory(c, 1000, false, "--runs"), CaseError);
     check_monte_carlo_memory(c, 10, false, "--runs");
   }
