@@ -253,7 +253,7 @@ BOOST_AUTO_TEST_CASE(check_names_the_missing_or_mistyped_field) {
   json typed = head;
   typed["verdicts"] = json::parse(R"([{"verdict":"pass","id":"a","phase":"fine","quantity":"level",
     "three_sigma_arcsec":1,"three_sigma_ci95_arcsec":[1,2],"bound_arcsec":"five","by_time_s":4,
-    "margin_arcsec":1,"time_to_bound_s":null}])");
+    "margin_arcsec":4,"time_to_bound_s":null}])");
   const std::string f2 = d.write("typed.json", typed.dump());
   expect_bad_input("check " + f2, f2, {"/verdicts/0/bound_arcsec: expected a number, got string"});
   typed["verdicts"][0]["bound_arcsec"] = 5;
@@ -434,7 +434,7 @@ BOOST_AUTO_TEST_CASE(check_does_not_pass_an_old_report_with_failed_runs) {
       "runs":{"requested":100,"succeeded":55,"failed":45},
       "verdicts":[{"verdict":"pass","id":"a","phase":"fine","quantity":"level",
       "three_sigma_arcsec":1,"three_sigma_ci95_arcsec":[1,2],"bound_arcsec":5,"by_time_s":4,
-      "margin_arcsec":1,"time_to_bound_s":null}]})");
+      "margin_arcsec":4,"time_to_bound_s":null}]})");
   const CliResult r = run_cli("check " + d.write("old.json", old.dump()));
   BOOST_TEST(r.status == 1, r.output);
   BOOST_TEST(r.output.find("45 failed") != std::string::npos, r.output);

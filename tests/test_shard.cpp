@@ -202,14 +202,14 @@ BOOST_AUTO_TEST_CASE(damaged_shard_files_are_refused) {
   std::string flipped = bytes;
   flipped[flipped.size() - 77] ^= 0x10;
   m = with("flipped", flipped);
-  BOOST_TEST(contains(m, "/fnv1a64"), m);
+  BOOST_TEST(contains(m, "/keyed_fnv1a64"), m);
   // An edited header (another seed, the statistics left as they were) is as damaged.
   std::string seed = bytes;
   const std::size_t s_at = seed.find("\"seed\":5");
   BOOST_REQUIRE(s_at != std::string::npos);
   seed.replace(s_at, 8, "\"seed\":6");
   m = with("seed", seed);
-  BOOST_TEST(contains(m, "/fnv1a64"), m);
+  BOOST_TEST(contains(m, "/keyed_fnv1a64"), m);
   std::string version = bytes;
   const std::size_t at = version.find("\"version\":\"");
   BOOST_REQUIRE(at != std::string::npos);
