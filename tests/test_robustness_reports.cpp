@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <boost/test/unit_test.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -405,4 +406,44 @@ BOOST_AUTO_TEST_CASE(a_study_whose_base_case_is_a_folder_says_so) {
   BOOST_TEST(r.output.find(f + ": /base_case") != std::string::npos, r.output);
   BOOST_TEST(r.output.find("a folder") != std::string::npos, r.output);
   BOOST_TEST(!fs::exists(out));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The memory estimate against the measured peak RSS (not timed): the baseline at 8640 s,
+// 2 runs on one thread, through /usr/bin/time. The estimate is read from the refusal under
+// PLATALIGN_MAX_MEMORY_MB=1. Before the workspaces and the kept run were counted it was
+// 0.0858 GiB against about 170 MB measured (-46 %).
+BOOST_AUTO_TEST_CASE(memory_estimate_is_within_25_percent_of_the_peak_rss) {
+#if defined(__SANITIZE_ADDRESS__)
+  BOOST_TEST_MESSAGE("skipped under AddressSanitizer: its shadow memory is not the tool's");
+  return;
+#endif
+  if (!fs::exists("/usr/bin/time")) {
+    BOOST_TEST_MESSAGE("skipped: no /usr/bin/time to measure the peak RSS");
+    return;
+  }
+  TempDir d;
+  json c = read_json(fs::path(PLATALIGN_SOURCE_DIR) / "cases" / "paper_baseline.json");
+  c["timing"]["total_duration_s"] = 8640.0;
+  c["name"] = "long_8640";
+  const std::string f = d.write("long.json", c.dump());
+  const std::string args = "run " + f + " --runs 2 --threads 1 --quiet --no-html --out ";
+  const CliResult refused =
+      run_shell("PLATALIGN_MAX_MEMORY_MB=1 " + cli_path() + " " + args + (d.path / "x").string());
+  BOOST_TEST_REQUIRE(refused.status == 2, refused.output);
+  const std::string tag = "need an estimated ";
+  const std::size_t at = refused.output.find(tag);
+  BOOST_TEST_REQUIRE(at != std::string::npos, refused.output);
+  const double estimate_bytes =
+      std::stod(refused.output.substr(at + tag.size())) * 1024.0 * 1024.0 * 1024.0;
+  const fs::path rss = d.path / "rss.txt";
+  const CliResult run = run_shell("/usr/bin/time -f %M -o " + rss.string() + " " + cli_path() +
+                                  " " + args + (d.path / "o").string());
+  BOOST_TEST_REQUIRE(run.status == 0, run.output);
+  const double measured_bytes = std::stod(slurp(rss)) * 1024.0;  // kB
+  BOOST_TEST_MESSAGE("estimate " << estimate_bytes / 1e6 << " MB, peak RSS " << measured_bytes / 1e6
+                                 << " MB");
+  BOOST_TEST(
+      std::abs(estimate_bytes / measured_bytes - 1.0) <= 0.25,
+      "estimate " << estimate_bytes / 1e6 << " MB, peak RSS " << measured_bytes / 1e6 << " MB");
 }
