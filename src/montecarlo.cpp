@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <exception>
 #include <limits>
@@ -303,8 +304,21 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
       stats_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     }
   };
+  // No worker starts its first run before every thread exists: a pool that cannot be
+  // completed (the address space or the process limit exhausted) is abandoned before any
+  // worker allocates its workspace, so the refusal is clean whatever the timing (the
+  // workers' allocations racing the thread creation could exhaust memory inside a library
+  // that does not check its allocations, e.g. SUNDIALS' N_VClone).
+  std::mutex gate;
+  std::condition_variable gate_opened;
+  bool pool_complete = false;
   auto worker = [&](int index) {
     try {
+      if (index != 0) {
+        std::unique_lock<std::mutex> lock(gate);
+        gate_opened.wait(lock, [&] { return pool_complete || stop.load(); });
+      }
+      if (stop.load()) return;
       work(index);
     } catch (...) {  // never std::terminate: the first one is rethrown after the join
       std::lock_guard<std::mutex> lock(merge);
@@ -314,14 +328,27 @@ McPart run_monte_carlo_part(const Case& c, const McOptions& opt,
   };
   std::vector<std::thread> pool;
   try {
+    // pthread_create refusing (std::system_error) and the thread's own state not fitting
+    // (std::bad_alloc, under an address-space limit) alike: the started ones are joined,
+    // never destroyed joinable (that is std::terminate).
+    pool.reserve(static_cast<std::size_t>(threads));
     for (int i = 1; i < threads; ++i) pool.emplace_back(worker, i);
-  } catch (const std::system_error& e) {
-    stop = true;
+  } catch (const std::exception& e) {
+    {
+      std::lock_guard<std::mutex> lock(gate);
+      stop = true;
+    }
+    gate_opened.notify_all();
     for (auto& t : pool) t.join();
     throw std::runtime_error("cannot start Monte Carlo worker thread " +
                              std::to_string(pool.size() + 2) + " of " + std::to_string(threads) +
                              ": " + e.what() + " (try a smaller --threads)");
   }
+  {
+    std::lock_guard<std::mutex> lock(gate);
+    pool_complete = true;
+  }
+  gate_opened.notify_all();
   worker(0);
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);

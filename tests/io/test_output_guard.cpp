@@ -1,13 +1,12 @@
 #define BOOST_TEST_MODULE output_guard
 // io/output_guard: an output never replaces an input (by device and inode, through links),
 // and an input path that is not UTF-8 is refused.
-#include "io/output_guard.hpp"
-
 #include <boost/test/unit_test.hpp>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "io/output_guard.hpp"
 #include "io/publish.hpp"
 #include "support/temp_dir.hpp"
 
