@@ -93,7 +93,12 @@ FilterConsistency read_consistency(const JsonReader& r, const std::string& c, co
   chi2_mean_band95(f.dof, std::max(1, f.runs), &lo, &hi);
   f.band_lo = r.number(c + "/nees_band95/0");
   f.band_hi = r.number(c + "/nees_band95/1");
-  if (f.band_lo != lo || f.band_hi != hi)
+  // Boost's chi2 quantile on another machine (another libm) may differ by an ulp or so:
+  // the stored band is the recomputed one within 1e-12 relative.
+  const auto same = [](double stored, double want) {
+    return std::abs(stored - want) <= 1e-12 * std::abs(want);
+  };
+  if (!same(f.band_lo, lo) || !same(f.band_hi, hi))
     r.fail(c + "/nees_band95", "claim " + claim + ": [" + format_number(f.band_lo) + ", " +
                                    format_number(f.band_hi) + "], the 95 % band of the mean of " +
                                    str(f.runs) + " chi2(" + str(f.dof) + ") is [" +

@@ -167,6 +167,20 @@ BOOST_AUTO_TEST_CASE(negative_and_mistyped_counts) {
   expect_refused(c, "an edited consistency", "/verdicts/1/consistency/consistent", "fine_azimuth");
 }
 
+// The NEES band is recomputed with Boost's chi2 quantile: another libm may differ by an ulp
+// (accepted, relative tolerance 1e-12), an edit does not.
+BOOST_AUTO_TEST_CASE(a_nees_band_an_ulp_off_is_the_same_band) {
+  for (const json* base : {&reports().monte_carlo, &reports().covariance}) {
+    json j = *base;
+    json& band = j["verdicts"][1]["consistency"]["nees_band95"];
+    const double lo = band[0].get<double>(), hi = band[1].get<double>();
+    band = {std::nextafter(lo, 0.0), std::nextafter(hi, 2.0 * hi)};
+    BOOST_TEST(check_status(j) == 0, "an ulp wider: " << band.dump());
+    band = {lo * (1.0 - 1e-6), hi};
+    expect_refused(j, "1e-6 relative", "/verdicts/1/consistency/nees_band95", "fine_azimuth");
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Shards
 
