@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "io/format.hpp"
+#include "mc_stats.hpp"
 #include "stats.hpp"
 #include "verdict.hpp"
 
@@ -58,10 +59,16 @@ RunCounts verify_runs(const JsonReader& r) {
   if (r.has("/runs/failed_run_allowance"))
     k.allowance = fraction_at(r, "/runs/failed_run_allowance");
   if (r.has("/failed_runs")) {  // the lowest failed runs, each once, in order
+    // The writer lists every failed run, the lowest kMaxListedFailures (mc_stats.hpp) since
+    // it records /statistics/listed_failures_max, all of them before.
     const std::size_t n = r.size("/failed_runs");
-    if (static_cast<long long>(n) > k.failed)
+    const long long listed = r.has("/statistics/listed_failures_max")
+                                 ? std::min<long long>(k.failed, kMaxListedFailures)
+                                 : k.failed;
+    if (static_cast<long long>(n) != listed)
       r.fail("/failed_runs", str(static_cast<long long>(n)) +
-                                 " failed runs listed, /runs/failed is " + str(k.failed));
+                                 " failed runs listed, /runs/failed is " + str(k.failed) +
+                                 " (the lowest " + str(listed) + " are listed)");
     long long last = -1;
     for (std::size_t i = 0; i < n; ++i) {
       const std::string p = json_child(json_child("/failed_runs", i), "run");

@@ -107,6 +107,7 @@ BOOST_AUTO_TEST_CASE(failed_runs_edited_with_every_verdict_pass) {
   j["runs"]["requested"] = 100;
   j["runs"]["succeeded"] = 50;
   j["runs"]["failed_fraction"] = 0.5;
+  for (int i = 0; i < 50; ++i) j["failed_runs"].push_back({{"run", i}, {"reason", "edited"}});
   for (json& v : j["verdicts"]) {
     v["failed_runs"] = 50;
     v["failed_fraction"] = 0.5;
@@ -179,6 +180,38 @@ BOOST_AUTO_TEST_CASE(a_nees_band_an_ulp_off_is_the_same_band) {
     band = {lo * (1.0 - 1e-6), hi};
     expect_refused(j, "1e-6 relative", "/verdicts/1/consistency/nees_band95", "fine_azimuth");
   }
+}
+
+// /failed_runs lists the lowest min(failed, kMaxListedFailures = 1000) failed runs.
+BOOST_AUTO_TEST_CASE(failed_runs_lists_exactly_the_listed_failures) {
+  json j = reports().monte_carlo;
+  j["runs"] = {{"requested", 8},
+               {"succeeded", 7},
+               {"failed", 1},
+               {"failed_fraction", 0.125},
+               {"failed_run_allowance", 0.0}};
+  for (json& v : j["verdicts"]) {
+    v["failed_runs"] = 1;
+    v["failed_fraction"] = 0.125;
+    v["verdict"] = "fail";
+  }
+  j["failed_runs"] = {{{"run", 5}, {"reason", "CVODE failure"}}};
+  BOOST_TEST(check_status(j) == 1);  // a genuine report: its claims failed
+  j["failed_runs"] = json::array();
+  expect_refused(j, "a failed run not listed", "/failed_runs");
+  j["runs"] = {{"requested", 2000},
+               {"succeeded", 800},
+               {"failed", 1200},
+               {"failed_fraction", 0.6},
+               {"failed_run_allowance", 0.0}};
+  for (json& v : j["verdicts"]) {
+    v["failed_runs"] = 1200;
+    v["failed_fraction"] = 0.6;
+  }
+  for (int i = 0; i < 1000; ++i) j["failed_runs"].push_back({{"run", i}, {"reason", "x"}});
+  BOOST_TEST(check_status(j) == 1, "1000 of 1200 failed runs listed");
+  j["failed_runs"].erase(999);
+  expect_refused(j, "999 of 1200 failed runs listed", "/failed_runs");
 }
 
 // ---------------------------------------------------------------------------------------------
