@@ -20,6 +20,10 @@ struct RunCounts {
   double allowance = 0.0;
   bool judged = false;
   bool monte_carlo = true;  ///< false for `run --method covariance` (no run is made)
+  /// Written since each verdict carries its filter consistency (null for a coarse claim):
+  /// the report has /requirements or /reference, or its echoed case
+  /// /requirements/accept_inconsistent_filter (verify_report).
+  bool consistency_rule = false;
 };
 
 long long count_at(const JsonReader& r, const std::string& p, long long max = LLONG_MAX) {
@@ -165,6 +169,11 @@ void verify_verdict(const JsonReader& r, const std::string& v, const RunCounts& 
   read_statistic(r, v, k, claim, e);
   const bool allowance = r.has(v + "/failed_run_allowance");
   const bool consistency = r.has(v + "/consistency");
+  if (k.consistency_rule && !(allowance && consistency))
+    r.fail(v + (allowance ? "/consistency" : "/failed_run_allowance"),
+           "claim " + claim + ": missing (a report of this format judges every verdict with " +
+               (allowance ? "its filter consistency, null for a coarse claim)"
+                          : "its failed-run allowance)"));
   if (!allowance) {
     // Before the failed-run allowance a verdict was its interval's alone (cmd_check then
     // fails it when runs failed, or makes a fine pass on an inconsistent filter not pass).
@@ -220,7 +229,11 @@ void verify_verdict(const JsonReader& r, const std::string& v, const RunCounts& 
 }  // namespace
 
 void verify_report(const JsonReader& rep) {
-  const RunCounts k = verify_runs(rep);
+  RunCounts k = verify_runs(rep);
+  // /requirements, /reference and the echoed case's accept_inconsistent_filter all came
+  // with the per-verdict consistency: any one of them marks the format.
+  k.consistency_rule = rep.has("/requirements") || rep.has("/reference") ||
+                       rep.has("/case/echo/requirements/accept_inconsistent_filter");
   if (!rep.has("/verdicts")) return;
   if (!rep.at("/verdicts").is_array()) rep.fail("/verdicts", "expected an array of verdicts");
   for (std::size_t i = 0; i < rep.size("/verdicts"); ++i)

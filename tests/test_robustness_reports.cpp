@@ -168,6 +168,28 @@ BOOST_AUTO_TEST_CASE(negative_and_mistyped_counts) {
   expect_refused(c, "an edited consistency", "/verdicts/1/consistency/consistent", "fine_azimuth");
 }
 
+// A genuine indeterminate fine verdict (NEES out of its band, the statistical verdict pass)
+// edited to pass: with its consistency there the rule refuses it, and deleting the
+// consistency key does not take the rule away (every verdict of this format carries it,
+// null for a coarse claim).
+BOOST_AUTO_TEST_CASE(a_verdict_without_its_consistency_key) {
+  json j = reports().monte_carlo;
+  json& v = j["verdicts"][1];
+  v["consistency"]["nees_mean"] = 10.0 * v["consistency"]["nees_band95"][1].get<double>();
+  v["consistency"]["consistent"] = false;
+  v["verdict"] = "indeterminate";
+  BOOST_TEST(check_status(j) == 0);
+  v["verdict"] = "pass";
+  expect_refused(j, "a pass on an inconsistent filter", "/verdicts/1/verdict", "fine_azimuth");
+  v.erase("consistency");
+  expect_refused(j, "a fine pass, its consistency deleted", "/verdicts/1/consistency",
+                 "fine_azimuth");
+  json coarse = reports().monte_carlo;
+  coarse["verdicts"][0].erase("consistency");
+  expect_refused(coarse, "a coarse verdict, its null consistency deleted",
+                 "/verdicts/0/consistency", "coarse_level");
+}
+
 // The NEES band is recomputed with Boost's chi2 quantile: another libm may differ by an ulp
 // (accepted, relative tolerance 1e-12), an edit does not.
 BOOST_AUTO_TEST_CASE(a_nees_band_an_ulp_off_is_the_same_band) {
