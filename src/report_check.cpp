@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <type_traits>
 
+#include "case.hpp"
 #include "io/format.hpp"
 #include "mc_stats.hpp"
 #include "stats.hpp"
+#include "units.hpp"
 #include "verdict.hpp"
 
 namespace platalign {
@@ -226,6 +229,57 @@ void verify_verdict(const JsonReader& r, const std::string& v, const RunCounts& 
                                to_string(d.verdict) + "\" (" + d.reason + ")");
 }
 
+/// `p` (a number or a boolean) as the case ran it: `want`.
+template <class T>
+void expect_as_run(const JsonReader& r, const std::string& p, T stored, T want,
+                   const std::string& what) {
+  if (stored == want) return;
+  std::string w, s;
+  if constexpr (std::is_same_v<T, bool>) {
+    w = want ? "true" : "false";
+    s = stored ? "true" : "false";
+  } else {
+    w = format_number(want);
+    s = format_number(stored);
+  }
+  r.fail(p, what + s + ", the case as run (/case/echo) has " + w);
+}
+
+/// The allowance, the acceptance of an inconsistent filter and each claim's bound are the
+/// case's: re-read from /case/echo (parse_case, the very parse of the run) and compared,
+/// after the verdicts (which are judged on the report's copies).
+void verify_against_echo(const JsonReader& r, bool current) {
+  const Case c = parse_case(r.at("/case/echo"), r.origin() + " /case/echo");
+  if (current || r.has("/runs/failed_run_allowance"))
+    expect_as_run(r, "/runs/failed_run_allowance", r.number("/runs/failed_run_allowance"),
+                  c.monte_carlo.failed_run_allowance, "");
+  if (current || r.has("/requirements/accept_inconsistent_filter"))
+    expect_as_run(r, "/requirements/accept_inconsistent_filter",
+                  r.boolean("/requirements/accept_inconsistent_filter"),
+                  c.requirements.accept_inconsistent_filter, "");
+  const std::size_t n = r.has("/verdicts") ? r.size("/verdicts") : 0;
+  if (n != c.claims.size())
+    r.fail("/verdicts", str(static_cast<long long>(n)) + " verdicts, the case as run " +
+                            "(/case/echo) has " + str(static_cast<long long>(c.claims.size())) +
+                            " claims");
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string v = json_child("/verdicts", i);
+    const Claim& cl = c.claims[i];
+    const std::string claim = r.text(v + "/id");
+    if (claim != cl.id)
+      r.fail(v + "/id",
+             "claim " + claim + ": the case as run (/case/echo) has claim " + cl.id + " here");
+    const std::string of = "claim " + claim + ": ";
+    expect_as_run(r, v + "/bound_arcsec", r.number(v + "/bound_arcsec"),
+                  cl.bound_rad / units::arcsec, of);
+    if (r.has(v + "/failed_run_allowance"))
+      expect_as_run(r, v + "/failed_run_allowance", r.number(v + "/failed_run_allowance"),
+                    c.monte_carlo.failed_run_allowance, of);
+    const std::string a = v + "/consistency/accept_inconsistent_filter";
+    if (r.has(a)) expect_as_run(r, a, r.boolean(a), c.requirements.accept_inconsistent_filter, of);
+  }
+}
+
 }  // namespace
 
 void verify_report(const JsonReader& rep) {
@@ -238,6 +292,10 @@ void verify_report(const JsonReader& rep) {
   if (!rep.at("/verdicts").is_array()) rep.fail("/verdicts", "expected an array of verdicts");
   for (std::size_t i = 0; i < rep.size("/verdicts"); ++i)
     verify_verdict(rep, json_child("/verdicts", i), k);
+  // The case as run: required since the consistency rule (every report the tool wrote
+  // echoes its case); an older report with failed-run allowances is compared when it has it.
+  if (k.consistency_rule || (rep.has("/runs/failed_run_allowance") && rep.has("/case/echo")))
+    verify_against_echo(rep, k.consistency_rule);
 }
 
 }  // namespace platalign

@@ -190,6 +190,40 @@ BOOST_AUTO_TEST_CASE(a_verdict_without_its_consistency_key) {
                  "/verdicts/0/consistency", "coarse_level");
 }
 
+// Edits consistent within the report but not with the case as run (/case/echo).
+BOOST_AUTO_TEST_CASE(allowance_bound_and_acceptance_are_the_echoed_cases) {
+  json j = reports().monte_carlo;  // the echo's allowance is 0
+  j["runs"] = {{"requested", 100},
+               {"succeeded", 50},
+               {"failed", 50},
+               {"failed_fraction", 0.5},
+               {"failed_run_allowance", 0.5}};
+  j["failed_runs"] = json::array();
+  for (int i = 0; i < 50; ++i) j["failed_runs"].push_back({{"run", i}, {"reason", "edited"}});
+  for (json& v : j["verdicts"]) {
+    v["failed_runs"] = 50;
+    v["failed_fraction"] = 0.5;
+    v["failed_run_allowance"] = 0.5;
+  }
+  expect_refused(j, "50 of 100 failed within an edited allowance", "/runs/failed_run_allowance");
+  json b = reports().monte_carlo;  // the echo's bound is 5000
+  json& v = b["verdicts"][1];
+  v["bound_arcsec"] = 100.0;
+  v["three_sigma_arcsec"] = 66.0;
+  v["three_sigma_ci95_arcsec"] = {60.0, 75.0};
+  v["margin_arcsec"] = 34.0;
+  expect_refused(b, "a bound edited to 100", "/verdicts/1/bound_arcsec", "fine_azimuth");
+  json a = reports().monte_carlo;  // the echo's accept_inconsistent_filter is false
+  a["requirements"]["accept_inconsistent_filter"] = true;
+  a["verdicts"][1]["consistency"]["accept_inconsistent_filter"] = true;
+  expect_refused(a, "an edited acceptance", "/requirements/accept_inconsistent_filter");
+  json c = reports().covariance;
+  c["verdicts"][0]["bound_arcsec"] = 100.0;
+  c["verdicts"][0]["margin_arcsec"] = 100.0 - c["verdicts"][0]["three_sigma_arcsec"].get<double>();
+  expect_refused(c, "covariance: a bound edited to 100", "/verdicts/0/bound_arcsec",
+                 "coarse_level");
+}
+
 // The NEES band is recomputed with Boost's chi2 quantile: another libm may differ by an ulp
 // (accepted, relative tolerance 1e-12), an edit does not.
 BOOST_AUTO_TEST_CASE(a_nees_band_an_ulp_off_is_the_same_band) {
