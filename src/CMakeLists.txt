@@ -37,6 +37,7 @@ add_library(platalign_io
   io/files.cpp
   io/output_guard.cpp
   io/publish.cpp
+  io/random_token.cpp
   io/report_schema.cpp
 )
 target_include_directories(platalign_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -449,3 +449,23 @@ BOOST_AUTO_TEST_CASE(a_path_that_is_not_utf8) {
   BOOST_TEST(fs::exists(rec));
   expect_no_staging(d.path);
 }
+
+// A leftover temporary of a killed run (the old name `.platalign-<pid>-<counter>.tmp` repeats
+// in every container: pid 1, counter 0) does not stop later writes into the folder, and is
+// left as it is. platalign runs as pid 1 of a new PID namespace, as in a container.
+BOOST_AUTO_TEST_CASE(a_leftover_temporary_does_not_block_later_writes) {
+  if (!can_unshare()) return;
+  TempDir d;
+  const std::string file = d.write("case.json", tiny_case().dump());
+  const fs::path out = d.path / "out";
+  put(out / ".platalign-1-0.tmp", "old scheme");
+  put(out / ".platalign-0123456789abcdef.tmp", "new scheme");
+  for (int i = 0; i < 2; ++i) {
+    const CliResult r = run_shell("unshare -p -f --mount-proc " + platalign::test::cli_path() +
+                                  " export-trace " + q(file) + " --out " + q(out / "t.json"));
+    BOOST_TEST(r.status == 0, r.output);
+    BOOST_TEST(fs::exists(out / "t.json"));
+  }
+  BOOST_TEST(slurp(out / ".platalign-1-0.tmp") == "old scheme");
+  BOOST_TEST(slurp(out / ".platalign-0123456789abcdef.tmp") == "new scheme");
+}

@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +10,7 @@
 #include <stdexcept>
 
 #include "io/publish.hpp"
+#include "io/random_token.hpp"
 
 namespace platalign {
 
@@ -24,11 +24,16 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   if (ec)
     throw OutputError("cannot create the folder of " + shown_output_path(target) + ": " +
                       describe_errno(ec.value()));
-  // A short temporary name: a legal 255-byte file name must not fail on its temporary's.
-  static std::atomic<unsigned> counter{0};
-  const fs::path tmp = folder / (".platalign-" + std::to_string(::getpid()) + "-" +
-                                 std::to_string(counter++) + ".tmp");
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  // A short temporary name (a legal 255-byte file name must not fail on its temporary's),
+  // random: a pid and a counter repeat across containers (pid 1), so a leftover of a
+  // killed run would collide with every later write. EEXIST (a chance in 2^64) retried.
+  fs::path tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 8 && fd < 0; ++attempt) {
+    tmp = folder / (".platalign-" + random_token() + ".tmp");
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0 && errno != EEXIST) break;
+  }
   if (fd < 0)
     throw OutputError("cannot write " + shown_output_path(target) + ": " + describe_errno(errno));
   const char* p = text.data();

@@ -7,8 +7,8 @@ namespace platalign {
 
 /// Write text to path atomically: a temporary file in the same directory, flushed,
 /// then renamed over the target (an interrupted run leaves no half file). Parent
-/// directories are created. The temporary (`.platalign-PID-N.tmp`, a short name) is
-/// removed on every failure. A write that fails (a full disk: ENOSPC) throws OutputError
+/// directories are created. The temporary (`.platalign-<16 random hex digits>.tmp`, a short name)
+/// is removed on every failure. A write that fails (a full disk: ENOSPC) throws OutputError
 /// (io/publish.hpp; CLI exit 2) naming the file as published and the error; throws
 /// Interrupted, writing nothing, once SIGINT/SIGTERM was received.
 void write_file_atomic(const std::string& path, const std::string& text);

@@ -3,7 +3,6 @@
 #include <dirent.h>
 #include <fcntl.h>  // AT_FDCWD, openat, statx
 #include <sys/file.h>
-#include <sys/random.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <sys/utsname.h>
@@ -21,6 +20,7 @@
 #include <utility>
 
 #include "io/files.hpp"
+#include "io/random_token.hpp"
 
 namespace platalign {
 
@@ -177,21 +177,6 @@ std::string read_first_line(const char* file) {
 const std::string& boot_id() {
   static const std::string id = read_first_line("/proc/sys/kernel/random/boot_id");
   return id;
-}
-
-std::string random_token() {
-  unsigned char bytes[kTokenChars / 2];
-  std::size_t got = 0;
-  while (got < sizeof bytes) {
-    const ssize_t r = ::getrandom(bytes + got, sizeof bytes - got, 0);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) throw OutputError(std::string("cannot draw a random name: ") + errno_text(errno));
-    got += static_cast<std::size_t>(r);
-  }
-  static const char* hex = "0123456789abcdef";
-  std::string t;
-  for (const unsigned char b : bytes) t += std::string{hex[b >> 4], hex[b & 15]};
-  return t;
 }
 
 /// The marker a staging folder's owner writes (and keeps locked): what it is, the token of
@@ -450,7 +435,7 @@ Publication::Publication(const fs::path& target, std::vector<fs::path> owned,
     if (!fresh_)
       for (const fs::path& rel : owned_) check_replaceable(home.fd, root, rel, Node{}, target_);
     sweep_stale_staging(home_, home.fd, root);
-    stage_name_ = kStagingPrefix + random_token();
+    stage_name_ = kStagingPrefix + random_token(kTokenChars);
     if (::mkdirat(home.fd, stage_name_.c_str(), 0700) != 0)
       throw OutputError("cannot write output folder " + target.string() + ": " + errno_text(errno));
     const Fd stage = open_dir_at(home.fd, stage_name_.c_str());

@@ -164,6 +164,23 @@ BOOST_AUTO_TEST_CASE(only_a_dead_owners_staging_is_removed) {
   BOOST_TEST(slurp(target / "keep.txt") == "mine");
 }
 
+BOOST_AUTO_TEST_CASE(write_file_atomic_is_not_blocked_by_a_leftover_temporary) {
+  TempDir d;
+  // What the old scheme (.platalign-<pid>-<counter>.tmp) would name this process's next
+  // temporaries, and one looking like the new scheme: all left by a killed run.
+  for (int n = 0; n < 512; ++n)
+    put(d.path / (".platalign-" + std::to_string(::getpid()) + "-" + std::to_string(n) + ".tmp"),
+        "left");
+  put(d.path / ".platalign-0123456789abcdef.tmp", "left");
+  const std::string before = listing(d.path);
+  for (int i = 0; i < 3; ++i)
+    BOOST_CHECK_NO_THROW(platalign::write_file_atomic((d.path / "t.json").string(), "{}"));
+  BOOST_TEST(slurp(d.path / "t.json") == "{}");
+  fs::remove(d.path / "t.json");
+  BOOST_TEST(listing(d.path) == before);
+  BOOST_TEST(slurp(d.path / ".platalign-0123456789abcdef.tmp") == "left");
+}
+
 BOOST_AUTO_TEST_CASE(write_file_atomic_leaves_no_temporary_when_the_rename_fails) {
   TempDir d;
   put(d.path / "report.json" / "x", "a folder in the way");
