@@ -469,3 +469,24 @@ BOOST_AUTO_TEST_CASE(a_leftover_temporary_does_not_block_later_writes) {
   BOOST_TEST(slurp(out / ".platalign-1-0.tmp") == "old scheme");
   BOOST_TEST(slurp(out / ".platalign-0123456789abcdef.tmp") == "new scheme");
 }
+
+// A bind mount of a folder of the same file system (same st_dev: only the mount id tells it)
+// inside an existing output folder's plots/ is refused before the work, naming the mount;
+// the bound folder's contents are intact.
+BOOST_AUTO_TEST_CASE(a_same_filesystem_bind_mount_inside_plots_survives) {
+  if (!can_mount()) return;
+  TempDir d;
+  const std::string file = d.write("case.json", tiny_case().dump());
+  const fs::path out = d.path / "out";
+  BOOST_REQUIRE(run_cli("run " + q(file) + " --quiet --out " + q(out)).status == 0);
+  BOOST_REQUIRE(fs::is_directory(out / "plots"));
+  put(d.path / "src" / "data.txt", "the user's data\n");
+  Mount bind(out / "plots" / "data", "--bind " + q(d.path / "src"));
+  const CliResult r = run_cli("run " + q(file) + " --out " + q(out));
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find((out / "plots" / "data").string()) != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("runs/s") == std::string::npos, "the Monte Carlo ran: " << r.output);
+  BOOST_TEST(slurp(d.path / "src" / "data.txt") == "the user's data\n");
+  BOOST_TEST(slurp(out / "plots" / "data" / "data.txt") == "the user's data\n");
+  expect_no_staging(out);
+}

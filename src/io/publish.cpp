@@ -72,8 +72,9 @@ struct Fd {
   explicit operator bool() const { return fd >= 0; }
 };
 
-/// What lstat says of an entry, with the mount it is on (statx STATX_MNT_ID, Linux 5.8;
-/// without it the device alone, which misses a bind mount of the same file system).
+/// What lstat says of an entry, with the mount it is on: statx STATX_MNT_ID (Linux 5.8),
+/// else name_to_handle_at's mount id (Linux 2.6.39; the same id). The device alone would
+/// miss a bind mount of the same file system, so a mount that cannot be told is foreign.
 struct Node {
   bool exists = false;
   mode_t mode = 0;
@@ -83,23 +84,39 @@ struct Node {
   bool mnt_known = false;
 };
 
+std::atomic<bool> g_ignore_statx_mount_id{false};  // testing::ignore_statx_mount_id
+
 /// lstat of dirfd/name (name "" : dirfd itself). errno kept when it does not exist.
 Node node_at(int dirfd, const char* name) {
   Node n;
   struct statx sx {};
-  const int flags = AT_SYMLINK_NOFOLLOW | AT_NO_AUTOMOUNT | (*name ? 0 : AT_EMPTY_PATH);
+  const int empty = *name ? 0 : AT_EMPTY_PATH;
+  const int flags = AT_SYMLINK_NOFOLLOW | AT_NO_AUTOMOUNT | empty;
   if (::statx(dirfd, name, flags, STATX_TYPE | STATX_INO | STATX_MNT_ID, &sx) != 0) return n;
   n.exists = true;
   n.mode = sx.stx_mode;
   n.dev = makedev(sx.stx_dev_major, sx.stx_dev_minor);
   n.ino = sx.stx_ino;
-  n.mnt_known = (sx.stx_mask & STATX_MNT_ID) != 0;
+  n.mnt_known = (sx.stx_mask & STATX_MNT_ID) != 0 && !g_ignore_statx_mount_id.load();
   n.mnt = sx.stx_mnt_id;
+  if (!n.mnt_known) {
+    // The mount id is filled in even when the handle does not fit (EOVERFLOW).
+    alignas(file_handle) unsigned char buf[sizeof(file_handle) + MAX_HANDLE_SZ];
+    auto* handle = reinterpret_cast<file_handle*>(buf);
+    handle->handle_bytes = MAX_HANDLE_SZ;
+    int mount_id = 0;
+    if (::name_to_handle_at(dirfd, name, handle, &mount_id, empty) == 0 || errno == EOVERFLOW) {
+      n.mnt = static_cast<std::uint64_t>(mount_id);
+      n.mnt_known = true;
+    }
+  }
   return n;
 }
 
+/// Same mount; an entry whose mount is unknown (no statx mount id, a file system without
+/// file handles) is taken for another mount: never descended into, emptied or replaced.
 bool same_mount(const Node& a, const Node& b) {
-  return a.dev == b.dev && (!a.mnt_known || !b.mnt_known || a.mnt == b.mnt);
+  return a.dev == b.dev && a.mnt_known && b.mnt_known && a.mnt == b.mnt;
 }
 
 std::string errno_text(int e) {
@@ -274,6 +291,8 @@ std::string shown_output_path(const fs::path& path) {
 }
 
 std::string describe_errno(int error) { return errno_text(error); }
+
+void testing::ignore_statx_mount_id(bool ignore) { g_ignore_statx_mount_id.store(ignore); }
 
 namespace {
 

@@ -26,7 +26,8 @@
 ///    refused (OutputError): at construction, before any work, and again at commit. A
 ///    symbolic link at an owned path is replaced itself; what it points to is not touched;
 ///  * removing (the swapped-out old entries, the staging folder) never crosses a mount:
-///    every entry is checked for its device and mount (statx) before it is unlinked or
+///    every entry is checked for its device and mount (statx; before Linux 5.8
+///    name_to_handle_at; a mount that cannot be told is taken for foreign) before it is unlinked or
 ///    descended into, by openat/unlinkat, no symbolic link followed;
 ///  * if the command fails or is interrupted before commit(), the destructor removes the
 ///    staging folder (and the folders it created for a new target): the target is as it was.
@@ -132,6 +133,12 @@ std::string shown_output_path(const std::filesystem::path& path);
 
 /// strerror(error) and its symbolic name: "No space left on device (ENOSPC)".
 std::string describe_errno(int error);
+
+namespace testing {
+/// Test hook: ignore statx's STATX_MNT_ID, as on Linux < 5.8, so the mount id comes from
+/// the fallback (name_to_handle_at). Not for production use.
+void ignore_statx_mount_id(bool ignore);
+}  // namespace testing
 
 class Publication {
  public:

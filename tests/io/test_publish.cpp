@@ -7,6 +7,7 @@
 
 #include <boost/test/unit_test.hpp>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -299,4 +300,62 @@ BOOST_AUTO_TEST_CASE(an_interrupt_publishes_nothing) {
   BOOST_TEST(listing(d.path) == "out ");
   BOOST_CHECK_THROW(platalign::write_file_atomic((d.path / "b.txt").string(), "x"), Interrupted);
   BOOST_TEST(!fs::exists(d.path / "b.txt"));
+}
+
+namespace {
+
+/// A --bind mount of `from` at `at`, unmounted (lazily) when it goes out of scope.
+struct BindMount {
+  fs::path at;
+  bool ok = false;
+  BindMount(const fs::path& from, const fs::path& where) : at(where) {
+    fs::create_directories(at);
+    ok = std::system(("mount --bind '" + from.string() + "' '" + at.string() + "'").c_str()) == 0;
+  }
+  ~BindMount() {
+    if (ok) std::system(("umount -l '" + at.string() + "'").c_str());
+  }
+  BindMount(const BindMount&) = delete;
+  BindMount& operator=(const BindMount&) = delete;
+};
+
+/// ignore_statx_mount_id(true) for a scope.
+struct NoStatxMountId {
+  NoStatxMountId() { platalign::testing::ignore_statx_mount_id(true); }
+  ~NoStatxMountId() { platalign::testing::ignore_statx_mount_id(false); }
+};
+
+}  // namespace
+
+// Without statx's mount id (Linux < 5.8, RHEL 8) a bind mount of the same file system has
+// the device of its surroundings: the mount id from name_to_handle_at still tells it, so a
+// bind mount inside an owned folder (plots/data bound to the user's data) is refused, not
+// emptied with the old plots/.
+BOOST_AUTO_TEST_CASE(a_same_filesystem_bind_mount_is_told_without_statx_mount_id) {
+  if (::geteuid() != 0) {
+    BOOST_TEST_MESSAGE("not root: bind mount test skipped");
+    return;
+  }
+  TempDir d;
+  put(d.path / "src" / "data.txt", "the user's data");
+  put(d.path / "out" / "report.json", "old");
+  BindMount bind(d.path / "src", d.path / "out" / "plots" / "data");
+  if (!bind.ok) {
+    BOOST_TEST_MESSAGE("mount --bind not permitted: skipped");
+    return;
+  }
+  const NoStatxMountId no_mnt_id;
+  bool refused = false;
+  try {
+    Publication pub(d.path / "out", {"report.json", "plots"});
+    put(pub.dir() / "report.json", "new");
+    put(pub.dir() / "plots" / "a.svg", "svg");
+    pub.commit();
+  } catch (const OutputError& e) {
+    refused = std::string(e.what()).find("mount point") != std::string::npos;
+  }
+  BOOST_TEST(refused);
+  BOOST_TEST(slurp(d.path / "src" / "data.txt") == "the user's data");
+  BOOST_TEST(slurp(d.path / "out" / "plots" / "data" / "data.txt") == "the user's data");
+  BOOST_TEST(slurp(d.path / "out" / "report.json") == "old");
 }
