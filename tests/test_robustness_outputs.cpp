@@ -490,3 +490,43 @@ BOOST_AUTO_TEST_CASE(a_same_filesystem_bind_mount_inside_plots_survives) {
   BOOST_TEST(slurp(out / "plots" / "data" / "data.txt") == "the user's data\n");
   expect_no_staging(out);
 }
+
+// merge with --out a shard's folder (the shard at an owned path) or a shard file itself is
+// refused, exit 2, before the merge: a sweep's shards of an edited study (which the merge
+// would refuse for its fingerprint) are refused for the output, not for the study.
+BOOST_AUTO_TEST_CASE(merge_never_replaces_a_shard_and_refuses_before_the_merge) {
+  TempDir d;
+  const std::string file = d.write("case.json", tiny_case().dump());
+  const fs::path out = d.path / "out", p0 = out / "report.json", p1 = d.path / "p1";
+  for (const auto& [i, p] : {std::pair{0, p0}, std::pair{1, p1}})
+    BOOST_REQUIRE(
+        run_cli("run " + q(file) + " --quiet --shard " + std::to_string(i) + "/2 --out " + q(p))
+            .status == 0);
+  const std::string b0 = bytes_of(p0), b1 = bytes_of(p1);
+  for (const fs::path& target : {out, p0, p1}) {
+    const CliResult r = run_cli("merge " + q(p0) + " " + q(p1) + " --quiet --out " + q(target));
+    BOOST_TEST(r.status == 2, target << ": " << r.output);
+    BOOST_TEST(r.output.find("never replaces an input") != std::string::npos, r.output);
+  }
+  BOOST_TEST(bytes_of(p0) == b0);
+  BOOST_TEST(bytes_of(p1) == b1);
+  BOOST_TEST(tree(out) == "report.json: " + b0 + "\n");
+  // A sweep.
+  d.write("study.json", R"({"schema": "platalign-study/1", "name": "merge-guard",
+      "base_case": "case.json", "axes": [{"key": "/coarse/solver", "values": ["paper", "triad"]}],
+      "combine": "grid", "runs": 8})");
+  const fs::path s0 = d.path / "s0", s1 = d.path / "s1";
+  for (const auto& [i, p] : {std::pair{0, s0}, std::pair{1, s1}})
+    BOOST_REQUIRE(run_cli("sweep " + q(d.path / "study.json") + " --quiet --shard " +
+                          std::to_string(i) + "/2 --out " + q(p))
+                      .status == 0);
+  d.write("study.json", R"({"schema": "platalign-study/1", "name": "merge-guard",
+      "base_case": "case.json", "axes": [{"key": "/coarse/solver", "values": ["paper", "triad"]}],
+      "combine": "grid", "runs": 16})");
+  const std::string c0 = bytes_of(s0);
+  const CliResult r = run_cli("merge " + q(s0) + " " + q(s1) + " --quiet --out " + q(s0));
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find("never replaces an input") != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("study_fingerprint") == std::string::npos, "merged first: " << r.output);
+  BOOST_TEST(bytes_of(s0) == c0);
+}

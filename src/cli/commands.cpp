@@ -591,12 +591,12 @@ int cmd_merge(const MergeArgs& a) {
   }();
   const McOptions opt = shard_options(id, a.threads.value_or(0));
   const std::string dir = a.out_dir.empty() ? default_out(c.name) : a.out_dir;
-  // Every shard read and checked before the output folder is created.
-  McData d = merge_shards(ordered, c, opt);
+  // Every shard read and checked, and the output folder accepted, before the merge.
   std::vector<fs::path> outputs = case_page_outputs();
   outputs.push_back("report.json");
   OutputGuard().inputs(a.parts).folder(dir, outputs).check();
   Publication pub(dir, outputs, publish_options(a.record));
+  McData d = merge_shards(ordered, c, opt);
   if (!a.quiet)
     std::fprintf(stderr, "platalign %s: %s, %d runs, seed %llu, merged from %d shards\n", kVersion,
                  c.name.c_str(), opt.runs, static_cast<unsigned long long>(opt.seed), d.shards);
@@ -1098,17 +1098,7 @@ int cmd_merge_sweep(const MergeArgs& a, const std::vector<const ShardFile*>& ord
   }();
   s.runs = id.runs;
   const std::string dir = a.out_dir.empty() ? default_out(s.name) : a.out_dir;
-  const auto t0 = std::chrono::steady_clock::now();
-  const SweepPlan plan = plan_sweep(s);
-  // Every shard read and checked before the output folder is created; each point finished
-  // as soon as its blocks are in.
-  std::vector<json> results(plan.points.size());
-  std::vector<double> wall(plan.points.size(), 0.0);
-  merge_sweep_shards(ordered, s, plan, [&](int point, McPart&& part) {
-    const auto i = static_cast<std::size_t>(point);
-    results[i] =
-        finish_sweep_point(s, monte_carlo_method(), plan, point, std::move(part), &wall[i]);
-  });
+  // Every shard read and checked, and the output folder accepted, before the merge.
   OutputGuard()
       .inputs(a.parts)
       .input(id.study_file)
@@ -1116,6 +1106,16 @@ int cmd_merge_sweep(const MergeArgs& a, const std::vector<const ShardFile*>& ord
       .folder(dir, sweep_outputs())
       .check();
   Publication pub(dir, sweep_outputs(), publish_options(a.record));
+  const auto t0 = std::chrono::steady_clock::now();
+  const SweepPlan plan = plan_sweep(s);
+  // Each point finished as soon as its blocks are in.
+  std::vector<json> results(plan.points.size());
+  std::vector<double> wall(plan.points.size(), 0.0);
+  merge_sweep_shards(ordered, s, plan, [&](int point, McPart&& part) {
+    const auto i = static_cast<std::size_t>(point);
+    results[i] =
+        finish_sweep_point(s, monte_carlo_method(), plan, point, std::move(part), &wall[i]);
+  });
   SweepLayout layout;
   layout.shards = static_cast<int>(ordered.size());
   layout.threads_per_point = resolved_threads(a.threads.value_or(0));
