@@ -85,6 +85,7 @@ struct Node {
 };
 
 std::atomic<bool> g_ignore_statx_mount_id{false};  // testing::ignore_statx_mount_id
+std::atomic<bool> g_no_rename_noreplace{false};    // testing::no_rename_noreplace
 
 /// lstat of dirfd/name (name "" : dirfd itself). errno kept when it does not exist.
 Node node_at(int dirfd, const char* name) {
@@ -294,7 +295,36 @@ std::string describe_errno(int error) { return errno_text(error); }
 
 void testing::ignore_statx_mount_id(bool ignore) { g_ignore_statx_mount_id.store(ignore); }
 
+void testing::no_rename_noreplace(bool none) { g_no_rename_noreplace.store(none); }
+
 namespace {
+
+/// Move sfd/from to pfd/to (absent when checked) without replacing what appeared there
+/// since: renameat2(RENAME_NOREPLACE). Where the file system has none (EINVAL): a folder
+/// replaces an empty folder made for it (mkdir fails on any entry; the rename fails with
+/// ENOTEMPTY if it was filled meanwhile); a file is hard-linked (fails with EEXIST on any
+/// entry), then its staged name unlinked. On a file system without hard links either, a
+/// plain rename: a file that appeared since the check is replaced (the window left).
+int move_noreplace(int sfd, const char* from, int pfd, const char* to, bool folder) {
+  if (!g_no_rename_noreplace.load()) {
+    const int r = ::renameat2(sfd, from, pfd, to, RENAME_NOREPLACE);
+    if (r == 0 || errno != EINVAL) return r;
+  }
+  if (folder) {
+    if (::mkdirat(pfd, to, 0700) != 0) return -1;
+    if (::renameat(sfd, from, pfd, to) == 0) return 0;
+    const int e = errno;
+    ::unlinkat(pfd, to, AT_REMOVEDIR);  // ours, unless filled meanwhile (then it stays)
+    errno = e;
+    return -1;
+  }
+  if (::linkat(sfd, from, pfd, to, 0) == 0) {
+    ::unlinkat(sfd, from, 0);  // a leftover name goes with the staging folder
+    return 0;
+  }
+  if (errno != EPERM && errno != ENOTSUP && errno != EOPNOTSUPP) return -1;
+  return ::renameat(sfd, from, pfd, to);
+}
 
 /// The folder `rel`'s parent inside the folder open at tfd (on mount root), every component
 /// a real folder (no symbolic link) on that mount; created when missing and `create`, else
@@ -437,15 +467,19 @@ Publication::Publication(const fs::path& target, std::vector<fs::path> owned,
   // A new folder is built beside where it goes and renamed into place; an existing one
   // (perhaps a mount point) gets the staging folder inside, on its own file system.
   home_ = fresh_ ? target_.parent_path() : target_;
+  std::vector<fs::path> missing;  // outermost first
   for (fs::path p = home_; fresh_ && !fs::exists(fs::symlink_status(p, ec)); p = p.parent_path())
-    created_.insert(created_.begin(), p);
-  for (const fs::path& p : created_)
-    if (::mkdir(p.c_str(), 0777) != 0 && errno != EEXIST) {
+    missing.insert(missing.begin(), p);
+  for (const fs::path& p : missing) {
+    if (::mkdir(p.c_str(), 0777) == 0) {
+      created_.push_back(p);  // only what this process made (EEXIST: another one's)
+    } else if (errno != EEXIST) {
       const int e = errno;
       remove_created();
       throw OutputError("cannot create output folder " + target.string() + ": " + p.string() +
                         ": " + errno_text(e));
     }
+  }
   try {
     const Fd home(::open(home_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
     if (!home)
@@ -529,9 +563,7 @@ void Publication::commit() {
   throw_if_interrupted();
   if (fresh_) {
     // The new folder renamed into place whole, unless one appeared meanwhile.
-    int r = ::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE);
-    if (r != 0 && errno == EINVAL && !fs::exists(fs::symlink_status(target_)))
-      r = ::rename(staging_.c_str(), target_.c_str());
+    const int r = move_noreplace(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), true);
     if (r == 0) {
       committed_ = true;
       finish();
@@ -623,8 +655,7 @@ void Publication::commit_entries() {
           m.kind = Move::kMovedIn;
         }
       } else if (staged.exists) {
-        r = ::renameat2(sfd.fd, rel.c_str(), p.fd, leaf.c_str(), RENAME_NOREPLACE);
-        if (r != 0 && errno == EINVAL) r = ::renameat(sfd.fd, rel.c_str(), p.fd, leaf.c_str());
+        r = move_noreplace(sfd.fd, rel.c_str(), p.fd, leaf.c_str(), S_ISDIR(staged.mode));
       } else if (old.exists) {
         m = {Move::kMovedOut, rel, ".gone-" + std::to_string(n++)};
         r = ::renameat(p.fd, leaf.c_str(), sfd.fd, m.aside.c_str());

@@ -138,6 +138,8 @@ namespace testing {
 /// Test hook: ignore statx's STATX_MNT_ID, as on Linux < 5.8, so the mount id comes from
 /// the fallback (name_to_handle_at). Not for production use.
 void ignore_statx_mount_id(bool ignore);
+/// Test hook: act as on a file system without renameat2(RENAME_NOREPLACE).
+void no_rename_noreplace(bool none);
 }  // namespace testing
 
 class Publication {

@@ -277,31 +277,6 @@ BOOST_AUTO_TEST_CASE(the_stamp_says_what_it_is_and_who_wrote_it) {
   BOOST_TEST(t.find("written by: platalign 9.9.9 (git abc), command: y\n") != std::string::npos, t);
 }
 
-// Last: the interrupt flag stays set for the rest of the process.
-BOOST_AUTO_TEST_CASE(an_interrupt_publishes_nothing) {
-  TempDir d;
-  const fs::path target = d.path / "out";
-  put(target / "a.txt", "OLD");
-  platalign::install_interrupt_handlers();
-  BOOST_TEST(platalign::interrupt_signal() == 0);
-  {
-    Publication pub(target, {"a.txt"});
-    put(pub.dir() / "a.txt", "new");
-    BOOST_REQUIRE(std::raise(SIGTERM) == 0);  // recorded, not fatal
-    BOOST_TEST(platalign::interrupt_signal() == SIGTERM);
-    try {
-      pub.commit();
-      BOOST_ERROR("published after SIGTERM");
-    } catch (const Interrupted& e) {
-      BOOST_TEST(e.signal() == SIGTERM);
-    }
-  }
-  BOOST_TEST(slurp(target / "a.txt") == "OLD");
-  BOOST_TEST(listing(d.path) == "out ");
-  BOOST_CHECK_THROW(platalign::write_file_atomic((d.path / "b.txt").string(), "x"), Interrupted);
-  BOOST_TEST(!fs::exists(d.path / "b.txt"));
-}
-
 namespace {
 
 /// A --bind mount of `from` at `at`, unmounted (lazily) when it goes out of scope.
@@ -358,4 +333,67 @@ BOOST_AUTO_TEST_CASE(a_same_filesystem_bind_mount_is_told_without_statx_mount_id
   BOOST_TEST(slurp(d.path / "src" / "data.txt") == "the user's data");
   BOOST_TEST(slurp(d.path / "out" / "plots" / "data" / "data.txt") == "the user's data");
   BOOST_TEST(slurp(d.path / "out" / "report.json") == "old");
+}
+
+// Without RENAME_NOREPLACE (forced) a new folder and new entries of an existing one are
+// still published (a folder over an empty one made for it, a file by link and unlink), a
+// target that appeared since construction is published into, not replaced.
+BOOST_AUTO_TEST_CASE(publishing_works_without_rename_noreplace) {
+  struct NoNoreplace {
+    NoNoreplace() { platalign::testing::no_rename_noreplace(true); }
+    ~NoNoreplace() { platalign::testing::no_rename_noreplace(false); }
+  } const forced;
+  TempDir d;
+  {
+    Publication pub(d.path / "new", {"report.json", "plots"});
+    put(pub.dir() / "report.json", "1");
+    put(pub.dir() / "plots" / "a.svg", "a");
+    pub.commit();
+  }
+  BOOST_TEST(listing(d.path) == "new ");
+  BOOST_TEST(listing(d.path / "new") == "plots report.json ");
+  fs::remove_all(d.path / "new" / "plots");
+  fs::remove(d.path / "new" / "report.json");
+  {
+    Publication pub(d.path / "new", {"report.json", "plots"});
+    put(pub.dir() / "report.json", "2");
+    put(pub.dir() / "plots" / "b.svg", "b");
+    pub.commit();
+  }
+  BOOST_TEST(listing(d.path / "new") == "plots report.json ");
+  BOOST_TEST(slurp(d.path / "new" / "report.json") == "2");
+  BOOST_TEST(slurp(d.path / "new" / "plots" / "b.svg") == "b");
+  {
+    Publication pub(d.path / "late", {"report.json"});
+    put(d.path / "late" / "mine.txt", "the user's");  // appears before the commit
+    put(pub.dir() / "report.json", "3");
+    pub.commit();
+  }
+  BOOST_TEST(listing(d.path / "late") == "mine.txt report.json ");
+  BOOST_TEST(slurp(d.path / "late" / "mine.txt") == "the user's");
+}
+
+// Last: the interrupt flag stays set for the rest of the process.
+BOOST_AUTO_TEST_CASE(an_interrupt_publishes_nothing) {
+  TempDir d;
+  const fs::path target = d.path / "out";
+  put(target / "a.txt", "OLD");
+  platalign::install_interrupt_handlers();
+  BOOST_TEST(platalign::interrupt_signal() == 0);
+  {
+    Publication pub(target, {"a.txt"});
+    put(pub.dir() / "a.txt", "new");
+    BOOST_REQUIRE(std::raise(SIGTERM) == 0);  // recorded, not fatal
+    BOOST_TEST(platalign::interrupt_signal() == SIGTERM);
+    try {
+      pub.commit();
+      BOOST_ERROR("published after SIGTERM");
+    } catch (const Interrupted& e) {
+      BOOST_TEST(e.signal() == SIGTERM);
+    }
+  }
+  BOOST_TEST(slurp(target / "a.txt") == "OLD");
+  BOOST_TEST(listing(d.path) == "out ");
+  BOOST_CHECK_THROW(platalign::write_file_atomic((d.path / "b.txt").string(), "x"), Interrupted);
+  BOOST_TEST(!fs::exists(d.path / "b.txt"));
 }
