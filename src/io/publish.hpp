@@ -22,13 +22,15 @@
 ///    standing stale beside the new ones;
 ///  * nothing else in the target is moved, copied, linked or removed: the user's files and
 ///    folders, whatever their names, and mount points. An owned entry that is (or holds) a
-///    mount point, or is a folder where a file goes (or the reverse), or a special file, is
-///    refused (OutputError): at construction, before any work, and again at commit. A
-///    symbolic link at an owned path is replaced itself; what it points to is not touched;
+///    mount point, or a special file, is refused (OutputError): at construction, before any
+///    work, and again at commit. One that is a folder where a file goes (or the reverse) is
+///    refused at commit, once the kind written is known (after the work; the target as it
+///    was). A symbolic link at an owned path is replaced itself; what it points to is not
+///    touched;
 ///  * removing (the swapped-out old entries, the staging folder) never crosses a mount:
-///    every entry is checked for its device and mount (statx; before Linux 5.8
-///    name_to_handle_at; a mount that cannot be told is taken for foreign) before it is unlinked or
-///    descended into, by openat/unlinkat, no symbolic link followed;
+///    every entry is checked for its device and mount (statx; before Linux 5.8 the mount id
+///    of name_to_handle_at; a mount that cannot be told is taken for foreign) before it is
+///    unlinked or descended into, by openat/unlinkat, no symbolic link followed;
 ///  * if the command fails or is interrupted before commit(), the destructor removes the
 ///    staging folder (and the folders it created for a new target): the target is as it was.
 /// Proof of ownership: the staging folder holds a marker `owner` (a fixed first line, the
