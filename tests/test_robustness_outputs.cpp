@@ -449,3 +449,84 @@ BOOST_AUTO_TEST_CASE(a_path_that_is_not_utf8) {
   BOOST_TEST(fs::exists(rec));
   expect_no_staging(d.path);
 }
+
+// A leftover temporary of a killed run (the old name `.platalign-<pid>-<counter>.tmp` repeats
+// in every container: pid 1, counter 0) does not stop later writes into the folder, and is
+// left as it is. platalign runs as pid 1 of a new PID namespace, as in a container.
+BOOST_AUTO_TEST_CASE(a_leftover_temporary_does_not_block_later_writes) {
+  if (!can_unshare()) return;
+  TempDir d;
+  const std::string file = d.write("case.json", tiny_case().dump());
+  const fs::path out = d.path / "out";
+  put(out / ".platalign-1-0.tmp", "old scheme");
+  put(out / ".platalign-0123456789abcdef.tmp", "new scheme");
+  for (int i = 0; i < 2; ++i) {
+    const CliResult r = run_shell("unshare -p -f --mount-proc " + platalign::test::cli_path() +
+                                  " export-trace " + q(file) + " --out " + q(out / "t.json"));
+    BOOST_TEST(r.status == 0, r.output);
+    BOOST_TEST(fs::exists(out / "t.json"));
+  }
+  BOOST_TEST(slurp(out / ".platalign-1-0.tmp") == "old scheme");
+  BOOST_TEST(slurp(out / ".platalign-0123456789abcdef.tmp") == "new scheme");
+}
+
+// A bind mount of a folder of the same file system (same st_dev: only the mount id tells it)
+// inside an existing output folder's plots/ is refused before the work, naming the mount;
+// the bound folder's contents are intact.
+BOOST_AUTO_TEST_CASE(a_same_filesystem_bind_mount_inside_plots_survives) {
+  if (!can_mount()) return;
+  TempDir d;
+  const std::string file = d.write("case.json", tiny_case().dump());
+  const fs::path out = d.path / "out";
+  BOOST_REQUIRE(run_cli("run " + q(file) + " --quiet --out " + q(out)).status == 0);
+  BOOST_REQUIRE(fs::is_directory(out / "plots"));
+  put(d.path / "src" / "data.txt", "the user's data\n");
+  Mount bind(out / "plots" / "data", "--bind " + q(d.path / "src"));
+  const CliResult r = run_cli("run " + q(file) + " --out " + q(out));
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find((out / "plots" / "data").string()) != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("runs/s") == std::string::npos, "the Monte Carlo ran: " << r.output);
+  BOOST_TEST(slurp(d.path / "src" / "data.txt") == "the user's data\n");
+  BOOST_TEST(slurp(out / "plots" / "data" / "data.txt") == "the user's data\n");
+  expect_no_staging(out);
+}
+
+// merge with --out a shard's folder (the shard at an owned path) or a shard file itself is
+// refused, exit 2, before the merge: a sweep's shards of an edited study (which the merge
+// would refuse for its fingerprint) are refused for the output, not for the study.
+BOOST_AUTO_TEST_CASE(merge_never_replaces_a_shard_and_refuses_before_the_merge) {
+  TempDir d;
+  const std::string file = d.write("case.json", tiny_case().dump());
+  const fs::path out = d.path / "out", p0 = out / "report.json", p1 = d.path / "p1";
+  for (const auto& [i, p] : {std::pair{0, p0}, std::pair{1, p1}})
+    BOOST_REQUIRE(
+        run_cli("run " + q(file) + " --quiet --shard " + std::to_string(i) + "/2 --out " + q(p))
+            .status == 0);
+  const std::string b0 = bytes_of(p0), b1 = bytes_of(p1);
+  for (const fs::path& target : {out, p0, p1}) {
+    const CliResult r = run_cli("merge " + q(p0) + " " + q(p1) + " --quiet --out " + q(target));
+    BOOST_TEST(r.status == 2, target << ": " << r.output);
+    BOOST_TEST(r.output.find("never replaces an input") != std::string::npos, r.output);
+  }
+  BOOST_TEST(bytes_of(p0) == b0);
+  BOOST_TEST(bytes_of(p1) == b1);
+  BOOST_TEST(tree(out) == "report.json: " + b0 + "\n");
+  // A sweep.
+  d.write("study.json", R"({"schema": "platalign-study/1", "name": "merge-guard",
+      "base_case": "case.json", "axes": [{"key": "/coarse/solver", "values": ["paper", "triad"]}],
+      "combine": "grid", "runs": 8})");
+  const fs::path s0 = d.path / "s0", s1 = d.path / "s1";
+  for (const auto& [i, p] : {std::pair{0, s0}, std::pair{1, s1}})
+    BOOST_REQUIRE(run_cli("sweep " + q(d.path / "study.json") + " --quiet --shard " +
+                          std::to_string(i) + "/2 --out " + q(p))
+                      .status == 0);
+  d.write("study.json", R"({"schema": "platalign-study/1", "name": "merge-guard",
+      "base_case": "case.json", "axes": [{"key": "/coarse/solver", "values": ["paper", "triad"]}],
+      "combine": "grid", "runs": 16})");
+  const std::string c0 = bytes_of(s0);
+  const CliResult r = run_cli("merge " + q(s0) + " " + q(s1) + " --quiet --out " + q(s0));
+  BOOST_TEST(r.status == 2, r.output);
+  BOOST_TEST(r.output.find("never replaces an input") != std::string::npos, r.output);
+  BOOST_TEST(r.output.find("study_fingerprint") == std::string::npos, "merged first: " << r.output);
+  BOOST_TEST(bytes_of(s0) == c0);
+}

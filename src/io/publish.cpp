@@ -3,7 +3,6 @@
 #include <dirent.h>
 #include <fcntl.h>  // AT_FDCWD, openat, statx
 #include <sys/file.h>
-#include <sys/random.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <sys/utsname.h>
@@ -21,6 +20,7 @@
 #include <utility>
 
 #include "io/files.hpp"
+#include "io/random_token.hpp"
 
 namespace platalign {
 
@@ -72,8 +72,9 @@ struct Fd {
   explicit operator bool() const { return fd >= 0; }
 };
 
-/// What lstat says of an entry, with the mount it is on (statx STATX_MNT_ID, Linux 5.8;
-/// without it the device alone, which misses a bind mount of the same file system).
+/// What lstat says of an entry, with the mount it is on: statx STATX_MNT_ID (Linux 5.8),
+/// else name_to_handle_at's mount id (Linux 2.6.39; the same id). The device alone would
+/// miss a bind mount of the same file system, so a mount that cannot be told is foreign.
 struct Node {
   bool exists = false;
   mode_t mode = 0;
@@ -83,23 +84,40 @@ struct Node {
   bool mnt_known = false;
 };
 
+std::atomic<bool> g_ignore_statx_mount_id{false};  // testing::ignore_statx_mount_id
+std::atomic<bool> g_no_rename_noreplace{false};    // testing::no_rename_noreplace
+
 /// lstat of dirfd/name (name "" : dirfd itself). errno kept when it does not exist.
 Node node_at(int dirfd, const char* name) {
   Node n;
   struct statx sx {};
-  const int flags = AT_SYMLINK_NOFOLLOW | AT_NO_AUTOMOUNT | (*name ? 0 : AT_EMPTY_PATH);
+  const int empty = *name ? 0 : AT_EMPTY_PATH;
+  const int flags = AT_SYMLINK_NOFOLLOW | AT_NO_AUTOMOUNT | empty;
   if (::statx(dirfd, name, flags, STATX_TYPE | STATX_INO | STATX_MNT_ID, &sx) != 0) return n;
   n.exists = true;
   n.mode = sx.stx_mode;
   n.dev = makedev(sx.stx_dev_major, sx.stx_dev_minor);
   n.ino = sx.stx_ino;
-  n.mnt_known = (sx.stx_mask & STATX_MNT_ID) != 0;
+  n.mnt_known = (sx.stx_mask & STATX_MNT_ID) != 0 && !g_ignore_statx_mount_id.load();
   n.mnt = sx.stx_mnt_id;
+  if (!n.mnt_known) {
+    // The mount id is filled in even when the handle does not fit (EOVERFLOW).
+    alignas(file_handle) unsigned char buf[sizeof(file_handle) + MAX_HANDLE_SZ];
+    auto* handle = reinterpret_cast<file_handle*>(buf);
+    handle->handle_bytes = MAX_HANDLE_SZ;
+    int mount_id = 0;
+    if (::name_to_handle_at(dirfd, name, handle, &mount_id, empty) == 0 || errno == EOVERFLOW) {
+      n.mnt = static_cast<std::uint64_t>(mount_id);
+      n.mnt_known = true;
+    }
+  }
   return n;
 }
 
+/// Same mount; an entry whose mount is unknown (no statx mount id, a file system without
+/// file handles) is taken for another mount: never descended into, emptied or replaced.
 bool same_mount(const Node& a, const Node& b) {
-  return a.dev == b.dev && (!a.mnt_known || !b.mnt_known || a.mnt == b.mnt);
+  return a.dev == b.dev && a.mnt_known && b.mnt_known && a.mnt == b.mnt;
 }
 
 std::string errno_text(int e) {
@@ -177,21 +195,6 @@ std::string read_first_line(const char* file) {
 const std::string& boot_id() {
   static const std::string id = read_first_line("/proc/sys/kernel/random/boot_id");
   return id;
-}
-
-std::string random_token() {
-  unsigned char bytes[kTokenChars / 2];
-  std::size_t got = 0;
-  while (got < sizeof bytes) {
-    const ssize_t r = ::getrandom(bytes + got, sizeof bytes - got, 0);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) throw OutputError(std::string("cannot draw a random name: ") + errno_text(errno));
-    got += static_cast<std::size_t>(r);
-  }
-  static const char* hex = "0123456789abcdef";
-  std::string t;
-  for (const unsigned char b : bytes) t += std::string{hex[b >> 4], hex[b & 15]};
-  return t;
 }
 
 /// The marker a staging folder's owner writes (and keeps locked): what it is, the token of
@@ -290,7 +293,38 @@ std::string shown_output_path(const fs::path& path) {
 
 std::string describe_errno(int error) { return errno_text(error); }
 
+void testing::ignore_statx_mount_id(bool ignore) { g_ignore_statx_mount_id.store(ignore); }
+
+void testing::no_rename_noreplace(bool none) { g_no_rename_noreplace.store(none); }
+
 namespace {
+
+/// Move sfd/from to pfd/to (absent when checked) without replacing what appeared there
+/// since: renameat2(RENAME_NOREPLACE). Where the file system has none (EINVAL): a folder
+/// replaces an empty folder made for it (mkdir fails on any entry; the rename fails with
+/// ENOTEMPTY if it was filled meanwhile); a file is hard-linked (fails with EEXIST on any
+/// entry), then its staged name unlinked. On a file system without hard links either, a
+/// plain rename: a file that appeared since the check is replaced (the window left).
+int move_noreplace(int sfd, const char* from, int pfd, const char* to, bool folder) {
+  if (!g_no_rename_noreplace.load()) {
+    const int r = ::renameat2(sfd, from, pfd, to, RENAME_NOREPLACE);
+    if (r == 0 || errno != EINVAL) return r;
+  }
+  if (folder) {
+    if (::mkdirat(pfd, to, 0700) != 0) return -1;
+    if (::renameat(sfd, from, pfd, to) == 0) return 0;
+    const int e = errno;
+    ::unlinkat(pfd, to, AT_REMOVEDIR);  // ours, unless filled meanwhile (then it stays)
+    errno = e;
+    return -1;
+  }
+  if (::linkat(sfd, from, pfd, to, 0) == 0) {
+    ::unlinkat(sfd, from, 0);  // a leftover name goes with the staging folder
+    return 0;
+  }
+  if (errno != EPERM && errno != ENOTSUP && errno != EOPNOTSUPP) return -1;
+  return ::renameat(sfd, from, pfd, to);
+}
 
 /// The folder `rel`'s parent inside the folder open at tfd (on mount root), every component
 /// a real folder (no symbolic link) on that mount; created when missing and `create`, else
@@ -433,15 +467,19 @@ Publication::Publication(const fs::path& target, std::vector<fs::path> owned,
   // A new folder is built beside where it goes and renamed into place; an existing one
   // (perhaps a mount point) gets the staging folder inside, on its own file system.
   home_ = fresh_ ? target_.parent_path() : target_;
+  std::vector<fs::path> missing;  // outermost first
   for (fs::path p = home_; fresh_ && !fs::exists(fs::symlink_status(p, ec)); p = p.parent_path())
-    created_.insert(created_.begin(), p);
-  for (const fs::path& p : created_)
-    if (::mkdir(p.c_str(), 0777) != 0 && errno != EEXIST) {
+    missing.insert(missing.begin(), p);
+  for (const fs::path& p : missing) {
+    if (::mkdir(p.c_str(), 0777) == 0) {
+      created_.push_back(p);  // only what this process made (EEXIST: another one's)
+    } else if (errno != EEXIST) {
       const int e = errno;
       remove_created();
       throw OutputError("cannot create output folder " + target.string() + ": " + p.string() +
                         ": " + errno_text(e));
     }
+  }
   try {
     const Fd home(::open(home_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
     if (!home)
@@ -450,7 +488,7 @@ Publication::Publication(const fs::path& target, std::vector<fs::path> owned,
     if (!fresh_)
       for (const fs::path& rel : owned_) check_replaceable(home.fd, root, rel, Node{}, target_);
     sweep_stale_staging(home_, home.fd, root);
-    stage_name_ = kStagingPrefix + random_token();
+    stage_name_ = kStagingPrefix + random_token(kTokenChars);
     if (::mkdirat(home.fd, stage_name_.c_str(), 0700) != 0)
       throw OutputError("cannot write output folder " + target.string() + ": " + errno_text(errno));
     const Fd stage = open_dir_at(home.fd, stage_name_.c_str());
@@ -525,9 +563,7 @@ void Publication::commit() {
   throw_if_interrupted();
   if (fresh_) {
     // The new folder renamed into place whole, unless one appeared meanwhile.
-    int r = ::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE);
-    if (r != 0 && errno == EINVAL && !fs::exists(fs::symlink_status(target_)))
-      r = ::rename(staging_.c_str(), target_.c_str());
+    const int r = move_noreplace(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), true);
     if (r == 0) {
       committed_ = true;
       finish();
@@ -619,8 +655,7 @@ void Publication::commit_entries() {
           m.kind = Move::kMovedIn;
         }
       } else if (staged.exists) {
-        r = ::renameat2(sfd.fd, rel.c_str(), p.fd, leaf.c_str(), RENAME_NOREPLACE);
-        if (r != 0 && errno == EINVAL) r = ::renameat(sfd.fd, rel.c_str(), p.fd, leaf.c_str());
+        r = move_noreplace(sfd.fd, rel.c_str(), p.fd, leaf.c_str(), S_ISDIR(staged.mode));
       } else if (old.exists) {
         m = {Move::kMovedOut, rel, ".gone-" + std::to_string(n++)};
         r = ::renameat(p.fd, leaf.c_str(), sfd.fd, m.aside.c_str());

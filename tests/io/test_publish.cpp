@@ -7,6 +7,7 @@
 
 #include <boost/test/unit_test.hpp>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -164,6 +165,23 @@ BOOST_AUTO_TEST_CASE(only_a_dead_owners_staging_is_removed) {
   BOOST_TEST(slurp(target / "keep.txt") == "mine");
 }
 
+BOOST_AUTO_TEST_CASE(write_file_atomic_is_not_blocked_by_a_leftover_temporary) {
+  TempDir d;
+  // What the old scheme (.platalign-<pid>-<counter>.tmp) would name this process's next
+  // temporaries, and one looking like the new scheme: all left by a killed run.
+  for (int n = 0; n < 512; ++n)
+    put(d.path / (".platalign-" + std::to_string(::getpid()) + "-" + std::to_string(n) + ".tmp"),
+        "left");
+  put(d.path / ".platalign-0123456789abcdef.tmp", "left");
+  const std::string before = listing(d.path);
+  for (int i = 0; i < 3; ++i)
+    BOOST_CHECK_NO_THROW(platalign::write_file_atomic((d.path / "t.json").string(), "{}"));
+  BOOST_TEST(slurp(d.path / "t.json") == "{}");
+  fs::remove(d.path / "t.json");
+  BOOST_TEST(listing(d.path) == before);
+  BOOST_TEST(slurp(d.path / ".platalign-0123456789abcdef.tmp") == "left");
+}
+
 BOOST_AUTO_TEST_CASE(write_file_atomic_leaves_no_temporary_when_the_rename_fails) {
   TempDir d;
   put(d.path / "report.json" / "x", "a folder in the way");
@@ -257,6 +275,102 @@ BOOST_AUTO_TEST_CASE(the_stamp_says_what_it_is_and_who_wrote_it) {
   BOOST_TEST(t.find("committed validation record") != std::string::npos, t);
   BOOST_TEST(t.find("--force") != std::string::npos, t);
   BOOST_TEST(t.find("written by: platalign 9.9.9 (git abc), command: y\n") != std::string::npos, t);
+}
+
+namespace {
+
+/// A --bind mount of `from` at `at`, unmounted (lazily) when it goes out of scope.
+struct BindMount {
+  fs::path at;
+  bool ok = false;
+  BindMount(const fs::path& from, const fs::path& where) : at(where) {
+    fs::create_directories(at);
+    ok = std::system(("mount --bind '" + from.string() + "' '" + at.string() + "'").c_str()) == 0;
+  }
+  ~BindMount() {
+    if (ok) std::system(("umount -l '" + at.string() + "'").c_str());
+  }
+  BindMount(const BindMount&) = delete;
+  BindMount& operator=(const BindMount&) = delete;
+};
+
+/// ignore_statx_mount_id(true) for a scope.
+struct NoStatxMountId {
+  NoStatxMountId() { platalign::testing::ignore_statx_mount_id(true); }
+  ~NoStatxMountId() { platalign::testing::ignore_statx_mount_id(false); }
+};
+
+}  // namespace
+
+// Without statx's mount id (Linux < 5.8, RHEL 8) a bind mount of the same file system has
+// the device of its surroundings: the mount id from name_to_handle_at still tells it, so a
+// bind mount inside an owned folder (plots/data bound to the user's data) is refused, not
+// emptied with the old plots/.
+BOOST_AUTO_TEST_CASE(a_same_filesystem_bind_mount_is_told_without_statx_mount_id) {
+  if (::geteuid() != 0) {
+    BOOST_TEST_MESSAGE("not root: bind mount test skipped");
+    return;
+  }
+  TempDir d;
+  put(d.path / "src" / "data.txt", "the user's data");
+  put(d.path / "out" / "report.json", "old");
+  BindMount bind(d.path / "src", d.path / "out" / "plots" / "data");
+  if (!bind.ok) {
+    BOOST_TEST_MESSAGE("mount --bind not permitted: skipped");
+    return;
+  }
+  const NoStatxMountId no_mnt_id;
+  bool refused = false;
+  try {
+    Publication pub(d.path / "out", {"report.json", "plots"});
+    put(pub.dir() / "report.json", "new");
+    put(pub.dir() / "plots" / "a.svg", "svg");
+    pub.commit();
+  } catch (const OutputError& e) {
+    refused = std::string(e.what()).find("mount point") != std::string::npos;
+  }
+  BOOST_TEST(refused);
+  BOOST_TEST(slurp(d.path / "src" / "data.txt") == "the user's data");
+  BOOST_TEST(slurp(d.path / "out" / "plots" / "data" / "data.txt") == "the user's data");
+  BOOST_TEST(slurp(d.path / "out" / "report.json") == "old");
+}
+
+// Without RENAME_NOREPLACE (forced) a new folder and new entries of an existing one are
+// still published (a folder over an empty one made for it, a file by link and unlink), a
+// target that appeared since construction is published into, not replaced.
+BOOST_AUTO_TEST_CASE(publishing_works_without_rename_noreplace) {
+  struct NoNoreplace {
+    NoNoreplace() { platalign::testing::no_rename_noreplace(true); }
+    ~NoNoreplace() { platalign::testing::no_rename_noreplace(false); }
+  } const forced;
+  TempDir d;
+  {
+    Publication pub(d.path / "new", {"report.json", "plots"});
+    put(pub.dir() / "report.json", "1");
+    put(pub.dir() / "plots" / "a.svg", "a");
+    pub.commit();
+  }
+  BOOST_TEST(listing(d.path) == "new ");
+  BOOST_TEST(listing(d.path / "new") == "plots report.json ");
+  fs::remove_all(d.path / "new" / "plots");
+  fs::remove(d.path / "new" / "report.json");
+  {
+    Publication pub(d.path / "new", {"report.json", "plots"});
+    put(pub.dir() / "report.json", "2");
+    put(pub.dir() / "plots" / "b.svg", "b");
+    pub.commit();
+  }
+  BOOST_TEST(listing(d.path / "new") == "plots report.json ");
+  BOOST_TEST(slurp(d.path / "new" / "report.json") == "2");
+  BOOST_TEST(slurp(d.path / "new" / "plots" / "b.svg") == "b");
+  {
+    Publication pub(d.path / "late", {"report.json"});
+    put(d.path / "late" / "mine.txt", "the user's");  // appears before the commit
+    put(pub.dir() / "report.json", "3");
+    pub.commit();
+  }
+  BOOST_TEST(listing(d.path / "late") == "mine.txt report.json ");
+  BOOST_TEST(slurp(d.path / "late" / "mine.txt") == "the user's");
 }
 
 // Last: the interrupt flag stays set for the rest of the process.
